@@ -1,0 +1,11 @@
+# rheo_common: code shared by worker and orchestrator (job spec, protocol codec, observables,
+# steady-state analysis). Depends on nothing of ours.
+add_library(rheo_common STATIC
+  src/json_schema.cpp
+  src/job_spec.cpp
+  src/protocol.cpp
+)
+rheo_embed_text(rheo_common job_schema ${PROJECT_SOURCE_DIR}/schemas/job.schema.json)
+target_include_directories(rheo_common PUBLIC include)
+target_link_libraries(rheo_common PUBLIC nlohmann_json::nlohmann_json PRIVATE valijson rheo_warnings)
+set_target_properties(rheo_common PROPERTIES POSITION_INDEPENDENT_CODE ON)

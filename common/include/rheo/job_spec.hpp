@@ -1,0 +1,104 @@
+#pragma once
+// The job specification: everything one worker run needs, written by the orchestrator as
+// JOB.json into the job directory and read by rheosweep-worker. Schema: schemas/job.schema.json.
+#include <cstdint>
+#include <filesystem>
+#include <stdexcept>
+#include <string>
+
+#include <nlohmann/json.hpp>
+
+namespace rheo {
+
+/// Physical protocol of the paper (LAMMPS units lj). Defaults are the paper's values.
+struct ProtocolParams {
+  double d_min = 0.9;            ///< smallest diameter (uniform distribution)
+  double d_max = 1.1;            ///< largest diameter
+  double rho_p = 1.91;           ///< particle density
+  double k_n = 1.0;              ///< normal spring constant
+  double gamma_n = 0.5;          ///< normal damping (1/time, gran/hooke convention)
+  double dt = 0.02;              ///< time step
+  double Pdamp = 0.2256;         ///< barostat damping time
+  double drag = 0.05;            ///< barostat drag factor
+  double phi_0 = 0.05;           ///< initial volume fraction
+  double ptemp = 1.0;            ///< barostat ptemp (sets the barostat mass)
+  double neighbor_skin = 0.2;    ///< neighbor list skin
+  bool operator==(const ProtocolParams&) const = default;
+};
+
+/// Steady-state criteria used by the worker to decide its own run length.
+struct SteadyCriteria {
+  double steady_to_transient = 1.0;  ///< steady part must be >= this x transient length
+  double plateau_tolerance = 0.2;    ///< relative spread allowed among plateau block errors
+  int plateau_levels = 3;            ///< consecutive blocking levels that must agree
+  int min_steady_samples = 256;      ///< fewest steady samples before convergence is judged
+  bool operator==(const SteadyCriteria&) const = default;
+};
+
+/// Run control: sampling, length, classification thresholds, checkpoints.
+struct RunParams {
+  std::int64_t sample_interval = 100;        ///< steps between samples
+  std::int64_t min_steps = 10000;            ///< never stop (converged) before this
+  std::int64_t max_steps = 1000000;          ///< hard upper bound; stop unconverged
+  std::int64_t checkpoint_interval = 100000; ///< steps between restart files (0: only on signal)
+  double arrest_shear_rate = 1e-9;           ///< engineering shear rate below which flow arrested
+  double arrest_min_phi = 0.5;               ///< arrest is judged only once the packing is dense
+  double arrest_window_time = 200.0;         ///< arrest certain after this long (time units) below rate
+  double beta_threshold = 0.95;              ///< steady |beta| below this: non_simple_shear
+  double min_box_height = 3.0;               ///< box guard: smallest height in mean diameters
+  double progress_interval_s = 1.0;          ///< seconds between progress events (at most)
+  SteadyCriteria steady;
+  bool operator==(const RunParams&) const = default;
+};
+
+struct JobSpec {
+  std::string job_id;                 ///< identity hash (hex), set by the orchestrator
+  std::int64_t N = 0;                 ///< number of particles, >= 2
+  double P = 0.0;                     ///< applied pressure, > 0
+  double mu_ext = 0.0;                ///< applied shear stress ratio tau_ext / P_ext, >= 0
+  std::uint32_t seed = 1;             ///< RNG seed (1 .. 2^31-1, LAMMPS-compatible)
+  int mpi_ranks = 1;                  ///< MPI ranks the job wants (1: serial)
+  ProtocolParams protocol;
+  RunParams run;
+  std::filesystem::path job_dir;      ///< where every file of this run goes
+};
+
+/// A specification error. what() reads "SOURCE: POINTER: MESSAGE" (empty parts left out).
+/// `pointer` is the JSON pointer of the offending field ("" = the whole document).
+class SpecError : public std::runtime_error {
+ public:
+  SpecError(std::string pointer, std::string message, std::string source = "")
+      : std::runtime_error(format(source, pointer, message)),
+        pointer_(std::move(pointer)),
+        message_(std::move(message)) {}
+  const std::string& pointer() const { return pointer_; }
+  const std::string& message() const { return message_; }
+
+ private:
+  static std::string format(const std::string& source, const std::string& pointer,
+                            const std::string& message) {
+    std::string out;
+    if (!source.empty()) out += source + ": ";
+    if (!pointer.empty()) out += pointer + ": ";
+    return out + message;
+  }
+  std::string pointer_;
+  std::string message_;
+};
+
+/// Parses and checks a job document (schema + semantic checks: N >= 2, P > 0, mu_ext >= 0,
+/// d_min <= d_max, min_steps <= max_steps, ...). Missing optional fields take the defaults above.
+/// Throws SpecError naming the field. Does not touch the filesystem.
+JobSpec job_spec_from_json(const nlohmann::json& doc);
+
+/// Reads and parses FILE; errors are prefixed with the file name.
+JobSpec load_job_spec(const std::filesystem::path& file);
+
+/// Full document, every field explicit (so a JOB.json is self-describing and repeatable).
+nlohmann::json to_json(const JobSpec& spec);
+nlohmann::json to_json(const ProtocolParams& p);
+nlohmann::json to_json(const RunParams& r);
+ProtocolParams protocol_from_json(const nlohmann::json& doc, const std::string& pointer);
+RunParams run_from_json(const nlohmann::json& doc, const std::string& pointer);
+
+}  // namespace rheo

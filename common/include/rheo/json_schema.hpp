@@ -1,0 +1,23 @@
+#pragma once
+// JSON Schema validation (valijson, draft 7) with errors as JSON pointers.
+#include <string>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+namespace rheo {
+
+struct SchemaIssue {
+  std::string pointer;  ///< JSON pointer into the validated document ("" = root)
+  std::string message;  ///< what was expected vs found
+};
+
+/// Validates DOC against SCHEMA_TEXT (a JSON Schema document). Returns every issue found, the
+/// most specific first; empty means valid. Throws std::invalid_argument if the schema is bad.
+std::vector<SchemaIssue> validate_against_schema(const nlohmann::json& doc,
+                                                 const std::string& schema_text);
+
+/// Short description of a JSON value's type ("string", "integer", "number", "object", ...).
+std::string json_type_name(const nlohmann::json& value);
+
+}  // namespace rheo

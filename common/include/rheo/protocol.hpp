@@ -1,0 +1,47 @@
+#pragma once
+// The worker protocol: versioned JSON lines on the worker's stdout, one event per line.
+// Specification: docs/worker-protocol.md; schema: schemas/worker-event.schema.json.
+#include <optional>
+#include <string>
+#include <string_view>
+
+#include <nlohmann/json.hpp>
+
+namespace rheo {
+
+inline constexpr int kProtocolVersion = 1;
+
+/// Worker exit codes (documented in docs/worker-protocol.md).
+enum WorkerExit : int {
+  kExitOk = 0,             ///< a `result` event was written (any classification)
+  kExitFailed = 1,         ///< the run failed; an `error` event says why (LAMMPS error, NaN, ...)
+  kExitBadSpec = 2,        ///< bad job specification or usage; nothing was written
+  kExitCheckpointed = 75,  ///< stopped by SIGTERM/SIGINT after writing a checkpoint; resumable
+};
+
+enum class EventType { hello, progress, checkpoint, result, error };
+
+std::string_view to_string(EventType type);
+std::optional<EventType> event_type_from_string(std::string_view name);
+
+/// Builds {"v":1,"event":NAME} merged with FIELDS (an object) and serialises it to one line
+/// without the trailing newline. Throws std::invalid_argument if FIELDS is not an object.
+std::string encode_event(EventType type, const nlohmann::json& fields);
+
+/// One parsed line of worker output.
+struct ParsedEvent {
+  EventType type;
+  nlohmann::json body;  ///< the whole object, including "v" and "event"
+};
+
+/// The result of decoding one stdout line: either an event, or why the line is not one.
+struct DecodedLine {
+  std::optional<ParsedEvent> event;
+  std::string error;  ///< set when !event: "not JSON", "unsupported protocol version 7", ...
+};
+
+/// Decodes one line (without its newline). Never throws. Checks: valid JSON object, "v" equal
+/// to kProtocolVersion, a known "event", and the required fields of that event type.
+DecodedLine decode_event_line(std::string_view line);
+
+}  // namespace rheo

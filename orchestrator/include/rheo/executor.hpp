@@ -1,0 +1,64 @@
+#pragma once
+// The executor interface: how the scheduler starts, watches and stops workers. Implementations:
+// LocalExecutor (Boost.Process), SlurmExecutor (sbatch/squeue/scancel), and fakes in tests.
+#include <chrono>
+#include <cstdint>
+#include <filesystem>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+namespace rheo {
+
+/// What to launch: one worker invocation for one job.
+struct LaunchRequest {
+  std::string job_id;
+  std::filesystem::path job_dir;     ///< holds JOB.json; the worker writes only here
+  std::vector<std::string> argv;     ///< full argument vector, argv[0] = worker executable
+  int cores = 1;                     ///< cores the job occupies (MPI ranks)
+  bool resume = false;               ///< argv already carries --resume when true
+  std::optional<std::chrono::seconds> timeout;  ///< wall-clock limit, if any
+};
+
+/// Opaque handle of a launched worker, unique within one executor.
+using LaunchId = std::uint64_t;
+
+/// Something that happened to a launched worker.
+struct ExecutorEvent {
+  enum class Kind {
+    started,    ///< running; `pid`/`external_id`/`host` set
+    line,       ///< one protocol line from the worker's stdout (`text`)
+    exited,     ///< the worker is gone: `exit_code` or `signal` set, `reason` says how
+  };
+  Kind kind;
+  LaunchId id = 0;
+  std::string text;
+  std::optional<int> exit_code;
+  std::optional<int> signal;
+  std::string reason;        ///< e.g. "timeout", "TIMEOUT (Slurm)", "NODE_FAIL", "killed"
+  bool transient = false;    ///< on exit: the executor believes a retry may succeed
+  std::int64_t pid = 0;
+  std::string host;
+  std::string external_id;   ///< e.g. Slurm job id
+};
+
+class Executor {
+ public:
+  virtual ~Executor() = default;
+  /// Total cores available for jobs.
+  virtual int capacity() const = 0;
+  /// Starts a worker. Throws std::runtime_error if it cannot even be launched.
+  virtual LaunchId launch(const LaunchRequest& request) = 0;
+  /// Events since the last call, waiting at most TIMEOUT for the first one.
+  virtual std::vector<ExecutorEvent> poll(std::chrono::milliseconds timeout) = 0;
+  /// Asks a worker to stop gracefully (SIGTERM: it checkpoints and exits 75).
+  virtual void terminate(LaunchId id) = 0;
+  /// Kills a worker and its process group/allocation at once.
+  virtual void kill(LaunchId id) = 0;
+  /// Workers launched and not yet reported exited.
+  virtual std::size_t active() const = 0;
+};
+
+}  // namespace rheo

@@ -1,0 +1,138 @@
+#pragma once
+// The Store owns every SQL statement of rheosweep. One writer (the orchestrator); WAL mode;
+// foreign keys on; every state change is one transaction; schema in db/ with
+// PRAGMA user_version migrations. Reference: docs/database.md.
+#include <cstdint>
+#include <filesystem>
+#include <memory>
+#include <optional>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "rheo/campaign.hpp"
+
+struct sqlite3;
+
+namespace rheo {
+
+class StoreError : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
+/// Job states as stored (the `status` column of `runs`).
+/// pending, running, done, arrested, non_simple_shear, box_guard, failed.
+enum class JobStatus { pending, running, done, arrested, non_simple_shear, box_guard, failed };
+std::string to_string(JobStatus status);
+JobStatus job_status_from_string(const std::string& name);  ///< throws StoreError
+bool is_terminal(JobStatus status);  ///< done, arrested, non_simple_shear, box_guard, failed
+
+struct JobRow {
+  std::string job_id;
+  JobStatus status = JobStatus::pending;
+  std::int64_t N = 0;
+  double P = 0, mu_ext = 0;
+  int realization = 0;
+  std::uint32_t seed = 0;
+  nlohmann::json spec;          ///< JOB.json document (without job_dir)
+  std::string job_dir;
+  int attempts = 0;             ///< attempts started so far
+  double cost = 0;
+  std::string message;          ///< last failure reason, if any
+  bool has_checkpoint = false;  ///< a checkpoint event was recorded for this job
+};
+
+struct AttemptRow {
+  std::int64_t attempt_id = 0;
+  std::string job_id;
+  std::string started_at, ended_at;  ///< ISO-8601 UTC; ended_at empty while running
+  std::string host;
+  std::int64_t pid = 0;
+  std::string executor;      ///< "local" or "slurm"
+  std::string external_id;   ///< Slurm job id, ...
+  std::optional<int> exit_code;
+  std::string outcome;       ///< "", "result", "checkpointed", "crashed", "timeout", "lost", ...
+  std::string message;
+};
+
+/// How `plan`/`sync` see a campaign's job relative to the database.
+struct PlanEntry {
+  std::string job_id;
+  enum class Kind { new_job, finished, rerun, resume } kind;
+  JobStatus status = JobStatus::pending;  ///< current status when known
+};
+
+struct StatusSummary {
+  nlohmann::json json;  ///< per-campaign, per-state counts and failures (docs/database.md)
+};
+
+class Store {
+ public:
+  enum class Mode { read_write, read_only };
+
+  /// Opens (creating and migrating in read_write mode) the database at PATH. In read_only mode
+  /// the connection is opened with SQLITE_OPEN_READONLY and `PRAGMA query_only`.
+  /// Throws StoreError with the path and SQLite's message.
+  static std::unique_ptr<Store> open(const std::filesystem::path& path, Mode mode);
+  ~Store();
+  Store(const Store&) = delete;
+  Store& operator=(const Store&) = delete;
+
+  int schema_version() const;
+
+  // --- campaigns and jobs ---------------------------------------------------------------
+  /// What `run` would do with CAMPAIGN on this database (no side effects).
+  std::vector<PlanEntry> plan(const Campaign& campaign) const;
+  /// Records the campaign (by name) and its current job set in one transaction: inserts new
+  /// jobs as pending, links every job to the campaign, marks jobs of earlier versions of the
+  /// campaign that are no longer in it as `in_campaign = 0` (kept, queryable). Returns the id.
+  std::int64_t sync_campaign(const Campaign& campaign, const std::filesystem::path& jobs_root);
+  /// Jobs of the campaign that still need work (pending, or running left over), most costly first.
+  std::vector<JobRow> runnable_jobs(std::int64_t campaign_id) const;
+  std::optional<JobRow> job(const std::string& job_id) const;
+
+  // --- attempts -------------------------------------------------------------------------
+  /// Starts an attempt and sets the job running (one transaction).
+  std::int64_t begin_attempt(const std::string& job_id, const std::string& executor,
+                             const std::string& host, std::int64_t pid,
+                             const std::string& external_id);
+  /// Fills in pid/host/external id learned after launch.
+  void update_attempt_launch(std::int64_t attempt_id, const std::string& host, std::int64_t pid,
+                             const std::string& external_id);
+  void record_checkpoint(std::int64_t attempt_id, std::int64_t step);
+  /// Attempts whose ended_at is empty (left over from a crashed orchestrator).
+  std::vector<AttemptRow> open_attempts() const;
+  /// Ends the attempt with OUTCOME; sets the job to NEW_STATUS with MESSAGE (one transaction).
+  void end_attempt(std::int64_t attempt_id, std::optional<int> exit_code,
+                   const std::string& outcome, const std::string& message, JobStatus new_status);
+
+  // --- results --------------------------------------------------------------------------
+  /// Records a worker's `result` event and imports its series file (one transaction): the
+  /// job's status becomes the result's classification, the attempt ends with outcome
+  /// "result". A job has at most one result: a second call for the same job throws StoreError
+  /// and changes nothing.
+  void record_result(std::int64_t attempt_id, const std::string& job_id,
+                     const nlohmann::json& result_event, const std::filesystem::path& series_csv);
+
+  // --- reading --------------------------------------------------------------------------
+  StatusSummary status() const;
+  struct QueryResult {
+    std::vector<std::string> columns;
+    std::vector<std::vector<nlohmann::json>> rows;  ///< null, integer, real or string cells
+  };
+  /// Runs SQL on a read_only store. A statement that would write throws StoreError
+  /// ("query is read-only: ...") and changes nothing.
+  QueryResult query(const std::string& sql) const;
+
+  sqlite3* handle() const { return db_; }  ///< for tests and benchmarks only
+
+ private:
+  explicit Store(sqlite3* db, Mode mode);
+  sqlite3* db_ = nullptr;
+  Mode mode_;
+};
+
+}  // namespace rheo

@@ -1,0 +1,6 @@
+# Each area has its own test executable; all are registered with CTest (gtest_discover_tests).
+add_subdirectory(common)
+add_subdirectory(worker)
+add_subdirectory(campaign)
+add_subdirectory(store)
+add_subdirectory(sched)

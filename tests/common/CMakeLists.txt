@@ -1,0 +1,3 @@
+add_executable(common_tests test_protocol.cpp test_job_spec.cpp)
+target_link_libraries(common_tests PRIVATE rheo_common GTest::gtest_main rheo_warnings)
+gtest_discover_tests(common_tests DISCOVERY_TIMEOUT 60)

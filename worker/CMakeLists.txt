@@ -1,0 +1,1 @@
+# rheosweep-worker: one simulation through the LAMMPS library (owned by the worker work).
