@@ -1,1 +1,5 @@
-# Benchmarks: run by hand, print their figures (see docs/benchmarks.md).
+# Benchmarks: run by hand, print their figures (docs/benchmarks.md).
+add_subdirectory(worker)
+add_subdirectory(store)
+add_subdirectory(sched)
+add_subdirectory(slurm)

@@ -8,4 +8,5 @@ target_link_libraries(rheo_core
 add_subdirectory(campaign)
 add_subdirectory(store)
 add_subdirectory(sched)
+add_subdirectory(slurm)
 add_subdirectory(cli)
