@@ -4,6 +4,8 @@ add_library(rheo_common STATIC
   src/json_schema.cpp
   src/job_spec.cpp
   src/protocol.cpp
+  src/observables.cpp
+  src/steady_state.cpp
 )
 rheo_embed_text(rheo_common job_schema ${PROJECT_SOURCE_DIR}/schemas/job.schema.json)
 target_include_directories(rheo_common PUBLIC include)
