@@ -13,9 +13,13 @@ namespace {
 
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 
-bool positive_finite(double x) { return std::isfinite(x) && x > 0; }
+bool positive_finite(double x) {
+  return std::isfinite(x) && x > 0;
+}
 
-Vec3 column(const Mat3& m, int j) { return {m[0][j], m[1][j], m[2][j]}; }
+Vec3 column(const Mat3& m, int j) {
+  return {m[0][j], m[1][j], m[2][j]};
+}
 
 }  // namespace
 
@@ -43,7 +47,8 @@ double determinant(const Mat3& a) {
 Mat3 inverse(const Mat3& a) {
   const double det = determinant(a);
   double row_norms = 1;
-  for (const auto& row : a) row_norms *= std::sqrt(row[0] * row[0] + row[1] * row[1] + row[2] * row[2]);
+  for (const auto& row : a)
+    row_norms *= std::sqrt(row[0] * row[0] + row[1] * row[1] + row[2] * row[2]);
   if (!std::isfinite(det) || row_norms == 0 ||
       std::abs(det) <= 64 * std::numeric_limits<double>::epsilon() * row_norms)
     throw std::domain_error("inverse: matrix is singular (det = " + std::to_string(det) + ")");
@@ -67,9 +72,13 @@ double contract(const Mat3& a, const Mat3& b) {
   return s;
 }
 
-double trace(const Mat3& a) { return a[0][0] + a[1][1] + a[2][2]; }
+double trace(const Mat3& a) {
+  return a[0][0] + a[1][1] + a[2][2];
+}
 
-Mat3 identity3() { return Mat3{{{1, 0, 0}, {0, 1, 0}, {0, 0, 1}}}; }
+Mat3 identity3() {
+  return Mat3{{{1, 0, 0}, {0, 1, 0}, {0, 0, 1}}};
+}
 
 Mat3 add(const Mat3& a, const Mat3& b) {
   Mat3 r{};
@@ -99,15 +108,21 @@ Mat3 outer(const Vec3& u, const Vec3& v) {
   return r;
 }
 
-Mat3 deviator(const Mat3& a) { return subtract(a, scale(identity3(), trace(a) / 3)); }
+Mat3 deviator(const Mat3& a) {
+  return subtract(a, scale(identity3(), trace(a) / 3));
+}
 
 Vec3 cross(const Vec3& u, const Vec3& v) {
   return {u[1] * v[2] - u[2] * v[1], u[2] * v[0] - u[0] * v[2], u[0] * v[1] - u[1] * v[0]};
 }
 
-double dot(const Vec3& u, const Vec3& v) { return u[0] * v[0] + u[1] * v[1] + u[2] * v[2]; }
+double dot(const Vec3& u, const Vec3& v) {
+  return u[0] * v[0] + u[1] * v[1] + u[2] * v[2];
+}
 
-double norm(const Vec3& u) { return std::sqrt(dot(u, u)); }
+double norm(const Vec3& u) {
+  return std::sqrt(dot(u, u));
+}
 
 Mat3 box_matrix(const Cell& c) {
   return Mat3{{{c.lx, c.xy, c.xz}, {0, c.ly, c.yz}, {0, 0, c.lz}}};
@@ -115,9 +130,9 @@ Mat3 box_matrix(const Cell& c) {
 
 Cell unwrap_cell(const Cell& previous_unwrapped, const Cell& current) {
   if (!positive_finite(current.lx) || !positive_finite(current.ly))
-    throw std::invalid_argument("unwrap_cell: current cell lengths must be > 0, found lx = " +
-                                std::to_string(current.lx) +
-                                ", ly = " + std::to_string(current.ly));
+    throw std::invalid_argument(
+        "unwrap_cell: current cell lengths must be > 0, found lx = " + std::to_string(current.lx) +
+        ", ly = " + std::to_string(current.ly));
   Cell u = current;
   // b' = b + m a: xy' = xy + m lx.
   const double m = std::round((previous_unwrapped.xy - current.xy) / current.lx);
@@ -214,7 +229,9 @@ double volume_fraction(double sum_d3, double volume) {
   return std::numbers::pi / 6 * sum_d3 / volume;
 }
 
-double cell_volume(const Cell& cell) { return cell.lx * cell.ly * cell.lz; }
+double cell_volume(const Cell& cell) {
+  return cell.lx * cell.ly * cell.lz;
+}
 
 double min_cell_height(const Cell& cell) {
   const Mat3 h = box_matrix(cell);
@@ -238,7 +255,8 @@ Eigen3 symmetric_eigen(const Mat3& m) {
         if (a[p][q] == 0) continue;
         // Rotation annihilating a[p][q] (Golub & Van Loan, symmetric Schur).
         const double theta = (a[q][q] - a[p][p]) / (2 * a[p][q]);
-        const double t = (theta >= 0 ? 1.0 : -1.0) / (std::abs(theta) + std::sqrt(theta * theta + 1));
+        const double t =
+            (theta >= 0 ? 1.0 : -1.0) / (std::abs(theta) + std::sqrt(theta * theta + 1));
         const double c = 1 / std::sqrt(t * t + 1);
         const double s = t * c;
         for (int k = 0; k < 3; ++k) {  // a <- a J

@@ -62,7 +62,9 @@ void RunningMoments::add(double x) {
   m2_ += delta * (x - mean_);
 }
 
-double RunningMoments::mean() const { return n_ == 0 ? kNaN : mean_; }
+double RunningMoments::mean() const {
+  return n_ == 0 ? kNaN : mean_;
+}
 
 double RunningMoments::variance() const {
   return n_ == 0 ? kNaN : m2_ / static_cast<double>(n_);
@@ -115,10 +117,18 @@ void BlockAverager::add_to_level(std::size_t level, double x) {
   }
 }
 
-std::int64_t BlockAverager::count() const { return moments_.count(); }
-std::int64_t BlockAverager::skipped() const { return moments_.skipped(); }
-double BlockAverager::mean() const { return moments_.mean(); }
-double BlockAverager::variance() const { return moments_.variance(); }
+std::int64_t BlockAverager::count() const {
+  return moments_.count();
+}
+std::int64_t BlockAverager::skipped() const {
+  return moments_.skipped();
+}
+double BlockAverager::mean() const {
+  return moments_.mean();
+}
+double BlockAverager::variance() const {
+  return moments_.variance();
+}
 
 std::vector<BlockingLevel> BlockAverager::levels() const {
   std::vector<BlockingLevel> out;
@@ -179,8 +189,8 @@ BlockAverager BlockAverager::from_json(const nlohmann::json& j) {
     const std::int64_t level0 = b.levels_.empty() ? 0 : b.levels_[0].n;
     if (level0 != b.moments_.count())
       throw std::invalid_argument("/levels/0/n (" + std::to_string(level0) +
-                                  ") must equal /moments/n (" +
-                                  std::to_string(b.moments_.count()) + ")");
+                                  ") must equal /moments/n (" + std::to_string(b.moments_.count()) +
+                                  ")");
     return b;
   });
 }
@@ -207,8 +217,7 @@ PlateauResult detect_plateau(const std::vector<BlockingLevel>& levels, double va
   PlateauResult result;
   for (std::size_t start = 0; start + window <= usable.size(); ++start) {
     // Levels must be consecutive in the blocking hierarchy.
-    if (usable[start + window - 1].level - usable[start].level !=
-        static_cast<int>(window) - 1)
+    if (usable[start + window - 1].level - usable[start].level != static_cast<int>(window) - 1)
       continue;
     bool ok = true;
     for (std::size_t i = start; ok && i < start + window; ++i)
@@ -257,8 +266,9 @@ void CoarseSeries::add(double x) {
 }
 
 nlohmann::json CoarseSeries::to_json() const {
-  return {{"capacity", capacity_},       {"width", width_},         {"total", total_},
-          {"bins", bins_},               {"partial_sum", partial_sum_}, {"partial_n", partial_n_}};
+  return {
+      {"capacity", capacity_},       {"width", width_},        {"total", total_}, {"bins", bins_},
+      {"partial_sum", partial_sum_}, {"partial_n", partial_n_}};
 }
 
 CoarseSeries CoarseSeries::from_json(const nlohmann::json& j) {
@@ -306,8 +316,8 @@ std::optional<std::size_t> mser_transient_end(const std::vector<double>& values)
     m2 += delta * (values[d] - mean);
     if (d <= last) score[d] = m2 / (static_cast<double>(count) * static_cast<double>(count));
   }
-  const auto best = static_cast<std::size_t>(
-      std::min_element(score.begin(), score.end()) - score.begin());
+  const auto best =
+      static_cast<std::size_t>(std::min_element(score.begin(), score.end()) - score.begin());
   if (best == last) return std::nullopt;
   return best;
 }
@@ -315,12 +325,9 @@ std::optional<std::size_t> mser_transient_end(const std::vector<double>& values)
 // ---------------------------------------------------------------- SteadyStats
 
 nlohmann::json SteadyStats::to_json() const {
-  return {{"mean", number_or_null(mean)},
-          {"var", number_or_null(variance)},
-          {"err", number_or_null(std_error)},
-          {"n", samples},
-          {"n_eff", number_or_null(n_effective)},
-          {"plateau", plateau}};
+  return {{"mean", number_or_null(mean)},         {"var", number_or_null(variance)},
+          {"err", number_or_null(std_error)},     {"n", samples},
+          {"n_eff", number_or_null(n_effective)}, {"plateau", plateau}};
 }
 
 SteadyStats steady_stats(const BlockAverager& steady_part, int plateau_levels, double tolerance,
@@ -350,8 +357,8 @@ SteadyStats steady_stats(const std::vector<double>& values, std::size_t first_st
 
 // ---------------------------------------------------------------- convergence
 
-ConvergenceCheck check_convergence(const CoarseSeries& series, int plateau_levels,
-                                   double tolerance, std::int64_t min_blocks) {
+ConvergenceCheck check_convergence(const CoarseSeries& series, int plateau_levels, double tolerance,
+                                   std::int64_t min_blocks) {
   ConvergenceCheck c;
   c.steady_mean = kNaN;
   c.plateau.error = kNaN;

@@ -12,7 +12,9 @@ using namespace rheo;
 
 namespace {
 
-Mat3 zero3() { return Mat3{}; }
+Mat3 zero3() {
+  return Mat3{};
+}
 
 /// A generic symmetric stress with distinct normal components (tension positive, P > 0).
 Mat3 sample_stress() {
@@ -28,7 +30,9 @@ Mat3 rotation(Vec3 axis, double angle) {
   return add(add(identity3(), scale(K, s)), scale(matmul(K, K), 1 - c));
 }
 
-Mat3 rotate(const Mat3& R, const Mat3& m) { return matmul(matmul(R, m), transpose(R)); }
+Mat3 rotate(const Mat3& R, const Mat3& m) {
+  return matmul(matmul(R, m), transpose(R));
+}
 
 void expect_mat_near(const Mat3& a, const Mat3& b, double tol) {
   for (int i = 0; i < 3; ++i)
@@ -51,7 +55,8 @@ Cell lammps_flip(Cell c) {
 std::array<long, 3> lattice_offsets(const Cell& truth, const Cell& wrapped) {
   const long m = std::lround((truth.xy - wrapped.xy) / truth.lx);
   const long q = std::lround((truth.yz - wrapped.yz) / truth.ly);
-  const long p = std::lround((truth.xz - static_cast<double>(q) * truth.xy - wrapped.xz) / truth.lx);
+  const long p =
+      std::lround((truth.xz - static_cast<double>(q) * truth.xy - wrapped.xz) / truth.lx);
   return {m, q, p};
 }
 

@@ -265,7 +265,8 @@ TEST(CoarseSeries, MemoryBoundedAndBinsAreExactMeans) {
   EXPECT_EQ(c.bins().size(), 100000u / 2048u);
   for (std::size_t i = 0; i < c.bins().size(); ++i) {
     double sum = 0;
-    for (auto k = c.bin_start(i); k < c.bin_start(i + 1); ++k) sum += x[static_cast<std::size_t>(k)];
+    for (auto k = c.bin_start(i); k < c.bin_start(i + 1); ++k)
+      sum += x[static_cast<std::size_t>(k)];
     EXPECT_NEAR(c.bins()[i], sum / 2048, 1e-12) << "bin " << i;
   }
   EXPECT_THROW(CoarseSeries(7), std::invalid_argument);
@@ -301,8 +302,8 @@ TEST(Mser, FindsEndOfLinearRampWithinTenPercent) {
   const std::size_t n = 1 << 17, ramp = n / 5;
   const auto x = ramp_series(n, ramp, 0.5, iid(n, 0.1, 21));
   const std::int64_t end = coarse_transient_end(x);
-  const double rel = static_cast<double>(end - static_cast<std::int64_t>(ramp)) /
-                     static_cast<double>(ramp);
+  const double rel =
+      static_cast<double>(end - static_cast<std::int64_t>(ramp)) / static_cast<double>(ramp);
   std::cout << "[ linear ramp, iid noise ] true end " << ramp << ", found " << end
             << ", relative error " << rel << "\n";
   EXPECT_LT(std::abs(rel), 0.10);
@@ -318,8 +319,8 @@ TEST(Mser, FindsEndOfRampWithCorrelatedNoise) {
   for (double& v : noise) v *= 0.05;  // stationary sd 0.115
   const auto x = ramp_series(n, ramp, 1.0, noise);
   const std::int64_t end = coarse_transient_end(x);
-  const double rel = static_cast<double>(end - static_cast<std::int64_t>(ramp)) /
-                     static_cast<double>(ramp);
+  const double rel =
+      static_cast<double>(end - static_cast<std::int64_t>(ramp)) / static_cast<double>(ramp);
   std::cout << "[ linear ramp, AR(1) noise ] true end " << ramp << ", found " << end
             << ", relative error " << rel << "\n";
   EXPECT_LT(std::abs(rel), 0.10);

@@ -25,6 +25,8 @@ Mat3 box_matrix(const Cell& cell);
 /// may have |xy| > lx/2 etc.; it is the cell a flip-free box would have. Lengths are CURRENT's.
 /// Exact as long as no tilt changes by more than half a box length between the two cells.
 /// Throws std::invalid_argument if CURRENT's lx or ly is not > 0.
+/// Start the chain with the first sampled cell as its own unwrapped cell, then feed each new
+/// LAMMPS cell with the previous result.
 Cell unwrap_cell(const Cell& previous_unwrapped, const Cell& current);
 
 /// Velocity gradient L = hdot h^-1 from two unwrapped cells DT apart (central quantity:
@@ -94,7 +96,7 @@ Eigen3 symmetric_eigen(const Mat3& m);
 // Small tensor helpers used by the above and by tests.
 Mat3 matmul(const Mat3& a, const Mat3& b);
 Mat3 transpose(const Mat3& a);
-Mat3 inverse(const Mat3& a);  ///< throws std::domain_error if singular
+Mat3 inverse(const Mat3& a);                    ///< throws std::domain_error if singular
 double contract(const Mat3& a, const Mat3& b);  ///< a:b = sum a_ij b_ij
 double trace(const Mat3& a);
 double determinant(const Mat3& a);

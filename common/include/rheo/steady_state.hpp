@@ -12,10 +12,9 @@
 // counts them in skipped(), so one bad sample never poisons a run's statistics.
 #include <cstddef>
 #include <cstdint>
+#include <nlohmann/json.hpp>
 #include <optional>
 #include <vector>
-
-#include <nlohmann/json.hpp>
 
 namespace rheo {
 
@@ -26,7 +25,7 @@ class RunningMoments {
   std::int64_t count() const { return n_; }
   std::int64_t skipped() const { return skipped_; }  ///< non-finite samples not added
   double mean() const;                               ///< NaN if n == 0
-  double variance() const;  ///< population variance (1/n), the paper's Delta; NaN if n == 0
+  double variance() const;         ///< population variance (1/n), the paper's Delta; NaN if n == 0
   nlohmann::json to_json() const;  ///< {"n","mean","m2","skipped"}
   static RunningMoments from_json(const nlohmann::json& j);
 
@@ -39,11 +38,11 @@ class RunningMoments {
 /// One blocking level of Flyvbjerg-Petersen: block size 2^level samples.
 struct BlockingLevel {
   int level = 0;
-  std::int64_t blocks = 0;     ///< number of complete blocks at this level
-  double error = 0;            ///< standard error of the mean estimated at this level:
-                               ///< sqrt(c0 / (blocks - 1)), c0 = population variance of the
-                               ///< block means
-  double error_of_error = 0;   ///< its own uncertainty error / sqrt(2 (blocks - 1))
+  std::int64_t blocks = 0;    ///< number of complete blocks at this level
+  double error = 0;           ///< standard error of the mean estimated at this level:
+                              ///< sqrt(c0 / (blocks - 1)), c0 = population variance of the
+                              ///< block means
+  double error_of_error = 0;  ///< its own uncertainty error / sqrt(2 (blocks - 1))
 };
 
 /// Streaming Flyvbjerg-Petersen: feed samples one by one; O(log n) memory. Level k holds
@@ -52,10 +51,10 @@ struct BlockingLevel {
 class BlockAverager {
  public:
   void add(double x);
-  std::int64_t count() const;    ///< samples added (non-finite ones excluded)
-  std::int64_t skipped() const;  ///< non-finite samples skipped
-  double mean() const;           ///< mean of all samples; NaN if none
-  double variance() const;       ///< population variance of the samples; NaN if none
+  std::int64_t count() const;                 ///< samples added (non-finite ones excluded)
+  std::int64_t skipped() const;               ///< non-finite samples skipped
+  double mean() const;                        ///< mean of all samples; NaN if none
+  double variance() const;                    ///< population variance of the samples; NaN if none
   std::vector<BlockingLevel> levels() const;  ///< levels with at least 2 blocks, level order
   nlohmann::json to_json() const;
   static BlockAverager from_json(const nlohmann::json& j);
@@ -134,7 +133,7 @@ struct SteadyStats {
   double std_error = 0;  ///< from the blocking plateau (or best estimate if none)
   std::int64_t samples = 0;
   double n_effective = 0;
-  bool plateau = false;  ///< whether the blocking errors reached a plateau
+  bool plateau = false;            ///< whether the blocking errors reached a plateau
   nlohmann::json to_json() const;  ///< {"mean","var","err","n","n_eff","plateau"}; NaN -> null
 };
 
@@ -158,14 +157,14 @@ SteadyStats steady_stats(const BlockAverager& steady_part, int plateau_levels, d
 /// Because bins are already means of bin_width() samples, the plateau is found on block
 /// sizes of bin_width() samples and more; std_error is the standard error of the steady mean.
 struct ConvergenceCheck {
-  bool transient_found = false;         ///< MSER found a truncation point
-  std::int64_t transient_end = 0;       ///< first steady sample index (when found)
-  std::int64_t steady_samples = 0;      ///< samples in complete bins after transient_end
-  PlateauResult plateau;                ///< on the steady bins (n_effective counts bins)
-  double steady_mean = 0;               ///< mean of the steady bins (NaN if none)
+  bool transient_found = false;     ///< MSER found a truncation point
+  std::int64_t transient_end = 0;   ///< first steady sample index (when found)
+  std::int64_t steady_samples = 0;  ///< samples in complete bins after transient_end
+  PlateauResult plateau;            ///< on the steady bins (n_effective counts bins)
+  double steady_mean = 0;           ///< mean of the steady bins (NaN if none)
   bool converged = false;
 };
-ConvergenceCheck check_convergence(const CoarseSeries& series, int plateau_levels,
-                                   double tolerance, std::int64_t min_blocks = 16);
+ConvergenceCheck check_convergence(const CoarseSeries& series, int plateau_levels, double tolerance,
+                                   std::int64_t min_blocks = 16);
 
 }  // namespace rheo
