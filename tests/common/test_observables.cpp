@@ -361,3 +361,29 @@ TEST(Observables, SymmetricEigenDegenerateAndDiagonalCases) {
   for (int i = 0; i < 3; ++i)
     for (int k = 0; k < 3; ++k) EXPECT_NEAR(dot(e.vectors[i], e.vectors[k]), i == k, 1e-13);
 }
+
+TEST(Observables, UnwrapFollowsABoxThatAlsoChangesShape) {
+  // Lengths breathe and shrink (as lz does under stress control) while all three tilts grow
+  // through flips; unwrapping must recover the flip-free tilts at every sample.
+  auto truth_at = [](double t) {
+    return Cell{10 + 0.5 * std::sin(0.01 * t), 9 * (1 + 0.002 * t),
+                11 * std::exp(-0.001 * t),     0.2 * t,
+                -0.05 * t + 0.0004 * t * t,    0.15 * t};
+  };
+  Cell previous_unwrapped = truth_at(0);
+  Mat3 previous_rate{};
+  for (int step = 1; step <= 400; ++step) {
+    const double t = step * 1.0;
+    const Cell truth = truth_at(t);
+    const Cell unwrapped = unwrap_cell(previous_unwrapped, lammps_flip(truth));
+    ASSERT_NEAR(unwrapped.xy, truth.xy, 1e-9) << "step " << step;
+    ASSERT_NEAR(unwrapped.xz, truth.xz, 1e-9) << "step " << step;
+    ASSERT_NEAR(unwrapped.yz, truth.yz, 1e-9) << "step " << step;
+    EXPECT_DOUBLE_EQ(cell_volume(unwrapped), cell_volume(truth));
+    // A smooth deformation gives a smoothly varying rate, never a jump.
+    const Mat3 rate = velocity_gradient(previous_unwrapped, unwrapped, 1.0);
+    if (step > 1) expect_mat_near(rate, previous_rate, 2e-3);
+    previous_rate = rate;
+    previous_unwrapped = unwrapped;
+  }
+}
