@@ -1,0 +1,346 @@
+// write_rheology_plot: gnuplot data + script for mu(I), phi(I) and their shifted forms, and
+// running gnuplot (posix_spawnp, argument vector) when it is on PATH.
+#include <fcntl.h>
+#include <spawn.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <cerrno>
+#include <cmath>
+#include <cstdio>
+#include <cstring>
+#include <fstream>
+#include <sstream>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+#include "rheo/analysis.hpp"
+#include "state_groups.hpp"
+
+extern char** environ;
+
+namespace rheo {
+namespace {
+
+namespace fs = std::filesystem;
+using analysis_detail::StateGroup;
+
+constexpr int kCurveSamples = 100;
+const char* const kColors[] = {"#1f77b4", "#d62728", "#2ca02c", "#ff7f0e", "#9467bd",
+                               "#8c564b", "#e377c2", "#17becf", "#7f7f7f", "#bcbd22"};
+// Filled point types (circle, square, diamond, triangle, inverted triangle, pentagon); the
+// open variant of each is one less.
+const int kFilledPointTypes[] = {7, 5, 13, 9, 11, 15};
+
+std::string num(double v) {
+  char buf[64];
+  std::snprintf(buf, sizeof buf, "%.17g", v);
+  return buf;
+}
+
+std::string short_num(double v) {
+  char buf[64];
+  std::snprintf(buf, sizeof buf, "%g", v);
+  return buf;
+}
+
+// A gnuplot single-quoted string literal: only the quote itself needs escaping, by doubling.
+std::string gp_quote(const std::string& s) {
+  std::string out = "'";
+  for (char ch : s) {
+    if (ch == '\'') out += '\'';
+    out += ch;
+  }
+  return out + "'";
+}
+
+double finite_or_zero(double v) {
+  return std::isfinite(v) ? v : 0.0;
+}
+
+const StateFit* find_fit(const std::vector<StateFit>& fits, const StateGroup& g) {
+  for (const StateFit& f : fits)
+    if (!f.pooled && f.N == g.N && analysis_detail::same_pressure(f.P, g.P)) return &f;
+  return nullptr;
+}
+
+struct Curve {
+  std::size_t index = 0;  // gnuplot data block
+  std::string color;
+  std::string title;  // empty: notitle
+  bool dashed = false;
+  bool shifted_positive = false;  // A > 0, so A I^alpha can go on the log-log panel
+};
+
+struct StateSeries {
+  std::size_t index = 0;
+  std::string color, title;
+  int point_type = 7;
+  bool any_usable = false, any_unusable = false;
+  bool any_shifted_mu = false, any_shifted_phi = false;
+};
+
+void write_file(const fs::path& path, const std::string& text) {
+  std::ofstream out(path, std::ios::binary | std::ios::trunc);
+  if (!out) throw std::runtime_error(path.string() + ": cannot open for writing");
+  out << text;
+  out.flush();
+  if (!out) throw std::runtime_error(path.string() + ": write failed");
+}
+
+std::string curve_block(const StateFit& fit, const PowerLawFit& pl, double sign,
+                        const std::string& label) {
+  std::ostringstream out;
+  out << "# fitted " << label << ": c=" << num(pl.c) << " A=" << num(pl.A)
+      << " alpha=" << num(pl.alpha) << "\n# I  fit  A*I^alpha\n";
+  const double lo = std::log(fit.I_min > 0 ? fit.I_min : fit.I_max * 1e-2);
+  const double hi = std::log(fit.I_max);
+  for (int k = 0; k < kCurveSamples; ++k) {
+    const double I = std::exp(lo + (hi - lo) * k / (kCurveSamples - 1));
+    const double term = pl.A * std::pow(I, pl.alpha);
+    out << num(I) << ' ' << num(pl.c + sign * term) << ' ' << num(term) << '\n';
+  }
+  return out.str();
+}
+
+// Runs gnuplot on SCRIPT. Returns false if gnuplot is not on PATH; throws if it fails.
+bool run_gnuplot(const fs::path& script) {
+  const std::string program = "gnuplot";
+  const std::string script_arg = script.string();
+  std::vector<char*> argv{const_cast<char*>(program.c_str()), const_cast<char*>(script_arg.c_str()),
+                          nullptr};
+  posix_spawn_file_actions_t actions;
+  posix_spawn_file_actions_init(&actions);
+  posix_spawn_file_actions_addopen(&actions, STDIN_FILENO, "/dev/null", O_RDONLY, 0);
+  pid_t pid = 0;
+  const int rc = posix_spawnp(&pid, program.c_str(), &actions, nullptr, argv.data(), environ);
+  posix_spawn_file_actions_destroy(&actions);
+  if (rc == ENOENT) return false;
+  if (rc != 0)
+    throw std::runtime_error(script_arg + ": cannot start gnuplot: " + std::strerror(rc));
+  int status = 0;
+  while (waitpid(pid, &status, 0) < 0) {
+    if (errno != EINTR)
+      throw std::runtime_error(script_arg + ": waiting for gnuplot: " + std::strerror(errno));
+  }
+  if (WIFEXITED(status) && WEXITSTATUS(status) == 127) return false;  // exec failed in child
+  if (!WIFEXITED(status) || WEXITSTATUS(status) != 0)
+    throw std::runtime_error(script_arg + ": gnuplot failed (" +
+                             (WIFEXITED(status)
+                                  ? "exit status " + std::to_string(WEXITSTATUS(status))
+                                  : "signal " + std::to_string(WTERMSIG(status))) +
+                             ")");
+  return true;
+}
+
+}  // namespace
+
+PlotFiles write_rheology_plot(const std::vector<RheologyPoint>& points,
+                              const std::vector<StateFit>& fits,
+                              const std::filesystem::path& out_prefix) {
+  if (points.empty())
+    throw std::invalid_argument(out_prefix.string() + ": rheology plot: no points to plot");
+  if (out_prefix.filename().empty())
+    throw std::invalid_argument(out_prefix.string() + ": rheology plot: prefix has no file name");
+  PlotFiles files;
+  const fs::path dir = out_prefix.parent_path();
+  if (!dir.empty()) {
+    std::error_code ec;
+    fs::create_directories(dir, ec);
+    if (ec) throw std::runtime_error(dir.string() + ": cannot create directory: " + ec.message());
+  }
+  const std::string base = out_prefix.filename().string();
+  files.script = fs::path(out_prefix.string() + ".gp");
+  files.data = fs::path(out_prefix.string() + ".dat");
+  const fs::path png = fs::path(out_prefix.string() + ".png");
+
+  const std::vector<StateGroup> groups = analysis_detail::group_by_state(points);
+  std::vector<double> distinct_P;
+  std::vector<long long> distinct_N;
+  for (const StateGroup& g : groups) {
+    if (distinct_P.empty() || !analysis_detail::same_pressure(distinct_P.back(), g.P))
+      distinct_P.push_back(g.P);
+    bool seen = false;
+    for (long long N : distinct_N) seen = seen || N == g.N;
+    if (!seen) distinct_N.push_back(g.N);
+  }
+  std::sort(distinct_N.begin(), distinct_N.end());
+  auto p_index = [&](double P) {
+    for (std::size_t k = 0; k < distinct_P.size(); ++k)
+      if (analysis_detail::same_pressure(distinct_P[k], P)) return k;
+    return std::size_t{0};
+  };
+  auto n_index = [&](long long N) {
+    for (std::size_t k = 0; k < distinct_N.size(); ++k)
+      if (distinct_N[k] == N) return k;
+    return std::size_t{0};
+  };
+
+  // ---- data file ----
+  std::ostringstream data;
+  data << "# rheosweep rheology plot data. Blocks separated by two blank lines (gnuplot index).\n"
+       << "# State blocks: I I_err mu mu_err phi phi_err usable mu-mu_c phi_c-phi "
+          "(shifted columns NaN without a fit or when <= 0)\n";
+  std::size_t block = 0;
+  std::vector<StateSeries> series;
+  std::vector<Curve> mu_curves, phi_curves;
+  auto next_block = [&]() {
+    if (block > 0) data << "\n\n";
+    return block++;
+  };
+  for (const StateGroup& g : groups) {
+    const StateFit* fit = find_fit(fits, g);
+    StateSeries s;
+    s.index = next_block();
+    s.color = kColors[n_index(g.N) % std::size(kColors)];
+    s.point_type = kFilledPointTypes[p_index(g.P) % std::size(kFilledPointTypes)];
+    s.title = "P=" + short_num(g.P) + " N=" + std::to_string(g.N);
+    data << "# state P=" << num(g.P) << " N=" << g.N << '\n';
+    for (std::size_t idx : g.indices) {
+      const RheologyPoint& p = points[idx];
+      if (!std::isfinite(p.I) || !(p.I > 0)) continue;
+      const bool ok_mu = std::isfinite(p.mu), ok_phi = std::isfinite(p.phi);
+      double shifted_mu = std::nan(""), shifted_phi = std::nan("");
+      if (fit && fit->mu.ok && ok_mu && p.mu - fit->mu.c > 0) shifted_mu = p.mu - fit->mu.c;
+      if (fit && fit->phi.ok && ok_phi && fit->phi.c - p.phi > 0) shifted_phi = fit->phi.c - p.phi;
+      (p.usable ? s.any_usable : s.any_unusable) = true;
+      s.any_shifted_mu = s.any_shifted_mu || std::isfinite(shifted_mu);
+      s.any_shifted_phi = s.any_shifted_phi || std::isfinite(shifted_phi);
+      data << num(p.I) << ' ' << num(finite_or_zero(p.I_err)) << ' ' << num(p.mu) << ' '
+           << num(finite_or_zero(p.mu_err)) << ' ' << num(p.phi) << ' '
+           << num(finite_or_zero(p.phi_err)) << ' ' << (p.usable ? 1 : 0) << ' ' << num(shifted_mu)
+           << ' ' << num(shifted_phi) << '\n';
+    }
+    if (!s.any_usable && !s.any_unusable) data << "# (no point with finite I > 0)\n";
+    series.push_back(s);
+  }
+  for (const StateFit& f : fits) {
+    if (!(f.I_max > 0)) continue;
+    std::string color = "#000000", title;
+    if (!f.pooled) {
+      bool present = false;
+      for (const StateGroup& g : groups)
+        present = present || (g.N == f.N && analysis_detail::same_pressure(g.P, f.P));
+      if (!present) continue;
+      color = kColors[n_index(f.N) % std::size(kColors)];
+    } else {
+      title = "pooled fit, P<=" + short_num(f.P);
+    }
+    if (f.mu.ok) {
+      Curve c{next_block(), color, title, f.pooled, f.mu.A > 0};
+      data << curve_block(f, f.mu, +1, "mu");
+      mu_curves.push_back(c);
+    }
+    if (f.phi.ok) {
+      Curve c{next_block(), color, title, f.pooled, f.phi.A > 0};
+      data << curve_block(f, f.phi, -1, "phi");
+      phi_curves.push_back(c);
+    }
+  }
+  write_file(files.data, data.str());
+
+  // ---- script ----
+  std::ostringstream gp;
+  gp << "# rheosweep rheology figure: mu(I), phi(I), mu - mu_c, phi_c - phi.\n"
+     << "# Self-contained: reads " << base << ".dat next to this script and writes " << base
+     << ".png there.\n# Run: gnuplot " << base << ".gp\n"
+     << "script_dir = ''\n"
+     << "if (exists('ARG0') && strlen(ARG0) > 0) {\n"
+     << "  do for [k = strlen(ARG0):1:-1] {\n"
+     << "    if (script_dir eq '' && ARG0[k:k] eq '/') { script_dir = ARG0[1:k] }\n"
+     << "  }\n}\n"
+     << "data = script_dir." << gp_quote(base + ".dat") << "\n"
+     << "set encoding utf8\n"
+     << "if (strstrt(GPVAL_TERMINALS, 'pngcairo') > 0) {\n"
+     << "  set terminal pngcairo size 1600,1200 enhanced font ',11'\n"
+     << "} else {\n"
+     << "  set terminal png size 1600,1200\n}\n"
+     << "set output script_dir." << gp_quote(base + ".png") << "\n"
+     << "set multiplot layout 2,2 margins 0.07,0.84,0.07,0.95 spacing 0.08,0.1\n"
+     << "set logscale x\nset format x '10^{%L}'\nset xlabel 'I'\nset grid\n"
+     << "set key at screen 0.855,0.95 left top samplen 1.5 spacing 1.0 font ',9' noenhanced\n";
+
+  auto points_plot = [&](int y_column, int yerr_column, bool with_titles, bool shifted,
+                         bool StateSeries::*has_shifted) {
+    std::vector<std::string> items;
+    for (const StateSeries& s : series) {
+      if (shifted && !(s.*has_shifted)) continue;
+      const std::string idx = "data index " + std::to_string(s.index);
+      const std::string err = ":2:" + std::to_string(yerr_column);
+      const std::string col = "$" + std::to_string(y_column);
+      bool titled = false;
+      for (int usable = 1; usable >= 0; --usable) {
+        if (usable ? !s.any_usable : !s.any_unusable) continue;
+        std::string item = idx + " using 1:($7==" + std::to_string(usable) + " ? " + col +
+                           " : 1/0)" + err + " with xyerrorbars pt " +
+                           std::to_string(usable ? s.point_type : s.point_type - 1) +
+                           " ps 1.2 lc rgb '" + s.color + "'";
+        if (with_titles && !titled) {
+          item += " title " + gp_quote(s.title);
+          titled = true;
+        } else {
+          item += " notitle";
+        }
+        items.push_back(item);
+      }
+    }
+    return items;
+  };
+  auto curves_plot = [&](const std::vector<Curve>& curves, int column, bool with_titles,
+                         bool shifted) {
+    std::vector<std::string> items;
+    for (const Curve& c : curves) {
+      if (shifted && !c.shifted_positive) continue;
+      std::string item = "data index " + std::to_string(c.index) +
+                         " using 1:" + std::to_string(column) + " with lines lw 1.5 lc rgb '" +
+                         c.color + "'" + (c.dashed ? " dt 2" : "");
+      item += (with_titles && !c.title.empty()) ? " title " + gp_quote(c.title) : " notitle";
+      items.push_back(item);
+    }
+    return items;
+  };
+  auto emit_plot = [&](std::vector<std::string> items, std::vector<std::string> more) {
+    items.insert(items.end(), more.begin(), more.end());
+    if (items.empty()) {
+      // An empty panel: a constant outside the y range draws nothing and, unlike 1/0, is valid.
+      gp << "set label 1 'no data' at graph 0.5,0.5 center\n"
+         << "plot [1e-3:1e-1] [0.1:1] 0.01 notitle\nunset label 1\n";
+      return;
+    }
+    gp << "plot ";
+    for (std::size_t k = 0; k < items.size(); ++k) gp << (k ? ", \\\n     " : "") << items[k];
+    gp << "\n";
+  };
+
+  gp << "set title 'stress ratio'\nset ylabel 'μ'\nunset logscale y\nset format y '%g'\n";
+  emit_plot(points_plot(3, 4, true, false, nullptr), curves_plot(mu_curves, 2, true, false));
+  gp << "set key off\nset title 'volume fraction'\nset ylabel 'φ'\n";
+  emit_plot(points_plot(5, 6, false, false, nullptr), curves_plot(phi_curves, 2, false, false));
+  gp << "set title 'μ - μ_c(P,N)'\nset ylabel 'μ - μ_c'\nset logscale y\n"
+     << "set format y '10^{%L}'\n";
+  emit_plot(points_plot(8, 4, false, true, &StateSeries::any_shifted_mu),
+            curves_plot(mu_curves, 3, false, true));
+  gp << "set title 'φ_c(P,N) - φ'\nset ylabel 'φ_c - φ'\n";
+  emit_plot(points_plot(9, 6, false, true, &StateSeries::any_shifted_phi),
+            curves_plot(phi_curves, 3, false, true));
+  gp << "unset multiplot\nset output\n";
+  write_file(files.script, gp.str());
+
+  std::error_code ec;
+  fs::remove(png, ec);
+  const fs::path script_abs = fs::absolute(files.script);
+  if (!run_gnuplot(script_abs)) {
+    files.message =
+        "gnuplot not found on PATH; to make the figure run: gnuplot " + files.script.string();
+    return files;
+  }
+  if (!fs::exists(png))
+    throw std::runtime_error(script_abs.string() + ": gnuplot ran but did not write " +
+                             png.string());
+  files.png = png;
+  return files;
+}
+
+}  // namespace rheo
