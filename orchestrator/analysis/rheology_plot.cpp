@@ -314,6 +314,16 @@ PlotFiles write_rheology_plot(const std::vector<RheologyPoint>& points,
     gp << "\n";
   };
 
+  // Dotted verticals at the fitted I range (of the first fit; fit_rheology uses one range).
+  for (const StateFit& f : fits) {
+    if (!(f.I_max > 0)) continue;
+    if (f.I_min > 0)
+      gp << "set arrow 1 from " << num(f.I_min) << ", graph 0 to " << num(f.I_min)
+         << ", graph 1 nohead dt 3 lc rgb '#606060'\n";
+    gp << "set arrow 2 from " << num(f.I_max) << ", graph 0 to " << num(f.I_max)
+       << ", graph 1 nohead dt 3 lc rgb '#606060'\n";
+    break;
+  }
   gp << "set title 'stress ratio'\nset ylabel 'μ'\nunset logscale y\nset format y '%g'\n";
   emit_plot(points_plot(3, 4, true, false, nullptr), curves_plot(mu_curves, 2, true, false));
   gp << "set key off\nset title 'volume fraction'\nset ylabel 'φ'\n";
