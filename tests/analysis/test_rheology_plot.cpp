@@ -122,6 +122,73 @@ TEST_F(RheologyPlot, WorksWithoutAnyOkFit) {
   }
 }
 
+// Replaces PATH for the lifetime of the object.
+class ScopedPath {
+ public:
+  explicit ScopedPath(const std::string& path) {
+    if (const char* old = std::getenv("PATH")) old_ = old;
+    setenv("PATH", path.c_str(), 1);
+  }
+  ~ScopedPath() { setenv("PATH", old_.c_str(), 1); }
+  ScopedPath(const ScopedPath&) = delete;
+  ScopedPath& operator=(const ScopedPath&) = delete;
+
+ private:
+  std::string old_;
+};
+
+void write_fake_gnuplot(const fs::path& dir, const std::string& body) {
+  fs::create_directories(dir);
+  const fs::path exe = dir / "gnuplot";
+  std::ofstream(exe) << "#!/bin/sh\n" << body << "\n";
+  fs::permissions(exe, fs::perms::owner_all);
+}
+
+TEST_F(RheologyPlot, WithoutGnuplotOnPathOnlyTheFilesAreWritten) {
+  const auto pts = points();
+  const auto fits = fit_rheology(pts);
+  PlotFiles files;
+  {
+    ScopedPath path((dir_ / "empty_bin").string());
+    files = write_rheology_plot(pts, fits, dir_ / "fig");
+  }
+  EXPECT_TRUE(fs::exists(files.script));
+  EXPECT_TRUE(fs::exists(files.data));
+  EXPECT_FALSE(files.png.has_value());
+  EXPECT_FALSE(fs::exists(dir_ / "fig.png"));
+  EXPECT_NE(files.message.find("gnuplot not found on PATH"), std::string::npos) << files.message;
+}
+
+TEST_F(RheologyPlot, GnuplotGetsTheScriptPathAsOneArgument) {
+  const auto pts = points();
+  const fs::path bin = dir_ / "bin";
+  const fs::path args = dir_ / "args.txt";
+  // Records its arguments one per line, then makes the png the script names.
+  write_fake_gnuplot(bin, "for a in \"$@\"; do printf '%s\\n' \"$a\" >> '" + args.string() +
+                              "'; done\nprintf 'PNG' > \"${1%.gp}.png\"");
+  PlotFiles files;
+  {
+    ScopedPath path(bin.string());
+    files = write_rheology_plot(pts, fit_rheology(pts), dir_ / "a b; $(touch x) 'q'");
+  }
+  ASSERT_TRUE(files.png.has_value()) << files.message;
+  EXPECT_EQ(read(args), fs::absolute(files.script).string() + "\n");
+  EXPECT_FALSE(fs::exists(fs::current_path() / "x"));
+}
+
+TEST_F(RheologyPlot, FailingGnuplotThrows) {
+  const auto pts = points();
+  write_fake_gnuplot(dir_ / "bin", "exit 3");
+  ScopedPath path((dir_ / "bin").string());
+  try {
+    write_rheology_plot(pts, fit_rheology(pts), dir_ / "fig");
+    FAIL() << "no throw";
+  } catch (const std::runtime_error& e) {
+    EXPECT_NE(std::string(e.what()).find("gnuplot failed (exit status 3)"), std::string::npos)
+        << e.what();
+  }
+}
+
 TEST_F(RheologyPlot, NoPointsIsAnError) {
   EXPECT_THROW(write_rheology_plot({}, {}, dir_ / "empty"), std::invalid_argument);
 }
