@@ -4,10 +4,10 @@
 // `points` view and converts its rows to RheologyPoint).
 //
 // Model (paper, Results): mu(I) = mu_c + A_mu I^alpha_mu,  phi(I) = phi_c - A_phi I^alpha_phi.
-#include <cstdint>
 #include <filesystem>
 #include <optional>
 #include <string>
+#include <utility>
 #include <vector>
 
 namespace rheo {
