@@ -69,6 +69,9 @@ struct StatusSummary {
   nlohmann::json json;  ///< per-campaign, per-state counts and failures (docs/database.md)
 };
 
+/// Output formats of Store::export_table and format_rows.
+enum class ExportFormat { csv, json };
+
 class Store {
  public:
   enum class Mode { read_write, read_only };
@@ -82,6 +85,10 @@ class Store {
   Store& operator=(const Store&) = delete;
 
   int schema_version() const;
+  /// The schema version this build creates and migrates to (db/migrations).
+  static int current_schema_version();
+  /// `PRAGMA integrity_check`: "ok" when the database is sound, else SQLite's report.
+  std::string integrity_check() const;
 
   // --- campaigns and jobs ---------------------------------------------------------------
   /// What `run` would do with CAMPAIGN on this database (no side effects).
@@ -93,6 +100,8 @@ class Store {
   /// Jobs of the campaign that still need work (pending, or running left over), most costly first.
   std::vector<JobRow> runnable_jobs(std::int64_t campaign_id) const;
   std::optional<JobRow> job(const std::string& job_id) const;
+  /// The id of the campaign named NAME, if it was ever synced.
+  std::optional<std::int64_t> campaign_id(const std::string& name) const;
 
   // --- attempts -------------------------------------------------------------------------
   /// Starts an attempt and sets the job running (one transaction).
@@ -106,14 +115,31 @@ class Store {
   /// Attempts whose ended_at is empty (left over from a crashed orchestrator).
   std::vector<AttemptRow> open_attempts() const;
   /// Ends the attempt with OUTCOME; sets the job to NEW_STATUS with MESSAGE (one transaction).
+  /// Throws StoreError (and changes nothing) if the attempt is unknown or already ended, if
+  /// NEW_STATUS is running, or if NEW_STATUS is a result classification (done, arrested,
+  /// non_simple_shear, box_guard) but the job has no result (record_result sets those).
   void end_attempt(std::int64_t attempt_id, std::optional<int> exit_code,
                    const std::string& outcome, const std::string& message, JobStatus new_status);
+  /// Ends an attempt left open by a crashed orchestrator (its worker is known to be gone):
+  /// outcome "lost", message REASON; a job still `running` goes back to `pending` so that it is
+  /// runnable again (resuming from its last checkpoint). Throws StoreError if not open.
+  void abandon_attempt(std::int64_t attempt_id, const std::string& reason);
+  /// Records the exit code of an attempt already ended by record_result (the process exits
+  /// after its result event). Throws StoreError if the attempt is unknown.
+  void set_attempt_exit_code(std::int64_t attempt_id, int exit_code);
+  /// Provenance from the worker's `hello` event.
+  void record_worker_hello(std::int64_t attempt_id, const std::string& worker,
+                           const std::string& lammps_version);
+  /// Every attempt of JOB_ID, oldest first.
+  std::vector<AttemptRow> attempts(const std::string& job_id) const;
 
   // --- results --------------------------------------------------------------------------
   /// Records a worker's `result` event and imports its series file (one transaction): the
   /// job's status becomes the result's classification, the attempt ends with outcome
   /// "result". A job has at most one result: a second call for the same job throws StoreError
-  /// and changes nothing.
+  /// and changes nothing. The attempt must be open and belong to JOB_ID. A relative SERIES_CSV
+  /// is resolved against the job's directory. A malformed series file throws StoreError
+  /// "FILE:LINE: ..." and changes nothing. Event fields: docs/database.md "Results".
   void record_result(std::int64_t attempt_id, const std::string& job_id,
                      const nlohmann::json& result_event, const std::filesystem::path& series_csv);
 
@@ -125,14 +151,25 @@ class Store {
   };
   /// Runs SQL on a read_only store. A statement that would write throws StoreError
   /// ("query is read-only: ...") and changes nothing.
+  /// Several statements separated by ';' are all checked before any runs; the result is the
+  /// last statement's. Throws StoreError on a read_write store.
   QueryResult query(const std::string& sql) const;
+  /// Every row of the public view VIEW ("runs" or "points"), ordered by its key, as CSV
+  /// (header line, RFC 4180 quoting, NULL as an empty field) or as a JSON array of objects.
+  /// Throws StoreError for any other view name.
+  std::string export_table(const std::string& view, ExportFormat format) const;
 
   sqlite3* handle() const { return db_; }  ///< for tests and benchmarks only
 
  private:
   explicit Store(sqlite3* db, Mode mode);
+  void migrate();
   sqlite3* db_ = nullptr;
   Mode mode_;
 };
+
+/// Formats rows as CSV (header line, RFC 4180 quoting, reals round-trip exactly, NULL empty)
+/// or as a JSON array of objects keyed by column name.
+std::string format_rows(const Store::QueryResult& result, ExportFormat format);
 
 }  // namespace rheo

@@ -1,0 +1,22 @@
+#pragma once
+// Reader of a worker's series.csv (format: common/include/rheo/series_format.hpp), private to
+// the Store. Errors throw StoreError "FILE:LINE: what".
+#include <cstddef>
+#include <cstdint>
+#include <filesystem>
+#include <functional>
+#include <vector>
+
+namespace rheo::series {
+
+/// Reads FILE. The header must name distinct columns of kSeriesColumns (any order; `step`
+/// required; missing columns are allowed and stay NULL). Then ON_HEADER(columns) is called
+/// with, for each field of a line, its index in kSeriesColumns; then ON_ROW(step, values) for
+/// each sample, values[i] being field i (NaN for "nan"). Rules checked: every line has as many
+/// fields as the header, every field is a number, `step` is an integer and strictly increases.
+/// Returns the number of samples.
+std::int64_t read(const std::filesystem::path& file,
+                  const std::function<void(const std::vector<std::size_t>&)>& on_header,
+                  const std::function<void(std::int64_t, const std::vector<double>&)>& on_row);
+
+}  // namespace rheo::series

@@ -1,0 +1,75 @@
+#pragma once
+// Thin RAII layer over the SQLite3 C API, private to the Store. Every failure throws
+// StoreError carrying SQLite's message and the statement's SQL.
+#include <sqlite3.h>
+
+#include <cstdint>
+#include <optional>
+#include <string>
+#include <string_view>
+
+#include "rheo/store.hpp"
+
+namespace rheo::sql {
+
+[[noreturn]] void fail(sqlite3* db, const std::string& context);
+
+/// Runs one or more statements without results (schema scripts, pragmas).
+void exec(sqlite3* db, const std::string& sql);
+
+/// A prepared statement. Bind indices are 1-based; columns 0-based.
+class Statement {
+ public:
+  Statement(sqlite3* db, std::string_view sql);
+  ~Statement();
+  Statement(const Statement&) = delete;
+  Statement& operator=(const Statement&) = delete;
+
+  Statement& bind(int index, std::int64_t value);
+  Statement& bind(int index, int value) { return bind(index, static_cast<std::int64_t>(value)); }
+  Statement& bind(int index, double value);
+  Statement& bind(int index, const std::string& value);
+  Statement& bind(int index, std::string_view value);
+  Statement& bind(int index, const char* value) { return bind(index, std::string_view(value)); }
+  Statement& bind_null(int index);
+  template <class T>
+  Statement& bind(int index, const std::optional<T>& value) {
+    return value ? bind(index, *value) : bind_null(index);
+  }
+
+  /// Steps once: true when a row is available, false when done. Throws on error.
+  bool step();
+  /// Steps to completion (for statements without rows); resets for reuse.
+  void run();
+  void reset();
+
+  bool is_null(int column) const;
+  std::int64_t int64(int column) const;
+  double real(int column) const;
+  std::string text(int column) const;
+  std::optional<std::int64_t> optional_int64(int column) const;
+  sqlite3_stmt* handle() const { return stmt_; }
+
+ private:
+  sqlite3* db_;
+  sqlite3_stmt* stmt_ = nullptr;
+};
+
+/// BEGIN IMMEDIATE on construction; ROLLBACK in the destructor unless commit() was called.
+class Transaction {
+ public:
+  explicit Transaction(sqlite3* db);
+  ~Transaction();
+  Transaction(const Transaction&) = delete;
+  Transaction& operator=(const Transaction&) = delete;
+  void commit();
+
+ private:
+  sqlite3* db_;
+  bool done_ = false;
+};
+
+/// Rows changed by the last statement on DB.
+inline std::int64_t changes(sqlite3* db) { return sqlite3_changes64(db); }
+
+}  // namespace rheo::sql

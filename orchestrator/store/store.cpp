@@ -1,0 +1,899 @@
+#include "rheo/store.hpp"
+
+#include <array>
+#include <cmath>
+#include <map>
+#include <set>
+#include <string_view>
+
+#include "rheo/series_format.hpp"
+#include "series_csv.hpp"
+#include "sqlite.hpp"
+
+namespace rheo::embedded {
+extern const char* const store_schema_v1;
+extern const char* const store_migration_v2;
+extern const char* const store_views;
+}  // namespace rheo::embedded
+
+namespace rheo {
+namespace {
+
+using sql::Statement;
+using sql::Transaction;
+
+constexpr std::array<std::pair<JobStatus, std::string_view>, 7> kStatusNames{{
+    {JobStatus::pending, "pending"},
+    {JobStatus::running, "running"},
+    {JobStatus::done, "done"},
+    {JobStatus::arrested, "arrested"},
+    {JobStatus::non_simple_shear, "non_simple_shear"},
+    {JobStatus::box_guard, "box_guard"},
+    {JobStatus::failed, "failed"},
+}};
+
+/// Schema scripts by the version they produce: [0] creates version 1 on an empty database,
+/// [k] upgrades version k to k + 1. Append only; never edit a released script.
+const char* const* const kMigrations[] = {
+    &embedded::store_schema_v1,
+    &embedded::store_migration_v2,
+};
+constexpr int kCurrentVersion = static_cast<int>(std::size(kMigrations));
+
+bool is_result_status(JobStatus status) {
+  return status == JobStatus::done || status == JobStatus::arrested ||
+         status == JobStatus::non_simple_shear || status == JobStatus::box_guard;
+}
+
+constexpr std::string_view kNow = "strftime('%Y-%m-%dT%H:%M:%fZ', 'now')";
+
+std::string with_now(std::string_view sql) {
+  std::string out(sql);
+  for (std::size_t at = out.find("$NOW"); at != std::string::npos; at = out.find("$NOW")) {
+    out.replace(at, 4, kNow);
+  }
+  return out;
+}
+
+std::string fnv1a_hex(std::string_view text) {
+  std::uint64_t hash = 14695981039346656037ull;
+  for (unsigned char c : text) {
+    hash ^= c;
+    hash *= 1099511628211ull;
+  }
+  static constexpr char kHex[] = "0123456789abcdef";
+  std::string out(16, '0');
+  for (int i = 15; i >= 0; --i) {
+    out[static_cast<std::size_t>(i)] = kHex[hash & 0xf];
+    hash >>= 4;
+  }
+  return out;
+}
+
+int read_user_version(sqlite3* db) {
+  Statement stmt(db, "PRAGMA user_version");
+  stmt.step();
+  return static_cast<int>(stmt.int64(0));
+}
+
+constexpr std::string_view kJobColumns =
+    "j.job_id, j.status, j.N, j.P, j.mu_ext, j.realization, j.seed, j.spec, j.job_dir, "
+    "j.attempts, j.cost, j.message, j.last_checkpoint_step";
+
+JobRow read_job(const Statement& stmt) {
+  JobRow row;
+  row.job_id = stmt.text(0);
+  row.status = job_status_from_string(stmt.text(1));
+  row.N = stmt.int64(2);
+  row.P = stmt.real(3);
+  row.mu_ext = stmt.real(4);
+  row.realization = static_cast<int>(stmt.int64(5));
+  row.seed = static_cast<std::uint32_t>(stmt.int64(6));
+  row.spec = nlohmann::json::parse(stmt.text(7));
+  row.job_dir = stmt.text(8);
+  row.attempts = static_cast<int>(stmt.int64(9));
+  row.cost = stmt.real(10);
+  row.message = stmt.text(11);
+  row.has_checkpoint = !stmt.is_null(12);
+  return row;
+}
+
+constexpr std::string_view kAttemptColumns =
+    "attempt_id, job_id, started_at, coalesce(ended_at, ''), host, pid, executor, external_id, "
+    "exit_code, outcome, message";
+
+AttemptRow read_attempt(const Statement& stmt) {
+  AttemptRow row;
+  row.attempt_id = stmt.int64(0);
+  row.job_id = stmt.text(1);
+  row.started_at = stmt.text(2);
+  row.ended_at = stmt.text(3);
+  row.host = stmt.text(4);
+  row.pid = stmt.int64(5);
+  row.executor = stmt.text(6);
+  row.external_id = stmt.text(7);
+  if (!stmt.is_null(8)) row.exit_code = static_cast<int>(stmt.int64(8));
+  row.outcome = stmt.text(9);
+  row.message = stmt.text(10);
+  return row;
+}
+
+struct OpenAttempt {
+  std::string job_id;
+  bool open = false;
+  std::string outcome;
+};
+
+OpenAttempt find_attempt(sqlite3* db, std::int64_t attempt_id) {
+  Statement stmt(db, "SELECT job_id, ended_at IS NULL, outcome FROM attempts WHERE attempt_id = ?");
+  stmt.bind(1, attempt_id);
+  if (!stmt.step()) throw StoreError("attempt " + std::to_string(attempt_id) + ": no such attempt");
+  return {stmt.text(0), stmt.int64(1) != 0, stmt.text(2)};
+}
+
+OpenAttempt find_open_attempt(sqlite3* db, std::int64_t attempt_id) {
+  OpenAttempt attempt = find_attempt(db, attempt_id);
+  if (!attempt.open) {
+    throw StoreError("attempt " + std::to_string(attempt_id) + " of job " + attempt.job_id +
+                     " already ended (outcome '" + attempt.outcome + "')");
+  }
+  return attempt;
+}
+
+nlohmann::json cell(sqlite3_stmt* stmt, int column) {
+  switch (sqlite3_column_type(stmt, column)) {
+    case SQLITE_NULL: return nullptr;
+    case SQLITE_INTEGER: return sqlite3_column_int64(stmt, column);
+    case SQLITE_FLOAT: return sqlite3_column_double(stmt, column);
+    case SQLITE_BLOB: {
+      const auto* bytes = static_cast<const unsigned char*>(sqlite3_column_blob(stmt, column));
+      const int size = sqlite3_column_bytes(stmt, column);
+      static constexpr char kHex[] = "0123456789abcdef";
+      std::string out = "x'";
+      for (int i = 0; i < size; ++i) {
+        out += kHex[bytes[i] >> 4];
+        out += kHex[bytes[i] & 0xf];
+      }
+      return out + "'";
+    }
+    default: {
+      const auto* text = reinterpret_cast<const char*>(sqlite3_column_text(stmt, column));
+      return std::string(text ? text : "",
+                         static_cast<std::size_t>(sqlite3_column_bytes(stmt, column)));
+    }
+  }
+}
+
+Store::QueryResult collect(sqlite3* db, Statement& stmt) {
+  Store::QueryResult result;
+  const int count = sqlite3_column_count(stmt.handle());
+  for (int c = 0; c < count; ++c) result.columns.emplace_back(sqlite3_column_name(stmt.handle(), c));
+  (void)db;
+  while (stmt.step()) {
+    std::vector<nlohmann::json> row;
+    row.reserve(static_cast<std::size_t>(count));
+    for (int c = 0; c < count; ++c) row.push_back(cell(stmt.handle(), c));
+    result.rows.push_back(std::move(row));
+  }
+  return result;
+}
+
+// --- read-only guard ---------------------------------------------------------------------
+
+/// Pragmas that only report, even when given an argument (a table or index name).
+bool is_reporting_pragma(std::string_view name) {
+  static const std::set<std::string_view> kReporting{
+      "table_info",     "table_xinfo",     "index_list",    "index_info",   "index_xinfo",
+      "foreign_key_list", "foreign_key_check", "integrity_check", "quick_check", "table_list",
+      "function_list",  "pragma_list",     "collation_list", "database_list", "compile_options",
+      "module_list"};
+  return kReporting.count(name) != 0;
+}
+
+/// Authorizer of read_only connections: reads pass; writes, schema changes, ATTACH/DETACH and
+/// pragmas that would set something are refused when the statement is prepared.
+int read_only_authorizer(void*, int action, const char* arg1, const char* arg2, const char*,
+                         const char*) {
+  switch (action) {
+    case SQLITE_SELECT:
+    case SQLITE_READ:
+    case SQLITE_FUNCTION:
+    case SQLITE_RECURSIVE:
+    case SQLITE_TRANSACTION:
+    case SQLITE_SAVEPOINT: return SQLITE_OK;
+    case SQLITE_PRAGMA:
+      if (arg2 == nullptr || is_reporting_pragma(arg1 ? arg1 : "")) return SQLITE_OK;
+      return SQLITE_DENY;
+    default: return SQLITE_DENY;
+  }
+}
+
+std::string statement_head(std::string_view sql) {
+  std::size_t start = sql.find_first_not_of(" \t\r\n");
+  if (start == std::string_view::npos) return "";
+  std::string head(sql.substr(start, 60));
+  for (char& c : head) {
+    if (c == '\n' || c == '\r' || c == '\t') c = ' ';
+  }
+  return sql.size() - start > 60 ? head + "..." : head;
+}
+
+}  // namespace
+
+// --- statuses ----------------------------------------------------------------------------
+
+std::string to_string(JobStatus status) {
+  for (const auto& [value, name] : kStatusNames) {
+    if (value == status) return std::string(name);
+  }
+  return "unknown";
+}
+
+JobStatus job_status_from_string(const std::string& name) {
+  for (const auto& [value, text] : kStatusNames) {
+    if (text == name) return value;
+  }
+  throw StoreError("unknown job status '" + name +
+                   "' (expected pending, running, done, arrested, non_simple_shear, box_guard "
+                   "or failed)");
+}
+
+bool is_terminal(JobStatus status) {
+  return status != JobStatus::pending && status != JobStatus::running;
+}
+
+// --- opening and migrations --------------------------------------------------------------
+
+Store::Store(sqlite3* db, Mode mode) : db_(db), mode_(mode) {}
+
+Store::~Store() { sqlite3_close_v2(db_); }
+
+int Store::current_schema_version() { return kCurrentVersion; }
+
+std::unique_ptr<Store> Store::open(const std::filesystem::path& path, Mode mode) {
+  const std::string name = path.string();
+  sqlite3* db = nullptr;
+  const int flags = mode == Mode::read_only ? SQLITE_OPEN_READONLY
+                                            : SQLITE_OPEN_READWRITE | SQLITE_OPEN_CREATE;
+  const int rc = sqlite3_open_v2(name.c_str(), &db, flags | SQLITE_OPEN_NOMUTEX, nullptr);
+  if (rc != SQLITE_OK) {
+    std::string message = db ? sqlite3_errmsg(db) : sqlite3_errstr(rc);
+    sqlite3_close_v2(db);
+    throw StoreError(name + ": cannot open the database: " + message);
+  }
+  std::unique_ptr<Store> store(new Store(db, mode));
+  try {
+    sqlite3_busy_timeout(db, 10000);
+    sqlite3_extended_result_codes(db, 1);
+    if (mode == Mode::read_only) {
+      sql::exec(db, "PRAGMA query_only = 1");
+      const int version = read_user_version(db);
+      if (version == 0) throw StoreError("not a rheosweep database (no schema)");
+      if (version != kCurrentVersion) {
+        throw StoreError("schema version " + std::to_string(version) + ", this rheosweep reads " +
+                         std::to_string(kCurrentVersion) +
+                         (version < kCurrentVersion ? " (`rheosweep run` upgrades it)" : ""));
+      }
+      sqlite3_set_authorizer(db, read_only_authorizer, nullptr);
+    } else {
+      sql::exec(db, "PRAGMA foreign_keys = ON");
+      {
+        Statement wal(db, "PRAGMA journal_mode = WAL");
+        wal.step();
+        const std::string journal = wal.text(0);
+        if (journal != "wal" && journal != "memory") {
+          throw StoreError("cannot switch to WAL mode (journal mode is " + journal + ")");
+        }
+      }
+      sql::exec(db, "PRAGMA synchronous = NORMAL");
+      store->migrate();
+    }
+  } catch (const StoreError& e) {
+    throw StoreError(name + ": " + e.what());
+  }
+  return store;
+}
+
+void Store::migrate() {
+  Transaction tx(db_);
+  int version = read_user_version(db_);
+  if (version > kCurrentVersion) {
+    throw StoreError("schema version " + std::to_string(version) +
+                     " is newer than this rheosweep (" + std::to_string(kCurrentVersion) + ")");
+  }
+  if (version == 0) {
+    Statement tables(db_, "SELECT count(*) FROM sqlite_schema WHERE type = 'table'");
+    tables.step();
+    if (tables.int64(0) != 0) {
+      throw StoreError("not a rheosweep database (it has tables but no schema version)");
+    }
+  }
+  for (; version < kCurrentVersion; ++version) {
+    try {
+      sql::exec(db_, *kMigrations[version]);
+    } catch (const StoreError& e) {
+      throw StoreError("migrating to schema version " + std::to_string(version + 1) + ": " +
+                       e.what());
+    }
+  }
+  sql::exec(db_, embedded::store_views);
+  sql::exec(db_, "PRAGMA user_version = " + std::to_string(kCurrentVersion));
+  tx.commit();
+}
+
+int Store::schema_version() const { return read_user_version(db_); }
+
+std::string Store::integrity_check() const {
+  Statement stmt(db_, "PRAGMA integrity_check");
+  std::string report;
+  while (stmt.step()) {
+    if (!report.empty()) report += "\n";
+    report += stmt.text(0);
+  }
+  return report;
+}
+
+// --- campaigns and jobs ------------------------------------------------------------------
+
+std::vector<PlanEntry> Store::plan(const Campaign& campaign) const {
+  std::vector<PlanEntry> entries;
+  entries.reserve(campaign.jobs.size());
+  Statement stmt(db_, "SELECT status, attempts FROM jobs WHERE job_id = ?");
+  for (const PlannedJob& planned : campaign.jobs) {
+    PlanEntry entry{planned.job_id, PlanEntry::Kind::new_job, JobStatus::pending};
+    stmt.bind(1, planned.job_id);
+    if (stmt.step()) {
+      entry.status = job_status_from_string(stmt.text(0));
+      const std::int64_t attempts = stmt.int64(1);
+      if (entry.status == JobStatus::failed) {
+        entry.kind = PlanEntry::Kind::rerun;
+      } else if (is_terminal(entry.status)) {
+        entry.kind = PlanEntry::Kind::finished;
+      } else if (entry.status == JobStatus::running || attempts > 0) {
+        entry.kind = PlanEntry::Kind::resume;
+      }
+    }
+    stmt.reset();
+    entries.push_back(entry);
+  }
+  return entries;
+}
+
+std::int64_t Store::sync_campaign(const Campaign& campaign,
+                                  const std::filesystem::path& jobs_root) {
+  Transaction tx(db_);
+  const std::string source = campaign.document.dump();
+  Statement upsert(db_, with_now("INSERT INTO campaigns (name, file, source, hash, created_at, "
+                                 "updated_at) VALUES (?, ?, ?, ?, $NOW, $NOW) "
+                                 "ON CONFLICT (name) DO UPDATE SET file = excluded.file, "
+                                 "source = excluded.source, hash = excluded.hash, "
+                                 "updated_at = excluded.updated_at"));
+  upsert.bind(1, campaign.name).bind(2, campaign.file.string()).bind(3, source);
+  upsert.bind(4, fnv1a_hex(source));
+  upsert.run();
+  Statement id(db_, "SELECT campaign_id FROM campaigns WHERE name = ?");
+  id.bind(1, campaign.name);
+  id.step();
+  const std::int64_t campaign_id = id.int64(0);
+
+  Statement unlink(db_, "UPDATE campaign_jobs SET in_campaign = 0 WHERE campaign_id = ?");
+  unlink.bind(1, campaign_id).run();
+
+  Statement insert_job(db_, with_now("INSERT INTO jobs (job_id, N, P, mu_ext, realization, seed, "
+                                     "spec, job_dir, status, cost, created_at) VALUES "
+                                     "(?, ?, ?, ?, ?, ?, ?, ?, 'pending', ?, $NOW) "
+                                     "ON CONFLICT (job_id) DO NOTHING"));
+  Statement link(db_, "INSERT INTO campaign_jobs (campaign_id, job_id, state_index, in_campaign) "
+                      "VALUES (?, ?, ?, 1) ON CONFLICT (campaign_id, job_id) DO UPDATE SET "
+                      "in_campaign = 1, state_index = excluded.state_index");
+  for (const PlannedJob& planned : campaign.jobs) {
+    if (planned.job_id.empty()) throw StoreError("campaign " + campaign.name + ": a job has no id");
+    JobSpec spec = planned.spec;
+    spec.job_id = planned.job_id;
+    nlohmann::json document = to_json(spec);
+    document.erase("job_dir");
+    insert_job.bind(1, planned.job_id)
+        .bind(2, spec.N)
+        .bind(3, spec.P)
+        .bind(4, spec.mu_ext)
+        .bind(5, planned.realization)
+        .bind(6, static_cast<std::int64_t>(spec.seed))
+        .bind(7, document.dump())
+        .bind(8, (jobs_root / planned.job_id).string())
+        .bind(9, planned.cost);
+    insert_job.run();
+    link.bind(1, campaign_id)
+        .bind(2, planned.job_id)
+        .bind(3, static_cast<std::int64_t>(planned.state_index));
+    link.run();
+  }
+  Statement rerun(db_, "UPDATE jobs SET status = 'pending' WHERE status = 'failed' AND job_id IN "
+                       "(SELECT job_id FROM campaign_jobs WHERE campaign_id = ? AND in_campaign = 1)");
+  rerun.bind(1, campaign_id).run();
+  tx.commit();
+  return campaign_id;
+}
+
+std::vector<JobRow> Store::runnable_jobs(std::int64_t campaign_id) const {
+  Statement stmt(db_, "SELECT " + std::string(kJobColumns) +
+                          " FROM campaign_jobs cj JOIN jobs j ON j.job_id = cj.job_id "
+                          "WHERE cj.campaign_id = ? AND cj.in_campaign = 1 AND "
+                          "j.status IN ('pending', 'running') ORDER BY j.cost DESC, j.job_id");
+  stmt.bind(1, campaign_id);
+  std::vector<JobRow> rows;
+  while (stmt.step()) rows.push_back(read_job(stmt));
+  return rows;
+}
+
+std::optional<JobRow> Store::job(const std::string& job_id) const {
+  Statement stmt(db_, "SELECT " + std::string(kJobColumns) + " FROM jobs j WHERE j.job_id = ?");
+  stmt.bind(1, job_id);
+  if (!stmt.step()) return std::nullopt;
+  return read_job(stmt);
+}
+
+std::optional<std::int64_t> Store::campaign_id(const std::string& name) const {
+  Statement stmt(db_, "SELECT campaign_id FROM campaigns WHERE name = ?");
+  stmt.bind(1, name);
+  if (!stmt.step()) return std::nullopt;
+  return stmt.int64(0);
+}
+
+// --- attempts ----------------------------------------------------------------------------
+
+std::int64_t Store::begin_attempt(const std::string& job_id, const std::string& executor,
+                                  const std::string& host, std::int64_t pid,
+                                  const std::string& external_id) {
+  Transaction tx(db_);
+  Statement job_stmt(db_, "SELECT status FROM jobs WHERE job_id = ?");
+  job_stmt.bind(1, job_id);
+  if (!job_stmt.step()) throw StoreError("job " + job_id + ": no such job");
+  const JobStatus status = job_status_from_string(job_stmt.text(0));
+  if (is_result_status(status)) {
+    throw StoreError("job " + job_id + " already finished (" + to_string(status) +
+                     "); it is never run again");
+  }
+  Statement open_stmt(db_, "SELECT attempt_id FROM attempts WHERE job_id = ? AND ended_at IS NULL");
+  open_stmt.bind(1, job_id);
+  if (open_stmt.step()) {
+    throw StoreError("job " + job_id + " has an open attempt " + std::to_string(open_stmt.int64(0)) +
+                     "; end or abandon it first");
+  }
+  Statement insert(db_, with_now("INSERT INTO attempts (job_id, started_at, host, pid, executor, "
+                                 "external_id) VALUES (?, $NOW, ?, ?, ?, ?)"));
+  insert.bind(1, job_id).bind(2, host).bind(3, pid).bind(4, executor).bind(5, external_id);
+  insert.run();
+  const std::int64_t attempt_id = sqlite3_last_insert_rowid(db_);
+  Statement update(db_, "UPDATE jobs SET status = 'running', attempts = attempts + 1 "
+                        "WHERE job_id = ?");
+  update.bind(1, job_id).run();
+  tx.commit();
+  return attempt_id;
+}
+
+void Store::update_attempt_launch(std::int64_t attempt_id, const std::string& host,
+                                  std::int64_t pid, const std::string& external_id) {
+  Transaction tx(db_);
+  Statement stmt(db_, "UPDATE attempts SET host = ?, pid = ?, external_id = ? WHERE attempt_id = ?");
+  stmt.bind(1, host).bind(2, pid).bind(3, external_id).bind(4, attempt_id).run();
+  if (sql::changes(db_) == 0) {
+    throw StoreError("attempt " + std::to_string(attempt_id) + ": no such attempt");
+  }
+  tx.commit();
+}
+
+void Store::record_checkpoint(std::int64_t attempt_id, std::int64_t step) {
+  Transaction tx(db_);
+  const OpenAttempt attempt = find_attempt(db_, attempt_id);
+  Statement a(db_, "UPDATE attempts SET last_checkpoint_step = ? WHERE attempt_id = ?");
+  a.bind(1, step).bind(2, attempt_id).run();
+  Statement j(db_, "UPDATE jobs SET last_checkpoint_step = ? WHERE job_id = ?");
+  j.bind(1, step).bind(2, attempt.job_id).run();
+  tx.commit();
+}
+
+std::vector<AttemptRow> Store::open_attempts() const {
+  Statement stmt(db_, "SELECT " + std::string(kAttemptColumns) +
+                          " FROM attempts WHERE ended_at IS NULL ORDER BY attempt_id");
+  std::vector<AttemptRow> rows;
+  while (stmt.step()) rows.push_back(read_attempt(stmt));
+  return rows;
+}
+
+std::vector<AttemptRow> Store::attempts(const std::string& job_id) const {
+  Statement stmt(db_, "SELECT " + std::string(kAttemptColumns) +
+                          " FROM attempts WHERE job_id = ? ORDER BY attempt_id");
+  stmt.bind(1, job_id);
+  std::vector<AttemptRow> rows;
+  while (stmt.step()) rows.push_back(read_attempt(stmt));
+  return rows;
+}
+
+void Store::end_attempt(std::int64_t attempt_id, std::optional<int> exit_code,
+                        const std::string& outcome, const std::string& message,
+                        JobStatus new_status) {
+  Transaction tx(db_);
+  const OpenAttempt attempt = find_open_attempt(db_, attempt_id);
+  if (new_status == JobStatus::running) {
+    throw StoreError("attempt " + std::to_string(attempt_id) +
+                     ": an ended attempt cannot leave its job running");
+  }
+  if (is_result_status(new_status)) {
+    Statement has_result(db_, "SELECT 1 FROM results WHERE job_id = ?");
+    has_result.bind(1, attempt.job_id);
+    if (!has_result.step()) {
+      throw StoreError("job " + attempt.job_id + " has no result; status " +
+                       to_string(new_status) + " is set by record_result");
+    }
+  }
+  Statement end(db_, with_now("UPDATE attempts SET ended_at = $NOW, exit_code = ?, outcome = ?, "
+                              "message = ? WHERE attempt_id = ?"));
+  std::optional<std::int64_t> code;
+  if (exit_code) code = *exit_code;
+  end.bind(1, code).bind(2, outcome).bind(3, message).bind(4, attempt_id).run();
+  Statement job(db_, "UPDATE jobs SET status = ?, message = CASE WHEN ? = '' THEN message ELSE ? "
+                     "END WHERE job_id = ?");
+  job.bind(1, to_string(new_status)).bind(2, message).bind(3, message).bind(4, attempt.job_id);
+  job.run();
+  tx.commit();
+}
+
+void Store::abandon_attempt(std::int64_t attempt_id, const std::string& reason) {
+  Transaction tx(db_);
+  const OpenAttempt attempt = find_open_attempt(db_, attempt_id);
+  Statement end(db_, with_now("UPDATE attempts SET ended_at = $NOW, outcome = 'lost', message = ? "
+                              "WHERE attempt_id = ?"));
+  end.bind(1, reason).bind(2, attempt_id).run();
+  Statement job(db_, "UPDATE jobs SET status = 'pending', message = ? "
+                     "WHERE job_id = ? AND status = 'running'");
+  job.bind(1, reason).bind(2, attempt.job_id).run();
+  tx.commit();
+}
+
+void Store::set_attempt_exit_code(std::int64_t attempt_id, int exit_code) {
+  Transaction tx(db_);
+  find_attempt(db_, attempt_id);
+  Statement stmt(db_, "UPDATE attempts SET exit_code = ? WHERE attempt_id = ?");
+  stmt.bind(1, exit_code).bind(2, attempt_id).run();
+  tx.commit();
+}
+
+void Store::record_worker_hello(std::int64_t attempt_id, const std::string& worker,
+                                const std::string& lammps_version) {
+  Transaction tx(db_);
+  find_attempt(db_, attempt_id);
+  Statement stmt(db_, "UPDATE attempts SET worker = ?, lammps_version = ? WHERE attempt_id = ?");
+  stmt.bind(1, worker).bind(2, lammps_version).bind(3, attempt_id).run();
+  tx.commit();
+}
+
+// --- results -----------------------------------------------------------------------------
+
+namespace {
+
+const nlohmann::json& required(const nlohmann::json& event, const char* field,
+                               const std::string& context) {
+  if (!event.contains(field)) throw StoreError(context + ": missing field '" + field + "'");
+  return event.at(field);
+}
+
+std::optional<double> optional_number(const nlohmann::json& object, const char* field,
+                                      const std::string& context) {
+  if (!object.is_object() || !object.contains(field) || object.at(field).is_null()) {
+    return std::nullopt;
+  }
+  const auto& value = object.at(field);
+  if (!value.is_number()) throw StoreError(context + "/" + field + ": expected a number");
+  return value.get<double>();
+}
+
+std::optional<std::int64_t> optional_integer(const nlohmann::json& object, const char* field,
+                                             const std::string& context) {
+  if (!object.is_object() || !object.contains(field) || object.at(field).is_null()) {
+    return std::nullopt;
+  }
+  const auto& value = object.at(field);
+  if (value.is_number_integer()) return value.get<std::int64_t>();
+  if (value.is_number_float()) {
+    const double d = value.get<double>();
+    if (d == std::floor(d) && std::abs(d) < 9.0e18) return static_cast<std::int64_t>(d);
+  }
+  throw StoreError(context + "/" + field + ": expected an integer");
+}
+
+std::string optional_text(const nlohmann::json& object, const char* field) {
+  if (!object.contains(field) || !object.at(field).is_string()) return "";
+  return object.at(field).get<std::string>();
+}
+
+std::string results_insert_sql() {
+  std::string columns =
+      "job_id, attempt_id, status, reason, converged, steps, time, strain, transient_steps, "
+      "steady_samples, wall_s, series_samples, raw, recorded_at";
+  std::string values = "?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, " + std::string(kNow);
+  for (std::string_view x : kStatObservables) {
+    const std::string name(x);
+    columns += ", \"" + name + "\", \"" + name + "_var\", \"" + name + "_err\", \"" + name +
+               "_n\", \"" + name + "_neff\"";
+    values += ", ?, ?, ?, ?, ?";
+  }
+  return "INSERT INTO results (" + columns + ") VALUES (" + values + ")";
+}
+
+}  // namespace
+
+void Store::record_result(std::int64_t attempt_id, const std::string& job_id,
+                          const nlohmann::json& result_event,
+                          const std::filesystem::path& series_csv) {
+  const std::string context = "result of job " + job_id;
+  Transaction tx(db_);
+  Statement existing(db_, "SELECT attempt_id FROM results WHERE job_id = ?");
+  existing.bind(1, job_id);
+  if (existing.step()) {
+    throw StoreError("job " + job_id + " already has a result (from attempt " +
+                     std::to_string(existing.int64(0)) + "); a second one is refused");
+  }
+  const OpenAttempt attempt = find_open_attempt(db_, attempt_id);
+  if (attempt.job_id != job_id) {
+    throw StoreError("attempt " + std::to_string(attempt_id) + " belongs to job " +
+                     attempt.job_id + ", not " + job_id);
+  }
+  Statement dir(db_, "SELECT job_dir FROM jobs WHERE job_id = ?");
+  dir.bind(1, job_id);
+  if (!dir.step()) throw StoreError("job " + job_id + ": no such job");
+  const std::filesystem::path job_dir = dir.text(0);
+
+  if (!result_event.is_object()) throw StoreError(context + ": the event is not a JSON object");
+  const auto& status_field = required(result_event, "status", context);
+  if (!status_field.is_string()) throw StoreError(context + "/status: expected a string");
+  const JobStatus status = job_status_from_string(status_field.get<std::string>());
+  if (!is_result_status(status)) {
+    throw StoreError(context + "/status: '" + to_string(status) +
+                     "' is not a result (expected done, arrested, non_simple_shear or box_guard)");
+  }
+  const auto& converged = required(result_event, "converged", context);
+  if (!converged.is_boolean()) throw StoreError(context + "/converged: expected true or false");
+  required(result_event, "steps", context);
+  const auto steps = optional_integer(result_event, "steps", context);
+  if (!steps) throw StoreError(context + "/steps: expected an integer");
+  const auto& stats = required(result_event, "stats", context);
+  if (!stats.is_object()) throw StoreError(context + "/stats: expected an object");
+  std::string reason = optional_text(result_event, "reason");
+  if (reason.empty()) reason = optional_text(result_event, "message");
+
+  const std::filesystem::path series_path =
+      series_csv.is_relative() ? job_dir / series_csv : series_csv;
+  std::unique_ptr<Statement> insert_sample;
+  std::vector<int> bind_index;  // per file field: its bind parameter
+  std::size_t step_field = 0;
+  const std::int64_t samples = series::read(
+      series_path,
+      [&](const std::vector<std::size_t>& columns) {
+        std::string names = "job_id";
+        std::string params = "?";
+        for (std::size_t f = 0; f < columns.size(); ++f) {
+          names += ", \"" + std::string(kSeriesColumns[columns[f]]) + "\"";
+          params += ", ?";
+          if (columns[f] == 0) step_field = f;
+          bind_index.push_back(static_cast<int>(f) + 2);
+        }
+        insert_sample = std::make_unique<Statement>(
+            db_, "INSERT INTO samples (" + names + ") VALUES (" + params + ")");
+        insert_sample->bind(1, job_id);
+      },
+      [&](std::int64_t step, const std::vector<double>& values) {
+        for (std::size_t f = 0; f < values.size(); ++f) {
+          if (f == step_field) {
+            insert_sample->bind(bind_index[f], step);
+          } else if (std::isnan(values[f])) {
+            insert_sample->bind_null(bind_index[f]);
+          } else {
+            insert_sample->bind(bind_index[f], values[f]);
+          }
+        }
+        insert_sample->step();
+        insert_sample->reset();
+      });
+
+  Statement insert(db_, results_insert_sql());
+  insert.bind(1, job_id)
+      .bind(2, attempt_id)
+      .bind(3, to_string(status))
+      .bind(4, reason)
+      .bind(5, converged.get<bool>() ? 1 : 0)
+      .bind(6, *steps)
+      .bind(7, optional_number(result_event, "time", context))
+      .bind(8, optional_number(result_event, "strain", context))
+      .bind(9, optional_integer(result_event, "transient_steps", context))
+      .bind(10, optional_integer(result_event, "steady_samples", context))
+      .bind(11, optional_number(result_event, "wall_s", context))
+      .bind(12, samples)
+      .bind(13, result_event.dump(-1, ' ', false, nlohmann::json::error_handler_t::replace));
+  int index = 14;
+  for (std::string_view x : kStatObservables) {
+    const std::string name(x);
+    const nlohmann::json empty = nlohmann::json::object();
+    const nlohmann::json& stat = stats.contains(name) ? stats.at(name) : empty;
+    const std::string where = context + "/stats/" + name;
+    if (!stat.is_object()) throw StoreError(where + ": expected an object");
+    insert.bind(index++, optional_number(stat, "mean", where));
+    insert.bind(index++, optional_number(stat, "var", where));
+    insert.bind(index++, optional_number(stat, "err", where));
+    insert.bind(index++, optional_integer(stat, "n", where));
+    insert.bind(index++, optional_number(stat, "n_eff", where));
+  }
+  insert.run();
+
+  Statement end(db_, with_now("UPDATE attempts SET ended_at = $NOW, outcome = 'result', "
+                              "message = ? WHERE attempt_id = ?"));
+  end.bind(1, reason).bind(2, attempt_id).run();
+  Statement job(db_, "UPDATE jobs SET status = ?, message = ? WHERE job_id = ?");
+  job.bind(1, to_string(status)).bind(2, reason).bind(3, job_id).run();
+  tx.commit();
+}
+
+// --- reading -----------------------------------------------------------------------------
+
+StatusSummary Store::status() const {
+  nlohmann::json campaigns = nlohmann::json::array();
+  auto zero_counts = [] {
+    nlohmann::json counts = nlohmann::json::object();
+    for (const auto& [value, name] : kStatusNames) counts[std::string(name)] = 0;
+    return counts;
+  };
+  nlohmann::json totals = zero_counts();
+  std::int64_t total_jobs = 0;
+
+  std::map<std::int64_t, std::size_t> index_of;
+  Statement list(db_, "SELECT campaign_id, name, file, updated_at, "
+                      "(SELECT count(*) FROM campaign_jobs cj WHERE cj.campaign_id = c.campaign_id "
+                      "AND cj.in_campaign = 0) FROM campaigns c ORDER BY campaign_id");
+  while (list.step()) {
+    index_of[list.int64(0)] = campaigns.size();
+    campaigns.push_back({{"campaign_id", list.int64(0)},
+                         {"name", list.text(1)},
+                         {"file", list.text(2)},
+                         {"updated_at", list.text(3)},
+                         {"jobs", 0},
+                         {"dropped_jobs", list.int64(4)},
+                         {"counts", zero_counts()},
+                         {"left", 0},
+                         {"states", nlohmann::json::array()},
+                         {"running", nlohmann::json::array()},
+                         {"failures", nlohmann::json::array()}});
+  }
+
+  Statement counts(db_, "SELECT cj.campaign_id, cj.state_index, j.P, j.N, j.status, count(*) "
+                        "FROM campaign_jobs cj JOIN jobs j ON j.job_id = cj.job_id "
+                        "WHERE cj.in_campaign = 1 "
+                        "GROUP BY cj.campaign_id, cj.state_index, j.P, j.N, j.status "
+                        "ORDER BY cj.campaign_id, cj.state_index, j.P, j.N");
+  while (counts.step()) {
+    auto& campaign = campaigns[index_of.at(counts.int64(0))];
+    auto& states = campaign["states"];
+    const std::int64_t state_index = counts.int64(1);
+    const double P = counts.real(2);
+    const std::int64_t N = counts.int64(3);
+    if (states.empty() || states.back()["state_index"] != state_index ||
+        states.back()["P"] != P || states.back()["N"] != N) {
+      states.push_back({{"state_index", state_index},
+                        {"P", P},
+                        {"N", N},
+                        {"jobs", 0},
+                        {"counts", zero_counts()}});
+    }
+    const std::string status = counts.text(4);
+    const std::int64_t n = counts.int64(5);
+    auto& state = states.back();
+    state["jobs"] = state["jobs"].get<std::int64_t>() + n;
+    state["counts"][status] = state["counts"][status].get<std::int64_t>() + n;
+    campaign["jobs"] = campaign["jobs"].get<std::int64_t>() + n;
+    campaign["counts"][status] = campaign["counts"][status].get<std::int64_t>() + n;
+    if (status == "pending" || status == "running") {
+      campaign["left"] = campaign["left"].get<std::int64_t>() + n;
+    }
+  }
+
+  Statement all(db_, "SELECT status, count(*) FROM jobs GROUP BY status");
+  while (all.step()) {
+    totals[all.text(0)] = all.int64(1);
+    total_jobs += all.int64(1);
+  }
+
+  Statement running(db_, "SELECT cj.campaign_id, a.attempt_id, a.job_id, a.started_at, a.host, "
+                         "a.pid, a.executor, a.external_id, a.last_checkpoint_step, j.P, j.N, "
+                         "j.mu_ext, j.realization FROM attempts a "
+                         "JOIN jobs j ON j.job_id = a.job_id "
+                         "JOIN campaign_jobs cj ON cj.job_id = a.job_id AND cj.in_campaign = 1 "
+                         "WHERE a.ended_at IS NULL ORDER BY a.attempt_id");
+  while (running.step()) {
+    nlohmann::json entry = {{"attempt_id", running.int64(1)},
+                            {"job_id", running.text(2)},
+                            {"started_at", running.text(3)},
+                            {"host", running.text(4)},
+                            {"pid", running.int64(5)},
+                            {"executor", running.text(6)},
+                            {"external_id", running.text(7)},
+                            {"last_checkpoint_step", nullptr},
+                            {"P", running.real(9)},
+                            {"N", running.int64(10)},
+                            {"mu_ext", running.real(11)},
+                            {"realization", running.int64(12)}};
+    if (!running.is_null(8)) entry["last_checkpoint_step"] = running.int64(8);
+    campaigns[index_of.at(running.int64(0))]["running"].push_back(std::move(entry));
+  }
+
+  Statement failures(db_, "SELECT cj.campaign_id, j.job_id, j.P, j.N, j.mu_ext, j.realization, "
+                          "j.attempts, j.message FROM jobs j "
+                          "JOIN campaign_jobs cj ON cj.job_id = j.job_id AND cj.in_campaign = 1 "
+                          "WHERE j.status = 'failed' ORDER BY cj.campaign_id, j.P, j.N, "
+                          "j.mu_ext, j.realization");
+  while (failures.step()) {
+    campaigns[index_of.at(failures.int64(0))]["failures"].push_back(
+        {{"job_id", failures.text(1)},
+         {"P", failures.real(2)},
+         {"N", failures.int64(3)},
+         {"mu_ext", failures.real(4)},
+         {"realization", failures.int64(5)},
+         {"attempts", failures.int64(6)},
+         {"reason", failures.text(7)}});
+  }
+
+  StatusSummary summary;
+  summary.json = {{"schema_version", schema_version()},
+                  {"campaigns", std::move(campaigns)},
+                  {"totals", {{"jobs", total_jobs}, {"counts", std::move(totals)}}}};
+  return summary;
+}
+
+Store::QueryResult Store::query(const std::string& sql) const {
+  if (mode_ != Mode::read_only) {
+    throw StoreError("query needs a database opened read-only");
+  }
+  std::vector<std::unique_ptr<Statement>> statements;
+  const char* tail = sql.c_str();
+  const char* const end = sql.c_str() + sql.size();
+  int number = 0;
+  while (tail < end) {
+    const char* start = tail;
+    sqlite3_stmt* raw = nullptr;
+    const int rc = sqlite3_prepare_v2(db_, start, static_cast<int>(end - start), &raw, &tail);
+    const std::string text(start, static_cast<std::size_t>(tail - start));
+    if (rc != SQLITE_OK) {
+      std::string message = sqlite3_errmsg(db_);
+      if ((rc & 0xff) == SQLITE_AUTH) {
+        throw StoreError("query is read-only: `" + statement_head(text) + "` is refused (" +
+                         message + ")");
+      }
+      throw StoreError("query: `" + statement_head(text) + "`: " + message);
+    }
+    if (raw == nullptr) continue;  // whitespace or a comment
+    ++number;
+    sqlite3_finalize(raw);
+    auto stmt = std::make_unique<Statement>(db_, text);
+    if (!sqlite3_stmt_readonly(stmt->handle())) {
+      throw StoreError("query is read-only: `" + statement_head(text) + "` would write (statement " +
+                       std::to_string(number) + ")");
+    }
+    statements.push_back(std::move(stmt));
+  }
+  if (statements.empty()) throw StoreError("query: no SQL statement given");
+  QueryResult result;
+  for (auto& stmt : statements) result = collect(db_, *stmt);
+  return result;
+}
+
+std::string Store::export_table(const std::string& view, ExportFormat format) const {
+  std::string order;
+  if (view == "runs") {
+    order = "campaign, P, N, mu_ext, realization, job_id";
+  } else if (view == "points") {
+    order = "campaign, state_index, P, N, mu_ext";
+  } else {
+    throw StoreError("export: unknown view '" + view + "' (expected runs or points)");
+  }
+  Statement stmt(db_, "SELECT * FROM " + view + " ORDER BY " + order);
+  return format_rows(collect(db_, stmt), format);
+}
+
+}  // namespace rheo
