@@ -70,6 +70,8 @@ class Transaction {
 };
 
 /// Rows changed by the last statement on DB.
-inline std::int64_t changes(sqlite3* db) { return sqlite3_changes64(db); }
+inline std::int64_t changes(sqlite3* db) {
+  return sqlite3_changes64(db);
+}
 
 }  // namespace rheo::sql

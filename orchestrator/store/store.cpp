@@ -142,9 +142,12 @@ OpenAttempt find_open_attempt(sqlite3* db, std::int64_t attempt_id) {
 
 nlohmann::json cell(sqlite3_stmt* stmt, int column) {
   switch (sqlite3_column_type(stmt, column)) {
-    case SQLITE_NULL: return nullptr;
-    case SQLITE_INTEGER: return sqlite3_column_int64(stmt, column);
-    case SQLITE_FLOAT: return sqlite3_column_double(stmt, column);
+    case SQLITE_NULL:
+      return nullptr;
+    case SQLITE_INTEGER:
+      return sqlite3_column_int64(stmt, column);
+    case SQLITE_FLOAT:
+      return sqlite3_column_double(stmt, column);
     case SQLITE_BLOB: {
       const auto* bytes = static_cast<const unsigned char*>(sqlite3_column_blob(stmt, column));
       const int size = sqlite3_column_bytes(stmt, column);
@@ -167,7 +170,8 @@ nlohmann::json cell(sqlite3_stmt* stmt, int column) {
 Store::QueryResult collect(sqlite3* db, Statement& stmt) {
   Store::QueryResult result;
   const int count = sqlite3_column_count(stmt.handle());
-  for (int c = 0; c < count; ++c) result.columns.emplace_back(sqlite3_column_name(stmt.handle(), c));
+  for (int c = 0; c < count; ++c)
+    result.columns.emplace_back(sqlite3_column_name(stmt.handle(), c));
   (void)db;
   while (stmt.step()) {
     std::vector<nlohmann::json> row;
@@ -183,10 +187,10 @@ Store::QueryResult collect(sqlite3* db, Statement& stmt) {
 /// Pragmas that only report, even when given an argument (a table or index name).
 bool is_reporting_pragma(std::string_view name) {
   static const std::set<std::string_view> kReporting{
-      "table_info",     "table_xinfo",     "index_list",    "index_info",   "index_xinfo",
-      "foreign_key_list", "foreign_key_check", "integrity_check", "quick_check", "table_list",
-      "function_list",  "pragma_list",     "collation_list", "database_list", "compile_options",
-      "module_list"};
+      "table_info",     "table_xinfo",      "index_list",        "index_info",
+      "index_xinfo",    "foreign_key_list", "foreign_key_check", "integrity_check",
+      "quick_check",    "table_list",       "function_list",     "pragma_list",
+      "collation_list", "database_list",    "compile_options",   "module_list"};
   return kReporting.count(name) != 0;
 }
 
@@ -200,11 +204,13 @@ int read_only_authorizer(void*, int action, const char* arg1, const char* arg2, 
     case SQLITE_FUNCTION:
     case SQLITE_RECURSIVE:
     case SQLITE_TRANSACTION:
-    case SQLITE_SAVEPOINT: return SQLITE_OK;
+    case SQLITE_SAVEPOINT:
+      return SQLITE_OK;
     case SQLITE_PRAGMA:
       if (arg2 == nullptr || is_reporting_pragma(arg1 ? arg1 : "")) return SQLITE_OK;
       return SQLITE_DENY;
-    default: return SQLITE_DENY;
+    default:
+      return SQLITE_DENY;
   }
 }
 
@@ -246,15 +252,19 @@ bool is_terminal(JobStatus status) {
 
 Store::Store(sqlite3* db, Mode mode) : db_(db), mode_(mode) {}
 
-Store::~Store() { sqlite3_close_v2(db_); }
+Store::~Store() {
+  sqlite3_close_v2(db_);
+}
 
-int Store::current_schema_version() { return kCurrentVersion; }
+int Store::current_schema_version() {
+  return kCurrentVersion;
+}
 
 std::unique_ptr<Store> Store::open(const std::filesystem::path& path, Mode mode) {
   const std::string name = path.string();
   sqlite3* db = nullptr;
-  const int flags = mode == Mode::read_only ? SQLITE_OPEN_READONLY
-                                            : SQLITE_OPEN_READWRITE | SQLITE_OPEN_CREATE;
+  const int flags =
+      mode == Mode::read_only ? SQLITE_OPEN_READONLY : SQLITE_OPEN_READWRITE | SQLITE_OPEN_CREATE;
   const int rc = sqlite3_open_v2(name.c_str(), &db, flags | SQLITE_OPEN_NOMUTEX, nullptr);
   if (rc != SQLITE_OK) {
     std::string message = db ? sqlite3_errmsg(db) : sqlite3_errstr(rc);
@@ -321,7 +331,9 @@ void Store::migrate() {
   tx.commit();
 }
 
-int Store::schema_version() const { return read_user_version(db_); }
+int Store::schema_version() const {
+  return read_user_version(db_);
+}
 
 std::string Store::integrity_check() const {
   Statement stmt(db_, "PRAGMA integrity_check");
@@ -383,9 +395,10 @@ std::int64_t Store::sync_campaign(const Campaign& campaign,
                                      "spec, job_dir, status, cost, created_at) VALUES "
                                      "(?, ?, ?, ?, ?, ?, ?, ?, 'pending', ?, $NOW) "
                                      "ON CONFLICT (job_id) DO NOTHING"));
-  Statement link(db_, "INSERT INTO campaign_jobs (campaign_id, job_id, state_index, in_campaign) "
-                      "VALUES (?, ?, ?, 1) ON CONFLICT (campaign_id, job_id) DO UPDATE SET "
-                      "in_campaign = 1, state_index = excluded.state_index");
+  Statement link(db_,
+                 "INSERT INTO campaign_jobs (campaign_id, job_id, state_index, in_campaign) "
+                 "VALUES (?, ?, ?, 1) ON CONFLICT (campaign_id, job_id) DO UPDATE SET "
+                 "in_campaign = 1, state_index = excluded.state_index");
   for (const PlannedJob& planned : campaign.jobs) {
     if (planned.job_id.empty()) throw StoreError("campaign " + campaign.name + ": a job has no id");
     JobSpec spec = planned.spec;
@@ -407,8 +420,9 @@ std::int64_t Store::sync_campaign(const Campaign& campaign,
         .bind(3, static_cast<std::int64_t>(planned.state_index));
     link.run();
   }
-  Statement rerun(db_, "UPDATE jobs SET status = 'pending' WHERE status = 'failed' AND job_id IN "
-                       "(SELECT job_id FROM campaign_jobs WHERE campaign_id = ? AND in_campaign = 1)");
+  Statement rerun(db_,
+                  "UPDATE jobs SET status = 'pending' WHERE status = 'failed' AND job_id IN "
+                  "(SELECT job_id FROM campaign_jobs WHERE campaign_id = ? AND in_campaign = 1)");
   rerun.bind(1, campaign_id).run();
   tx.commit();
   return campaign_id;
@@ -456,16 +470,17 @@ std::int64_t Store::begin_attempt(const std::string& job_id, const std::string& 
   Statement open_stmt(db_, "SELECT attempt_id FROM attempts WHERE job_id = ? AND ended_at IS NULL");
   open_stmt.bind(1, job_id);
   if (open_stmt.step()) {
-    throw StoreError("job " + job_id + " has an open attempt " + std::to_string(open_stmt.int64(0)) +
-                     "; end or abandon it first");
+    throw StoreError("job " + job_id + " has an open attempt " +
+                     std::to_string(open_stmt.int64(0)) + "; end or abandon it first");
   }
   Statement insert(db_, with_now("INSERT INTO attempts (job_id, started_at, host, pid, executor, "
                                  "external_id) VALUES (?, $NOW, ?, ?, ?, ?)"));
   insert.bind(1, job_id).bind(2, host).bind(3, pid).bind(4, executor).bind(5, external_id);
   insert.run();
   const std::int64_t attempt_id = sqlite3_last_insert_rowid(db_);
-  Statement update(db_, "UPDATE jobs SET status = 'running', attempts = attempts + 1 "
-                        "WHERE job_id = ?");
+  Statement update(db_,
+                   "UPDATE jobs SET status = 'running', attempts = attempts + 1 "
+                   "WHERE job_id = ?");
   update.bind(1, job_id).run();
   tx.commit();
   return attempt_id;
@@ -474,7 +489,8 @@ std::int64_t Store::begin_attempt(const std::string& job_id, const std::string& 
 void Store::update_attempt_launch(std::int64_t attempt_id, const std::string& host,
                                   std::int64_t pid, const std::string& external_id) {
   Transaction tx(db_);
-  Statement stmt(db_, "UPDATE attempts SET host = ?, pid = ?, external_id = ? WHERE attempt_id = ?");
+  Statement stmt(db_,
+                 "UPDATE attempts SET host = ?, pid = ?, external_id = ? WHERE attempt_id = ?");
   stmt.bind(1, host).bind(2, pid).bind(3, external_id).bind(4, attempt_id).run();
   if (sql::changes(db_) == 0) {
     throw StoreError("attempt " + std::to_string(attempt_id) + ": no such attempt");
@@ -522,8 +538,8 @@ void Store::end_attempt(std::int64_t attempt_id, std::optional<int> exit_code,
     Statement has_result(db_, "SELECT 1 FROM results WHERE job_id = ?");
     has_result.bind(1, attempt.job_id);
     if (!has_result.step()) {
-      throw StoreError("job " + attempt.job_id + " has no result; status " +
-                       to_string(new_status) + " is set by record_result");
+      throw StoreError("job " + attempt.job_id + " has no result; status " + to_string(new_status) +
+                       " is set by record_result");
     }
   }
   Statement end(db_, with_now("UPDATE attempts SET ended_at = $NOW, exit_code = ?, outcome = ?, "
@@ -531,8 +547,9 @@ void Store::end_attempt(std::int64_t attempt_id, std::optional<int> exit_code,
   std::optional<std::int64_t> code;
   if (exit_code) code = *exit_code;
   end.bind(1, code).bind(2, outcome).bind(3, message).bind(4, attempt_id).run();
-  Statement job(db_, "UPDATE jobs SET status = ?, message = CASE WHEN ? = '' THEN message ELSE ? "
-                     "END WHERE job_id = ?");
+  Statement job(db_,
+                "UPDATE jobs SET status = ?, message = CASE WHEN ? = '' THEN message ELSE ? "
+                "END WHERE job_id = ?");
   job.bind(1, to_string(new_status)).bind(2, message).bind(3, message).bind(4, attempt.job_id);
   job.run();
   tx.commit();
@@ -544,8 +561,9 @@ void Store::abandon_attempt(std::int64_t attempt_id, const std::string& reason) 
   Statement end(db_, with_now("UPDATE attempts SET ended_at = $NOW, outcome = 'lost', message = ? "
                               "WHERE attempt_id = ?"));
   end.bind(1, reason).bind(2, attempt_id).run();
-  Statement job(db_, "UPDATE jobs SET status = 'pending', message = ? "
-                     "WHERE job_id = ? AND status = 'running'");
+  Statement job(db_,
+                "UPDATE jobs SET status = 'pending', message = ? "
+                "WHERE job_id = ? AND status = 'running'");
   job.bind(1, reason).bind(2, attempt.job_id).run();
   tx.commit();
 }
@@ -635,8 +653,8 @@ void Store::record_result(std::int64_t attempt_id, const std::string& job_id,
   }
   const OpenAttempt attempt = find_open_attempt(db_, attempt_id);
   if (attempt.job_id != job_id) {
-    throw StoreError("attempt " + std::to_string(attempt_id) + " belongs to job " +
-                     attempt.job_id + ", not " + job_id);
+    throw StoreError("attempt " + std::to_string(attempt_id) + " belongs to job " + attempt.job_id +
+                     ", not " + job_id);
   }
   Statement dir(db_, "SELECT job_dir FROM jobs WHERE job_id = ?");
   dir.bind(1, job_id);
@@ -745,9 +763,10 @@ StatusSummary Store::status() const {
   std::int64_t total_jobs = 0;
 
   std::map<std::int64_t, std::size_t> index_of;
-  Statement list(db_, "SELECT campaign_id, name, file, updated_at, "
-                      "(SELECT count(*) FROM campaign_jobs cj WHERE cj.campaign_id = c.campaign_id "
-                      "AND cj.in_campaign = 0) FROM campaigns c ORDER BY campaign_id");
+  Statement list(db_,
+                 "SELECT campaign_id, name, file, updated_at, "
+                 "(SELECT count(*) FROM campaign_jobs cj WHERE cj.campaign_id = c.campaign_id "
+                 "AND cj.in_campaign = 0) FROM campaigns c ORDER BY campaign_id");
   while (list.step()) {
     index_of[list.int64(0)] = campaigns.size();
     campaigns.push_back({{"campaign_id", list.int64(0)},
@@ -763,19 +782,20 @@ StatusSummary Store::status() const {
                          {"failures", nlohmann::json::array()}});
   }
 
-  Statement counts(db_, "SELECT cj.campaign_id, cj.state_index, j.P, j.N, j.status, count(*) "
-                        "FROM campaign_jobs cj JOIN jobs j ON j.job_id = cj.job_id "
-                        "WHERE cj.in_campaign = 1 "
-                        "GROUP BY cj.campaign_id, cj.state_index, j.P, j.N, j.status "
-                        "ORDER BY cj.campaign_id, cj.state_index, j.P, j.N");
+  Statement counts(db_,
+                   "SELECT cj.campaign_id, cj.state_index, j.P, j.N, j.status, count(*) "
+                   "FROM campaign_jobs cj JOIN jobs j ON j.job_id = cj.job_id "
+                   "WHERE cj.in_campaign = 1 "
+                   "GROUP BY cj.campaign_id, cj.state_index, j.P, j.N, j.status "
+                   "ORDER BY cj.campaign_id, cj.state_index, j.P, j.N");
   while (counts.step()) {
     auto& campaign = campaigns[index_of.at(counts.int64(0))];
     auto& states = campaign["states"];
     const std::int64_t state_index = counts.int64(1);
     const double P = counts.real(2);
     const std::int64_t N = counts.int64(3);
-    if (states.empty() || states.back()["state_index"] != state_index ||
-        states.back()["P"] != P || states.back()["N"] != N) {
+    if (states.empty() || states.back()["state_index"] != state_index || states.back()["P"] != P ||
+        states.back()["N"] != N) {
       states.push_back({{"state_index", state_index},
                         {"P", P},
                         {"N", N},
@@ -800,34 +820,30 @@ StatusSummary Store::status() const {
     total_jobs += all.int64(1);
   }
 
-  Statement running(db_, "SELECT cj.campaign_id, a.attempt_id, a.job_id, a.started_at, a.host, "
-                         "a.pid, a.executor, a.external_id, a.last_checkpoint_step, j.P, j.N, "
-                         "j.mu_ext, j.realization FROM attempts a "
-                         "JOIN jobs j ON j.job_id = a.job_id "
-                         "JOIN campaign_jobs cj ON cj.job_id = a.job_id AND cj.in_campaign = 1 "
-                         "WHERE a.ended_at IS NULL ORDER BY a.attempt_id");
+  Statement running(db_,
+                    "SELECT cj.campaign_id, a.attempt_id, a.job_id, a.started_at, a.host, "
+                    "a.pid, a.executor, a.external_id, a.last_checkpoint_step, j.P, j.N, "
+                    "j.mu_ext, j.realization FROM attempts a "
+                    "JOIN jobs j ON j.job_id = a.job_id "
+                    "JOIN campaign_jobs cj ON cj.job_id = a.job_id AND cj.in_campaign = 1 "
+                    "WHERE a.ended_at IS NULL ORDER BY a.attempt_id");
   while (running.step()) {
-    nlohmann::json entry = {{"attempt_id", running.int64(1)},
-                            {"job_id", running.text(2)},
-                            {"started_at", running.text(3)},
-                            {"host", running.text(4)},
-                            {"pid", running.int64(5)},
-                            {"executor", running.text(6)},
-                            {"external_id", running.text(7)},
-                            {"last_checkpoint_step", nullptr},
-                            {"P", running.real(9)},
-                            {"N", running.int64(10)},
-                            {"mu_ext", running.real(11)},
-                            {"realization", running.int64(12)}};
+    nlohmann::json entry = {{"attempt_id", running.int64(1)}, {"job_id", running.text(2)},
+                            {"started_at", running.text(3)},  {"host", running.text(4)},
+                            {"pid", running.int64(5)},        {"executor", running.text(6)},
+                            {"external_id", running.text(7)}, {"last_checkpoint_step", nullptr},
+                            {"P", running.real(9)},           {"N", running.int64(10)},
+                            {"mu_ext", running.real(11)},     {"realization", running.int64(12)}};
     if (!running.is_null(8)) entry["last_checkpoint_step"] = running.int64(8);
     campaigns[index_of.at(running.int64(0))]["running"].push_back(std::move(entry));
   }
 
-  Statement failures(db_, "SELECT cj.campaign_id, j.job_id, j.P, j.N, j.mu_ext, j.realization, "
-                          "j.attempts, j.message FROM jobs j "
-                          "JOIN campaign_jobs cj ON cj.job_id = j.job_id AND cj.in_campaign = 1 "
-                          "WHERE j.status = 'failed' ORDER BY cj.campaign_id, j.P, j.N, "
-                          "j.mu_ext, j.realization");
+  Statement failures(db_,
+                     "SELECT cj.campaign_id, j.job_id, j.P, j.N, j.mu_ext, j.realization, "
+                     "j.attempts, j.message FROM jobs j "
+                     "JOIN campaign_jobs cj ON cj.job_id = j.job_id AND cj.in_campaign = 1 "
+                     "WHERE j.status = 'failed' ORDER BY cj.campaign_id, j.P, j.N, "
+                     "j.mu_ext, j.realization");
   while (failures.step()) {
     campaigns[index_of.at(failures.int64(0))]["failures"].push_back(
         {{"job_id", failures.text(1)},
@@ -872,8 +888,8 @@ Store::QueryResult Store::query(const std::string& sql) const {
     sqlite3_finalize(raw);
     auto stmt = std::make_unique<Statement>(db_, text);
     if (!sqlite3_stmt_readonly(stmt->handle())) {
-      throw StoreError("query is read-only: `" + statement_head(text) + "` would write (statement " +
-                       std::to_string(number) + ")");
+      throw StoreError("query is read-only: `" + statement_head(text) +
+                       "` would write (statement " + std::to_string(number) + ")");
     }
     statements.push_back(std::move(stmt));
   }

@@ -5,12 +5,11 @@
 #include <cstdint>
 #include <filesystem>
 #include <memory>
+#include <nlohmann/json.hpp>
 #include <optional>
 #include <stdexcept>
 #include <string>
 #include <vector>
-
-#include <nlohmann/json.hpp>
 
 #include "rheo/campaign.hpp"
 
@@ -37,9 +36,9 @@ struct JobRow {
   double P = 0, mu_ext = 0;
   int realization = 0;
   std::uint32_t seed = 0;
-  nlohmann::json spec;          ///< JOB.json document (without job_dir)
+  nlohmann::json spec;  ///< JOB.json document (without job_dir)
   std::string job_dir;
-  int attempts = 0;             ///< attempts started so far
+  int attempts = 0;  ///< attempts started so far
   double cost = 0;
   std::string message;          ///< last failure reason, if any
   bool has_checkpoint = false;  ///< a checkpoint event was recorded for this job
@@ -51,10 +50,10 @@ struct AttemptRow {
   std::string started_at, ended_at;  ///< ISO-8601 UTC; ended_at empty while running
   std::string host;
   std::int64_t pid = 0;
-  std::string executor;      ///< "local" or "slurm"
-  std::string external_id;   ///< Slurm job id, ...
+  std::string executor;     ///< "local" or "slurm"
+  std::string external_id;  ///< Slurm job id, ...
   std::optional<int> exit_code;
-  std::string outcome;       ///< "", "result", "checkpointed", "crashed", "timeout", "lost", ...
+  std::string outcome;  ///< "", "result", "checkpointed", "crashed", "timeout", "lost", ...
   std::string message;
 };
 

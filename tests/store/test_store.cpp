@@ -1,0 +1,762 @@
+// Tests of the SQLite Store: schema and migrations, campaign sync and plan, the attempt
+// lifecycle, result import, the public views and the read-only query guard.
+#include <gtest/gtest.h>
+#include <sqlite3.h>
+#include <unistd.h>
+
+#include <cmath>
+#include <fstream>
+#include <set>
+#include <sstream>
+
+#include "rheo/series_format.hpp"
+#include "rheo/store.hpp"
+
+namespace rheo {
+namespace {
+
+namespace fs = std::filesystem;
+
+struct StateSpec {
+  double P;
+  std::int64_t N;
+  std::vector<double> mu_ext;
+};
+
+/// A campaign built in code (the parser lives elsewhere). DT stands for a protocol parameter:
+/// changing it changes every job's identity.
+Campaign make_campaign(const std::string& name, const std::vector<StateSpec>& states,
+                       int realizations, double dt = 0.02) {
+  Campaign campaign;
+  campaign.name = name;
+  campaign.file = name + ".json";
+  campaign.realizations = realizations;
+  campaign.document = {{"name", name}, {"dt", dt}, {"realizations", realizations}};
+  for (std::size_t s = 0; s < states.size(); ++s) {
+    campaign.states.push_back({states[s].P, states[s].N, states[s].mu_ext});
+    for (double mu : states[s].mu_ext) {
+      for (int r = 0; r < realizations; ++r) {
+        PlannedJob job;
+        std::ostringstream id;
+        id << "P" << states[s].P << "-N" << states[s].N << "-mu" << mu << "-r" << r << "-dt" << dt;
+        job.job_id = id.str();
+        job.state_index = s;
+        job.realization = r;
+        job.spec.N = states[s].N;
+        job.spec.P = states[s].P;
+        job.spec.mu_ext = mu;
+        job.spec.seed = static_cast<std::uint32_t>(1000 + 10 * s + static_cast<std::size_t>(r));
+        job.spec.protocol.dt = dt;
+        job.cost = static_cast<double>(states[s].N) * (1.0 + mu);
+        campaign.jobs.push_back(job);
+      }
+    }
+  }
+  return campaign;
+}
+
+class StoreTest : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    static int counter = 0;
+    dir_ = fs::temp_directory_path() /
+           ("rheo_store_tests_" + std::to_string(getpid()) + "_" + std::to_string(counter++));
+    fs::remove_all(dir_);
+    fs::create_directories(dir_);
+    db_path_ = dir_ / "sweep.db";
+  }
+  void TearDown() override { fs::remove_all(dir_); }
+
+  std::unique_ptr<Store> open_rw() { return Store::open(db_path_, Store::Mode::read_write); }
+  std::unique_ptr<Store> open_ro() { return Store::open(db_path_, Store::Mode::read_only); }
+
+  std::int64_t count(Store& store, const std::string& sql) {
+    sqlite3_stmt* stmt = nullptr;
+    EXPECT_EQ(sqlite3_prepare_v2(store.handle(), sql.c_str(), -1, &stmt, nullptr), SQLITE_OK)
+        << sql << ": " << sqlite3_errmsg(store.handle());
+    EXPECT_EQ(sqlite3_step(stmt), SQLITE_ROW) << sql;
+    const std::int64_t value = sqlite3_column_int64(stmt, 0);
+    sqlite3_finalize(stmt);
+    return value;
+  }
+
+  /// Writes a series.csv with every column; column c of sample k holds VALUE(c, k).
+  fs::path write_series(const std::string& name, int samples,
+                        double (*value)(std::size_t, int) = nullptr) {
+    const fs::path file = dir_ / name;
+    std::ofstream out(file);
+    for (std::size_t c = 0; c < kSeriesColumns.size(); ++c) {
+      out << (c ? "," : "") << kSeriesColumns[c];
+    }
+    out << "\n";
+    for (int k = 0; k < samples; ++k) {
+      out << (k + 1) * 100;
+      for (std::size_t c = 1; c < kSeriesColumns.size(); ++c) {
+        const double v = value ? value(c, k) : 0.001 * static_cast<double>(c) + k;
+        out << "," << v;
+      }
+      out << "\n";
+    }
+    return file;
+  }
+
+  fs::path write_text(const std::string& name, const std::string& text) {
+    const fs::path file = dir_ / name;
+    std::ofstream(file) << text;
+    return file;
+  }
+
+  static nlohmann::json result_event(
+      const std::string& status,
+      const std::map<std::string, std::pair<double, double>>& means_and_errors = {}) {
+    nlohmann::json stats = nlohmann::json::object();
+    for (const auto& [name, value] : means_and_errors) {
+      stats[name] = {{"mean", value.first}, {"var", value.second * value.second * 50},
+                     {"err", value.second}, {"n", 500},
+                     {"n_eff", 50.0},       {"plateau", true}};
+    }
+    return {{"v", 1},
+            {"event", "result"},
+            {"status", status},
+            {"steps", 50000},
+            {"converged", true},
+            {"stats", stats},
+            {"series_file", "series.csv"},
+            {"time", 1000.0},
+            {"strain", 12.5},
+            {"transient_steps", 20000},
+            {"steady_samples", 300},
+            {"wall_s", 3.5}};
+  }
+
+  /// Runs JOB_ID to a result with STATUS and the given stats; returns the attempt id.
+  std::int64_t finish(Store& store, const std::string& job_id, const std::string& status,
+                      const std::map<std::string, std::pair<double, double>>& stats = {},
+                      int samples = 10) {
+    const std::int64_t attempt = store.begin_attempt(job_id, "local", "host", 42, "");
+    store.record_result(attempt, job_id, result_event(status, stats),
+                        write_series("series_" + std::to_string(attempt) + ".csv", samples));
+    return attempt;
+  }
+
+  fs::path dir_;
+  fs::path db_path_;
+};
+
+// --- schema and migrations ---------------------------------------------------------------
+
+TEST_F(StoreTest, FreshDatabaseIsCurrentWalWithForeignKeys) {
+  auto store = open_rw();
+  EXPECT_EQ(store->schema_version(), Store::current_schema_version());
+  EXPECT_EQ(Store::current_schema_version(), 2);
+  EXPECT_EQ(count(*store, "PRAGMA foreign_keys"), 1);
+  sqlite3_stmt* stmt = nullptr;
+  sqlite3_prepare_v2(store->handle(), "PRAGMA journal_mode", -1, &stmt, nullptr);
+  ASSERT_EQ(sqlite3_step(stmt), SQLITE_ROW);
+  EXPECT_STREQ(reinterpret_cast<const char*>(sqlite3_column_text(stmt, 0)), "wal");
+  sqlite3_finalize(stmt);
+  EXPECT_EQ(store->integrity_check(), "ok");
+  // Reopening is idempotent.
+  store.reset();
+  EXPECT_EQ(open_rw()->schema_version(), 2);
+}
+
+TEST_F(StoreTest, UpgradesAVersion1DatabaseInPlace) {
+  std::ifstream in(fs::path(RHEO_SOURCE_DIR) / "db" / "schema.sql");
+  std::stringstream v1;
+  v1 << in.rdbuf();
+  ASSERT_FALSE(v1.str().empty());
+  {
+    sqlite3* db = nullptr;
+    ASSERT_EQ(sqlite3_open(db_path_.c_str(), &db), SQLITE_OK);
+    ASSERT_EQ(sqlite3_exec(db, v1.str().c_str(), nullptr, nullptr, nullptr), SQLITE_OK)
+        << sqlite3_errmsg(db);
+    ASSERT_EQ(sqlite3_exec(db,
+                           "INSERT INTO jobs (job_id, N, P, mu_ext, realization, seed, spec, "
+                           "job_dir, created_at) VALUES ('old', 300, 1e-4, 0.2, 0, 7, '{}', "
+                           "'/x/old', 'then');"
+                           "INSERT INTO attempts (job_id, started_at, executor) VALUES "
+                           "('old', 'then', 'local');"
+                           "PRAGMA user_version = 1;",
+                           nullptr, nullptr, nullptr),
+              SQLITE_OK)
+        << sqlite3_errmsg(db);
+    sqlite3_close(db);
+  }
+  EXPECT_THROW(open_ro(), StoreError);  // a reader never migrates
+  auto store = open_rw();
+  EXPECT_EQ(store->schema_version(), 2);
+  ASSERT_TRUE(store->job("old"));
+  EXPECT_EQ(store->job("old")->N, 300);
+  const auto attempts = store->attempts("old");
+  ASSERT_EQ(attempts.size(), 1u);
+  store->record_worker_hello(attempts[0].attempt_id, "rheosweep-worker 0.1", "2Aug2023");
+  EXPECT_EQ(count(*store, "SELECT count(*) FROM attempts WHERE lammps_version = '2Aug2023'"), 1);
+  EXPECT_EQ(count(*store, "SELECT count(*) FROM runs"), 1);
+  EXPECT_EQ(store->integrity_check(), "ok");
+}
+
+TEST_F(StoreTest, RefusesANewerSchemaAndForeignDatabases) {
+  {
+    sqlite3* db = nullptr;
+    sqlite3_open(db_path_.c_str(), &db);
+    sqlite3_exec(db, "PRAGMA user_version = 99", nullptr, nullptr, nullptr);
+    sqlite3_close(db);
+  }
+  try {
+    open_rw();
+    FAIL() << "a newer schema was accepted";
+  } catch (const StoreError& e) {
+    EXPECT_NE(std::string(e.what()).find("newer"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find(db_path_.string()), std::string::npos) << e.what();
+  }
+  const fs::path other = dir_ / "other.db";
+  {
+    sqlite3* db = nullptr;
+    sqlite3_open(other.c_str(), &db);
+    sqlite3_exec(db, "CREATE TABLE stuff (x)", nullptr, nullptr, nullptr);
+    sqlite3_close(db);
+  }
+  EXPECT_THROW(Store::open(other, Store::Mode::read_write), StoreError);
+  EXPECT_THROW(Store::open(dir_ / "missing.db", Store::Mode::read_only), StoreError);
+}
+
+TEST_F(StoreTest, TablesAndViewsFollowTheSeriesFormat) {
+  auto store = open_rw();
+  auto columns_of = [&](const std::string& table) {
+    std::vector<std::string> names;
+    sqlite3_stmt* stmt = nullptr;
+    sqlite3_prepare_v2(store->handle(), ("PRAGMA table_info(" + table + ")").c_str(), -1, &stmt,
+                       nullptr);
+    while (sqlite3_step(stmt) == SQLITE_ROW) {
+      names.emplace_back(reinterpret_cast<const char*>(sqlite3_column_text(stmt, 1)));
+    }
+    sqlite3_finalize(stmt);
+    return names;
+  };
+  std::vector<std::string> expected_samples{"job_id"};
+  for (auto c : kSeriesColumns) expected_samples.emplace_back(c);
+  EXPECT_EQ(columns_of("samples"), expected_samples);
+
+  const auto results = columns_of("results");
+  const auto runs = columns_of("runs");
+  const auto points = columns_of("points");
+  auto has = [](const std::vector<std::string>& names, const std::string& name) {
+    return std::find(names.begin(), names.end(), name) != names.end();
+  };
+  for (std::string base : {"job_id", "P", "N", "mu_ext", "realization", "status", "converged",
+                           "steps", "strain", "reason", "in_campaign", "campaign"}) {
+    EXPECT_TRUE(has(runs, base)) << "runs." << base;
+  }
+  for (std::string base : {"campaign", "P", "N", "mu_ext", "n_realizations", "usable"}) {
+    EXPECT_TRUE(has(points, base)) << "points." << base;
+  }
+  for (auto observable : kStatObservables) {
+    const std::string x(observable);
+    for (const char* suffix : {"", "_var", "_err", "_n", "_neff"}) {
+      EXPECT_TRUE(has(results, x + suffix)) << "results." << x << suffix;
+    }
+    for (const char* suffix : {"", "_var", "_err"}) {
+      EXPECT_TRUE(has(runs, x + suffix)) << "runs." << x << suffix;
+    }
+    for (const char* suffix : {"", "_spread", "_err"}) {
+      EXPECT_TRUE(has(points, x + suffix)) << "points." << x << suffix;
+    }
+  }
+}
+
+// --- campaigns, sync and plan ------------------------------------------------------------
+
+TEST_F(StoreTest, SyncAddsOnlyNewJobsAndMarksDroppedOnes) {
+  auto store = open_rw();
+  const auto first = make_campaign("c", {{1e-4, 300, {0.2, 0.3}}}, 2);
+  const std::int64_t id = store->sync_campaign(first, dir_ / "jobs");
+  EXPECT_EQ(store->campaign_id("c"), id);
+  EXPECT_EQ(count(*store, "SELECT count(*) FROM jobs WHERE status = 'pending'"), 4);
+  const auto job = store->job(first.jobs[0].job_id);
+  ASSERT_TRUE(job);
+  EXPECT_EQ(job->job_dir, (dir_ / "jobs" / first.jobs[0].job_id).string());
+  EXPECT_EQ(job->spec.at("job_id"), first.jobs[0].job_id);
+  EXPECT_FALSE(job->spec.contains("job_dir"));
+  EXPECT_EQ(job->seed, first.jobs[0].spec.seed);
+  finish(*store, first.jobs[0].job_id, "done", {{"mu", {0.3, 0.01}}});
+
+  // More mu_ext values: only the new jobs are added, the finished one keeps its result.
+  const auto second = make_campaign("c", {{1e-4, 300, {0.2, 0.3, 0.4}}}, 2);
+  EXPECT_EQ(store->sync_campaign(second, dir_ / "jobs"), id);
+  EXPECT_EQ(count(*store, "SELECT count(*) FROM jobs"), 6);
+  EXPECT_EQ(store->job(first.jobs[0].job_id)->status, JobStatus::done);
+  EXPECT_EQ(count(*store, "SELECT count(*) FROM campaign_jobs WHERE in_campaign = 1"), 6);
+
+  // A protocol change: all new jobs; the old ones stay, results included, out of the campaign.
+  const auto third = make_campaign("c", {{1e-4, 300, {0.2, 0.3, 0.4}}}, 2, 0.01);
+  store->sync_campaign(third, dir_ / "jobs");
+  EXPECT_EQ(count(*store, "SELECT count(*) FROM jobs"), 12);
+  EXPECT_EQ(count(*store, "SELECT count(*) FROM campaign_jobs WHERE in_campaign = 0"), 6);
+  EXPECT_EQ(count(*store, "SELECT count(*) FROM results"), 1);
+  EXPECT_EQ(count(*store, "SELECT count(*) FROM runs WHERE in_campaign = 0 AND campaign = 'c'"), 6);
+  EXPECT_EQ(count(*store, "SELECT count(*) FROM runs WHERE mu IS NOT NULL AND in_campaign = 0"), 1);
+  EXPECT_EQ(count(*store, "SELECT sum(n_realizations) FROM points"), 6);
+  EXPECT_EQ(store->runnable_jobs(id).size(), 6u);
+  EXPECT_EQ(store->integrity_check(), "ok");
+}
+
+TEST_F(StoreTest, PlanSaysNewFinishedRerunAndResumeWithoutSideEffects) {
+  auto store = open_rw();
+  const auto campaign = make_campaign("c", {{1e-3, 300, {0.1, 0.2, 0.3, 0.4}}}, 1);
+  for (const auto& entry : store->plan(campaign)) {
+    EXPECT_EQ(entry.kind, PlanEntry::Kind::new_job);
+  }
+  EXPECT_EQ(count(*store, "SELECT count(*) FROM jobs"), 0);  // plan writes nothing
+  const std::int64_t id = store->sync_campaign(campaign, dir_);
+  const auto& jobs = campaign.jobs;
+  finish(*store, jobs[0].job_id, "arrested");
+  const std::int64_t failed = store->begin_attempt(jobs[1].job_id, "local", "h", 1, "");
+  store->end_attempt(failed, 1, "crashed", "LAMMPS: Lost atoms", JobStatus::failed);
+  const std::int64_t left = store->begin_attempt(jobs[2].job_id, "local", "h", 2, "");
+  store->record_checkpoint(left, 20000);
+
+  const auto plan = store->plan(campaign);
+  ASSERT_EQ(plan.size(), 4u);
+  EXPECT_EQ(plan[0].kind, PlanEntry::Kind::finished);
+  EXPECT_EQ(plan[0].status, JobStatus::arrested);
+  EXPECT_EQ(plan[1].kind, PlanEntry::Kind::rerun);
+  EXPECT_EQ(plan[1].status, JobStatus::failed);
+  EXPECT_EQ(plan[2].kind, PlanEntry::Kind::resume);
+  EXPECT_EQ(plan[2].status, JobStatus::running);
+  EXPECT_EQ(plan[3].kind, PlanEntry::Kind::new_job);
+  EXPECT_EQ(store->job(jobs[1].job_id)->status, JobStatus::failed);  // plan changed nothing
+
+  // Syncing again puts the failed job back to pending; the runnable jobs are then the failed,
+  // the left-running and the new one, most costly first.
+  store->sync_campaign(campaign, dir_);
+  EXPECT_EQ(store->job(jobs[1].job_id)->status, JobStatus::pending);
+  EXPECT_EQ(store->job(jobs[1].job_id)->message, "LAMMPS: Lost atoms");
+  const auto runnable = store->runnable_jobs(id);
+  ASSERT_EQ(runnable.size(), 3u);
+  EXPECT_EQ(runnable[0].job_id, jobs[3].job_id);
+  EXPECT_EQ(runnable[1].job_id, jobs[2].job_id);
+  EXPECT_EQ(runnable[2].job_id, jobs[1].job_id);
+  EXPECT_TRUE(runnable[1].has_checkpoint);
+  EXPECT_FALSE(runnable[2].has_checkpoint);
+}
+
+// --- attempts ----------------------------------------------------------------------------
+
+TEST_F(StoreTest, AttemptLifecycle) {
+  auto store = open_rw();
+  const auto campaign = make_campaign("c", {{1e-4, 1000, {0.2}}}, 1);
+  store->sync_campaign(campaign, dir_);
+  const std::string job_id = campaign.jobs[0].job_id;
+  EXPECT_THROW(store->begin_attempt("nope", "local", "h", 1, ""), StoreError);
+
+  const std::int64_t first = store->begin_attempt(job_id, "slurm", "", 0, "");
+  EXPECT_EQ(store->job(job_id)->status, JobStatus::running);
+  EXPECT_EQ(store->job(job_id)->attempts, 1);
+  EXPECT_THROW(store->begin_attempt(job_id, "local", "h", 1, ""), StoreError);  // one at a time
+  store->update_attempt_launch(first, "node7", 4242, "123456");
+  EXPECT_THROW(store->update_attempt_launch(999, "x", 1, ""), StoreError);
+  store->record_checkpoint(first, 10000);
+  EXPECT_TRUE(store->job(job_id)->has_checkpoint);
+  auto open = store->open_attempts();
+  ASSERT_EQ(open.size(), 1u);
+  EXPECT_EQ(open[0].attempt_id, first);
+  EXPECT_EQ(open[0].host, "node7");
+  EXPECT_EQ(open[0].pid, 4242);
+  EXPECT_EQ(open[0].external_id, "123456");
+  EXPECT_EQ(open[0].executor, "slurm");
+  EXPECT_TRUE(open[0].ended_at.empty());
+
+  // A crash, retried later: the job goes back to pending.
+  store->end_attempt(first, -9, "crashed", "killed by signal 9", JobStatus::pending);
+  EXPECT_THROW(store->end_attempt(first, 0, "x", "", JobStatus::pending), StoreError);
+  EXPECT_EQ(store->job(job_id)->status, JobStatus::pending);
+  EXPECT_EQ(store->job(job_id)->message, "killed by signal 9");
+  EXPECT_TRUE(store->open_attempts().empty());
+
+  // An orchestrator crash leaves an attempt open; the next run abandons it.
+  const std::int64_t second = store->begin_attempt(job_id, "local", "h", 77, "");
+  store->abandon_attempt(second, "orchestrator restarted; worker 77 gone");
+  EXPECT_THROW(store->abandon_attempt(second, "again"), StoreError);
+  EXPECT_EQ(store->job(job_id)->status, JobStatus::pending);
+
+  // Statuses that only a result sets, and `running`, are refused and change nothing.
+  const std::int64_t third = store->begin_attempt(job_id, "local", "h", 78, "");
+  EXPECT_THROW(store->end_attempt(third, 0, "exited", "", JobStatus::done), StoreError);
+  EXPECT_THROW(store->end_attempt(third, 0, "exited", "", JobStatus::running), StoreError);
+  EXPECT_EQ(store->open_attempts().size(), 1u);
+  EXPECT_EQ(store->job(job_id)->status, JobStatus::running);
+  store->end_attempt(third, std::nullopt, "timeout", "timed out after 3600 s", JobStatus::failed);
+
+  const auto all = store->attempts(job_id);
+  ASSERT_EQ(all.size(), 3u);
+  EXPECT_EQ(all[0].outcome, "crashed");
+  EXPECT_EQ(all[0].exit_code, -9);
+  EXPECT_EQ(all[1].outcome, "lost");
+  EXPECT_EQ(all[1].message, "orchestrator restarted; worker 77 gone");
+  EXPECT_FALSE(all[1].exit_code);
+  EXPECT_EQ(all[2].outcome, "timeout");
+  EXPECT_FALSE(all[2].ended_at.empty());
+  EXPECT_EQ(store->job(job_id)->attempts, 3);
+  EXPECT_EQ(store->job(job_id)->status, JobStatus::failed);
+  EXPECT_EQ(count(*store, "SELECT last_checkpoint_step FROM attempts WHERE attempt_id = " +
+                              std::to_string(first)),
+            10000);
+}
+
+// --- results -----------------------------------------------------------------------------
+
+double column_value(std::size_t column, int sample) {
+  return static_cast<double>(column) * 1.5 + 0.25 * sample;
+}
+
+TEST_F(StoreTest, RecordResultImportsSamplesAndSetsStatus) {
+  auto store = open_rw();
+  const auto campaign = make_campaign("c", {{1e-4, 1000, {0.2}}}, 1);
+  store->sync_campaign(campaign, dir_ / "jobs");
+  const std::string job_id = campaign.jobs[0].job_id;
+  const std::int64_t attempt = store->begin_attempt(job_id, "local", "h", 5, "");
+  // A relative series path is resolved against the job directory.
+  fs::create_directories(dir_ / "jobs" / job_id);
+  fs::rename(write_series("s.csv", 25, column_value), dir_ / "jobs" / job_id / "series.csv");
+  store->record_result(attempt, job_id, result_event("done", {{"mu", {0.31, 0.004}}}),
+                       "series.csv");
+  store->set_attempt_exit_code(attempt, 0);
+
+  EXPECT_EQ(store->job(job_id)->status, JobStatus::done);
+  EXPECT_EQ(count(*store, "SELECT count(*) FROM samples WHERE job_id = '" + job_id + "'"), 25);
+  EXPECT_EQ(count(*store, "SELECT min(step) FROM samples"), 100);
+  EXPECT_EQ(count(*store, "SELECT max(step) FROM samples"), 2500);
+  // Column `mu` is index 7 of kSeriesColumns: 7 * 1.5 + 0.25 * 4 at the fifth sample.
+  EXPECT_EQ(count(*store, "SELECT count(*) FROM samples WHERE step = 500 AND mu = 11.5"), 1);
+  EXPECT_EQ(count(*store, "SELECT count(*) FROM samples WHERE step = 500 AND D_trace = " +
+                              std::to_string(37 * 1.5 + 1.0)),
+            1);
+  const auto attempts = store->attempts(job_id);
+  ASSERT_EQ(attempts.size(), 1u);
+  EXPECT_EQ(attempts[0].outcome, "result");
+  EXPECT_EQ(attempts[0].exit_code, 0);
+  EXPECT_TRUE(store->open_attempts().empty());
+  EXPECT_EQ(count(*store, "SELECT series_samples FROM results"), 25);
+  EXPECT_EQ(count(*store,
+                  "SELECT count(*) FROM runs WHERE mu = 0.31 AND mu_err = 0.004 AND "
+                  "converged = 1 AND steps = 50000 AND strain = 12.5 AND phi IS NULL"),
+            1);
+  // A finished job never runs again.
+  EXPECT_THROW(store->begin_attempt(job_id, "local", "h", 6, ""), StoreError);
+}
+
+TEST_F(StoreTest, SeriesColumnsAreMappedByName) {
+  auto store = open_rw();
+  const auto campaign = make_campaign("c", {{1e-4, 1000, {0.2}}}, 1);
+  store->sync_campaign(campaign, dir_);
+  const std::string job_id = campaign.jobs[0].job_id;
+  const std::int64_t attempt = store->begin_attempt(job_id, "local", "h", 5, "");
+  store->record_result(attempt, job_id, result_event("arrested"),
+                       write_text("s.csv", "mu,step,phi\r\n0.5,10,0.6\r\nnan,20,0.61\r\n"));
+  EXPECT_EQ(count(*store,
+                  "SELECT count(*) FROM samples WHERE step = 10 AND mu = 0.5 AND "
+                  "phi = 0.6 AND strain IS NULL"),
+            1);
+  EXPECT_EQ(count(*store, "SELECT count(*) FROM samples WHERE step = 20 AND mu IS NULL"), 1);
+  EXPECT_EQ(store->job(job_id)->status, JobStatus::arrested);
+}
+
+TEST_F(StoreTest, SecondResultIsRefusedAndChangesNothing) {
+  auto store = open_rw();
+  const auto campaign = make_campaign("c", {{1e-4, 1000, {0.2}}}, 1);
+  store->sync_campaign(campaign, dir_);
+  const std::string job_id = campaign.jobs[0].job_id;
+  const std::int64_t attempt = finish(*store, job_id, "done", {{"mu", {0.3, 0.01}}}, 12);
+  // Sneak a second open attempt in behind the Store's back, as a buggy scheduler might.
+  ASSERT_EQ(sqlite3_exec(store->handle(),
+                         ("INSERT INTO attempts (job_id, started_at, executor) VALUES ('" + job_id +
+                          "', 'now', 'local')")
+                             .c_str(),
+                         nullptr, nullptr, nullptr),
+            SQLITE_OK);
+  const std::int64_t sneaky = sqlite3_last_insert_rowid(store->handle());
+  try {
+    store->record_result(sneaky, job_id, result_event("arrested", {{"mu", {0.9, 0.1}}}),
+                         write_series("other.csv", 40));
+    FAIL() << "a second result was accepted";
+  } catch (const StoreError& e) {
+    EXPECT_NE(std::string(e.what()).find("already has a result"), std::string::npos) << e.what();
+  }
+  EXPECT_THROW(
+      store->record_result(attempt, job_id, result_event("done"), write_series("third.csv", 3)),
+      StoreError);
+  EXPECT_EQ(count(*store, "SELECT count(*) FROM results"), 1);
+  EXPECT_EQ(count(*store, "SELECT count(*) FROM samples"), 12);
+  EXPECT_EQ(count(*store, "SELECT count(*) FROM results WHERE status = 'done' AND mu = 0.3"), 1);
+  EXPECT_EQ(store->job(job_id)->status, JobStatus::done);
+  EXPECT_EQ(count(*store, "SELECT count(*) FROM attempts WHERE ended_at IS NULL"), 1);
+}
+
+TEST_F(StoreTest, MalformedSeriesIsRejectedWithFileAndLineAndChangesNothing) {
+  auto store = open_rw();
+  const auto campaign = make_campaign("c", {{1e-4, 1000, {0.2}}}, 1);
+  store->sync_campaign(campaign, dir_);
+  const std::string job_id = campaign.jobs[0].job_id;
+  const std::int64_t attempt = store->begin_attempt(job_id, "local", "h", 5, "");
+  const std::vector<std::pair<std::string, std::string>> cases{
+      {"step,mu\n1,0.1\n2,0.2\n3,abc\n", ":4: column 'mu': expected a number, found 'abc'"},
+      {"step,mu\n1,0.1\n2\n", ":3: expected 2 fields, found 1"},
+      {"step,mu\n1,0.1\n1,0.2\n", ":3: step 1 does not increase"},
+      {"step,bogus\n1,0.1\n", ":1: unknown column 'bogus'"},
+      {"mu,phi\n0.1,0.5\n", ":1: the header has no 'step' column"},
+      {"step,mu,mu\n1,0.1,0.1\n", ":1: column 'mu' appears twice"},
+      {"step,mu\n1.5,0.1\n", ":2: step must be a non-negative integer"},
+      {"step,mu\n1,0.1\n\n2,0.2\n", ":3: empty line"},
+      {"step,mu\n1,\n", ":2: column 'mu': expected a number, found ''"},
+      {"", ":1: empty file"},
+  };
+  for (std::size_t i = 0; i < cases.size(); ++i) {
+    const fs::path file = write_text("bad" + std::to_string(i) + ".csv", cases[i].first);
+    try {
+      store->record_result(attempt, job_id, result_event("done"), file);
+      ADD_FAILURE() << "accepted: " << cases[i].first;
+    } catch (const StoreError& e) {
+      EXPECT_NE(std::string(e.what()).find(file.string() + cases[i].second), std::string::npos)
+          << e.what();
+    }
+  }
+  EXPECT_THROW(store->record_result(attempt, job_id, result_event("done"), dir_ / "missing.csv"),
+               StoreError);
+  // Bad events are refused too.
+  auto bad_status = result_event("running");
+  auto no_steps = result_event("done");
+  no_steps.erase("steps");
+  auto bad_stat = result_event("done");
+  bad_stat["stats"]["mu"] = {{"mean", "high"}};
+  for (const auto& event : {bad_status, no_steps, bad_stat}) {
+    EXPECT_THROW(store->record_result(attempt, job_id, event, write_series("ok.csv", 3)),
+                 StoreError)
+        << event.dump();
+  }
+  EXPECT_EQ(count(*store, "SELECT count(*) FROM samples"), 0);
+  EXPECT_EQ(count(*store, "SELECT count(*) FROM results"), 0);
+  EXPECT_EQ(store->job(job_id)->status, JobStatus::running);
+  EXPECT_EQ(store->open_attempts().size(), 1u);
+  // The same attempt can still record a good result.
+  store->record_result(attempt, job_id, result_event("done"), write_series("good.csv", 3));
+  EXPECT_EQ(count(*store, "SELECT count(*) FROM samples"), 3);
+}
+
+// --- views -------------------------------------------------------------------------------
+
+TEST_F(StoreTest, RunsAndPointsAverageRealizationsAndFlagUnusablePoints) {
+  auto store = open_rw();
+  const auto campaign = make_campaign("c", {{1e-4, 1000, {0.2, 0.4}}}, 3);
+  store->sync_campaign(campaign, dir_);
+  // Point mu_ext = 0.2: three done realizations, mu = 0.30, 0.33, 0.36 with block errors 0.01.
+  const std::vector<double> mus{0.30, 0.33, 0.36};
+  for (int r = 0; r < 3; ++r) {
+    finish(*store, campaign.jobs[static_cast<std::size_t>(r)].job_id, "done",
+           {{"mu", {mus[static_cast<std::size_t>(r)], 0.01}}, {"phi", {0.6, 0.002}}});
+  }
+  // Point mu_ext = 0.4: two done (I = 0.01 and 0.03, errors 0.004), one arrested.
+  finish(*store, campaign.jobs[3].job_id, "done", {{"I", {0.01, 0.004}}});
+  finish(*store, campaign.jobs[4].job_id, "done", {{"I", {0.03, 0.004}}});
+  finish(*store, campaign.jobs[5].job_id, "arrested", {{"I", {1e-12, 1e-13}}});
+
+  auto ro = open_ro();
+  const auto runs = ro->query("SELECT count(*), sum(status = 'done'), sum(in_campaign) FROM runs");
+  EXPECT_EQ(runs.rows[0][0], 6);
+  EXPECT_EQ(runs.rows[0][1], 5);
+  EXPECT_EQ(runs.rows[0][2], 6);
+
+  const auto points = ro->query(
+      "SELECT mu_ext, n_realizations, n_done, n_arrested, usable, mu, mu_spread, mu_err, phi, "
+      "phi_spread, phi_err, I, I_spread, I_err FROM points ORDER BY mu_ext");
+  ASSERT_EQ(points.rows.size(), 2u);
+  const auto& good = points.rows[0];
+  EXPECT_EQ(good[1], 3);
+  EXPECT_EQ(good[2], 3);
+  EXPECT_EQ(good[3], 0);
+  EXPECT_EQ(good[4], 1);
+  EXPECT_NEAR(good[5].get<double>(), 0.33, 1e-12);
+  EXPECT_NEAR(good[6].get<double>(), 0.03, 1e-12);  // sample std dev of 0.30, 0.33, 0.36
+  // Larger of sqrt(3 * 0.01^2) / 3 = 0.00577 and 0.03 / sqrt(3) = 0.01732.
+  EXPECT_NEAR(good[7].get<double>(), 0.03 / std::sqrt(3.0), 1e-12);
+  EXPECT_NEAR(good[8].get<double>(), 0.6, 1e-12);
+  EXPECT_NEAR(good[9].get<double>(), 0.0, 1e-9);
+  // No spread: the propagated block error sqrt(3 * 0.002^2) / 3.
+  EXPECT_NEAR(good[10].get<double>(), std::sqrt(3.0) * 0.002 / 3.0, 1e-12);
+  EXPECT_TRUE(good[11].is_null());
+
+  const auto& bad = points.rows[1];
+  EXPECT_EQ(bad[1], 3);
+  EXPECT_EQ(bad[2], 2);
+  EXPECT_EQ(bad[3], 1);
+  EXPECT_EQ(bad[4], 0);                             // one realization arrested
+  EXPECT_NEAR(bad[11].get<double>(), 0.02, 1e-12);  // over the done realizations only
+  EXPECT_NEAR(bad[12].get<double>(), std::sqrt(2.0) * 0.01, 1e-12);
+  EXPECT_NEAR(bad[13].get<double>(), 0.01, 1e-12);  // max(sqrt(2)*0.004/2, 0.01414/sqrt 2)
+
+  // A point with an unfinished realization is not usable either.
+  store->sync_campaign(make_campaign("c", {{1e-4, 1000, {0.2, 0.4}}}, 4), dir_);
+  const auto after = ro->query("SELECT usable, n_realizations FROM points WHERE mu_ext = 0.2");
+  EXPECT_EQ(after.rows[0][0], 0);
+  EXPECT_EQ(after.rows[0][1], 4);
+}
+
+// --- query, export, status ---------------------------------------------------------------
+
+TEST_F(StoreTest, QueryRefusesWritesAndChangesNothing) {
+  {
+    auto store = open_rw();
+    const auto campaign = make_campaign("c", {{1e-4, 1000, {0.2, 0.3}}}, 1);
+    store->sync_campaign(campaign, dir_);
+    finish(*store, campaign.jobs[0].job_id, "done", {{"mu", {0.3, 0.01}}}, 5);
+  }
+  const fs::path attached = dir_ / "attached.db";
+  auto ro = open_ro();
+  const std::vector<std::string> writes{
+      "INSERT INTO jobs (job_id, N, P, mu_ext, realization, seed, spec, job_dir, created_at) "
+      "VALUES ('x', 1, 1, 1, 0, 1, '{}', '', '')",
+      "UPDATE jobs SET status = 'failed'",
+      "DELETE FROM samples",
+      "DELETE FROM jobs WHERE 0",
+      "DROP VIEW runs",
+      "DROP TABLE samples",
+      "CREATE TABLE t (x)",
+      "CREATE TEMP TABLE t (x)",
+      "ALTER TABLE jobs ADD COLUMN y",
+      "ATTACH DATABASE '" + attached.string() + "' AS other",
+      "DETACH DATABASE main",
+      "PRAGMA user_version = 7",
+      "PRAGMA query_only = 0",
+      "PRAGMA journal_mode = DELETE",
+      "VACUUM",
+      "REINDEX",
+      "ANALYZE",
+      "REPLACE INTO campaigns (campaign_id, name, source, hash, created_at, updated_at) "
+      "VALUES (1, 'x', '', '', '', '')",
+      "WITH x AS (SELECT 1) DELETE FROM samples",
+      "SELECT 1; DELETE FROM samples",
+      "SELECT count(*) FROM runs; UPDATE results SET mu = 0",
+  };
+  for (const std::string& sql : writes) {
+    try {
+      ro->query(sql);
+      ADD_FAILURE() << "not refused: " << sql;
+    } catch (const StoreError& e) {
+      EXPECT_EQ(std::string(e.what()).rfind("query is read-only: ", 0), 0u)
+          << sql << " -> " << e.what();
+    }
+  }
+  EXPECT_FALSE(fs::exists(attached));
+  auto check = open_rw();
+  EXPECT_EQ(count(*check, "SELECT count(*) FROM jobs"), 2);
+  EXPECT_EQ(count(*check, "SELECT count(*) FROM jobs WHERE status = 'failed'"), 0);
+  EXPECT_EQ(count(*check, "SELECT count(*) FROM samples"), 5);
+  EXPECT_EQ(count(*check, "SELECT count(*) FROM results WHERE mu = 0.3"), 1);
+  EXPECT_EQ(count(*check, "SELECT count(*) FROM sqlite_schema WHERE name IN ('runs', 't')"), 1);
+  EXPECT_EQ(check->schema_version(), 2);
+  EXPECT_EQ(check->integrity_check(), "ok");
+
+  // Reads pass, including reporting pragmas; several statements give the last one's rows.
+  EXPECT_EQ(ro->query("SELECT count(*) AS n FROM runs").columns, std::vector<std::string>{"n"});
+  EXPECT_FALSE(ro->query("PRAGMA table_info(points)").rows.empty());
+  EXPECT_EQ(ro->query("PRAGMA user_version").rows[0][0], 2);
+  const auto last = ro->query("SELECT 1; -- comment\n SELECT 'a', 2.5, NULL;  ");
+  ASSERT_EQ(last.rows.size(), 1u);
+  EXPECT_EQ(last.rows[0][0], "a");
+  EXPECT_EQ(last.rows[0][1], 2.5);
+  EXPECT_TRUE(last.rows[0][2].is_null());
+  EXPECT_THROW(ro->query("SELEKT 1"), StoreError);
+  EXPECT_THROW(ro->query("  "), StoreError);
+  EXPECT_THROW(check->query("SELECT 1"), StoreError);  // only on a read-only store
+}
+
+TEST_F(StoreTest, ExportWritesRunsAndPointsAsCsvAndJson) {
+  auto store = open_rw();
+  const auto campaign = make_campaign("c,\"q\"", {{1e-4, 1000, {0.2, 0.3}}}, 2);
+  store->sync_campaign(campaign, dir_);
+  finish(*store, campaign.jobs[0].job_id, "done", {{"mu", {0.1 + 0.2, 0.01}}});
+
+  const std::string csv = store->export_table("runs", ExportFormat::csv);
+  std::istringstream lines(csv);
+  std::string header;
+  std::getline(lines, header);
+  EXPECT_EQ(header.rfind("job_id,P,N,mu_ext,realization,status,I,I_var,I_err,", 0), 0u) << header;
+  int rows = 0;
+  for (std::string line; std::getline(lines, line);) ++rows;
+  EXPECT_EQ(rows, 4);
+  EXPECT_NE(csv.find(",0.30000000000000004,"), std::string::npos);  // reals round-trip
+  EXPECT_NE(csv.find("\"c,\"\"q\"\"\""), std::string::npos);        // RFC 4180 quoting
+
+  const auto json = nlohmann::json::parse(store->export_table("points", ExportFormat::json));
+  ASSERT_TRUE(json.is_array());
+  ASSERT_EQ(json.size(), 2u);
+  EXPECT_EQ(json[0]["campaign"], "c,\"q\"");
+  EXPECT_EQ(json[0]["n_realizations"], 2);
+  EXPECT_EQ(json[0]["usable"], 0);
+  EXPECT_DOUBLE_EQ(json[0]["mu"].get<double>(), 0.1 + 0.2);
+  EXPECT_TRUE(json[1]["mu"].is_null());
+  EXPECT_THROW(store->export_table("jobs", ExportFormat::csv), StoreError);
+  EXPECT_THROW(store->export_table("runs; DROP TABLE jobs", ExportFormat::csv), StoreError);
+}
+
+TEST_F(StoreTest, StatusCountsPerCampaignAndStateWithRunningAndFailures) {
+  auto store = open_rw();
+  const auto campaign = make_campaign("paper", {{1e-4, 300, {0.2, 0.3}}, {1e-3, 1000, {0.2}}}, 2);
+  store->sync_campaign(campaign, dir_);
+  const auto& jobs = campaign.jobs;  // state 0: jobs 0-3, state 1: jobs 4-5
+  finish(*store, jobs[0].job_id, "done");
+  finish(*store, jobs[1].job_id, "non_simple_shear");
+  const std::int64_t failed = store->begin_attempt(jobs[2].job_id, "local", "h", 1, "");
+  store->end_attempt(failed, 1, "failed", "ERROR: Lost atoms: original 300 current 299",
+                     JobStatus::failed);
+  const std::int64_t running = store->begin_attempt(jobs[4].job_id, "local", "node1", 99, "");
+  store->record_checkpoint(running, 5000);
+
+  const nlohmann::json status = store->status().json;
+  EXPECT_EQ(status["schema_version"], 2);
+  ASSERT_EQ(status["campaigns"].size(), 1u);
+  const auto& c = status["campaigns"][0];
+  EXPECT_EQ(c["name"], "paper");
+  EXPECT_EQ(c["jobs"], 6);
+  EXPECT_EQ(c["left"], 3);
+  EXPECT_EQ(c["counts"]["done"], 1);
+  EXPECT_EQ(c["counts"]["non_simple_shear"], 1);
+  EXPECT_EQ(c["counts"]["failed"], 1);
+  EXPECT_EQ(c["counts"]["running"], 1);
+  EXPECT_EQ(c["counts"]["pending"], 2);
+  EXPECT_EQ(c["counts"]["box_guard"], 0);
+  ASSERT_EQ(c["states"].size(), 2u);
+  EXPECT_EQ(c["states"][0]["N"], 300);
+  EXPECT_EQ(c["states"][0]["jobs"], 4);
+  EXPECT_EQ(c["states"][0]["counts"]["pending"], 1);
+  EXPECT_EQ(c["states"][1]["P"], 1e-3);
+  EXPECT_EQ(c["states"][1]["counts"]["running"], 1);
+  ASSERT_EQ(c["running"].size(), 1u);
+  EXPECT_EQ(c["running"][0]["job_id"], jobs[4].job_id);
+  EXPECT_EQ(c["running"][0]["host"], "node1");
+  EXPECT_EQ(c["running"][0]["pid"], 99);
+  EXPECT_EQ(c["running"][0]["last_checkpoint_step"], 5000);
+  ASSERT_EQ(c["failures"].size(), 1u);
+  EXPECT_EQ(c["failures"][0]["job_id"], jobs[2].job_id);
+  EXPECT_EQ(c["failures"][0]["reason"], "ERROR: Lost atoms: original 300 current 299");
+  EXPECT_EQ(status["totals"]["jobs"], 6);
+
+  // The same summary from a read-only store (what `rheosweep status` opens).
+  store.reset();
+  EXPECT_EQ(open_ro()->status().json, status);
+}
+
+TEST(JobStatusNames, RoundTripAndTerminality) {
+  for (auto status : {JobStatus::pending, JobStatus::running, JobStatus::done, JobStatus::arrested,
+                      JobStatus::non_simple_shear, JobStatus::box_guard, JobStatus::failed}) {
+    EXPECT_EQ(job_status_from_string(to_string(status)), status);
+  }
+  EXPECT_THROW(job_status_from_string("steady"), StoreError);
+  EXPECT_FALSE(is_terminal(JobStatus::pending));
+  EXPECT_FALSE(is_terminal(JobStatus::running));
+  EXPECT_TRUE(is_terminal(JobStatus::failed));
+  EXPECT_TRUE(is_terminal(JobStatus::box_guard));
+}
+
+}  // namespace
+}  // namespace rheo
