@@ -78,7 +78,6 @@ CREATE TABLE results (
   steady_samples  INTEGER,
   wall_s      REAL,
   series_samples  INTEGER NOT NULL,       -- rows imported into samples
-  raw         TEXT NOT NULL,              -- the worker's result event (JSON)
   recorded_at TEXT NOT NULL,
   "I" REAL,
   "I_var" REAL,
@@ -179,7 +178,8 @@ CREATE TABLE results (
   "D_trace_var" REAL,
   "D_trace_err" REAL,
   "D_trace_n" INTEGER,
-  "D_trace_neff" REAL
+  "D_trace_neff" REAL,
+  raw         TEXT NOT NULL               -- the worker's result event (JSON); last, as it is long
 );
 
 -- The time series imported from each worker's series.csv (one row per sample).

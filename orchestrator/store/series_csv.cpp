@@ -3,7 +3,6 @@
 #include <charconv>
 #include <cmath>
 #include <fstream>
-#include <sstream>
 #include <string>
 #include <string_view>
 
@@ -13,14 +12,14 @@
 namespace rheo::series {
 namespace {
 
-std::vector<std::string_view> split_fields(std::string_view line) {
-  std::vector<std::string_view> fields;
+void split_fields(std::string_view line, std::vector<std::string_view>& fields) {
+  fields.clear();
   std::size_t start = 0;
   while (true) {
     const std::size_t comma = line.find(',', start);
     if (comma == std::string_view::npos) {
       fields.push_back(line.substr(start));
-      return fields;
+      return;
     }
     fields.push_back(line.substr(start, comma - start));
     start = comma + 1;
@@ -43,9 +42,6 @@ std::int64_t read(const std::filesystem::path& file,
                   const std::function<void(std::int64_t, const std::vector<double>&)>& on_row) {
   std::ifstream in(file, std::ios::binary);
   if (!in) throw StoreError(file.string() + ": cannot open the series file");
-  std::ostringstream buffer;
-  buffer << in.rdbuf();
-  const std::string content = buffer.str();
   const std::string where = file.string() + ":";
   auto error = [&](std::size_t line_number, const std::string& what) -> StoreError {
     return StoreError(where + std::to_string(line_number) + ": " + what);
@@ -57,15 +53,14 @@ std::int64_t read(const std::filesystem::path& file,
   std::int64_t samples = 0;
   std::int64_t previous_step = 0;
   std::size_t line_number = 0;
-  std::size_t pos = 0;
-  while (pos < content.size()) {
-    std::size_t eol = content.find('\n', pos);
-    if (eol == std::string::npos) eol = content.size();
-    std::string_view line(content.data() + pos, eol - pos);
-    pos = eol + 1;
+  std::string text;
+  std::vector<std::string_view> fields;
+  bool blank_line_pending = false;
+  while (std::getline(in, text)) {
     ++line_number;
+    std::string_view line(text);
     if (!line.empty() && line.back() == '\r') line.remove_suffix(1);
-    const auto fields = split_fields(line);
+    split_fields(line, fields);
 
     if (line_number == 1) {
       bool has_step = false;
@@ -93,9 +88,10 @@ std::int64_t read(const std::filesystem::path& file,
       on_header(columns);
       continue;
     }
+    if (blank_line_pending) throw error(line_number - 1, "empty line");
     if (line.empty()) {
-      if (pos >= content.size()) break;  // the final newline
-      throw error(line_number, "empty line");
+      blank_line_pending = true;  // allowed only as the very last line
+      continue;
     }
     if (fields.size() != columns.size()) {
       throw error(line_number, "expected " + std::to_string(columns.size()) + " fields, found " +
