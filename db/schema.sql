@@ -1,6 +1,6 @@
 -- rheosweep database, schema version 1 (the base every migration starts from).
 -- Applied to an empty database in one transaction; db/migrations/NNN_*.sql bring it to the
--- current version (PRAGMA user_version); db/views.sql is (re)created after every migration.
+-- current version (PRAGMA user_version); db/views.sql is re-created on every read-write open.
 -- Reference: docs/database.md. Column lists of `results` and `samples` follow
 -- common/include/rheo/series_format.hpp (kStatObservables, kSeriesColumns); store_tests checks
 -- that they agree.

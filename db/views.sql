@@ -1,6 +1,7 @@
--- Public views: stable names that users' SQL relies on (docs/database.md). Re-created after
--- every migration, so they always match the tables. Column lists follow kStatObservables
--- (common/include/rheo/series_format.hpp); store_tests checks that they agree.
+-- Public views: stable names that users' SQL relies on (docs/database.md). Re-created
+-- whenever the orchestrator opens the database for writing, so they always match the tables.
+-- Column lists follow kStatObservables (common/include/rheo/series_format.hpp); store_tests
+-- checks that they agree.
 DROP VIEW IF EXISTS points;
 DROP VIEW IF EXISTS runs;
 

@@ -10,7 +10,9 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <ctime>
 #include <fstream>
+#include <string>
 #include <vector>
 
 #include "rheo/series_format.hpp"
@@ -105,20 +107,30 @@ void write_series(const fs::path& file, int samples) {
   }
 }
 
+/// Wall-clock min/median/max and the median process CPU time (the machine may be shared, so
+/// wall time includes waiting for a core).
 struct Timing {
-  double min, median, max;
+  double min, median, max, cpu_median;
 };
 
 template <class F>
 Timing repeat(int times, F&& f) {
-  std::vector<double> ms;
+  std::vector<double> ms, cpu_ms;
   for (int i = 0; i < times; ++i) {
+    const std::clock_t cpu_start = std::clock();
     const auto start = Clock::now();
     f();
     ms.push_back(ms_since(start));
+    cpu_ms.push_back(1000.0 * static_cast<double>(std::clock() - cpu_start) / CLOCKS_PER_SEC);
   }
   std::sort(ms.begin(), ms.end());
-  return {ms.front(), ms[ms.size() / 2], ms.back()};
+  std::sort(cpu_ms.begin(), cpu_ms.end());
+  return {ms.front(), ms[ms.size() / 2], ms.back(), cpu_ms[cpu_ms.size() / 2]};
+}
+
+void print_timing(const char* what, const Timing& t, const std::string& note) {
+  std::printf("  %-26s min %7.2f  median %7.2f  max %7.2f ms wall, median %6.2f ms CPU%s\n", what,
+              t.min, t.median, t.max, t.cpu_median, note.c_str());
 }
 
 }  // namespace
@@ -142,12 +154,14 @@ int main(int argc, char** argv) {
   const double sync_ms = ms_since(start);
 
   start = Clock::now();
+  const std::clock_t import_cpu_start = std::clock();
   for (int k = 0; k < kJobsWithResults; ++k) {
     const std::string& job_id = campaign.jobs[static_cast<std::size_t>(k)].job_id;
     const std::int64_t attempt = store->begin_attempt(job_id, "local", "bench", 1000 + k, "");
     store->record_result(attempt, job_id, result_event(static_cast<std::size_t>(k)), series);
   }
   const double import_s = ms_since(start) / 1000.0;
+  const double import_cpu_s = static_cast<double>(std::clock() - import_cpu_start) / CLOCKS_PER_SEC;
   const double samples = static_cast<double>(kJobsWithResults) * kSamplesPerJob;
 
   // Some running, some failed, the rest pending.
@@ -178,21 +192,15 @@ int main(int argc, char** argv) {
               static_cast<double>(fs::file_size(db)) / 1e6);
   std::printf("  first sync_campaign (1,728 jobs)     %8.1f ms\n", sync_ms);
   std::printf(
-      "  record_result import                  %8.0f samples/s (%d results of %d "
-      "samples in %.2f s)\n",
-      samples / import_s, kJobsWithResults, kSamplesPerJob, import_s);
-  std::printf(
-      "  status()                   min %7.2f  median %7.2f  max %7.2f ms (%zu bytes "
-      "of JSON; target < 100 ms)\n",
-      status.min, status.median, status.max, status_bytes);
-  std::printf("  SELECT * FROM runs         min %7.2f  median %7.2f  max %7.2f ms (%zu rows)\n",
-              runs.min, runs.median, runs.max, run_rows);
-  std::printf("  SELECT * FROM points       min %7.2f  median %7.2f  max %7.2f ms (%zu rows)\n",
-              points.min, points.median, points.max, point_rows);
-  std::printf("  usable points, 7 columns   min %7.2f  median %7.2f  max %7.2f ms\n", usable.min,
-              usable.median, usable.max);
-  std::printf("  export_table(runs, csv)    min %7.2f  median %7.2f  max %7.2f ms\n",
-              export_csv.min, export_csv.median, export_csv.max);
+      "  record_result import                  %8.0f samples/s wall, %.0f samples/s CPU (%d "
+      "results of %d samples in %.2f s)\n",
+      samples / import_s, samples / import_cpu_s, kJobsWithResults, kSamplesPerJob, import_s);
+  print_timing("status()", status,
+               " (" + std::to_string(status_bytes) + " bytes of JSON; target < 100 ms)");
+  print_timing("SELECT * FROM runs", runs, " (" + std::to_string(run_rows) + " rows)");
+  print_timing("SELECT * FROM points", points, " (" + std::to_string(point_rows) + " rows)");
+  print_timing("usable points, 7 columns", usable, "");
+  print_timing("export_table(runs, csv)", export_csv, "");
   (void)campaign_id;
   reader.reset();
   if (!keep) fs::remove_all(dir);
