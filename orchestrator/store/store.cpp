@@ -731,7 +731,8 @@ void Store::record_result(std::int64_t attempt_id, const std::string& job_id,
   for (std::string_view x : kStatObservables) {
     const std::string name(x);
     const nlohmann::json empty = nlohmann::json::object();
-    const nlohmann::json& stat = stats.contains(name) ? stats.at(name) : empty;
+    const nlohmann::json& stat =
+        stats.contains(name) && !stats.at(name).is_null() ? stats.at(name) : empty;
     const std::string where = context + "/stats/" + name;
     if (!stat.is_object()) throw StoreError(where + ": expected an object");
     insert.bind(index++, optional_number(stat, "mean", where));

@@ -453,12 +453,22 @@ TEST_F(StoreTest, SeriesColumnsAreMappedByName) {
   const std::string job_id = campaign.jobs[0].job_id;
   const std::int64_t attempt = store->begin_attempt(job_id, "local", "h", 5, "");
   store->record_result(attempt, job_id, result_event("arrested"),
-                       write_text("s.csv", "mu,step,phi\r\n0.5,10,0.6\r\nnan,20,0.61\r\n"));
+                       write_text("s.csv",
+                                  "mu,step,phi\r\n0.5,10,0.6\r\nnan,20,0.61\r\n"
+                                  "-nan,30,inf\r\n+1e-3,40,-inf\r\n"));
   EXPECT_EQ(count(*store,
                   "SELECT count(*) FROM samples WHERE step = 10 AND mu = 0.5 AND "
                   "phi = 0.6 AND strain IS NULL"),
             1);
   EXPECT_EQ(count(*store, "SELECT count(*) FROM samples WHERE step = 20 AND mu IS NULL"), 1);
+  EXPECT_EQ(count(*store,
+                  "SELECT count(*) FROM samples WHERE step = 30 AND mu IS NULL AND "
+                  "phi > 1e308"),
+            1);
+  EXPECT_EQ(count(*store,
+                  "SELECT count(*) FROM samples WHERE step = 40 AND mu = 0.001 AND "
+                  "phi < -1e308"),
+            1);
   EXPECT_EQ(store->job(job_id)->status, JobStatus::arrested);
 }
 
@@ -527,6 +537,9 @@ TEST_F(StoreTest, MalformedSeriesIsRejectedWithFileAndLineAndChangesNothing) {
   auto bad_status = result_event("running");
   auto no_steps = result_event("done");
   no_steps.erase("steps");
+  auto null_stat = result_event("done");
+  null_stat["stats"]["mu"] = nullptr;
+  null_stat["stats"]["phi"] = {{"mean", nullptr}, {"err", nullptr}, {"n", 0}};
   auto bad_stat = result_event("done");
   bad_stat["stats"]["mu"] = {{"mean", "high"}};
   for (const auto& event : {bad_status, no_steps, bad_stat}) {
@@ -538,9 +551,13 @@ TEST_F(StoreTest, MalformedSeriesIsRejectedWithFileAndLineAndChangesNothing) {
   EXPECT_EQ(count(*store, "SELECT count(*) FROM results"), 0);
   EXPECT_EQ(store->job(job_id)->status, JobStatus::running);
   EXPECT_EQ(store->open_attempts().size(), 1u);
-  // The same attempt can still record a good result.
-  store->record_result(attempt, job_id, result_event("done"), write_series("good.csv", 3));
+  // The same attempt can still record a good result; null statistics are stored as NULL.
+  store->record_result(attempt, job_id, null_stat, write_series("good.csv", 3));
   EXPECT_EQ(count(*store, "SELECT count(*) FROM samples"), 3);
+  EXPECT_EQ(count(*store,
+                  "SELECT count(*) FROM results WHERE mu IS NULL AND phi IS NULL AND "
+                  "phi_n = 0"),
+            1);
 }
 
 // --- views -------------------------------------------------------------------------------
