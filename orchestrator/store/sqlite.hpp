@@ -69,6 +69,18 @@ class Transaction {
   bool done_ = false;
 };
 
+/// BEGIN (deferred) for a consistent snapshot across several reads; ends in the destructor.
+class ReadSnapshot {
+ public:
+  explicit ReadSnapshot(sqlite3* db);
+  ~ReadSnapshot();
+  ReadSnapshot(const ReadSnapshot&) = delete;
+  ReadSnapshot& operator=(const ReadSnapshot&) = delete;
+
+ private:
+  sqlite3* db_;
+};
+
 /// Rows changed by the last statement on DB.
 inline std::int64_t changes(sqlite3* db) {
   return sqlite3_changes64(db);

@@ -754,6 +754,7 @@ void Store::record_result(std::int64_t attempt_id, const std::string& job_id,
 // --- reading -----------------------------------------------------------------------------
 
 StatusSummary Store::status() const {
+  const sql::ReadSnapshot snapshot(db_);  // counts, running and failures from one state
   nlohmann::json campaigns = nlohmann::json::array();
   auto zero_counts = [] {
     nlohmann::json counts = nlohmann::json::object();
