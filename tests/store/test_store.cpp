@@ -1,13 +1,19 @@
 // Tests of the SQLite Store: schema and migrations, campaign sync and plan, the attempt
 // lifecycle, result import, the public views and the read-only query guard.
+#include <fcntl.h>
 #include <gtest/gtest.h>
+#include <signal.h>
 #include <sqlite3.h>
+#include <sys/stat.h>
+#include <sys/wait.h>
 #include <unistd.h>
 
+#include <chrono>
 #include <cmath>
 #include <fstream>
 #include <set>
 #include <sstream>
+#include <thread>
 
 #include "rheo/series_format.hpp"
 #include "rheo/store.hpp"
@@ -761,6 +767,101 @@ TEST_F(StoreTest, StatusCountsPerCampaignAndStateWithRunningAndFailures) {
   // The same summary from a read-only store (what `rheosweep status` opens).
   store.reset();
   EXPECT_EQ(open_ro()->status().json, status);
+}
+
+// --- concurrency and crashes -------------------------------------------------------------
+
+TEST_F(StoreTest, ReadersAreNotBlockedAndSeeOnlyCommittedState) {
+  auto store = open_rw();
+  const auto campaign = make_campaign("c", {{1e-4, 1000, {0.2, 0.3}}}, 1);
+  store->sync_campaign(campaign, dir_);
+  auto ro = open_ro();
+  // The writer is in the middle of a transaction (as during a long series import).
+  ASSERT_EQ(sqlite3_exec(store->handle(),
+                         "BEGIN IMMEDIATE; UPDATE jobs SET status = 'failed', message = 'x';",
+                         nullptr, nullptr, nullptr),
+            SQLITE_OK);
+  const auto start = std::chrono::steady_clock::now();
+  EXPECT_EQ(ro->status().json["campaigns"][0]["counts"]["pending"], 2);
+  EXPECT_EQ(ro->query("SELECT count(*) FROM runs WHERE status = 'failed'").rows[0][0], 0);
+  EXPECT_LT(std::chrono::steady_clock::now() - start, std::chrono::seconds(5));  // no busy wait
+  ASSERT_EQ(sqlite3_exec(store->handle(), "ROLLBACK", nullptr, nullptr, nullptr), SQLITE_OK);
+}
+
+TEST_F(StoreTest, KillDuringResultImportLeavesTheLastCommittedState) {
+  {
+    auto store = open_rw();
+    store->sync_campaign(make_campaign("c", {{1e-4, 1000, {0.2}}}, 1), dir_);
+  }
+  const std::string job_id = make_campaign("c", {{1e-4, 1000, {0.2}}}, 1).jobs[0].job_id;
+  const fs::path fifo = dir_ / "series.fifo";
+  ASSERT_EQ(mkfifo(fifo.c_str(), 0600), 0);
+  const pid_t child = fork();
+  ASSERT_GE(child, 0);
+  if (child == 0) {
+    // The child is the orchestrator: it starts an attempt, checkpoints, then imports a result
+    // whose series arrives through the FIFO; it is killed while the import is in progress.
+    try {
+      auto store = open_rw();
+      const std::int64_t attempt = store->begin_attempt(job_id, "local", "h", getpid(), "");
+      store->record_checkpoint(attempt, 30000);
+      store->record_result(attempt, job_id, result_event("done"), fifo);
+    } catch (...) {
+      _exit(3);
+    }
+    _exit(4);
+  }
+  {
+    std::string text;
+    for (std::size_t c = 0; c < kSeriesColumns.size(); ++c) {
+      text += (c ? "," : "") + std::string(kSeriesColumns[c]);
+    }
+    text += "\n";
+    for (int k = 1; k <= 20000; ++k) {
+      text += std::to_string(k);
+      for (std::size_t c = 1; c < kSeriesColumns.size(); ++c) text += ",0.5";
+      text += "\n";
+    }
+    // Open without blocking (a child that died early must not hang the test), then write
+    // the rows but never close: the child imports them inside its open transaction and waits
+    // for the rest of the file when it is killed.
+    signal(SIGPIPE, SIG_IGN);
+    int fd = -1;
+    const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(20);
+    while (fd < 0 && std::chrono::steady_clock::now() < deadline) {
+      fd = ::open(fifo.c_str(), O_WRONLY | O_NONBLOCK);
+      if (fd < 0) std::this_thread::sleep_for(std::chrono::milliseconds(5));
+    }
+    ASSERT_GE(fd, 0) << "the child never opened the series file";
+    fcntl(fd, F_SETFL, 0);
+    std::size_t written = 0;
+    while (written < text.size()) {
+      const ssize_t n = ::write(fd, text.data() + written, text.size() - written);
+      ASSERT_GT(n, 0) << "the child stopped reading";
+      written += static_cast<std::size_t>(n);
+    }
+    std::this_thread::sleep_for(std::chrono::milliseconds(200));
+    kill(child, SIGKILL);
+    int wstatus = 0;
+    waitpid(child, &wstatus, 0);
+    ::close(fd);
+    ASSERT_TRUE(WIFSIGNALED(wstatus)) << "the child finished before it was killed";
+  }
+  auto store = open_rw();
+  EXPECT_EQ(store->integrity_check(), "ok");
+  EXPECT_EQ(count(*store, "SELECT count(*) FROM samples"), 0);
+  EXPECT_EQ(count(*store, "SELECT count(*) FROM results"), 0);
+  const auto job = store->job(job_id);
+  EXPECT_EQ(job->status, JobStatus::running);
+  EXPECT_TRUE(job->has_checkpoint);
+  const auto open = store->open_attempts();
+  ASSERT_EQ(open.size(), 1u);
+  // The restarted orchestrator abandons the lost attempt and runs the job again.
+  store->abandon_attempt(open[0].attempt_id, "orchestrator was killed");
+  const std::int64_t again = store->begin_attempt(job_id, "local", "h", 1, "");
+  store->record_result(again, job_id, result_event("done"), write_series("s.csv", 7));
+  EXPECT_EQ(count(*store, "SELECT count(*) FROM samples"), 7);
+  EXPECT_EQ(store->integrity_check(), "ok");
 }
 
 TEST(JobStatusNames, RoundTripAndTerminality) {
