@@ -150,7 +150,7 @@ int main(int argc, char** argv) {
   auto store = rheo::Store::open(db, rheo::Store::Mode::read_write);
   const rheo::Campaign campaign = paper_sized_campaign();
   auto start = Clock::now();
-  const std::int64_t campaign_id = store->sync_campaign(campaign, dir / "jobs");
+  store->sync_campaign(campaign, dir / "jobs");
   const double sync_ms = ms_since(start);
 
   start = Clock::now();
@@ -201,7 +201,6 @@ int main(int argc, char** argv) {
   print_timing("SELECT * FROM points", points, " (" + std::to_string(point_rows) + " rows)");
   print_timing("usable points, 7 columns", usable, "");
   print_timing("export_table(runs, csv)", export_csv, "");
-  (void)campaign_id;
   reader.reset();
   if (!keep) fs::remove_all(dir);
   return status.median < 100.0 ? 0 : 1;

@@ -167,12 +167,11 @@ nlohmann::json cell(sqlite3_stmt* stmt, int column) {
   }
 }
 
-Store::QueryResult collect(sqlite3* db, Statement& stmt) {
+Store::QueryResult collect(Statement& stmt) {
   Store::QueryResult result;
   const int count = sqlite3_column_count(stmt.handle());
   for (int c = 0; c < count; ++c)
     result.columns.emplace_back(sqlite3_column_name(stmt.handle(), c));
-  (void)db;
   while (stmt.step()) {
     std::vector<nlohmann::json> row;
     row.reserve(static_cast<std::size_t>(count));
@@ -664,7 +663,15 @@ void Store::record_result(std::int64_t attempt_id, const std::string& job_id,
   if (!result_event.is_object()) throw StoreError(context + ": the event is not a JSON object");
   const auto& status_field = required(result_event, "status", context);
   if (!status_field.is_string()) throw StoreError(context + "/status: expected a string");
-  const JobStatus status = job_status_from_string(status_field.get<std::string>());
+  if (result_event.contains("job_id") && result_event.at("job_id") != job_id) {
+    throw StoreError(context + "/job_id: the event is for job " + result_event.at("job_id").dump());
+  }
+  JobStatus status = JobStatus::pending;
+  try {
+    status = job_status_from_string(status_field.get<std::string>());
+  } catch (const StoreError& e) {
+    throw StoreError(context + "/status: " + e.what());
+  }
   if (!is_result_status(status)) {
     throw StoreError(context + "/status: '" + to_string(status) +
                      "' is not a result (expected done, arrested, non_simple_shear or box_guard)");
@@ -897,7 +904,7 @@ Store::QueryResult Store::query(const std::string& sql) const {
   }
   if (statements.empty()) throw StoreError("query: no SQL statement given");
   QueryResult result;
-  for (auto& stmt : statements) result = collect(db_, *stmt);
+  for (auto& stmt : statements) result = collect(*stmt);
   return result;
 }
 
@@ -911,7 +918,7 @@ std::string Store::export_table(const std::string& view, ExportFormat format) co
     throw StoreError("export: unknown view '" + view + "' (expected runs or points)");
   }
   Statement stmt(db_, "SELECT * FROM " + view + " ORDER BY " + order);
-  return format_rows(collect(db_, stmt), format);
+  return format_rows(collect(stmt), format);
 }
 
 }  // namespace rheo

@@ -541,6 +541,9 @@ TEST_F(StoreTest, MalformedSeriesIsRejectedWithFileAndLineAndChangesNothing) {
                StoreError);
   // Bad events are refused too.
   auto bad_status = result_event("running");
+  auto unknown_status = result_event("steady");
+  auto other_job = result_event("done");
+  other_job["job_id"] = "someone-else";
   auto no_steps = result_event("done");
   no_steps.erase("steps");
   auto null_stat = result_event("done");
@@ -548,7 +551,7 @@ TEST_F(StoreTest, MalformedSeriesIsRejectedWithFileAndLineAndChangesNothing) {
   null_stat["stats"]["phi"] = {{"mean", nullptr}, {"err", nullptr}, {"n", 0}};
   auto bad_stat = result_event("done");
   bad_stat["stats"]["mu"] = {{"mean", "high"}};
-  for (const auto& event : {bad_status, no_steps, bad_stat}) {
+  for (const auto& event : {bad_status, unknown_status, other_job, no_steps, bad_stat}) {
     EXPECT_THROW(store->record_result(attempt, job_id, event, write_series("ok.csv", 3)),
                  StoreError)
         << event.dump();
