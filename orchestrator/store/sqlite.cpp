@@ -111,8 +111,12 @@ void Transaction::commit() {
   done_ = true;
 }
 
-ReadSnapshot::ReadSnapshot(sqlite3* db) : db_(db) { exec(db, "BEGIN DEFERRED"); }
+ReadSnapshot::ReadSnapshot(sqlite3* db) : db_(db) {
+  exec(db, "BEGIN DEFERRED");
+}
 
-ReadSnapshot::~ReadSnapshot() { sqlite3_exec(db_, "COMMIT", nullptr, nullptr, nullptr); }
+ReadSnapshot::~ReadSnapshot() {
+  sqlite3_exec(db_, "COMMIT", nullptr, nullptr, nullptr);
+}
 
 }  // namespace rheo::sql
