@@ -44,7 +44,11 @@ struct PlannedJob {
 struct CampaignState {
   double P = 0;
   std::int64_t N = 0;
-  std::vector<double> mu_ext;
+  std::vector<double> mu_ext;  ///< ascending, no duplicates
+  std::string where;           ///< JSON pointer of its definition ("/states/2", "/grid/0")
+  int mpi_ranks = 1;           ///< ranks (cores) each of its jobs wants
+  ProtocolParams protocol;     ///< effective: defaults < campaign < overrides < grid/state
+  RunParams run;               ///< effective, same layering
 };
 
 struct Campaign {
@@ -64,5 +68,37 @@ Campaign load_campaign(const std::filesystem::path& file);
 
 /// Same from an in-memory document; SOURCE names it in errors.
 Campaign campaign_from_json(const nlohmann::json& doc, const std::string& source);
+
+/// Same from the text of a campaign file (syntax errors are reported as line:column).
+Campaign campaign_from_text(const std::string& text, const std::string& source);
+
+// --- identity ---------------------------------------------------------------------------
+
+/// The canonical document that identifies a job's physics: N, P, mu_ext, seed, the full
+/// protocol and the run parameters that change what is computed or how it is classified
+/// (everything in RunParams except checkpoint_interval and progress_interval_s). Neither the
+/// campaign name, the realization index, mpi_ranks nor job_dir is part of it.
+nlohmann::json job_identity(const JobSpec& spec);
+
+/// 16 lowercase hex digits: a 64-bit hash (FNV-1a, then a splitmix64 finaliser) of
+/// IDENTITY.dump(). Deterministic across runs, platforms and builds.
+std::string job_id_from_identity(const nlohmann::json& identity);
+
+/// Seed of realization REALIZATION at (P, N, mu_ext) of a campaign seeded CAMPAIGN_SEED, in
+/// 1 .. 2^31-1. SALT is bumped by expansion only when two realizations of one point collide.
+std::uint32_t derive_seed(std::uint64_t campaign_seed, double P, std::int64_t N, double mu_ext,
+                          int realization, std::uint32_t salt = 0);
+
+/// Expected cost of a job in particle-steps: N x max_steps (an upper bound: the worker stops
+/// earlier when steady or arrested). Used to run the longest jobs first.
+double job_cost(const JobSpec& spec);
+
+/// Particle-steps per core-second of this model on one core (../shared/physics.md); turns
+/// costs into core-hours in plan_summary.
+inline constexpr double kParticleStepsPerCoreSecond = 8e6;
+
+/// What `plan` prints without a database: per state (P, N, mu_ext, jobs, cost, run bounds)
+/// and totals (states, jobs, cost, core-hour upper bound). Pure; see docs/campaigns.md.
+nlohmann::json plan_summary(const Campaign& campaign);
 
 }  // namespace rheo

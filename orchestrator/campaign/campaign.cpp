@@ -1,0 +1,534 @@
+#include "rheo/campaign.hpp"
+
+#include <algorithm>
+#include <cerrno>
+#include <cmath>
+#include <cstdio>
+#include <cstring>
+#include <fstream>
+#include <map>
+#include <optional>
+#include <sstream>
+#include <unordered_map>
+
+#include "campaign_detail.hpp"
+#include "rheo/json_schema.hpp"
+
+namespace rheo {
+namespace {
+
+using nlohmann::json;
+using campaign_detail::describe_value;
+
+std::string format_issues(const std::string& file, const std::vector<CampaignIssue>& issues) {
+  std::string out;
+  for (const auto& issue : issues) {
+    if (!out.empty()) out += '\n';
+    out += file + ": ";
+    if (!issue.where.empty()) out += issue.where + ": ";
+    out += issue.message;
+  }
+  return out;
+}
+
+// "12:7" for the character at zero-based OFFSET of TEXT (lines and columns count from 1).
+std::string line_and_column(const std::string& text, std::size_t offset) {
+  offset = std::min(offset, text.size());
+  std::size_t line = 1;
+  std::size_t line_start = 0;
+  for (std::size_t i = 0; i < offset; ++i) {
+    if (text[i] == '\n') {
+      ++line;
+      line_start = i + 1;
+    }
+  }
+  return std::to_string(line) + ":" + std::to_string(offset - line_start + 1);
+}
+
+std::string syntax_message(const json::parse_error& error) {
+  std::string what = error.what();
+  if (auto pos = what.find("syntax error"); pos != std::string::npos) return what.substr(pos);
+  if (auto pos = what.find("] "); pos != std::string::npos) return what.substr(pos + 2);
+  return what;
+}
+
+// Compares JSON pointers token by token, array indices numerically, so issues read top-down.
+bool pointer_less(const std::string& a, const std::string& b) {
+  auto tokens = [](const std::string& pointer) {
+    std::vector<std::string> out;
+    std::size_t start = 1;
+    while (start <= pointer.size() && !pointer.empty()) {
+      const auto end = pointer.find('/', start);
+      out.push_back(pointer.substr(start, end == std::string::npos ? end : end - start));
+      if (end == std::string::npos) break;
+      start = end + 1;
+    }
+    return out;
+  };
+  const auto ta = tokens(a);
+  const auto tb = tokens(b);
+  auto numeric = [](const std::string& t) {
+    return !t.empty() && t.size() < 10 &&
+           std::all_of(t.begin(), t.end(), [](unsigned char c) { return std::isdigit(c) != 0; });
+  };
+  for (std::size_t i = 0; i < std::min(ta.size(), tb.size()); ++i) {
+    if (ta[i] == tb[i]) continue;
+    if (numeric(ta[i]) && numeric(tb[i])) return std::stol(ta[i]) < std::stol(tb[i]);
+    return ta[i] < tb[i];
+  }
+  return ta.size() < tb.size();
+}
+
+std::string number_text(double value) { return json(value).dump(); }
+
+double round_significant(double value, int digits) {
+  char text[40];
+  std::snprintf(text, sizeof text, "%.*g", digits, value);
+  return std::strtod(text, nullptr);
+}
+
+constexpr int kRangeDigits = 6;
+
+// One level of parameter settings: the campaign itself, an override rule, a grid or a state.
+struct Layer {
+  std::string where;
+  const json* protocol = nullptr;
+  const json* run = nullptr;
+  std::optional<int> mpi_ranks;
+};
+
+Layer layer_of(const json& object, std::string where) {
+  Layer layer;
+  layer.where = std::move(where);
+  if (auto it = object.find("protocol"); it != object.end() && it->is_object()) {
+    layer.protocol = &*it;
+  }
+  if (auto it = object.find("run"); it != object.end() && it->is_object()) layer.run = &*it;
+  if (auto it = object.find("mpi_ranks"); it != object.end() && it->is_number_integer()) {
+    layer.mpi_ranks = it->get<int>();
+  }
+  return layer;
+}
+
+struct Rule {
+  Layer layer;
+  const json* where_P = nullptr;
+  const json* where_N = nullptr;
+  bool used = false;
+};
+
+bool value_matches(const json* condition, double value) {
+  if (condition == nullptr) return true;
+  if (condition->is_number()) return condition->get<double>() == value;
+  return std::any_of(condition->begin(), condition->end(),
+                     [&](const json& v) { return v.is_number() && v.get<double>() == value; });
+}
+
+// A (P, N) state as written, before its parameters are layered.
+struct Candidate {
+  std::string where;    ///< the state or grid that defines it
+  std::string P_where;  ///< pointer of its P value
+  std::string N_where;  ///< pointer of its N value
+  double P = 0;
+  std::int64_t N = 0;
+  const json* mu_ext = nullptr;
+  std::string mu_where;
+  std::optional<Layer> own;  ///< the grid's or state's own settings
+};
+
+// Where a parameter's effective value was last set: layer index and pointer.
+struct Origin {
+  int layer = -1;
+  std::string where;
+};
+
+class Builder {
+ public:
+  Builder(const json& doc, std::vector<CampaignIssue>& issues) : doc_(doc), issues_(issues) {
+    schema_issue_pointers_.reserve(issues.size());
+    for (const auto& issue : issues) schema_issue_pointers_.push_back(issue.where);
+  }
+
+  std::vector<CampaignState> build() {
+    std::vector<CampaignState> states;
+    if (!doc_.contains("states") && !doc_.contains("grid")) {
+      add("/states", "missing: a campaign needs \"states\" or \"grid\" (or both)");
+      return states;
+    }
+    const bool config_clean = clean("/run") && clean("/protocol") && clean("/overrides") &&
+                              clean("/mpi_ranks");
+    read_rules();
+    const auto candidates = read_candidates();
+    read_size_classes();
+    std::map<std::pair<double, std::int64_t>, std::string> seen;
+    for (const auto& candidate : candidates) {
+      const auto key = std::make_pair(candidate.P, candidate.N);
+      if (auto it = seen.find(key); it != seen.end()) {
+        add(candidate.where, "duplicate state P=" + number_text(candidate.P) +
+                                 ", N=" + std::to_string(candidate.N) + " (first at " +
+                                 it->second + "); expected each (P, N) once");
+        continue;
+      }
+      seen.emplace(key, candidate.where);
+      if (!config_clean) continue;
+      if (auto state = layered_state(candidate)) states.push_back(std::move(*state));
+    }
+    for (const auto& rule : rules_) {
+      if (!rule.used && config_clean && all_candidates_read_) {
+        add(rule.layer.where + "/where",
+            "matches no state of the campaign, found " + describe_value(doc_.at(
+                json::json_pointer(rule.layer.where + "/where"))));
+      }
+    }
+    return states;
+  }
+
+ private:
+  void add(std::string where, std::string message) {
+    issues_.push_back({std::move(where), std::move(message)});
+  }
+
+  // True when the schema found nothing wrong at or below POINTER.
+  bool clean(const std::string& pointer) const {
+    return std::none_of(schema_issue_pointers_.begin(), schema_issue_pointers_.end(),
+                        [&](const std::string& where) {
+                          return where.empty() || where == pointer ||
+                                 where.rfind(pointer + "/", 0) == 0;
+                        });
+  }
+
+  void read_rules() {
+    auto it = doc_.find("overrides");
+    if (it == doc_.end() || !it->is_array() || !clean("/overrides")) return;
+    for (std::size_t i = 0; i < it->size(); ++i) {
+      const json& entry = (*it)[i];
+      Rule rule;
+      rule.layer = layer_of(entry, "/overrides/" + std::to_string(i));
+      const json& where = entry.at("where");
+      if (auto p = where.find("P"); p != where.end()) rule.where_P = &*p;
+      if (auto n = where.find("N"); n != where.end()) rule.where_N = &*n;
+      rules_.push_back(std::move(rule));
+    }
+  }
+
+  std::vector<Candidate> read_candidates() {
+    std::vector<Candidate> out;
+    if (auto it = doc_.find("states"); it != doc_.end() && it->is_array()) {
+      for (std::size_t i = 0; i < it->size(); ++i) {
+        const std::string where = "/states/" + std::to_string(i);
+        if (!clean(where)) {
+          all_candidates_read_ = false;
+          continue;
+        }
+        const json& state = (*it)[i];
+        Candidate c;
+        c.where = where;
+        c.P_where = where + "/P";
+        c.N_where = where + "/N";
+        c.P = state.at("P").get<double>();
+        c.N = static_cast<std::int64_t>(state.at("N").get<double>());
+        c.mu_ext = &state.at("mu_ext");
+        c.mu_where = where + "/mu_ext";
+        c.own = layer_of(state, where);
+        out.push_back(std::move(c));
+      }
+    }
+    if (auto it = doc_.find("grid"); it != doc_.end()) {
+      std::vector<std::pair<const json*, std::string>> grids;
+      if (it->is_object()) grids.emplace_back(&*it, "/grid");
+      if (it->is_array()) {
+        for (std::size_t i = 0; i < it->size(); ++i) {
+          grids.emplace_back(&(*it)[i], "/grid/" + std::to_string(i));
+        }
+      }
+      for (const auto& [grid, where] : grids) {
+        if (!clean(where)) {
+          all_candidates_read_ = false;
+          continue;
+        }
+        const json& pressures = grid->at("P");
+        const json& sizes = grid->at("N");
+        for (std::size_t p = 0; p < pressures.size(); ++p) {
+          for (std::size_t n = 0; n < sizes.size(); ++n) {
+            Candidate c;
+            c.where = where;
+            c.P_where = where + "/P/" + std::to_string(p);
+            c.N_where = where + "/N/" + std::to_string(n);
+            c.P = pressures[p].get<double>();
+            c.N = static_cast<std::int64_t>(sizes[n].get<double>());
+            c.mu_ext = &grid->at("mu_ext");
+            c.mu_where = where + "/mu_ext";
+            c.own = layer_of(*grid, where);
+            out.push_back(std::move(c));
+          }
+        }
+      }
+    }
+    return out;
+  }
+
+  void read_size_classes() {
+    const json::json_pointer pointer("/backend/slurm/size_classes");
+    if (!doc_.contains(pointer) || !clean("/backend")) return;
+    const json& classes = doc_.at(pointer);
+    double previous = 0;
+    for (std::size_t i = 0; i < classes.size(); ++i) {
+      const std::string where = "/backend/slurm/size_classes/" + std::to_string(i);
+      const json& entry = classes[i];
+      const double max_N = entry.at("max_N").get<double>();
+      if (i > 0 && max_N <= previous) {
+        add(where + "/max_N", "must be > max_N of the previous class (" + number_text(previous) +
+                                  "), found " + describe_value(entry.at("max_N")));
+      }
+      if (entry.contains("cores") && entry.contains("mpi_ranks") &&
+          entry.at("mpi_ranks").get<int>() > entry.at("cores").get<int>()) {
+        add(where + "/mpi_ranks", "must be <= cores (" + entry.at("cores").dump() +
+                                      "), found " + entry.at("mpi_ranks").dump());
+      }
+      previous = std::max(previous, max_N);
+    }
+    largest_size_class_ = previous;
+  }
+
+  std::vector<double> expand_mu_ext(const Candidate& c) {
+    std::vector<double> values;
+    const json& spec = *c.mu_ext;
+    if (spec.is_array()) {
+      for (const auto& v : spec) values.push_back(v.get<double>() == 0.0 ? 0.0 : v.get<double>());
+    } else {
+      const double from = spec.at("from").get<double>();
+      const double to = spec.at("to").get<double>();
+      const int count = spec.at("count").get<int>();
+      const bool log = spec.value("spacing", std::string("linear")) == "log";
+      if (count == 1 && from != to) {
+        add(c.mu_where + "/count", "must be >= 2 when from (" + number_text(from) +
+                                       ") differs from to (" + number_text(to) + "), found 1");
+        return {};
+      }
+      if (count > 1 && to <= from) {
+        add(c.mu_where + "/to",
+            "must be > from (" + number_text(from) + "), found " + number_text(to));
+        return {};
+      }
+      if (log && from <= 0) {
+        add(c.mu_where + "/from", "must be > 0 for \"spacing\": \"log\", found " +
+                                      number_text(from));
+        return {};
+      }
+      for (int i = 0; i < count; ++i) {
+        const double t = count == 1 ? 0.0 : static_cast<double>(i) / (count - 1);
+        double v = log ? from * std::pow(to / from, t) : from + (to - from) * t;
+        if (i == 0) v = from;
+        else if (i == count - 1) v = to;
+        else v = round_significant(v, kRangeDigits);
+        values.push_back(v);
+      }
+    }
+    std::vector<double> sorted = values;
+    std::sort(sorted.begin(), sorted.end());
+    if (auto dup = std::adjacent_find(sorted.begin(), sorted.end()); dup != sorted.end()) {
+      add(c.mu_where, "duplicate mu_ext value " + number_text(*dup) +
+                          (spec.is_array() ? "" : " after rounding to 6 significant digits") +
+                          "; expected unique values");
+      return {};
+    }
+    return sorted;
+  }
+
+  std::optional<CampaignState> layered_state(const Candidate& c) {
+    std::vector<Layer> layers;
+    layers.push_back(layer_of(doc_, ""));
+    for (auto& rule : rules_) {
+      if (value_matches(rule.where_P, c.P) && value_matches(rule.where_N, static_cast<double>(c.N))) {
+        rule.used = true;
+        layers.push_back(rule.layer);
+      }
+    }
+    if (c.own) layers.push_back(*c.own);
+
+    json protocol = to_json(ProtocolParams{});
+    json run = to_json(RunParams{});
+    std::map<std::string, Origin> origins;
+    int mpi_ranks = 1;
+    for (std::size_t i = 0; i < layers.size(); ++i) {
+      const Layer& layer = layers[i];
+      const int index = static_cast<int>(i);
+      if (layer.protocol != nullptr) {
+        protocol.merge_patch(*layer.protocol);
+        for (const auto& [key, unused] : layer.protocol->items()) {
+          origins["protocol/" + key] = {index, layer.where + "/protocol/" + key};
+        }
+      }
+      if (layer.run != nullptr) {
+        run.merge_patch(*layer.run);
+        for (const auto& [key, value] : layer.run->items()) {
+          origins["run/" + key] = {index, layer.where + "/run/" + key};
+        }
+      }
+      if (layer.mpi_ranks) mpi_ranks = *layer.mpi_ranks;
+    }
+    // Step counts may be written as 8e8; the job document wants integers.
+    for (const char* key : {"sample_interval", "min_steps", "max_steps", "checkpoint_interval"}) {
+      if (run[key].is_number_float()) run[key] = static_cast<std::int64_t>(run[key].get<double>());
+    }
+
+    const std::size_t before = issues_.size();
+    check_order(c, origins, protocol, "protocol/d_min", "protocol/d_max");
+    check_order(c, origins, run, "run/min_steps", "run/max_steps");
+    check_order(c, origins, run, "run/sample_interval", "run/max_steps");
+    if (largest_size_class_ > 0 && static_cast<double>(c.N) > largest_size_class_) {
+      add(c.N_where, "must be <= the largest Slurm size class max_N (" +
+                         number_text(largest_size_class_) + " in /backend/slurm/size_classes), found " +
+                         std::to_string(c.N));
+    }
+    auto mu_ext = expand_mu_ext(c);
+    if (issues_.size() != before) return std::nullopt;
+
+    CampaignState state;
+    state.P = c.P;
+    state.N = c.N;
+    state.mu_ext = std::move(mu_ext);
+    state.where = c.where;
+    state.mpi_ranks = mpi_ranks;
+    try {
+      state.protocol = protocol_from_json(protocol, c.where + "/protocol");
+      state.run = run_from_json(run, c.where + "/run");
+    } catch (const SpecError& e) {
+      add(e.pointer(), e.message());
+      return std::nullopt;
+    }
+    return state;
+  }
+
+  // LOW_KEY's value must be <= HIGH_KEY's ("run/min_steps" <= "run/max_steps"). Blames the
+  // more specific of the two settings, or the state when both are defaults.
+  void check_order(const Candidate& c, const std::map<std::string, Origin>& origins,
+                   const json& values, const std::string& low_key, const std::string& high_key) {
+    auto field = [](const std::string& key) { return key.substr(key.find('/') + 1); };
+    const json& low = values.at(field(low_key));
+    const json& high = values.at(field(high_key));
+    if (low.get<double>() <= high.get<double>()) return;
+    auto origin = [&](const std::string& key) {
+      auto it = origins.find(key);
+      return it == origins.end() ? Origin{-1, ""} : it->second;
+    };
+    const Origin low_origin = origin(low_key);
+    const Origin high_origin = origin(high_key);
+    auto source = [&](const Origin& o) {
+      return o.layer < 0 ? std::string("default") : "set at " + o.where;
+    };
+    if (low_origin.layer >= high_origin.layer) {
+      add(low_origin.layer < 0 ? c.where : low_origin.where,
+          "must be <= " + field(high_key) + " (" + high.dump() + ", " + source(high_origin) +
+              "), found " + low.dump());
+    } else {
+      add(high_origin.where, "must be >= " + field(low_key) + " (" + low.dump() + ", " +
+                                 source(low_origin) + "), found " + high.dump());
+    }
+  }
+
+  const json& doc_;
+  std::vector<CampaignIssue>& issues_;
+  std::vector<std::string> schema_issue_pointers_;
+  std::vector<Rule> rules_;
+  double largest_size_class_ = 0;
+  bool all_candidates_read_ = true;  ///< no state or grid was skipped for schema issues
+};
+
+std::vector<PlannedJob> expand_jobs(const std::vector<CampaignState>& states,
+                                    std::uint64_t campaign_seed, int realizations,
+                                    std::vector<CampaignIssue>& issues) {
+  std::vector<PlannedJob> jobs;
+  std::unordered_map<std::string, std::size_t> by_id;
+  for (std::size_t s = 0; s < states.size(); ++s) {
+    const CampaignState& state = states[s];
+    for (double mu : state.mu_ext) {
+      std::vector<std::uint32_t> point_seeds;
+      for (int r = 0; r < realizations; ++r) {
+        std::uint32_t salt = 0;
+        std::uint32_t seed = derive_seed(campaign_seed, state.P, state.N, mu, r, salt);
+        while (std::find(point_seeds.begin(), point_seeds.end(), seed) != point_seeds.end()) {
+          seed = derive_seed(campaign_seed, state.P, state.N, mu, r, ++salt);
+        }
+        point_seeds.push_back(seed);
+        PlannedJob job;
+        job.state_index = s;
+        job.realization = r;
+        job.spec.N = state.N;
+        job.spec.P = state.P;
+        job.spec.mu_ext = mu;
+        job.spec.seed = seed;
+        job.spec.mpi_ranks = state.mpi_ranks;
+        job.spec.protocol = state.protocol;
+        job.spec.run = state.run;
+        job.identity = job_identity(job.spec);
+        job.job_id = job_id_from_identity(job.identity);
+        job.spec.job_id = job.job_id;
+        job.cost = job_cost(job.spec);
+        if (auto [it, inserted] = by_id.emplace(job.job_id, jobs.size()); !inserted) {
+          issues.push_back({state.where, "job identity " + job.job_id + " of mu_ext=" +
+                                             number_text(mu) + " collides with job " +
+                                             std::to_string(it->second) + "; change the seed"});
+        }
+        jobs.push_back(std::move(job));
+      }
+    }
+  }
+  return jobs;
+}
+
+}  // namespace
+
+CampaignError::CampaignError(std::string file, std::vector<CampaignIssue> issues)
+    : std::runtime_error(format_issues(file, issues)),
+      file_(std::move(file)),
+      issues_(std::move(issues)) {}
+
+Campaign campaign_from_json(const nlohmann::json& doc, const std::string& source) {
+  std::vector<CampaignIssue> issues = campaign_detail::schema_issues(doc);
+  if (!doc.is_object()) throw CampaignError(source, std::move(issues));
+  Builder builder(doc, issues);
+  std::vector<CampaignState> states = builder.build();
+  if (!issues.empty()) {
+    std::stable_sort(issues.begin(), issues.end(), [](const auto& a, const auto& b) {
+      return pointer_less(a.where, b.where);
+    });
+    throw CampaignError(source, std::move(issues));
+  }
+  Campaign campaign;
+  campaign.name = doc.at("name").get<std::string>();
+  campaign.file = source;
+  campaign.seed = doc.at("seed").get<std::uint64_t>();
+  campaign.realizations = doc.value("realizations", 1);
+  campaign.document = doc;
+  campaign.backend = doc.value("backend", json::object());
+  campaign.states = std::move(states);
+  campaign.jobs = expand_jobs(campaign.states, campaign.seed, campaign.realizations, issues);
+  if (!issues.empty()) throw CampaignError(source, std::move(issues));
+  return campaign;
+}
+
+Campaign campaign_from_text(const std::string& text, const std::string& source) {
+  json doc;
+  try {
+    doc = json::parse(text);
+  } catch (const json::parse_error& e) {
+    const std::size_t offset = e.byte == 0 ? 0 : e.byte - 1;
+    throw CampaignError(source,
+                        {{line_and_column(text, offset), "not valid JSON: " + syntax_message(e)}});
+  }
+  return campaign_from_json(doc, source);
+}
+
+Campaign load_campaign(const std::filesystem::path& file) {
+  std::ifstream in(file, std::ios::binary);
+  if (!in) {
+    throw CampaignError(file.string(),
+                        {{"", std::string("cannot open for reading: ") + std::strerror(errno)}});
+  }
+  std::ostringstream text;
+  text << in.rdbuf();
+  return campaign_from_text(text.str(), file.string());
+}
+
+}  // namespace rheo

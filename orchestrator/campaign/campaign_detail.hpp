@@ -1,0 +1,27 @@
+#pragma once
+// Internals of the campaign library shared between its translation units (not installed).
+#include <string>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "rheo/campaign.hpp"
+
+namespace rheo::campaign_detail {
+
+/// The embedded text of schemas/campaign.schema.json.
+const nlohmann::json& campaign_schema();
+
+/// Validates DOC against the campaign schema and turns valijson's reports into issues that
+/// name the offending field and say what was expected and what was found. Container reports
+/// ("failed to validate item #3") are dropped in favour of the specific ones beneath them.
+std::vector<CampaignIssue> schema_issues(const nlohmann::json& doc);
+
+/// RFC 6901 escaping of one reference token.
+std::string escape_pointer_token(const std::string& token);
+
+/// Short human form of a value for messages: numbers and strings as JSON, long containers
+/// abbreviated.
+std::string describe_value(const nlohmann::json& value);
+
+}  // namespace rheo::campaign_detail
