@@ -79,7 +79,13 @@ bool pointer_less(const std::string& a, const std::string& b) {
   return ta.size() < tb.size();
 }
 
-std::string number_text(double value) { return json(value).dump(); }
+// Whole numbers print without a fraction ("3000", not "3000.0"), others round-trip.
+std::string number_text(double value) {
+  if (std::abs(value) < 1e15 && value == std::floor(value)) {
+    return std::to_string(static_cast<std::int64_t>(value));
+  }
+  return json(value).dump();
+}
 
 double round_significant(double value, int digits) {
   char text[40];
@@ -490,6 +496,15 @@ Campaign campaign_from_json(const nlohmann::json& doc, const std::string& source
   Builder builder(doc, issues);
   std::vector<CampaignState> states = builder.build();
   if (!issues.empty()) {
+    // States that inherit the same bad setting report it once.
+    std::vector<CampaignIssue> unique;
+    for (auto& issue : issues) {
+      const bool seen = std::any_of(unique.begin(), unique.end(), [&](const CampaignIssue& u) {
+        return u.where == issue.where && u.message == issue.message;
+      });
+      if (!seen) unique.push_back(std::move(issue));
+    }
+    issues = std::move(unique);
     std::stable_sort(issues.begin(), issues.end(), [](const auto& a, const auto& b) {
       return pointer_less(a.where, b.where);
     });

@@ -1,0 +1,188 @@
+// Job identity and seeds: what the store relies on to resume and to add jobs incrementally.
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <map>
+#include <regex>
+#include <set>
+
+#include "rheo/campaign.hpp"
+
+namespace {
+
+using nlohmann::json;
+
+const json kBase = json::parse(R"({
+  "name": "identity",
+  "seed": 12345,
+  "realizations": 3,
+  "run": {"min_steps": 1e4, "max_steps": 1e5, "sample_interval": 100},
+  "states": [
+    {"P": 1e-3, "N": 300, "mu_ext": [0.1, 0.2, 0.3]},
+    {"P": 1e-2, "N": 1000, "mu_ext": [0.15, 0.25]}
+  ]
+})");
+
+rheo::Campaign expand(const json& doc) { return rheo::campaign_from_json(doc, "inline"); }
+
+std::set<std::string> ids(const rheo::Campaign& c) {
+  std::set<std::string> out;
+  for (const auto& job : c.jobs) out.insert(job.job_id);
+  return out;
+}
+
+std::map<std::string, std::uint32_t> seeds(const rheo::Campaign& c) {
+  std::map<std::string, std::uint32_t> out;
+  for (const auto& job : c.jobs) out[job.job_id] = job.spec.seed;
+  return out;
+}
+
+std::set<std::string> difference(const std::set<std::string>& a, const std::set<std::string>& b) {
+  std::set<std::string> out;
+  std::set_difference(a.begin(), a.end(), b.begin(), b.end(), std::inserter(out, out.begin()));
+  return out;
+}
+
+TEST(JobIdentity, SameCampaignTwiceGivesSameIdsAndSeeds) {
+  const auto first = expand(kBase);
+  const auto second = expand(kBase);
+  ASSERT_EQ(first.jobs.size(), 15U);
+  EXPECT_EQ(ids(first).size(), 15U);
+  for (std::size_t i = 0; i < first.jobs.size(); ++i) {
+    EXPECT_EQ(first.jobs[i].job_id, second.jobs[i].job_id);
+    EXPECT_EQ(first.jobs[i].spec.seed, second.jobs[i].spec.seed);
+    EXPECT_EQ(first.jobs[i].identity, second.jobs[i].identity);
+  }
+}
+
+TEST(JobIdentity, IdsAreSixteenHexDigitsOfTheIdentity) {
+  const auto c = expand(kBase);
+  const std::regex hex("^[0-9a-f]{16}$");
+  for (const auto& job : c.jobs) {
+    EXPECT_TRUE(std::regex_match(job.job_id, hex)) << job.job_id;
+    EXPECT_EQ(rheo::job_id_from_identity(job.identity), job.job_id);
+    EXPECT_EQ(rheo::job_identity(job.spec), job.identity);
+  }
+}
+
+TEST(JobIdentity, HashAndSeedAreStableAcrossBuilds) {
+  // Changing either function orphans every job of every existing database: these values are
+  // part of the on-disk contract.
+  EXPECT_EQ(rheo::job_id_from_identity(json::object()), "968aff560c30f3e2");
+  EXPECT_EQ(rheo::derive_seed(12345, 1e-3, 300, 0.1, 0), 2081634785U);
+}
+
+TEST(JobIdentity, SeedsAreInLammpsRangeAndDifferPerRealization) {
+  const auto c = expand(kBase);
+  std::map<std::pair<std::size_t, double>, std::set<std::uint32_t>> per_point;
+  for (const auto& job : c.jobs) {
+    EXPECT_GE(job.spec.seed, 1U);
+    EXPECT_LE(job.spec.seed, 2147483647U);
+    per_point[{job.state_index, job.spec.mu_ext}].insert(job.spec.seed);
+  }
+  for (const auto& [point, set] : per_point) EXPECT_EQ(set.size(), 3U);
+}
+
+TEST(JobIdentity, SeedDependsOnEveryCoordinate) {
+  const std::uint32_t base = rheo::derive_seed(1, 1e-3, 300, 0.1, 0);
+  EXPECT_NE(rheo::derive_seed(2, 1e-3, 300, 0.1, 0), base);
+  EXPECT_NE(rheo::derive_seed(1, 1e-2, 300, 0.1, 0), base);
+  EXPECT_NE(rheo::derive_seed(1, 1e-3, 301, 0.1, 0), base);
+  EXPECT_NE(rheo::derive_seed(1, 1e-3, 300, 0.2, 0), base);
+  EXPECT_NE(rheo::derive_seed(1, 1e-3, 300, 0.1, 1), base);
+  EXPECT_NE(rheo::derive_seed(1, 1e-3, 300, 0.1, 0, 1), base);
+  EXPECT_EQ(rheo::derive_seed(1, 1e-3, 300, 0.0, 0), rheo::derive_seed(1, 1e-3, 300, -0.0, 0));
+}
+
+TEST(JobIdentity, AddingMuExtValuesOnlyAddsJobs) {
+  json more = kBase;
+  more["states"][0]["mu_ext"] = {0.05, 0.1, 0.2, 0.3, 0.4};
+  const auto before = expand(kBase);
+  const auto after = expand(more);
+  EXPECT_TRUE(difference(ids(before), ids(after)).empty());
+  EXPECT_EQ(difference(ids(after), ids(before)).size(), 2U * 3U);
+  const auto old_seeds = seeds(before);
+  for (const auto& [id, seed] : seeds(after)) {
+    if (old_seeds.count(id)) EXPECT_EQ(old_seeds.at(id), seed);
+  }
+}
+
+TEST(JobIdentity, AddingStatesOnlyAddsJobs) {
+  json more = kBase;
+  more["states"].insert(more["states"].begin(), json{{"P", 1e-4}, {"N", 3000}, {"mu_ext", {0.2}}});
+  more["grid"] = {{"P", {1e-5}}, {"N", {300, 1000}}, {"mu_ext", {0.3, 0.4}}};
+  const auto before = expand(kBase);
+  const auto after = expand(more);
+  EXPECT_TRUE(difference(ids(before), ids(after)).empty());
+  EXPECT_EQ(difference(ids(after), ids(before)).size(), (1U + 4U) * 3U);
+}
+
+TEST(JobIdentity, MoreRealizationsKeepTheFirstOnes) {
+  json more = kBase;
+  more["realizations"] = 5;
+  const auto before = expand(kBase);
+  const auto after = expand(more);
+  EXPECT_TRUE(difference(ids(before), ids(after)).empty());
+  EXPECT_EQ(after.jobs.size() - before.jobs.size(), 5U * 2U);
+}
+
+TEST(JobIdentity, ProtocolChangeChangesEveryAffectedJob) {
+  json changed = kBase;
+  changed["protocol"] = {{"ptemp", 2.0}};
+  EXPECT_TRUE(difference(ids(expand(kBase)), ids(expand(changed))).size() == 15U);
+
+  json one_state = kBase;
+  one_state["states"][1]["protocol"] = {{"dt", 0.01}};
+  const auto before = expand(kBase);
+  const auto after = expand(one_state);
+  const auto gone = difference(ids(before), ids(after));
+  EXPECT_EQ(gone.size(), 2U * 3U);
+  for (const auto& job : before.jobs) {
+    EXPECT_EQ(gone.count(job.job_id) == 1, job.state_index == 1) << job.job_id;
+  }
+}
+
+TEST(JobIdentity, PhysicsRunParametersChangeIds) {
+  for (const auto& [key, value] : std::vector<std::pair<std::string, json>>{
+           {"min_steps", 2e4}, {"max_steps", 2e5}, {"sample_interval", 50},
+           {"arrest_shear_rate", 1e-8}, {"beta_threshold", 0.9}, {"min_box_height", 4.0},
+           {"arrest_window_time", 100.0}, {"arrest_min_phi", 0.55}}) {
+    json changed = kBase;
+    changed["run"][key] = value;
+    EXPECT_TRUE(difference(ids(expand(kBase)), ids(expand(changed))).size() == 15U) << key;
+  }
+  json steady = kBase;
+  steady["run"]["steady"] = {{"plateau_tolerance", 0.1}};
+  EXPECT_EQ(difference(ids(expand(kBase)), ids(expand(steady))).size(), 15U);
+}
+
+TEST(JobIdentity, BookkeepingDoesNotChangeIds) {
+  json changed = kBase;
+  changed["name"] = "another-name";
+  changed["description"] = "same physics, another campaign";
+  changed["run"]["checkpoint_interval"] = 5000;
+  changed["run"]["progress_interval_s"] = 10.0;
+  changed["mpi_ranks"] = 2;
+  changed["backend"] = {{"local", {{"max_attempts", 2}}}};
+  EXPECT_EQ(ids(expand(kBase)), ids(expand(changed)));
+}
+
+TEST(JobIdentity, EquivalentSpellingsGiveTheSameIds) {
+  // Explicit defaults, a grid instead of states, 1e3 instead of 1000, reordered mu_ext.
+  json spelled = json::parse(R"({
+    "name": "identity", "seed": 12345, "realizations": 3,
+    "protocol": {"dt": 0.02, "ptemp": 1.0},
+    "run": {"min_steps": 10000, "max_steps": 100000, "sample_interval": 100},
+    "grid": [{"P": [1e-3], "N": [3e2], "mu_ext": [0.3, 0.1, 0.2]},
+             {"P": [1e-2], "N": [1e3], "mu_ext": {"from": 0.15, "to": 0.25, "count": 2}}]
+  })");
+  EXPECT_EQ(ids(expand(kBase)), ids(expand(spelled)));
+}
+
+TEST(JobIdentity, CampaignSeedChangesEveryJob) {
+  json changed = kBase;
+  changed["seed"] = 12346;
+  EXPECT_EQ(difference(ids(expand(kBase)), ids(expand(changed))).size(), 15U);
+}
+
+}  // namespace
