@@ -17,8 +17,8 @@
 namespace rheo {
 namespace {
 
-using nlohmann::json;
 using campaign_detail::describe_value;
+using nlohmann::json;
 
 std::string format_issues(const std::string& file, const std::vector<CampaignIssue>& issues) {
   std::string out;
@@ -161,8 +161,8 @@ class Builder {
       add("/states", "missing: a campaign needs \"states\" or \"grid\" (or both)");
       return states;
     }
-    const bool config_clean = clean("/run") && clean("/protocol") && clean("/overrides") &&
-                              clean("/mpi_ranks");
+    const bool config_clean =
+        clean("/run") && clean("/protocol") && clean("/overrides") && clean("/mpi_ranks");
     read_rules();
     const auto candidates = read_candidates();
     read_size_classes();
@@ -171,8 +171,8 @@ class Builder {
       const auto key = std::make_pair(candidate.P, candidate.N);
       if (auto it = seen.find(key); it != seen.end()) {
         add(candidate.where, "duplicate state P=" + number_text(candidate.P) +
-                                 ", N=" + std::to_string(candidate.N) + " (first at " +
-                                 it->second + "); expected each (P, N) once");
+                                 ", N=" + std::to_string(candidate.N) + " (first at " + it->second +
+                                 "); expected each (P, N) once");
         continue;
       }
       seen.emplace(key, candidate.where);
@@ -182,8 +182,8 @@ class Builder {
     for (const auto& rule : rules_) {
       if (!rule.used && config_clean && all_candidates_read_) {
         add(rule.layer.where + "/where",
-            "matches no state of the campaign, found " + describe_value(doc_.at(
-                json::json_pointer(rule.layer.where + "/where"))));
+            "matches no state of the campaign, found " +
+                describe_value(doc_.at(json::json_pointer(rule.layer.where + "/where"))));
       }
     }
     return states;
@@ -288,8 +288,8 @@ class Builder {
       }
       if (entry.contains("cores") && entry.contains("mpi_ranks") &&
           entry.at("mpi_ranks").get<int>() > entry.at("cores").get<int>()) {
-        add(where + "/mpi_ranks", "must be <= cores (" + entry.at("cores").dump() +
-                                      "), found " + entry.at("mpi_ranks").dump());
+        add(where + "/mpi_ranks", "must be <= cores (" + entry.at("cores").dump() + "), found " +
+                                      entry.at("mpi_ranks").dump());
       }
       previous = std::max(previous, max_N);
     }
@@ -317,16 +317,19 @@ class Builder {
         return {};
       }
       if (log && from <= 0) {
-        add(c.mu_where + "/from", "must be > 0 for \"spacing\": \"log\", found " +
-                                      number_text(from));
+        add(c.mu_where + "/from",
+            "must be > 0 for \"spacing\": \"log\", found " + number_text(from));
         return {};
       }
       for (int i = 0; i < count; ++i) {
         const double t = count == 1 ? 0.0 : static_cast<double>(i) / (count - 1);
         double v = log ? from * std::pow(to / from, t) : from + (to - from) * t;
-        if (i == 0) v = from;
-        else if (i == count - 1) v = to;
-        else v = round_significant(v, kRangeDigits);
+        if (i == 0)
+          v = from;
+        else if (i == count - 1)
+          v = to;
+        else
+          v = round_significant(v, kRangeDigits);
         values.push_back(v);
       }
     }
@@ -345,7 +348,8 @@ class Builder {
     std::vector<Layer> layers;
     layers.push_back(layer_of(doc_, ""));
     for (auto& rule : rules_) {
-      if (value_matches(rule.where_P, c.P) && value_matches(rule.where_N, static_cast<double>(c.N))) {
+      if (value_matches(rule.where_P, c.P) &&
+          value_matches(rule.where_N, static_cast<double>(c.N))) {
         rule.used = true;
         layers.push_back(rule.layer);
       }
@@ -384,8 +388,8 @@ class Builder {
     check_order(c, origins, run, "run/sample_interval", "run/max_steps");
     if (largest_size_class_ > 0 && static_cast<double>(c.N) > largest_size_class_) {
       add(c.N_where, "must be <= the largest Slurm size class max_N (" +
-                         number_text(largest_size_class_) + " in /backend/slurm/size_classes), found " +
-                         std::to_string(c.N));
+                         number_text(largest_size_class_) +
+                         " in /backend/slurm/size_classes), found " + std::to_string(c.N));
     }
     auto mu_ext = expand_mu_ext(c);
     if (issues_.size() != before) return std::nullopt;
@@ -445,9 +449,22 @@ std::vector<PlannedJob> expand_jobs(const std::vector<CampaignState>& states,
                                     std::uint64_t campaign_seed, int realizations,
                                     std::vector<CampaignIssue>& issues) {
   std::vector<PlannedJob> jobs;
+  std::size_t total = 0;
+  for (const auto& state : states)
+    total += state.mu_ext.size() * static_cast<std::size_t>(realizations);
+  jobs.reserve(total);
   std::unordered_map<std::string, std::size_t> by_id;
+  by_id.reserve(total);
   for (std::size_t s = 0; s < states.size(); ++s) {
     const CampaignState& state = states[s];
+    // Every job of a state shares protocol and run; only N, P, mu_ext and seed differ
+    // (job_identity of each spec gives the same document, which the tests check).
+    JobSpec state_spec;
+    state_spec.N = state.N;
+    state_spec.P = state.P;
+    state_spec.protocol = state.protocol;
+    state_spec.run = state.run;
+    const json state_identity = job_identity(state_spec);
     for (double mu : state.mu_ext) {
       std::vector<std::uint32_t> point_seeds;
       for (int r = 0; r < realizations; ++r) {
@@ -467,7 +484,9 @@ std::vector<PlannedJob> expand_jobs(const std::vector<CampaignState>& states,
         job.spec.mpi_ranks = state.mpi_ranks;
         job.spec.protocol = state.protocol;
         job.spec.run = state.run;
-        job.identity = job_identity(job.spec);
+        job.identity = state_identity;
+        job.identity["mu_ext"] = mu;
+        job.identity["seed"] = seed;
         job.job_id = job_id_from_identity(job.identity);
         job.spec.job_id = job.job_id;
         job.cost = job_cost(job.spec);
@@ -505,9 +524,8 @@ Campaign campaign_from_json(const nlohmann::json& doc, const std::string& source
       if (!seen) unique.push_back(std::move(issue));
     }
     issues = std::move(unique);
-    std::stable_sort(issues.begin(), issues.end(), [](const auto& a, const auto& b) {
-      return pointer_less(a.where, b.where);
-    });
+    std::stable_sort(issues.begin(), issues.end(),
+                     [](const auto& a, const auto& b) { return pointer_less(a.where, b.where); });
     throw CampaignError(source, std::move(issues));
   }
   Campaign campaign;

@@ -1,9 +1,8 @@
 #pragma once
 // Internals of the campaign library shared between its translation units (not installed).
+#include <nlohmann/json.hpp>
 #include <string>
 #include <vector>
-
-#include <nlohmann/json.hpp>
 
 #include "rheo/campaign.hpp"
 

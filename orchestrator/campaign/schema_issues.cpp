@@ -79,9 +79,9 @@ std::vector<const json*> applicable_at(const json& root, const json& doc,
     if (value != nullptr && value->is_object()) {
       if (auto it = value->find(token); it != value->end()) child = &*it;
     } else if (value != nullptr && value->is_array()) {
-      const bool numeric = !token.empty() && std::all_of(token.begin(), token.end(), [](unsigned char c) {
-        return std::isdigit(c) != 0;
-      });
+      const bool numeric =
+          !token.empty() && std::all_of(token.begin(), token.end(),
+                                        [](unsigned char c) { return std::isdigit(c) != 0; });
       if (numeric) {
         const auto index = std::stoul(token);
         if (index < value->size()) child = &(*value)[index];
@@ -130,16 +130,52 @@ std::string expected_types(const std::vector<const json*>& schemas) {
   return out;
 }
 
-std::string allowed_properties(const std::vector<const json*>& schemas) {
+std::set<std::string> property_names(const std::vector<const json*>& schemas) {
   std::set<std::string> names;
   for (const json* schema : schemas) {
     if (auto props = schema->find("properties"); props != schema->end()) {
       for (const auto& [name, unused] : props->items()) names.insert(name);
     }
   }
+  return names;
+}
+
+std::string allowed_properties(const std::vector<const json*>& schemas) {
   std::string out;
-  for (const auto& name : names) out += (out.empty() ? "" : ", ") + name;
+  for (const auto& name : property_names(schemas)) out += (out.empty() ? "" : ", ") + name;
   return out;
+}
+
+// Levenshtein distance, case-insensitive: how far a misspelt key is from a known one.
+std::size_t edit_distance(const std::string& a, const std::string& b) {
+  std::vector<std::size_t> row(b.size() + 1);
+  for (std::size_t j = 0; j <= b.size(); ++j) row[j] = j;
+  for (std::size_t i = 1; i <= a.size(); ++i) {
+    std::size_t diagonal = row[0];
+    row[0] = i;
+    for (std::size_t j = 1; j <= b.size(); ++j) {
+      const std::size_t above = row[j];
+      const bool same = std::tolower(static_cast<unsigned char>(a[i - 1])) ==
+                        std::tolower(static_cast<unsigned char>(b[j - 1]));
+      row[j] = std::min({row[j] + 1, row[j - 1] + 1, diagonal + (same ? 0 : 1)});
+      diagonal = above;
+    }
+  }
+  return row[b.size()];
+}
+
+// "did you mean \"max_steps\"? " when one known key is close to NAME, else "".
+std::string suggestion(const std::string& name, const std::vector<const json*>& schemas) {
+  std::string best;
+  std::size_t best_distance = std::max<std::size_t>(2, name.size() / 4) + 1;
+  for (const auto& candidate : property_names(schemas)) {
+    const std::size_t distance = edit_distance(name, candidate);
+    if (distance < best_distance) {
+      best = candidate;
+      best_distance = distance;
+    }
+  }
+  return best.empty() ? "" : "did you mean \"" + best + "\"? ";
 }
 
 std::string quoted_between(const std::string& text, char open, char close) {
@@ -168,7 +204,9 @@ bool is_container_report(const std::string& message) {
                      [&](std::string_view prefix) { return starts_with(message, prefix); });
 }
 
-std::string number_text(const json* bound) { return bound == nullptr ? "?" : bound->dump(); }
+std::string number_text(const json* bound) {
+  return bound == nullptr ? "?" : bound->dump();
+}
 
 std::optional<CampaignIssue> rewrite(const SchemaIssue& issue, const json& doc) {
   const std::string& text = issue.message;
@@ -183,23 +221,24 @@ std::optional<CampaignIssue> rewrite(const SchemaIssue& issue, const json& doc) 
     const std::string name = quoted_between(text, '\'', '\'');
     const std::string where = issue.pointer + "/" + escape_pointer_token(name);
     const auto target = applicable_at(root, doc, where);
-    return CampaignIssue{where, "missing required property (expected " + expected_types(target) +
-                                    ")"};
+    return CampaignIssue{where,
+                         "missing required property (expected " + expected_types(target) + ")"};
   }
   if (starts_with(text, "Object contains a property that could not be validated")) {
     const std::string tail = text.substr(text.find(':') + 1);
     const std::string name = quoted_between(tail, '\'', '\'');
     return CampaignIssue{issue.pointer + "/" + escape_pointer_token(name),
-                         "unknown property; expected one of: " + allowed_properties(schemas)};
+                         "unknown property; " + suggestion(name, schemas) +
+                             "expected one of: " + allowed_properties(schemas)};
   }
   if (starts_with(text, "Value type not permitted")) {
     return CampaignIssue{issue.pointer, "expected " + expected_types(schemas) + ", found " +
                                             (value ? json_type_name(*value) + " " : "") + found};
   }
   if (starts_with(text, "Expected number greater than or equal to")) {
-    return CampaignIssue{issue.pointer,
-                         "must be >= " + number_text(find_keyword(schemas, "minimum")) +
-                             ", found " + found};
+    return CampaignIssue{
+        issue.pointer,
+        "must be >= " + number_text(find_keyword(schemas, "minimum")) + ", found " + found};
   }
   if (starts_with(text, "Expected number greater than")) {
     const json* bound = find_keyword(schemas, "exclusiveMinimum");
@@ -207,9 +246,9 @@ std::optional<CampaignIssue> rewrite(const SchemaIssue& issue, const json& doc) 
     return CampaignIssue{issue.pointer, "must be > " + number_text(bound) + ", found " + found};
   }
   if (starts_with(text, "Expected number less than or equal to")) {
-    return CampaignIssue{issue.pointer,
-                         "must be <= " + number_text(find_keyword(schemas, "maximum")) +
-                             ", found " + found};
+    return CampaignIssue{
+        issue.pointer,
+        "must be <= " + number_text(find_keyword(schemas, "maximum")) + ", found " + found};
   }
   if (starts_with(text, "Expected number less than")) {
     const json* bound = find_keyword(schemas, "exclusiveMaximum");
@@ -220,9 +259,9 @@ std::optional<CampaignIssue> rewrite(const SchemaIssue& issue, const json& doc) 
     return CampaignIssue{issue.pointer, "must be a whole number, found " + found};
   }
   if (starts_with(text, "Array should contain no fewer than")) {
-    return CampaignIssue{issue.pointer,
-                         "must have at least " + number_text(find_keyword(schemas, "minItems")) +
-                             " element(s), found " + found};
+    return CampaignIssue{issue.pointer, "must have at least " +
+                                            number_text(find_keyword(schemas, "minItems")) +
+                                            " element(s), found " + found};
   }
   if (starts_with(text, "Elements at indexes #")) {
     // "Elements at indexes #0 and #2 violate uniqueness constraint."
@@ -240,9 +279,9 @@ std::optional<CampaignIssue> rewrite(const SchemaIssue& issue, const json& doc) 
     return CampaignIssue{issue.pointer, "must not be empty, found " + found};
   }
   if (starts_with(text, "String should be no more than")) {
-    return CampaignIssue{issue.pointer,
-                         "must be at most " + number_text(find_keyword(schemas, "maxLength")) +
-                             " characters, found " + found};
+    return CampaignIssue{issue.pointer, "must be at most " +
+                                            number_text(find_keyword(schemas, "maxLength")) +
+                                            " characters, found " + found};
   }
   if (starts_with(text, "Failed to match regex specified by 'pattern'")) {
     const json* pattern = find_keyword(schemas, "pattern");
@@ -252,8 +291,8 @@ std::optional<CampaignIssue> rewrite(const SchemaIssue& issue, const json& doc) 
   }
   if (starts_with(text, "Failed to match against any enum values")) {
     const json* values = find_keyword(schemas, "enum");
-    return CampaignIssue{issue.pointer, "expected one of " + (values ? values->dump() : "?") +
-                                            ", found " + found};
+    return CampaignIssue{issue.pointer,
+                         "expected one of " + (values ? values->dump() : "?") + ", found " + found};
   }
   if (starts_with(text, "Object should have no fewer than")) {
     return CampaignIssue{issue.pointer, "must not be empty; expected at least one of: " +
@@ -272,9 +311,12 @@ const nlohmann::json& campaign_schema() {
 std::string escape_pointer_token(const std::string& token) {
   std::string escaped;
   for (char c : token) {
-    if (c == '~') escaped += "~0";
-    else if (c == '/') escaped += "~1";
-    else escaped += c;
+    if (c == '~')
+      escaped += "~0";
+    else if (c == '/')
+      escaped += "~1";
+    else
+      escaped += c;
   }
   return escaped;
 }

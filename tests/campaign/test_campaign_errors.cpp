@@ -21,7 +21,9 @@ struct BadCase {
   std::size_t issues;   ///< expected number of issues in all
 };
 
-std::ostream& operator<<(std::ostream& out, const BadCase& c) { return out << c.file; }
+std::ostream& operator<<(std::ostream& out, const BadCase& c) {
+  return out << c.file;
+}
 
 const BadCase kCases[] = {
     {"syntax_missing_comma", "4:10", "not valid JSON: syntax error while parsing object", 1},
@@ -49,11 +51,11 @@ const BadCase kCases[] = {
     {"unknown_protocol_key", "/protocol/damping",
      "unknown property; expected one of: Pdamp, d_max, d_min, drag, dt, gamma_n", 1},
     {"unknown_state_run_key", "/states/1/run/max_step",
-     "unknown property; expected one of: arrest_min_phi", 1},
-    {"unknown_state_key", "/states/0/pressure", "unknown property; expected one of: N, P, mpi_ranks",
-     1},
-    {"missing_state_mu_ext", "/states/1/mu_ext", "missing required property (expected array or object)",
-     1},
+     "unknown property; did you mean \"max_steps\"? expected one of: arrest_min_phi", 1},
+    {"unknown_state_key", "/states/0/pressure",
+     "unknown property; expected one of: N, P, mpi_ranks", 1},
+    {"missing_state_mu_ext", "/states/1/mu_ext",
+     "missing required property (expected array or object)", 1},
     {"min_steps_above_max_steps", "/run/min_steps",
      "must be <= max_steps (100000, set at /run/max_steps), found 200000", 1},
     {"state_max_steps_below_min_steps", "/states/1/run/max_steps",
@@ -73,8 +75,8 @@ const BadCase kCases[] = {
     {"override_without_where", "/overrides/0/where", "missing required property (expected object)",
      1},
     {"backend_partition_number", "/backend/slurm/partition", "expected string, found integer 5", 1},
-    {"backend_unknown_kind", "/backend/kubernetes", "unknown property; expected one of: local, slurm",
-     1},
+    {"backend_unknown_kind", "/backend/kubernetes",
+     "unknown property; expected one of: local, slurm", 1},
     {"backend_time_limit_format", "/backend/slurm/size_classes/0/time_limit",
      "expected a string matching ^([0-9]+-)?[0-9]{1,3}:[0-5][0-9]:[0-5][0-9]$, found \"5h\"", 1},
     {"backend_size_classes_unordered", "/backend/slurm/size_classes/1/max_N",
@@ -82,7 +84,8 @@ const BadCase kCases[] = {
     {"backend_ranks_above_cores", "/backend/slurm/size_classes/0/mpi_ranks",
      "must be <= cores (2), found 4", 1},
     {"state_larger_than_size_classes", "/states/1/N",
-     "must be <= the largest Slurm size class max_N (500 in /backend/slurm/size_classes), found 1000",
+     "must be <= the largest Slurm size class max_N (500 in /backend/slurm/size_classes), found "
+     "1000",
      1},
     {"local_timeout_negative", "/backend/local/job_timeout_s", "must be > 0, found -5", 1},
     // Every issue of a file is reported, not only the first.
@@ -112,8 +115,8 @@ TEST_P(MalformedCampaign, IsRefusedWithTheExpectedIssue) {
     EXPECT_EQ(e.issues().size(), c.issues) << all;
     // what() names the file first on every line.
     const std::string what = e.what();
-    const std::string expected_line = file.string() + ": " +
-                                      (std::string(c.where).empty() ? "" : std::string(c.where) + ": ");
+    const std::string expected_line =
+        file.string() + ": " + (std::string(c.where).empty() ? "" : std::string(c.where) + ": ");
     EXPECT_NE(what.find(expected_line), std::string::npos) << what;
   }
 }

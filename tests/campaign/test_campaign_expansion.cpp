@@ -13,7 +13,9 @@ using nlohmann::json;
 
 const std::filesystem::path kGood = std::filesystem::path(RHEO_CAMPAIGN_TEST_DATA) / "good";
 
-rheo::Campaign parse(const std::string& text) { return rheo::campaign_from_text(text, "inline"); }
+rheo::Campaign parse(const std::string& text) {
+  return rheo::campaign_from_text(text, "inline");
+}
 
 const rheo::CampaignState& state_at(const rheo::Campaign& c, double P, std::int64_t N) {
   for (const auto& s : c.states) {
@@ -53,7 +55,8 @@ TEST(CampaignExpansion, JobsAreInStateMuExtRealizationOrder) {
                  {"P": 1e-2, "N": 1000, "mu_ext": [0.3]}]})");
   ASSERT_EQ(c.jobs.size(), 9U);
   std::vector<std::tuple<std::size_t, double, int>> order;
-  for (const auto& job : c.jobs) order.emplace_back(job.state_index, job.spec.mu_ext, job.realization);
+  for (const auto& job : c.jobs)
+    order.emplace_back(job.state_index, job.spec.mu_ext, job.realization);
   const std::vector<std::tuple<std::size_t, double, int>> expected = {
       {0, 0.1, 0}, {0, 0.1, 1}, {0, 0.1, 2}, {0, 0.2, 0}, {0, 0.2, 1},
       {0, 0.2, 2}, {1, 0.3, 0}, {1, 0.3, 1}, {1, 0.3, 2}};
@@ -87,7 +90,7 @@ TEST(CampaignExpansion, LayeredFileExpandsEveryForm) {
   EXPECT_EQ(s0.run.min_steps, 10000);
   EXPECT_EQ(s0.run.steady.plateau_levels, 4);
   EXPECT_EQ(s0.run.steady.min_steady_samples, rheo::SteadyCriteria{}.min_steady_samples);
-  EXPECT_EQ(s0.mpi_ranks, 2);  // own beats the N=1000 override
+  EXPECT_EQ(s0.mpi_ranks, 2);    // own beats the N=1000 override
   const auto& s1 = c.states[1];  // P=1e-5 N=3000: first override only
   EXPECT_EQ(s1.run.max_steps, 4000000);
   EXPECT_EQ(s1.protocol.Pdamp, 2.256);
@@ -143,15 +146,16 @@ TEST(CampaignExpansion, GridAsListOfGrids) {
 
 TEST(CampaignExpansion, SchemaKeysMatchTheJobSpecCodec) {
   // The campaign schema must accept exactly the protocol and run keys that job_spec knows.
-  const auto schema = json::parse(std::ifstream(std::string(RHEO_SOURCE_DIR) +
-                                                "/schemas/campaign.schema.json"));
+  const auto schema =
+      json::parse(std::ifstream(std::string(RHEO_SOURCE_DIR) + "/schemas/campaign.schema.json"));
   auto keys = [](const json& object) {
     std::set<std::string> out;
     for (const auto& [key, unused] : object.items()) out.insert(key);
     return out;
   };
   const auto& defs = schema.at("definitions");
-  EXPECT_EQ(keys(defs.at("protocol").at("properties")), keys(rheo::to_json(rheo::ProtocolParams{})));
+  EXPECT_EQ(keys(defs.at("protocol").at("properties")),
+            keys(rheo::to_json(rheo::ProtocolParams{})));
   const json run = rheo::to_json(rheo::RunParams{});
   EXPECT_EQ(keys(defs.at("run").at("properties")), keys(run));
   EXPECT_EQ(keys(defs.at("steady").at("properties")), keys(run.at("steady")));

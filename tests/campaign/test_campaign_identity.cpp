@@ -23,7 +23,9 @@ const json kBase = json::parse(R"({
   ]
 })");
 
-rheo::Campaign expand(const json& doc) { return rheo::campaign_from_json(doc, "inline"); }
+rheo::Campaign expand(const json& doc) {
+  return rheo::campaign_from_json(doc, "inline");
+}
 
 std::set<std::string> ids(const rheo::Campaign& c) {
   std::set<std::string> out;
@@ -143,10 +145,15 @@ TEST(JobIdentity, ProtocolChangeChangesEveryAffectedJob) {
 }
 
 TEST(JobIdentity, PhysicsRunParametersChangeIds) {
-  for (const auto& [key, value] : std::vector<std::pair<std::string, json>>{
-           {"min_steps", 2e4}, {"max_steps", 2e5}, {"sample_interval", 50},
-           {"arrest_shear_rate", 1e-8}, {"beta_threshold", 0.9}, {"min_box_height", 4.0},
-           {"arrest_window_time", 100.0}, {"arrest_min_phi", 0.55}}) {
+  for (const auto& [key, value] :
+       std::vector<std::pair<std::string, json>>{{"min_steps", 2e4},
+                                                 {"max_steps", 2e5},
+                                                 {"sample_interval", 50},
+                                                 {"arrest_shear_rate", 1e-8},
+                                                 {"beta_threshold", 0.9},
+                                                 {"min_box_height", 4.0},
+                                                 {"arrest_window_time", 100.0},
+                                                 {"arrest_min_phi", 0.55}}) {
     json changed = kBase;
     changed["run"][key] = value;
     EXPECT_TRUE(difference(ids(expand(kBase)), ids(expand(changed))).size() == 15U) << key;

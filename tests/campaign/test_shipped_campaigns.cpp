@@ -53,8 +53,8 @@ TEST(PaperCampaign, IncludesFigureOnesStressRatios) {
   // Fig. 1 of the paper: I ~ 5e-3 at these (P, N, mu_ext).
   const auto c = rheo::load_campaign(kCampaigns / "paper.json");
   const std::map<std::pair<double, std::int64_t>, double> figure = {
-      {{1e-4, 1000}, 0.2},  {{1e-4, 10000}, 0.193}, {{1e-4, 100000}, 0.18},
-      {{1e-6, 1000}, 0.4},  {{1e-6, 10000}, 0.445}, {{1e-6, 100000}, 0.4}};
+      {{1e-4, 1000}, 0.2}, {{1e-4, 10000}, 0.193}, {{1e-4, 100000}, 0.18},
+      {{1e-6, 1000}, 0.4}, {{1e-6, 10000}, 0.445}, {{1e-6, 100000}, 0.4}};
   for (const auto& [key, mu] : figure) {
     bool found = false;
     for (const auto& s : c.states) {
