@@ -2,11 +2,10 @@
 // Campaigns: a JSON file (schemas/campaign.schema.json) expanded into jobs.
 #include <cstdint>
 #include <filesystem>
+#include <nlohmann/json.hpp>
 #include <stdexcept>
 #include <string>
 #include <vector>
-
-#include <nlohmann/json.hpp>
 
 #include "rheo/job_spec.hpp"
 
@@ -33,18 +32,22 @@ class CampaignError : public std::runtime_error {
 
 /// One simulation of a campaign. `spec` is complete except for job_dir (set by the runner).
 struct PlannedJob {
-  std::string job_id;          ///< identity: hash of everything that changes the physics
-  std::size_t state_index = 0; ///< index into Campaign::states
-  int realization = 0;         ///< 0 .. realizations-1
-  JobSpec spec;                ///< N, P, mu_ext, seed, protocol, run
-  double cost = 0;             ///< expected cost (arbitrary units ~ particle-steps) for ordering
-  nlohmann::json identity;     ///< the canonical document that was hashed into job_id
+  std::string job_id;           ///< identity: hash of everything that changes the physics
+  std::size_t state_index = 0;  ///< index into Campaign::states
+  int realization = 0;          ///< 0 .. realizations-1
+  JobSpec spec;                 ///< N, P, mu_ext, seed, protocol, run
+  double cost = 0;              ///< expected cost (arbitrary units ~ particle-steps) for ordering
+  nlohmann::json identity;      ///< the canonical document that was hashed into job_id
 };
 
 struct CampaignState {
   double P = 0;
   std::int64_t N = 0;
-  std::vector<double> mu_ext;
+  std::vector<double> mu_ext;  ///< ascending, no duplicates
+  std::string where;           ///< JSON pointer of its definition ("/states/2", "/grid/0")
+  int mpi_ranks = 1;           ///< ranks (cores) each of its jobs wants
+  ProtocolParams protocol;     ///< effective: defaults < campaign < overrides < grid/state
+  RunParams run;               ///< effective, same layering
 };
 
 struct Campaign {
@@ -52,8 +55,8 @@ struct Campaign {
   std::filesystem::path file;
   std::uint64_t seed = 0;
   int realizations = 1;
-  nlohmann::json document;     ///< the campaign as read (after validation)
-  nlohmann::json backend;      ///< backend settings ({} when absent), see docs/slurm.md
+  nlohmann::json document;  ///< the campaign as read (after validation)
+  nlohmann::json backend;   ///< backend settings ({} when absent), docs/campaigns.md
   std::vector<CampaignState> states;
   std::vector<PlannedJob> jobs;  ///< every simulation, in state / mu_ext / realization order
 };
@@ -64,5 +67,37 @@ Campaign load_campaign(const std::filesystem::path& file);
 
 /// Same from an in-memory document; SOURCE names it in errors.
 Campaign campaign_from_json(const nlohmann::json& doc, const std::string& source);
+
+/// Same from the text of a campaign file (syntax errors are reported as line:column).
+Campaign campaign_from_text(const std::string& text, const std::string& source);
+
+// --- identity ---------------------------------------------------------------------------
+
+/// The canonical document that identifies a job's physics: N, P, mu_ext, seed, the full
+/// protocol and the run parameters that change what is computed or how it is classified
+/// (everything in RunParams except checkpoint_interval and progress_interval_s). Neither the
+/// campaign name, the realization index, mpi_ranks nor job_dir is part of it.
+nlohmann::json job_identity(const JobSpec& spec);
+
+/// 16 lowercase hex digits: a 64-bit hash (FNV-1a, then a splitmix64 finaliser) of
+/// IDENTITY.dump(). Deterministic across runs, platforms and builds.
+std::string job_id_from_identity(const nlohmann::json& identity);
+
+/// Seed of realization REALIZATION at (P, N, mu_ext) of a campaign seeded CAMPAIGN_SEED, in
+/// 1 .. 2^31-1. SALT is bumped by expansion only when two realizations of one point collide.
+std::uint32_t derive_seed(std::uint64_t campaign_seed, double P, std::int64_t N, double mu_ext,
+                          int realization, std::uint32_t salt = 0);
+
+/// Expected cost of a job in particle-steps: N x max_steps (an upper bound: the worker stops
+/// earlier when steady or arrested). Used to run the longest jobs first.
+double job_cost(const JobSpec& spec);
+
+/// Particle-steps per core-second of this model on one core (../shared/physics.md); turns
+/// costs into core-hours in plan_summary.
+inline constexpr double kParticleStepsPerCoreSecond = 8e6;
+
+/// What `plan` prints without a database: per state (P, N, mu_ext, jobs, cost, run bounds)
+/// and totals (states, jobs, cost, core-hour upper bound). Pure; see docs/campaigns.md.
+nlohmann::json plan_summary(const Campaign& campaign);
 
 }  // namespace rheo
