@@ -219,6 +219,9 @@ class Builder {
 
   std::vector<Candidate> read_candidates() {
     std::vector<Candidate> out;
+    for (const char* key : {"states", "grid"}) {
+      if (doc_.contains(key) && !clean(std::string("/") + key)) all_candidates_read_ = false;
+    }
     if (auto it = doc_.find("states"); it != doc_.end() && it->is_array()) {
       for (std::size_t i = 0; i < it->size(); ++i) {
         const std::string where = "/states/" + std::to_string(i);

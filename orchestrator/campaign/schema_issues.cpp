@@ -232,8 +232,10 @@ std::optional<CampaignIssue> rewrite(const SchemaIssue& issue, const json& doc) 
                              "expected one of: " + allowed_properties(schemas)};
   }
   if (starts_with(text, "Value type not permitted")) {
+    const bool self_describing = value == nullptr || value->is_null();
     return CampaignIssue{issue.pointer, "expected " + expected_types(schemas) + ", found " +
-                                            (value ? json_type_name(*value) + " " : "") + found};
+                                            (self_describing ? "" : json_type_name(*value) + " ") +
+                                            found};
   }
   if (starts_with(text, "Expected number greater than or equal to")) {
     return CampaignIssue{

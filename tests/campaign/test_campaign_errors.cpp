@@ -5,6 +5,7 @@
 
 #include <algorithm>
 #include <filesystem>
+#include <fstream>
 #include <string>
 #include <vector>
 
@@ -69,6 +70,8 @@ const BadCase kCases[] = {
     {"duplicate_state", "/states/2", "duplicate state P=0.001, N=300 (first at /states/0)", 1},
     {"duplicate_state_in_grid", "/grid", "duplicate state P=0.01, N=1000 (first at /states/1)", 1},
     {"grid_pressures_not_list", "/grid/P", "expected array, found number 0.0001", 1},
+    // Only the real mistake: the override is not blamed for matching no (unreadable) state.
+    {"states_not_list", "/states", "expected array, found object {\"N\":300", 1},
     {"no_states", "/states", "missing: a campaign needs \"states\" or \"grid\"", 1},
     {"override_matches_nothing", "/overrides/0/where",
      "matches no state of the campaign, found {\"P\":1e-05}", 1},
@@ -201,6 +204,56 @@ TEST(CampaignSemantics, RangeCollidingAfterRoundingIsRefused) {
     EXPECT_EQ(e.issues()[0].where, "/states/0/mu_ext");
     EXPECT_NE(e.issues()[0].message.find("after rounding"), std::string::npos) << e.what();
   }
+}
+
+}  // namespace
+
+namespace {
+
+// Every value of a valid campaign replaced by values of other types and out-of-range numbers:
+// the loader must either accept the result or throw CampaignError with at least one issue
+// that points into the document, never another exception and never a crash.
+void collect_pointers(const nlohmann::json& value, const std::string& pointer,
+                      std::vector<std::string>& out) {
+  out.push_back(pointer);
+  if (value.is_object()) {
+    for (const auto& [key, child] : value.items())
+      collect_pointers(child, pointer + "/" + key, out);
+  } else if (value.is_array()) {
+    for (std::size_t i = 0; i < value.size(); ++i) {
+      collect_pointers(value[i], pointer + "/" + std::to_string(i), out);
+    }
+  }
+}
+
+TEST(MalformedCampaignFiles, AnyValueReplacedGivesIssuesNotCrashes) {
+  std::ifstream in(std::filesystem::path(RHEO_CAMPAIGN_TEST_DATA) / "good" / "layered.json");
+  const auto good = nlohmann::json::parse(in);
+  std::vector<std::string> pointers;
+  collect_pointers(good, "", pointers);
+  const std::vector<nlohmann::json> replacements = {
+      nullptr, "text", -1, 0, 1.5, 1e300, nlohmann::json::array(), nlohmann::json::object(), true};
+  std::size_t refused = 0;
+  for (const auto& pointer : pointers) {
+    if (pointer.empty() || pointer == "/$schema" || pointer == "/description") continue;
+    for (const auto& replacement : replacements) {
+      auto doc = good;
+      doc[nlohmann::json::json_pointer(pointer)] = replacement;
+      try {
+        (void)rheo::campaign_from_json(doc, "mutated");
+      } catch (const rheo::CampaignError& e) {
+        ++refused;
+        ASSERT_FALSE(e.issues().empty()) << pointer << " = " << replacement.dump();
+        for (const auto& issue : e.issues()) {
+          EXPECT_FALSE(issue.message.empty()) << pointer;
+          EXPECT_TRUE(issue.where.empty() || issue.where.front() == '/') << issue.where;
+        }
+      } catch (const std::exception& e) {
+        ADD_FAILURE() << pointer << " = " << replacement.dump() << ": " << e.what();
+      }
+    }
+  }
+  EXPECT_GT(refused, pointers.size());
 }
 
 }  // namespace

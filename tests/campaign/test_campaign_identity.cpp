@@ -105,7 +105,9 @@ TEST(JobIdentity, AddingMuExtValuesOnlyAddsJobs) {
   EXPECT_EQ(difference(ids(after), ids(before)).size(), 2U * 3U);
   const auto old_seeds = seeds(before);
   for (const auto& [id, seed] : seeds(after)) {
-    if (old_seeds.count(id)) EXPECT_EQ(old_seeds.at(id), seed);
+    if (old_seeds.count(id)) {
+      EXPECT_EQ(old_seeds.at(id), seed);
+    }
   }
 }
 

@@ -38,14 +38,18 @@ TEST(PaperCampaign, CoversThePapersPressuresAndSizes) {
     EXPECT_LE(s.run.max_steps, 800000000) << s.where;
     // Lower pressure: slower dynamics, longer runs.
     for (const auto& other : c.states) {
-      if (other.P < s.P) EXPECT_GT(other.run.max_steps, s.run.max_steps);
+      if (other.P < s.P) {
+        EXPECT_GT(other.run.max_steps, s.run.max_steps);
+      }
     }
   }
   EXPECT_EQ(pressures, (std::set<double>{1e-7, 1e-6, 1e-5, 1e-4, 1e-3, 1e-2}));
   EXPECT_EQ(sizes, (std::set<std::int64_t>{300, 1000, 3000, 10000, 30000, 100000}));
   // The longest runs are the paper's 8e8 steps at the lowest pressure.
   for (const auto& s : c.states) {
-    if (s.P == 1e-7) EXPECT_EQ(s.run.max_steps, 800000000);
+    if (s.P == 1e-7) {
+      EXPECT_EQ(s.run.max_steps, 800000000);
+    }
   }
 }
 
@@ -69,8 +73,12 @@ TEST(PaperCampaign, IncludesFigureOnesStressRatios) {
 TEST(PaperCampaign, LargeSystemsUseSeveralRanks) {
   const auto c = rheo::load_campaign(kCampaigns / "paper.json");
   for (const auto& s : c.states) {
-    if (s.N <= 3000) EXPECT_EQ(s.mpi_ranks, 1) << s.where;
-    if (s.N == 100000) EXPECT_EQ(s.mpi_ranks, 8) << s.where;
+    if (s.N <= 3000) {
+      EXPECT_EQ(s.mpi_ranks, 1) << s.where;
+    }
+    if (s.N == 100000) {
+      EXPECT_EQ(s.mpi_ranks, 8) << s.where;
+    }
   }
 }
 
