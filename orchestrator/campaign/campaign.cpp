@@ -8,6 +8,7 @@
 #include <fstream>
 #include <map>
 #include <optional>
+#include <set>
 #include <sstream>
 #include <unordered_map>
 
@@ -505,15 +506,71 @@ std::vector<PlannedJob> expand_jobs(const std::vector<CampaignState>& states,
   return jobs;
 }
 
-}  // namespace
+// Finds keys named twice in one object: the parser keeps the last value silently, which would
+// drop, say, the first of two "mu_ext" lists without a word.
+class DuplicateKeyFinder : public json::json_sax_t {
+ public:
+  const std::vector<std::string>& duplicates() const { return duplicates_; }
 
-CampaignError::CampaignError(std::string file, std::vector<CampaignIssue> issues)
-    : std::runtime_error(format_issues(file, issues)),
-      file_(std::move(file)),
-      issues_(std::move(issues)) {}
+  bool null() override { return value_done(); }
+  bool boolean(bool) override { return value_done(); }
+  bool number_integer(number_integer_t) override { return value_done(); }
+  bool number_unsigned(number_unsigned_t) override { return value_done(); }
+  bool number_float(number_float_t, const string_t&) override { return value_done(); }
+  bool string(string_t&) override { return value_done(); }
+  bool binary(binary_t&) override { return value_done(); }
+  bool start_object(std::size_t) override {
+    stack_.push_back({true, {}, {}, 0});
+    return true;
+  }
+  bool key(string_t& name) override {
+    Frame& frame = stack_.back();
+    frame.key = name;
+    if (!frame.keys.insert(name).second) duplicates_.push_back(pointer());
+    return true;
+  }
+  bool end_object() override {
+    stack_.pop_back();
+    return value_done();
+  }
+  bool start_array(std::size_t) override {
+    stack_.push_back({false, {}, {}, 0});
+    return true;
+  }
+  bool end_array() override {
+    stack_.pop_back();
+    return value_done();
+  }
+  bool parse_error(std::size_t, const std::string&, const nlohmann::detail::exception&) override {
+    return false;
+  }
 
-Campaign campaign_from_json(const nlohmann::json& doc, const std::string& source) {
-  std::vector<CampaignIssue> issues = campaign_detail::schema_issues(doc);
+ private:
+  struct Frame {
+    bool object;
+    std::set<std::string> keys;
+    std::string key;
+    std::size_t index;
+  };
+  bool value_done() {
+    if (!stack_.empty() && !stack_.back().object) ++stack_.back().index;
+    return true;
+  }
+  std::string pointer() const {
+    std::string out;
+    for (const auto& frame : stack_) {
+      out += "/" + (frame.object ? campaign_detail::escape_pointer_token(frame.key)
+                                 : std::to_string(frame.index));
+    }
+    return out;
+  }
+  std::vector<Frame> stack_;
+  std::vector<std::string> duplicates_;
+};
+
+Campaign build_campaign(const json& doc, const std::string& source,
+                        std::vector<CampaignIssue> issues) {
+  for (auto& issue : campaign_detail::schema_issues(doc)) issues.push_back(std::move(issue));
   if (!doc.is_object()) throw CampaignError(source, std::move(issues));
   Builder builder(doc, issues);
   std::vector<CampaignState> states = builder.build();
@@ -544,6 +601,17 @@ Campaign campaign_from_json(const nlohmann::json& doc, const std::string& source
   return campaign;
 }
 
+}  // namespace
+
+CampaignError::CampaignError(std::string file, std::vector<CampaignIssue> issues)
+    : std::runtime_error(format_issues(file, issues)),
+      file_(std::move(file)),
+      issues_(std::move(issues)) {}
+
+Campaign campaign_from_json(const nlohmann::json& doc, const std::string& source) {
+  return build_campaign(doc, source, {});
+}
+
 Campaign campaign_from_text(const std::string& text, const std::string& source) {
   json doc;
   try {
@@ -553,7 +621,15 @@ Campaign campaign_from_text(const std::string& text, const std::string& source) 
     throw CampaignError(source,
                         {{line_and_column(text, offset), "not valid JSON: " + syntax_message(e)}});
   }
-  return campaign_from_json(doc, source);
+  DuplicateKeyFinder finder;
+  json::sax_parse(text, &finder);
+  std::vector<CampaignIssue> issues;
+  for (const auto& where : finder.duplicates()) {
+    issues.push_back({where,
+                      "duplicate key; expected each key once in an object (only the last "
+                      "value would be used)"});
+  }
+  return build_campaign(doc, source, std::move(issues));
 }
 
 Campaign load_campaign(const std::filesystem::path& file) {

@@ -72,6 +72,7 @@ const BadCase kCases[] = {
     {"grid_pressures_not_list", "/grid/P", "expected array, found number 0.0001", 1},
     // Only the real mistake: the override is not blamed for matching no (unreadable) state.
     {"states_not_list", "/states", "expected array, found object {\"N\":300", 1},
+    {"duplicate_key", "/states/1/mu_ext", "duplicate key; expected each key once", 1},
     {"no_states", "/states", "missing: a campaign needs \"states\" or \"grid\"", 1},
     {"override_matches_nothing", "/overrides/0/where",
      "matches no state of the campaign, found {\"P\":1e-05}", 1},
