@@ -1,6 +1,7 @@
 #include "rheo/campaign.hpp"
 
 #include <algorithm>
+#include <cctype>
 #include <cerrno>
 #include <cmath>
 #include <cstdio>
@@ -134,7 +135,6 @@ bool value_matches(const json* condition, double value) {
 // A (P, N) state as written, before its parameters are layered.
 struct Candidate {
   std::string where;    ///< the state or grid that defines it
-  std::string P_where;  ///< pointer of its P value
   std::string N_where;  ///< pointer of its N value
   double P = 0;
   std::int64_t N = 0;
@@ -233,7 +233,6 @@ class Builder {
         const json& state = (*it)[i];
         Candidate c;
         c.where = where;
-        c.P_where = where + "/P";
         c.N_where = where + "/N";
         c.P = state.at("P").get<double>();
         c.N = static_cast<std::int64_t>(state.at("N").get<double>());
@@ -262,7 +261,6 @@ class Builder {
           for (std::size_t n = 0; n < sizes.size(); ++n) {
             Candidate c;
             c.where = where;
-            c.P_where = where + "/P/" + std::to_string(p);
             c.N_where = where + "/N/" + std::to_string(n);
             c.P = pressures[p].get<double>();
             c.N = static_cast<std::int64_t>(sizes[n].get<double>());
@@ -279,7 +277,7 @@ class Builder {
 
   void read_size_classes() {
     const json::json_pointer pointer("/backend/slurm/size_classes");
-    if (!doc_.contains(pointer) || !clean("/backend")) return;
+    if (!clean("/backend") || !doc_.contains(pointer)) return;
     const json& classes = doc_.at(pointer);
     double previous = 0;
     for (std::size_t i = 0; i < classes.size(); ++i) {
