@@ -6,6 +6,7 @@
 #include <algorithm>
 #include <filesystem>
 #include <fstream>
+#include <sstream>
 #include <string>
 #include <vector>
 
@@ -152,6 +153,16 @@ TEST(MalformedCampaignFiles, ManyIssuesAreAllListed) {
     const std::vector<std::string> expected = {"/colour", "/name", "/seed", "/states/0/P",
                                                "/states/1/mu_ext"};
     EXPECT_EQ(where, expected) << e.what();
+    // what(): one "FILE: WHERE: MESSAGE" line per issue, in the same order.
+    std::istringstream lines(e.what());
+    std::string line;
+    std::size_t count = 0;
+    while (std::getline(lines, line)) {
+      ASSERT_LT(count, expected.size());
+      EXPECT_EQ(line.rfind(e.file() + ": " + expected[count] + ": ", 0), 0U) << line;
+      ++count;
+    }
+    EXPECT_EQ(count, expected.size());
   }
 }
 
