@@ -36,7 +36,7 @@ struct PlannedJob {
   std::size_t state_index = 0;  ///< index into Campaign::states
   int realization = 0;          ///< 0 .. realizations-1
   JobSpec spec;                 ///< N, P, mu_ext, seed, protocol, run
-  double cost = 0;              ///< expected cost (arbitrary units ~ particle-steps) for ordering
+  double cost = 0;              ///< expected cost in particle-steps (job_cost), for ordering
   nlohmann::json identity;      ///< the canonical document that was hashed into job_id
 };
 
