@@ -1,1 +1,27 @@
 # rheosweep-worker: one simulation through the LAMMPS library (owned by the worker work).
+find_package(MPI REQUIRED COMPONENTS CXX)
+
+add_library(rheo_worker_lib STATIC
+  src/placement.cpp
+  src/sample.cpp
+  src/series_file.cpp
+  src/lammps_input.cpp
+  src/run_monitor.cpp
+  src/worker.cpp
+)
+target_include_directories(rheo_worker_lib PUBLIC include)
+target_link_libraries(rheo_worker_lib
+  PUBLIC rheo_common nlohmann_json::nlohmann_json
+  PRIVATE LAMMPS::lammps MPI::MPI_CXX rheo_warnings)
+
+add_executable(rheosweep-worker src/main.cpp)
+target_link_libraries(rheosweep-worker PRIVATE rheo_worker_lib CLI11::CLI11 MPI::MPI_CXX rheo_warnings)
+install(TARGETS rheosweep-worker RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+
+# Until the physics branch provides rheo_common's observables and steady-state sources.
+if(NOT EXISTS ${PROJECT_SOURCE_DIR}/common/src/observables.cpp)
+  target_sources(rheo_worker_lib PRIVATE interim/observables.cpp)
+endif()
+if(NOT EXISTS ${PROJECT_SOURCE_DIR}/common/src/steady_state.cpp)
+  target_sources(rheo_worker_lib PRIVATE interim/steady_state.cpp)
+endif()

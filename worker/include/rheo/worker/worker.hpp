@@ -1,0 +1,43 @@
+#pragma once
+// rheosweep-worker: one stress-controlled shear simulation through the LAMMPS C library
+// interface, sampled, analysed and classified. Protocol: docs/worker-protocol.md.
+#include <filesystem>
+#include <string>
+
+namespace rheo::worker {
+
+inline constexpr const char* kWorkerVersion = "0.1.0";
+
+/// Files in the job directory.
+inline constexpr const char* kSeriesFile = "series.csv";
+inline constexpr const char* kResultFile = "result.json";
+inline constexpr const char* kCheckpointStateFile = "checkpoint.json";
+inline constexpr const char* kLammpsLogFile = "log.lammps";
+inline constexpr const char* kInitialDataFile = "initial.data";
+
+/// Debug hook: when this environment variable is set, its value is passed to lammps_command()
+/// once, after the protocol's setup commands and before the first run (docs/worker-protocol.md).
+inline constexpr const char* kExtraCommandEnv = "RHEO_WORKER_EXTRA_COMMAND";
+
+struct WorkerOptions {
+  std::filesystem::path job_file;
+  bool resume = false;
+};
+
+/// Whether the environment says this process was started by an MPI launcher with more than one
+/// rank (OMPI_COMM_WORLD_SIZE, PMI_SIZE or PMIX_SIZE... > 1).
+bool launched_under_mpi();
+
+/// Runs the job and returns the process exit code (rheo::WorkerExit). Writes the protocol to
+/// stdout (rank 0 only). When USE_MPI, MPI must already be initialised and LAMMPS runs on
+/// MPI_COMM_WORLD; otherwise it runs serially (lammps_open_no_mpi).
+int run_worker(const WorkerOptions& options, bool use_mpi);
+
+/// Writes TEXT to FILE atomically (FILE.tmp, then rename). Throws std::runtime_error.
+void write_file_atomically(const std::filesystem::path& file, const std::string& text);
+
+/// The error message in a LAMMPS log: the last "ERROR..." line and the "Last command: ..." line
+/// after it, joined with " | "; empty when the log has no ERROR line.
+std::string lammps_error_from_log(const std::filesystem::path& log_file);
+
+}  // namespace rheo::worker

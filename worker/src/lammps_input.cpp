@@ -1,0 +1,68 @@
+#include "rheo/worker/lammps_input.hpp"
+
+#include <cstdio>
+
+namespace rheo::worker {
+namespace {
+
+std::string number(double v) {
+  char buffer[40];
+  std::snprintf(buffer, sizeof buffer, "%.17g", v);
+  return buffer;
+}
+
+}  // namespace
+
+std::string lammps_quote(const std::filesystem::path& path) { return "\"" + path.string() + "\""; }
+
+std::vector<std::string> preamble_commands() {
+  return {"units lj", "atom_style sphere", "dimension 3", "boundary p p p", "comm_modify vel yes"};
+}
+
+std::vector<std::string> protocol_commands(const JobSpec& spec) {
+  const ProtocolParams& p = spec.protocol;
+  const std::string P = number(spec.P);
+  const std::string tau = number(spec.mu_ext * spec.P);
+  const std::string damp = number(p.Pdamp);
+  std::vector<std::string> c;
+  // Frictionless Hookean spring-dashpot: kt = 0, gamma_t = 0, xmu = 0.
+  c.push_back("pair_style gran/hooke " + number(p.k_n) + " 0.0 " + number(p.gamma_n) +
+              " 0.0 0.0 0");
+  c.push_back("pair_coeff * *");
+  c.push_back("neighbor " + number(p.neighbor_skin) + " bin");
+  c.push_back("neigh_modify delay 0 every 1 check yes");
+  c.push_back("timestep " + number(p.dt));
+  c.push_back(std::string("fix ") + kStressFix + " all nph/sphere x " + P + " " + P + " " + damp +
+              " y " + P + " " + P + " " + damp + " z " + P + " " + P + " " + damp + " xy " + tau +
+              " " + tau + " " + damp + " xz 0 0 " + damp + " yz 0 0 " + damp +
+              " couple none drag " + number(p.drag) + " pchain 0 nreset 1 ptemp " +
+              number(p.ptemp) + " flip yes");
+  c.push_back(std::string("compute ") + kContactCompute + " all contact/atom");
+  c.push_back(std::string("compute ") + kContactSumCompute + " all reduce sum c_" + kContactCompute);
+  c.push_back(std::string("compute ") + kFabricCompute + " all fabric radius contact");
+  c.push_back(std::string("compute ") + kKineticCompute + " all ke");
+  c.push_back("thermo_style custom step atoms press vol");
+  c.push_back("thermo_modify norm no lost error");
+  c.push_back("thermo 0");
+  return c;
+}
+
+std::vector<std::string> fresh_start_commands(const JobSpec& spec,
+                                              const std::filesystem::path& data_file) {
+  auto c = preamble_commands();
+  c.push_back("read_data " + lammps_quote(data_file));
+  auto rest = protocol_commands(spec);
+  c.insert(c.end(), rest.begin(), rest.end());
+  return c;
+}
+
+std::vector<std::string> resume_commands(const JobSpec& spec,
+                                         const std::filesystem::path& restart_file) {
+  auto c = preamble_commands();
+  c.push_back("read_restart " + lammps_quote(restart_file));
+  auto rest = protocol_commands(spec);
+  c.insert(c.end(), rest.begin(), rest.end());
+  return c;
+}
+
+}  // namespace rheo::worker

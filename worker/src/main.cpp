@@ -1,0 +1,43 @@
+// rheosweep-worker --job JOB.json [--resume]: one simulation; protocol on stdout
+// (docs/worker-protocol.md), exit codes rheo::WorkerExit.
+#include <mpi.h>
+
+#include <CLI/CLI.hpp>
+#include <iostream>
+
+#include "rheo/job_spec.hpp"
+#include "rheo/protocol.hpp"
+#include "rheo/worker/worker.hpp"
+
+int main(int argc, char** argv) {
+  CLI::App app{"rheosweep-worker: one stress-controlled shear simulation through the LAMMPS library",
+               "rheosweep-worker"};
+  rheo::worker::WorkerOptions options;
+  app.add_option("--job", options.job_file, "job specification (JOB.json)")->required();
+  app.add_flag("--resume", options.resume, "continue from the job directory's last checkpoint");
+  app.set_version_flag("--version", std::string("rheosweep-worker ") + rheo::worker::kWorkerVersion);
+  app.footer(
+      "Exit codes: 0 result written (any classification), 1 run failed (error event), 2 bad\n"
+      "specification or usage (nothing written), 75 stopped by SIGTERM/SIGINT after a checkpoint.");
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::Success& e) {
+    return app.exit(e);
+  } catch (const CLI::ParseError& e) {
+    app.exit(e);
+    std::cout << rheo::encode_event(rheo::EventType::error,
+                                    {{"message", std::string("usage: ") + e.what()},
+                                     {"kind", "spec"}})
+              << std::endl;
+    return rheo::kExitBadSpec;
+  }
+
+  const bool use_mpi = rheo::worker::launched_under_mpi();
+  if (use_mpi) MPI_Init(&argc, &argv);
+  const int code = rheo::worker::run_worker(options, use_mpi);
+  if (use_mpi) {
+    if (code == rheo::kExitFailed) MPI_Abort(MPI_COMM_WORLD, code);
+    MPI_Finalize();
+  }
+  return code;
+}

@@ -1,0 +1,96 @@
+#include "rheo/worker/sample.hpp"
+
+#include <cmath>
+#include <stdexcept>
+#include <string>
+
+namespace rheo::worker {
+
+std::size_t series_column(std::string_view name) {
+  for (std::size_t i = 0; i < kSeriesColumns.size(); ++i) {
+    if (kSeriesColumns[i] == name) return i;
+  }
+  throw std::out_of_range("series.csv has no column \"" + std::string(name) + "\"");
+}
+
+Mat3 cauchy_stress(const std::array<double, 6>& p) {
+  return Mat3{{{-p[0], -p[3], -p[4]}, {-p[3], -p[1], -p[5]}, {-p[4], -p[5], -p[2]}}};
+}
+
+bool raw_state_finite(const RawState& raw) {
+  const Cell& c = raw.cell;
+  for (double v : {c.lx, c.ly, c.lz, c.xy, c.xz, c.yz, raw.kinetic_energy, raw.contact_sum}) {
+    if (!std::isfinite(v)) return false;
+  }
+  for (double v : raw.pressure) {
+    if (!std::isfinite(v)) return false;
+  }
+  return true;
+}
+
+SeriesRow make_sample(const RawState& raw, const PackingProperties& packing,
+                      SampleHistory& history) {
+  const Cell unwrapped = unwrap_cell(history.unwrapped, raw.cell);
+  const double interval = raw.time - history.time;
+  if (!(interval > 0)) {
+    throw std::invalid_argument("make_sample: sample time " + std::to_string(raw.time) +
+                                " not after previous " + std::to_string(history.time));
+  }
+  const Mat3 L = velocity_gradient(history.unwrapped, unwrapped, interval);
+  const RateDecomposition rates = decompose(L);
+  const Mat3 sigma = cauchy_stress(raw.pressure);
+  const FlowObservables flow =
+      flow_observables(sigma, rates, packing.mean_diameter, packing.rho_p);
+  const Mat3 fabric{{{raw.fabric[0], raw.fabric[3], raw.fabric[4]},
+                     {raw.fabric[3], raw.fabric[1], raw.fabric[5]},
+                     {raw.fabric[4], raw.fabric[5], raw.fabric[2]}}};
+  const double atoms = static_cast<double>(packing.atoms);
+
+  history.strain += rates.g * interval;
+  history.unwrapped = unwrapped;
+  history.time = raw.time;
+
+  SeriesRow row{};
+  auto set = [&row](std::string_view name, double value) { row[series_column(name)] = value; };
+  set("step", static_cast<double>(raw.step));
+  set("time", raw.time);
+  set("strain", history.strain);
+  set("shear_rate", rates.g);
+  set("gdot_paper", rates.gdot);
+  set("I", flow.I);
+  set("I_paper", flow.I_paper);
+  set("mu", flow.mu);
+  set("N1_P", flow.N1_P);
+  set("N0_P", flow.N0_P);
+  set("pressure", flow.pressure);
+  set("tau", flow.mu * flow.pressure);
+  set("N1", flow.N1_P * flow.pressure);
+  set("N0", flow.N0_P * flow.pressure);
+  set("phi", volume_fraction(packing.sum_d3, cell_volume(raw.cell)));
+  set("Z", raw.contact_sum / atoms);
+  set("a_c", fabric_anisotropy(fabric));
+  set("fabric_xx", raw.fabric[0]);
+  set("fabric_yy", raw.fabric[1]);
+  set("fabric_zz", raw.fabric[2]);
+  set("fabric_xy", raw.fabric[3]);
+  set("fabric_xz", raw.fabric[4]);
+  set("fabric_yz", raw.fabric[5]);
+  set("beta", flow.beta);
+  set("ke", raw.kinetic_energy / atoms);
+  set("lx", raw.cell.lx);
+  set("ly", raw.cell.ly);
+  set("lz", raw.cell.lz);
+  set("xy", raw.cell.xy);
+  set("xz", raw.cell.xz);
+  set("yz", raw.cell.yz);
+  set("sigma_xx", sigma[0][0]);
+  set("sigma_yy", sigma[1][1]);
+  set("sigma_zz", sigma[2][2]);
+  set("sigma_xy", sigma[0][1]);
+  set("sigma_xz", sigma[0][2]);
+  set("sigma_yz", sigma[1][2]);
+  set("D_trace", trace(rates.D));
+  return row;
+}
+
+}  // namespace rheo::worker
