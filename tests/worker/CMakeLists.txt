@@ -1,1 +1,13 @@
-# tests for worker
+# Worker tests: pure logic (fast) and end-to-end runs of the real rheosweep-worker with LAMMPS.
+add_executable(worker_unit_tests test_placement.cpp test_series_and_samples.cpp)
+target_link_libraries(worker_unit_tests PRIVATE rheo_worker_lib GTest::gtest_main rheo_warnings)
+gtest_discover_tests(worker_unit_tests DISCOVERY_TIMEOUT 60)
+
+find_program(RHEO_MPIRUN NAMES mpirun mpiexec)
+add_executable(worker_e2e_tests test_worker_e2e.cpp)
+target_link_libraries(worker_e2e_tests PRIVATE rheo_worker_lib GTest::gtest_main rheo_warnings)
+target_compile_definitions(worker_e2e_tests PRIVATE
+  RHEO_WORKER_EXE="$<TARGET_FILE:rheosweep-worker>"
+  RHEO_MPIRUN="${RHEO_MPIRUN}")
+add_dependencies(worker_e2e_tests rheosweep-worker)
+gtest_discover_tests(worker_e2e_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 120)
