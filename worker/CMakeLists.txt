@@ -18,10 +18,3 @@ add_executable(rheosweep-worker src/main.cpp)
 target_link_libraries(rheosweep-worker PRIVATE rheo_worker_lib CLI11::CLI11 MPI::MPI_CXX rheo_warnings)
 install(TARGETS rheosweep-worker RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 
-# Until the physics branch provides rheo_common's observables and steady-state sources.
-if(NOT EXISTS ${PROJECT_SOURCE_DIR}/common/src/observables.cpp)
-  target_sources(rheo_worker_lib PRIVATE interim/observables.cpp)
-endif()
-if(NOT EXISTS ${PROJECT_SOURCE_DIR}/common/src/steady_state.cpp)
-  target_sources(rheo_worker_lib PRIVATE interim/steady_state.cpp)
-endif()

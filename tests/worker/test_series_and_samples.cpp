@@ -4,6 +4,7 @@
 #include <filesystem>
 #include <fstream>
 #include <limits>
+#include <sstream>
 
 #include "rheo/worker/lammps_input.hpp"
 #include "rheo/worker/run_monitor.hpp"
@@ -257,7 +258,7 @@ TEST(RunMonitor, ConvergesOnAStationarySeriesAfterATransient) {
   ASSERT_TRUE(end.has_value());
   EXPECT_NEAR(static_cast<double>(*end), 200.0, 40.0);
   EXPECT_TRUE(m.converged(file));
-  const SteadyAnalysis a = analyse_steady_part(file, *end, {"mu", "phi", "I", "beta"}, params.steady);
+  const SteadyAnalysis a = analyse_steady_part(file, *end, {"mu", "phi", "I", "beta"}, params.steady, 1.0, 1.91);
   EXPECT_NEAR(a.stats.at("mu").mean, 0.3, 0.002);
   EXPECT_NEAR(a.mean_abs_beta, 1.0, 1e-12);
   EXPECT_EQ(a.rows, 4000 - *end);
@@ -273,9 +274,9 @@ TEST(LammpsInput, ProtocolCommandsCarryThePhysicsSettings) {
   for (const auto& c : protocol_commands(spec)) all += c + "\n";
   for (const char* expected :
        {"pair_style gran/hooke 1 0.0 0.5 0.0 0.0 0", "nph/sphere x 0.001 0.001 0.2256",
-        "xy 0.00025 0.00025 0.2256", "xz 0 0 0.2256", "couple none", "drag 0.050000000000000003",
+        "xy 0.00025 0.00025 0.2256", "xz 0 0 0.2256", "couple none", "drag 0.05",
         "pchain 0", "nreset 1", "ptemp 1", "flip yes", "fabric radius contact", "contact/atom",
-        "timestep 0.02", "neighbor 0.20000000000000001 bin", "neigh_modify delay 0 every 1 check yes"}) {
+        "timestep 0.02", "neighbor 0.2 bin", "neigh_modify delay 0 every 1 check yes"}) {
     EXPECT_NE(all.find(expected), std::string::npos) << expected << "\n" << all;
   }
   const auto fresh = fresh_start_commands(spec, "/x/initial.data");
@@ -309,8 +310,9 @@ TEST(AtomicWrite, ReplacesTheFileWholeAndLeavesNoTemporary) {
   write_file_atomically(file, "{\"a\":1}\n");
   write_file_atomically(file, "{\"a\":2}\n");
   std::ifstream in(file);
-  std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
-  EXPECT_EQ(text, "{\"a\":2}\n");
+  std::stringstream text;
+  text << in.rdbuf();
+  EXPECT_EQ(text.str(), "{\"a\":2}\n");
   EXPECT_FALSE(fs::exists(file.string() + ".tmp"));
   fs::remove(file);
 }

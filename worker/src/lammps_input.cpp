@@ -1,14 +1,15 @@
 #include "rheo/worker/lammps_input.hpp"
 
-#include <cstdio>
+#include <charconv>
 
 namespace rheo::worker {
 namespace {
 
+/// Shortest text that reads back as exactly V.
 std::string number(double v) {
-  char buffer[40];
-  std::snprintf(buffer, sizeof buffer, "%.17g", v);
-  return buffer;
+  char buffer[64];
+  const auto result = std::to_chars(buffer, buffer + sizeof buffer, v);
+  return std::string(buffer, result.ptr);
 }
 
 }  // namespace

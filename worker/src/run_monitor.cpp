@@ -10,20 +10,50 @@ namespace rheo::worker {
 
 SteadyAnalysis analyse_steady_part(const std::filesystem::path& file, std::int64_t first_row,
                                    const std::vector<std::string>& names,
-                                   const SteadyCriteria& criteria) {
+                                   const SteadyCriteria& criteria, double mean_diameter,
+                                   double rho_p) {
   std::vector<std::size_t> columns;
   columns.reserve(names.size());
   for (const auto& name : names) columns.push_back(series_column(name));
   std::vector<BlockAverager> blocks(names.size());
   RunningMoments abs_beta;
   const std::size_t beta_column = series_column("beta");
+  static constexpr std::array<std::string_view, 6> kSigma{"sigma_xx", "sigma_yy", "sigma_zz",
+                                                         "sigma_xy", "sigma_xz", "sigma_yz"};
+  std::array<RunningMoments, 6> sigma;
+  Cell first_cell, unwrapped;
+  double first_time = 0, last_time = 0;
   SteadyAnalysis out;
   out.first_row = first_row;
+  auto cell_of = [](const SeriesRow& row) {
+    return Cell{row[series_column("lx")], row[series_column("ly")], row[series_column("lz")],
+                row[series_column("xy")], row[series_column("xz")], row[series_column("yz")]};
+  };
   scan_series(file, first_row, [&](std::int64_t, const SeriesRow& row) {
     for (std::size_t i = 0; i < columns.size(); ++i) blocks[i].add(row[columns[i]]);
     abs_beta.add(std::fabs(row[beta_column]));
+    for (std::size_t i = 0; i < kSigma.size(); ++i) sigma[i].add(row[series_column(kSigma[i])]);
+    if (out.rows == 0) {
+      first_cell = unwrapped = cell_of(row);
+      first_time = row[series_column("time")];
+    } else {
+      unwrapped = unwrap_cell(unwrapped, cell_of(row));
+    }
+    last_time = row[series_column("time")];
     ++out.rows;
   });
+  const double nan = std::numeric_limits<double>::quiet_NaN();
+  out.mean_flow = FlowObservables{nan, nan, nan, nan, nan, nan, nan};
+  out.mean_flow_shear_rate = nan;
+  if (out.rows >= 2 && last_time > first_time) {
+    const RateDecomposition rates =
+        decompose(velocity_gradient(first_cell, unwrapped, last_time - first_time));
+    const Mat3 mean_sigma = stress_from_lammps_pressure(
+        -sigma[0].mean(), -sigma[1].mean(), -sigma[2].mean(), -sigma[3].mean(), -sigma[4].mean(),
+        -sigma[5].mean());
+    out.mean_flow = flow_observables(mean_sigma, rates, mean_diameter, rho_p);
+    out.mean_flow_shear_rate = rates.g;
+  }
   out.mean_abs_beta = abs_beta.count() > 0 ? abs_beta.mean() : std::numeric_limits<double>::quiet_NaN();
   bool all_plateaus = true;
   for (std::size_t i = 0; i < names.size(); ++i) {
@@ -132,7 +162,8 @@ bool RunMonitor::converged(const std::filesystem::path& file) const {
   }
   if (steady < params_.steady.min_steady_samples) return false;
   std::vector<std::string> names(kConvergenceObservables.begin(), kConvergenceObservables.end());
-  return analyse_steady_part(file, *end, names, params_.steady).plateaus_reached;
+  return analyse_steady_part(file, *end, names, params_.steady, mean_diameter_, 1.0)
+      .plateaus_reached;
 }
 
 nlohmann::json RunMonitor::to_json() const {

@@ -14,7 +14,7 @@ std::size_t series_column(std::string_view name) {
 }
 
 Mat3 cauchy_stress(const std::array<double, 6>& p) {
-  return Mat3{{{-p[0], -p[3], -p[4]}, {-p[3], -p[1], -p[5]}, {-p[4], -p[5], -p[2]}}};
+  return stress_from_lammps_pressure(p[0], p[1], p[2], p[3], p[4], p[5]);
 }
 
 bool raw_state_finite(const RawState& raw) {

@@ -333,15 +333,26 @@ json Run::finish(const std::string& status, std::string reason, bool converged) 
   const std::int64_t first_steady = transient ? std::min(*transient, rows) : rows / 2;
   std::vector<std::string> names(kStatObservables.begin(), kStatObservables.end());
   const SteadyAnalysis analysis =
-      analyse_steady_part(job_path(kSeriesFile), first_steady, names, spec_.run.steady);
+      analyse_steady_part(job_path(kSeriesFile), first_steady, names, spec_.run.steady,
+                          state_.packing.mean_diameter, state_.packing.rho_p);
   std::string final_status = status;
-  if (final_status == "done" && !(analysis.mean_abs_beta >= spec_.run.beta_threshold)) {
+  const double abs_beta = std::fabs(analysis.mean_flow.beta);
+  if (final_status == "done" && !(abs_beta >= spec_.run.beta_threshold)) {
     final_status = "non_simple_shear";
-    char text[160];
-    std::snprintf(text, sizeof text, "steady mean |beta| = %.4g below the threshold %.4g",
-                  analysis.mean_abs_beta, spec_.run.beta_threshold);
+    char text[200];
+    std::snprintf(text, sizeof text,
+                  "steady mean flow has |beta| = %.4g, below the threshold %.4g (mean of "
+                  "per-sample |beta| %.4g)",
+                  abs_beta, spec_.run.beta_threshold, analysis.mean_abs_beta);
     reason = text;
   }
+  const json mean_flow = {{"beta", finite_or_null(analysis.mean_flow.beta)},
+                          {"mu", finite_or_null(analysis.mean_flow.mu)},
+                          {"shear_rate", finite_or_null(analysis.mean_flow_shear_rate)},
+                          {"I", finite_or_null(analysis.mean_flow.I)},
+                          {"N1_P", finite_or_null(analysis.mean_flow.N1_P)},
+                          {"N0_P", finite_or_null(analysis.mean_flow.N0_P)},
+                          {"pressure", finite_or_null(analysis.mean_flow.pressure)}};
   json stats = json::object();
   for (const auto& name : names) stats[name] = stats_to_json(analysis.stats.at(name));
   const std::int64_t step = static_cast<std::int64_t>(last_row_[series_column("step")]);
@@ -355,6 +366,7 @@ json Run::finish(const std::string& status, std::string reason, bool converged) 
             {"transient_steps", first_steady * spec_.run.sample_interval},
             {"steady_samples", analysis.rows},
             {"mean_abs_beta", finite_or_null(analysis.mean_abs_beta)},
+            {"mean_flow", mean_flow},
             {"wall_s", state_.wall_s_before + elapsed_s()},
             {"series_file", kSeriesFile},
             {"stats", stats}};
@@ -543,7 +555,7 @@ JobSpec load_spec(const WorkerOptions& options) {
     spec.job_dir = fs::absolute(options.job_file).parent_path() / spec.job_dir;
   }
   spec.job_dir = fs::absolute(spec.job_dir).lexically_normal();
-  if (spec.job_dir.has_filename() == false) {
+  if (!spec.job_dir.has_filename()) {
     spec.job_dir = spec.job_dir.parent_path();
   }
   std::error_code ec;

@@ -34,14 +34,22 @@ struct SteadyAnalysis {
   std::int64_t rows = 0;                 ///< steady samples analysed
   std::map<std::string, SteadyStats> stats;  ///< by observable name
   double mean_abs_beta = 0;              ///< mean of |beta| over the steady part (NaN if none)
+  /// Observables of the mean flow over the whole steady part: L from the unwrapped cells at its
+  /// first and last sample, sigma the mean Cauchy stress. Sample-to-sample box noise (barostat
+  /// oscillations, small N) makes per-sample beta and mu noisy and |beta| biased below 1; the
+  /// mean flow is what the run's deformation actually was. NaN with fewer than 2 samples.
+  FlowObservables mean_flow{};
+  double mean_flow_shear_rate = 0;       ///< engineering shear rate g of the mean flow
   bool plateaus_reached = false;         ///< all kConvergenceObservables have a plateau
 };
 
 /// Scans FILE from FIRST_ROW and computes SteadyStats for every name in NAMES (streaming,
-/// O(log n) memory per observable), plus the mean |beta|.
+/// O(log n) memory per observable), the mean |beta| and the mean-flow observables (MEAN_DIAMETER
+/// and RHO_P enter its inertial number).
 SteadyAnalysis analyse_steady_part(const std::filesystem::path& file, std::int64_t first_row,
                                    const std::vector<std::string>& names,
-                                   const SteadyCriteria& criteria);
+                                   const SteadyCriteria& criteria, double mean_diameter,
+                                   double rho_p);
 
 class RunMonitor {
  public:

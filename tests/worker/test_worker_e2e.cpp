@@ -1,0 +1,303 @@
+// End-to-end tests of the real rheosweep-worker (LAMMPS through its library): a short physical
+// run, SIGTERM + --resume, a bad specification, a LAMMPS error, and serial vs MPI trajectories.
+#include <gtest/gtest.h>
+#include <signal.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "rheo/protocol.hpp"
+#include "rheo/worker/sample.hpp"
+#include "rheo/worker/series_file.hpp"
+
+namespace rheo::worker {
+namespace {
+
+namespace fs = std::filesystem;
+using nlohmann::json;
+
+std::string read_text(const fs::path& file) {
+  std::ifstream in(file);
+  std::stringstream text;
+  text << in.rdbuf();
+  return text.str();
+}
+
+struct Outcome {
+  int exit_code = -1;
+  std::vector<json> events;  ///< every stdout line, decoded (a non-protocol line fails the test)
+  std::string stderr_text;
+};
+
+class Job {
+ public:
+  explicit Job(const std::string& name) {
+    dir_ = fs::temp_directory_path() /
+           ("rheo_worker_e2e_" + std::to_string(::getpid()) + "_" + name);
+    fs::remove_all(dir_);
+    fs::create_directories(dir_);
+  }
+  ~Job() {
+    if (!::testing::Test::HasFailure()) fs::remove_all(dir_);
+  }
+  const fs::path& dir() const { return dir_; }
+  fs::path file(const char* name) const { return dir_ / name; }
+
+  void write_spec(const json& spec) {
+    std::ofstream(dir_ / "JOB.json") << spec.dump(1) << "\n";
+  }
+
+  /// Runs COMMAND (argv) with stdout/stderr to files; when ON_LINE is set it is called with each
+  /// stdout line as it appears and may send a signal to the child.
+  Outcome run(const std::vector<std::string>& argv, const std::vector<std::string>& env = {},
+              const std::function<void(const json&, pid_t)>& on_event = {}) {
+    ++runs_;
+    const fs::path out = dir_ / ("stdout" + std::to_string(runs_) + ".txt");
+    const fs::path err = dir_ / ("stderr" + std::to_string(runs_) + ".txt");
+    const pid_t pid = ::fork();
+    if (pid == 0) {
+      std::FILE* o = std::freopen(out.c_str(), "w", stdout);
+      std::FILE* e = std::freopen(err.c_str(), "w", stderr);
+      if (o == nullptr || e == nullptr) std::_Exit(127);
+      for (const auto& kv : env) ::putenv(const_cast<char*>(kv.c_str()));
+      std::vector<char*> args;
+      for (const auto& a : argv) args.push_back(const_cast<char*>(a.c_str()));
+      args.push_back(nullptr);
+      ::execv(args[0], args.data());
+      std::_Exit(127);
+    }
+    Outcome outcome;
+    std::size_t consumed = 0;
+    int status = 0;
+    auto drain = [&](bool final_pass) {
+      const std::string text = read_text(out);
+      while (true) {
+        const auto nl = text.find('\n', consumed);
+        if (nl == std::string::npos) break;
+        const std::string line = text.substr(consumed, nl - consumed);
+        consumed = nl + 1;
+        const DecodedLine decoded = decode_event_line(line);
+        EXPECT_TRUE(decoded.event.has_value()) << "not a protocol line: " << line << " ("
+                                               << decoded.error << ")";
+        if (!decoded.event) continue;
+        outcome.events.push_back(decoded.event->body);
+        if (on_event && !final_pass) on_event(decoded.event->body, pid);
+      }
+    };
+    while (true) {
+      const pid_t done = ::waitpid(pid, &status, WNOHANG);
+      drain(done == pid);
+      if (done == pid) break;
+      std::this_thread::sleep_for(std::chrono::milliseconds(20));
+    }
+    outcome.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
+    outcome.stderr_text = read_text(err);
+    return outcome;
+  }
+
+  Outcome run_worker(bool resume = false, const std::vector<std::string>& env = {},
+                     const std::function<void(const json&, pid_t)>& on_event = {}) {
+    std::vector<std::string> argv{RHEO_WORKER_EXE, "--job", (dir_ / "JOB.json").string()};
+    if (resume) argv.push_back("--resume");
+    return run(argv, env, on_event);
+  }
+
+ private:
+  fs::path dir_;
+  int runs_ = 0;
+};
+
+json base_spec(const fs::path& dir, std::int64_t N, double P, double mu_ext) {
+  return {{"schema", "rheosweep.job/1"}, {"job_id", "e2e"}, {"N", N},
+          {"P", P},                     {"mu_ext", mu_ext}, {"seed", 11},
+          {"job_dir", dir.string()},
+          {"run",
+           {{"sample_interval", 100},
+            {"min_steps", 10000},
+            {"max_steps", 12000},
+            {"checkpoint_interval", 0},
+            {"progress_interval_s", 0.0}}}};
+}
+
+std::vector<const json*> of_type(const Outcome& o, const char* type) {
+  std::vector<const json*> out;
+  for (const auto& e : o.events) {
+    if (e.at("event") == type) out.push_back(&e);
+  }
+  return out;
+}
+
+std::vector<double> column(const fs::path& series, const char* name) {
+  std::vector<double> out;
+  const std::size_t c = series_column(name);
+  scan_series(series, 0, [&](std::int64_t, const SeriesRow& row) { out.push_back(row[c]); });
+  return out;
+}
+
+TEST(WorkerEndToEnd, ShortDenseRunIsPhysical) {
+  Job job("physical");
+  job.write_spec(base_spec(job.dir(), 300, 1e-2, 0.2));
+  const Outcome o = job.run_worker();
+  ASSERT_EQ(o.exit_code, kExitOk) << o.stderr_text;
+  ASSERT_FALSE(o.events.empty());
+  const json& hello = o.events.front();
+  EXPECT_EQ(hello.at("event"), "hello");
+  EXPECT_EQ(hello.at("protocol"), kProtocolVersion);
+  EXPECT_GT(hello.at("lammps_version").get<int>(), 20200000);
+  EXPECT_EQ(hello.at("resumed"), false);
+  EXPECT_NE(hello.at("packages").dump().find("GRANULAR"), std::string::npos);
+  ASSERT_FALSE(of_type(o, "progress").empty());
+  const auto results = of_type(o, "result");
+  ASSERT_EQ(results.size(), 1u);
+  const json& r = *results.front();
+  json event_fields = r;
+  event_fields.erase("v");
+  event_fields.erase("event");
+  EXPECT_EQ(event_fields, json::parse(std::ifstream(job.file("result.json"))));
+  EXPECT_EQ(r.at("steps"), 12000);
+  EXPECT_EQ(r.at("series_file"), "series.csv");
+  const json& s = r.at("stats");
+  for (auto name : kStatObservables) EXPECT_TRUE(s.contains(std::string(name))) << name;
+  const double phi = s.at("phi").at("mean"), mu = s.at("mu").at("mean"), Z = s.at("Z").at("mean");
+  EXPECT_GT(phi, 0.55);
+  EXPECT_LT(phi, 0.66);
+  EXPECT_GT(mu, 0.0);
+  EXPECT_LT(mu, 0.2);
+  EXPECT_GT(Z, 4.0);
+  EXPECT_GT(std::fabs(r.at("mean_flow").at("beta").get<double>()), 0.9);
+  EXPECT_NEAR(s.at("pressure").at("mean").get<double>(), 1e-2, 1e-3);
+  EXPECT_EQ(column(job.file("series.csv"), "step").size(), 120u);
+  const std::string log = read_text(job.file("log.lammps"));
+  EXPECT_NE(log.find("nph/sphere"), std::string::npos);
+}
+
+TEST(WorkerEndToEnd, SigtermCheckpointsAndResumeCompletesWithoutGapOrDuplicate) {
+  Job job("resume");
+  json spec = base_spec(job.dir(), 300, 1e-2, 0.2);
+  spec["run"]["checkpoint_interval"] = 1000;
+  spec["run"]["min_steps"] = 20000;
+  spec["run"]["max_steps"] = 20000;
+  job.write_spec(spec);
+  bool sent = false;
+  const Outcome first = job.run_worker(false, {}, [&](const json& e, pid_t pid) {
+    if (!sent && e.at("event") == "progress" && e.at("step").get<int>() >= 1500) {
+      ::kill(pid, SIGTERM);
+      sent = true;
+    }
+  });
+  ASSERT_TRUE(sent);
+  ASSERT_EQ(first.exit_code, kExitCheckpointed) << first.stderr_text;
+  const auto checkpoints = of_type(first, "checkpoint");
+  ASSERT_FALSE(checkpoints.empty());
+  const json& last = *checkpoints.back();
+  EXPECT_EQ(last.at("reason"), "signal");
+  EXPECT_TRUE(fs::exists(last.at("file").get<std::string>()));
+  EXPECT_TRUE(of_type(first, "result").empty());
+  const int stopped_at = last.at("step");
+  EXPECT_LT(stopped_at, 20000);
+  EXPECT_EQ(last.at("series_rows").get<int>(), stopped_at / 100);
+
+  const Outcome second = job.run_worker(true);
+  ASSERT_EQ(second.exit_code, kExitOk) << second.stderr_text;
+  EXPECT_EQ(second.events.front().at("resumed"), true);
+  ASSERT_EQ(of_type(second, "result").size(), 1u);
+  EXPECT_EQ(of_type(second, "result").front()->at("steps"), 20000);
+  const std::vector<double> steps = column(job.file("series.csv"), "step");
+  ASSERT_EQ(steps.size(), 200u);
+  for (std::size_t i = 0; i < steps.size(); ++i) EXPECT_EQ(steps[i], 100.0 * static_cast<double>(i + 1)) << i;
+  // The strain accumulates across the restart (one run, not two).
+  const std::vector<double> strain = column(job.file("series.csv"), "strain");
+  for (std::size_t i = 1; i < strain.size(); ++i) EXPECT_GT(strain[i], strain[i - 1]) << i;
+}
+
+TEST(WorkerEndToEnd, BadSpecExitsTwoAndWritesNothing) {
+  Job job("badspec");
+  json spec = base_spec(job.dir(), 300, -1.0, 0.2);
+  job.write_spec(spec);
+  const Outcome o = job.run_worker();
+  EXPECT_EQ(o.exit_code, kExitBadSpec);
+  EXPECT_NE(o.stderr_text.find("/P"), std::string::npos) << o.stderr_text;
+  ASSERT_EQ(o.events.size(), 1u);
+  EXPECT_EQ(o.events[0].at("event"), "error");
+  EXPECT_EQ(o.events[0].at("kind"), "spec");
+  EXPECT_NE(o.events[0].at("message").get<std::string>().find("/P"), std::string::npos);
+  for (const auto& entry : fs::directory_iterator(job.dir())) {
+    const auto name = entry.path().filename().string();
+    EXPECT_TRUE(name == "JOB.json" || name.starts_with("stdout") || name.starts_with("stderr"))
+        << name;
+  }
+  // A job directory that is a file is a bad spec too.
+  std::ofstream(job.file("not_a_dir")) << "x";
+  spec = base_spec(job.file("not_a_dir"), 300, 1e-3, 0.2);
+  job.write_spec(spec);
+  const Outcome o2 = job.run_worker();
+  EXPECT_EQ(o2.exit_code, kExitBadSpec);
+  EXPECT_NE(o2.stderr_text.find("/job_dir"), std::string::npos) << o2.stderr_text;
+  // Usage errors as well.
+  const Outcome o3 = job.run({RHEO_WORKER_EXE, "--no-such-flag"});
+  EXPECT_EQ(o3.exit_code, kExitBadSpec);
+}
+
+TEST(WorkerEndToEnd, LammpsErrorBecomesAnErrorEventWithItsMessage) {
+  Job job("lammps_error");
+  job.write_spec(base_spec(job.dir(), 50, 1e-3, 0.2));
+  const Outcome o =
+      job.run_worker(false, {"RHEO_WORKER_EXTRA_COMMAND=fix broken all no_such_fix_style"});
+  EXPECT_EQ(o.exit_code, kExitFailed) << o.stderr_text;
+  const auto errors = of_type(o, "error");
+  ASSERT_EQ(errors.size(), 1u);
+  EXPECT_EQ(errors[0]->at("kind"), "lammps");
+  const std::string message = errors[0]->at("message");
+  EXPECT_NE(message.find("ERROR: Unrecognized fix style"), std::string::npos) << message;
+  EXPECT_NE(message.find("no_such_fix_style"), std::string::npos) << message;
+  EXPECT_TRUE(of_type(o, "result").empty());
+}
+
+TEST(WorkerEndToEnd, OneAndTwoMpiRanksFollowTheSameTrajectory) {
+  const std::string mpirun = RHEO_MPIRUN;
+  if (mpirun.empty()) GTEST_SKIP() << "no mpirun";
+  Job serial("mpi1"), parallel("mpi2");
+  for (Job* job : {&serial, &parallel}) {
+    json spec = base_spec(job->dir(), 300, 1e-3, 0.3);
+    spec["run"]["sample_interval"] = 50;
+    spec["run"]["min_steps"] = 300;
+    spec["run"]["max_steps"] = 300;
+    job->write_spec(spec);
+  }
+  const Outcome one = serial.run_worker();
+  ASSERT_EQ(one.exit_code, kExitOk) << one.stderr_text;
+  const Outcome two = parallel.run(
+      {mpirun, "-np", "2", "--oversubscribe", "--allow-run-as-root", RHEO_WORKER_EXE, "--job",
+       (parallel.dir() / "JOB.json").string()},
+      {"OMPI_MCA_btl_vader_single_copy_mechanism=none"});
+  ASSERT_EQ(two.exit_code, kExitOk) << two.stderr_text;
+  ASSERT_EQ(of_type(two, "hello").size(), 1u) << "only rank 0 speaks";
+  EXPECT_EQ(of_type(two, "hello").front()->at("mpi_ranks"), 2);
+  ASSERT_EQ(of_type(two, "result").size(), 1u);
+  std::vector<SeriesRow> a, b;
+  scan_series(serial.file("series.csv"), 0, [&](std::int64_t, const SeriesRow& r) { a.push_back(r); });
+  scan_series(parallel.file("series.csv"), 0, [&](std::int64_t, const SeriesRow& r) { b.push_back(r); });
+  ASSERT_EQ(a.size(), 6u);
+  ASSERT_EQ(a.size(), b.size());
+  for (std::size_t i = 0; i < a.size(); ++i) {
+    for (const char* name : {"step", "phi", "pressure", "lx", "ly", "lz", "xy", "sigma_xy", "ke"}) {
+      const double x = a[i][series_column(name)], y = b[i][series_column(name)];
+      EXPECT_NEAR(x, y, 1e-6 * std::max(1.0, std::fabs(x)) + 1e-12) << name << " row " << i;
+    }
+  }
+}
+
+}  // namespace
+}  // namespace rheo::worker
