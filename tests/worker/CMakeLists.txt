@@ -8,6 +8,7 @@ add_executable(worker_e2e_tests test_worker_e2e.cpp)
 target_link_libraries(worker_e2e_tests PRIVATE rheo_worker_lib GTest::gtest_main rheo_warnings)
 target_compile_definitions(worker_e2e_tests PRIVATE
   RHEO_WORKER_EXE="$<TARGET_FILE:rheosweep-worker>"
-  RHEO_MPIRUN="${RHEO_MPIRUN}")
+  RHEO_MPIRUN="${RHEO_MPIRUN}"
+  RHEO_EVENT_SCHEMA="${PROJECT_SOURCE_DIR}/schemas/worker-event.schema.json")
 add_dependencies(worker_e2e_tests rheosweep-worker)
 gtest_discover_tests(worker_e2e_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 120)

@@ -258,7 +258,8 @@ TEST(RunMonitor, ConvergesOnAStationarySeriesAfterATransient) {
   ASSERT_TRUE(end.has_value());
   EXPECT_NEAR(static_cast<double>(*end), 200.0, 40.0);
   EXPECT_TRUE(m.converged(file));
-  const SteadyAnalysis a = analyse_steady_part(file, *end, {"mu", "phi", "I", "beta"}, params.steady, 1.0, 1.91);
+  const SteadyAnalysis a =
+      analyse_steady_part(file, *end, {"mu", "phi", "I", "beta"}, params.steady, 1.0, 1.91);
   EXPECT_NEAR(a.stats.at("mu").mean, 0.3, 0.002);
   EXPECT_NEAR(a.mean_abs_beta, 1.0, 1e-12);
   EXPECT_EQ(a.rows, 4000 - *end);
@@ -274,16 +275,17 @@ TEST(LammpsInput, ProtocolCommandsCarryThePhysicsSettings) {
   for (const auto& c : protocol_commands(spec)) all += c + "\n";
   for (const char* expected :
        {"pair_style gran/hooke 1 0.0 0.5 0.0 0.0 0", "nph/sphere x 0.001 0.001 0.2256",
-        "xy 0.00025 0.00025 0.2256", "xz 0 0 0.2256", "couple none", "drag 0.05",
-        "pchain 0", "nreset 1", "ptemp 1", "flip yes", "fabric radius contact", "contact/atom",
-        "timestep 0.02", "neighbor 0.2 bin", "neigh_modify delay 0 every 1 check yes"}) {
+        "xy 0.00025 0.00025 0.2256", "xz 0 0 0.2256", "couple none", "drag 0.05", "pchain 0",
+        "nreset 1", "ptemp 1", "flip yes", "fabric radius contact", "contact/atom", "timestep 0.02",
+        "neighbor 0.2 bin", "neigh_modify delay 0 every 1 check yes"}) {
     EXPECT_NE(all.find(expected), std::string::npos) << expected << "\n" << all;
   }
   const auto fresh = fresh_start_commands(spec, "/x/initial.data");
   EXPECT_EQ(fresh.front(), "units lj");
   EXPECT_NE(std::find(fresh.begin(), fresh.end(), "read_data \"/x/initial.data\""), fresh.end());
   const auto resumed = resume_commands(spec, "/x/c.restart");
-  EXPECT_NE(std::find(resumed.begin(), resumed.end(), "read_restart \"/x/c.restart\""), resumed.end());
+  EXPECT_NE(std::find(resumed.begin(), resumed.end(), "read_restart \"/x/c.restart\""),
+            resumed.end());
 }
 
 TEST(LammpsLog, ErrorLineAndLastCommandAreExtracted) {
@@ -314,6 +316,46 @@ TEST(AtomicWrite, ReplacesTheFileWholeAndLeavesNoTemporary) {
   text << in.rdbuf();
   EXPECT_EQ(text.str(), "{\"a\":2}\n");
   EXPECT_FALSE(fs::exists(file.string() + ".tmp"));
+  fs::remove(file);
+}
+
+}  // namespace
+}  // namespace rheo::worker
+
+namespace rheo::worker {
+namespace {
+
+TEST(SteadyAnalysis, MeanFlowOfASimpleShearSeriesThroughFlips) {
+  // Simple shear at g = 2e-3 with noisy stresses; the cells flip several times. The mean flow
+  // must be exactly simple shear (|beta| = 1, mu = tau/P) and the time-integrated rate g.
+  const auto file = fs::temp_directory_path() / ("rheo_meanflow_" + std::to_string(::getpid()));
+  const double g = 2e-3, length = 8.0, dt = 2.0;
+  {
+    SeriesWriter w = SeriesWriter::create(file);
+    double xy = 0;
+    for (int i = 1; i <= 2000; ++i) {
+      xy += g * length * dt;
+      SeriesRow r{};
+      r[series_column("step")] = 100.0 * i;
+      r[series_column("time")] = dt * i;
+      r[series_column("lx")] = r[series_column("ly")] = r[series_column("lz")] = length;
+      r[series_column("xy")] = xy - length * std::nearbyint(xy / length);
+      const double wobble = 1e-4 * std::sin(0.7 * i);
+      r[series_column("sigma_xx")] = r[series_column("sigma_yy")] = r[series_column("sigma_zz")] =
+          -1e-3 + wobble;
+      r[series_column("sigma_xy")] = 2.5e-4 + wobble;
+      r[series_column("beta")] = i % 2 == 0 ? 0.8 : -0.9;
+      w.append(r);
+    }
+  }
+  SteadyCriteria criteria;
+  const SteadyAnalysis a = analyse_steady_part(file, 0, {"mu"}, criteria, 1.0, 1.91);
+  EXPECT_EQ(a.rows, 2000);
+  EXPECT_NEAR(std::fabs(a.mean_flow.beta), 1.0, 1e-9);
+  EXPECT_NEAR(a.mean_flow_shear_rate, g, 1e-9);
+  EXPECT_NEAR(a.mean_flow.mu, 0.25, 1e-3);
+  EXPECT_NEAR(a.mean_flow.pressure, 1e-3, 1e-6);
+  EXPECT_NEAR(a.mean_abs_beta, 0.85, 1e-12);
   fs::remove(file);
 }
 

@@ -11,13 +11,13 @@
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
+#include <nlohmann/json.hpp>
 #include <sstream>
 #include <string>
 #include <thread>
 #include <vector>
 
-#include <nlohmann/json.hpp>
-
+#include "rheo/json_schema.hpp"
 #include "rheo/protocol.hpp"
 #include "rheo/worker/sample.hpp"
 #include "rheo/worker/series_file.hpp"
@@ -35,6 +35,11 @@ std::string read_text(const fs::path& file) {
   return text.str();
 }
 
+const std::string& event_schema() {
+  static const std::string text = read_text(RHEO_EVENT_SCHEMA);
+  return text;
+}
+
 struct Outcome {
   int exit_code = -1;
   std::vector<json> events;  ///< every stdout line, decoded (a non-protocol line fails the test)
@@ -44,8 +49,8 @@ struct Outcome {
 class Job {
  public:
   explicit Job(const std::string& name) {
-    dir_ = fs::temp_directory_path() /
-           ("rheo_worker_e2e_" + std::to_string(::getpid()) + "_" + name);
+    dir_ =
+        fs::temp_directory_path() / ("rheo_worker_e2e_" + std::to_string(::getpid()) + "_" + name);
     fs::remove_all(dir_);
     fs::create_directories(dir_);
   }
@@ -55,9 +60,7 @@ class Job {
   const fs::path& dir() const { return dir_; }
   fs::path file(const char* name) const { return dir_ / name; }
 
-  void write_spec(const json& spec) {
-    std::ofstream(dir_ / "JOB.json") << spec.dump(1) << "\n";
-  }
+  void write_spec(const json& spec) { std::ofstream(dir_ / "JOB.json") << spec.dump(1) << "\n"; }
 
   /// Runs COMMAND (argv) with stdout/stderr to files; when ON_LINE is set it is called with each
   /// stdout line as it appears and may send a signal to the child.
@@ -89,9 +92,14 @@ class Job {
         const std::string line = text.substr(consumed, nl - consumed);
         consumed = nl + 1;
         const DecodedLine decoded = decode_event_line(line);
-        EXPECT_TRUE(decoded.event.has_value()) << "not a protocol line: " << line << " ("
-                                               << decoded.error << ")";
+        EXPECT_TRUE(decoded.event.has_value())
+            << "not a protocol line: " << line << " (" << decoded.error << ")";
         if (!decoded.event) continue;
+        for (const auto& issue : validate_against_schema(decoded.event->body, event_schema())) {
+          ADD_FAILURE() << "event violates schemas/worker-event.schema.json at " << issue.pointer
+                        << ": " << issue.message << "\n"
+                        << line;
+        }
         outcome.events.push_back(decoded.event->body);
         if (on_event && !final_pass) on_event(decoded.event->body, pid);
       }
@@ -120,8 +128,12 @@ class Job {
 };
 
 json base_spec(const fs::path& dir, std::int64_t N, double P, double mu_ext) {
-  return {{"schema", "rheosweep.job/1"}, {"job_id", "e2e"}, {"N", N},
-          {"P", P},                     {"mu_ext", mu_ext}, {"seed", 11},
+  return {{"schema", "rheosweep.job/1"},
+          {"job_id", "e2e"},
+          {"N", N},
+          {"P", P},
+          {"mu_ext", mu_ext},
+          {"seed", 11},
           {"job_dir", dir.string()},
           {"run",
            {{"sample_interval", 100},
@@ -216,7 +228,8 @@ TEST(WorkerEndToEnd, SigtermCheckpointsAndResumeCompletesWithoutGapOrDuplicate) 
   EXPECT_EQ(of_type(second, "result").front()->at("steps"), 20000);
   const std::vector<double> steps = column(job.file("series.csv"), "step");
   ASSERT_EQ(steps.size(), 200u);
-  for (std::size_t i = 0; i < steps.size(); ++i) EXPECT_EQ(steps[i], 100.0 * static_cast<double>(i + 1)) << i;
+  for (std::size_t i = 0; i < steps.size(); ++i)
+    EXPECT_EQ(steps[i], 100.0 * static_cast<double>(i + 1)) << i;
   // The strain accumulates across the restart (one run, not two).
   const std::vector<double> strain = column(job.file("series.csv"), "strain");
   for (std::size_t i = 1; i < strain.size(); ++i) EXPECT_GT(strain[i], strain[i - 1]) << i;
@@ -278,17 +291,19 @@ TEST(WorkerEndToEnd, OneAndTwoMpiRanksFollowTheSameTrajectory) {
   }
   const Outcome one = serial.run_worker();
   ASSERT_EQ(one.exit_code, kExitOk) << one.stderr_text;
-  const Outcome two = parallel.run(
-      {mpirun, "-np", "2", "--oversubscribe", "--allow-run-as-root", RHEO_WORKER_EXE, "--job",
-       (parallel.dir() / "JOB.json").string()},
-      {"OMPI_MCA_btl_vader_single_copy_mechanism=none"});
+  const Outcome two =
+      parallel.run({mpirun, "-np", "2", "--oversubscribe", "--allow-run-as-root", RHEO_WORKER_EXE,
+                    "--job", (parallel.dir() / "JOB.json").string()},
+                   {"OMPI_MCA_btl_vader_single_copy_mechanism=none"});
   ASSERT_EQ(two.exit_code, kExitOk) << two.stderr_text;
   ASSERT_EQ(of_type(two, "hello").size(), 1u) << "only rank 0 speaks";
   EXPECT_EQ(of_type(two, "hello").front()->at("mpi_ranks"), 2);
   ASSERT_EQ(of_type(two, "result").size(), 1u);
   std::vector<SeriesRow> a, b;
-  scan_series(serial.file("series.csv"), 0, [&](std::int64_t, const SeriesRow& r) { a.push_back(r); });
-  scan_series(parallel.file("series.csv"), 0, [&](std::int64_t, const SeriesRow& r) { b.push_back(r); });
+  scan_series(serial.file("series.csv"), 0,
+              [&](std::int64_t, const SeriesRow& r) { a.push_back(r); });
+  scan_series(parallel.file("series.csv"), 0,
+              [&](std::int64_t, const SeriesRow& r) { b.push_back(r); });
   ASSERT_EQ(a.size(), 6u);
   ASSERT_EQ(a.size(), b.size());
   for (std::size_t i = 0; i < a.size(); ++i) {

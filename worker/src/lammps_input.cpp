@@ -14,7 +14,9 @@ std::string number(double v) {
 
 }  // namespace
 
-std::string lammps_quote(const std::filesystem::path& path) { return "\"" + path.string() + "\""; }
+std::string lammps_quote(const std::filesystem::path& path) {
+  return "\"" + path.string() + "\"";
+}
 
 std::vector<std::string> preamble_commands() {
   return {"units lj", "atom_style sphere", "dimension 3", "boundary p p p", "comm_modify vel yes"};
@@ -39,7 +41,8 @@ std::vector<std::string> protocol_commands(const JobSpec& spec) {
               " couple none drag " + number(p.drag) + " pchain 0 nreset 1 ptemp " +
               number(p.ptemp) + " flip yes");
   c.push_back(std::string("compute ") + kContactCompute + " all contact/atom");
-  c.push_back(std::string("compute ") + kContactSumCompute + " all reduce sum c_" + kContactCompute);
+  c.push_back(std::string("compute ") + kContactSumCompute + " all reduce sum c_" +
+              kContactCompute);
   c.push_back(std::string("compute ") + kFabricCompute + " all fabric radius contact");
   c.push_back(std::string("compute ") + kKineticCompute + " all ke");
   c.push_back("thermo_style custom step atoms press vol");

@@ -10,12 +10,14 @@
 #include "rheo/worker/worker.hpp"
 
 int main(int argc, char** argv) {
-  CLI::App app{"rheosweep-worker: one stress-controlled shear simulation through the LAMMPS library",
-               "rheosweep-worker"};
+  CLI::App app{
+      "rheosweep-worker: one stress-controlled shear simulation through the LAMMPS library",
+      "rheosweep-worker"};
   rheo::worker::WorkerOptions options;
   app.add_option("--job", options.job_file, "job specification (JOB.json)")->required();
   app.add_flag("--resume", options.resume, "continue from the job directory's last checkpoint");
-  app.set_version_flag("--version", std::string("rheosweep-worker ") + rheo::worker::kWorkerVersion);
+  app.set_version_flag("--version",
+                       std::string("rheosweep-worker ") + rheo::worker::kWorkerVersion);
   app.footer(
       "Exit codes: 0 result written (any classification), 1 run failed (error event), 2 bad\n"
       "specification or usage (nothing written), 75 stopped by SIGTERM/SIGINT after a checkpoint.");
@@ -25,9 +27,9 @@ int main(int argc, char** argv) {
     return app.exit(e);
   } catch (const CLI::ParseError& e) {
     app.exit(e);
-    std::cout << rheo::encode_event(rheo::EventType::error,
-                                    {{"message", std::string("usage: ") + e.what()},
-                                     {"kind", "spec"}})
+    std::cout << rheo::encode_event(
+                     rheo::EventType::error,
+                     {{"message", std::string("usage: ") + e.what()}, {"kind", "spec"}})
               << std::endl;
     return rheo::kExitBadSpec;
   }

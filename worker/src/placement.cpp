@@ -43,7 +43,9 @@ class Rng {
   std::uint64_t state_[4]{};
 };
 
-double minimum_image(double d, double length) { return d - length * std::nearbyint(d / length); }
+double minimum_image(double d, double length) {
+  return d - length * std::nearbyint(d / length);
+}
 
 /// Cubic cell list over [0, L)^3 with cells at least `min_cell` wide.
 class CellList {
@@ -52,17 +54,20 @@ class CellList {
       : length_(box_length),
         cells_per_side_(std::max<std::int64_t>(
             1, static_cast<std::int64_t>(std::floor(box_length / min_cell)))),
-        heads_(static_cast<std::size_t>(cells_per_side_ * cells_per_side_ * cells_per_side_),
-               -1) {}
+        heads_(static_cast<std::size_t>(cells_per_side_ * cells_per_side_ * cells_per_side_), -1) {}
 
   std::int64_t side() const { return cells_per_side_; }
   std::int64_t coordinate(double x) const {
-    auto c = static_cast<std::int64_t>(std::floor(x / length_ * static_cast<double>(cells_per_side_)));
+    auto c =
+        static_cast<std::int64_t>(std::floor(x / length_ * static_cast<double>(cells_per_side_)));
     return std::clamp<std::int64_t>(c, 0, cells_per_side_ - 1);
   }
   std::size_t index(std::int64_t cx, std::int64_t cy, std::int64_t cz) const {
-    auto wrap = [this](std::int64_t c) { return ((c % cells_per_side_) + cells_per_side_) % cells_per_side_; };
-    return static_cast<std::size_t>((wrap(cx) * cells_per_side_ + wrap(cy)) * cells_per_side_ + wrap(cz));
+    auto wrap = [this](std::int64_t c) {
+      return ((c % cells_per_side_) + cells_per_side_) % cells_per_side_;
+    };
+    return static_cast<std::size_t>((wrap(cx) * cells_per_side_ + wrap(cy)) * cells_per_side_ +
+                                    wrap(cz));
   }
   void insert(std::size_t cell, std::int64_t sphere) {
     next_.push_back(heads_[cell]);
@@ -121,14 +126,16 @@ Packing place_spheres(const PlacementRequest& request) {
   for (std::size_t i = 0; i < n; ++i) {
     const double d = diameters[i];
     bool placed = false;
-    for (std::int64_t attempt = 0; attempt < request.max_attempts_per_sphere && !placed; ++attempt) {
+    for (std::int64_t attempt = 0; attempt < request.max_attempts_per_sphere && !placed;
+         ++attempt) {
       Sphere s{rng.uniform() * length, rng.uniform() * length, rng.uniform() * length, d};
       const auto cx = cells.coordinate(s.x), cy = cells.coordinate(s.y), cz = cells.coordinate(s.z);
       bool overlaps = false;
       for (std::int64_t ix = -reach; ix <= reach && !overlaps; ++ix) {
         for (std::int64_t iy = -reach; iy <= reach && !overlaps; ++iy) {
           for (std::int64_t iz = -reach; iz <= reach && !overlaps; ++iz) {
-            for (auto j = cells.head(cells.index(cx + ix, cy + iy, cz + iz)); j >= 0; j = cells.next(j)) {
+            for (auto j = cells.head(cells.index(cx + ix, cy + iy, cz + iz)); j >= 0;
+                 j = cells.next(j)) {
               const Sphere& o = packing.spheres[static_cast<std::size_t>(j)];
               const double dx = minimum_image(s.x - o.x, length);
               const double dy = minimum_image(s.y - o.y, length);
@@ -167,7 +174,8 @@ double smallest_gap(const Packing& packing) {
       const double dx = minimum_image(a.x - b.x, length);
       const double dy = minimum_image(a.y - b.y, length);
       const double dz = minimum_image(a.z - b.z, length);
-      best = std::min(best, std::sqrt(dx * dx + dy * dy + dz * dz) - 0.5 * (a.diameter + b.diameter));
+      best =
+          std::min(best, std::sqrt(dx * dx + dy * dy + dz * dz) - 0.5 * (a.diameter + b.diameter));
     }
   }
   return best;
@@ -179,13 +187,13 @@ void write_lammps_data(const std::filesystem::path& file, const Packing& packing
   const double length = packing.box_length;
   std::fprintf(out, "rheosweep-worker initial packing (random sequential addition)\n\n");
   std::fprintf(out, "%zu atoms\n1 atom types\n\n", packing.spheres.size());
-  std::fprintf(out, "0 %.17g xlo xhi\n0 %.17g ylo yhi\n0 %.17g zlo zhi\n0 0 0 xy xz yz\n\n",
-               length, length, length);
+  std::fprintf(out, "0 %.17g xlo xhi\n0 %.17g ylo yhi\n0 %.17g zlo zhi\n0 0 0 xy xz yz\n\n", length,
+               length, length);
   std::fprintf(out, "Atoms # sphere\n\n");
   std::size_t id = 1;
   for (const auto& s : packing.spheres) {
-    std::fprintf(out, "%zu 1 %.17g %.17g %.17g %.17g %.17g 0 0 0\n", id++, s.diameter, density,
-                 s.x, s.y, s.z);
+    std::fprintf(out, "%zu 1 %.17g %.17g %.17g %.17g %.17g 0 0 0\n", id++, s.diameter, density, s.x,
+                 s.y, s.z);
   }
   const bool ok = std::fflush(out) == 0;
   if (std::fclose(out) != 0 || !ok) throw std::runtime_error(file.string() + ": write failed");

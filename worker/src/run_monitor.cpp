@@ -19,7 +19,7 @@ SteadyAnalysis analyse_steady_part(const std::filesystem::path& file, std::int64
   RunningMoments abs_beta;
   const std::size_t beta_column = series_column("beta");
   static constexpr std::array<std::string_view, 6> kSigma{"sigma_xx", "sigma_yy", "sigma_zz",
-                                                         "sigma_xy", "sigma_xz", "sigma_yz"};
+                                                          "sigma_xy", "sigma_xz", "sigma_yz"};
   std::array<RunningMoments, 6> sigma;
   Cell first_cell, unwrapped;
   double first_time = 0, last_time = 0;
@@ -48,13 +48,14 @@ SteadyAnalysis analyse_steady_part(const std::filesystem::path& file, std::int64
   if (out.rows >= 2 && last_time > first_time) {
     const RateDecomposition rates =
         decompose(velocity_gradient(first_cell, unwrapped, last_time - first_time));
-    const Mat3 mean_sigma = stress_from_lammps_pressure(
-        -sigma[0].mean(), -sigma[1].mean(), -sigma[2].mean(), -sigma[3].mean(), -sigma[4].mean(),
-        -sigma[5].mean());
+    const Mat3 mean_sigma =
+        stress_from_lammps_pressure(-sigma[0].mean(), -sigma[1].mean(), -sigma[2].mean(),
+                                    -sigma[3].mean(), -sigma[4].mean(), -sigma[5].mean());
     out.mean_flow = flow_observables(mean_sigma, rates, mean_diameter, rho_p);
     out.mean_flow_shear_rate = rates.g;
   }
-  out.mean_abs_beta = abs_beta.count() > 0 ? abs_beta.mean() : std::numeric_limits<double>::quiet_NaN();
+  out.mean_abs_beta =
+      abs_beta.count() > 0 ? abs_beta.mean() : std::numeric_limits<double>::quiet_NaN();
   bool all_plateaus = true;
   for (std::size_t i = 0; i < names.size(); ++i) {
     SteadyStats s;
@@ -62,9 +63,8 @@ SteadyAnalysis analyse_steady_part(const std::filesystem::path& file, std::int64
     if (s.samples > 0) {
       s.mean = blocks[i].mean();
       s.variance = blocks[i].variance();
-      const PlateauResult plateau = detect_plateau(blocks[i].levels(), s.variance,
-                                                   criteria.plateau_levels,
-                                                   criteria.plateau_tolerance);
+      const PlateauResult plateau = detect_plateau(
+          blocks[i].levels(), s.variance, criteria.plateau_levels, criteria.plateau_tolerance);
       s.std_error = plateau.error;
       s.n_effective = plateau.n_effective;
       s.plateau = plateau.found;
@@ -147,8 +147,8 @@ std::optional<std::int64_t> RunMonitor::transient_end() const {
 
 bool RunMonitor::decision_due(std::int64_t step) {
   if (step < next_decision_step_) return false;
-  const auto growth = std::max<std::int64_t>(params_.sample_interval,
-                                             static_cast<std::int64_t>(0.1 * static_cast<double>(step)));
+  const auto growth = std::max<std::int64_t>(
+      params_.sample_interval, static_cast<std::int64_t>(0.1 * static_cast<double>(step)));
   next_decision_step_ = step + growth;
   return true;
 }
@@ -157,7 +157,8 @@ bool RunMonitor::converged(const std::filesystem::path& file) const {
   const auto end = transient_end();
   if (!end) return false;
   const std::int64_t steady = samples_ - *end;
-  if (static_cast<double>(steady) < params_.steady.steady_to_transient * static_cast<double>(*end)) {
+  if (static_cast<double>(steady) <
+      params_.steady.steady_to_transient * static_cast<double>(*end)) {
     return false;
   }
   if (steady < params_.steady.min_steady_samples) return false;
@@ -180,7 +181,8 @@ nlohmann::json RunMonitor::to_json() const {
 void RunMonitor::restore(const nlohmann::json& j) {
   samples_ = j.at("samples").get<std::int64_t>();
   for (std::size_t i = 0; i < coarse_.size(); ++i) {
-    coarse_[i] = CoarseSeries::from_json(j.at("coarse").at(std::string(kConvergenceObservables[i])));
+    coarse_[i] =
+        CoarseSeries::from_json(j.at("coarse").at(std::string(kConvergenceObservables[i])));
   }
   const auto& slow = j.at("slow_since");
   if (slow.is_null()) {

@@ -39,8 +39,7 @@ SeriesRow make_sample(const RawState& raw, const PackingProperties& packing,
   const Mat3 L = velocity_gradient(history.unwrapped, unwrapped, interval);
   const RateDecomposition rates = decompose(L);
   const Mat3 sigma = cauchy_stress(raw.pressure);
-  const FlowObservables flow =
-      flow_observables(sigma, rates, packing.mean_diameter, packing.rho_p);
+  const FlowObservables flow = flow_observables(sigma, rates, packing.mean_diameter, packing.rho_p);
   const Mat3 fabric{{{raw.fabric[0], raw.fabric[3], raw.fabric[4]},
                      {raw.fabric[3], raw.fabric[1], raw.fabric[5]},
                      {raw.fabric[4], raw.fabric[5], raw.fabric[2]}}};

@@ -62,7 +62,8 @@ SeriesWriter SeriesWriter::create(const std::filesystem::path& file) {
   if (f == nullptr) io_error(file, "cannot create");
   SeriesWriter writer(file, f, 0, 0);
   const std::string header = series_header() + '\n';
-  if (std::fwrite(header.data(), 1, header.size(), f) != header.size()) io_error(file, "write failed");
+  if (std::fwrite(header.data(), 1, header.size(), f) != header.size())
+    io_error(file, "write failed");
   writer.bytes_ = header.size();
   writer.flush();
   return writer;
@@ -75,7 +76,8 @@ SeriesWriter SeriesWriter::resume(const std::filesystem::path& file, std::uintma
   if (ec) throw std::runtime_error(file.string() + ": cannot resume: " + ec.message());
   if (size < bytes) {
     throw std::runtime_error(file.string() + ": shorter (" + std::to_string(size) +
-                             " bytes) than the checkpoint recorded (" + std::to_string(bytes) + ")");
+                             " bytes) than the checkpoint recorded (" + std::to_string(bytes) +
+                             ")");
   }
   std::filesystem::resize_file(file, bytes, ec);
   if (ec) throw std::runtime_error(file.string() + ": cannot truncate: " + ec.message());
@@ -86,7 +88,8 @@ SeriesWriter SeriesWriter::resume(const std::filesystem::path& file, std::uintma
 
 void SeriesWriter::append(const SeriesRow& row) {
   const std::string line = format_series_row(row) + '\n';
-  if (std::fwrite(line.data(), 1, line.size(), file_) != line.size()) io_error(path_, "write failed");
+  if (std::fwrite(line.data(), 1, line.size(), file_) != line.size())
+    io_error(path_, "write failed");
   bytes_ += line.size();
   ++rows_;
 }

@@ -38,7 +38,9 @@ constexpr const char* kCheckpointFormat = "rheosweep.worker-checkpoint/1";
 
 std::atomic<int> g_stop_signal{0};
 
-void on_stop_signal(int signal) { g_stop_signal.store(signal); }
+void on_stop_signal(int signal) {
+  g_stop_signal.store(signal);
+}
 
 /// While armed, an exit() from inside LAMMPS (its error path: no C++ exceptions in Debian's
 /// build) is turned into an `error` event carrying LAMMPS's message from the job's log.
@@ -90,11 +92,13 @@ Cell cell_from_json(const json& j) {
 }
 
 /// A double for JSON: NaN and infinities become null.
-json finite_or_null(double v) { return std::isfinite(v) ? json(v) : json(nullptr); }
+json finite_or_null(double v) {
+  return std::isfinite(v) ? json(v) : json(nullptr);
+}
 
 json stats_to_json(const SteadyStats& s) {
-  return {{"mean", finite_or_null(s.mean)},       {"var", finite_or_null(s.variance)},
-          {"err", finite_or_null(s.std_error)},   {"n", s.samples},
+  return {{"mean", finite_or_null(s.mean)},         {"var", finite_or_null(s.variance)},
+          {"err", finite_or_null(s.std_error)},     {"n", s.samples},
           {"n_eff", finite_or_null(s.n_effective)}, {"plateau", s.plateau}};
 }
 
@@ -109,7 +113,9 @@ class WorkerError : public std::runtime_error {
   std::string kind_;
 };
 
-bool directory_writable(const fs::path& dir) { return ::access(dir.c_str(), W_OK | X_OK) == 0; }
+bool directory_writable(const fs::path& dir) {
+  return ::access(dir.c_str(), W_OK | X_OK) == 0;
+}
 
 /// The LAMMPS instance (RAII) with the few calls the worker needs.
 class Lammps {
@@ -170,8 +176,8 @@ class Lammps {
 
  private:
   double global_scalar(const char* id) {
-    const auto* v =
-        static_cast<double*>(lammps_extract_compute(handle_, id, LMP_STYLE_GLOBAL, LMP_TYPE_SCALAR));
+    const auto* v = static_cast<double*>(
+        lammps_extract_compute(handle_, id, LMP_STYLE_GLOBAL, LMP_TYPE_SCALAR));
     if (v == nullptr) throw WorkerError("internal", std::string("no scalar from compute ") + id);
     return *v;
   }
@@ -221,8 +227,8 @@ struct RunState {
   }
   static RunState from_json(const json& j) {
     if (j.value("format", "") != kCheckpointFormat) {
-      throw WorkerError("io", std::string("checkpoint.json: /format: expected \"") +
-                                  kCheckpointFormat + "\"");
+      throw WorkerError(
+          "io", std::string("checkpoint.json: /format: expected \"") + kCheckpointFormat + "\"");
     }
     RunState s;
     s.step = j.at("step").get<std::int64_t>();
@@ -287,8 +293,8 @@ void Run::start_lammps(bool resumed) {
   g_exit_reporter.emits = comm_.rank == 0;
   g_exit_reporter.armed = true;
   // A resumed run appends to the log of the earlier invocations.
-  std::vector<std::string> args{"rheosweep-worker", "-screen", "none", "-nocite", "-log",
-                                resumed ? "none" : log.string()};
+  std::vector<std::string> args{"rheosweep-worker", "-screen", "none",
+                                "-nocite",          "-log",    resumed ? "none" : log.string()};
   lammps_ = std::make_unique<Lammps>(args, comm_.use_mpi);
   if (resumed) lammps_->command("log " + lammps_quote(log) + " append");
 }
@@ -411,7 +417,8 @@ int Run::execute() {
   if (resumed) {
     const fs::path restart = job_path(state_.restart_file.c_str());
     if (!fs::exists(restart)) {
-      throw WorkerError("io", restart.string() + ": restart file named by checkpoint.json is missing");
+      throw WorkerError("io",
+                        restart.string() + ": restart file named by checkpoint.json is missing");
     }
     lammps_->commands(resume_commands(spec_, restart));
     if (lammps_->step() != state_.step) {
@@ -433,11 +440,10 @@ int Run::execute() {
     const fs::path data = job_path(kInitialDataFile);
     if (comm_.rank == 0) write_lammps_data(data, packing, spec_.protocol.rho_p);
     comm_.barrier();
-    state_.packing = PackingProperties{spec_.N, packing.sum_d3(), packing.mean_diameter(),
-                                       spec_.protocol.rho_p};
-    state_.history = SampleHistory{Cell{packing.box_length, packing.box_length,
-                                        packing.box_length, 0, 0, 0},
-                                   0.0, 0.0};
+    state_.packing =
+        PackingProperties{spec_.N, packing.sum_d3(), packing.mean_diameter(), spec_.protocol.rho_p};
+    state_.history = SampleHistory{
+        Cell{packing.box_length, packing.box_length, packing.box_length, 0, 0, 0}, 0.0, 0.0};
     lammps_->commands(fresh_start_commands(spec_, data));
     if (comm_.rank == 0) series_.emplace(SeriesWriter::create(job_path(kSeriesFile)));
   }
@@ -490,7 +496,8 @@ int Run::execute() {
       } else if (comm_.rank == 0) {
         if (monitor_->decision_due(step)) {
           series_->flush();
-          if (monitor_->converged(job_path(kSeriesFile))) action = static_cast<int>(Action::converged);
+          if (monitor_->converged(job_path(kSeriesFile)))
+            action = static_cast<int>(Action::converged);
         }
         if (action == static_cast<int>(Action::next) && step >= run.max_steps) {
           action = static_cast<int>(Action::max_steps);
@@ -504,8 +511,8 @@ int Run::execute() {
     }
     comm_.broadcast(action);
 
-    if (comm_.rank == 0 && Clock::now() - last_progress >=
-                               std::chrono::duration<double>(run.progress_interval_s)) {
+    if (comm_.rank == 0 &&
+        Clock::now() - last_progress >= std::chrono::duration<double>(run.progress_interval_s)) {
       last_progress = Clock::now();
       emit_(EventType::progress, {{"step", step},
                                   {"strain", finite_or_null(last_row_[series_column("strain")])},

@@ -21,8 +21,8 @@ struct Packing {
 };
 
 struct PlacementRequest {
-  std::int64_t count = 0;     ///< number of spheres, >= 1
-  double d_min = 0.9;         ///< diameters uniform in [d_min, d_max]
+  std::int64_t count = 0;  ///< number of spheres, >= 1
+  double d_min = 0.9;      ///< diameters uniform in [d_min, d_max]
   double d_max = 1.1;
   double volume_fraction = 0.05;  ///< target phi_0 = (pi/6) sum d^3 / L^3, in (0, 0.3]
   std::uint64_t seed = 1;

@@ -6,11 +6,10 @@
 #include <cstdint>
 #include <filesystem>
 #include <map>
+#include <nlohmann/json.hpp>
 #include <optional>
 #include <string>
 #include <vector>
-
-#include <nlohmann/json.hpp>
 
 #include "rheo/job_spec.hpp"
 #include "rheo/steady_state.hpp"
@@ -30,17 +29,17 @@ struct SampleVerdict {
 
 /// Statistics over the steady part of series.csv.
 struct SteadyAnalysis {
-  std::int64_t first_row = 0;            ///< first steady sample (row index)
-  std::int64_t rows = 0;                 ///< steady samples analysed
+  std::int64_t first_row = 0;                ///< first steady sample (row index)
+  std::int64_t rows = 0;                     ///< steady samples analysed
   std::map<std::string, SteadyStats> stats;  ///< by observable name
-  double mean_abs_beta = 0;              ///< mean of |beta| over the steady part (NaN if none)
+  double mean_abs_beta = 0;                  ///< mean of |beta| over the steady part (NaN if none)
   /// Observables of the mean flow over the whole steady part: L from the unwrapped cells at its
   /// first and last sample, sigma the mean Cauchy stress. Sample-to-sample box noise (barostat
   /// oscillations, small N) makes per-sample beta and mu noisy and |beta| biased below 1; the
   /// mean flow is what the run's deformation actually was. NaN with fewer than 2 samples.
   FlowObservables mean_flow{};
-  double mean_flow_shear_rate = 0;       ///< engineering shear rate g of the mean flow
-  bool plateaus_reached = false;         ///< all kConvergenceObservables have a plateau
+  double mean_flow_shear_rate = 0;  ///< engineering shear rate g of the mean flow
+  bool plateaus_reached = false;    ///< all kConvergenceObservables have a plateau
 };
 
 /// Scans FILE from FIRST_ROW and computes SteadyStats for every name in NAMES (streaming,

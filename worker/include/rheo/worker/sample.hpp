@@ -18,27 +18,27 @@ std::size_t series_column(std::string_view name);
 struct RawState {
   std::int64_t step = 0;
   double time = 0;
-  Cell cell;                          ///< box as LAMMPS has it now (after any flip)
-  std::array<double, 6> pressure{};   ///< LAMMPS pressure tensor pxx pyy pzz pxy pxz pyz
-  double contact_sum = 0;             ///< sum over atoms of compute contact/atom = 2 x contacts
-  std::array<double, 6> fabric{};     ///< compute fabric ... contact: xx yy zz xy xz yz
-  double kinetic_energy = 0;          ///< total translational kinetic energy
-  double atoms = 0;                   ///< current global atom count
+  Cell cell;                         ///< box as LAMMPS has it now (after any flip)
+  std::array<double, 6> pressure{};  ///< LAMMPS pressure tensor pxx pyy pzz pxy pxz pyz
+  double contact_sum = 0;            ///< sum over atoms of compute contact/atom = 2 x contacts
+  std::array<double, 6> fabric{};    ///< compute fabric ... contact: xx yy zz xy xz yz
+  double kinetic_energy = 0;         ///< total translational kinetic energy
+  double atoms = 0;                  ///< current global atom count
 };
 
 /// Constant properties of the packing needed by the observables.
 struct PackingProperties {
   std::int64_t atoms = 0;
-  double sum_d3 = 0;         ///< sum of d_i^3
+  double sum_d3 = 0;  ///< sum of d_i^3
   double mean_diameter = 0;
   double rho_p = 0;
 };
 
 /// Carried from one sample to the next.
 struct SampleHistory {
-  Cell unwrapped;            ///< previous cell with flips undone
-  double time = 0;           ///< time of the previous sample
-  double strain = 0;         ///< accumulated engineering strain: sum of g * interval
+  Cell unwrapped;     ///< previous cell with flips undone
+  double time = 0;    ///< time of the previous sample
+  double strain = 0;  ///< accumulated engineering strain: sum of g * interval
 };
 
 /// Derives the series row from RAW; HISTORY is advanced to this sample. The velocity gradient is

@@ -38,7 +38,8 @@ class SeriesWriter {
   const std::filesystem::path& path() const { return path_; }
 
  private:
-  SeriesWriter(std::filesystem::path path, std::FILE* file, std::uintmax_t bytes, std::int64_t rows);
+  SeriesWriter(std::filesystem::path path, std::FILE* file, std::uintmax_t bytes,
+               std::int64_t rows);
   std::filesystem::path path_;
   std::FILE* file_ = nullptr;
   std::uintmax_t bytes_ = 0;
