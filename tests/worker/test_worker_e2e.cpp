@@ -278,6 +278,25 @@ TEST(WorkerEndToEnd, LammpsErrorBecomesAnErrorEventWithItsMessage) {
   EXPECT_TRUE(of_type(o, "result").empty());
 }
 
+TEST(WorkerEndToEnd, AbsurdTimeStepFailsWithLammpsPerRankError) {
+  // dt = 3 (contact time 2.26) blows the packing apart within the first chunk; LAMMPS stops with
+  // a per-rank error (error->one -> MPI_Abort), which must still surface as an error event.
+  Job job("absurd_dt");
+  json spec = base_spec(job.dir(), 100, 1e-2, 0.3);
+  spec["protocol"] = {{"dt", 3.0}};
+  spec["run"]["min_steps"] = 1000;
+  spec["run"]["max_steps"] = 5000;
+  job.write_spec(spec);
+  const Outcome o = job.run_worker();
+  EXPECT_NE(o.exit_code, kExitOk);
+  EXPECT_NE(o.exit_code, kExitBadSpec);
+  const auto errors = of_type(o, "error");
+  ASSERT_EQ(errors.size(), 1u) << o.stderr_text;
+  EXPECT_EQ(errors[0]->at("kind"), "lammps");
+  EXPECT_NE(errors[0]->at("message").get<std::string>().find("ERROR"), std::string::npos);
+  EXPECT_TRUE(of_type(o, "result").empty());
+}
+
 TEST(WorkerEndToEnd, OneAndTwoMpiRanksFollowTheSameTrajectory) {
   const std::string mpirun = RHEO_MPIRUN;
   if (mpirun.empty()) GTEST_SKIP() << "no mpirun";

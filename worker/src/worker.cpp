@@ -57,6 +57,8 @@ void emit_line(EventType type, const json& fields) {
   std::fflush(stdout);
 }
 
+}  // namespace
+
 void report_exit_inside_lammps() {
   if (!g_exit_reporter.armed || !g_exit_reporter.emits) return;
   g_exit_reporter.armed = false;
@@ -67,6 +69,21 @@ void report_exit_inside_lammps() {
   }
   emit_line(EventType::error, {{"message", message}, {"kind", "lammps"}});
 }
+
+}  // namespace rheo::worker
+
+/// LAMMPS's per-rank errors (error->one: neighbor list overflow, ...) end in MPI_Abort, which
+/// skips atexit handlers. This definition interposes the MPI library's (the executable's symbol
+/// wins for calls from liblammps) so that such an error, too, becomes an `error` event with
+/// LAMMPS's message; then it aborts through the profiling interface as MPI_Abort would.
+extern "C" int MPI_Abort(MPI_Comm comm, int errorcode) {
+  std::fflush(nullptr);  // LAMMPS's log stream holds the ERROR line
+  rheo::worker::report_exit_inside_lammps();
+  return PMPI_Abort(comm, errorcode);
+}
+
+namespace rheo::worker {
+namespace {
 
 // ---- small helpers -----------------------------------------------------------------------
 

@@ -36,6 +36,10 @@ int run_worker(const WorkerOptions& options, bool use_mpi);
 /// Writes TEXT to FILE atomically (FILE.tmp, then rename). Throws std::runtime_error.
 void write_file_atomically(const std::filesystem::path& file, const std::string& text);
 
+/// While LAMMPS runs, turns its log's last error into an `error` event (kind "lammps") on
+/// stdout, once; a no-op otherwise. Called by the atexit handler and the MPI_Abort interposer.
+void report_exit_inside_lammps();
+
 /// The error message in a LAMMPS log: the last "ERROR..." line and the "Last command: ..." line
 /// after it, joined with " | "; empty when the log has no ERROR line.
 std::string lammps_error_from_log(const std::filesystem::path& log_file);
