@@ -528,7 +528,7 @@ int Run::execute() {
     }
     comm_.broadcast(action);
 
-    if (comm_.rank == 0 &&
+    if (comm_.rank == 0 && series_->rows() > 0 &&
         Clock::now() - last_progress >= std::chrono::duration<double>(run.progress_interval_s)) {
       last_progress = Clock::now();
       emit_(EventType::progress, {{"step", step},
