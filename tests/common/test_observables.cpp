@@ -12,7 +12,9 @@ using namespace rheo;
 
 namespace {
 
-Mat3 zero3() { return Mat3{}; }
+Mat3 zero3() {
+  return Mat3{};
+}
 
 /// A generic symmetric stress with distinct normal components (tension positive, P > 0).
 Mat3 sample_stress() {
@@ -28,7 +30,9 @@ Mat3 rotation(Vec3 axis, double angle) {
   return add(add(identity3(), scale(K, s)), scale(matmul(K, K), 1 - c));
 }
 
-Mat3 rotate(const Mat3& R, const Mat3& m) { return matmul(matmul(R, m), transpose(R)); }
+Mat3 rotate(const Mat3& R, const Mat3& m) {
+  return matmul(matmul(R, m), transpose(R));
+}
 
 void expect_mat_near(const Mat3& a, const Mat3& b, double tol) {
   for (int i = 0; i < 3; ++i)
@@ -51,7 +55,8 @@ Cell lammps_flip(Cell c) {
 std::array<long, 3> lattice_offsets(const Cell& truth, const Cell& wrapped) {
   const long m = std::lround((truth.xy - wrapped.xy) / truth.lx);
   const long q = std::lround((truth.yz - wrapped.yz) / truth.ly);
-  const long p = std::lround((truth.xz - static_cast<double>(q) * truth.xy - wrapped.xz) / truth.lx);
+  const long p =
+      std::lround((truth.xz - static_cast<double>(q) * truth.xy - wrapped.xz) / truth.lx);
   return {m, q, p};
 }
 
@@ -355,4 +360,30 @@ TEST(Observables, SymmetricEigenDegenerateAndDiagonalCases) {
   EXPECT_NEAR(e.values[2], -2e-9, 1e-22);
   for (int i = 0; i < 3; ++i)
     for (int k = 0; k < 3; ++k) EXPECT_NEAR(dot(e.vectors[i], e.vectors[k]), i == k, 1e-13);
+}
+
+TEST(Observables, UnwrapFollowsABoxThatAlsoChangesShape) {
+  // Lengths breathe and shrink (as lz does under stress control) while all three tilts grow
+  // through flips; unwrapping must recover the flip-free tilts at every sample.
+  auto truth_at = [](double t) {
+    return Cell{10 + 0.5 * std::sin(0.01 * t), 9 * (1 + 0.002 * t),
+                11 * std::exp(-0.001 * t),     0.2 * t,
+                -0.05 * t + 0.0004 * t * t,    0.15 * t};
+  };
+  Cell previous_unwrapped = truth_at(0);
+  Mat3 previous_rate{};
+  for (int step = 1; step <= 400; ++step) {
+    const double t = step * 1.0;
+    const Cell truth = truth_at(t);
+    const Cell unwrapped = unwrap_cell(previous_unwrapped, lammps_flip(truth));
+    ASSERT_NEAR(unwrapped.xy, truth.xy, 1e-9) << "step " << step;
+    ASSERT_NEAR(unwrapped.xz, truth.xz, 1e-9) << "step " << step;
+    ASSERT_NEAR(unwrapped.yz, truth.yz, 1e-9) << "step " << step;
+    EXPECT_DOUBLE_EQ(cell_volume(unwrapped), cell_volume(truth));
+    // A smooth deformation gives a smoothly varying rate, never a jump.
+    const Mat3 rate = velocity_gradient(previous_unwrapped, unwrapped, 1.0);
+    if (step > 1) expect_mat_near(rate, previous_rate, 2e-3);
+    previous_rate = rate;
+    previous_unwrapped = unwrapped;
+  }
 }
