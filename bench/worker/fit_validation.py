@@ -65,9 +65,22 @@ def main():
                  fmt(abs(x["beta_mf"]) if x["beta_mf"] is not None else None), fmt(x["mu_mf"]),
                  fmt(x["I_mf"]), fmt(x["wall"], 3)]
         print(("| " + " | ".join(cells) + " |") if markdown else "\t".join(cells))
-    usable = [x for x in rows if x["status"] == "done" and x["I"] and x["I"] > 0]
-    print()
-    print(f"usable points (status done): {len(usable)} of {len(rows)}")
+    done = [x for x in rows if x["status"] == "done" and x["I"] and x["I"] > 0]
+    with_guard = [x for x in rows if x["status"] in ("done", "box_guard") and x["I"] and x["I"] > 0]
+    fit_sets = [("points with status done", done)]
+    if len(with_guard) > len(done):
+        fit_sets.append(("also box_guard points (steady part before the guard tripped)", with_guard))
+    pressures = sorted({x["P"] for x in with_guard})
+    if len(pressures) > 1:
+        for P in pressures:
+            fit_sets.append((f"P = {P:g}, done and box_guard points", [x for x in with_guard if x["P"] == P]))
+    for title, usable in fit_sets:
+        print()
+        print(f"fit over {title}: {len(usable)} of {len(rows)}")
+        fit(usable)
+
+
+def fit(usable):
     if len(usable) >= 3:
         Is = [x["I"] for x in usable]
         mu_c, A, alpha, rms = power_fit(Is, [x["mu"] for x in usable])
