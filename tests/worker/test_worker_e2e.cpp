@@ -278,6 +278,36 @@ TEST(WorkerEndToEnd, LammpsErrorBecomesAnErrorEventWithItsMessage) {
   EXPECT_TRUE(of_type(o, "result").empty());
 }
 
+TEST(WorkerEndToEnd, EarlyStopsAreClassifiedWithTheirReason) {
+  // Thresholds set so that the first sample already trips them: the classification plumbing
+  // (stop, result with status and reason, exit 0) without a long run.
+  Job job("early_stops");
+  json spec = base_spec(job.dir(), 50, 1e-3, 0.2);
+  spec["run"]["min_box_height"] = 1000.0;
+  job.write_spec(spec);
+  Outcome o = job.run_worker();
+  ASSERT_EQ(o.exit_code, kExitOk) << o.stderr_text;
+  ASSERT_EQ(of_type(o, "result").size(), 1u);
+  const json* r = of_type(o, "result").front();
+  EXPECT_EQ(r->at("status"), "box_guard");
+  EXPECT_NE(r->at("reason").get<std::string>().find("box height"), std::string::npos);
+  EXPECT_EQ(r->at("steps"), 100);
+
+  spec = base_spec(job.dir(), 50, 1e-3, 0.2);
+  spec["run"]["arrest_shear_rate"] = 1e6;
+  spec["run"]["arrest_min_phi"] = 0.0;
+  spec["run"]["arrest_window_time"] = 10.0;
+  job.write_spec(spec);
+  o = job.run_worker();
+  ASSERT_EQ(o.exit_code, kExitOk) << o.stderr_text;
+  ASSERT_EQ(of_type(o, "result").size(), 1u);
+  r = of_type(o, "result").front();
+  EXPECT_EQ(r->at("status"), "arrested");
+  EXPECT_NE(r->at("reason").get<std::string>().find("shear rate below"), std::string::npos);
+  EXPECT_EQ(r->at("steps"), 600);  // window of 10 time units = 500 steps after the first sample
+  EXPECT_EQ(json::parse(std::ifstream(job.file("result.json"))).at("status"), "arrested");
+}
+
 TEST(WorkerEndToEnd, AbsurdTimeStepFailsWithLammpsPerRankError) {
   // dt = 3 (contact time 2.26) blows the packing apart within the first chunk; LAMMPS stops with
   // a per-rank error (error->one -> MPI_Abort), which must still surface as an error event.
