@@ -70,10 +70,17 @@ def main():
     fit_sets = [("points with status done", done)]
     if len(with_guard) > len(done):
         fit_sets.append(("also box_guard points (steady part before the guard tripped)", with_guard))
+    # In steady flow the barostat's drag makes mu < mu_ext; mu >= mu_ext means the "steady" part
+    # still holds compaction (too short a run), so such points are left out of the last fits.
+    steady_like = [x for x in with_guard if x["mu"] < x["mu_ext"]]
+    if len(steady_like) < len(with_guard):
+        left = ", ".join(f"P={x['P']:g} mu_ext={x['mu_ext']:g}" for x in with_guard if x not in steady_like)
+        fit_sets.append((f"done and box_guard points with mu < mu_ext (left out: {left})", steady_like))
     pressures = sorted({x["P"] for x in with_guard})
     if len(pressures) > 1:
         for P in pressures:
-            fit_sets.append((f"P = {P:g}, done and box_guard points", [x for x in with_guard if x["P"] == P]))
+            fit_sets.append((f"P = {P:g}, done and box_guard points with mu < mu_ext",
+                             [x for x in steady_like if x["P"] == P]))
     for title, usable in fit_sets:
         print()
         print(f"fit over {title}: {len(usable)} of {len(rows)}")
