@@ -38,7 +38,9 @@ rheo::Campaign paper_sized_campaign() {
   std::size_t state_index = 0;
   for (double P : pressures) {
     for (std::int64_t N : sizes) {
-      rheo::CampaignState state{P, N, {}};
+      rheo::CampaignState state;
+      state.P = P;
+      state.N = N;
       const int mu_count = state_index < 9 ? 22 : 21;
       for (int m = 0; m < mu_count; ++m) state.mu_ext.push_back(0.11 + 0.02 * m);
       for (std::size_t m = 0; m < state.mu_ext.size(); ++m) {

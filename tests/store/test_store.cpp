@@ -39,7 +39,11 @@ Campaign make_campaign(const std::string& name, const std::vector<StateSpec>& st
   campaign.realizations = realizations;
   campaign.document = {{"name", name}, {"dt", dt}, {"realizations", realizations}};
   for (std::size_t s = 0; s < states.size(); ++s) {
-    campaign.states.push_back({states[s].P, states[s].N, states[s].mu_ext});
+    CampaignState state;
+    state.P = states[s].P;
+    state.N = states[s].N;
+    state.mu_ext = states[s].mu_ext;
+    campaign.states.push_back(state);
     for (double mu : states[s].mu_ext) {
       for (int r = 0; r < realizations; ++r) {
         PlannedJob job;
