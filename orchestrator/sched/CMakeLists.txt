@@ -1,1 +1,4 @@
-# sched
+# sched: the scheduler (pure), the local executor (Boost.Process) and the runner behind `run`.
+target_sources(rheo_core PRIVATE
+  scheduler.cpp
+)

@@ -1,0 +1,203 @@
+#pragma once
+// The scheduler: decides which job runs when, on an Executor, and what each worker exit means.
+// It owns no processes, files or database: it talks to an Executor (launch/poll/terminate/kill)
+// and reports every state change to a SchedulerSink (the runner implements it with the Store).
+// Time comes from an injectable Clock so backoff and timeouts are testable without sleeping.
+//
+// Policy (docs/cli.md, "How run schedules and retries"):
+// - Order: most costly first (PlannedJob::cost). No backfill: when the most costly ready job
+//   does not fit in the free cores, nothing cheaper overtakes it. A job wanting more cores than
+//   the executor has runs alone.
+// - Deterministic outcomes are final, never retried: a `result` event (any classification,
+//   also "failed"), an `error` event of kind spec/lammps/numeric/internal, exit code 2 (bad spec).
+// - Transient outcomes are retried with exponential backoff, up to max_attempts attempts in
+//   this run: a crash (a signal, or a non-zero exit without an error event), an `error` of kind
+//   io, an exit 0 without a result event, an executor that says the worker was lost, a launch
+//   that failed. The retry resumes from the last checkpoint when one was seen.
+// - Exit 75 (checkpointed) while the scheduler did not ask for it: someone else stopped the
+//   worker; it is relaunched with --resume at once (counts as an attempt).
+// - Per-job timeout: SIGTERM at the deadline (the worker checkpoints and exits 75), SIGKILL
+//   after the grace period; the job ends `failed` with outcome "timeout", not retried (the same
+//   job would time out again). Its checkpoint stays in the job directory.
+// - Stop (SIGINT/SIGTERM of the orchestrator): nothing new starts, running workers get
+//   SIGTERM (SIGKILL after the grace period, or at once on a second stop), and each attempt
+//   ends as "checkpointed" or "interrupted" with the job back to pending.
+#include <chrono>
+#include <cstdint>
+#include <filesystem>
+#include <map>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "rheo/executor.hpp"
+#include "rheo/protocol.hpp"
+
+namespace rheo {
+
+/// Monotonic time source.
+class Clock {
+ public:
+  using time_point = std::chrono::steady_clock::time_point;
+  virtual ~Clock() = default;
+  virtual time_point now() const = 0;
+};
+
+/// std::chrono::steady_clock.
+class SteadyClock final : public Clock {
+ public:
+  time_point now() const override { return std::chrono::steady_clock::now(); }
+};
+
+/// One job as the scheduler sees it.
+struct ScheduledJob {
+  std::string job_id;
+  std::filesystem::path job_dir;  ///< holds JOB.json
+  int cores = 1;                  ///< cores it occupies while running (MPI ranks)
+  double cost = 0;                ///< expected cost; higher runs first
+  bool resume = false;            ///< first launch resumes from the job dir's checkpoint
+};
+
+/// How one attempt ended (stored as the attempt's outcome, see to_string).
+enum class AttemptOutcome {
+  result,         ///< the worker reported a result (the job is finished, whatever its class)
+  failed,         ///< deterministic failure: error event, bad spec
+  crashed,        ///< transient: signal, exit without error event, exit 0 without result, io
+  lost,           ///< transient: the executor lost the worker (node failure, ...)
+  launch_failed,  ///< transient: the executor could not start it
+  timeout,        ///< exceeded the per-job timeout and was stopped
+  checkpointed,   ///< stopped on request after writing a checkpoint (exit 75)
+  interrupted,    ///< stopped on request without a checkpoint
+};
+std::string to_string(AttemptOutcome outcome);
+
+/// What becomes of the job after an attempt.
+enum class JobDisposition {
+  finished,  ///< has its result; never runs again
+  failed,    ///< final failure in this run
+  retry,     ///< will be launched again in this run (after `retry_delay`)
+  stopped,   ///< back to pending: the run is stopping
+};
+
+struct AttemptEnd {
+  AttemptOutcome outcome = AttemptOutcome::crashed;
+  JobDisposition disposition = JobDisposition::failed;
+  std::optional<int> exit_code;
+  std::optional<int> signal;
+  std::string message;                  ///< human-readable reason ("" for a clean result)
+  std::optional<nlohmann::json> result; ///< the `result` event when outcome == result
+  int attempt = 0;                      ///< 1-based attempt number within this run
+  bool resume_next = false;             ///< the retry resumes from a checkpoint
+  std::chrono::milliseconds retry_delay{0};
+};
+
+/// Receives every state change. Calls come from Scheduler::step() on the caller's thread.
+/// A sink that throws aborts step() with that exception (the run is broken, e.g. the DB
+/// failed); the scheduler's state stays consistent so the caller can stop() and drain.
+class SchedulerSink {
+ public:
+  virtual ~SchedulerSink() = default;
+  /// Just before the executor launches attempt ATTEMPT (1-based, this run) of JOB.
+  virtual void on_launching(const ScheduledJob& job, int attempt, bool resume) = 0;
+  /// The executor reports the worker running (pid/host/external id).
+  virtual void on_started(const ScheduledJob& job, const ExecutorEvent& started) = 0;
+  /// A valid protocol event other than `result` (hello, progress, checkpoint, error).
+  virtual void on_event(const ScheduledJob& job, const ParsedEvent& event) = 0;
+  /// A stdout line that is not a valid protocol event (logged, never fatal).
+  virtual void on_garbage(const ScheduledJob& job, const std::string& line,
+                          const std::string& why) = 0;
+  /// The attempt is over; END says how and what happens next.
+  virtual void on_attempt_end(const ScheduledJob& job, const AttemptEnd& end) = 0;
+};
+
+struct SchedulerOptions {
+  /// The worker command; the scheduler appends `--job <job_dir>/JOB.json [--resume]`.
+  std::vector<std::string> worker_command;
+  int max_attempts = 3;                          ///< attempts per job in this run, >= 1
+  std::optional<std::chrono::seconds> timeout;   ///< per-job wall-clock limit
+  std::chrono::milliseconds kill_grace{30000};   ///< SIGTERM -> SIGKILL delay
+  std::chrono::milliseconds backoff_initial{2000};
+  double backoff_factor = 2.0;
+  std::chrono::milliseconds backoff_max{120000};
+  std::chrono::milliseconds max_poll_wait{250};  ///< longest single wait in step()
+};
+
+struct SchedulerCounts {
+  std::size_t queued = 0;    ///< waiting to start (including those in backoff)
+  std::size_t running = 0;
+  std::size_t finished = 0;  ///< with a result
+  std::size_t failed = 0;
+  std::size_t stopped = 0;   ///< left pending by a stop
+  int cores_busy = 0;
+};
+
+class Scheduler {
+ public:
+  Scheduler(Executor& executor, SchedulerSink& sink, const Clock& clock, SchedulerOptions options);
+
+  /// Queues JOB. Throws std::invalid_argument for a duplicate job id or cores < 1.
+  void add(ScheduledJob job);
+
+  /// Launches what fits, waits for executor events (at most max_wait, less when a backoff or a
+  /// deadline is due sooner), handles them and the timers. Returns false once nothing is
+  /// queued or running (the run is over).
+  bool step();
+
+  /// Stop launching; SIGTERM every running worker. A second call SIGKILLs them at once.
+  void stop();
+  bool stopping() const { return stopping_; }
+
+  /// step() until it returns false.
+  void run_to_completion();
+
+  SchedulerCounts counts() const;
+
+ private:
+  struct Running {
+    ScheduledJob job;
+    int attempt = 0;
+    bool resume = false;
+    Clock::time_point started_at;
+    std::optional<Clock::time_point> deadline;
+    std::optional<Clock::time_point> kill_at;
+    bool terminate_for_timeout = false;
+    bool terminate_for_stop = false;
+    bool killed = false;
+    std::optional<nlohmann::json> result;
+    std::optional<nlohmann::json> error;
+    bool saw_checkpoint = false;
+  };
+  struct Queued {
+    ScheduledJob job;
+    int attempts_done = 0;        ///< attempts already made in this run
+    bool resume = false;
+    Clock::time_point ready_at;
+  };
+
+  void launch_ready();
+  void launch(std::size_t queue_index);
+  void handle(const ExecutorEvent& event);
+  void handle_line(Running& run, const std::string& text);
+  void handle_exit(LaunchId id, Running run, const ExecutorEvent& event);
+  void finish(Running& run, AttemptEnd end, bool saw_checkpoint);
+  void check_timers();
+  std::chrono::milliseconds wait_budget() const;
+  std::chrono::milliseconds backoff(int attempts_done) const;
+  void requeue(ScheduledJob job, int attempts_done, bool resume, Clock::time_point ready_at);
+
+  Executor& executor_;
+  SchedulerSink& sink_;
+  const Clock& clock_;
+  SchedulerOptions options_;
+  std::vector<Queued> queue_;  ///< sorted by cost, most costly first
+  std::map<LaunchId, Running> running_;
+  std::map<std::string, bool> known_;  ///< every job id ever added
+  int cores_busy_ = 0;
+  bool stopping_ = false;
+  int stop_requests_ = 0;
+  std::size_t finished_ = 0, failed_ = 0, stopped_ = 0;
+};
+
+}  // namespace rheo

@@ -1,0 +1,348 @@
+#include "rheo/scheduler.hpp"
+
+#include <algorithm>
+#include <cctype>
+#include <cmath>
+#include <csignal>
+#include <cstring>
+#include <stdexcept>
+
+namespace rheo {
+namespace {
+
+using std::chrono::duration_cast;
+using std::chrono::milliseconds;
+
+bool contains_ci(const std::string& text, std::string_view needle) {
+  auto it = std::search(text.begin(), text.end(), needle.begin(), needle.end(),
+                        [](char a, char b) { return std::tolower(a) == std::tolower(b); });
+  return it != text.end();
+}
+
+std::string signal_name(int sig) {
+  const char* abbrev = sigabbrev_np(sig);
+  return abbrev ? std::string("SIG") + abbrev : "signal " + std::to_string(sig);
+}
+
+/// Error kinds the worker reports for problems a retry cannot fix.
+bool deterministic_error_kind(const std::string& kind) { return kind != "io"; }
+
+}  // namespace
+
+std::string to_string(AttemptOutcome outcome) {
+  switch (outcome) {
+    case AttemptOutcome::result: return "result";
+    case AttemptOutcome::failed: return "failed";
+    case AttemptOutcome::crashed: return "crashed";
+    case AttemptOutcome::lost: return "lost";
+    case AttemptOutcome::launch_failed: return "launch_failed";
+    case AttemptOutcome::timeout: return "timeout";
+    case AttemptOutcome::checkpointed: return "checkpointed";
+    case AttemptOutcome::interrupted: return "interrupted";
+  }
+  return "unknown";
+}
+
+Scheduler::Scheduler(Executor& executor, SchedulerSink& sink, const Clock& clock,
+                     SchedulerOptions options)
+    : executor_(executor), sink_(sink), clock_(clock), options_(std::move(options)) {
+  if (options_.max_attempts < 1) throw std::invalid_argument("max_attempts must be >= 1");
+  if (options_.worker_command.empty()) throw std::invalid_argument("worker command is empty");
+}
+
+void Scheduler::add(ScheduledJob job) {
+  if (job.cores < 1) {
+    throw std::invalid_argument("job " + job.job_id + ": cores must be >= 1, found " +
+                                std::to_string(job.cores));
+  }
+  if (!known_.emplace(job.job_id, true).second) {
+    throw std::invalid_argument("job " + job.job_id + " added twice");
+  }
+  bool resume = job.resume;
+  requeue(std::move(job), 0, resume, clock_.now());
+}
+
+void Scheduler::requeue(ScheduledJob job, int attempts_done, bool resume,
+                        Clock::time_point ready_at) {
+  Queued q{std::move(job), attempts_done, resume, ready_at};
+  // Stable: among equal costs, the earlier-added job stays first.
+  auto pos = std::upper_bound(queue_.begin(), queue_.end(), q.job.cost,
+                              [](double cost, const Queued& other) { return cost > other.job.cost; });
+  queue_.insert(pos, std::move(q));
+}
+
+SchedulerCounts Scheduler::counts() const {
+  SchedulerCounts c;
+  c.queued = queue_.size();
+  c.running = running_.size();
+  c.finished = finished_;
+  c.failed = failed_;
+  c.stopped = stopped_;
+  c.cores_busy = cores_busy_;
+  return c;
+}
+
+void Scheduler::launch_ready() {
+  if (stopping_) return;
+  const int capacity = std::max(1, executor_.capacity());
+  const auto now = clock_.now();
+  for (std::size_t i = 0; i < queue_.size();) {
+    const Queued& q = queue_[i];
+    if (q.ready_at > now) {  // in backoff: does not hold back the others
+      ++i;
+      continue;
+    }
+    const int need = std::min(q.job.cores, capacity);  // an oversized job runs alone
+    if (cores_busy_ + need > capacity) return;         // no backfill past the costliest ready job
+    launch(i);                                         // removes queue_[i]
+  }
+}
+
+void Scheduler::launch(std::size_t queue_index) {
+  Queued q = std::move(queue_[queue_index]);
+  queue_.erase(queue_.begin() + static_cast<std::ptrdiff_t>(queue_index));
+
+  Running run;
+  run.job = std::move(q.job);
+  run.attempt = q.attempts_done + 1;
+  run.resume = q.resume;
+  run.saw_checkpoint = q.resume;
+  run.started_at = clock_.now();
+  if (options_.timeout) run.deadline = run.started_at + *options_.timeout;
+
+  LaunchRequest request;
+  request.job_id = run.job.job_id;
+  request.job_dir = run.job.job_dir;
+  request.argv = options_.worker_command;
+  request.argv.push_back("--job");
+  request.argv.push_back((run.job.job_dir / "JOB.json").string());
+  if (run.resume) request.argv.push_back("--resume");
+  request.cores = run.job.cores;
+  request.resume = run.resume;
+  request.timeout = options_.timeout;
+
+  sink_.on_launching(run.job, run.attempt, run.resume);
+  LaunchId id = 0;
+  try {
+    id = executor_.launch(request);
+  } catch (const std::exception& e) {
+    AttemptEnd end;
+    end.outcome = AttemptOutcome::launch_failed;
+    end.message = std::string("could not launch the worker: ") + e.what();
+    finish(run, std::move(end), run.saw_checkpoint);
+    return;
+  }
+  cores_busy_ += std::min(run.job.cores, std::max(1, executor_.capacity()));
+  running_.emplace(id, std::move(run));
+}
+
+milliseconds Scheduler::backoff(int attempts_done) const {
+  double ms = static_cast<double>(options_.backoff_initial.count()) *
+              std::pow(options_.backoff_factor, std::max(0, attempts_done - 1));
+  ms = std::min(ms, static_cast<double>(options_.backoff_max.count()));
+  return milliseconds(static_cast<std::int64_t>(ms));
+}
+
+void Scheduler::finish(Running& run, AttemptEnd end, bool saw_checkpoint) {
+  end.attempt = run.attempt;
+  const bool transient = end.outcome == AttemptOutcome::crashed ||
+                         end.outcome == AttemptOutcome::lost ||
+                         end.outcome == AttemptOutcome::launch_failed;
+  const bool resumed_elsewhere = end.outcome == AttemptOutcome::checkpointed && !stopping_;
+
+  if (end.outcome == AttemptOutcome::result) {
+    end.disposition = JobDisposition::finished;
+  } else if (stopping_ && (end.outcome == AttemptOutcome::checkpointed ||
+                           end.outcome == AttemptOutcome::interrupted ||
+                           transient)) {
+    end.disposition = JobDisposition::stopped;
+  } else if ((transient || resumed_elsewhere) && run.attempt < options_.max_attempts) {
+    end.disposition = JobDisposition::retry;
+    end.resume_next = saw_checkpoint;
+    end.retry_delay = resumed_elsewhere ? milliseconds(0) : backoff(run.attempt);
+  } else {
+    end.disposition = JobDisposition::failed;
+    if (transient || resumed_elsewhere) {
+      end.message += " (gave up after " + std::to_string(run.attempt) + " attempt" +
+                     (run.attempt == 1 ? "" : "s") + ")";
+    }
+  }
+
+  sink_.on_attempt_end(run.job, end);
+
+  switch (end.disposition) {
+    case JobDisposition::finished: ++finished_; break;
+    case JobDisposition::failed: ++failed_; break;
+    case JobDisposition::stopped: ++stopped_; break;
+    case JobDisposition::retry:
+      requeue(std::move(run.job), run.attempt, end.resume_next, clock_.now() + end.retry_delay);
+      break;
+  }
+}
+
+void Scheduler::handle_line(Running& run, const std::string& text) {
+  DecodedLine decoded = decode_event_line(text);
+  if (!decoded.event) {
+    sink_.on_garbage(run.job, text, decoded.error);
+    return;
+  }
+  const ParsedEvent& event = *decoded.event;
+  switch (event.type) {
+    case EventType::result:
+      if (run.result) {
+        sink_.on_garbage(run.job, text, "second result event ignored");
+        return;
+      }
+      run.result = event.body;
+      return;  // reported with the attempt's end
+    case EventType::checkpoint: run.saw_checkpoint = true; break;
+    case EventType::error:
+      if (!run.error) run.error = event.body;
+      break;
+    case EventType::hello:
+    case EventType::progress: break;
+  }
+  sink_.on_event(run.job, event);
+}
+
+void Scheduler::handle_exit(LaunchId id, Running run, const ExecutorEvent& event) {
+  (void)id;
+  cores_busy_ -= std::min(run.job.cores, std::max(1, executor_.capacity()));
+  AttemptEnd end;
+  end.exit_code = event.exit_code;
+  end.signal = event.signal;
+  const std::string how = event.signal   ? "killed by " + signal_name(*event.signal)
+                          : event.exit_code ? "exit code " + std::to_string(*event.exit_code)
+                                            : (event.reason.empty() ? "exited" : event.reason);
+  const bool exit75 = event.exit_code && *event.exit_code == kExitCheckpointed;
+  const bool executor_timeout = contains_ci(event.reason, "timeout");
+
+  if (run.result) {
+    end.outcome = AttemptOutcome::result;
+    end.result = run.result;
+  } else if (run.terminate_for_timeout || (executor_timeout && !run.terminate_for_stop)) {
+    end.outcome = AttemptOutcome::timeout;
+    end.message = "timeout: exceeded " +
+                  (options_.timeout ? std::to_string(options_.timeout->count()) + " s"
+                                    : std::string("the executor's time limit")) +
+                  " (" + how + (exit75 ? ", checkpoint written" : "") + ")";
+  } else if (run.terminate_for_stop) {
+    end.outcome = exit75 ? AttemptOutcome::checkpointed : AttemptOutcome::interrupted;
+    end.message = "stopped by the orchestrator (" + how + ")";
+  } else if (run.error) {
+    const std::string kind = run.error->value("kind", "");
+    const std::string message = run.error->value("message", "");
+    end.outcome =
+        deterministic_error_kind(kind) ? AttemptOutcome::failed : AttemptOutcome::crashed;
+    end.message = kind + " error: " + message;
+  } else if (exit75) {
+    end.outcome = AttemptOutcome::checkpointed;
+    end.message = "worker stopped by a signal from outside after checkpointing (exit 75)";
+  } else if (event.exit_code && *event.exit_code == kExitBadSpec) {
+    end.outcome = AttemptOutcome::failed;
+    end.message = "worker rejected the job specification (exit code 2, see worker.stderr)";
+  } else if (event.transient && !event.signal && !event.exit_code) {
+    end.outcome = AttemptOutcome::lost;
+    end.message = "worker lost: " + (event.reason.empty() ? std::string("no exit status") : event.reason);
+  } else if (event.exit_code && *event.exit_code == kExitOk) {
+    end.outcome = AttemptOutcome::crashed;
+    end.message = "worker exited 0 without a result event";
+  } else {
+    end.outcome = AttemptOutcome::crashed;
+    end.message = "worker crashed: " + how + (event.reason.empty() ? "" : " (" + event.reason + ")");
+  }
+  const bool saw_checkpoint = run.saw_checkpoint;
+  finish(run, std::move(end), saw_checkpoint);
+}
+
+void Scheduler::handle(const ExecutorEvent& event) {
+  auto it = running_.find(event.id);
+  if (it == running_.end()) return;  // not ours (or already reported): ignore
+  switch (event.kind) {
+    case ExecutorEvent::Kind::started: sink_.on_started(it->second.job, event); break;
+    case ExecutorEvent::Kind::line: handle_line(it->second, event.text); break;
+    case ExecutorEvent::Kind::exited: {
+      Running run = std::move(it->second);
+      running_.erase(it);
+      handle_exit(event.id, std::move(run), event);
+      break;
+    }
+  }
+}
+
+void Scheduler::check_timers() {
+  const auto now = clock_.now();
+  for (auto& [id, run] : running_) {
+    if (run.deadline && now >= *run.deadline && !run.terminate_for_timeout && !run.kill_at) {
+      run.terminate_for_timeout = true;
+      run.kill_at = now + options_.kill_grace;
+      executor_.terminate(id);
+    }
+    if (run.kill_at && now >= *run.kill_at && !run.killed) {
+      run.killed = true;
+      executor_.kill(id);
+    }
+  }
+}
+
+milliseconds Scheduler::wait_budget() const {
+  const auto now = clock_.now();
+  auto soonest = now + options_.max_poll_wait;
+  auto consider = [&](Clock::time_point t) { soonest = std::min(soonest, t); };
+  for (const auto& [id, run] : running_) {
+    if (run.deadline && !run.terminate_for_timeout) consider(*run.deadline);
+    if (run.kill_at && !run.killed) consider(*run.kill_at);
+  }
+  if (!stopping_) {
+    for (const auto& q : queue_) {
+      if (q.ready_at > now) consider(q.ready_at);
+    }
+  }
+  if (soonest <= now) return milliseconds(0);
+  // Round up so a wait never ends just before the timer it waits for.
+  auto wait = duration_cast<milliseconds>(soonest - now);
+  if (now + wait < soonest) wait += milliseconds(1);
+  return wait;
+}
+
+bool Scheduler::step() {
+  check_timers();
+  launch_ready();
+  if (running_.empty()) {
+    if (stopping_) {
+      stopped_ += queue_.size();  // never launched: they stay pending
+      queue_.clear();
+    }
+    if (queue_.empty()) return false;
+  }
+  auto events = executor_.poll(wait_budget());
+  for (const auto& event : events) handle(event);
+  check_timers();
+  return !(queue_.empty() && running_.empty());
+}
+
+void Scheduler::stop() {
+  ++stop_requests_;
+  const auto now = clock_.now();
+  stopping_ = true;
+  for (auto& [id, run] : running_) {
+    if (stop_requests_ == 1) {
+      if (!run.terminate_for_timeout) {
+        run.terminate_for_stop = true;
+        if (!run.kill_at) run.kill_at = now + options_.kill_grace;
+        executor_.terminate(id);
+      }
+    } else if (!run.killed) {
+      run.terminate_for_stop = !run.terminate_for_timeout;
+      run.killed = true;
+      executor_.kill(id);
+    }
+  }
+}
+
+void Scheduler::run_to_completion() {
+  while (step()) {
+  }
+}
+
+}  // namespace rheo

@@ -1,0 +1,244 @@
+#pragma once
+// A simulated Executor for scheduler tests: no processes, no sleeps. Time is a ManualClock that
+// poll() advances to the next scripted event (or by the whole timeout when none is due), so a
+// test of hours of backoff and timeouts runs in microseconds.
+#include <algorithm>
+#include <csignal>
+#include <functional>
+#include <map>
+#include <string>
+#include <vector>
+
+#include "rheo/executor.hpp"
+#include "rheo/protocol.hpp"
+#include "rheo/scheduler.hpp"
+
+namespace rheo::testing {
+
+class ManualClock final : public Clock {
+ public:
+  time_point now() const override { return now_; }
+  void advance(std::chrono::milliseconds d) { now_ += d; }
+  void set(time_point t) { now_ = t; }
+
+ private:
+  time_point now_{std::chrono::hours(1000)};
+};
+
+/// What a simulated worker does, decided at launch.
+struct Script {
+  std::chrono::milliseconds duration{1000};  ///< time from start to exit
+  std::vector<std::string> lines;            ///< emitted right after start
+  std::optional<int> exit_code = 0;
+  std::optional<int> signal;
+  bool hang = false;               ///< never exits by itself
+  bool checkpoint_on_term = true;  ///< SIGTERM: emits a checkpoint and exits 75 after 10 ms
+  bool transient = false;          ///< executor flags the exit transient (e.g. lost node)
+  std::string reason;
+};
+
+inline std::string result_line(const std::string& job_id, const std::string& status = "done") {
+  return encode_event(EventType::result, {{"job_id", job_id},
+                                          {"status", status},
+                                          {"steps", 1000},
+                                          {"converged", true},
+                                          {"stats", nlohmann::json::object()},
+                                          {"series_file", "series.csv"}});
+}
+inline std::string error_line(const std::string& kind, const std::string& message) {
+  return encode_event(EventType::error, {{"kind", kind}, {"message", message}});
+}
+inline std::string checkpoint_line(std::int64_t step) {
+  return encode_event(EventType::checkpoint, {{"step", step}, {"file", "restart.bin"}});
+}
+
+inline ExecutorEvent make_event(ExecutorEvent::Kind kind, LaunchId id) {
+  ExecutorEvent e;
+  e.kind = kind;
+  e.id = id;
+  return e;
+}
+
+class FakeExecutor final : public Executor {
+ public:
+  using Behaviour = std::function<Script(const LaunchRequest&, int launch_index_of_job)>;
+
+  FakeExecutor(ManualClock& clock, int capacity, Behaviour behaviour)
+      : clock_(clock), capacity_(capacity), behaviour_(std::move(behaviour)) {}
+
+  int capacity() const override { return capacity_; }
+
+  LaunchId launch(const LaunchRequest& request) override {
+    if (fail_launch_for.count(request.job_id) && fail_launch_for[request.job_id]-- > 0) {
+      throw std::runtime_error("fake launch failure");
+    }
+    const int index = ++launch_counts[request.job_id];
+    Script script = behaviour_(request, index);
+    const LaunchId id = next_id_++;
+    launches.push_back({id, request, clock_.now()});
+    Proc proc;
+    proc.request = request;
+    proc.cores = request.cores;
+    in_use_ += request.cores;
+    max_in_use = std::max(max_in_use, in_use_);
+    const auto t = clock_.now();
+    ExecutorEvent started = make_event(ExecutorEvent::Kind::started, id);
+    started.pid = static_cast<std::int64_t>(1000 + id);
+    started.host = "fakehost";
+    proc.pending.push_back({t, started});
+    for (const auto& line : script.lines) {
+      ExecutorEvent e = make_event(ExecutorEvent::Kind::line, id);
+      e.text = line;
+      proc.pending.push_back({t, e});
+    }
+    if (!script.hang) schedule_exit(proc, id, t + script.duration, script);
+    proc.script = script;
+    procs_.emplace(id, std::move(proc));
+    return id;
+  }
+
+  std::vector<ExecutorEvent> poll(std::chrono::milliseconds timeout) override {
+    ++polls;
+    total_wait += timeout;
+    std::optional<Clock::time_point> next;
+    for (const auto& [id, p] : procs_) {
+      for (const auto& [t, e] : p.pending) next = next ? std::min(*next, t) : t;
+    }
+    const auto limit = clock_.now() + timeout;
+    if (!next || *next > limit) {
+      clock_.set(limit);
+      return {};
+    }
+    if (*next > clock_.now()) clock_.set(*next);
+    std::vector<ExecutorEvent> out;
+    for (auto it = procs_.begin(); it != procs_.end();) {
+      auto& pending = it->second.pending;
+      bool exited = false;
+      // Deliver this process's due events in order; stop at its first later one.
+      while (!pending.empty() && pending.front().first <= clock_.now()) {
+        exited = pending.front().second.kind == ExecutorEvent::Kind::exited;
+        out.push_back(pending.front().second);
+        pending.erase(pending.begin());
+        if (exited) break;
+      }
+      if (exited) {
+        in_use_ -= it->second.cores;
+        it = procs_.erase(it);
+      } else {
+        ++it;
+      }
+    }
+    return out;
+  }
+
+  void terminate(LaunchId id) override {
+    terminated.push_back(id);
+    auto it = procs_.find(id);
+    if (it == procs_.end()) return;
+    Proc& p = it->second;
+    if (!p.script.checkpoint_on_term) return;
+    drop_exit(p);
+    ExecutorEvent line = make_event(ExecutorEvent::Kind::line, id);
+    line.text = checkpoint_line(500);
+    const auto t = clock_.now() + std::chrono::milliseconds(10);
+    p.pending.push_back({t, line});
+    ExecutorEvent exited = make_event(ExecutorEvent::Kind::exited, id);
+    exited.exit_code = kExitCheckpointed;
+    p.pending.push_back({t, exited});
+  }
+
+  void kill(LaunchId id) override {
+    killed.push_back(id);
+    auto it = procs_.find(id);
+    if (it == procs_.end()) return;
+    drop_exit(it->second);
+    ExecutorEvent exited = make_event(ExecutorEvent::Kind::exited, id);
+    exited.signal = SIGKILL;
+    exited.reason = "killed";
+    it->second.pending.push_back({clock_.now(), exited});
+  }
+
+  std::size_t active() const override { return procs_.size(); }
+
+  struct Launch {
+    LaunchId id;
+    LaunchRequest request;
+    Clock::time_point at;
+  };
+  std::vector<Launch> launches;
+  std::vector<LaunchId> terminated, killed;
+  std::map<std::string, int> launch_counts;
+  std::map<std::string, int> fail_launch_for;  ///< job id -> launches that throw
+  int max_in_use = 0;
+  int polls = 0;
+  std::chrono::milliseconds total_wait{0};
+
+ private:
+  struct Proc {
+    LaunchRequest request;
+    int cores = 1;
+    Script script;
+    std::vector<std::pair<Clock::time_point, ExecutorEvent>> pending;
+  };
+
+  static void drop_exit(Proc& p) {
+    std::erase_if(p.pending, [](const auto& te) {
+      return te.second.kind == ExecutorEvent::Kind::exited;
+    });
+  }
+  void schedule_exit(Proc& p, LaunchId id, Clock::time_point t, const Script& s) {
+    ExecutorEvent exited = make_event(ExecutorEvent::Kind::exited, id);
+    exited.exit_code = s.signal ? std::nullopt : s.exit_code;
+    exited.signal = s.signal;
+    exited.transient = s.transient;
+    exited.reason = s.reason;
+    p.pending.push_back({t, exited});
+  }
+
+  ManualClock& clock_;
+  int capacity_;
+  Behaviour behaviour_;
+  LaunchId next_id_ = 1;
+  int in_use_ = 0;
+  std::map<LaunchId, Proc> procs_;
+};
+
+/// Records every sink call.
+class RecordingSink final : public SchedulerSink {
+ public:
+  void on_launching(const ScheduledJob& job, int attempt, bool resume) override {
+    launching.push_back({job.job_id, attempt, resume});
+  }
+  void on_started(const ScheduledJob& job, const ExecutorEvent&) override {
+    started.push_back(job.job_id);
+  }
+  void on_event(const ScheduledJob& job, const ParsedEvent& event) override {
+    events.push_back({job.job_id, std::string(to_string(event.type))});
+  }
+  void on_garbage(const ScheduledJob& job, const std::string& line, const std::string&) override {
+    garbage.push_back({job.job_id, line});
+  }
+  void on_attempt_end(const ScheduledJob& job, const AttemptEnd& end) override {
+    ends.push_back({job.job_id, end});
+  }
+
+  struct Launching {
+    std::string job_id;
+    int attempt;
+    bool resume;
+  };
+  std::vector<Launching> launching;
+  std::vector<std::string> started;
+  std::vector<std::pair<std::string, std::string>> events, garbage;
+  std::vector<std::pair<std::string, AttemptEnd>> ends;
+
+  std::vector<AttemptEnd> ends_of(const std::string& job_id) const {
+    std::vector<AttemptEnd> out;
+    for (const auto& [id, e] : ends) {
+      if (id == job_id) out.push_back(e);
+    }
+    return out;
+  }
+};
+
+}  // namespace rheo::testing

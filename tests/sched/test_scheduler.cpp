@@ -1,0 +1,402 @@
+// Scheduler unit tests on a simulated executor: no processes, no sleeps.
+#include <gtest/gtest.h>
+
+#include "fake_executor.hpp"
+#include "rheo/scheduler.hpp"
+
+using namespace rheo;
+using namespace rheo::testing;
+using namespace std::chrono_literals;
+
+namespace {
+
+ScheduledJob job(const std::string& id, double cost, int cores = 1) {
+  return ScheduledJob{id, "/jobs/" + id, cores, cost, false};
+}
+
+SchedulerOptions options() {
+  SchedulerOptions o;
+  o.worker_command = {"/bin/worker"};
+  o.max_attempts = 3;
+  o.backoff_initial = 1000ms;
+  o.backoff_factor = 2.0;
+  o.backoff_max = 60000ms;
+  o.kill_grace = 5000ms;
+  return o;
+}
+
+Script succeed(const LaunchRequest& r, std::chrono::milliseconds d = 1000ms) {
+  Script s;
+  s.duration = d;
+  s.lines = {result_line(r.job_id)};
+  return s;
+}
+
+struct Harness {
+  ManualClock clock;
+  RecordingSink sink;
+  FakeExecutor executor;
+  Scheduler scheduler;
+  Harness(int capacity, FakeExecutor::Behaviour b, SchedulerOptions o = options())
+      : executor(clock, capacity, std::move(b)), scheduler(executor, sink, clock, std::move(o)) {}
+};
+
+std::vector<std::string> launch_order(const FakeExecutor& e) {
+  std::vector<std::string> ids;
+  for (const auto& l : e.launches) ids.push_back(l.request.job_id);
+  return ids;
+}
+
+}  // namespace
+
+TEST(Scheduler, LaunchesMostCostlyFirst) {
+  Harness h(1, [](const LaunchRequest& r, int) { return succeed(r); });
+  h.scheduler.add(job("small", 1));
+  h.scheduler.add(job("big", 100));
+  h.scheduler.add(job("mid", 10));
+  h.scheduler.add(job("mid2", 10));  // equal cost: order of addition
+  h.scheduler.run_to_completion();
+  EXPECT_EQ(launch_order(h.executor), (std::vector<std::string>{"big", "mid", "mid2", "small"}));
+  EXPECT_EQ(h.scheduler.counts().finished, 4u);
+  for (const auto& [id, end] : h.sink.ends) {
+    EXPECT_EQ(end.outcome, AttemptOutcome::result) << id;
+    EXPECT_EQ(end.disposition, JobDisposition::finished) << id;
+    ASSERT_TRUE(end.result) << id;
+    EXPECT_EQ((*end.result)["job_id"], id);
+  }
+}
+
+TEST(Scheduler, ArgvCarriesJobFileAndNoShell) {
+  Harness h(1, [](const LaunchRequest& r, int) { return succeed(r); });
+  h.scheduler.add(job("a", 1));
+  h.scheduler.run_to_completion();
+  ASSERT_EQ(h.executor.launches.size(), 1u);
+  EXPECT_EQ(h.executor.launches[0].request.argv,
+            (std::vector<std::string>{"/bin/worker", "--job", "/jobs/a/JOB.json"}));
+  EXPECT_FALSE(h.executor.launches[0].request.resume);
+}
+
+TEST(Scheduler, NeverExceedsCapacityInCores) {
+  Harness h(4, [](const LaunchRequest& r, int) { return succeed(r, 1000ms); });
+  for (int i = 0; i < 10; ++i) h.scheduler.add(job("one" + std::to_string(i), 1, 1));
+  for (int i = 0; i < 4; ++i) h.scheduler.add(job("two" + std::to_string(i), 5, 2));
+  h.scheduler.add(job("three", 50, 3));
+  h.scheduler.run_to_completion();
+  EXPECT_EQ(h.executor.max_in_use, 4);
+  EXPECT_EQ(h.scheduler.counts().finished, 15u);
+  EXPECT_EQ(h.executor.launches.front().request.job_id, "three");
+  EXPECT_EQ(h.executor.launches.front().request.cores, 3);
+}
+
+TEST(Scheduler, CostlyMultiCoreJobIsNotOvertakenByCheaperOnes) {
+  Harness h(2, [](const LaunchRequest& r, int) { return succeed(r, 1000ms); });
+  h.scheduler.add(job("a", 100, 1));
+  h.scheduler.add(job("wide", 50, 2));
+  h.scheduler.add(job("c", 1, 1));
+  h.scheduler.run_to_completion();
+  // "a" takes one core; "wide" needs both and waits; "c" must not slip into the free core.
+  EXPECT_EQ(launch_order(h.executor), (std::vector<std::string>{"a", "wide", "c"}));
+  EXPECT_EQ(h.executor.launches[1].at - h.executor.launches[0].at, 1000ms);
+}
+
+TEST(Scheduler, JobWiderThanExecutorRunsAlone) {
+  Harness h(2, [](const LaunchRequest& r, int) { return succeed(r, 1000ms); });
+  h.scheduler.add(job("huge", 100, 8));
+  h.scheduler.add(job("b", 1, 1));
+  h.scheduler.run_to_completion();
+  EXPECT_EQ(h.scheduler.counts().finished, 2u);
+  EXPECT_EQ(h.executor.launches[1].at - h.executor.launches[0].at, 1000ms);
+}
+
+TEST(Scheduler, FillsSlotsAsTheyFree) {
+  Harness h(2, [](const LaunchRequest& r, int) { return succeed(r, 200ms); });
+  for (int i = 0; i < 10; ++i) h.scheduler.add(job("j" + std::to_string(i), 1));
+  const auto t0 = h.clock.now();
+  h.scheduler.run_to_completion();
+  EXPECT_EQ(h.clock.now() - t0, 1000ms);  // 10 x 0.2 s on 2 slots, no idle time
+}
+
+TEST(Scheduler, RetriesCrashWithExponentialBackoffAndResumesFromCheckpoint) {
+  Harness h(1, [](const LaunchRequest& r, int n) {
+    Script s;
+    if (n < 3) {
+      s.lines = {checkpoint_line(100 * n)};
+      s.signal = SIGSEGV;
+      s.duration = 100ms;
+    } else {
+      s = succeed(r, 100ms);
+    }
+    return s;
+  });
+  h.scheduler.add(job("flaky", 1));
+  h.scheduler.run_to_completion();
+  auto ends = h.sink.ends_of("flaky");
+  ASSERT_EQ(ends.size(), 3u);
+  EXPECT_EQ(ends[0].outcome, AttemptOutcome::crashed);
+  EXPECT_EQ(ends[0].disposition, JobDisposition::retry);
+  EXPECT_EQ(ends[0].retry_delay, 1000ms);
+  EXPECT_TRUE(ends[0].resume_next);
+  EXPECT_NE(ends[0].message.find("SIGSEGV"), std::string::npos) << ends[0].message;
+  EXPECT_EQ(ends[1].retry_delay, 2000ms);
+  EXPECT_EQ(ends[2].outcome, AttemptOutcome::result);
+  ASSERT_EQ(h.executor.launches.size(), 3u);
+  EXPECT_EQ(h.executor.launches[1].at - h.executor.launches[0].at, 1100ms);
+  EXPECT_EQ(h.executor.launches[2].at - h.executor.launches[1].at, 2100ms);
+  EXPECT_EQ(h.executor.launches[1].request.argv.back(), "--resume");
+  EXPECT_TRUE(h.executor.launches[2].request.resume);
+  EXPECT_EQ(h.sink.launching[2].attempt, 3);
+}
+
+TEST(Scheduler, GivesUpAfterMaxAttempts) {
+  Harness h(1, [](const LaunchRequest&, int) {
+    Script s;
+    s.exit_code = 1;  // no error event: a crash
+    return s;
+  });
+  h.scheduler.add(job("bad", 1));
+  h.scheduler.run_to_completion();
+  auto ends = h.sink.ends_of("bad");
+  ASSERT_EQ(ends.size(), 3u);
+  EXPECT_EQ(ends[2].disposition, JobDisposition::failed);
+  EXPECT_NE(ends[2].message.find("gave up after 3 attempts"), std::string::npos) << ends[2].message;
+  EXPECT_FALSE(ends[0].resume_next);  // no checkpoint seen: start over
+  EXPECT_EQ(h.scheduler.counts().failed, 1u);
+}
+
+TEST(Scheduler, BackoffDoesNotBlockOtherJobs) {
+  Harness h(1, [](const LaunchRequest& r, int n) {
+    if (r.job_id == "flaky" && n == 1) {
+      Script s;
+      s.signal = SIGKILL;
+      s.duration = 10ms;
+      return s;
+    }
+    return succeed(r, 100ms);
+  });
+  h.scheduler.add(job("flaky", 100));
+  h.scheduler.add(job("other", 1));
+  h.scheduler.run_to_completion();
+  EXPECT_EQ(launch_order(h.executor), (std::vector<std::string>{"flaky", "other", "flaky"}));
+}
+
+TEST(Scheduler, NeverRetriesDeterministicOutcomes) {
+  Harness h(4, [](const LaunchRequest& r, int) {
+    Script s;
+    if (r.job_id == "arrested") s.lines = {result_line(r.job_id, "arrested")};
+    if (r.job_id == "nss") s.lines = {result_line(r.job_id, "non_simple_shear")};
+    if (r.job_id == "failed_result") s.lines = {result_line(r.job_id, "failed")};
+    if (r.job_id == "lammps") {
+      s.lines = {error_line("lammps", "Lost atoms")};
+      s.exit_code = 1;
+    }
+    if (r.job_id == "spec") s.exit_code = 2;
+    if (r.job_id == "crash_after_result") {
+      s.lines = {result_line(r.job_id, "done")};
+      s.signal = SIGABRT;
+    }
+    return s;
+  });
+  for (const char* id : {"arrested", "nss", "failed_result", "lammps", "spec", "crash_after_result"}) {
+    h.scheduler.add(job(id, 1));
+  }
+  h.scheduler.run_to_completion();
+  for (const auto& [id, n] : h.executor.launch_counts) EXPECT_EQ(n, 1) << id;
+  EXPECT_EQ(h.sink.ends_of("arrested")[0].outcome, AttemptOutcome::result);
+  EXPECT_EQ((*h.sink.ends_of("arrested")[0].result)["status"], "arrested");
+  EXPECT_EQ(h.sink.ends_of("crash_after_result")[0].outcome, AttemptOutcome::result);
+  EXPECT_EQ(h.sink.ends_of("lammps")[0].outcome, AttemptOutcome::failed);
+  EXPECT_EQ(h.sink.ends_of("lammps")[0].message, "lammps error: Lost atoms");
+  EXPECT_EQ(h.sink.ends_of("spec")[0].disposition, JobDisposition::failed);
+  EXPECT_EQ(h.scheduler.counts().finished, 4u);
+  EXPECT_EQ(h.scheduler.counts().failed, 2u);
+}
+
+TEST(Scheduler, IoErrorsAndMissingResultsAreTransient) {
+  Harness h(2, [](const LaunchRequest& r, int n) {
+    if (n > 1) return succeed(r);
+    Script s;
+    if (r.job_id == "io") {
+      s.lines = {error_line("io", "No space left on device")};
+      s.exit_code = 1;
+    }  // "silent": exits 0 without any result
+    return s;
+  });
+  h.scheduler.add(job("io", 1));
+  h.scheduler.add(job("silent", 1));
+  h.scheduler.run_to_completion();
+  EXPECT_EQ(h.sink.ends_of("io")[0].disposition, JobDisposition::retry);
+  EXPECT_EQ(h.sink.ends_of("silent")[0].message, "worker exited 0 without a result event");
+  EXPECT_EQ(h.sink.ends_of("silent")[0].disposition, JobDisposition::retry);
+  EXPECT_EQ(h.scheduler.counts().finished, 2u);
+}
+
+TEST(Scheduler, LostWorkerAndFailedLaunchAreRetried) {
+  Harness h(1, [](const LaunchRequest& r, int n) {
+    if (r.job_id == "lost" && n == 1) {
+      Script s;
+      s.exit_code = std::nullopt;
+      s.transient = true;
+      s.reason = "NODE_FAIL";
+      return s;
+    }
+    return succeed(r);
+  });
+  h.executor.fail_launch_for["nolaunch"] = 1;
+  h.scheduler.add(job("lost", 2));
+  h.scheduler.add(job("nolaunch", 1));
+  h.scheduler.run_to_completion();
+  EXPECT_EQ(h.sink.ends_of("lost")[0].outcome, AttemptOutcome::lost);
+  EXPECT_EQ(h.sink.ends_of("lost")[0].message, "worker lost: NODE_FAIL");
+  EXPECT_EQ(h.sink.ends_of("nolaunch")[0].outcome, AttemptOutcome::launch_failed);
+  EXPECT_EQ(h.sink.ends_of("nolaunch")[0].disposition, JobDisposition::retry);
+  EXPECT_EQ(h.scheduler.counts().finished, 2u);
+}
+
+TEST(Scheduler, TimeoutTerminatesThenCountsAsTimeoutWithoutRetry) {
+  auto o = options();
+  o.timeout = std::chrono::seconds(60);
+  Harness h(1, [](const LaunchRequest&, int) {
+    Script s;
+    s.hang = true;
+    return s;
+  }, o);
+  h.scheduler.add(job("slow", 1));
+  const auto t0 = h.clock.now();
+  h.scheduler.run_to_completion();
+  ASSERT_EQ(h.executor.terminated.size(), 1u);
+  EXPECT_TRUE(h.executor.killed.empty());  // checkpointed within the grace period
+  auto ends = h.sink.ends_of("slow");
+  ASSERT_EQ(ends.size(), 1u);
+  EXPECT_EQ(ends[0].outcome, AttemptOutcome::timeout);
+  EXPECT_EQ(ends[0].disposition, JobDisposition::failed);
+  EXPECT_EQ(ends[0].exit_code, kExitCheckpointed);
+  EXPECT_NE(ends[0].message.find("exceeded 60 s"), std::string::npos) << ends[0].message;
+  EXPECT_EQ(h.clock.now() - t0, 60010ms);
+  EXPECT_EQ(h.executor.launch_counts["slow"], 1);
+}
+
+TEST(Scheduler, TimeoutKillsAWorkerThatIgnoresSigterm) {
+  auto o = options();
+  o.timeout = std::chrono::seconds(10);
+  Harness h(1, [](const LaunchRequest&, int) {
+    Script s;
+    s.hang = true;
+    s.checkpoint_on_term = false;
+    return s;
+  }, o);
+  h.scheduler.add(job("stubborn", 1));
+  const auto t0 = h.clock.now();
+  h.scheduler.run_to_completion();
+  EXPECT_EQ(h.executor.killed.size(), 1u);
+  EXPECT_EQ(h.clock.now() - t0, 15000ms);  // timeout + grace
+  EXPECT_EQ(h.sink.ends_of("stubborn")[0].outcome, AttemptOutcome::timeout);
+  EXPECT_EQ(h.sink.ends_of("stubborn")[0].signal, SIGKILL);
+}
+
+TEST(Scheduler, ExternallyCheckpointedWorkerIsResumedAtOnce) {
+  Harness h(1, [](const LaunchRequest& r, int n) {
+    if (n == 1) {
+      Script s;
+      s.lines = {checkpoint_line(300)};
+      s.exit_code = kExitCheckpointed;
+      return s;
+    }
+    return succeed(r);
+  });
+  h.scheduler.add(job("a", 1));
+  h.scheduler.run_to_completion();
+  auto ends = h.sink.ends_of("a");
+  ASSERT_EQ(ends.size(), 2u);
+  EXPECT_EQ(ends[0].outcome, AttemptOutcome::checkpointed);
+  EXPECT_EQ(ends[0].disposition, JobDisposition::retry);
+  EXPECT_EQ(ends[0].retry_delay, 0ms);
+  EXPECT_TRUE(h.executor.launches[1].request.resume);
+  EXPECT_EQ(ends[1].outcome, AttemptOutcome::result);
+}
+
+TEST(Scheduler, InitialResumeFlagIsPassedOn) {
+  Harness h(1, [](const LaunchRequest& r, int) { return succeed(r); });
+  auto j = job("a", 1);
+  j.resume = true;
+  h.scheduler.add(j);
+  h.scheduler.run_to_completion();
+  EXPECT_EQ(h.executor.launches[0].request.argv.back(), "--resume");
+  EXPECT_TRUE(h.sink.launching[0].resume);
+}
+
+TEST(Scheduler, StopTerminatesRunningAndLaunchesNothingMore) {
+  Harness h(2, [](const LaunchRequest&, int) {
+    Script s;
+    s.hang = true;
+    return s;
+  });
+  for (int i = 0; i < 5; ++i) h.scheduler.add(job("j" + std::to_string(i), 1));
+  h.scheduler.step();
+  ASSERT_EQ(h.executor.launches.size(), 2u);
+  h.scheduler.stop();
+  EXPECT_EQ(h.executor.terminated.size(), 2u);
+  h.scheduler.run_to_completion();
+  EXPECT_EQ(h.executor.launches.size(), 2u);
+  ASSERT_EQ(h.sink.ends.size(), 2u);
+  for (const auto& [id, end] : h.sink.ends) {
+    EXPECT_EQ(end.outcome, AttemptOutcome::checkpointed) << id;
+    EXPECT_EQ(end.disposition, JobDisposition::stopped) << id;
+  }
+  EXPECT_EQ(h.scheduler.counts().stopped, 5u);
+}
+
+TEST(Scheduler, SecondStopKillsAtOnce) {
+  Harness h(1, [](const LaunchRequest&, int) {
+    Script s;
+    s.hang = true;
+    s.checkpoint_on_term = false;
+    return s;
+  });
+  h.scheduler.add(job("a", 1));
+  h.scheduler.step();
+  h.scheduler.stop();
+  h.scheduler.stop();
+  const auto t0 = h.clock.now();
+  h.scheduler.run_to_completion();
+  EXPECT_EQ(h.executor.killed.size(), 1u);
+  EXPECT_EQ(h.clock.now(), t0);
+  EXPECT_EQ(h.sink.ends[0].second.outcome, AttemptOutcome::interrupted);
+  EXPECT_EQ(h.sink.ends[0].second.disposition, JobDisposition::stopped);
+}
+
+TEST(Scheduler, GarbageLinesAreReportedNotFatal) {
+  Harness h(1, [](const LaunchRequest& r, int) {
+    Script s;
+    s.lines = {"Segmentation fault?", "{\"v\":1,\"event\":\"nonsense\"}",
+               encode_event(EventType::progress, {{"step", 1},
+                                                  {"strain", 0.0},
+                                                  {"phi", 0.5},
+                                                  {"I", 0.1},
+                                                  {"mu", 0.2},
+                                                  {"Z", 4.0}}),
+               result_line(r.job_id), result_line(r.job_id, "arrested")};
+    return s;
+  });
+  h.scheduler.add(job("a", 1));
+  h.scheduler.run_to_completion();
+  EXPECT_EQ(h.sink.garbage.size(), 3u);  // two bad lines and the duplicate result
+  ASSERT_EQ(h.sink.events.size(), 1u);
+  EXPECT_EQ(h.sink.events[0].second, "progress");
+  EXPECT_EQ((*h.sink.ends[0].second.result)["status"], "done");  // the first result counts
+}
+
+TEST(Scheduler, EndsAsSoonAsTheLastJobExits) {
+  Harness h(1, [](const LaunchRequest& r, int) { return succeed(r, 100ms); });
+  h.scheduler.add(job("a", 1));
+  const auto t0 = h.clock.now();
+  h.scheduler.run_to_completion();
+  EXPECT_EQ(h.clock.now() - t0, 100ms);
+  EXPECT_EQ(h.executor.active(), 0u);
+}
+
+TEST(Scheduler, RejectsDuplicateJobsAndBadCores) {
+  Harness h(1, [](const LaunchRequest& r, int) { return succeed(r); });
+  h.scheduler.add(job("a", 1));
+  EXPECT_THROW(h.scheduler.add(job("a", 2)), std::invalid_argument);
+  EXPECT_THROW(h.scheduler.add(job("b", 1, 0)), std::invalid_argument);
+}
