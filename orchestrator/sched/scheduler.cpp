@@ -25,20 +25,30 @@ std::string signal_name(int sig) {
 }
 
 /// Error kinds the worker reports for problems a retry cannot fix.
-bool deterministic_error_kind(const std::string& kind) { return kind != "io"; }
+bool deterministic_error_kind(const std::string& kind) {
+  return kind != "io";
+}
 
 }  // namespace
 
 std::string to_string(AttemptOutcome outcome) {
   switch (outcome) {
-    case AttemptOutcome::result: return "result";
-    case AttemptOutcome::failed: return "failed";
-    case AttemptOutcome::crashed: return "crashed";
-    case AttemptOutcome::lost: return "lost";
-    case AttemptOutcome::launch_failed: return "launch_failed";
-    case AttemptOutcome::timeout: return "timeout";
-    case AttemptOutcome::checkpointed: return "checkpointed";
-    case AttemptOutcome::interrupted: return "interrupted";
+    case AttemptOutcome::result:
+      return "result";
+    case AttemptOutcome::failed:
+      return "failed";
+    case AttemptOutcome::crashed:
+      return "crashed";
+    case AttemptOutcome::lost:
+      return "lost";
+    case AttemptOutcome::launch_failed:
+      return "launch_failed";
+    case AttemptOutcome::timeout:
+      return "timeout";
+    case AttemptOutcome::checkpointed:
+      return "checkpointed";
+    case AttemptOutcome::interrupted:
+      return "interrupted";
   }
   return "unknown";
 }
@@ -66,8 +76,9 @@ void Scheduler::requeue(ScheduledJob job, int attempts_done, bool resume,
                         Clock::time_point ready_at) {
   Queued q{std::move(job), attempts_done, resume, ready_at};
   // Stable: among equal costs, the earlier-added job stays first.
-  auto pos = std::upper_bound(queue_.begin(), queue_.end(), q.job.cost,
-                              [](double cost, const Queued& other) { return cost > other.job.cost; });
+  auto pos =
+      std::upper_bound(queue_.begin(), queue_.end(), q.job.cost,
+                       [](double cost, const Queued& other) { return cost > other.job.cost; });
   queue_.insert(pos, std::move(q));
 }
 
@@ -153,8 +164,7 @@ void Scheduler::finish(Running& run, AttemptEnd end, bool saw_checkpoint) {
   if (end.outcome == AttemptOutcome::result) {
     end.disposition = JobDisposition::finished;
   } else if (stopping_ && (end.outcome == AttemptOutcome::checkpointed ||
-                           end.outcome == AttemptOutcome::interrupted ||
-                           transient)) {
+                           end.outcome == AttemptOutcome::interrupted || transient)) {
     end.disposition = JobDisposition::stopped;
   } else if ((transient || resumed_elsewhere) && run.attempt < options_.max_attempts) {
     end.disposition = JobDisposition::retry;
@@ -171,9 +181,15 @@ void Scheduler::finish(Running& run, AttemptEnd end, bool saw_checkpoint) {
   sink_.on_attempt_end(run.job, end);
 
   switch (end.disposition) {
-    case JobDisposition::finished: ++finished_; break;
-    case JobDisposition::failed: ++failed_; break;
-    case JobDisposition::stopped: ++stopped_; break;
+    case JobDisposition::finished:
+      ++finished_;
+      break;
+    case JobDisposition::failed:
+      ++failed_;
+      break;
+    case JobDisposition::stopped:
+      ++stopped_;
+      break;
     case JobDisposition::retry:
       requeue(std::move(run.job), run.attempt, end.resume_next, clock_.now() + end.retry_delay);
       break;
@@ -195,12 +211,15 @@ void Scheduler::handle_line(Running& run, const std::string& text) {
       }
       run.result = event.body;
       return;  // reported with the attempt's end
-    case EventType::checkpoint: run.saw_checkpoint = true; break;
+    case EventType::checkpoint:
+      run.saw_checkpoint = true;
+      break;
     case EventType::error:
       if (!run.error) run.error = event.body;
       break;
     case EventType::hello:
-    case EventType::progress: break;
+    case EventType::progress:
+      break;
   }
   sink_.on_event(run.job, event);
 }
@@ -211,7 +230,7 @@ void Scheduler::handle_exit(LaunchId id, Running run, const ExecutorEvent& event
   AttemptEnd end;
   end.exit_code = event.exit_code;
   end.signal = event.signal;
-  const std::string how = event.signal   ? "killed by " + signal_name(*event.signal)
+  const std::string how = event.signal      ? "killed by " + signal_name(*event.signal)
                           : event.exit_code ? "exit code " + std::to_string(*event.exit_code)
                                             : (event.reason.empty() ? "exited" : event.reason);
   const bool exit75 = event.exit_code && *event.exit_code == kExitCheckpointed;
@@ -232,8 +251,7 @@ void Scheduler::handle_exit(LaunchId id, Running run, const ExecutorEvent& event
   } else if (run.error) {
     const std::string kind = run.error->value("kind", "");
     const std::string message = run.error->value("message", "");
-    end.outcome =
-        deterministic_error_kind(kind) ? AttemptOutcome::failed : AttemptOutcome::crashed;
+    end.outcome = deterministic_error_kind(kind) ? AttemptOutcome::failed : AttemptOutcome::crashed;
     end.message = kind + " error: " + message;
   } else if (exit75) {
     end.outcome = AttemptOutcome::checkpointed;
@@ -243,13 +261,15 @@ void Scheduler::handle_exit(LaunchId id, Running run, const ExecutorEvent& event
     end.message = "worker rejected the job specification (exit code 2, see worker.stderr)";
   } else if (event.transient && !event.signal && !event.exit_code) {
     end.outcome = AttemptOutcome::lost;
-    end.message = "worker lost: " + (event.reason.empty() ? std::string("no exit status") : event.reason);
+    end.message =
+        "worker lost: " + (event.reason.empty() ? std::string("no exit status") : event.reason);
   } else if (event.exit_code && *event.exit_code == kExitOk) {
     end.outcome = AttemptOutcome::crashed;
     end.message = "worker exited 0 without a result event";
   } else {
     end.outcome = AttemptOutcome::crashed;
-    end.message = "worker crashed: " + how + (event.reason.empty() ? "" : " (" + event.reason + ")");
+    end.message =
+        "worker crashed: " + how + (event.reason.empty() ? "" : " (" + event.reason + ")");
   }
   const bool saw_checkpoint = run.saw_checkpoint;
   finish(run, std::move(end), saw_checkpoint);
@@ -259,8 +279,12 @@ void Scheduler::handle(const ExecutorEvent& event) {
   auto it = running_.find(event.id);
   if (it == running_.end()) return;  // not ours (or already reported): ignore
   switch (event.kind) {
-    case ExecutorEvent::Kind::started: sink_.on_started(it->second.job, event); break;
-    case ExecutorEvent::Kind::line: handle_line(it->second, event.text); break;
+    case ExecutorEvent::Kind::started:
+      sink_.on_started(it->second.job, event);
+      break;
+    case ExecutorEvent::Kind::line:
+      handle_line(it->second, event.text);
+      break;
     case ExecutorEvent::Kind::exited: {
       Running run = std::move(it->second);
       running_.erase(it);

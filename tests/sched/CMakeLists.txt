@@ -1,4 +1,15 @@
-# tests for sched: scheduler unit tests (simulated executor, no processes, no sleeps).
+# tests for sched. tests/fakes is added from here (the fake worker is only used by these tests).
+add_subdirectory(${PROJECT_SOURCE_DIR}/tests/fakes ${CMAKE_BINARY_DIR}/tests/fakes)
+
+# Scheduler unit tests: simulated executor, no processes, no sleeps.
 add_executable(sched_tests test_scheduler.cpp)
 target_link_libraries(sched_tests PRIVATE rheo_core GTest::gtest_main rheo_warnings)
 gtest_discover_tests(sched_tests DISCOVERY_TIMEOUT 60)
+
+# LocalExecutor with real processes (the fake worker and /bin/sh one-liners).
+add_executable(local_executor_tests test_local_executor.cpp)
+target_link_libraries(local_executor_tests PRIVATE rheo_core GTest::gtest_main rheo_warnings)
+target_compile_definitions(local_executor_tests PRIVATE
+  RHEO_FAKE_WORKER="$<TARGET_FILE:rheosweep-fake-worker>")
+add_dependencies(local_executor_tests rheosweep-fake-worker)
+gtest_discover_tests(local_executor_tests DISCOVERY_TIMEOUT 60)

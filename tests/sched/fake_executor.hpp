@@ -182,9 +182,8 @@ class FakeExecutor final : public Executor {
   };
 
   static void drop_exit(Proc& p) {
-    std::erase_if(p.pending, [](const auto& te) {
-      return te.second.kind == ExecutorEvent::Kind::exited;
-    });
+    std::erase_if(p.pending,
+                  [](const auto& te) { return te.second.kind == ExecutorEvent::Kind::exited; });
   }
   void schedule_exit(Proc& p, LaunchId id, Clock::time_point t, const Script& s) {
     ExecutorEvent exited = make_event(ExecutorEvent::Kind::exited, id);

@@ -196,7 +196,8 @@ TEST(Scheduler, NeverRetriesDeterministicOutcomes) {
     }
     return s;
   });
-  for (const char* id : {"arrested", "nss", "failed_result", "lammps", "spec", "crash_after_result"}) {
+  for (const char* id :
+       {"arrested", "nss", "failed_result", "lammps", "spec", "crash_after_result"}) {
     h.scheduler.add(job(id, 1));
   }
   h.scheduler.run_to_completion();
@@ -255,11 +256,14 @@ TEST(Scheduler, LostWorkerAndFailedLaunchAreRetried) {
 TEST(Scheduler, TimeoutTerminatesThenCountsAsTimeoutWithoutRetry) {
   auto o = options();
   o.timeout = std::chrono::seconds(60);
-  Harness h(1, [](const LaunchRequest&, int) {
-    Script s;
-    s.hang = true;
-    return s;
-  }, o);
+  Harness h(
+      1,
+      [](const LaunchRequest&, int) {
+        Script s;
+        s.hang = true;
+        return s;
+      },
+      o);
   h.scheduler.add(job("slow", 1));
   const auto t0 = h.clock.now();
   h.scheduler.run_to_completion();
@@ -278,12 +282,15 @@ TEST(Scheduler, TimeoutTerminatesThenCountsAsTimeoutWithoutRetry) {
 TEST(Scheduler, TimeoutKillsAWorkerThatIgnoresSigterm) {
   auto o = options();
   o.timeout = std::chrono::seconds(10);
-  Harness h(1, [](const LaunchRequest&, int) {
-    Script s;
-    s.hang = true;
-    s.checkpoint_on_term = false;
-    return s;
-  }, o);
+  Harness h(
+      1,
+      [](const LaunchRequest&, int) {
+        Script s;
+        s.hang = true;
+        s.checkpoint_on_term = false;
+        return s;
+      },
+      o);
   h.scheduler.add(job("stubborn", 1));
   const auto t0 = h.clock.now();
   h.scheduler.run_to_completion();
@@ -367,14 +374,12 @@ TEST(Scheduler, SecondStopKillsAtOnce) {
 TEST(Scheduler, GarbageLinesAreReportedNotFatal) {
   Harness h(1, [](const LaunchRequest& r, int) {
     Script s;
-    s.lines = {"Segmentation fault?", "{\"v\":1,\"event\":\"nonsense\"}",
-               encode_event(EventType::progress, {{"step", 1},
-                                                  {"strain", 0.0},
-                                                  {"phi", 0.5},
-                                                  {"I", 0.1},
-                                                  {"mu", 0.2},
-                                                  {"Z", 4.0}}),
-               result_line(r.job_id), result_line(r.job_id, "arrested")};
+    s.lines = {
+        "Segmentation fault?", "{\"v\":1,\"event\":\"nonsense\"}",
+        encode_event(
+            EventType::progress,
+            {{"step", 1}, {"strain", 0.0}, {"phi", 0.5}, {"I", 0.1}, {"mu", 0.2}, {"Z", 4.0}}),
+        result_line(r.job_id), result_line(r.job_id, "arrested")};
     return s;
   });
   h.scheduler.add(job("a", 1));

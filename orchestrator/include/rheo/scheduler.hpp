@@ -26,11 +26,10 @@
 #include <cstdint>
 #include <filesystem>
 #include <map>
+#include <nlohmann/json.hpp>
 #include <optional>
 #include <string>
 #include <vector>
-
-#include <nlohmann/json.hpp>
 
 #include "rheo/executor.hpp"
 #include "rheo/protocol.hpp"
@@ -86,10 +85,10 @@ struct AttemptEnd {
   JobDisposition disposition = JobDisposition::failed;
   std::optional<int> exit_code;
   std::optional<int> signal;
-  std::string message;                  ///< human-readable reason ("" for a clean result)
-  std::optional<nlohmann::json> result; ///< the `result` event when outcome == result
-  int attempt = 0;                      ///< 1-based attempt number within this run
-  bool resume_next = false;             ///< the retry resumes from a checkpoint
+  std::string message;                   ///< human-readable reason ("" for a clean result)
+  std::optional<nlohmann::json> result;  ///< the `result` event when outcome == result
+  int attempt = 0;                       ///< 1-based attempt number within this run
+  bool resume_next = false;              ///< the retry resumes from a checkpoint
   std::chrono::milliseconds retry_delay{0};
 };
 
@@ -115,9 +114,9 @@ class SchedulerSink {
 struct SchedulerOptions {
   /// The worker command; the scheduler appends `--job <job_dir>/JOB.json [--resume]`.
   std::vector<std::string> worker_command;
-  int max_attempts = 3;                          ///< attempts per job in this run, >= 1
-  std::optional<std::chrono::seconds> timeout;   ///< per-job wall-clock limit
-  std::chrono::milliseconds kill_grace{30000};   ///< SIGTERM -> SIGKILL delay
+  int max_attempts = 3;                         ///< attempts per job in this run, >= 1
+  std::optional<std::chrono::seconds> timeout;  ///< per-job wall-clock limit
+  std::chrono::milliseconds kill_grace{30000};  ///< SIGTERM -> SIGKILL delay
   std::chrono::milliseconds backoff_initial{2000};
   double backoff_factor = 2.0;
   std::chrono::milliseconds backoff_max{120000};
@@ -125,11 +124,11 @@ struct SchedulerOptions {
 };
 
 struct SchedulerCounts {
-  std::size_t queued = 0;    ///< waiting to start (including those in backoff)
+  std::size_t queued = 0;  ///< waiting to start (including those in backoff)
   std::size_t running = 0;
   std::size_t finished = 0;  ///< with a result
   std::size_t failed = 0;
-  std::size_t stopped = 0;   ///< left pending by a stop
+  std::size_t stopped = 0;  ///< left pending by a stop
   int cores_busy = 0;
 };
 
@@ -171,7 +170,7 @@ class Scheduler {
   };
   struct Queued {
     ScheduledJob job;
-    int attempts_done = 0;        ///< attempts already made in this run
+    int attempts_done = 0;  ///< attempts already made in this run
     bool resume = false;
     Clock::time_point ready_at;
   };

@@ -1,0 +1,43 @@
+#pragma once
+// LocalExecutor: workers as child processes of the orchestrator (Boost.Process).
+// - argv is executed directly (no shell); the working directory is the job directory;
+//   stdin is /dev/null.
+// - each worker leads its own process group, so terminate()/kill() reach its children too
+//   (SIGTERM / SIGKILL to the group);
+// - stdout is read line by line by one reader thread per worker and delivered by poll();
+// - stderr is appended to <job_dir>/worker.stderr;
+// - the exit is reported with the exit code, or the signal that ended the worker.
+// LaunchRequest::timeout is not enforced here: the Scheduler enforces timeouts.
+#include <memory>
+
+#include "rheo/executor.hpp"
+
+namespace rheo {
+
+class LocalExecutor final : public Executor {
+ public:
+  /// CORES: the capacity reported to the scheduler (-j), >= 1.
+  explicit LocalExecutor(int cores);
+  /// SIGKILLs the process group of every worker still running and reaps it.
+  ~LocalExecutor() override;
+  LocalExecutor(const LocalExecutor&) = delete;
+  LocalExecutor& operator=(const LocalExecutor&) = delete;
+
+  int capacity() const override;
+  /// Throws std::runtime_error naming the executable and the job when the worker cannot be
+  /// started (missing executable, unwritable job directory, ...).
+  LaunchId launch(const LaunchRequest& request) override;
+  std::vector<ExecutorEvent> poll(std::chrono::milliseconds timeout) override;
+  void terminate(LaunchId id) override;
+  void kill(LaunchId id) override;
+  std::size_t active() const override;
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
+/// Number of cores of this machine (at least 1).
+int hardware_cores();
+
+}  // namespace rheo

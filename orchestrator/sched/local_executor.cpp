@@ -1,0 +1,296 @@
+#include "rheo/local_executor.hpp"
+
+#include <fcntl.h>
+#include <signal.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <boost/process/args.hpp>
+#include <boost/process/child.hpp>
+#include <boost/process/exe.hpp>
+#include <boost/process/extend.hpp>
+#include <boost/process/io.hpp>
+#include <boost/process/start_dir.hpp>
+#include <cerrno>
+#include <condition_variable>
+#include <cstring>
+#include <deque>
+#include <map>
+#include <mutex>
+#include <stdexcept>
+#include <system_error>
+#include <thread>
+
+namespace rheo {
+namespace {
+
+namespace bp = boost::process;
+
+/// Runs in the child between fork and exec: new process group, stdout to the pipe, stderr to
+/// the job's worker.stderr. Only async-signal-safe calls.
+struct ChildSetup : bp::extend::handler {
+  int stdout_fd = -1;
+  int stderr_fd = -1;
+  template <class Exec>
+  void on_exec_setup(Exec& exec) const {
+    if (::setpgid(0, 0) != 0 || ::dup2(stdout_fd, STDOUT_FILENO) < 0 ||
+        ::dup2(stderr_fd, STDERR_FILENO) < 0) {
+      exec.set_error(std::error_code(errno, std::system_category()), "child setup");
+    }
+  }
+};
+
+std::string host_name() {
+  char buf[256] = {};
+  if (::gethostname(buf, sizeof buf - 1) != 0) return "localhost";
+  return buf;
+}
+
+struct Fd {
+  int fd = -1;
+  Fd() = default;
+  explicit Fd(int f) : fd(f) {}
+  Fd(Fd&& o) noexcept : fd(o.fd) { o.fd = -1; }
+  Fd& operator=(Fd&& o) noexcept {
+    reset();
+    fd = o.fd;
+    o.fd = -1;
+    return *this;
+  }
+  ~Fd() { reset(); }
+  void reset() {
+    if (fd >= 0) ::close(fd);
+    fd = -1;
+  }
+};
+
+}  // namespace
+
+struct LocalExecutor::Impl {
+  struct Worker {
+    pid_t pid = 0;
+    bool exited = false;  ///< the process is a zombie or reaped: never signal its pid again
+    std::thread reader;
+  };
+
+  int cores = 1;
+  std::string host = host_name();
+  mutable std::mutex mutex;
+  std::condition_variable ready;
+  std::deque<ExecutorEvent> events;
+  std::map<LaunchId, Worker> workers;
+  std::vector<std::thread> finished_readers;  ///< joined by poll()
+  LaunchId next_id = 1;
+  std::size_t unreported = 0;  ///< launched, exit not yet returned by poll()
+
+  void push(ExecutorEvent e) {
+    {
+      std::lock_guard lock(mutex);
+      events.push_back(std::move(e));
+    }
+    ready.notify_one();
+  }
+
+  /// Reader thread: forwards stdout lines, then waits for the exit and reports it.
+  void read_worker(LaunchId id, pid_t pid, int fd) {
+    std::string pending;
+    char buf[65536];
+    for (;;) {
+      ssize_t n = ::read(fd, buf, sizeof buf);
+      if (n < 0 && errno == EINTR) continue;
+      if (n <= 0) break;
+      pending.append(buf, static_cast<std::size_t>(n));
+      std::size_t start = 0;
+      for (std::size_t nl; (nl = pending.find('\n', start)) != std::string::npos; start = nl + 1) {
+        ExecutorEvent e;
+        e.kind = ExecutorEvent::Kind::line;
+        e.id = id;
+        e.text = pending.substr(start, nl - start);
+        if (!e.text.empty() && e.text.back() == '\r') e.text.pop_back();
+        push(std::move(e));
+      }
+      pending.erase(0, start);
+    }
+    ::close(fd);
+    if (!pending.empty()) {  // last line without newline
+      ExecutorEvent e;
+      e.kind = ExecutorEvent::Kind::line;
+      e.id = id;
+      e.text = std::move(pending);
+      push(std::move(e));
+    }
+    // Wait without reaping, mark exited (so nobody signals a recycled pid), then reap.
+    siginfo_t info{};
+    while (::waitid(P_PID, static_cast<id_t>(pid), &info, WEXITED | WNOWAIT) != 0 &&
+           errno == EINTR) {
+    }
+    {
+      std::lock_guard lock(mutex);
+      workers[id].exited = true;
+    }
+    int status = 0;
+    pid_t r;
+    do {
+      r = ::waitpid(pid, &status, 0);
+    } while (r < 0 && errno == EINTR);
+
+    ExecutorEvent e;
+    e.kind = ExecutorEvent::Kind::exited;
+    e.id = id;
+    e.pid = pid;
+    e.host = host;
+    if (r == pid && WIFEXITED(status)) {
+      e.exit_code = WEXITSTATUS(status);
+      e.reason = "exited";
+    } else if (r == pid && WIFSIGNALED(status)) {
+      e.signal = WTERMSIG(status);
+      e.reason = "killed by signal";
+    } else {
+      e.reason = std::string("lost: waitpid failed: ") + std::strerror(errno);
+      e.transient = true;
+    }
+    {
+      std::lock_guard lock(mutex);
+      auto it = workers.find(id);
+      finished_readers.push_back(std::move(it->second.reader));
+      workers.erase(it);
+      events.push_back(std::move(e));
+    }
+    ready.notify_one();
+  }
+
+  void signal_group(LaunchId id, int sig) {
+    std::lock_guard lock(mutex);
+    auto it = workers.find(id);
+    if (it == workers.end() || it->second.exited) return;
+    ::kill(-it->second.pid, sig);
+  }
+};
+
+LocalExecutor::LocalExecutor(int cores) : impl_(std::make_unique<Impl>()) {
+  if (cores < 1) throw std::invalid_argument("LocalExecutor: cores must be >= 1");
+  impl_->cores = cores;
+}
+
+LocalExecutor::~LocalExecutor() {
+  std::vector<std::thread> readers;
+  {
+    std::lock_guard lock(impl_->mutex);
+    for (auto& [id, w] : impl_->workers) {
+      if (!w.exited) ::kill(-w.pid, SIGKILL);
+    }
+  }
+  // Readers finish once their worker is gone; they move themselves to finished_readers.
+  for (;;) {
+    std::unique_lock lock(impl_->mutex);
+    for (auto& t : impl_->finished_readers) readers.push_back(std::move(t));
+    impl_->finished_readers.clear();
+    if (impl_->workers.empty()) break;
+    impl_->ready.wait_for(lock, std::chrono::milliseconds(50));
+  }
+  for (auto& t : readers) {
+    if (t.joinable()) t.join();
+  }
+  std::lock_guard lock(impl_->mutex);
+  for (auto& t : impl_->finished_readers) {
+    if (t.joinable()) t.join();
+  }
+}
+
+int LocalExecutor::capacity() const {
+  return impl_->cores;
+}
+
+LaunchId LocalExecutor::launch(const LaunchRequest& request) {
+  if (request.argv.empty()) throw std::runtime_error("job " + request.job_id + ": empty argv");
+  const std::string exe = request.argv.front();
+  const std::string context = "job " + request.job_id + ": cannot start " + exe + ": ";
+
+  const auto stderr_path = request.job_dir / "worker.stderr";
+  Fd err(::open(stderr_path.c_str(), O_WRONLY | O_CREAT | O_APPEND | O_CLOEXEC, 0644));
+  if (err.fd < 0) {
+    throw std::runtime_error(context + stderr_path.string() + ": " + std::strerror(errno));
+  }
+  int pipe_fds[2];
+  if (::pipe2(pipe_fds, O_CLOEXEC) != 0) {
+    throw std::runtime_error(context + "pipe: " + std::strerror(errno));
+  }
+  Fd read_end(pipe_fds[0]), write_end(pipe_fds[1]);
+
+  ChildSetup setup;
+  setup.stdout_fd = write_end.fd;
+  setup.stderr_fd = err.fd;
+  std::vector<std::string> args(request.argv.begin() + 1, request.argv.end());
+
+  LaunchId id = 0;
+  pid_t pid = 0;
+  {
+    // Hold the lock across fork so the reader cannot report an exit before the worker entry
+    // exists.
+    std::lock_guard lock(impl_->mutex);
+    try {
+      bp::child child(bp::exe = exe, bp::args = args, bp::std_in < bp::null,
+                      bp::start_dir = request.job_dir.string(), setup);
+      pid = child.id();
+      child.detach();  // reaped by the reader thread with waitpid
+    } catch (const std::exception& e) {
+      throw std::runtime_error(context + e.what());
+    }
+    id = impl_->next_id++;
+    ++impl_->unreported;
+    auto& w = impl_->workers[id];
+    w.pid = pid;
+    ExecutorEvent started;
+    started.kind = ExecutorEvent::Kind::started;
+    started.id = id;
+    started.pid = pid;
+    started.host = impl_->host;
+    impl_->events.push_back(std::move(started));
+    write_end.reset();  // the child holds the only write end now
+    const int fd = read_end.fd;
+    read_end.fd = -1;
+    w.reader = std::thread([impl = impl_.get(), id, pid, fd] { impl->read_worker(id, pid, fd); });
+  }
+  impl_->ready.notify_one();
+  return id;
+}
+
+std::vector<ExecutorEvent> LocalExecutor::poll(std::chrono::milliseconds timeout) {
+  std::vector<ExecutorEvent> out;
+  std::vector<std::thread> to_join;
+  {
+    std::unique_lock lock(impl_->mutex);
+    impl_->ready.wait_for(lock, timeout, [&] { return !impl_->events.empty(); });
+    out.assign(std::make_move_iterator(impl_->events.begin()),
+               std::make_move_iterator(impl_->events.end()));
+    impl_->events.clear();
+    for (const auto& e : out) {
+      if (e.kind == ExecutorEvent::Kind::exited) --impl_->unreported;
+    }
+    to_join.swap(impl_->finished_readers);
+  }
+  for (auto& t : to_join) {
+    if (t.joinable()) t.join();
+  }
+  return out;
+}
+
+void LocalExecutor::terminate(LaunchId id) {
+  impl_->signal_group(id, SIGTERM);
+}
+
+void LocalExecutor::kill(LaunchId id) {
+  impl_->signal_group(id, SIGKILL);
+}
+
+std::size_t LocalExecutor::active() const {
+  std::lock_guard lock(impl_->mutex);
+  return impl_->unreported;
+}
+
+int hardware_cores() {
+  const unsigned n = std::thread::hardware_concurrency();
+  return n == 0 ? 1 : static_cast<int>(n);
+}
+
+}  // namespace rheo

@@ -1,0 +1,300 @@
+// rheosweep-fake-worker: a test double of rheosweep-worker. It speaks the real protocol
+// (rheo/protocol.hpp), reads the real JOB.json, writes series.csv / result.json like the real
+// worker, and behaves as told, so the orchestrator can be tested without LAMMPS.
+//
+// Usage: rheosweep-fake-worker --job <job_dir>/JOB.json [--resume]
+//
+// What it does (first match wins):
+//   <job_dir>/fake.json   {"mode": "...", "seconds": S}
+//   RHEO_FAKE_MODES       JSON object mapping a job's mu_ext (as written by "%g") to a mode,
+//                         e.g. {"0.3":"arrest","0.4":"crash"}
+//   RHEO_FAKE_MODE        the mode for every other job (default "succeed")
+//   RHEO_FAKE_SECONDS     run time of the succeeding modes (default 0)
+// Modes:
+//   succeed     run S seconds (checkpoint every quarter), write series + result, exit 0
+//   slow        same as succeed (S defaults to 2)
+//   arrest      like succeed, result status "arrested"
+//   garbage     prints lines that are not protocol events, then succeeds
+//   crash       hello, then abort() (SIGABRT)
+//   crash-once  crash on the first attempt of this job dir, succeed afterwards
+//   fail        error event (kind "lammps") and exit 1
+//   exit0       exits 0 without a result (protocol violation)
+//   badspec     exit 2 with a message on stderr
+//   hang        never finishes
+//   hang-hard   never finishes and ignores SIGTERM
+// SIGTERM/SIGINT (all modes but hang-hard): write fake.state, emit a checkpoint event, exit 75.
+// --resume continues from fake.state. Every completed run appends one line to
+// <job_dir>/completions.log (tests check that no job completes twice).
+#include <unistd.h>
+
+#include <atomic>
+#include <chrono>
+#include <csignal>
+#include <cstdio>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <iostream>
+#include <sstream>
+#include <string>
+#include <thread>
+
+#include "rheo/job_spec.hpp"
+#include "rheo/protocol.hpp"
+#include "rheo/series_format.hpp"
+
+namespace fs = std::filesystem;
+using nlohmann::json;
+
+namespace {
+
+std::atomic<bool> g_stop{false};
+
+void on_signal(int) {
+  g_stop = true;
+}
+
+void emit(rheo::EventType type, const json& fields) {
+  std::cout << rheo::encode_event(type, fields) << '\n' << std::flush;
+}
+
+std::string env_or(const char* name, const std::string& fallback) {
+  const char* v = std::getenv(name);
+  return v && *v ? std::string(v) : fallback;
+}
+
+std::string mu_key(double mu) {
+  char buf[64];
+  std::snprintf(buf, sizeof buf, "%g", mu);
+  return buf;
+}
+
+void write_atomically(const fs::path& file, const std::string& text) {
+  const fs::path tmp = file.string() + ".tmp";
+  {
+    std::ofstream out(tmp, std::ios::trunc);
+    out << text;
+  }
+  fs::rename(tmp, file);
+}
+
+std::int64_t read_state(const fs::path& dir) {
+  std::ifstream in(dir / "fake.state");
+  std::int64_t step = 0;
+  if (in) in >> step;
+  return step;
+}
+
+/// Keeps the header and the rows with step <= LAST (a resumed run continues with no duplicate).
+void truncate_series(const fs::path& file, std::int64_t last) {
+  std::ifstream in(file);
+  if (!in) return;
+  std::ostringstream kept;
+  std::string line;
+  bool header = true;
+  while (std::getline(in, line)) {
+    if (header || std::stoll(line) <= last) kept << line << '\n';
+    header = false;
+  }
+  in.close();
+  write_atomically(file, kept.str());
+}
+
+json stats_for(double mu_ext) {
+  json stats = json::object();
+  for (auto name : rheo::kStatObservables) {
+    const double mean = name == "mu" ? mu_ext : 1.0;
+    stats[std::string(name)] = {{"mean", mean}, {"var", 0.01}, {"err", 0.001},
+                                {"n", 20},      {"n_eff", 10}, {"plateau", true}};
+  }
+  return stats;
+}
+
+struct Job {
+  rheo::JobSpec spec;
+  fs::path dir;
+  std::string mode = "succeed";
+  double seconds = 0;
+  bool resume = false;
+};
+
+[[noreturn]] void checkpoint_and_exit(const Job& job, std::int64_t step) {
+  write_atomically(job.dir / "fake.state", std::to_string(step) + "\n");
+  emit(rheo::EventType::checkpoint,
+       {{"step", step}, {"file", "fake.state"}, {"reason", "signal"}, {"series_rows", step / 100}});
+  std::exit(rheo::kExitCheckpointed);
+}
+
+int run_to_result(const Job& job, const std::string& status) {
+  constexpr std::int64_t kSteps = 2000, kInterval = 100;
+  const fs::path series = job.dir / "series.csv";
+  std::int64_t step = 0;
+  if (job.resume) {
+    step = read_state(job.dir);
+    truncate_series(series, step);
+  } else {
+    std::ofstream out(series, std::ios::trunc);
+    for (std::size_t i = 0; i < rheo::kSeriesColumns.size(); ++i) {
+      out << (i ? "," : "") << rheo::kSeriesColumns[i];
+    }
+    out << '\n';
+  }
+  const auto started = std::chrono::steady_clock::now();
+  const auto budget =
+      std::chrono::duration<double>(job.seconds * double(kSteps - step) / double(kSteps));
+  std::ofstream out(series, std::ios::app);
+  const std::int64_t first = step;
+  std::int64_t next_checkpoint = first + kSteps / 4;
+  while (step < kSteps) {
+    // Time advances with the steps so that a signal lands between samples.
+    const double fraction = double(step + kInterval - first) / double(kSteps - first);
+    const auto due = started + std::chrono::duration_cast<std::chrono::steady_clock::duration>(
+                                   budget * fraction);
+    while (std::chrono::steady_clock::now() < due) {
+      if (g_stop) checkpoint_and_exit(job, step);
+      std::this_thread::sleep_for(std::min<std::chrono::steady_clock::duration>(
+          due - std::chrono::steady_clock::now(), std::chrono::milliseconds(5)));
+    }
+    if (g_stop) checkpoint_and_exit(job, step);
+    step += kInterval;
+    out << step;
+    for (std::size_t i = 1; i < rheo::kSeriesColumns.size(); ++i) {
+      const auto col = rheo::kSeriesColumns[i];
+      double v = 1.0;
+      if (col == "time") v = double(step) * job.spec.protocol.dt;
+      if (col == "mu") v = job.spec.mu_ext;
+      if (col == "pressure") v = job.spec.P;
+      out << ',' << v;
+    }
+    out << '\n';
+    out.flush();
+    if (step >= next_checkpoint && step < kSteps) {
+      write_atomically(job.dir / "fake.state", std::to_string(step) + "\n");
+      emit(rheo::EventType::checkpoint, {{"step", step},
+                                         {"file", "fake.state"},
+                                         {"reason", "interval"},
+                                         {"series_rows", step / kInterval}});
+      next_checkpoint += kSteps / 4;
+    }
+  }
+  out.close();
+  json result = {{"job_id", job.spec.job_id},
+                 {"status", status},
+                 {"reason", status == "done" ? "" : "fake worker told to " + job.mode},
+                 {"converged", status == "done"},
+                 {"steps", step},
+                 {"time", double(step) * job.spec.protocol.dt},
+                 {"strain", 1.0},
+                 {"transient_steps", 500},
+                 {"steady_samples", 15},
+                 {"wall_s", job.seconds},
+                 {"series_file", "series.csv"},
+                 {"stats", stats_for(job.spec.mu_ext)}};
+  json file_doc = result;
+  file_doc["v"] = rheo::kProtocolVersion;
+  file_doc["event"] = "result";
+  write_atomically(job.dir / "result.json", file_doc.dump(2) + "\n");
+  {
+    std::ofstream log(job.dir / "completions.log", std::ios::app);
+    log << "completed pid=" << ::getpid() << " resume=" << job.resume << '\n';
+  }
+  emit(rheo::EventType::result, result);
+  return rheo::kExitOk;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  Job job;
+  fs::path job_file;
+  for (int i = 1; i < argc; ++i) {
+    const std::string arg = argv[i];
+    if (arg == "--job" && i + 1 < argc) {
+      job_file = argv[++i];
+    } else if (arg == "--resume") {
+      job.resume = true;
+    } else {
+      std::cerr << "rheosweep-fake-worker: unknown argument " << arg << '\n';
+      return rheo::kExitBadSpec;
+    }
+  }
+  if (job_file.empty()) {
+    std::cerr << "usage: rheosweep-fake-worker --job JOB.json [--resume]\n";
+    return rheo::kExitBadSpec;
+  }
+  try {
+    job.spec = rheo::load_job_spec(job_file);
+  } catch (const std::exception& e) {
+    std::cerr << "rheosweep-fake-worker: " << e.what() << '\n';
+    return rheo::kExitBadSpec;
+  }
+  job.dir = job.spec.job_dir.empty() ? job_file.parent_path() : job.spec.job_dir;
+
+  job.mode = env_or("RHEO_FAKE_MODE", "succeed");
+  job.seconds = std::stod(env_or("RHEO_FAKE_SECONDS", "0"));
+  if (const char* modes = std::getenv("RHEO_FAKE_MODES")) {
+    json m = json::parse(modes, nullptr, false);
+    const std::string key = mu_key(job.spec.mu_ext);
+    if (m.is_object() && m.contains(key)) job.mode = m[key].get<std::string>();
+  }
+  if (fs::exists(job.dir / "fake.json")) {
+    std::ifstream in(job.dir / "fake.json");
+    json f = json::parse(in, nullptr, false);
+    if (f.is_object()) {
+      job.mode = f.value("mode", job.mode);
+      job.seconds = f.value("seconds", job.seconds);
+    }
+  }
+  if (job.mode == "slow" && job.seconds == 0) job.seconds = 2;
+
+  if (job.mode != "hang-hard") {
+    std::signal(SIGTERM, on_signal);
+    std::signal(SIGINT, on_signal);
+  } else {
+    std::signal(SIGTERM, SIG_IGN);
+  }
+  std::cerr << "fake worker pid " << ::getpid() << " mode " << job.mode
+            << (job.resume ? " (resume)" : "") << '\n';
+
+  emit(rheo::EventType::hello, {{"protocol", rheo::kProtocolVersion},
+                                {"worker", "rheosweep-fake-worker"},
+                                {"lammps_version", "none"},
+                                {"job_id", job.spec.job_id},
+                                {"pid", ::getpid()},
+                                {"resumed", job.resume}});
+
+  const std::string& mode = job.mode;
+  if (mode == "succeed" || mode == "slow") return run_to_result(job, "done");
+  if (mode == "arrest") return run_to_result(job, "arrested");
+  if (mode == "garbage") {
+    std::cout << "this is not JSON\n{\"v\":1,\"event\":\"nonsense\"}\n[1,2,3]\n" << std::flush;
+    return run_to_result(job, "done");
+  }
+  if (mode == "crash") std::abort();
+  if (mode == "crash-once") {
+    const fs::path marker = job.dir / "fake.crashed-once";
+    if (!fs::exists(marker)) {
+      std::ofstream(marker) << "crashed\n";
+      std::abort();
+    }
+    return run_to_result(job, "done");
+  }
+  if (mode == "fail") {
+    emit(rheo::EventType::error,
+         {{"message", "Lost atoms: original 300 current 299"}, {"kind", "lammps"}});
+    return rheo::kExitFailed;
+  }
+  if (mode == "exit0") return rheo::kExitOk;
+  if (mode == "badspec") {
+    std::cerr << "rheosweep-fake-worker: told to reject the spec\n";
+    return rheo::kExitBadSpec;
+  }
+  if (mode == "hang" || mode == "hang-hard") {
+    for (;;) {
+      if (g_stop) checkpoint_and_exit(job, read_state(job.dir));
+      std::this_thread::sleep_for(std::chrono::milliseconds(10));
+    }
+  }
+  std::cerr << "rheosweep-fake-worker: unknown mode " << mode << '\n';
+  return rheo::kExitBadSpec;
+}
