@@ -3,3 +3,4 @@ target_sources(rheo_core PRIVATE
   scheduler.cpp
 )
 target_sources(rheo_core PRIVATE local_executor.cpp)
+target_sources(rheo_core PRIVATE runner.cpp)

@@ -1,0 +1,403 @@
+// rheosweep: the command line (docs/cli.md). Parses arguments, calls the core library and maps
+// errors to exit codes: 0 success, 1 runtime failure, 2 bad input (usage, invalid campaign).
+#include <spdlog/sinks/stdout_color_sinks.h>
+#include <spdlog/spdlog.h>
+#include <unistd.h>
+
+#include <CLI/CLI.hpp>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <iostream>
+#include <map>
+
+#include "rheo/campaign.hpp"
+#include "rheo/runner.hpp"
+#include "rheo/store.hpp"
+#include "rheo/version.hpp"
+#include "table.hpp"
+
+namespace fs = std::filesystem;
+using nlohmann::json;
+
+namespace {
+
+constexpr int kExitSuccess = 0;
+constexpr int kExitRuntime = 1;
+constexpr int kExitBadInput = 2;
+
+constexpr const char* kExitCodesHelp =
+    "Exit codes: 0 success; 1 runtime failure (database in use or unusable, a job failed, a\n"
+    "query refused); 2 bad input (usage, invalid campaign); 130/143 `run` stopped by\n"
+    "SIGINT/SIGTERM (the sweep resumes with the same command).";
+
+/// Bad input (exit 2) found by the CLI itself.
+class UsageError : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
+std::string fmt_g(double v) {
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%g", v);
+  return buf;
+}
+
+std::string mu_list(const std::vector<double>& mus) {
+  std::string out;
+  for (double m : mus) out += (out.empty() ? "" : ",") + fmt_g(m);
+  return out;
+}
+
+// --- validate / plan -------------------------------------------------------------------------
+
+int cmd_validate(const fs::path& file) {
+  const auto campaign = rheo::load_campaign(file);
+  std::cout << file.string() << ": valid campaign \"" << campaign.name
+            << "\": " << campaign.states.size() << " states, " << campaign.jobs.size()
+            << " simulations\n";
+  return kExitSuccess;
+}
+
+int cmd_plan(const fs::path& file, const std::optional<fs::path>& db, bool as_json) {
+  const auto campaign = rheo::load_campaign(file);
+  struct StateLine {
+    std::size_t jobs = 0;
+    double cost = 0;
+  };
+  std::vector<StateLine> per_state(campaign.states.size());
+  double total_cost = 0;
+  for (const auto& j : campaign.jobs) {
+    if (j.state_index < per_state.size()) {
+      ++per_state[j.state_index].jobs;
+      per_state[j.state_index].cost += j.cost;
+    }
+    total_cost += j.cost;
+  }
+
+  // Relative to a database: opened read-only, never created.
+  std::map<std::string, std::size_t> kinds;
+  bool with_db = false;
+  if (db) {
+    if (fs::exists(*db)) {
+      auto store = rheo::Store::open(*db, rheo::Store::Mode::read_only);
+      for (const auto& e : store->plan(campaign)) {
+        switch (e.kind) {
+          case rheo::PlanEntry::Kind::new_job:
+            ++kinds["new"];
+            break;
+          case rheo::PlanEntry::Kind::finished:
+            ++kinds["finished"];
+            break;
+          case rheo::PlanEntry::Kind::rerun:
+            ++kinds["rerun"];
+            break;
+          case rheo::PlanEntry::Kind::resume:
+            ++kinds["resume"];
+            break;
+        }
+      }
+    } else {
+      kinds["new"] = campaign.jobs.size();
+    }
+    with_db = true;
+  }
+
+  if (as_json) {
+    json out = {{"campaign", campaign.name},
+                {"file", file.string()},
+                {"realizations", campaign.realizations},
+                {"states", json::array()},
+                {"simulations", campaign.jobs.size()},
+                {"cost", total_cost}};
+    for (std::size_t i = 0; i < campaign.states.size(); ++i) {
+      const auto& s = campaign.states[i];
+      out["states"].push_back({{"P", s.P},
+                               {"N", s.N},
+                               {"mu_ext", s.mu_ext},
+                               {"jobs", per_state[i].jobs},
+                               {"cost", per_state[i].cost}});
+    }
+    if (with_db) {
+      out["db"] = db->string();
+      out["new"] = kinds["new"];
+      out["finished"] = kinds["finished"];
+      out["rerun"] = kinds["rerun"];
+      out["resume"] = kinds["resume"];
+      out["to_run"] = kinds["new"] + kinds["rerun"] + kinds["resume"];
+    }
+    std::cout << out.dump(2) << '\n';
+    return kExitSuccess;
+  }
+
+  rheo::cli::Table table({"state", "P", "N", "mu_ext", "jobs", "cost"});
+  for (std::size_t i = 0; i < campaign.states.size(); ++i) {
+    const auto& s = campaign.states[i];
+    table.add({std::to_string(i), fmt_g(s.P), std::to_string(s.N), mu_list(s.mu_ext),
+               std::to_string(per_state[i].jobs), fmt_g(per_state[i].cost)});
+  }
+  std::cout << "campaign \"" << campaign.name << "\" (" << file.string() << ")\n";
+  table.print(std::cout);
+  std::cout << campaign.states.size() << " states x mu_ext x " << campaign.realizations
+            << " realization" << (campaign.realizations == 1 ? "" : "s") << ": "
+            << campaign.jobs.size() << " simulations, estimated cost " << fmt_g(total_cost)
+            << " particle-steps\n";
+  if (with_db) {
+    std::cout << "against " << db->string() << ": " << kinds["new"] << " new, " << kinds["finished"]
+              << " finished, " << kinds["rerun"] << " to re-run (failed), " << kinds["resume"]
+              << " to resume; `run` would start " << kinds["new"] + kinds["rerun"] + kinds["resume"]
+              << '\n';
+  }
+  return kExitSuccess;
+}
+
+// --- status / query / export ------------------------------------------------------------------
+
+std::unique_ptr<rheo::Store> open_existing(const fs::path& db) {
+  if (!fs::exists(db)) throw rheo::StoreError(db.string() + ": no such database");
+  return rheo::Store::open(db, rheo::Store::Mode::read_only);
+}
+
+std::int64_t count_of(const json& counts, const char* name) {
+  return counts.contains(name) ? counts[name].get<std::int64_t>() : 0;
+}
+
+int cmd_status(const fs::path& db, bool as_json) {
+  auto store = open_existing(db);
+  const json status = store->status().json;
+  if (as_json) {
+    std::cout << status.dump(2) << '\n';
+    return kExitSuccess;
+  }
+  const json campaigns = status.value("campaigns", json::array());
+  if (campaigns.empty()) std::cout << db.string() << ": no campaign has been run\n";
+  static const char* kStatuses[] = {"pending",          "running",   "done",  "arrested",
+                                    "non_simple_shear", "box_guard", "failed"};
+  for (const auto& c : campaigns) {
+    const json& counts = c["counts"];
+    std::cout << "campaign \"" << c.value("name", "") << "\": " << c.value("jobs", 0) << " jobs";
+    for (const char* s : kStatuses) {
+      if (count_of(counts, s)) std::cout << ", " << count_of(counts, s) << ' ' << s;
+    }
+    if (c.value("dropped_jobs", 0) > 0) {
+      std::cout << " (" << c.value("dropped_jobs", 0)
+                << " earlier jobs no longer in the campaign are kept)";
+    }
+    std::cout << '\n';
+    std::vector<std::string> header{"P", "N", "jobs"};
+    for (const char* s : kStatuses) header.emplace_back(s);
+    rheo::cli::Table table(header);
+    for (const auto& s : c.value("states", json::array())) {
+      std::vector<std::string> row{fmt_g(s.value("P", 0.0)),
+                                   std::to_string(s.value("N", std::int64_t{0})),
+                                   std::to_string(s.value("jobs", std::int64_t{0}))};
+      for (const char* name : kStatuses) row.push_back(std::to_string(count_of(s["counts"], name)));
+      table.add(row);
+    }
+    table.print(std::cout);
+    const auto running = c.value("running", json::array());
+    if (!running.empty()) {
+      std::cout << "running:\n";
+      for (const auto& r : running) {
+        std::cout << "  " << r.value("job_id", "") << " P=" << fmt_g(r.value("P", 0.0))
+                  << " N=" << r.value("N", 0) << " mu_ext=" << fmt_g(r.value("mu_ext", 0.0))
+                  << " pid " << r.value("pid", 0) << " since " << r.value("started_at", "") << '\n';
+      }
+    }
+    const auto failures = c.value("failures", json::array());
+    if (!failures.empty()) {
+      std::cout << "failures:\n";
+      for (const auto& f : failures) {
+        std::cout << "  " << f.value("job_id", "") << " P=" << fmt_g(f.value("P", 0.0))
+                  << " N=" << f.value("N", 0) << " mu_ext=" << fmt_g(f.value("mu_ext", 0.0))
+                  << " r=" << f.value("realization", 0) << ": " << f.value("message", "") << '\n';
+      }
+    }
+  }
+  return kExitSuccess;
+}
+
+int cmd_query(const fs::path& db, const std::string& sql, const std::string& format) {
+  auto store = open_existing(db);
+  const auto result = store->query(sql);
+  if (format == "csv") {
+    std::cout << rheo::format_rows(result, rheo::ExportFormat::csv);
+  } else if (format == "json") {
+    std::cout << rheo::format_rows(result, rheo::ExportFormat::json) << '\n';
+  } else {
+    rheo::cli::Table table(result.columns);
+    for (const auto& row : result.rows) {
+      std::vector<std::string> cells;
+      for (const auto& cell : row) {
+        if (cell.is_null()) {
+          cells.emplace_back("NULL");
+        } else if (cell.is_string()) {
+          cells.push_back(cell.get<std::string>());
+        } else if (cell.is_number_float()) {
+          cells.push_back(fmt_g(cell.get<double>()));
+        } else {
+          cells.push_back(cell.dump());
+        }
+      }
+      table.add(cells);
+    }
+    table.print(std::cout);
+    std::cout << "(" << result.rows.size() << " row" << (result.rows.size() == 1 ? "" : "s")
+              << ")\n";
+  }
+  return kExitSuccess;
+}
+
+int cmd_export(const fs::path& db, const std::string& format, const std::optional<fs::path>& out,
+               const std::string& view) {
+  auto store = open_existing(db);
+  const std::string text = store->export_table(
+      view, format == "csv" ? rheo::ExportFormat::csv : rheo::ExportFormat::json);
+  if (out) {
+    std::ofstream file(*out, std::ios::trunc);
+    if (!file) throw rheo::RunError(out->string() + ": cannot write");
+    file << text;
+    if (format == "json") file << '\n';
+    file.close();
+    if (!file) throw rheo::RunError(out->string() + ": write failed");
+  } else {
+    std::cout << text;
+    if (format == "json") std::cout << '\n';
+  }
+  return kExitSuccess;
+}
+
+void setup_logging() {
+  auto logger = spdlog::stderr_color_mt("rheosweep");
+  logger->set_pattern(::isatty(STDERR_FILENO) ? "%^%l%$: %v" : "%Y-%m-%d %H:%M:%S %l: %v");
+  spdlog::set_default_logger(logger);
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  setup_logging();
+  CLI::App app{"rheosweep " + std::string(rheo::rheosweep_version()) +
+               ": campaigns of stress-controlled DEM shear simulations (LAMMPS), run and "
+               "recorded in SQLite"};
+  app.footer(kExitCodesHelp);
+  app.require_subcommand(1);
+  app.set_version_flag("--version", std::string(rheo::rheosweep_version()));
+
+  std::string campaign_file;
+  std::optional<std::string> db_opt;
+  std::string db;
+  bool as_json = false;
+
+  auto* validate = app.add_subcommand("validate", "check a campaign file; print what is wrong");
+  validate->add_option("CAMPAIGN", campaign_file, "campaign JSON file")->required();
+
+  auto* plan = app.add_subcommand("plan",
+                                  "states, jobs and estimated cost; with --db what `run` "
+                                  "would do (new, finished, to re-run). No side effects");
+  plan->add_option("CAMPAIGN", campaign_file, "campaign JSON file")->required();
+  plan->add_option("--db", db_opt, "compare with this database (opened read-only)");
+  plan->add_flag("--json", as_json, "machine-readable output");
+
+  rheo::RunOptions run_options;
+  std::optional<std::string> worker;
+  std::optional<int> timeout_s;
+  double kill_grace_s = 30;
+  auto* run = app.add_subcommand(
+      "run", "run every job of the campaign that has no result yet; resumes after any stop");
+  run->add_option("CAMPAIGN", campaign_file, "campaign JSON file")->required();
+  run->add_option("--db", db,
+                  "SQLite database (created if absent); job directories go to "
+                  "<db>.jobs/<job_id>/")
+      ->required();
+  run->add_option("-j,--jobs", run_options.cores,
+                  "cores to use (a job's MPI ranks count); default: all cores")
+      ->check(CLI::PositiveNumber);
+  run->add_option("--backend", run_options.backend, "where workers run")
+      ->check(CLI::IsMember({"local", "slurm"}))
+      ->default_val("local");
+  run->add_option("--worker", worker,
+                  "worker executable (default: $RHEOSWEEP_WORKER, rheosweep-worker next to "
+                  "rheosweep, then PATH)");
+  run->add_option("--max-attempts", run_options.max_attempts,
+                  "attempts per job in this run for transient failures (crash, lost worker)")
+      ->check(CLI::PositiveNumber)
+      ->default_val(3);
+  run->add_option("--timeout", timeout_s,
+                  "per-job wall-clock limit in seconds (SIGTERM, checkpoint, job failed)")
+      ->check(CLI::PositiveNumber);
+  run->add_option("--kill-grace", kill_grace_s,
+                  "seconds between SIGTERM and SIGKILL when stopping a worker")
+      ->check(CLI::NonNegativeNumber)
+      ->default_val(30);
+
+  auto* status = app.add_subcommand("status", "progress per state and each failure's reason");
+  status->add_option("--db", db, "SQLite database")->required();
+  status->add_flag("--json", as_json, "machine-readable output");
+
+  std::string sql, query_format = "table";
+  auto* query = app.add_subcommand("query",
+                                   "run SQL on the database, read-only (writes are "
+                                   "refused); views: runs, points");
+  query->add_option("--db", db, "SQLite database")->required();
+  query->add_option("SQL", sql, "one SQL statement, e.g. \"SELECT * FROM points\"")->required();
+  query->add_option("--format", query_format, "output format")
+      ->check(CLI::IsMember({"table", "csv", "json"}))
+      ->default_val("table");
+
+  std::string export_format, view = "runs";
+  std::optional<std::string> out;
+  auto* exp = app.add_subcommand("export", "write the runs or points view as CSV or JSON");
+  exp->add_option("--db", db, "SQLite database")->required();
+  exp->add_option("--format", export_format, "csv or json")
+      ->check(CLI::IsMember({"csv", "json"}))
+      ->required();
+  exp->add_option("--out", out, "output file (default: stdout)");
+  exp->add_option("--view", view, "which view")
+      ->check(CLI::IsMember({"runs", "points"}))
+      ->default_val("runs");
+
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    const int code = app.exit(e);
+    return code == 0 ? kExitSuccess : kExitBadInput;
+  }
+
+  try {
+    if (*validate) return cmd_validate(campaign_file);
+    if (*plan) {
+      std::optional<fs::path> plan_db;
+      if (db_opt) plan_db = *db_opt;
+      return cmd_plan(campaign_file, plan_db, as_json);
+    }
+    if (*run) {
+      run_options.campaign_file = campaign_file;
+      run_options.db = db;
+      std::optional<fs::path> worker_path;
+      if (worker) worker_path = *worker;
+      run_options.worker_command = {rheo::find_worker(worker_path).string()};
+      if (timeout_s) run_options.timeout = std::chrono::seconds(*timeout_s);
+      run_options.kill_grace =
+          std::chrono::milliseconds(static_cast<std::int64_t>(kill_grace_s * 1000.0));
+      return rheo::run_campaign(run_options);
+    }
+    if (*status) return cmd_status(db, as_json);
+    if (*query) return cmd_query(db, sql, query_format);
+    if (*exp) {
+      std::optional<fs::path> out_path;
+      if (out) out_path = *out;
+      return cmd_export(db, export_format, out_path, view);
+    }
+  } catch (const rheo::CampaignError& e) {
+    std::cerr << e.what() << '\n';
+    return kExitBadInput;
+  } catch (const UsageError& e) {
+    std::cerr << "rheosweep: " << e.what() << '\n';
+    return kExitBadInput;
+  } catch (const std::exception& e) {
+    spdlog::error("{}", e.what());
+    return kExitRuntime;
+  }
+  return kExitBadInput;
+}

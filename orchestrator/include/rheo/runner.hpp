@@ -1,0 +1,60 @@
+#pragma once
+// The `rheosweep run` logic: campaign -> database -> recovery -> scheduling -> results.
+// Reference: docs/cli.md ("run").
+#include <chrono>
+#include <filesystem>
+#include <optional>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+namespace rheo {
+
+/// A runtime failure of `run` (exit code 1): database in use, unusable worker, store error...
+class RunError : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
+struct RunOptions {
+  std::filesystem::path campaign_file;
+  std::filesystem::path db;
+  int cores = 0;                                ///< -j; 0: the number of cores of this machine
+  std::string backend = "local";                ///< "local" or "slurm"
+  std::vector<std::string> worker_command;      ///< argv prefix of the worker, [0] an absolute path
+  int max_attempts = 3;                         ///< per job and run
+  std::optional<std::chrono::seconds> timeout;  ///< per job
+  std::chrono::milliseconds kill_grace{30000};
+  std::chrono::milliseconds backoff_initial{2000};
+  enum class Progress { automatic, live, plain } progress = Progress::automatic;
+};
+
+/// Where job directories live for database DB: "<DB>.jobs/" next to it (<DB>.jobs/<job_id>/).
+std::filesystem::path jobs_root_for(const std::filesystem::path& db);
+
+/// Exclusive writer lock of a database: flock(2) on "<DB>.lock", held for the object's life
+/// and released by the kernel if the process dies (even by SIGKILL). The file records the
+/// holder's pid.
+class WriterLock {
+ public:
+  /// Throws RunError "DB is in use by another `rheosweep run` (pid N)" at once if held.
+  explicit WriterLock(const std::filesystem::path& db);
+  ~WriterLock();
+  WriterLock(const WriterLock&) = delete;
+  WriterLock& operator=(const WriterLock&) = delete;
+
+ private:
+  int fd_ = -1;
+};
+
+/// Runs the campaign to completion (or until SIGINT/SIGTERM). Returns the exit code: 0 every
+/// job of the campaign has a result, 1 some job failed, 130/143 stopped by SIGINT/SIGTERM.
+/// Throws CampaignError (bad campaign: exit 2) and RunError / StoreError (exit 1).
+int run_campaign(const RunOptions& options);
+
+/// Resolves the worker executable: EXPLICIT if given, else $RHEOSWEEP_WORKER, else
+/// `rheosweep-worker` next to the running executable, else on PATH. Throws RunError listing
+/// what was tried.
+std::filesystem::path find_worker(const std::optional<std::filesystem::path>& explicit_path);
+
+}  // namespace rheo

@@ -1,0 +1,616 @@
+#include "rheo/runner.hpp"
+
+#include <fcntl.h>
+#include <spdlog/spdlog.h>
+#include <sys/file.h>
+#include <unistd.h>
+
+#include <atomic>
+#include <cerrno>
+#include <csignal>
+#include <cstdio>
+#include <cstring>
+#include <ctime>
+#include <fstream>
+#include <map>
+#include <set>
+#include <sstream>
+#include <thread>
+
+#include "rheo/campaign.hpp"
+#include "rheo/job_spec.hpp"
+#include "rheo/local_executor.hpp"
+#include "rheo/scheduler.hpp"
+#include "rheo/store.hpp"
+
+namespace rheo {
+namespace fs = std::filesystem;
+using nlohmann::json;
+
+namespace {
+
+std::atomic<int> g_signal{0};
+std::atomic<int> g_signal_count{0};
+
+extern "C" void on_stop_signal(int sig) {
+  g_signal.store(sig);
+  g_signal_count.fetch_add(1);
+}
+
+/// Installs SIGINT/SIGTERM handlers for the life of the object; ignores SIGPIPE.
+class SignalGuard {
+ public:
+  SignalGuard() {
+    g_signal = 0;
+    g_signal_count = 0;
+    struct sigaction sa {};
+    sa.sa_handler = on_stop_signal;
+    sigemptyset(&sa.sa_mask);
+    sigaction(SIGINT, &sa, &old_int_);
+    sigaction(SIGTERM, &sa, &old_term_);
+    struct sigaction ign {};
+    ign.sa_handler = SIG_IGN;
+    sigemptyset(&ign.sa_mask);
+    sigaction(SIGPIPE, &ign, &old_pipe_);
+  }
+  ~SignalGuard() {
+    sigaction(SIGINT, &old_int_, nullptr);
+    sigaction(SIGTERM, &old_term_, nullptr);
+    sigaction(SIGPIPE, &old_pipe_, nullptr);
+  }
+  SignalGuard(const SignalGuard&) = delete;
+  SignalGuard& operator=(const SignalGuard&) = delete;
+
+ private:
+  struct sigaction old_int_ {
+  }, old_term_{}, old_pipe_{};
+};
+
+std::string utc_now() {
+  std::time_t t = std::time(nullptr);
+  std::tm tm{};
+  gmtime_r(&t, &tm);
+  char buf[32];
+  std::strftime(buf, sizeof buf, "%Y-%m-%dT%H:%M:%SZ", &tm);
+  return buf;
+}
+
+void write_file_atomically(const fs::path& file, const std::string& text) {
+  const fs::path tmp = file.string() + ".tmp";
+  {
+    std::ofstream out(tmp, std::ios::trunc);
+    if (!out) throw RunError(tmp.string() + ": cannot write: " + std::strerror(errno));
+    out << text;
+    out.flush();
+    if (!out) throw RunError(tmp.string() + ": write failed: " + std::strerror(errno));
+  }
+  fs::rename(tmp, file);
+}
+
+void append_line(const fs::path& file, const std::string& line) {
+  std::ofstream out(file, std::ios::app);
+  out << line << '\n';
+}
+
+std::string describe(const JobRow& row) {
+  char buf[160];
+  std::snprintf(buf, sizeof buf, "P=%g N=%lld mu_ext=%g r=%d", row.P, static_cast<long long>(row.N),
+                row.mu_ext, row.realization);
+  return buf;
+}
+
+std::string format_duration(double seconds) {
+  if (!(seconds >= 0) || seconds > 1e8) return "?";
+  const auto s = static_cast<long long>(seconds + 0.5);
+  char buf[64];
+  if (s >= 3600) {
+    std::snprintf(buf, sizeof buf, "%lldh%02lldm", s / 3600, (s % 3600) / 60);
+  } else if (s >= 60) {
+    std::snprintf(buf, sizeof buf, "%lldm%02llds", s / 60, s % 60);
+  } else {
+    std::snprintf(buf, sizeof buf, "%llds", s);
+  }
+  return buf;
+}
+
+// --- leftover workers of a crashed orchestrator -------------------------------------------
+
+/// argv of process PID, or empty if it is gone / unreadable.
+std::vector<std::string> process_argv(pid_t pid) {
+  std::ifstream in("/proc/" + std::to_string(pid) + "/cmdline", std::ios::binary);
+  std::vector<std::string> argv;
+  std::string arg;
+  while (std::getline(in, arg, '\0')) argv.push_back(arg);
+  return argv;
+}
+
+/// True unless PID is gone or a zombie.
+bool process_running(pid_t pid) {
+  std::ifstream stat("/proc/" + std::to_string(pid) + "/stat");
+  std::string line;
+  if (!std::getline(stat, line)) return false;
+  const auto close = line.rfind(')');
+  return close != std::string::npos && close + 2 < line.size() && line[close + 2] != 'Z';
+}
+
+/// Processes (not zombies) whose argv holds JOB_FILE as an argument: workers of that job.
+std::vector<pid_t> workers_of(const std::set<std::string>& job_files,
+                              std::map<pid_t, std::string>* which) {
+  std::vector<pid_t> pids;
+  std::error_code ec;
+  for (const auto& entry : fs::directory_iterator("/proc", ec)) {
+    const std::string name = entry.path().filename().string();
+    if (name.empty() || name.find_first_not_of("0123456789") != std::string::npos) continue;
+    const pid_t pid = static_cast<pid_t>(std::stol(name));
+    if (pid == ::getpid()) continue;
+    const auto argv = process_argv(pid);
+    for (std::size_t i = 1; i < argv.size(); ++i) {
+      if (job_files.count(argv[i]) && process_running(pid)) {
+        pids.push_back(pid);
+        if (which) (*which)[pid] = argv[i];
+        break;
+      }
+    }
+  }
+  return pids;
+}
+
+/// Kills every process running one of JOB_FILES (with its process group) and waits until they
+/// are gone. Throws RunError if some survive 10 s.
+void kill_leftover_workers(const std::set<std::string>& job_files) {
+  if (job_files.empty()) return;
+  std::map<pid_t, std::string> which;
+  auto pids = workers_of(job_files, &which);
+  for (pid_t pid : pids) {
+    const pid_t group = ::getpgid(pid);
+    spdlog::warn("killing leftover worker pid {} of {} (from an earlier run)", pid, which[pid]);
+    if (group == pid) ::kill(-group, SIGKILL);
+    ::kill(pid, SIGKILL);
+  }
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(10);
+  while (!pids.empty()) {
+    std::erase_if(pids, [](pid_t pid) { return !process_running(pid); });
+    if (pids.empty()) break;
+    if (std::chrono::steady_clock::now() > deadline) {
+      throw RunError("leftover worker pid " + std::to_string(pids.front()) +
+                     " does not die; stop it and run again");
+    }
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  }
+}
+
+/// The result a worker left in JOB_DIR/result.json, if it is a complete result for JOB_ID.
+std::optional<json> leftover_result(const fs::path& job_dir, const std::string& job_id) {
+  std::ifstream in(job_dir / "result.json");
+  if (!in) return std::nullopt;
+  json doc = json::parse(in, nullptr, false);
+  if (!doc.is_object()) return std::nullopt;
+  if (!doc.contains("v")) doc["v"] = kProtocolVersion;
+  if (!doc.contains("event")) doc["event"] = "result";
+  DecodedLine decoded = decode_event_line(doc.dump());
+  if (!decoded.event || decoded.event->type != EventType::result) return std::nullopt;
+  if (decoded.event->body.value("job_id", job_id) != job_id) return std::nullopt;
+  return decoded.event->body;
+}
+
+// --- progress ------------------------------------------------------------------------------
+
+class Progress {
+ public:
+  Progress(bool live, std::size_t total, double total_cost)
+      : live_(live),
+        total_(total),
+        total_cost_(total_cost),
+        started_(std::chrono::steady_clock::now()) {}
+
+  void finished(double cost) {
+    ++done_;
+    done_cost_ += cost;
+  }
+  void failed(double cost) {
+    ++failed_;
+    done_cost_ += cost;
+  }
+  void set_running(std::size_t running) { running_ = running; }
+
+  /// Call before writing a log line (clears the live line).
+  void clear() {
+    if (live_ && shown_) {
+      std::fputs("\r\033[K", stderr);
+      shown_ = false;
+    }
+  }
+  /// Redraws the live line (at most every 200 ms unless FORCE).
+  void draw(bool force = false) {
+    if (!live_) return;
+    const auto now = std::chrono::steady_clock::now();
+    if (!force && shown_ && now - last_draw_ < std::chrono::milliseconds(200)) return;
+    last_draw_ = now;
+    std::fprintf(stderr, "\r\033[K%s", line().c_str());
+    std::fflush(stderr);
+    shown_ = true;
+  }
+  void finish_line() {
+    if (live_ && shown_) {
+      std::fputc('\n', stderr);
+      shown_ = false;
+    }
+  }
+  std::string line() const {
+    const std::size_t left = total_ - done_ - failed_;
+    std::string eta = "?";
+    const double elapsed =
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - started_).count();
+    if (done_cost_ > 0 && total_cost_ > done_cost_) {
+      eta = format_duration(elapsed * (total_cost_ - done_cost_) / done_cost_);
+    } else if (left == 0) {
+      eta = "0s";
+    }
+    char buf[200];
+    std::snprintf(buf, sizeof buf, "done %zu | running %zu | failed %zu | left %zu | ETA %s", done_,
+                  running_, failed_, left, eta.c_str());
+    return buf;
+  }
+
+ private:
+  bool live_;
+  std::size_t total_, done_ = 0, failed_ = 0, running_ = 0;
+  double total_cost_, done_cost_ = 0;
+  std::chrono::steady_clock::time_point started_, last_draw_{};
+  bool shown_ = false;
+};
+
+// --- the sink: every state change goes to the Store ------------------------------------------
+
+class StoreSink final : public SchedulerSink {
+ public:
+  StoreSink(Store& store, std::string executor_name, std::map<std::string, JobRow> rows,
+            Progress& progress)
+      : store_(store),
+        executor_(std::move(executor_name)),
+        rows_(std::move(rows)),
+        progress_(progress) {}
+
+  void on_launching(const ScheduledJob& job, int attempt, bool resume) override {
+    std::error_code ec;
+    fs::remove(job.job_dir / "result.json", ec);  // a result.json present later is this attempt's
+    append_line(job.job_dir / "worker.stderr", "--- rheosweep: attempt " + std::to_string(attempt) +
+                                                   (resume ? " (resume)" : "") + " at " +
+                                                   utc_now() + " ---");
+    attempt_ids_[job.job_id] = store_.begin_attempt(job.job_id, executor_, "", 0, "");
+  }
+
+  void on_started(const ScheduledJob& job, const ExecutorEvent& started) override {
+    store_.update_attempt_launch(attempt_ids_.at(job.job_id), started.host, started.pid,
+                                 started.external_id);
+  }
+
+  void on_event(const ScheduledJob& job, const ParsedEvent& event) override {
+    const std::int64_t attempt = attempt_ids_.at(job.job_id);
+    switch (event.type) {
+      case EventType::hello:
+        store_.record_worker_hello(attempt, event.body.value("worker", ""),
+                                   event.body.value("lammps_version", ""));
+        break;
+      case EventType::checkpoint:
+        if (event.body["step"].is_number()) {
+          store_.record_checkpoint(attempt, event.body["step"].get<std::int64_t>());
+        }
+        break;
+      case EventType::error:
+        progress_.clear();
+        spdlog::warn("job {} ({}): worker error ({}): {}", job.job_id, describe(row(job)),
+                     event.body.value("kind", "?"), event.body.value("message", ""));
+        break;
+      case EventType::progress:
+      case EventType::result:
+        break;
+    }
+  }
+
+  void on_garbage(const ScheduledJob& job, const std::string& line,
+                  const std::string& why) override {
+    append_line(job.job_dir / "protocol-garbage.log", utc_now() + " " + why + ": " + line);
+    if (warned_garbage_.insert(job.job_id).second) {
+      progress_.clear();
+      spdlog::warn("job {}: worker printed a line that is not a protocol event ({}); kept in {}",
+                   job.job_id, why, (job.job_dir / "protocol-garbage.log").string());
+    }
+  }
+
+  void on_attempt_end(const ScheduledJob& job, const AttemptEnd& end) override {
+    const std::int64_t attempt = attempt_ids_.at(job.job_id);
+    attempt_ids_.erase(job.job_id);
+    const JobRow& r = row(job);
+    progress_.clear();
+    if (end.disposition == JobDisposition::finished) {
+      const std::string status = end.result->value("status", "");
+      if (status == "failed") {
+        const std::string reason = end.result->value("reason", "worker reported failure");
+        store_.end_attempt(attempt, end.exit_code, "failed", reason, JobStatus::failed);
+        progress_.failed(r.cost);
+        ++failed_;
+        spdlog::error("job {} ({}) failed: {}", job.job_id, describe(r), reason);
+        return;
+      }
+      try {
+        store_.record_result(attempt, job.job_id, *end.result,
+                             end.result->value("series_file", "series.csv"));
+        if (end.exit_code) store_.set_attempt_exit_code(attempt, *end.exit_code);
+      } catch (const StoreError& e) {
+        store_.end_attempt(attempt, end.exit_code, "failed",
+                           std::string("result could not be recorded: ") + e.what(),
+                           JobStatus::failed);
+        progress_.failed(r.cost);
+        ++failed_;
+        spdlog::error("job {} ({}): result could not be recorded: {}", job.job_id, describe(r),
+                      e.what());
+        return;
+      }
+      progress_.finished(r.cost);
+      spdlog::info("job {} ({}) {} after {} steps", job.job_id, describe(r), status,
+                   end.result->value("steps", std::int64_t{0}));
+      return;
+    }
+    const std::string outcome = to_string(end.outcome);
+    switch (end.disposition) {
+      case JobDisposition::failed:
+        store_.end_attempt(attempt, end.exit_code, outcome, end.message, JobStatus::failed);
+        progress_.failed(r.cost);
+        ++failed_;
+        spdlog::error("job {} ({}) failed: {}", job.job_id, describe(r), end.message);
+        break;
+      case JobDisposition::retry:
+        store_.end_attempt(attempt, end.exit_code, outcome, end.message, JobStatus::pending);
+        spdlog::warn("job {} ({}): {}; retrying in {:.1f} s{}", job.job_id, describe(r),
+                     end.message, static_cast<double>(end.retry_delay.count()) / 1000.0,
+                     end.resume_next ? " from its checkpoint" : "");
+        break;
+      case JobDisposition::stopped:
+        store_.end_attempt(attempt, end.exit_code, outcome, end.message, JobStatus::pending);
+        spdlog::info("job {} ({}): {}", job.job_id, describe(r), end.message);
+        break;
+      case JobDisposition::finished:
+        break;
+    }
+  }
+
+  std::size_t failed() const { return failed_; }
+
+ private:
+  const JobRow& row(const ScheduledJob& job) const { return rows_.at(job.job_id); }
+
+  Store& store_;
+  std::string executor_;
+  std::map<std::string, JobRow> rows_;
+  Progress& progress_;
+  std::map<std::string, std::int64_t> attempt_ids_;
+  std::set<std::string> warned_garbage_;
+  std::size_t failed_ = 0;
+};
+
+std::unique_ptr<Executor> make_executor(const RunOptions& options, const Campaign& campaign,
+                                        int cores) {
+  (void)campaign;
+  if (options.backend == "local") return std::make_unique<LocalExecutor>(cores);
+  if (options.backend == "slurm") {
+    // Enabled by the Slurm executor (rheo/slurm_executor.hpp, branch slurm).
+    throw RunError("--backend slurm: the Slurm executor is not built into this rheosweep");
+  }
+  throw RunError("unknown backend '" + options.backend + "' (expected local or slurm)");
+}
+
+/// Ends the attempts a crashed orchestrator left open. Their workers are killed first; a
+/// result the worker completed meanwhile (result.json) is recorded instead of recomputed.
+void recover(Store& store) {
+  const auto open = store.open_attempts();
+  if (open.empty()) return;
+  std::set<std::string> job_files;
+  std::map<std::int64_t, fs::path> dirs;
+  for (const auto& a : open) {
+    auto row = store.job(a.job_id);
+    if (!row) continue;
+    dirs[a.attempt_id] = row->job_dir;
+    job_files.insert((fs::path(row->job_dir) / "JOB.json").string());
+  }
+  kill_leftover_workers(job_files);
+  for (const auto& a : open) {
+    const fs::path dir = dirs[a.attempt_id];
+    if (auto result = leftover_result(dir, a.job_id)) {
+      const std::string status = result->value("status", "");
+      try {
+        if (status == "failed") {
+          store.end_attempt(a.attempt_id, std::nullopt, "failed",
+                            result->value("reason", "worker reported failure"), JobStatus::failed);
+        } else {
+          store.record_result(a.attempt_id, a.job_id, *result,
+                              result->value("series_file", "series.csv"));
+        }
+        spdlog::info("job {}: recorded the result its worker wrote while no orchestrator ran",
+                     a.job_id);
+        continue;
+      } catch (const StoreError& e) {
+        spdlog::warn("job {}: leftover result.json not usable ({}); the job runs again", a.job_id,
+                     e.what());
+      }
+    }
+    const std::string reason = "orchestrator stopped while attempt " +
+                               std::to_string(a.attempt_id) + " ran (pid " + std::to_string(a.pid) +
+                               " on " + (a.host.empty() ? std::string("?") : a.host) +
+                               "); worker stopped";
+    store.abandon_attempt(a.attempt_id, reason);
+    spdlog::info("job {}: {}; it resumes from its last checkpoint", a.job_id, reason);
+  }
+}
+
+}  // namespace
+
+fs::path jobs_root_for(const fs::path& db) {
+  return fs::path(db.string() + ".jobs");
+}
+
+WriterLock::WriterLock(const fs::path& db) {
+  const std::string path = db.string() + ".lock";
+  fd_ = ::open(path.c_str(), O_RDWR | O_CREAT | O_CLOEXEC, 0644);
+  if (fd_ < 0) throw RunError(path + ": cannot open the lock file: " + std::strerror(errno));
+  if (::flock(fd_, LOCK_EX | LOCK_NB) != 0) {
+    const int err = errno;
+    char buf[32] = {};
+    const ssize_t n = ::pread(fd_, buf, sizeof buf - 1, 0);
+    ::close(fd_);
+    fd_ = -1;
+    if (err == EWOULDBLOCK) {
+      std::string holder = n > 0 ? std::string(buf, static_cast<std::size_t>(n)) : "";
+      while (!holder.empty() && (holder.back() == '\n' || holder.back() == ' ')) holder.pop_back();
+      throw RunError(db.string() + " is in use by another `rheosweep run`" +
+                     (holder.empty() ? "" : " (pid " + holder + ")") +
+                     "; wait for it to finish or stop it first");
+    }
+    throw RunError(path + ": cannot lock: " + std::strerror(err));
+  }
+  const std::string pid = std::to_string(::getpid()) + "\n";
+  if (::ftruncate(fd_, 0) == 0) {
+    [[maybe_unused]] ssize_t w = ::pwrite(fd_, pid.data(), pid.size(), 0);
+  }
+}
+
+WriterLock::~WriterLock() {
+  if (fd_ >= 0) ::close(fd_);  // releases the flock
+}
+
+fs::path find_worker(const std::optional<fs::path>& explicit_path) {
+  auto executable = [](const fs::path& p) {
+    std::error_code ec;
+    return fs::is_regular_file(p, ec) && ::access(p.c_str(), X_OK) == 0;
+  };
+  std::vector<std::string> tried;
+  if (explicit_path) {
+    if (executable(*explicit_path)) return fs::absolute(*explicit_path);
+    throw RunError("--worker " + explicit_path->string() + ": not an executable file");
+  }
+  if (const char* env = std::getenv("RHEOSWEEP_WORKER"); env && *env) {
+    if (executable(env)) return fs::absolute(env);
+    throw RunError(std::string("RHEOSWEEP_WORKER=") + env + ": not an executable file");
+  }
+  std::error_code ec;
+  const fs::path self = fs::read_symlink("/proc/self/exe", ec);
+  if (!ec) {
+    const fs::path sibling = self.parent_path() / "rheosweep-worker";
+    if (executable(sibling)) return sibling;
+    tried.push_back(sibling.string());
+  }
+  if (const char* path = std::getenv("PATH")) {
+    std::stringstream ss(path);
+    for (std::string dir; std::getline(ss, dir, ':');) {
+      if (dir.empty()) continue;
+      const fs::path candidate = fs::path(dir) / "rheosweep-worker";
+      if (executable(candidate)) return candidate;
+    }
+    tried.push_back("PATH");
+  }
+  std::string list;
+  for (const auto& t : tried) list += (list.empty() ? "" : ", ") + t;
+  throw RunError("cannot find rheosweep-worker (tried --worker, $RHEOSWEEP_WORKER, " + list + ")");
+}
+
+int run_campaign(const RunOptions& options) {
+  const Campaign campaign = load_campaign(options.campaign_file);
+  if (options.worker_command.empty()) throw RunError("no worker command");
+  const int cores = options.cores > 0 ? options.cores : hardware_cores();
+
+  WriterLock lock(options.db);
+  auto store = Store::open(options.db, Store::Mode::read_write);
+  const fs::path jobs_root = fs::absolute(jobs_root_for(options.db));
+  fs::create_directories(jobs_root);
+
+  SignalGuard signals;
+  recover(*store);
+  const std::int64_t campaign_id = store->sync_campaign(campaign, jobs_root);
+  const auto runnable = store->runnable_jobs(campaign_id);
+
+  std::size_t finished_before = 0;
+  for (const auto& entry : store->plan(campaign)) {
+    if (entry.kind == PlanEntry::Kind::finished) ++finished_before;
+  }
+
+  auto executor = make_executor(options, campaign, cores);
+  const bool live =
+      options.progress == RunOptions::Progress::live ||
+      (options.progress == RunOptions::Progress::automatic && ::isatty(STDERR_FILENO));
+  double total_cost = 0;
+  for (const auto& r : runnable) total_cost += r.cost;
+  Progress progress(live, runnable.size(), total_cost);
+
+  spdlog::info("campaign {}: {} jobs, {} finished earlier, {} to run on {} core{} ({}), db {}",
+               campaign.name, campaign.jobs.size(), finished_before, runnable.size(), cores,
+               cores == 1 ? "" : "s", options.backend, options.db.string());
+
+  SchedulerOptions sched;
+  sched.worker_command = options.worker_command;
+  sched.max_attempts = options.max_attempts;
+  sched.timeout = options.timeout;
+  sched.kill_grace = options.kill_grace;
+  sched.backoff_initial = options.backoff_initial;
+
+  std::map<std::string, JobRow> rows;
+  std::vector<ScheduledJob> jobs;
+  for (const auto& r : runnable) {
+    const fs::path dir = r.job_dir.empty() ? jobs_root / r.job_id : fs::path(r.job_dir);
+    fs::create_directories(dir);
+    json doc = r.spec;
+    doc["job_id"] = r.job_id;
+    doc["job_dir"] = dir.string();
+    const JobSpec spec = job_spec_from_json(doc);  // refuses a spec the worker would refuse
+    write_file_atomically(dir / "JOB.json", to_json(spec).dump(2) + "\n");
+    jobs.push_back(
+        ScheduledJob{r.job_id, dir, std::max(1, spec.mpi_ranks), r.cost, r.has_checkpoint});
+    rows.emplace(r.job_id, r);
+  }
+
+  StoreSink sink(*store, options.backend, rows, progress);
+  SteadyClock clock;
+  Scheduler scheduler(*executor, sink, clock, sched);
+  for (auto& j : jobs) scheduler.add(std::move(j));
+
+  int handled_signals = 0;
+  try {
+    for (;;) {
+      const int signals_now = g_signal_count.load();
+      if (signals_now > handled_signals) {
+        handled_signals = signals_now;
+        progress.clear();
+        if (handled_signals == 1) {
+          spdlog::warn("{}: stopping; workers checkpoint and exit (again to kill them)",
+                       g_signal.load() == SIGINT ? "SIGINT" : "SIGTERM");
+        } else {
+          spdlog::warn("killing the workers");
+        }
+        scheduler.stop();
+      }
+      if (!scheduler.step()) break;
+      progress.set_running(scheduler.counts().running);
+      progress.draw();
+    }
+  } catch (...) {
+    // A broken store: stop the workers (the executor's destructor kills what remains).
+    progress.clear();
+    scheduler.stop();
+    throw;
+  }
+  progress.set_running(0);
+  progress.draw(true);
+  progress.finish_line();
+
+  const auto counts = scheduler.counts();
+  const int sig = g_signal.load();
+  if (sig != 0) {
+    spdlog::warn("stopped: {} finished, {} failed, {} left for the next run", counts.finished,
+                 counts.failed, counts.stopped);
+    return 128 + sig;
+  }
+  spdlog::info("campaign {}: {} finished, {} failed in this run", campaign.name, counts.finished,
+               counts.failed);
+  return sink.failed() > 0 ? 1 : 0;
+}
+
+}  // namespace rheo
