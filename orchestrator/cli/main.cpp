@@ -61,24 +61,12 @@ int cmd_validate(const fs::path& file) {
 
 int cmd_plan(const fs::path& file, const std::optional<fs::path>& db, bool as_json) {
   const auto campaign = rheo::load_campaign(file);
-  struct StateLine {
-    std::size_t jobs = 0;
-    double cost = 0;
-  };
-  std::vector<StateLine> per_state(campaign.states.size());
-  double total_cost = 0;
-  for (const auto& j : campaign.jobs) {
-    if (j.state_index < per_state.size()) {
-      ++per_state[j.state_index].jobs;
-      per_state[j.state_index].cost += j.cost;
-    }
-    total_cost += j.cost;
-  }
+  json summary = rheo::plan_summary(campaign);
 
   // Relative to a database: opened read-only, never created.
-  std::map<std::string, std::size_t> kinds;
-  bool with_db = false;
   if (db) {
+    std::map<std::string, std::size_t> kinds{
+        {"new", 0}, {"finished", 0}, {"rerun", 0}, {"resume", 0}};
     if (fs::exists(*db)) {
       auto store = rheo::Store::open(*db, rheo::Store::Mode::read_only);
       for (const auto& e : store->plan(campaign)) {
@@ -100,53 +88,41 @@ int cmd_plan(const fs::path& file, const std::optional<fs::path>& db, bool as_js
     } else {
       kinds["new"] = campaign.jobs.size();
     }
-    with_db = true;
+    summary["db"] = {{"file", db->string()},
+                     {"new", kinds["new"]},
+                     {"finished", kinds["finished"]},
+                     {"rerun", kinds["rerun"]},
+                     {"resume", kinds["resume"]},
+                     {"to_run", kinds["new"] + kinds["rerun"] + kinds["resume"]}};
   }
 
   if (as_json) {
-    json out = {{"campaign", campaign.name},
-                {"file", file.string()},
-                {"realizations", campaign.realizations},
-                {"states", json::array()},
-                {"simulations", campaign.jobs.size()},
-                {"cost", total_cost}};
-    for (std::size_t i = 0; i < campaign.states.size(); ++i) {
-      const auto& s = campaign.states[i];
-      out["states"].push_back({{"P", s.P},
-                               {"N", s.N},
-                               {"mu_ext", s.mu_ext},
-                               {"jobs", per_state[i].jobs},
-                               {"cost", per_state[i].cost}});
-    }
-    if (with_db) {
-      out["db"] = db->string();
-      out["new"] = kinds["new"];
-      out["finished"] = kinds["finished"];
-      out["rerun"] = kinds["rerun"];
-      out["resume"] = kinds["resume"];
-      out["to_run"] = kinds["new"] + kinds["rerun"] + kinds["resume"];
-    }
-    std::cout << out.dump(2) << '\n';
+    std::cout << summary.dump(2) << '\n';
     return kExitSuccess;
   }
 
-  rheo::cli::Table table({"state", "P", "N", "mu_ext", "jobs", "cost"});
-  for (std::size_t i = 0; i < campaign.states.size(); ++i) {
-    const auto& s = campaign.states[i];
-    table.add({std::to_string(i), fmt_g(s.P), std::to_string(s.N), mu_list(s.mu_ext),
-               std::to_string(per_state[i].jobs), fmt_g(per_state[i].cost)});
+  rheo::cli::Table table({"state", "P", "N", "mu_ext", "ranks", "max_steps", "jobs", "cost"});
+  for (const auto& s : summary["states"]) {
+    table.add({std::to_string(s["index"].get<std::size_t>()), fmt_g(s["P"].get<double>()),
+               std::to_string(s["N"].get<std::int64_t>()),
+               mu_list(s["mu_ext"].get<std::vector<double>>()),
+               std::to_string(s["mpi_ranks"].get<int>()),
+               std::to_string(s["max_steps"].get<std::int64_t>()),
+               std::to_string(s["jobs"].get<std::size_t>()), fmt_g(s["cost"].get<double>())});
   }
   std::cout << "campaign \"" << campaign.name << "\" (" << file.string() << ")\n";
   table.print(std::cout);
-  std::cout << campaign.states.size() << " states x mu_ext x " << campaign.realizations
-            << " realization" << (campaign.realizations == 1 ? "" : "s") << ": "
-            << campaign.jobs.size() << " simulations, estimated cost " << fmt_g(total_cost)
-            << " particle-steps\n";
-  if (with_db) {
-    std::cout << "against " << db->string() << ": " << kinds["new"] << " new, " << kinds["finished"]
-              << " finished, " << kinds["rerun"] << " to re-run (failed), " << kinds["resume"]
-              << " to resume; `run` would start " << kinds["new"] + kinds["rerun"] + kinds["resume"]
-              << '\n';
+  char hours[32];
+  std::snprintf(hours, sizeof hours, "%.1f", summary["core_hours_upper_bound"].get<double>());
+  std::cout << campaign.states.size() << " states, " << campaign.realizations << " realization"
+            << (campaign.realizations == 1 ? "" : "s") << ": " << campaign.jobs.size()
+            << " simulations; estimated cost " << fmt_g(summary["total_cost"].get<double>())
+            << " particle-steps (at most " << hours << " core-hours)\n";
+  if (db) {
+    const json& d = summary["db"];
+    std::cout << "against " << db->string() << ": " << d["new"] << " new, " << d["finished"]
+              << " finished, " << d["rerun"] << " to re-run (failed), " << d["resume"]
+              << " to resume; `run` would start " << d["to_run"] << '\n';
   }
   return kExitSuccess;
 }
@@ -331,6 +307,12 @@ int main(int argc, char** argv) {
       ->check(CLI::NonNegativeNumber)
       ->default_val(30);
 
+  double retry_delay_s = 2;
+  run->add_option("--retry-delay", retry_delay_s,
+                  "seconds before the first retry of a transient failure (doubles each time)")
+      ->check(CLI::NonNegativeNumber)
+      ->default_val(2);
+
   auto* status = app.add_subcommand("status", "progress per state and each failure's reason");
   status->add_option("--db", db, "SQLite database")->required();
   status->add_flag("--json", as_json, "machine-readable output");
@@ -380,6 +362,8 @@ int main(int argc, char** argv) {
       if (timeout_s) run_options.timeout = std::chrono::seconds(*timeout_s);
       run_options.kill_grace =
           std::chrono::milliseconds(static_cast<std::int64_t>(kill_grace_s * 1000.0));
+      run_options.backoff_initial =
+          std::chrono::milliseconds(static_cast<std::int64_t>(retry_delay_s * 1000.0));
       return rheo::run_campaign(run_options);
     }
     if (*status) return cmd_status(db, as_json);

@@ -33,6 +33,11 @@ struct ChildSetup : bp::extend::handler {
   int stderr_fd = -1;
   template <class Exec>
   void on_exec_setup(Exec& exec) const {
+    // The orchestrator ignores SIGPIPE and may block signals; a worker starts with defaults.
+    ::signal(SIGPIPE, SIG_DFL);
+    sigset_t none;
+    sigemptyset(&none);
+    ::sigprocmask(SIG_SETMASK, &none, nullptr);
     if (::setpgid(0, 0) != 0 || ::dup2(stdout_fd, STDOUT_FILENO) < 0 ||
         ::dup2(stderr_fd, STDERR_FILENO) < 0) {
       exec.set_error(std::error_code(errno, std::system_category()), "child setup");

@@ -236,6 +236,8 @@ class Progress {
       shown_ = false;
     }
   }
+  /// In a log (no live line): " [done ... | ETA ...]" to append to a job's line.
+  std::string plain_suffix() const { return live_ ? "" : " [" + line() + "]"; }
   std::string line() const {
     const std::size_t left = total_ - done_ - failed_;
     std::string eta = "?";
@@ -348,8 +350,8 @@ class StoreSink final : public SchedulerSink {
         return;
       }
       progress_.finished(r.cost);
-      spdlog::info("job {} ({}) {} after {} steps", job.job_id, describe(r), status,
-                   end.result->value("steps", std::int64_t{0}));
+      spdlog::info("job {} ({}) {} after {} steps{}", job.job_id, describe(r), status,
+                   end.result->value("steps", std::int64_t{0}), progress_.plain_suffix());
       return;
     }
     const std::string outcome = to_string(end.outcome);
@@ -358,7 +360,8 @@ class StoreSink final : public SchedulerSink {
         store_.end_attempt(attempt, end.exit_code, outcome, end.message, JobStatus::failed);
         progress_.failed(r.cost);
         ++failed_;
-        spdlog::error("job {} ({}) failed: {}", job.job_id, describe(r), end.message);
+        spdlog::error("job {} ({}) failed: {}{}", job.job_id, describe(r), end.message,
+                      progress_.plain_suffix());
         break;
       case JobDisposition::retry:
         store_.end_attempt(attempt, end.exit_code, outcome, end.message, JobStatus::pending);
@@ -608,8 +611,8 @@ int run_campaign(const RunOptions& options) {
                  counts.failed, counts.stopped);
     return 128 + sig;
   }
-  spdlog::info("campaign {}: {} finished, {} failed in this run", campaign.name, counts.finished,
-               counts.failed);
+  spdlog::info("campaign {}: {} finished, {} failed in this run", campaign.name,
+               counts.finished + counts.failed - sink.failed(), sink.failed());
   return sink.failed() > 0 ? 1 : 0;
 }
 

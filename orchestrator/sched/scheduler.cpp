@@ -268,8 +268,9 @@ void Scheduler::handle_exit(LaunchId id, Running run, const ExecutorEvent& event
     end.message = "worker exited 0 without a result event";
   } else {
     end.outcome = AttemptOutcome::crashed;
-    end.message =
-        "worker crashed: " + how + (event.reason.empty() ? "" : " (" + event.reason + ")");
+    const bool plain_reason = event.reason.empty() || event.reason == "exited" ||
+                              event.reason == "killed by signal" || event.reason == "killed";
+    end.message = "worker crashed: " + how + (plain_reason ? "" : " (" + event.reason + ")");
   }
   const bool saw_checkpoint = run.saw_checkpoint;
   finish(run, std::move(end), saw_checkpoint);

@@ -129,7 +129,7 @@ int run_to_result(const Job& job, const std::string& status) {
   constexpr std::int64_t kSteps = 2000, kInterval = 100;
   const fs::path series = job.dir / "series.csv";
   std::int64_t step = 0;
-  if (job.resume) {
+  if (job.resume && fs::exists(series)) {
     step = read_state(job.dir);
     truncate_series(series, step);
   } else {

@@ -13,3 +13,13 @@ target_compile_definitions(local_executor_tests PRIVATE
   RHEO_FAKE_WORKER="$<TARGET_FILE:rheosweep-fake-worker>")
 add_dependencies(local_executor_tests rheosweep-fake-worker)
 gtest_discover_tests(local_executor_tests DISCOVERY_TIMEOUT 60)
+
+# `rheosweep` end to end with the fake worker and the real Store: outcomes, busy database,
+# SIGINT/SIGTERM, the SIGKILL fault test, query/export/plan.
+add_executable(run_tests test_run.cpp)
+target_link_libraries(run_tests PRIVATE rheo_core GTest::gtest_main rheo_warnings)
+target_compile_definitions(run_tests PRIVATE
+  RHEOSWEEP_EXE="$<TARGET_FILE:rheosweep>"
+  RHEO_FAKE_WORKER="$<TARGET_FILE:rheosweep-fake-worker>")
+add_dependencies(run_tests rheosweep rheosweep-fake-worker)
+gtest_discover_tests(run_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 120)

@@ -1,0 +1,174 @@
+#pragma once
+// Helpers for tests that run the real `rheosweep` executable with the fake worker.
+#include <fcntl.h>
+#include <signal.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <chrono>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <map>
+#include <nlohmann/json.hpp>
+#include <optional>
+#include <sstream>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include "rheo/store.hpp"
+
+namespace rheo::testing {
+
+namespace fs = std::filesystem;
+
+class TempDir {
+ public:
+  TempDir() {
+    char tmpl[] = "/tmp/rheo-run-XXXXXX";
+    path_ = ::mkdtemp(tmpl);
+  }
+  ~TempDir() {
+    std::error_code ec;
+    fs::remove_all(path_, ec);
+  }
+  const fs::path& path() const { return path_; }
+
+ private:
+  fs::path path_;
+};
+
+inline std::string slurp(const fs::path& p) {
+  std::ifstream in(p);
+  std::stringstream ss;
+  ss << in.rdbuf();
+  return ss.str();
+}
+
+/// A child process running ARGV with extra environment, stdout/stderr to files.
+class Child {
+ public:
+  Child(const std::vector<std::string>& argv, const std::map<std::string, std::string>& env,
+        const fs::path& out, const fs::path& err)
+      : out_(out), err_(err) {
+    pid_ = ::fork();
+    if (pid_ == 0) {
+      for (const auto& [k, v] : env) ::setenv(k.c_str(), v.c_str(), 1);
+      const int o = ::open(out.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+      const int e = ::open(err.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+      ::dup2(o, 1);
+      ::dup2(e, 2);
+      std::vector<char*> args;
+      for (const auto& a : argv) args.push_back(const_cast<char*>(a.c_str()));
+      args.push_back(nullptr);
+      ::execv(args[0], args.data());
+      ::_exit(127);
+    }
+  }
+  ~Child() {
+    if (pid_ > 0 && !status_) {
+      ::kill(pid_, SIGKILL);
+      wait(std::chrono::seconds(10));
+    }
+  }
+  Child(const Child&) = delete;
+  Child& operator=(const Child&) = delete;
+
+  pid_t pid() const { return pid_; }
+  void signal(int sig) const { ::kill(pid_, sig); }
+
+  /// Exit code, 128 + signal if killed, or nullopt if still running after LIMIT.
+  std::optional<int> wait(std::chrono::milliseconds limit) {
+    if (status_) return status_;
+    const auto end = std::chrono::steady_clock::now() + limit;
+    for (;;) {
+      int st = 0;
+      const pid_t r = ::waitpid(pid_, &st, WNOHANG);
+      if (r == pid_) {
+        status_ = WIFEXITED(st) ? WEXITSTATUS(st) : 128 + WTERMSIG(st);
+        return status_;
+      }
+      if (std::chrono::steady_clock::now() >= end) return std::nullopt;
+      std::this_thread::sleep_for(std::chrono::milliseconds(5));
+    }
+  }
+  std::string out() const { return slurp(out_); }
+  std::string err() const { return slurp(err_); }
+
+ private:
+  pid_t pid_ = -1;
+  std::optional<int> status_;
+  fs::path out_, err_;
+};
+
+/// A campaign directory with the database and a way to run `rheosweep` on it.
+struct Sweep {
+  TempDir dir;
+  fs::path campaign = dir.path() / "campaign.json";
+  fs::path db = dir.path() / "sweep.db";
+  std::map<std::string, std::string> env;
+  int calls = 0;
+
+  /// One state P=1e-4 N=300 with MU_EXT values, REALIZATIONS each.
+  void write_campaign(const std::vector<double>& mu_ext, int realizations = 1,
+                      const std::string& name = "test") {
+    nlohmann::json doc = {{"name", name},
+                          {"seed", 11},
+                          {"realizations", realizations},
+                          {"run", {{"min_steps", 1000}, {"max_steps", 2000}}},
+                          {"states", {{{"P", 1e-4}, {"N", 300}, {"mu_ext", mu_ext}}}}};
+    std::ofstream(campaign) << doc.dump(2);
+  }
+
+  std::unique_ptr<Child> start(std::vector<std::string> args) {
+    std::vector<std::string> argv{RHEOSWEEP_EXE};
+    argv.insert(argv.end(), args.begin(), args.end());
+    ++calls;
+    const std::string tag = std::to_string(calls);
+    return std::make_unique<Child>(argv, env, dir.path() / ("out" + tag + ".txt"),
+                                   dir.path() / ("err" + tag + ".txt"));
+  }
+  std::unique_ptr<Child> start_run(std::vector<std::string> extra = {}) {
+    std::vector<std::string> args{"run",      campaign.string(), "--db",          db.string(),
+                                  "--worker", RHEO_FAKE_WORKER,  "--retry-delay", "0.05"};
+    args.insert(args.end(), extra.begin(), extra.end());
+    return start(args);
+  }
+  /// Runs to the end (at most LIMIT) and returns the exit code.
+  int run(std::vector<std::string> args, std::string* out = nullptr, std::string* err = nullptr,
+          std::chrono::seconds limit = std::chrono::seconds(60)) {
+    auto child = start(std::move(args));
+    auto rc = child->wait(limit);
+    if (out) *out = child->out();
+    if (err) *err = child->err();
+    return rc ? *rc : -1;
+  }
+
+  std::unique_ptr<Store> store() const { return Store::open(db, Store::Mode::read_only); }
+
+  /// Rows of SQL on the database (read-only), cells as JSON.
+  std::vector<std::vector<nlohmann::json>> rows(const std::string& sql) const {
+    return store()->query(sql).rows;
+  }
+  std::int64_t scalar(const std::string& sql) const {
+    auto r = rows(sql);
+    return r.empty() ? -1 : r[0][0].get<std::int64_t>();
+  }
+  /// scalar(), or -1 while the database does not exist or has no schema yet.
+  std::int64_t poll_scalar(const std::string& sql) const {
+    if (!fs::exists(db)) return -1;
+    try {
+      return scalar(sql);
+    } catch (const StoreError&) {
+      return -1;
+    }
+  }
+  fs::path job_dir_of_mu(double mu) const {
+    auto r = rows("SELECT job_dir FROM jobs WHERE abs(mu_ext - " + std::to_string(mu) +
+                  ") < 1e-9 LIMIT 1");
+    return r.empty() ? fs::path() : fs::path(r[0][0].get<std::string>());
+  }
+};
+
+}  // namespace rheo::testing
