@@ -1,0 +1,167 @@
+// Scheduler benchmark (docs/benchmarks.md, "scheduler"). Prints:
+//  1. `plan` and first insertion (Store::sync_campaign into a new database) of a campaign
+//     (default campaigns/paper.json), in milliseconds;
+//  2. scheduling overhead: JOBS fake-worker jobs of SECONDS each on SLOTS slots through the real
+//     orchestrator (`rheosweep run -j SLOTS --worker rheosweep-fake-worker`), and the same
+//     worker commands under GNU parallel (`parallel -j SLOTS`), in the same run. For each, the
+//     makespan over the ideal (JOBS x SECONDS / SLOTS); the target for rheosweep is <= 1.05.
+//
+// Usage: bench_sched [--campaign FILE] [--jobs 500] [--seconds 0.2] [--slots 2] [--keep DIR]
+#include <unistd.h>
+
+#include <chrono>
+#include <cstdio>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <iostream>
+#include <string>
+
+#include <nlohmann/json.hpp>
+
+#include "rheo/campaign.hpp"
+#include "rheo/job_spec.hpp"
+#include "rheo/store.hpp"
+
+namespace fs = std::filesystem;
+using nlohmann::json;
+using Clock = std::chrono::steady_clock;
+
+namespace {
+
+double ms_since(Clock::time_point t0) {
+  return std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
+}
+
+std::string quote(const std::string& s) {
+  std::string out = "'";
+  for (char c : s) out += c == '\'' ? std::string("'\\''") : std::string(1, c);
+  return out + "'";
+}
+
+int shell(const std::string& command) {
+  const int rc = std::system(command.c_str());
+  return WIFEXITED(rc) ? WEXITSTATUS(rc) : 128 + WTERMSIG(rc);
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  fs::path campaign_file = RHEO_SOURCE_DIR "/campaigns/paper.json";
+  int jobs = 500, slots = 2;
+  double seconds = 0.2;
+  std::optional<fs::path> keep;
+  for (int i = 1; i + 1 < argc; i += 2) {
+    const std::string a = argv[i], v = argv[i + 1];
+    if (a == "--campaign") campaign_file = v;
+    else if (a == "--jobs") jobs = std::stoi(v);
+    else if (a == "--seconds") seconds = std::stod(v);
+    else if (a == "--slots") slots = std::stoi(v);
+    else if (a == "--keep") keep = v;
+    else {
+      std::cerr << "bench_sched: unknown option " << a << '\n';
+      return 2;
+    }
+  }
+  char tmpl[] = "/tmp/rheo-bench-sched-XXXXXX";
+  const fs::path dir = keep ? *keep : fs::path(::mkdtemp(tmpl));
+  fs::create_directories(dir);
+
+  // --- 1. plan and first insertion ---------------------------------------------------------
+  {
+    auto t0 = Clock::now();
+    const rheo::Campaign campaign = rheo::load_campaign(campaign_file);
+    const json summary = rheo::plan_summary(campaign);
+    const double plan_ms = ms_since(t0);
+
+    const fs::path db = dir / "paper.db";
+    fs::remove(db);
+    t0 = Clock::now();
+    auto store = rheo::Store::open(db, rheo::Store::Mode::read_write);
+    const double open_ms = ms_since(t0);
+    t0 = Clock::now();
+    store->sync_campaign(campaign, dir / "paper.db.jobs");
+    const double sync_ms = ms_since(t0);
+    t0 = Clock::now();
+    const auto entries = store->plan(campaign);
+    const double plan_db_ms = ms_since(t0);
+    t0 = Clock::now();
+    store->sync_campaign(campaign, dir / "paper.db.jobs");
+    const double resync_ms = ms_since(t0);
+    std::printf("campaign %s: %zu simulations\n", campaign_file.string().c_str(),
+                campaign.jobs.size());
+    std::printf("  load + validate + expand + plan_summary : %8.1f ms\n", plan_ms);
+    std::printf("  create database (schema, views)         : %8.1f ms\n", open_ms);
+    std::printf("  first insertion (sync_campaign)         : %8.1f ms\n", sync_ms);
+    std::printf("  plan against the database (%zu entries) : %8.1f ms\n", entries.size(),
+                plan_db_ms);
+    std::printf("  second sync (nothing new)               : %8.1f ms\n", resync_ms);
+    (void)summary;
+  }
+
+  // --- 2. scheduling overhead ----------------------------------------------------------------
+  const fs::path campaign = dir / "bench.json";
+  {
+    json doc = {{"name", "bench"},
+                {"seed", 1},
+                {"realizations", 1},
+                {"run", {{"min_steps", 1000}, {"max_steps", 2000}}},
+                {"states",
+                 {{{"P", 1e-4}, {"N", 300},
+                   {"mu_ext", {{"from", 0.001}, {"to", 1.0}, {"count", jobs}}}}}}};
+    std::ofstream(campaign) << doc.dump(2);
+  }
+  const fs::path db = dir / "bench.db";
+  for (const auto& p : {db, fs::path(db.string() + "-wal"), fs::path(db.string() + "-shm")}) {
+    fs::remove(p);
+  }
+  fs::remove_all(db.string() + ".jobs");
+  const std::string env = "RHEO_FAKE_SECONDS=" + std::to_string(seconds) + " ";
+  const double ideal_s = jobs * seconds / slots;
+
+  auto t0 = Clock::now();
+  const int rc = shell(env + quote(RHEOSWEEP_EXE) + " run " + quote(campaign.string()) +
+                       " --db " + quote(db.string()) + " -j " + std::to_string(slots) +
+                       " --worker " + quote(RHEO_FAKE_WORKER) + " > " +
+                       quote((dir / "run.log").string()) + " 2>&1");
+  const double rheosweep_s = ms_since(t0) / 1000.0;
+  if (rc != 0) {
+    std::fprintf(stderr, "rheosweep run failed (exit %d), see %s\n", rc,
+                 (dir / "run.log").string().c_str());
+    return 1;
+  }
+
+  // The same worker commands under GNU parallel, in job directories of their own.
+  const fs::path par_root = dir / "parallel.jobs";
+  fs::remove_all(par_root);
+  const fs::path list = dir / "parallel.list";
+  {
+    std::ofstream out(list);
+    for (const auto& entry : fs::directory_iterator(db.string() + ".jobs")) {
+      const fs::path job_dir = par_root / entry.path().filename();
+      fs::create_directories(job_dir);
+      json spec = json::parse(std::ifstream(entry.path() / "JOB.json"));
+      spec["job_dir"] = job_dir.string();
+      std::ofstream(job_dir / "JOB.json") << spec.dump(2);
+      out << (job_dir / "JOB.json").string() << '\n';
+    }
+  }
+  t0 = Clock::now();
+  const int prc = shell(env + "parallel -j " + std::to_string(slots) + " " +
+                        quote(RHEO_FAKE_WORKER) + " --job {} '>' {//}/stdout '2>' {//}/stderr :::: " +
+                        quote(list.string()));
+  const double parallel_s = ms_since(t0) / 1000.0;
+  if (prc != 0) {
+    std::fprintf(stderr, "GNU parallel failed (exit %d)\n", prc);
+    return 1;
+  }
+
+  std::printf("scheduling: %d fake-worker jobs of %.3g s on %d slots, ideal makespan %.2f s\n",
+              jobs, seconds, slots, ideal_s);
+  std::printf("  rheosweep run (SQLite, JOB.json, series import): %7.2f s  ratio %.3f%s\n",
+              rheosweep_s, rheosweep_s / ideal_s, rheosweep_s / ideal_s <= 1.05 ? "" : "  (> 1.05)");
+  std::printf("  GNU parallel -j %d (same worker commands)      : %7.2f s  ratio %.3f\n", slots,
+              parallel_s, parallel_s / ideal_s);
+  if (!keep) fs::remove_all(dir);
+  return 0;
+}
