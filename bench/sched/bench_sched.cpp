@@ -15,9 +15,8 @@
 #include <filesystem>
 #include <fstream>
 #include <iostream>
-#include <string>
-
 #include <nlohmann/json.hpp>
+#include <string>
 
 #include "rheo/campaign.hpp"
 #include "rheo/job_spec.hpp"
@@ -53,11 +52,16 @@ int main(int argc, char** argv) {
   std::optional<fs::path> keep;
   for (int i = 1; i + 1 < argc; i += 2) {
     const std::string a = argv[i], v = argv[i + 1];
-    if (a == "--campaign") campaign_file = v;
-    else if (a == "--jobs") jobs = std::stoi(v);
-    else if (a == "--seconds") seconds = std::stod(v);
-    else if (a == "--slots") slots = std::stoi(v);
-    else if (a == "--keep") keep = v;
+    if (a == "--campaign")
+      campaign_file = v;
+    else if (a == "--jobs")
+      jobs = std::stoi(v);
+    else if (a == "--seconds")
+      seconds = std::stod(v);
+    else if (a == "--slots")
+      slots = std::stoi(v);
+    else if (a == "--keep")
+      keep = v;
     else {
       std::cerr << "bench_sched: unknown option " << a << '\n';
       return 2;
@@ -102,13 +106,13 @@ int main(int argc, char** argv) {
   // --- 2. scheduling overhead ----------------------------------------------------------------
   const fs::path campaign = dir / "bench.json";
   {
-    json doc = {{"name", "bench"},
-                {"seed", 1},
-                {"realizations", 1},
-                {"run", {{"min_steps", 1000}, {"max_steps", 2000}}},
-                {"states",
-                 {{{"P", 1e-4}, {"N", 300},
-                   {"mu_ext", {{"from", 0.001}, {"to", 1.0}, {"count", jobs}}}}}}};
+    json doc = {
+        {"name", "bench"},
+        {"seed", 1},
+        {"realizations", 1},
+        {"run", {{"min_steps", 1000}, {"max_steps", 2000}}},
+        {"states",
+         {{{"P", 1e-4}, {"N", 300}, {"mu_ext", {{"from", 0.001}, {"to", 1.0}, {"count", jobs}}}}}}};
     std::ofstream(campaign) << doc.dump(2);
   }
   const fs::path db = dir / "bench.db";
@@ -120,10 +124,10 @@ int main(int argc, char** argv) {
   const double ideal_s = jobs * seconds / slots;
 
   auto t0 = Clock::now();
-  const int rc = shell(env + quote(RHEOSWEEP_EXE) + " run " + quote(campaign.string()) +
-                       " --db " + quote(db.string()) + " -j " + std::to_string(slots) +
-                       " --worker " + quote(RHEO_FAKE_WORKER) + " > " +
-                       quote((dir / "run.log").string()) + " 2>&1");
+  const int rc =
+      shell(env + quote(RHEOSWEEP_EXE) + " run " + quote(campaign.string()) + " --db " +
+            quote(db.string()) + " -j " + std::to_string(slots) + " --worker " +
+            quote(RHEO_FAKE_WORKER) + " > " + quote((dir / "run.log").string()) + " 2>&1");
   const double rheosweep_s = ms_since(t0) / 1000.0;
   if (rc != 0) {
     std::fprintf(stderr, "rheosweep run failed (exit %d), see %s\n", rc,
@@ -147,21 +151,38 @@ int main(int argc, char** argv) {
     }
   }
   t0 = Clock::now();
-  const int prc = shell(env + "parallel -j " + std::to_string(slots) + " " +
-                        quote(RHEO_FAKE_WORKER) + " --job {} '>' {//}/stdout '2>' {//}/stderr :::: " +
-                        quote(list.string()));
+  const int prc =
+      shell(env + "parallel -j " + std::to_string(slots) + " " + quote(RHEO_FAKE_WORKER) +
+            " --job {} '>' {//}/stdout '2>' {//}/stderr :::: " + quote(list.string()));
   const double parallel_s = ms_since(t0) / 1000.0;
   if (prc != 0) {
     std::fprintf(stderr, "GNU parallel failed (exit %d)\n", prc);
     return 1;
   }
 
+  // Measured job times: each worker's own wall time (from its main() to its result).
+  double rheosweep_job_s = 0, parallel_job_s = 0;
+  {
+    auto store = rheo::Store::open(db, rheo::Store::Mode::read_only);
+    auto r = store->query("SELECT sum(wall_s) FROM results");
+    rheosweep_job_s = r.rows.at(0).at(0).get<double>();
+    for (const auto& entry : fs::directory_iterator(par_root)) {
+      json result = json::parse(std::ifstream(entry.path() / "result.json"));
+      parallel_job_s += result.at("wall_s").get<double>();
+    }
+  }
   std::printf("scheduling: %d fake-worker jobs of %.3g s on %d slots, ideal makespan %.2f s\n",
               jobs, seconds, slots, ideal_s);
   std::printf("  rheosweep run (SQLite, JOB.json, series import): %7.2f s  ratio %.3f%s\n",
-              rheosweep_s, rheosweep_s / ideal_s, rheosweep_s / ideal_s <= 1.05 ? "" : "  (> 1.05)");
+              rheosweep_s, rheosweep_s / ideal_s,
+              rheosweep_s / ideal_s <= 1.05 ? "" : "  (> 1.05)");
   std::printf("  GNU parallel -j %d (same worker commands)      : %7.2f s  ratio %.3f\n", slots,
               parallel_s, parallel_s / ideal_s);
+  std::printf(
+      "  measured job times (worker main() to result): rheosweep %.2f s, parallel %.2f s"
+      " in all; makespan / (measured sum / slots): rheosweep %.3f, parallel %.3f\n",
+      rheosweep_job_s, parallel_job_s, rheosweep_s / (rheosweep_job_s / slots),
+      parallel_s / (parallel_job_s / slots));
   if (!keep) fs::remove_all(dir);
   return 0;
 }

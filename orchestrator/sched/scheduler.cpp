@@ -272,8 +272,18 @@ void Scheduler::handle_exit(LaunchId id, Running run, const ExecutorEvent& event
                               event.reason == "killed by signal" || event.reason == "killed";
     end.message = "worker crashed: " + how + (plain_reason ? "" : " (" + event.reason + ")");
   }
-  const bool saw_checkpoint = run.saw_checkpoint;
-  finish(run, std::move(end), saw_checkpoint);
+  // Reported after the freed cores are refilled (step()), so that recording a result is not
+  // on the path from one job's exit to the next job's start.
+  ended_.push_back(Ended{std::move(run), std::move(end)});
+}
+
+void Scheduler::flush_ended() {
+  std::vector<Ended> ended;
+  ended.swap(ended_);
+  for (auto& e : ended) {
+    const bool saw_checkpoint = e.run.saw_checkpoint;
+    finish(e.run, std::move(e.end), saw_checkpoint);
+  }
 }
 
 void Scheduler::handle(const ExecutorEvent& event) {
@@ -343,6 +353,8 @@ bool Scheduler::step() {
   auto events = executor_.poll(wait_budget());
   for (const auto& event : events) handle(event);
   check_timers();
+  launch_ready();
+  flush_ended();
   return !(queue_.empty() && running_.empty());
 }
 

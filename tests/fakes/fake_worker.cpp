@@ -49,6 +49,9 @@ using nlohmann::json;
 namespace {
 
 std::atomic<bool> g_stop{false};
+/// A job's run time counts from here, so that "a job of S seconds" lives S seconds whatever
+/// parsing JOB.json costs.
+const auto g_main_entered = std::chrono::steady_clock::now();
 
 void on_signal(int) {
   g_stop = true;
@@ -139,7 +142,7 @@ int run_to_result(const Job& job, const std::string& status) {
     }
     out << '\n';
   }
-  const auto started = std::chrono::steady_clock::now();
+  const auto started = g_main_entered;
   const auto budget =
       std::chrono::duration<double>(job.seconds * double(kSteps - step) / double(kSteps));
   std::ofstream out(series, std::ios::app);
@@ -178,18 +181,20 @@ int run_to_result(const Job& job, const std::string& status) {
     }
   }
   out.close();
-  json result = {{"job_id", job.spec.job_id},
-                 {"status", status},
-                 {"reason", status == "done" ? "" : "fake worker told to " + job.mode},
-                 {"converged", status == "done"},
-                 {"steps", step},
-                 {"time", double(step) * job.spec.protocol.dt},
-                 {"strain", 1.0},
-                 {"transient_steps", 500},
-                 {"steady_samples", 15},
-                 {"wall_s", job.seconds},
-                 {"series_file", "series.csv"},
-                 {"stats", stats_for(job.spec.mu_ext)}};
+  json result = {
+      {"job_id", job.spec.job_id},
+      {"status", status},
+      {"reason", status == "done" ? "" : "fake worker told to " + job.mode},
+      {"converged", status == "done"},
+      {"steps", step},
+      {"time", double(step) * job.spec.protocol.dt},
+      {"strain", 1.0},
+      {"transient_steps", 500},
+      {"steady_samples", 15},
+      {"wall_s",
+       std::chrono::duration<double>(std::chrono::steady_clock::now() - g_main_entered).count()},
+      {"series_file", "series.csv"},
+      {"stats", stats_for(job.spec.mu_ext)}};
   json file_doc = result;
   file_doc["v"] = rheo::kProtocolVersion;
   file_doc["event"] = "result";

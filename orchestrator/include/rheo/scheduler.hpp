@@ -175,6 +175,12 @@ class Scheduler {
     Clock::time_point ready_at;
   };
 
+  struct Ended {
+    Running run;
+    AttemptEnd end;
+  };
+
+  void flush_ended();
   void launch_ready();
   void launch(std::size_t queue_index);
   void handle(const ExecutorEvent& event);
@@ -192,6 +198,7 @@ class Scheduler {
   SchedulerOptions options_;
   std::vector<Queued> queue_;  ///< sorted by cost, most costly first
   std::map<LaunchId, Running> running_;
+  std::vector<Ended> ended_;           ///< exited in this step, reported at its end
   std::map<std::string, bool> known_;  ///< every job id ever added
   int cores_busy_ = 0;
   bool stopping_ = false;
