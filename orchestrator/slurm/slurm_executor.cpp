@@ -1,0 +1,870 @@
+// SlurmExecutor: sbatch submissions (single jobs and packed job arrays), file-based tracking
+// of each job directory, squeue/scontrol/jobcomp/sacct for the Slurm side. See
+// rheo/slurm_executor.hpp for the contract and docs/slurm.md for users.
+#include "rheo/slurm_executor.hpp"
+
+#include <pwd.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <csignal>
+#include <fstream>
+#include <map>
+#include <set>
+#include <sstream>
+#include <stdexcept>
+#include <system_error>
+#include <thread>
+
+#include <spdlog/spdlog.h>
+
+#include "command.hpp"
+#include "rheo/job_spec.hpp"
+#include "rheo/protocol.hpp"
+
+namespace rheo {
+namespace fs = std::filesystem;
+using Clock = std::chrono::steady_clock;
+using slurm::CommandResult;
+using slurm::run_command;
+
+namespace {
+
+constexpr const char* kJobIdFile = "slurm.job_id";
+constexpr const char* kStartedFile = "slurm.started";
+constexpr const char* kStdoutFile = "slurm.stdout";
+constexpr const char* kStderrFile = "slurm.stderr";
+constexpr const char* kSignalFile = "slurm.signal";
+constexpr const char* kExitCodeFile = "slurm.exit_code";
+constexpr const char* kWrapperFile = "slurm-job.sh";
+constexpr const char* kBatchFile = "slurm-batch.sh";
+constexpr const char* kPreviousDir = "slurm-previous";
+/// How long to wait for Slurm to call a job finished after its exit_code file appeared.
+constexpr auto kStateAfterExitFile = std::chrono::seconds(30);
+/// Smallest pause between two looks at the job directories.
+constexpr auto kScanInterval = std::chrono::milliseconds(200);
+
+std::string shell_quote(const std::string& text) {
+  std::string quoted = "'";
+  for (char c : text) {
+    if (c == '\'')
+      quoted += "'\\''";
+    else
+      quoted += c;
+  }
+  return quoted + "'";
+}
+
+std::string trim(std::string text) {
+  const auto begin = text.find_first_not_of(" \t\r\n");
+  if (begin == std::string::npos) return "";
+  const auto end = text.find_last_not_of(" \t\r\n");
+  return text.substr(begin, end - begin + 1);
+}
+
+std::optional<std::string> read_small_file(const fs::path& file) {
+  std::ifstream in(file, std::ios::binary);
+  if (!in) return std::nullopt;
+  std::ostringstream text;
+  text << in.rdbuf();
+  return text.str();
+}
+
+void write_file_atomically(const fs::path& file, const std::string& text) {
+  const fs::path temporary = file.string() + ".tmp";
+  {
+    std::ofstream out(temporary, std::ios::binary | std::ios::trunc);
+    if (!out) throw std::runtime_error(temporary.string() + ": cannot write");
+    out << text;
+    if (!out.flush()) throw std::runtime_error(temporary.string() + ": write failed");
+  }
+  fs::rename(temporary, file);
+}
+
+std::string current_user() {
+  if (const passwd* entry = ::getpwuid(::geteuid())) return entry->pw_name;
+  return std::to_string(::geteuid());
+}
+
+std::string first_line(const std::string& text) {
+  const auto newline = text.find('\n');
+  return trim(newline == std::string::npos ? text : text.substr(0, newline));
+}
+
+std::string command_error(const std::vector<std::string>& argv, const CommandResult& result) {
+  std::string message = trim(result.err);
+  if (message.empty()) message = trim(result.out);
+  if (message.empty()) message = "exit status " + std::to_string(result.status);
+  return slurm::join_command(argv) + ": " + message;
+}
+
+/// An sbatch failure that waiting may fix (controller busy or unreachable).
+bool is_transient_sbatch_error(const std::string& message) {
+  for (const char* pattern : {"Socket timed out", "Unable to contact", "temporarily",
+                              "Resource temporarily", "try again", "Connection refused",
+                              "QOSMaxSubmitJob", "AssocMaxSubmitJob", "MaxSubmit"})
+    if (message.find(pattern) != std::string::npos) return true;
+  return false;
+}
+
+/// "KEY=VALUE KEY=VALUE" (scontrol, jobcomp/filetxt) -> the VALUE of KEY, or "".
+std::string field_value(const std::string& record, const std::string& key) {
+  std::size_t at = 0;
+  const std::string needle = key + "=";
+  while ((at = record.find(needle, at)) != std::string::npos) {
+    if (at == 0 || record[at - 1] == ' ' || record[at - 1] == '\n') {
+      const auto begin = at + needle.size();
+      const auto end = record.find_first_of(" \n", begin);
+      return record.substr(begin, end == std::string::npos ? std::string::npos : end - begin);
+    }
+    at += needle.size();
+  }
+  return "";
+}
+
+/// "CANCELLED by 0" (sacct) -> "CANCELLED".
+std::string state_word(const std::string& state) {
+  const auto space = state.find(' ');
+  return space == std::string::npos ? state : state.substr(0, space);
+}
+
+}  // namespace
+
+struct SlurmExecutor::Impl {
+  struct Launch {
+    LaunchId id = 0;
+    std::string job_id;
+    fs::path job_dir;
+    std::string external_id;  ///< empty until submitted
+    std::string time_limit;   ///< as submitted ("00:05:00")
+    bool packed = false;
+    std::size_t size_class = 0;
+    bool submitted = false;
+    bool started = false;
+    bool terminate_requested = false;
+    bool kill_requested = false;
+    bool dropped = false;  ///< terminated before submission
+    std::optional<std::string> submit_error;
+    bool submit_error_transient = false;
+    std::uint64_t offset = 0;
+    std::string slurm_state;  ///< last state seen in squeue/scontrol/jobcomp/sacct
+    std::string slurm_reason;
+    bool seen_in_queue = false;
+    bool gone_from_queue = false;
+    Clock::time_point submitted_at{};
+    std::optional<Clock::time_point> exit_file_seen;
+    std::optional<Clock::time_point> finished_without_file;
+  };
+
+  SlurmSettings settings;
+  std::string user = current_user();
+  LaunchId next_id = 1;
+  std::map<LaunchId, Launch> launches;            ///< not yet reported exited
+  std::map<std::string, LaunchId> by_external_id;
+  std::map<std::size_t, std::vector<LaunchId>> pending_packs;  ///< size class -> launches
+  std::vector<ExecutorEvent> queued_events;
+  int capacity_cores = 1;
+  std::size_t submission_count = 0;
+  std::uint64_t array_sequence = 0;
+  Clock::time_point last_scan{};
+  Clock::time_point last_queue_refresh{};
+  bool queue_refresh_wanted = false;
+  std::optional<bool> sacct_available;
+  std::optional<fs::path> jobcomp_file;  ///< resolved lazily; empty path: none
+  bool jobcomp_resolved = false;
+
+  explicit Impl(SlurmSettings s) : settings(std::move(s)) {
+    std::sort(settings.size_classes.begin(), settings.size_classes.end(),
+              [](const auto& a, const auto& b) { return a.max_N < b.max_N; });
+    if (settings.max_queued_cores > 0) {
+      capacity_cores = settings.max_queued_cores;
+    } else {
+      capacity_cores = query_partition_cpus();
+    }
+    array_sequence = static_cast<std::uint64_t>(
+        std::chrono::duration_cast<std::chrono::milliseconds>(
+            std::chrono::system_clock::now().time_since_epoch())
+            .count());
+  }
+
+  int query_partition_cpus() const {
+    std::vector<std::string> argv{settings.sinfo, "-h", "-o", "%P %C"};
+    if (!settings.partition.empty()) argv.insert(argv.end(), {"-p", settings.partition});
+    const auto result = run_command(argv);
+    if (!result.ok()) throw std::runtime_error(command_error(argv, result));
+    std::istringstream lines(result.out);
+    std::string line, chosen;
+    while (std::getline(lines, line)) {
+      std::istringstream fields(line);
+      std::string partition, cpus;
+      fields >> partition >> cpus;
+      if (chosen.empty() || (!partition.empty() && partition.back() == '*')) chosen = cpus;
+    }
+    // %C is "allocated/idle/other/total".
+    const auto slash = chosen.rfind('/');
+    if (slash == std::string::npos)
+      throw std::runtime_error(slurm::join_command(argv) + ": no partition found" +
+                               (settings.partition.empty() ? "" : " named " + settings.partition));
+    return std::max(1, std::stoi(chosen.substr(slash + 1)));
+  }
+
+  // --- preparing and submitting ------------------------------------------------------------
+
+  static void move_previous_attempt(const fs::path& job_dir) {
+    const fs::path previous = job_dir / kPreviousDir;
+    std::vector<fs::path> files;
+    std::error_code error;
+    for (const auto& entry : fs::directory_iterator(job_dir, error)) {
+      const std::string name = entry.path().filename().string();
+      if (name.rfind("slurm.", 0) == 0 || name.rfind("slurm-", 0) == 0)
+        if (name != kPreviousDir) files.push_back(entry.path());
+    }
+    if (files.empty()) return;
+    fs::remove_all(previous);
+    fs::create_directories(previous);
+    for (const auto& file : files) fs::rename(file, previous / file.filename());
+  }
+
+  std::vector<std::string> launcher_prefix(int ranks, int cores) const {
+    std::vector<std::string> prefix;
+    if (ranks <= 1) return prefix;
+    for (std::string part : settings.mpi_launcher) {
+      for (const auto& [key, value] :
+           {std::pair<std::string, std::string>{"{ranks}", std::to_string(ranks)},
+            {"{cores_per_rank}", std::to_string(std::max(1, cores / ranks))}}) {
+        std::size_t at = 0;
+        while ((at = part.find(key, at)) != std::string::npos) part.replace(at, key.size(), value);
+      }
+      prefix.push_back(part);
+    }
+    return prefix;
+  }
+
+  static void write_wrapper(const Launch& launch, const std::vector<std::string>& command) {
+    std::string quoted;
+    for (const auto& arg : command) quoted += (quoted.empty() ? "" : " ") + shell_quote(arg);
+    std::ostringstream script;
+    script << "#!/bin/bash\n"
+           << "# rheosweep: runs the worker of job " << launch.job_id << " under Slurm and\n"
+           << "# records its start, stdout, SIGTERM and exit status in this directory.\n"
+           << "cd " << shell_quote(launch.job_dir.string()) << " || exit 97\n"
+           << "if [[ -n ${SLURM_ARRAY_JOB_ID:-} ]]; then "
+              "id=${SLURM_ARRAY_JOB_ID}_${SLURM_ARRAY_TASK_ID}; else id=${SLURM_JOB_ID:-none}; "
+              "fi\n"
+           << "term=0\n"
+           << "worker=\n"
+           << "trap 'term=1; printf \"TERM %s\\n\" \"$(date +%s)\" > " << kSignalFile
+           << "; [[ -n $worker ]] && kill -TERM \"$worker\" 2>/dev/null' TERM\n"
+           << quoted << " > " << kStdoutFile << " 2> " << kStderrFile << " &\n"
+           << "worker=$!\n"
+           << "printf '%s %s %s %s\\n' \"$id\" \"$(hostname)\" \"$worker\" \"$(date +%s)\" > "
+           << kStartedFile << ".tmp && mv -f " << kStartedFile << ".tmp " << kStartedFile << "\n"
+           << "wait \"$worker\"; rc=$?\n"
+           << "# A trap interrupts wait (status > 128): wait again for the worker's own status.\n"
+           << "while (( term == 1 && rc > 128 )); do term=2; wait \"$worker\"; s=$?; "
+              "(( s == 127 )) && break; rc=$s; done\n"
+           << "printf '%s\\n' \"$rc\" > " << kExitCodeFile << ".tmp && mv -f " << kExitCodeFile
+           << ".tmp " << kExitCodeFile << "\n"
+           << "exit \"$rc\"\n";
+    write_file_atomically(launch.job_dir / kWrapperFile, script.str());
+  }
+
+  std::string sbatch_header(const std::string& name, const std::string& time_limit, int ranks,
+                            int cores, const fs::path& output, const fs::path& chdir) const {
+    std::ostringstream header;
+    header << "#!/bin/bash\n"
+           << "#SBATCH --job-name=" << name << "\n"
+           << "#SBATCH --time=" << time_limit << "\n"
+           << "#SBATCH --ntasks=" << ranks << "\n"
+           << "#SBATCH --cpus-per-task=" << std::max(1, cores / std::max(1, ranks)) << "\n"
+           << "#SBATCH --signal=B:TERM@" << settings.checkpoint_signal_lead_s << "\n"
+           << "#SBATCH --no-requeue\n"
+           << "#SBATCH --output=" << output.string() << "\n"
+           << "#SBATCH --chdir=" << chdir.string() << "\n";
+    if (!settings.partition.empty()) header << "#SBATCH --partition=" << settings.partition << "\n";
+    if (!settings.account.empty()) header << "#SBATCH --account=" << settings.account << "\n";
+    for (const auto& option : settings.extra_sbatch) header << "#SBATCH " << option << "\n";
+    return header.str();
+  }
+
+  /// Runs sbatch on SCRIPT; returns the job id. Throws std::runtime_error with sbatch's words.
+  std::string sbatch(const fs::path& script, bool& transient) {
+    const std::vector<std::string> argv{settings.sbatch, "--parsable", script.string()};
+    const auto result = run_command(argv);
+    ++submission_count;
+    const std::string id = first_line(result.out.substr(0, result.out.find(';')));
+    if (!result.ok() || id.empty()) {
+      const std::string message = command_error(argv, result);
+      transient = is_transient_sbatch_error(message);
+      throw std::runtime_error(message);
+    }
+    return id;
+  }
+
+  void mark_submitted(Launch& launch, const std::string& external_id) {
+    launch.external_id = external_id;
+    launch.submitted = true;
+    launch.submitted_at = Clock::now();
+    by_external_id[external_id] = launch.id;
+    write_file_atomically(launch.job_dir / kJobIdFile, external_id + "\n");
+  }
+
+  void submit_single(Launch& launch, int ranks, int cores) {
+    const std::string name = settings.job_name_prefix + launch.job_id;
+    const fs::path script = launch.job_dir / kBatchFile;
+    write_file_atomically(script, sbatch_header(name, launch.time_limit, ranks, cores,
+                                                launch.job_dir / "slurm-%j.log", launch.job_dir) +
+                                      "exec /bin/bash " +
+                                      shell_quote((launch.job_dir / kWrapperFile).string()) +
+                                      "\n");
+    bool transient = false;
+    mark_submitted(launch, sbatch(script, transient));
+  }
+
+  fs::path submissions_dir_for(const Launch& first) const {
+    if (!settings.submissions_dir.empty()) return settings.submissions_dir;
+    return first.job_dir.parent_path() / "slurm";
+  }
+
+  /// Submits every pending pack as job arrays of at most max_array_size tasks.
+  void flush_packs() {
+    auto packs = std::move(pending_packs);
+    pending_packs.clear();
+    for (auto& [class_index, ids] : packs) {
+      std::vector<LaunchId> live;
+      for (const auto id : ids)
+        if (launches.count(id) != 0 && !launches.at(id).dropped) live.push_back(id);
+      for (std::size_t begin = 0; begin < live.size(); begin += settings.max_array_size) {
+        const std::size_t end = std::min(live.size(), begin + settings.max_array_size);
+        submit_array(class_index, std::vector<LaunchId>(live.begin() + static_cast<long>(begin),
+                                                        live.begin() + static_cast<long>(end)));
+      }
+    }
+  }
+
+  void submit_array(std::size_t class_index, const std::vector<LaunchId>& ids) {
+    Launch& first = launches.at(ids.front());
+    const fs::path dir = submissions_dir_for(first);
+    const std::string stem = "array-" + std::to_string(++array_sequence);
+    try {
+      fs::create_directories(dir);
+      std::string manifest;
+      for (const auto id : ids) manifest += launches.at(id).job_dir.string() + "\n";
+      write_file_atomically(dir / (stem + ".dirs"), manifest);
+      const std::string name = settings.job_name_prefix + "pack";
+      std::string script = sbatch_header(name, first.time_limit, 1, 1,
+                                         dir / (stem + "-%a.log"), dir);
+      script += "#SBATCH --array=0-" + std::to_string(ids.size() - 1) + "\n";
+      script += "job_dir=$(sed -n \"$((SLURM_ARRAY_TASK_ID + 1))p\" " +
+                shell_quote((dir / (stem + ".dirs")).string()) + ")\n";
+      script += "exec /bin/bash \"$job_dir/" + std::string(kWrapperFile) + "\"\n";
+      write_file_atomically(dir / (stem + ".sh"), script);
+      bool transient = false;
+      try {
+        const std::string array_id = sbatch(dir / (stem + ".sh"), transient);
+        for (std::size_t i = 0; i < ids.size(); ++i)
+          mark_submitted(launches.at(ids[i]), array_id + "_" + std::to_string(i));
+        spdlog::debug("slurm: array {} ({} jobs, size class {})", array_id, ids.size(),
+                      class_index);
+      } catch (const std::runtime_error& error) {
+        fail_unsubmitted(ids, error.what(), transient);
+      }
+    } catch (const fs::filesystem_error& error) {
+      fail_unsubmitted(ids, error.what(), false);
+    } catch (const std::runtime_error& error) {
+      fail_unsubmitted(ids, error.what(), false);
+    }
+  }
+
+  void fail_unsubmitted(const std::vector<LaunchId>& ids, const std::string& message,
+                        bool transient) {
+    for (const auto id : ids) {
+      Launch& launch = launches.at(id);
+      if (launch.submitted) continue;
+      launch.submit_error = message;
+      launch.submit_error_transient = transient;
+    }
+  }
+
+  // --- watching ---------------------------------------------------------------------------
+
+  /// Reads new complete lines of slurm.stdout (all of it, partial last line too, when FINAL).
+  void read_lines(Launch& launch, bool final, std::vector<ExecutorEvent>& events) {
+    std::ifstream in(launch.job_dir / kStdoutFile, std::ios::binary);
+    if (!in) return;
+    in.seekg(0, std::ios::end);
+    const auto size = static_cast<std::uint64_t>(in.tellg());
+    if (size <= launch.offset) return;
+    in.seekg(static_cast<std::streamoff>(launch.offset));
+    std::string chunk(size - launch.offset, '\0');
+    in.read(chunk.data(), static_cast<std::streamsize>(chunk.size()));
+    chunk.resize(static_cast<std::size_t>(in.gcount()));
+    std::size_t begin = 0;
+    while (true) {
+      const auto newline = chunk.find('\n', begin);
+      if (newline == std::string::npos) break;
+      events.push_back(line_event(launch, chunk.substr(begin, newline - begin)));
+      begin = newline + 1;
+    }
+    if (final && begin < chunk.size()) {
+      events.push_back(line_event(launch, chunk.substr(begin)));
+      begin = chunk.size();
+    }
+    launch.offset += begin;
+  }
+
+  static ExecutorEvent line_event(const Launch& launch, std::string text) {
+    ExecutorEvent event;
+    event.kind = ExecutorEvent::Kind::line;
+    event.id = launch.id;
+    event.text = std::move(text);
+    event.external_id = launch.external_id;
+    return event;
+  }
+
+  void check_started(Launch& launch, std::vector<ExecutorEvent>& events) {
+    if (launch.started) return;
+    const auto text = read_small_file(launch.job_dir / kStartedFile);
+    if (!text) return;
+    std::istringstream fields(*text);
+    std::string slurm_id, host;
+    std::int64_t pid = 0;
+    fields >> slurm_id >> host >> pid;
+    if (slurm_id != launch.external_id) return;  // an earlier attempt's marker
+    launch.started = true;
+    ExecutorEvent event;
+    event.kind = ExecutorEvent::Kind::started;
+    event.id = launch.id;
+    event.pid = pid;
+    event.host = host;
+    event.external_id = launch.external_id;
+    events.push_back(std::move(event));
+  }
+
+  void refresh_queue() {
+    last_queue_refresh = Clock::now();
+    queue_refresh_wanted = false;
+    const std::vector<std::string> argv{settings.squeue, "-h", "-r", "-t", "all", "-u", user,
+                                        "-o", "%i|%T|%l|%r"};
+    const auto result = run_command(argv);
+    if (!result.ok()) {
+      spdlog::warn("slurm: {}", command_error(argv, result));
+      return;
+    }
+    std::set<std::string> present;
+    std::istringstream lines(result.out);
+    std::string line;
+    while (std::getline(lines, line)) {
+      std::istringstream fields(line);
+      std::string id, state, limit, reason;
+      std::getline(fields, id, '|');
+      std::getline(fields, state, '|');
+      std::getline(fields, limit, '|');
+      std::getline(fields, reason);
+      const auto found = by_external_id.find(id);
+      if (found == by_external_id.end()) continue;
+      auto launch = launches.find(found->second);
+      if (launch == launches.end()) continue;
+      present.insert(id);
+      launch->second.slurm_state = state_word(state);
+      launch->second.slurm_reason = reason;
+      launch->second.seen_in_queue = true;
+      if (!limit.empty() && limit != "UNLIMITED" && limit != "INVALID")
+        launch->second.time_limit = limit;
+    }
+    for (auto& [id, launch] : launches) {
+      if (!launch.submitted || present.count(launch.external_id) != 0) continue;
+      // Slurm knows every job it accepted until MinJobAge after its end: absent from a
+      // snapshot taken after the submission means it was purged.
+      if (launch.submitted_at < last_queue_refresh) launch.gone_from_queue = true;
+    }
+  }
+
+  /// For a job squeue no longer lists: scontrol, then jobcomp/filetxt, then sacct.
+  void look_up_finished_state(Launch& launch) {
+    {
+      const std::vector<std::string> argv{settings.scontrol, "-o", "show", "job",
+                                          launch.external_id};
+      const auto result = run_command(argv);
+      if (result.ok()) {
+        const std::string state = field_value(result.out, "JobState");
+        if (!state.empty()) {
+          launch.slurm_state = state;
+          return;
+        }
+      }
+    }
+    if (const auto record = find_jobcomp_record(launch.external_id)) {
+      launch.slurm_state = field_value(*record, "JobState");
+      return;
+    }
+    if (sacct_available.value_or(true)) {
+      const std::vector<std::string> argv{settings.sacct, "-n", "-X", "-P", "-o", "State",
+                                          "-j", launch.external_id};
+      const auto result = run_command(argv);
+      sacct_available = result.ok();
+      if (result.ok() && !trim(result.out).empty()) {
+        launch.slurm_state = state_word(first_line(result.out));
+        return;
+      }
+    }
+    launch.slurm_state.clear();
+  }
+
+  std::optional<std::string> find_jobcomp_record(const std::string& external_id) {
+    if (!jobcomp_resolved) {
+      jobcomp_resolved = true;
+      const std::vector<std::string> argv{settings.scontrol, "show", "config"};
+      const auto result = run_command(argv);
+      std::string type, location;
+      std::istringstream lines(result.out);
+      std::string line;
+      while (std::getline(lines, line)) {
+        const auto equals = line.find('=');
+        if (equals == std::string::npos) continue;
+        const std::string key = trim(line.substr(0, equals));
+        const std::string value = trim(line.substr(equals + 1));
+        if (key == "JobCompType") type = value;
+        if (key == "JobCompLoc") location = value;
+      }
+      if (type == "jobcomp/filetxt" && !location.empty()) jobcomp_file = fs::path(location);
+    }
+    if (!jobcomp_file) return std::nullopt;
+    std::ifstream in(*jobcomp_file);
+    std::string line;
+    std::optional<std::string> found;
+    const auto underscore = external_id.find('_');
+    while (std::getline(in, line)) {
+      const bool match =
+          underscore == std::string::npos
+              ? field_value(line, "JobId") == external_id &&
+                    field_value(line, "ArrayTaskId").empty()
+              : field_value(line, "ArrayJobId") == external_id.substr(0, underscore) &&
+                    field_value(line, "ArrayTaskId") == external_id.substr(underscore + 1);
+      if (match) found = line;  // the last record wins
+    }
+    return found;
+  }
+
+  static std::optional<int> read_exit_code(const Launch& launch) {
+    const auto text = read_small_file(launch.job_dir / kExitCodeFile);
+    if (!text) return std::nullopt;
+    try {
+      return std::stoi(trim(*text));
+    } catch (const std::exception&) {
+      return std::nullopt;  // being written; the next scan reads it
+    }
+  }
+
+  /// The exited event when the job is over, or nullopt while it is not (yet) known to be.
+  std::optional<ExecutorEvent> check_exit(Launch& launch, std::vector<ExecutorEvent>& events) {
+    const auto now = Clock::now();
+    if (launch.dropped)
+      return exited(launch, std::nullopt, SIGTERM, "terminated before submission to Slurm",
+                    true);
+    if (launch.submit_error)
+      return exited(launch, std::nullopt, std::nullopt, "sbatch failed: " + *launch.submit_error,
+                    launch.submit_error_transient);
+    if (!launch.submitted) return std::nullopt;
+
+    const auto exit_code = read_exit_code(launch);
+    const bool slurm_done = is_terminal_slurm_state(launch.slurm_state) || launch.gone_from_queue;
+    if (exit_code) {
+      if (!launch.exit_file_seen) {
+        launch.exit_file_seen = now;
+        queue_refresh_wanted = true;
+      }
+      if (!slurm_done && now - *launch.exit_file_seen < kStateAfterExitFile) {
+        queue_refresh_wanted = true;
+        return std::nullopt;
+      }
+    } else {
+      if (!slurm_done) return std::nullopt;
+      if (!launch.finished_without_file) {
+        launch.finished_without_file = now;
+        return std::nullopt;
+      }
+      if (now - *launch.finished_without_file <
+          std::chrono::duration<double>(settings.exit_file_grace_s))
+        return std::nullopt;
+    }
+    if (launch.gone_from_queue && !is_terminal_slurm_state(launch.slurm_state))
+      look_up_finished_state(launch);
+    check_started(launch, events);
+    read_lines(launch, true, events);
+    return exit_code ? exited_with_status(launch, *exit_code) : exited_by_slurm(launch);
+  }
+
+  std::string job_suffix(const Launch& launch) const {
+    return " [Slurm job " + launch.external_id + "]";
+  }
+
+  ExecutorEvent exited_with_status(const Launch& launch, int status) {
+    const std::string& state = launch.slurm_state;
+    const bool killed_by_slurm = state == "CANCELLED" || state == "TIMEOUT" ||
+                                 state == "PREEMPTED" || state == "NODE_FAIL" ||
+                                 state == "OUT_OF_MEMORY" || state == "BOOT_FAIL";
+    std::optional<int> code = status;
+    std::optional<int> signal;
+    if (status > 128 && status < 160) {
+      code.reset();
+      signal = status - 128;
+    }
+    if (status == 0)
+      return exited(launch, 0, std::nullopt, "worker finished" + job_suffix(launch), false);
+    if (status == kExitCheckpointed) {
+      std::string why;
+      if (state == "CANCELLED" || state == "PREEMPTED")
+        why = outcome_for_slurm_state(state, launch.time_limit).reason;
+      else if (launch.terminate_requested)
+        why = "terminated on request (scancel --signal=TERM)";
+      else if (fs::exists(launch.job_dir / kSignalFile))
+        why = "Slurm TIMEOUT (time limit " + launch.time_limit +
+              "): SIGTERM before the limit";
+      else
+        why = "worker stopped";
+      return exited(launch, code, std::nullopt,
+                    why + ", worker checkpointed (exit 75): resume" + job_suffix(launch), true);
+    }
+    if (killed_by_slurm) {
+      const auto outcome = outcome_for_slurm_state(state, launch.time_limit);
+      return exited(launch, code, signal,
+                    outcome.reason + ", worker " +
+                        (signal ? "killed by signal " + std::to_string(*signal)
+                                : "exit status " + std::to_string(status)) +
+                        job_suffix(launch),
+                    outcome.transient);
+    }
+    return exited(launch, code, signal,
+                  (signal ? "worker killed by signal " + std::to_string(*signal)
+                          : "worker exited with status " + std::to_string(status)) +
+                      " (see " + (launch.job_dir / kStderrFile).string() + ")" +
+                      job_suffix(launch),
+                  false);
+  }
+
+  ExecutorEvent exited_by_slurm(const Launch& launch) {
+    const auto outcome = outcome_for_slurm_state(launch.slurm_state, launch.time_limit);
+    std::string reason = outcome.reason;
+    if (!launch.started) reason += ", before the worker started";
+    if (launch.slurm_state == "FAILED" || launch.slurm_state == "COMPLETED")
+      reason += " (see the batch log slurm-*.log)";
+    return exited(launch, std::nullopt, SIGKILL, reason + job_suffix(launch), outcome.transient);
+  }
+
+  static ExecutorEvent exited(const Launch& launch, std::optional<int> code,
+                              std::optional<int> signal, std::string reason, bool transient) {
+    ExecutorEvent event;
+    event.kind = ExecutorEvent::Kind::exited;
+    event.id = launch.id;
+    event.exit_code = code;
+    event.signal = signal;
+    event.reason = std::move(reason);
+    event.transient = transient;
+    event.external_id = launch.external_id;
+    return event;
+  }
+
+  void scan(std::vector<ExecutorEvent>& events) {
+    last_scan = Clock::now();
+    const bool refresh_due =
+        queue_refresh_wanted ||
+        last_scan - last_queue_refresh >= std::chrono::duration<double>(settings.poll_interval_s);
+    bool any_submitted = false;
+    for (const auto& [id, launch] : launches) any_submitted |= launch.submitted;
+    if (refresh_due && any_submitted) refresh_queue();
+    std::vector<LaunchId> finished;
+    for (auto& [id, launch] : launches) {
+      if (launch.submitted) {
+        check_started(launch, events);
+        if (launch.started) read_lines(launch, false, events);
+      }
+      if (auto event = check_exit(launch, events)) {
+        events.push_back(std::move(*event));
+        finished.push_back(id);
+      }
+    }
+    for (const auto id : finished) {
+      by_external_id.erase(launches.at(id).external_id);
+      launches.erase(id);
+    }
+  }
+
+  Launch& get(LaunchId id) {
+    const auto found = launches.find(id);
+    if (found == launches.end())
+      throw std::invalid_argument("slurm executor: no active launch " + std::to_string(id));
+    return found->second;
+  }
+
+  void scancel(const Launch& launch, const std::vector<std::string>& options) {
+    std::vector<std::string> argv{settings.scancel};
+    argv.insert(argv.end(), options.begin(), options.end());
+    argv.push_back(launch.external_id);
+    const auto result = run_command(argv);
+    if (!result.ok()) spdlog::warn("slurm: {}", command_error(argv, result));
+    queue_refresh_wanted = true;
+  }
+};
+
+SlurmExecutor::SlurmExecutor(SlurmSettings settings)
+    : impl_(std::make_unique<Impl>(std::move(settings))) {}
+
+SlurmExecutor::~SlurmExecutor() = default;
+
+int SlurmExecutor::capacity() const { return impl_->capacity_cores; }
+
+LaunchId SlurmExecutor::launch(const LaunchRequest& request) {
+  auto& impl = *impl_;
+  if (request.argv.empty())
+    throw std::runtime_error("slurm executor: job " + request.job_id + ": empty argv");
+  if (request.job_dir.string().find('\n') != std::string::npos)
+    throw std::runtime_error("slurm executor: job " + request.job_id +
+                             ": job directory name contains a newline");
+  const fs::path job_dir = fs::absolute(request.job_dir);
+  std::int64_t N = 0;
+  int spec_ranks = request.cores;
+  if (fs::exists(job_dir / "JOB.json")) {
+    try {
+      const JobSpec spec = load_job_spec(job_dir / "JOB.json");
+      N = spec.N;
+      spec_ranks = std::max(spec_ranks, spec.mpi_ranks);
+    } catch (const std::exception& error) {
+      throw std::runtime_error("slurm executor: job " + request.job_id + ": " + error.what());
+    }
+  }
+  Impl::Launch launch;
+  launch.id = impl.next_id++;
+  launch.job_id = request.job_id;
+  launch.job_dir = job_dir;
+  std::size_t class_index = 0;
+  SlurmSizeClass size_class{0, "01:00:00", std::max(1, spec_ranks), std::max(1, spec_ranks)};
+  if (!impl.settings.size_classes.empty()) {
+    const auto& chosen = impl.settings.size_class_for(N);
+    class_index = static_cast<std::size_t>(&chosen - impl.settings.size_classes.data());
+    size_class = chosen;
+  }
+  auto limit = parse_slurm_time(size_class.time_limit);
+  if (request.timeout && *request.timeout < limit) limit = *request.timeout;
+  launch.time_limit = format_slurm_time(limit);
+  launch.size_class = class_index;
+  const int ranks = size_class.mpi_ranks;
+  const int cores = std::max(size_class.cores, ranks);
+  launch.packed = impl.settings.pack_max_seconds > 0 && ranks == 1 && cores == 1 &&
+                  limit.count() <= impl.settings.pack_max_seconds;
+
+  Impl::move_previous_attempt(job_dir);
+  std::vector<std::string> command = impl.launcher_prefix(ranks, cores);
+  command.insert(command.end(), request.argv.begin(), request.argv.end());
+  Impl::write_wrapper(launch, command);
+
+  const LaunchId id = launch.id;
+  auto& stored = impl.launches.emplace(id, std::move(launch)).first->second;
+  if (stored.packed) {
+    impl.pending_packs[class_index].push_back(id);
+    return id;
+  }
+  try {
+    impl.submit_single(stored, ranks, cores);
+  } catch (...) {
+    impl.launches.erase(id);
+    throw;
+  }
+  return id;
+}
+
+std::vector<ExecutorEvent> SlurmExecutor::poll(std::chrono::milliseconds timeout) {
+  auto& impl = *impl_;
+  const auto deadline = Clock::now() + timeout;
+  std::vector<ExecutorEvent> events = std::move(impl.queued_events);
+  impl.queued_events.clear();
+  impl.flush_packs();
+  while (true) {
+    const auto since_scan = Clock::now() - impl.last_scan;
+    if (since_scan >= kScanInterval) impl.scan(events);
+    const auto now = Clock::now();
+    if (!events.empty() || now >= deadline) return events;
+    const auto next_scan = impl.last_scan + kScanInterval;
+    std::this_thread::sleep_until(std::min(deadline, next_scan));
+  }
+}
+
+void SlurmExecutor::terminate(LaunchId id) {
+  auto& launch = impl_->get(id);
+  launch.terminate_requested = true;
+  if (!launch.submitted) {
+    launch.dropped = true;
+    return;
+  }
+  if (launch.started || launch.slurm_state == "RUNNING")
+    impl_->scancel(launch, {"--batch", "--signal=TERM"});
+  else
+    impl_->scancel(launch, {});
+}
+
+void SlurmExecutor::kill(LaunchId id) {
+  auto& launch = impl_->get(id);
+  launch.kill_requested = true;
+  if (!launch.submitted) {
+    launch.dropped = true;
+    return;
+  }
+  impl_->scancel(launch, {});
+}
+
+std::size_t SlurmExecutor::active() const { return impl_->launches.size(); }
+
+std::optional<LaunchId> SlurmExecutor::adopt(const std::string& job_id,
+                                             const std::string& external_id,
+                                             const fs::path& job_dir,
+                                             std::uint64_t stdout_offset) {
+  auto& impl = *impl_;
+  const fs::path dir = fs::absolute(job_dir);
+  std::string slurm_id = external_id;
+  if (const auto recorded = read_small_file(dir / kJobIdFile)) {
+    const std::string from_file = trim(*recorded);
+    if (!from_file.empty() && from_file != slurm_id) {
+      if (!slurm_id.empty())
+        spdlog::warn("slurm: job {}: the database says Slurm job {}, {} says {}; following the "
+                     "job directory",
+                     job_id, slurm_id, (dir / kJobIdFile).string(), from_file);
+      slurm_id = from_file;
+    }
+  }
+  if (slurm_id.empty()) return std::nullopt;
+  if (const auto existing = impl.by_external_id.find(slurm_id);
+      existing != impl.by_external_id.end())
+    return existing->second;
+  Impl::Launch launch;
+  launch.id = impl.next_id++;
+  launch.job_id = job_id;
+  launch.job_dir = dir;
+  launch.external_id = slurm_id;
+  launch.submitted = true;
+  launch.submitted_at = Clock::time_point{};  // any later snapshot tells whether Slurm knows it
+  launch.offset = stdout_offset;
+  launch.time_limit = "unknown";
+  const LaunchId id = launch.id;
+  impl.by_external_id[slurm_id] = id;
+  impl.launches.emplace(id, std::move(launch));
+  impl.queue_refresh_wanted = true;
+  return id;
+}
+
+std::string SlurmExecutor::external_id(LaunchId id) const {
+  const auto found = impl_->launches.find(id);
+  return found == impl_->launches.end() ? "" : found->second.external_id;
+}
+
+std::uint64_t SlurmExecutor::stdout_offset(LaunchId id) const {
+  const auto found = impl_->launches.find(id);
+  return found == impl_->launches.end() ? 0 : found->second.offset;
+}
+
+std::size_t SlurmExecutor::submissions() const { return impl_->submission_count; }
+
+std::unique_ptr<SlurmExecutor> make_slurm_executor(const SlurmSettings& settings) {
+  return std::make_unique<SlurmExecutor>(settings);
+}
+
+}  // namespace rheo

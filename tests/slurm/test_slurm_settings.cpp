@@ -1,0 +1,105 @@
+// Backend settings, Slurm time syntax and the state -> retry policy table (no Slurm needed).
+#include <gtest/gtest.h>
+
+#include <stdexcept>
+#include <string>
+
+#include "rheo/slurm_executor.hpp"
+
+namespace rheo {
+namespace {
+
+std::string error_of(const nlohmann::json& backend) {
+  try {
+    slurm_settings_from_json(backend);
+  } catch (const std::invalid_argument& error) {
+    return error.what();
+  }
+  return "";
+}
+
+TEST(SlurmTime, ParsesEverySlurmForm) {
+  EXPECT_EQ(parse_slurm_time("30").count(), 30 * 60);
+  EXPECT_EQ(parse_slurm_time("05:30").count(), 5 * 60 + 30);
+  EXPECT_EQ(parse_slurm_time("01:02:03").count(), 3600 + 120 + 3);
+  EXPECT_EQ(parse_slurm_time("2-03").count(), (2 * 24 + 3) * 3600);
+  EXPECT_EQ(parse_slurm_time("1-00:30").count(), 24 * 3600 + 30 * 60);
+  EXPECT_EQ(parse_slurm_time("1-00:00:05").count(), 24 * 3600 + 5);
+  EXPECT_THROW(parse_slurm_time(""), std::invalid_argument);
+  EXPECT_THROW(parse_slurm_time("1:2:3:4"), std::invalid_argument);
+  EXPECT_THROW(parse_slurm_time("ten"), std::invalid_argument);
+}
+
+TEST(SlurmTime, FormatsRoundingUpToMinutes) {
+  EXPECT_EQ(format_slurm_time(std::chrono::seconds(60)), "00:01:00");
+  EXPECT_EQ(format_slurm_time(std::chrono::seconds(61)), "00:02:00");
+  EXPECT_EQ(format_slurm_time(std::chrono::hours(30)), "1-06:00:00");
+}
+
+TEST(SlurmSettings, ReadsTheCampaignBackendObject) {
+  const auto backend = nlohmann::json::parse(R"({"slurm": {
+      "partition": "short", "account": "granular", "extra_sbatch": ["--qos=normal"],
+      "pack_max_seconds": 1800, "poll_interval_s": 2.5, "checkpoint_signal_lead_s": 120,
+      "size_classes": [
+        {"max_N": 5000, "time_limit": "00:30:00"},
+        {"max_N": 100000, "time_limit": "2-00:00:00", "cores": 8, "mpi_ranks": 8}]}})");
+  const SlurmSettings settings = slurm_settings_from_json(backend);
+  EXPECT_EQ(settings.partition, "short");
+  EXPECT_EQ(settings.account, "granular");
+  ASSERT_EQ(settings.extra_sbatch.size(), 1u);
+  EXPECT_EQ(settings.pack_max_seconds, 1800);
+  EXPECT_DOUBLE_EQ(settings.poll_interval_s, 2.5);
+  EXPECT_EQ(settings.checkpoint_signal_lead_s, 120);
+  ASSERT_EQ(settings.size_classes.size(), 2u);
+  EXPECT_EQ(settings.size_class_for(1000).time_limit, "00:30:00");
+  EXPECT_EQ(settings.size_class_for(1000).mpi_ranks, 1);
+  EXPECT_EQ(settings.size_class_for(5001).mpi_ranks, 8);
+  EXPECT_EQ(settings.size_class_for(10'000'000).mpi_ranks, 8);  // above every class: the last
+}
+
+TEST(SlurmSettings, EmptyBackendGivesDefaults) {
+  const SlurmSettings settings = slurm_settings_from_json(nlohmann::json::object());
+  EXPECT_TRUE(settings.partition.empty());
+  EXPECT_EQ(settings.size_class_for(100).time_limit, "01:00:00");
+  EXPECT_EQ(settings.size_class_for(100).mpi_ranks, 1);
+}
+
+TEST(SlurmSettings, ErrorsNameTheField) {
+  EXPECT_EQ(error_of({{"slurm", {{"partiton", "x"}}}}).rfind("backend/slurm/partiton: unknown setting", 0), 0u);
+  EXPECT_NE(error_of({{"slurm", {{"size_classes", {{{"max_N", 10}, {"time_limit", "soon"}}}}}}})
+                .find("backend/slurm/size_classes/0/time_limit: not a Slurm time limit"),
+            std::string::npos);
+  EXPECT_NE(error_of({{"slurm", {{"size_classes", {{{"max_N", 10}, {"mpi_ranks", 4}, {"cores", 2}}}}}}})
+                .find("size_classes/0/cores: must be >= mpi_ranks (4), found 2"),
+            std::string::npos);
+  EXPECT_NE(error_of({{"slurm",
+                       {{"size_classes", {{{"max_N", 100}}, {{"max_N", 50}}}}}}})
+                .find("size_classes/1/max_N: must be larger than the previous class's (100)"),
+            std::string::npos);
+  EXPECT_NE(error_of({{"slurm",
+                       {{"checkpoint_signal_lead_s", 600},
+                        {"size_classes", {{{"max_N", 10}, {"time_limit", "00:05:00"}}}}}}})
+                .find("checkpoint_signal_lead_s: must be shorter than size_classes/0/time_limit"),
+            std::string::npos);
+  EXPECT_NE(error_of({{"slurm", {{"extra_sbatch", {"qos=x"}}}}})
+                .find("extra_sbatch/0: must be an sbatch option starting with '-'"),
+            std::string::npos);
+}
+
+TEST(SlurmStates, RetryPolicyPerState) {
+  EXPECT_EQ(outcome_for_slurm_state("TIMEOUT", "00:05:00").reason,
+            "Slurm TIMEOUT (time limit 00:05:00)");
+  for (const char* transient : {"TIMEOUT", "CANCELLED", "PREEMPTED", "NODE_FAIL", "BOOT_FAIL"})
+    EXPECT_TRUE(outcome_for_slurm_state(transient, "1").transient) << transient;
+  for (const char* final_state : {"OUT_OF_MEMORY", "FAILED", "DEADLINE"})
+    EXPECT_FALSE(outcome_for_slurm_state(final_state, "1").transient) << final_state;
+  EXPECT_FALSE(is_terminal_slurm_state("PENDING"));
+  EXPECT_FALSE(is_terminal_slurm_state("RUNNING"));
+  EXPECT_FALSE(is_terminal_slurm_state("COMPLETING"));
+  EXPECT_FALSE(is_terminal_slurm_state(""));
+  EXPECT_TRUE(is_terminal_slurm_state("COMPLETED"));
+  EXPECT_TRUE(is_terminal_slurm_state("OUT_OF_MEMORY"));
+}
+
+}  // namespace
+}  // namespace rheo
