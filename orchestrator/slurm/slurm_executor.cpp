@@ -469,8 +469,13 @@ struct SlurmExecutor::Impl {
       launch->second.slurm_state = state_word(state);
       launch->second.slurm_reason = reason;
       launch->second.seen_in_queue = true;
-      if (!limit.empty() && limit != "UNLIMITED" && limit != "INVALID")
-        launch->second.time_limit = limit;
+      if (!limit.empty() && limit != "UNLIMITED" && limit != "INVALID") {
+        try {  // squeue prints "1:00" for one minute: show it as sbatch --time was given
+          launch->second.time_limit = format_slurm_time(parse_slurm_time(limit));
+        } catch (const std::invalid_argument&) {
+          launch->second.time_limit = limit;
+        }
+      }
     }
     for (auto& [id, launch] : launches) {
       if (!launch.submitted || present.count(launch.external_id) != 0) continue;
