@@ -6,5 +6,13 @@ target_link_libraries(slurm_tests PRIVATE rheo_core GTest::gtest_main rheo_warni
 target_compile_definitions(slurm_tests PRIVATE
   RHEO_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
   RHEO_TEST_WORKER="${CMAKE_CURRENT_SOURCE_DIR}/protocol-worker.sh")
-# One Slurm for all: the tests start/stop it and must not overlap.
-gtest_discover_tests(slurm_tests DISCOVERY_TIMEOUT 60 PROPERTIES RESOURCE_LOCK slurm TIMEOUT 180)
+
+# One Slurm for the whole ctest run: started before the first Slurm test, stopped after the
+# last (only if the fixture started it). Run directly, slurm_tests starts and stops its own.
+set(slurm_state_dir ${CMAKE_CURRENT_BINARY_DIR}/slurm-state)
+add_test(NAME slurm_up COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/slurm-fixture.sh up ${slurm_state_dir})
+add_test(NAME slurm_down COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/slurm-fixture.sh down ${slurm_state_dir})
+set_tests_properties(slurm_up PROPERTIES FIXTURES_SETUP slurm RESOURCE_LOCK slurm TIMEOUT 180)
+set_tests_properties(slurm_down PROPERTIES FIXTURES_CLEANUP slurm RESOURCE_LOCK slurm TIMEOUT 60)
+gtest_discover_tests(slurm_tests DISCOVERY_TIMEOUT 60
+  PROPERTIES FIXTURES_REQUIRED slurm RESOURCE_LOCK slurm TIMEOUT 180)

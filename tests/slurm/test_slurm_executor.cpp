@@ -28,7 +28,9 @@ bool slurm_required() {
 
 bool slurm_answers() { return std::system("sinfo -h -o %T 2>/dev/null | grep -Eq '^(idle|mixed|allocated|completing)'") == 0; }
 
-/// Starts Slurm for this test process when needed and stops what it started at the end.
+/// Starts Slurm for this test process when none answers (as root, with scripts/slurm-up.sh)
+/// and stops at exit what it started (scripts/slurm-down.sh, with the same private state dir).
+/// Under ctest the slurm_up fixture has usually started it already, and nothing happens here.
 class SlurmCluster {
  public:
   static SlurmCluster& instance() {
@@ -38,25 +40,30 @@ class SlurmCluster {
   /// Empty when Slurm is usable, else why not.
   const std::string& unavailable() const { return unavailable_; }
   ~SlurmCluster() {
-    if (started_) std::system(("'" + std::string(RHEO_SOURCE_DIR) + "/scripts/slurm-down.sh' >/dev/null 2>&1").c_str());
+    if (started_) std::system(script("slurm-down.sh").c_str());
   }
 
  private:
   SlurmCluster() {
     if (slurm_answers()) return;
     if (::geteuid() != 0) {
-      unavailable_ = "no Slurm answers (sinfo) and not root, so scripts/slurm-up.sh cannot start one";
+      unavailable_ =
+          "no Slurm answers (sinfo) and not root, so scripts/slurm-up.sh cannot start one";
       return;
     }
-    const std::string up = "'" + std::string(RHEO_SOURCE_DIR) + "/scripts/slurm-up.sh' 2>&1";
-    const int status = std::system(up.c_str());
-    if (status != 0 || !slurm_answers()) {
-      unavailable_ = "scripts/slurm-up.sh failed (status " + std::to_string(status) + ")";
-      return;
-    }
-    started_ = true;
+    state_dir_ = fs::temp_directory_path() / ("rheo-slurm-state-" + std::to_string(::getpid()));
+    const int status = std::system(script("slurm-up.sh").c_str());
+    started_ = fs::exists(state_dir_);
+    if (status != 0 || !slurm_answers())
+      unavailable_ = "scripts/slurm-up.sh failed (status " + std::to_string(status) +
+                     "); see /var/log/slurm/*.log";
+  }
+  std::string script(const std::string& name) const {
+    return "RHEO_SLURM_STATE_DIR='" + state_dir_.string() + "' '" + RHEO_SOURCE_DIR +
+           "/scripts/" + name + "' >&2";
   }
   std::string unavailable_;
+  fs::path state_dir_;
   bool started_ = false;
 };
 
