@@ -624,8 +624,8 @@ struct SlurmExecutor::Impl {
       else if (launch.terminate_requested)
         why = "terminated on request (scancel --signal=TERM)";
       else if (fs::exists(launch.job_dir / kSignalFile))
-        why = "Slurm TIMEOUT (time limit " + launch.time_limit +
-              "): SIGTERM before the limit";
+        // Not worded "timeout": the job did not time out, it stopped in time and resumes.
+        why = "Slurm time limit " + launch.time_limit + " near: SIGTERM";
       else
         why = "worker stopped";
       return exited(launch, code, std::nullopt,
@@ -654,7 +654,10 @@ struct SlurmExecutor::Impl {
     if (!launch.started) reason += ", before the worker started";
     if (launch.slurm_state == "FAILED" || launch.slurm_state == "COMPLETED")
       reason += " (see the batch log slurm-*.log)";
-    return exited(launch, std::nullopt, SIGKILL, reason + job_suffix(launch), outcome.transient);
+    // Transient: no status at all (the scheduler's "lost", retried). Final: killed by Slurm.
+    const std::optional<int> signal =
+        outcome.transient ? std::nullopt : std::optional<int>(SIGKILL);
+    return exited(launch, std::nullopt, signal, reason + job_suffix(launch), outcome.transient);
   }
 
   static ExecutorEvent exited(const Launch& launch, std::optional<int> code,

@@ -282,7 +282,8 @@ TEST_F(SlurmExecutorTest, TimeLimitSignalsTheWorkerToCheckpointForResume) {
   const ExecutorEvent& exited = got.exited[0];
   EXPECT_EQ(exited.exit_code, kExitCheckpointed) << exited.reason;
   EXPECT_TRUE(exited.transient);
-  EXPECT_NE(exited.reason.find("Slurm TIMEOUT (time limit 00:01:00)"), std::string::npos)
+  EXPECT_NE(exited.reason.find("Slurm time limit 00:01:00 near: SIGTERM, worker checkpointed"),
+            std::string::npos)
       << exited.reason;
   const auto names = event_names(got.lines[id]);
   EXPECT_EQ(names.substr(names.rfind(',') + 1), "checkpoint") << names;
