@@ -311,9 +311,12 @@ TEST_F(SlurmExecutorTest, RestartedOrchestratorAdoptsWithoutResubmitting) {
     const LaunchId running = first.launch(request("adopt-running", {"sleep", "6"}));
     const LaunchId finished = first.launch(request("adopt-finished", {"ok"}));
     Collected got;
-    wait_started(first, got, 2);
+    for (auto& event : first.poll(0ms))  // sends the pack
+      if (event.kind == ExecutorEvent::Kind::started) got.started.push_back(event);
     running_id = first.external_id(running);
     finished_id = first.external_id(finished);
+    ASSERT_FALSE(running_id.empty() || finished_id.empty());
+    wait_started(first, got, 2);
     offset = first.stdout_offset(running);
     EXPECT_GT(offset, 0u) << "some lines were read before the 'crash'";
     // Launched, but the orchestrator dies before the next poll would have sent its pack.
