@@ -390,6 +390,9 @@ struct SlurmExecutor::Impl {
 
   /// Reads new complete lines of slurm.stdout (all of it, partial last line too, when FINAL).
   void read_lines(Launch& launch, bool final, std::vector<ExecutorEvent>& events) {
+    std::error_code no_file;
+    const auto on_disk = fs::file_size(launch.job_dir / kStdoutFile, no_file);
+    if (no_file || on_disk <= launch.offset) return;  // the common case: nothing new, no open()
     std::ifstream in(launch.job_dir / kStdoutFile, std::ios::binary);
     if (!in) return;
     in.seekg(0, std::ios::end);
