@@ -70,6 +70,9 @@ host=$(hostname -s)
 cpus=$(nproc)
 mem_mib=$(($(awk '/MemTotal/ {print $2}' /proc/meminfo) / 1024))
 real_mem=$((mem_mib * 9 / 10))
+# MPI jobs: srun starts OpenMPI ranks through PMIx when Slurm has the plugin.
+mpi_default=none
+if compgen -G "/usr/lib/*/slurm-wlm/mpi_pmix*.so" >/dev/null; then mpi_default=pmix; fi
 if [[ -f $conf ]] && ! grep -qF "$conf_marker" "$conf"; then
   log "keeping the existing $conf (not written by this script)"
 else
@@ -97,6 +100,7 @@ KillWait=10
 JobCompType=jobcomp/filetxt
 JobCompLoc=/var/log/slurm/jobcomp.log
 MaxArraySize=4001
+MpiDefault=$mpi_default
 NodeName=$host CPUs=$cpus RealMemory=$real_mem State=UNKNOWN
 PartitionName=debug Nodes=$host Default=YES MaxTime=INFINITE State=UP
 EOF

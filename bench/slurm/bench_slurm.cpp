@@ -52,11 +52,16 @@ int main(int argc, char** argv) {
       if (i + 1 >= argc) usage_error(arg + " needs a value");
       return argv[++i];
     };
-    if (arg == "--jobs") jobs = std::stoul(value());
-    else if (arg == "--mode") mode = value();
-    else if (arg == "--dir") dir = value();
-    else if (arg == "--poll-interval") poll_interval = std::stod(value());
-    else usage_error("unknown argument " + arg);
+    if (arg == "--jobs")
+      jobs = std::stoul(value());
+    else if (arg == "--mode")
+      mode = value();
+    else if (arg == "--dir")
+      dir = value();
+    else if (arg == "--poll-interval")
+      poll_interval = std::stod(value());
+    else
+      usage_error("unknown argument " + arg);
   }
   if (mode != "packed" && mode != "single") usage_error("--mode must be packed or single");
 

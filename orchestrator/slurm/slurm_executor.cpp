@@ -4,6 +4,7 @@
 #include "rheo/slurm_executor.hpp"
 
 #include <pwd.h>
+#include <spdlog/spdlog.h>
 #include <unistd.h>
 
 #include <algorithm>
@@ -15,8 +16,6 @@
 #include <stdexcept>
 #include <system_error>
 #include <thread>
-
-#include <spdlog/spdlog.h>
 
 #include "command.hpp"
 #include "rheo/job_spec.hpp"
@@ -100,9 +99,9 @@ std::string command_error(const std::vector<std::string>& argv, const CommandRes
 
 /// An sbatch failure that waiting may fix (controller busy or unreachable).
 bool is_transient_sbatch_error(const std::string& message) {
-  for (const char* pattern : {"Socket timed out", "Unable to contact", "temporarily",
-                              "Resource temporarily", "try again", "Connection refused",
-                              "QOSMaxSubmitJob", "AssocMaxSubmitJob", "MaxSubmit"})
+  for (const char* pattern :
+       {"Socket timed out", "Unable to contact", "temporarily", "Resource temporarily", "try again",
+        "Connection refused", "QOSMaxSubmitJob", "AssocMaxSubmitJob", "MaxSubmit"})
     if (message.find(pattern) != std::string::npos) return true;
   return false;
 }
@@ -159,7 +158,7 @@ struct SlurmExecutor::Impl {
   SlurmSettings settings;
   std::string user = current_user();
   LaunchId next_id = 1;
-  std::map<LaunchId, Launch> launches;            ///< not yet reported exited
+  std::map<LaunchId, Launch> launches;  ///< not yet reported exited
   std::map<std::string, LaunchId> by_external_id;
   std::map<std::size_t, std::vector<LaunchId>> pending_packs;  ///< size class -> launches
   std::vector<ExecutorEvent> queued_events;
@@ -181,10 +180,10 @@ struct SlurmExecutor::Impl {
     } else {
       capacity_cores = query_partition_cpus();
     }
-    array_sequence = static_cast<std::uint64_t>(
-        std::chrono::duration_cast<std::chrono::milliseconds>(
-            std::chrono::system_clock::now().time_since_epoch())
-            .count());
+    array_sequence =
+        static_cast<std::uint64_t>(std::chrono::duration_cast<std::chrono::milliseconds>(
+                                       std::chrono::system_clock::now().time_since_epoch())
+                                       .count());
   }
 
   int query_partition_cpus() const {
@@ -315,8 +314,7 @@ struct SlurmExecutor::Impl {
     write_file_atomically(script, sbatch_header(name, launch.time_limit, ranks, cores,
                                                 launch.job_dir / "slurm-%j.log", launch.job_dir) +
                                       "exec /bin/bash " +
-                                      shell_quote((launch.job_dir / kWrapperFile).string()) +
-                                      "\n");
+                                      shell_quote((launch.job_dir / kWrapperFile).string()) + "\n");
     bool transient = false;
     mark_submitted(launch, sbatch(script, transient));
   }
@@ -352,8 +350,8 @@ struct SlurmExecutor::Impl {
       for (const auto id : ids) manifest += launches.at(id).job_dir.string() + "\n";
       write_file_atomically(dir / (stem + ".dirs"), manifest);
       const std::string name = settings.job_name_prefix + "pack";
-      std::string script = sbatch_header(name, first.time_limit, 1, 1,
-                                         dir / (stem + "-%a.log"), dir);
+      std::string script =
+          sbatch_header(name, first.time_limit, 1, 1, dir / (stem + "-%a.log"), dir);
       script += "#SBATCH --array=0-" + std::to_string(ids.size() - 1) + "\n";
       script += "job_dir=$(sed -n \"$((SLURM_ARRAY_TASK_ID + 1))p\" " +
                 shell_quote((dir / (stem + ".dirs")).string()) + ")\n";
@@ -447,8 +445,8 @@ struct SlurmExecutor::Impl {
   void refresh_queue() {
     last_queue_refresh = Clock::now();
     queue_refresh_wanted = false;
-    const std::vector<std::string> argv{settings.squeue, "-h", "-r", "-t", "all", "-u", user,
-                                        "-o", "%i|%T|%l|%r"};
+    const std::vector<std::string> argv{settings.squeue, "-h", "-r", "-t", "all", "-u", user, "-o",
+                                        "%i|%T|%l|%r"};
     const auto result = run_command(argv);
     if (!result.ok()) {
       spdlog::warn("slurm: {}", command_error(argv, result));
@@ -507,8 +505,8 @@ struct SlurmExecutor::Impl {
       return;
     }
     if (sacct_available.value_or(true)) {
-      const std::vector<std::string> argv{settings.sacct, "-n", "-X", "-P", "-o", "State",
-                                          "-j", launch.external_id};
+      const std::vector<std::string> argv{settings.sacct, "-n",    "-X", "-P",
+                                          "-o",           "State", "-j", launch.external_id};
       const auto result = run_command(argv);
       sacct_available = result.ok();
       if (result.ok() && !trim(result.out).empty()) {
@@ -568,8 +566,7 @@ struct SlurmExecutor::Impl {
   std::optional<ExecutorEvent> check_exit(Launch& launch, std::vector<ExecutorEvent>& events) {
     const auto now = Clock::now();
     if (launch.dropped)
-      return exited(launch, std::nullopt, SIGTERM, "terminated before submission to Slurm",
-                    true);
+      return exited(launch, std::nullopt, SIGTERM, "terminated before submission to Slurm", true);
     if (launch.submit_error)
       return exited(launch, std::nullopt, std::nullopt, "sbatch failed: " + *launch.submit_error,
                     launch.submit_error_transient);
@@ -646,8 +643,7 @@ struct SlurmExecutor::Impl {
     return exited(launch, code, signal,
                   (signal ? "worker killed by signal " + std::to_string(*signal)
                           : "worker exited with status " + std::to_string(status)) +
-                      " (see " + (launch.job_dir / kStderrFile).string() + ")" +
-                      job_suffix(launch),
+                      " (see " + (launch.job_dir / kStderrFile).string() + ")" + job_suffix(launch),
                   false);
   }
 
@@ -723,7 +719,9 @@ SlurmExecutor::SlurmExecutor(SlurmSettings settings)
 
 SlurmExecutor::~SlurmExecutor() = default;
 
-int SlurmExecutor::capacity() const { return impl_->capacity_cores; }
+int SlurmExecutor::capacity() const {
+  return impl_->capacity_cores;
+}
 
 LaunchId SlurmExecutor::launch(const LaunchRequest& request) {
   auto& impl = *impl_;
@@ -823,12 +821,13 @@ void SlurmExecutor::kill(LaunchId id) {
   impl_->scancel(launch, {});
 }
 
-std::size_t SlurmExecutor::active() const { return impl_->launches.size(); }
+std::size_t SlurmExecutor::active() const {
+  return impl_->launches.size();
+}
 
 std::optional<LaunchId> SlurmExecutor::adopt(const std::string& job_id,
                                              const std::string& external_id,
-                                             const fs::path& job_dir,
-                                             std::uint64_t stdout_offset) {
+                                             const fs::path& job_dir, std::uint64_t stdout_offset) {
   auto& impl = *impl_;
   const fs::path dir = fs::absolute(job_dir);
   std::string slurm_id = external_id;
@@ -836,9 +835,10 @@ std::optional<LaunchId> SlurmExecutor::adopt(const std::string& job_id,
     const std::string from_file = trim(*recorded);
     if (!from_file.empty() && from_file != slurm_id) {
       if (!slurm_id.empty())
-        spdlog::warn("slurm: job {}: the database says Slurm job {}, {} says {}; following the "
-                     "job directory",
-                     job_id, slurm_id, (dir / kJobIdFile).string(), from_file);
+        spdlog::warn(
+            "slurm: job {}: the database says Slurm job {}, {} says {}; following the "
+            "job directory",
+            job_id, slurm_id, (dir / kJobIdFile).string(), from_file);
       slurm_id = from_file;
     }
   }
@@ -872,7 +872,9 @@ std::uint64_t SlurmExecutor::stdout_offset(LaunchId id) const {
   return found == impl_->launches.end() ? 0 : found->second.offset;
 }
 
-std::size_t SlurmExecutor::submissions() const { return impl_->submission_count; }
+std::size_t SlurmExecutor::submissions() const {
+  return impl_->submission_count;
+}
 
 std::unique_ptr<SlurmExecutor> make_slurm_executor(const SlurmSettings& settings) {
   return std::make_unique<SlurmExecutor>(settings);

@@ -14,8 +14,7 @@ namespace rheo {
 namespace {
 
 const SlurmSizeClass& default_size_class() {
-  static const SlurmSizeClass fallback{std::numeric_limits<std::int64_t>::max(), "01:00:00", 1,
-                                       1};
+  static const SlurmSizeClass fallback{std::numeric_limits<std::int64_t>::max(), "01:00:00", 1, 1};
   return fallback;
 }
 
@@ -45,7 +44,9 @@ std::vector<std::string_view> split(std::string_view text, char separator) {
   throw std::invalid_argument(where + ": " + message);
 }
 
-std::string describe(const nlohmann::json& value) { return value.dump(); }
+std::string describe(const nlohmann::json& value) {
+  return value.dump();
+}
 
 std::string require_string(const nlohmann::json& value, const std::string& where) {
   if (!value.is_string()) bad(where, "must be a string, found " + describe(value));
@@ -107,7 +108,8 @@ SlurmSizeClass size_class_from_json(const nlohmann::json& doc, const std::string
     }
   }
   if (doc.contains("mpi_ranks"))
-    size_class.mpi_ranks = static_cast<int>(require_integer(doc["mpi_ranks"], where + "/mpi_ranks", 1));
+    size_class.mpi_ranks =
+        static_cast<int>(require_integer(doc["mpi_ranks"], where + "/mpi_ranks", 1));
   size_class.cores = size_class.mpi_ranks;
   if (doc.contains("cores"))
     size_class.cores = static_cast<int>(require_integer(doc["cores"], where + "/cores", 1));
@@ -133,9 +135,9 @@ std::chrono::seconds parse_slurm_time(const std::string& text) {
   std::array<std::int64_t, 3> values{0, 0, 0};
   for (std::size_t i = 0; i < parts.size(); ++i) values[i] = parse_count(parts[i], text);
   std::array<std::int64_t, 3> hms{0, 0, 0};  // hours, minutes, seconds
-  if (has_days || parts.size() == 3)          // D-HH[:MM[:SS]], HH:MM:SS
+  if (has_days || parts.size() == 3)         // D-HH[:MM[:SS]], HH:MM:SS
     hms = values;
-  else                                        // MM, MM:SS
+  else  // MM, MM:SS
     hms = {0, values[0], values[1]};
   return std::chrono::seconds(((days * 24 + hms[0]) * 60 + hms[1]) * 60 + hms[2]);
 }
@@ -172,13 +174,13 @@ SlurmSettings slurm_settings_from_json(const nlohmann::json& backend) {
   if (doc->is_null()) return settings;
   if (!doc->is_object()) bad(where, "must be an object, found " + describe(*doc));
   reject_unknown_keys(*doc,
-                      {"partition", "account", "extra_sbatch", "pack_max_seconds",
-                       "max_array_size", "size_classes", "poll_interval_s",
-                       "checkpoint_signal_lead_s", "mpi_launcher", "max_queued_cores",
-                       "submissions_dir", "exit_file_grace_s"},
+                      {"partition", "account", "extra_sbatch", "pack_max_seconds", "max_array_size",
+                       "size_classes", "poll_interval_s", "checkpoint_signal_lead_s",
+                       "mpi_launcher", "max_queued_cores", "submissions_dir", "exit_file_grace_s"},
                       where);
   const auto& d = *doc;
-  if (d.contains("partition")) settings.partition = require_string(d["partition"], where + "/partition");
+  if (d.contains("partition"))
+    settings.partition = require_string(d["partition"], where + "/partition");
   if (d.contains("account")) settings.account = require_string(d["account"], where + "/account");
   if (d.contains("extra_sbatch"))
     settings.extra_sbatch = require_strings(d["extra_sbatch"], where + "/extra_sbatch");
@@ -187,12 +189,14 @@ SlurmSettings slurm_settings_from_json(const nlohmann::json& backend) {
       bad(where + "/extra_sbatch/" + std::to_string(i),
           "must be an sbatch option starting with '-', found \"" + settings.extra_sbatch[i] + "\"");
   if (d.contains("pack_max_seconds"))
-    settings.pack_max_seconds = require_integer(d["pack_max_seconds"], where + "/pack_max_seconds", 0);
+    settings.pack_max_seconds =
+        require_integer(d["pack_max_seconds"], where + "/pack_max_seconds", 0);
   if (d.contains("max_array_size"))
-    settings.max_array_size =
-        static_cast<std::size_t>(require_integer(d["max_array_size"], where + "/max_array_size", 1));
+    settings.max_array_size = static_cast<std::size_t>(
+        require_integer(d["max_array_size"], where + "/max_array_size", 1));
   if (d.contains("poll_interval_s"))
-    settings.poll_interval_s = require_number(d["poll_interval_s"], where + "/poll_interval_s", 0.1);
+    settings.poll_interval_s =
+        require_number(d["poll_interval_s"], where + "/poll_interval_s", 0.1);
   if (d.contains("checkpoint_signal_lead_s"))
     settings.checkpoint_signal_lead_s = static_cast<int>(
         require_integer(d["checkpoint_signal_lead_s"], where + "/checkpoint_signal_lead_s", 1));
@@ -238,16 +242,15 @@ SlurmSettings slurm_settings_from_json(const nlohmann::json& backend) {
 }
 
 bool is_terminal_slurm_state(const std::string& state) {
-  static const std::set<std::string> live{"PENDING",   "RUNNING",  "CONFIGURING", "COMPLETING",
-                                          "SUSPENDED", "REQUEUED", "REQUEUE_FED", "REQUEUE_HOLD",
-                                          "RESIZING",  "STOPPED",  "SIGNALING",   "STAGE_OUT",
+  static const std::set<std::string> live{"PENDING",      "RUNNING",  "CONFIGURING", "COMPLETING",
+                                          "SUSPENDED",    "REQUEUED", "REQUEUE_FED", "REQUEUE_HOLD",
+                                          "RESIZING",     "STOPPED",  "SIGNALING",   "STAGE_OUT",
                                           "RESV_DEL_HOLD"};
   return !state.empty() && live.count(state) == 0;
 }
 
 SlurmOutcome outcome_for_slurm_state(const std::string& state, const std::string& time_limit) {
-  if (state == "TIMEOUT")
-    return {"Slurm TIMEOUT (time limit " + time_limit + ")", true};
+  if (state == "TIMEOUT") return {"Slurm TIMEOUT (time limit " + time_limit + ")", true};
   if (state == "CANCELLED") return {"Slurm CANCELLED (scancel)", true};
   if (state == "PREEMPTED") return {"Slurm PREEMPTED", true};
   if (state == "NODE_FAIL") return {"Slurm NODE_FAIL (a node of the allocation failed)", true};
@@ -258,8 +261,7 @@ SlurmOutcome outcome_for_slurm_state(const std::string& state, const std::string
   if (state == "FAILED")
     return {"Slurm FAILED before the worker recorded an exit status (the batch script failed)",
             false};
-  if (state == "COMPLETED")
-    return {"Slurm COMPLETED but the worker recorded no exit status", true};
+  if (state == "COMPLETED") return {"Slurm COMPLETED but the worker recorded no exit status", true};
   if (state.empty())
     return {"Slurm job gone without a trace (not in squeue, scontrol, jobcomp or sacct)", true};
   return {"Slurm " + state, true};

@@ -11,6 +11,7 @@
 #include <string>
 #include <vector>
 
+#include "rheo/job_spec.hpp"
 #include "rheo/protocol.hpp"
 #include "rheo/slurm_executor.hpp"
 
@@ -26,7 +27,10 @@ bool slurm_required() {
          (require != nullptr && std::string(require) == "1");
 }
 
-bool slurm_answers() { return std::system("sinfo -h -o %T 2>/dev/null | grep -Eq '^(idle|mixed|allocated|completing)'") == 0; }
+bool slurm_answers() {
+  return std::system(
+             "sinfo -h -o %T 2>/dev/null | grep -Eq '^(idle|mixed|allocated|completing)'") == 0;
+}
 
 /// Starts Slurm for this test process when none answers (as root, with scripts/slurm-up.sh)
 /// and stops at exit what it started (scripts/slurm-down.sh, with the same private state dir).
@@ -59,21 +63,21 @@ class SlurmCluster {
                      "); see /var/log/slurm/*.log";
   }
   std::string script(const std::string& name) const {
-    return "RHEO_SLURM_STATE_DIR='" + state_dir_.string() + "' '" + RHEO_SOURCE_DIR +
-           "/scripts/" + name + "' >&2";
+    return "RHEO_SLURM_STATE_DIR='" + state_dir_.string() + "' '" + RHEO_SOURCE_DIR + "/scripts/" +
+           name + "' >&2";
   }
   std::string unavailable_;
   fs::path state_dir_;
   bool started_ = false;
 };
 
-#define REQUIRE_SLURM()                                                                  \
-  do {                                                                                   \
-    const std::string& why = SlurmCluster::instance().unavailable();                     \
-    if (!why.empty()) {                                                                  \
+#define REQUIRE_SLURM()                                                                          \
+  do {                                                                                           \
+    const std::string& why = SlurmCluster::instance().unavailable();                             \
+    if (!why.empty()) {                                                                          \
       if (slurm_required()) FAIL() << "Slurm is required here (CI/RHEO_REQUIRE_SLURM): " << why; \
-      GTEST_SKIP() << "no Slurm: " << why << " (run as root, or start Slurm first)";    \
-    }                                                                                    \
+      GTEST_SKIP() << "no Slurm: " << why << " (run as root, or start Slurm first)";             \
+    }                                                                                            \
   } while (false)
 
 struct Collected {
@@ -324,9 +328,11 @@ TEST_F(SlurmExecutorTest, RestartedOrchestratorAdoptsWithoutResubmitting) {
     // The orchestrator dies here: the executor goes away without touching its jobs.
   }
   SlurmExecutor second(settings_);
-  const auto running = second.adopt("adopt-running", running_id, root_ / "jobs" / "adopt-running", offset);
+  const auto running =
+      second.adopt("adopt-running", running_id, root_ / "jobs" / "adopt-running", offset);
   const auto finished = second.adopt("adopt-finished", "", root_ / "jobs" / "adopt-finished", 0);
-  const auto never = second.adopt("adopt-never-submitted", "", root_ / "jobs" / "adopt-never-submitted", 0);
+  const auto never =
+      second.adopt("adopt-never-submitted", "", root_ / "jobs" / "adopt-never-submitted", 0);
   ASSERT_TRUE(running && finished);
   EXPECT_FALSE(never.has_value()) << "no submission recorded: the runner launches it again";
   EXPECT_EQ(second.external_id(*finished), finished_id) << "found through slurm.job_id";
@@ -363,6 +369,51 @@ TEST_F(SlurmExecutorTest, SbatchRefusalThrowsWithSlurmsWords) {
     EXPECT_NE(message.find("partition"), std::string::npos) << message;
   }
   EXPECT_EQ(executor.active(), 0u);
+}
+
+// Opt-in (needs a built worker with LAMMPS): RHEO_WORKER=<build>/worker/rheosweep-worker.
+TEST_F(SlurmExecutorTest, RealWorkerRunsWithTwoMpiRanks) {
+  const char* worker = std::getenv("RHEO_WORKER");
+  if (worker == nullptr || !fs::exists(worker))
+    GTEST_SKIP() << "set RHEO_WORKER=<build>/worker/rheosweep-worker to run the real worker "
+                    "under Slurm with 2 MPI ranks";
+  JobSpec spec;
+  spec.job_id = "mpi2";
+  spec.N = 200;
+  spec.P = 1e-3;
+  spec.mu_ext = 0.3;
+  spec.seed = 7;
+  spec.mpi_ranks = 2;
+  spec.run.min_steps = 1000;
+  spec.run.max_steps = 3000;
+  spec.run.checkpoint_interval = 0;
+  spec.job_dir = root_ / "jobs" / "mpi2";
+  fs::create_directories(spec.job_dir);
+  std::ofstream(spec.job_dir / "JOB.json") << to_json(spec).dump(2);
+  settings_.pack_max_seconds = 0;
+  settings_.size_classes = {SlurmSizeClass{1000000, "00:05:00", 2, 2}};
+  SlurmExecutor executor(settings_);
+  LaunchRequest r;
+  r.job_id = spec.job_id;
+  r.job_dir = spec.job_dir;
+  r.argv = {worker, "--job", (spec.job_dir / "JOB.json").string()};
+  r.cores = 2;
+  const LaunchId id = executor.launch(r);
+  Collected got;
+  collect(executor, got, 1, 240s);
+  ASSERT_EQ(got.exited.size(), 1u);
+  const auto names = event_names(got.lines[id]);
+  EXPECT_EQ(names.find("hello"), 0u) << names;
+  EXPECT_EQ(names.find("hello", 1), std::string::npos) << "only rank 0 speaks: " << names;
+  const std::string last = names.substr(names.rfind(',') + 1);
+  if (last == "result")
+    EXPECT_EQ(got.exited[0].exit_code, 0) << got.exited[0].reason;
+  else
+    EXPECT_EQ(last, "error") << names << " / " << got.exited[0].reason;
+  EXPECT_EQ(
+      std::system(
+          ("grep -q 'ntasks=2' '" + (spec.job_dir / "slurm-batch.sh").string() + "'").c_str()),
+      0);
 }
 
 }  // namespace

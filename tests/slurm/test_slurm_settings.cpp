@@ -65,15 +65,17 @@ TEST(SlurmSettings, EmptyBackendGivesDefaults) {
 }
 
 TEST(SlurmSettings, ErrorsNameTheField) {
-  EXPECT_EQ(error_of({{"slurm", {{"partiton", "x"}}}}).rfind("backend/slurm/partiton: unknown setting", 0), 0u);
+  EXPECT_EQ(error_of({{"slurm", {{"partiton", "x"}}}})
+                .rfind("backend/slurm/partiton: unknown setting", 0),
+            0u);
   EXPECT_NE(error_of({{"slurm", {{"size_classes", {{{"max_N", 10}, {"time_limit", "soon"}}}}}}})
                 .find("backend/slurm/size_classes/0/time_limit: not a Slurm time limit"),
             std::string::npos);
-  EXPECT_NE(error_of({{"slurm", {{"size_classes", {{{"max_N", 10}, {"mpi_ranks", 4}, {"cores", 2}}}}}}})
-                .find("size_classes/0/cores: must be >= mpi_ranks (4), found 2"),
-            std::string::npos);
-  EXPECT_NE(error_of({{"slurm",
-                       {{"size_classes", {{{"max_N", 100}}, {{"max_N", 50}}}}}}})
+  EXPECT_NE(
+      error_of({{"slurm", {{"size_classes", {{{"max_N", 10}, {"mpi_ranks", 4}, {"cores", 2}}}}}}})
+          .find("size_classes/0/cores: must be >= mpi_ranks (4), found 2"),
+      std::string::npos);
+  EXPECT_NE(error_of({{"slurm", {{"size_classes", {{{"max_N", 100}}, {{"max_N", 50}}}}}}})
                 .find("size_classes/1/max_N: must be larger than the previous class's (100)"),
             std::string::npos);
   EXPECT_NE(error_of({{"slurm",

@@ -16,11 +16,10 @@
 #include <cstdint>
 #include <filesystem>
 #include <memory>
+#include <nlohmann/json.hpp>
 #include <optional>
 #include <string>
 #include <vector>
-
-#include <nlohmann/json.hpp>
 
 #include "rheo/executor.hpp"
 
@@ -36,20 +35,19 @@ struct SlurmSizeClass {
 };
 
 struct SlurmSettings {
-  std::string partition;                 ///< --partition (empty: the cluster's default)
-  std::string account;                   ///< --account (empty: the user's default)
-  std::vector<std::string> extra_sbatch; ///< extra sbatch options, e.g. "--qos=short"
+  std::string partition;                  ///< --partition (empty: the cluster's default)
+  std::string account;                    ///< --account (empty: the user's default)
+  std::vector<std::string> extra_sbatch;  ///< extra sbatch options, e.g. "--qos=short"
   /// Jobs whose class time limit is at most this many seconds, with one MPI rank, are packed:
   /// the launches between two polls go into one job array per class. 0 disables packing.
   std::int64_t pack_max_seconds = 3600;
-  std::size_t max_array_size = 1000;     ///< tasks per array (keep <= the cluster's MaxArraySize)
+  std::size_t max_array_size = 1000;  ///< tasks per array (keep <= the cluster's MaxArraySize)
   std::vector<SlurmSizeClass> size_classes;  ///< sorted by max_N; at least one (a default)
-  double poll_interval_s = 10.0;         ///< seconds between squeue calls
-  int checkpoint_signal_lead_s = 300;    ///< SIGTERM this long before the time limit
+  double poll_interval_s = 10.0;             ///< seconds between squeue calls
+  int checkpoint_signal_lead_s = 300;        ///< SIGTERM this long before the time limit
   /// Prefix for ranks > 1; "{ranks}" and "{cores_per_rank}" are substituted.
-  std::vector<std::string> mpi_launcher = {"srun", "--ntasks={ranks}",
-                                           "--cpus-per-task={cores_per_rank}",
-                                           "--kill-on-bad-exit=1"};
+  std::vector<std::string> mpi_launcher = {
+      "srun", "--ntasks={ranks}", "--cpus-per-task={cores_per_rank}", "--kill-on-bad-exit=1"};
   /// Cores the scheduler may keep submitted at once (Executor::capacity()); 0: the partition's
   /// CPU count from sinfo at construction.
   int max_queued_cores = 0;
