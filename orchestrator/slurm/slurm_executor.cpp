@@ -42,6 +42,8 @@ constexpr const char* kPreviousDir = "slurm-previous";
 constexpr auto kStateAfterExitFile = std::chrono::seconds(30);
 /// Smallest pause between two looks at the job directories.
 constexpr auto kScanInterval = std::chrono::milliseconds(200);
+/// Smallest pause between two squeue calls asked for before poll_interval_s is up.
+constexpr auto kMinQueueRefresh = std::chrono::seconds(1);
 
 std::string shell_quote(const std::string& text) {
   std::string quoted = "'";
@@ -574,7 +576,9 @@ struct SlurmExecutor::Impl {
 
     const auto exit_code = read_exit_code(launch);
     const bool slurm_done = is_terminal_slurm_state(launch.slurm_state) || launch.gone_from_queue;
-    if (exit_code) {
+    if (exit_code && *exit_code == 0) {
+      // A clean finish needs no word from Slurm.
+    } else if (exit_code) {
       if (!launch.exit_file_seen) {
         launch.exit_file_seen = now;
         queue_refresh_wanted = true;
@@ -674,14 +678,18 @@ struct SlurmExecutor::Impl {
 
   void scan(std::vector<ExecutorEvent>& events) {
     last_scan = Clock::now();
+    const auto since_refresh = last_scan - last_queue_refresh;
     const bool refresh_due =
-        queue_refresh_wanted ||
-        last_scan - last_queue_refresh >= std::chrono::duration<double>(settings.poll_interval_s);
+        (queue_refresh_wanted && since_refresh >= kMinQueueRefresh) ||
+        since_refresh >= std::chrono::duration<double>(settings.poll_interval_s);
     bool any_submitted = false;
     for (const auto& [id, launch] : launches) any_submitted |= launch.submitted;
     if (refresh_due && any_submitted) refresh_queue();
     std::vector<LaunchId> finished;
     for (auto& [id, launch] : launches) {
+      // Jobs Slurm last saw pending cannot have written anything: their files are looked at
+      // again once a queue snapshot shows them started (at most poll_interval_s later).
+      if (launch.slurm_state == "PENDING") continue;
       if (launch.submitted) {
         check_started(launch, events);
         if (launch.started) read_lines(launch, false, events);
