@@ -8,6 +8,7 @@
 #include <filesystem>
 #include <fstream>
 #include <map>
+#include <sstream>
 #include <string>
 #include <vector>
 
@@ -372,6 +373,7 @@ TEST_F(SlurmExecutorTest, SbatchRefusalThrowsWithSlurmsWords) {
 }
 
 // Opt-in (needs a built worker with LAMMPS): RHEO_WORKER=<build>/worker/rheosweep-worker.
+// Checks that the MPI launcher and the worker agree: one MPI world in which only rank 0 speaks.
 TEST_F(SlurmExecutorTest, RealWorkerRunsWithTwoMpiRanks) {
   const char* worker = std::getenv("RHEO_WORKER");
   if (worker == nullptr || !fs::exists(worker))
@@ -392,6 +394,12 @@ TEST_F(SlurmExecutorTest, RealWorkerRunsWithTwoMpiRanks) {
   std::ofstream(spec.job_dir / "JOB.json") << to_json(spec).dump(2);
   settings_.pack_max_seconds = 0;
   settings_.size_classes = {SlurmSizeClass{1000000, "00:05:00", 2, 2}};
+  // The default launcher is srun; RHEO_MPI_LAUNCHER="mpirun -np {ranks}" tries another.
+  if (const char* launcher = std::getenv("RHEO_MPI_LAUNCHER")) {
+    settings_.mpi_launcher.clear();
+    std::istringstream words(launcher);
+    for (std::string word; words >> word;) settings_.mpi_launcher.push_back(word);
+  }
   SlurmExecutor executor(settings_);
   LaunchRequest r;
   r.job_id = spec.job_id;
