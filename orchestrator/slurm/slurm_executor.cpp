@@ -38,6 +38,8 @@ constexpr const char* kExitCodeFile = "slurm.exit_code";
 constexpr const char* kWrapperFile = "slurm-job.sh";
 constexpr const char* kBatchFile = "slurm-batch.sh";
 constexpr const char* kPreviousDir = "slurm-previous";
+/// slurm.job_id while sbatch runs: "submitting <job name> <array index or -1>".
+constexpr const char* kSubmittingMark = "submitting";
 /// How long to wait for Slurm to call a job finished after its exit_code file appeared.
 constexpr auto kStateAfterExitFile = std::chrono::seconds(30);
 /// Smallest pause between two looks at the job directories.
@@ -310,15 +312,30 @@ struct SlurmExecutor::Impl {
     write_file_atomically(launch.job_dir / kJobIdFile, external_id + "\n");
   }
 
+  /// Written before sbatch runs, so that an orchestrator dying between sbatch's acceptance
+  /// and the id being written can still find the job (adopt() looks the unique name up).
+  static void mark_submitting(const Launch& launch, const std::string& name, long index) {
+    write_file_atomically(launch.job_dir / kJobIdFile, std::string(kSubmittingMark) + " " + name +
+                                                           " " + std::to_string(index) + "\n");
+  }
+
   void submit_single(Launch& launch, int ranks, int cores) {
-    const std::string name = settings.job_name_prefix + launch.job_id;
+    const std::string name =
+        settings.job_name_prefix + launch.job_id + "." + std::to_string(++array_sequence);
     const fs::path script = launch.job_dir / kBatchFile;
     write_file_atomically(script, sbatch_header(name, launch.time_limit, ranks, cores,
                                                 launch.job_dir / "slurm-%j.log", launch.job_dir) +
                                       "exec /bin/bash " +
                                       shell_quote((launch.job_dir / kWrapperFile).string()) + "\n");
     bool transient = false;
-    mark_submitted(launch, sbatch(script, transient));
+    mark_submitting(launch, name, -1);
+    try {
+      mark_submitted(launch, sbatch(script, transient));
+    } catch (const std::runtime_error&) {
+      std::error_code ignored;
+      fs::remove(launch.job_dir / kJobIdFile, ignored);
+      throw;
+    }
   }
 
   fs::path submissions_dir_for(const Launch& first) const {
@@ -351,7 +368,7 @@ struct SlurmExecutor::Impl {
       std::string manifest;
       for (const auto id : ids) manifest += launches.at(id).job_dir.string() + "\n";
       write_file_atomically(dir / (stem + ".dirs"), manifest);
-      const std::string name = settings.job_name_prefix + "pack";
+      const std::string name = settings.job_name_prefix + "pack." + std::to_string(array_sequence);
       std::string script =
           sbatch_header(name, first.time_limit, 1, 1, dir / (stem + "-%a.log"), dir);
       script += "#SBATCH --array=0-" + std::to_string(ids.size() - 1) + "\n";
@@ -360,6 +377,8 @@ struct SlurmExecutor::Impl {
       script += "exec /bin/bash \"$job_dir/" + std::string(kWrapperFile) + "\"\n";
       write_file_atomically(dir / (stem + ".sh"), script);
       bool transient = false;
+      for (std::size_t i = 0; i < ids.size(); ++i)
+        mark_submitting(launches.at(ids[i]), name, static_cast<long>(i));
       try {
         const std::string array_id = sbatch(dir / (stem + ".sh"), transient);
         for (std::size_t i = 0; i < ids.size(); ++i)
@@ -381,6 +400,8 @@ struct SlurmExecutor::Impl {
     for (const auto id : ids) {
       Launch& launch = launches.at(id);
       if (launch.submitted) continue;
+      std::error_code ignored;
+      fs::remove(launch.job_dir / kJobIdFile, ignored);
       launch.submit_error = message;
       launch.submit_error_transient = transient;
     }
@@ -520,6 +541,25 @@ struct SlurmExecutor::Impl {
   }
 
   std::optional<std::string> find_jobcomp_record(const std::string& external_id) {
+    resolve_jobcomp();
+    if (!jobcomp_file) return std::nullopt;
+    std::ifstream in(*jobcomp_file);
+    std::string line;
+    std::optional<std::string> found;
+    const auto underscore = external_id.find('_');
+    while (std::getline(in, line)) {
+      const bool match =
+          underscore == std::string::npos
+              ? field_value(line, "JobId") == external_id &&
+                    field_value(line, "ArrayTaskId").empty()
+              : field_value(line, "ArrayJobId") == external_id.substr(0, underscore) &&
+                    field_value(line, "ArrayTaskId") == external_id.substr(underscore + 1);
+      if (match) found = line;  // the last record wins
+    }
+    return found;
+  }
+
+  void resolve_jobcomp() {
     if (!jobcomp_resolved) {
       jobcomp_resolved = true;
       const std::vector<std::string> argv{settings.scontrol, "show", "config"};
@@ -537,21 +577,6 @@ struct SlurmExecutor::Impl {
       }
       if (type == "jobcomp/filetxt" && !location.empty()) jobcomp_file = fs::path(location);
     }
-    if (!jobcomp_file) return std::nullopt;
-    std::ifstream in(*jobcomp_file);
-    std::string line;
-    std::optional<std::string> found;
-    const auto underscore = external_id.find('_');
-    while (std::getline(in, line)) {
-      const bool match =
-          underscore == std::string::npos
-              ? field_value(line, "JobId") == external_id &&
-                    field_value(line, "ArrayTaskId").empty()
-              : field_value(line, "ArrayJobId") == external_id.substr(0, underscore) &&
-                    field_value(line, "ArrayTaskId") == external_id.substr(underscore + 1);
-      if (match) found = line;  // the last record wins
-    }
-    return found;
   }
 
   static std::optional<int> read_exit_code(const Launch& launch) {
@@ -712,6 +737,45 @@ struct SlurmExecutor::Impl {
     return found->second;
   }
 
+  /// slurm.job_id's content as a Slurm id: "submitting NAME INDEX" (the orchestrator died
+  /// while sbatch ran) is looked up by the unique job name in squeue, then the job completion
+  /// log, then the started marker; "" when Slurm never accepted the job.
+  std::string resolve_recorded_id(const fs::path& job_dir, const std::string& recorded) {
+    std::istringstream fields(recorded);
+    std::string mark, name;
+    long index = -1;
+    fields >> mark >> name >> index;
+    if (mark != kSubmittingMark) return recorded;
+    std::string base;
+    const std::vector<std::string> argv{
+        settings.squeue, "-h", "-t", "all", "-u", user, "-n", name, "-o", "%A"};
+    const auto result = run_command(argv);
+    if (result.ok()) base = first_line(result.out);
+    if (base.empty()) base = find_jobcomp_job_by_name(name);
+    std::string resolved;
+    if (!base.empty()) {
+      resolved = index >= 0 ? base + "_" + std::to_string(index) : base;
+    } else if (const auto started = read_small_file(job_dir / kStartedFile)) {
+      std::istringstream marker(*started);
+      marker >> resolved;
+    }
+    if (!resolved.empty()) write_file_atomically(job_dir / kJobIdFile, resolved + "\n");
+    return resolved;
+  }
+
+  std::string find_jobcomp_job_by_name(const std::string& name) {
+    resolve_jobcomp();
+    if (!jobcomp_file) return "";
+    std::ifstream in(*jobcomp_file);
+    std::string line, found;
+    while (std::getline(in, line)) {
+      if (field_value(line, "Name") != name) continue;
+      found = field_value(line, "ArrayJobId");
+      if (found.empty()) found = field_value(line, "JobId");
+    }
+    return found;
+  }
+
   void scancel(const Launch& launch, const std::vector<std::string>& options) {
     std::vector<std::string> argv{settings.scancel};
     argv.insert(argv.end(), options.begin(), options.end());
@@ -840,7 +904,7 @@ std::optional<LaunchId> SlurmExecutor::adopt(const std::string& job_id,
   const fs::path dir = fs::absolute(job_dir);
   std::string slurm_id = external_id;
   if (const auto recorded = read_small_file(dir / kJobIdFile)) {
-    const std::string from_file = trim(*recorded);
+    const std::string from_file = impl.resolve_recorded_id(dir, trim(*recorded));
     if (!from_file.empty() && from_file != slurm_id) {
       if (!slurm_id.empty())
         spdlog::warn(

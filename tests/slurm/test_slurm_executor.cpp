@@ -356,6 +356,37 @@ TEST_F(SlurmExecutorTest, RestartedOrchestratorAdoptsWithoutResubmitting) {
       << "one array, nothing resubmitted";
 }
 
+TEST_F(SlurmExecutorTest, AdoptFindsAJobWhoseIdWasNeverWritten) {
+  // The orchestrator died while sbatch ran: slurm.job_id still says "submitting NAME INDEX".
+  settings_.pack_max_seconds = 0;
+  std::string slurm_id, job_name;
+  const fs::path dir = root_ / "jobs" / "died-in-sbatch";
+  {
+    SlurmExecutor first(settings_);
+    const LaunchId id = first.launch(request("died-in-sbatch", {"sleep", "3"}));
+    slurm_id = first.external_id(id);
+    std::ifstream script(dir / "slurm-batch.sh");
+    for (std::string line; std::getline(script, line);)
+      if (line.rfind("#SBATCH --job-name=", 0) == 0) job_name = line.substr(19);
+  }
+  ASSERT_FALSE(job_name.empty());
+  std::ofstream(dir / "slurm.job_id") << "submitting " << job_name << " -1\n";
+  const fs::path never = root_ / "jobs" / "never-accepted";
+  fs::create_directories(never);
+  std::ofstream(never / "slurm.job_id") << "submitting rheo-never-accepted.1 -1\n";
+
+  SlurmExecutor second(settings_);
+  EXPECT_FALSE(second.adopt("never-accepted", "", never).has_value());
+  const auto adopted = second.adopt("died-in-sbatch", "", dir);
+  ASSERT_TRUE(adopted.has_value());
+  EXPECT_EQ(second.external_id(*adopted), slurm_id);
+  Collected got;
+  collect(second, got, 1, 60s);
+  ASSERT_EQ(got.exited.size(), 1u);
+  EXPECT_EQ(got.exited[0].exit_code, 0) << got.exited[0].reason;
+  EXPECT_EQ(second.submissions(), 0u);
+}
+
 TEST_F(SlurmExecutorTest, SbatchRefusalThrowsWithSlurmsWords) {
   settings_.pack_max_seconds = 0;
   settings_.partition = "no-such-partition";
