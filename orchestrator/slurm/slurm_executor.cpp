@@ -38,6 +38,8 @@ constexpr const char* kExitCodeFile = "slurm.exit_code";
 constexpr const char* kWrapperFile = "slurm-job.sh";
 constexpr const char* kBatchFile = "slurm-batch.sh";
 constexpr const char* kPreviousDir = "slurm-previous";
+constexpr const char* kClaimDir = "slurm.claim";
+constexpr const char* kCancelFile = "slurm.cancel";
 /// slurm.job_id while sbatch runs: "submitting <job name> <array index or -1>".
 constexpr const char* kSubmittingMark = "submitting";
 /// How long to wait for Slurm to call a job finished after its exit_code file appeared.
@@ -141,12 +143,14 @@ struct SlurmExecutor::Impl {
     std::string external_id;  ///< empty until submitted
     std::string time_limit;   ///< as submitted ("00:05:00")
     bool packed = false;
+    bool in_allocation = false;  ///< packed into a shared allocation (pack_mode "allocation")
     std::size_t size_class = 0;
     bool submitted = false;
     bool started = false;
     bool terminate_requested = false;
     bool kill_requested = false;
     bool dropped = false;  ///< terminated before submission
+    std::string dropped_reason = "terminated before submission to Slurm";
     std::optional<std::string> submit_error;
     bool submit_error_transient = false;
     std::uint64_t offset = 0;
@@ -162,8 +166,8 @@ struct SlurmExecutor::Impl {
   SlurmSettings settings;
   std::string user = current_user();
   LaunchId next_id = 1;
-  std::map<LaunchId, Launch> launches;  ///< not yet reported exited
-  std::map<std::string, LaunchId> by_external_id;
+  std::map<LaunchId, Launch> launches;                         ///< not yet reported exited
+  std::multimap<std::string, LaunchId> by_external_id;         ///< shared by a packed allocation
   std::map<std::size_t, std::vector<LaunchId>> pending_packs;  ///< size class -> launches
   std::vector<ExecutorEvent> queued_events;
   int capacity_cores = 1;
@@ -260,6 +264,14 @@ struct SlurmExecutor::Impl {
            << "; [[ -n $worker ]] && kill -TERM \"$worker\" 2>/dev/null' TERM\n"
            << quoted << " > " << kStdoutFile << " 2> " << kStderrFile << " &\n"
            << "worker=$!\n"
+           << "if [[ -n ${RHEO_SLURM_WATCH_CANCEL:-} ]]; then  # packed allocation: "
+              "slurm.cancel stops this worker\n"
+           << "  ( while kill -0 \"$worker\" 2>/dev/null; do\n"
+           << "      if [[ -s " << kCancelFile << " ]]; then sig=$(<" << kCancelFile << "); rm -f "
+           << kCancelFile << "; kill -\"$sig\" \"$worker\" 2>/dev/null; fi\n"
+           << "      sleep 1\n"
+           << "    done ) &\n"
+           << "fi\n"
            << "printf '%s %s %s %s\\n' \"$id\" \"$(hostname)\" \"$worker\" \"$(date +%s)\" > "
            << kStartedFile << ".tmp && mv -f " << kStartedFile << ".tmp " << kStartedFile << "\n"
            << "wait \"$worker\"; rc=$?\n"
@@ -308,7 +320,7 @@ struct SlurmExecutor::Impl {
     launch.external_id = external_id;
     launch.submitted = true;
     launch.submitted_at = Clock::now();
-    by_external_id[external_id] = launch.id;
+    by_external_id.emplace(external_id, launch.id);
     write_file_atomically(launch.job_dir / kJobIdFile, external_id + "\n");
   }
 
@@ -351,10 +363,16 @@ struct SlurmExecutor::Impl {
       std::vector<LaunchId> live;
       for (const auto id : ids)
         if (launches.count(id) != 0 && !launches.at(id).dropped) live.push_back(id);
-      for (std::size_t begin = 0; begin < live.size(); begin += settings.max_array_size) {
-        const std::size_t end = std::min(live.size(), begin + settings.max_array_size);
-        submit_array(class_index, std::vector<LaunchId>(live.begin() + static_cast<long>(begin),
-                                                        live.begin() + static_cast<long>(end)));
+      const bool allocation = settings.pack_mode == "allocation";
+      const std::size_t chunk = allocation ? allocation_capacity(live) : settings.max_array_size;
+      for (std::size_t begin = 0; begin < live.size(); begin += chunk) {
+        const std::size_t end = std::min(live.size(), begin + chunk);
+        const std::vector<LaunchId> part(live.begin() + static_cast<long>(begin),
+                                         live.begin() + static_cast<long>(end));
+        if (allocation)
+          submit_allocation(part);
+        else
+          submit_array(class_index, part);
       }
     }
   }
@@ -390,6 +408,80 @@ struct SlurmExecutor::Impl {
       }
     } catch (const fs::filesystem_error& error) {
       fail_unsubmitted(ids, error.what(), false);
+    } catch (const std::runtime_error& error) {
+      fail_unsubmitted(ids, error.what(), false);
+    }
+  }
+
+  /// Jobs per packed allocation: pack_slots lanes, each running as many jobs one after
+  /// another as fit in pack_max_seconds at the class's time limit (at least one).
+  std::size_t allocation_capacity(const std::vector<LaunchId>& ids) const {
+    const auto limit = parse_slurm_time(launches.at(ids.front()).time_limit).count();
+    const auto per_lane =
+        std::max<std::int64_t>(1, settings.pack_max_seconds / std::max<std::int64_t>(1, limit));
+    return static_cast<std::size_t>(settings.pack_slots) * static_cast<std::size_t>(per_lane);
+  }
+
+  /// One allocation of up to pack_slots cores; lane k runs jobs k, k + slots, ... in turn.
+  /// Each job is claimed (mkdir slurm.claim) before it starts, so the orchestrator can
+  /// withdraw one that has not started; SIGTERM to the batch shell stops new starts and is
+  /// passed to the running wrappers (their workers checkpoint).
+  void submit_allocation(const std::vector<LaunchId>& ids) {
+    Launch& first = launches.at(ids.front());
+    const fs::path dir = submissions_dir_for(first);
+    const std::string stem = "alloc-" + std::to_string(++array_sequence);
+    const std::size_t slots = std::min(ids.size(), static_cast<std::size_t>(settings.pack_slots));
+    const auto per_lane = (ids.size() + slots - 1) / slots;
+    const auto limit = std::chrono::seconds(parse_slurm_time(first.time_limit).count() *
+                                            static_cast<std::int64_t>(per_lane));
+    const std::string time_limit = format_slurm_time(limit);
+    try {
+      fs::create_directories(dir);
+      std::string manifest;
+      for (const auto id : ids) manifest += launches.at(id).job_dir.string() + "\n";
+      write_file_atomically(dir / (stem + ".dirs"), manifest);
+      const std::string name = settings.job_name_prefix + "alloc." + std::to_string(array_sequence);
+      std::string script = sbatch_header(name, time_limit, static_cast<int>(slots),
+                                         static_cast<int>(slots), dir / (stem + ".log"), dir);
+      script += "mapfile -t dirs < " + shell_quote((dir / (stem + ".dirs")).string()) + "\n";
+      script += "slots=" + std::to_string(slots) + "\n";
+      script +=
+          "run_lane() {\n"
+          "  local lane=$1 i stop=0 wrapper=\n"
+          "  trap 'stop=1; [[ -n $wrapper ]] && kill -TERM \"$wrapper\" 2>/dev/null' TERM\n"
+          "  for ((i = lane; i < ${#dirs[@]}; i += slots)); do\n"
+          "    ((stop)) && break\n"
+          "    mkdir \"${dirs[i]}/" +
+          std::string(kClaimDir) +
+          "\" 2>/dev/null || continue\n"
+          "    RHEO_SLURM_WATCH_CANCEL=1 /bin/bash \"${dirs[i]}/" +
+          std::string(kWrapperFile) +
+          "\" &\n"
+          "    wrapper=$!\n"
+          "    wait \"$wrapper\"; while kill -0 \"$wrapper\" 2>/dev/null; do wait \"$wrapper\"; "
+          "done\n"
+          "    wrapper=\n"
+          "  done\n"
+          "}\n"
+          "lanes=()\n"
+          "trap 'for p in \"${lanes[@]}\"; do kill -TERM \"$p\" 2>/dev/null; done' TERM\n"
+          "for ((lane = 0; lane < slots; ++lane)); do run_lane \"$lane\" & lanes+=($!); done\n"
+          "wait; while [[ -n $(jobs -rp) ]]; do wait; done\n"
+          "exit 0\n";
+      write_file_atomically(dir / (stem + ".sh"), script);
+      bool transient = false;
+      for (const auto id : ids) mark_submitting(launches.at(id), name, -1);
+      try {
+        const std::string allocation_id = sbatch(dir / (stem + ".sh"), transient);
+        for (const auto id : ids) {
+          Launch& launch = launches.at(id);
+          launch.in_allocation = true;
+          launch.time_limit = time_limit;
+          mark_submitted(launch, allocation_id);
+        }
+      } catch (const std::runtime_error& error) {
+        fail_unsubmitted(ids, error.what(), transient);
+      }
     } catch (const std::runtime_error& error) {
       fail_unsubmitted(ids, error.what(), false);
     }
@@ -485,19 +577,20 @@ struct SlurmExecutor::Impl {
       std::getline(fields, state, '|');
       std::getline(fields, limit, '|');
       std::getline(fields, reason);
-      const auto found = by_external_id.find(id);
-      if (found == by_external_id.end()) continue;
-      auto launch = launches.find(found->second);
-      if (launch == launches.end()) continue;
-      present.insert(id);
-      launch->second.slurm_state = state_word(state);
-      launch->second.slurm_reason = reason;
-      launch->second.seen_in_queue = true;
-      if (!limit.empty() && limit != "UNLIMITED" && limit != "INVALID") {
-        try {  // squeue prints "1:00" for one minute: show it as sbatch --time was given
-          launch->second.time_limit = format_slurm_time(parse_slurm_time(limit));
-        } catch (const std::invalid_argument&) {
-          launch->second.time_limit = limit;
+      const auto [first, last] = by_external_id.equal_range(id);
+      for (auto it = first; it != last; ++it) {
+        auto launch = launches.find(it->second);
+        if (launch == launches.end()) continue;
+        present.insert(id);
+        launch->second.slurm_state = state_word(state);
+        launch->second.slurm_reason = reason;
+        launch->second.seen_in_queue = true;
+        if (!limit.empty() && limit != "UNLIMITED" && limit != "INVALID") {
+          try {  // squeue prints "1:00" for one minute: show it as sbatch --time was given
+            launch->second.time_limit = format_slurm_time(parse_slurm_time(limit));
+          } catch (const std::invalid_argument&) {
+            launch->second.time_limit = limit;
+          }
         }
       }
     }
@@ -593,7 +686,8 @@ struct SlurmExecutor::Impl {
   std::optional<ExecutorEvent> check_exit(Launch& launch, std::vector<ExecutorEvent>& events) {
     const auto now = Clock::now();
     if (launch.dropped)
-      return exited(launch, std::nullopt, SIGTERM, "terminated before submission to Slurm", true);
+      return exited(launch, std::nullopt, SIGTERM, launch.dropped_reason + job_suffix(launch),
+                    true);
     if (launch.submit_error)
       return exited(launch, std::nullopt, std::nullopt, "sbatch failed: " + *launch.submit_error,
                     launch.submit_error_transient);
@@ -601,8 +695,9 @@ struct SlurmExecutor::Impl {
 
     const auto exit_code = read_exit_code(launch);
     const bool slurm_done = is_terminal_slurm_state(launch.slurm_state) || launch.gone_from_queue;
-    if (exit_code && *exit_code == 0) {
-      // A clean finish needs no word from Slurm.
+    if (exit_code && (*exit_code == 0 || launch.in_allocation)) {
+      // A clean finish needs no word from Slurm; nor does one job of a packed allocation (the
+      // allocation goes on with the others).
     } else if (exit_code) {
       if (!launch.exit_file_seen) {
         launch.exit_file_seen = now;
@@ -679,6 +774,12 @@ struct SlurmExecutor::Impl {
   ExecutorEvent exited_by_slurm(const Launch& launch) {
     const auto outcome = outcome_for_slurm_state(launch.slurm_state, launch.time_limit);
     std::string reason = outcome.reason;
+    if (!launch.started && launch.in_allocation) {
+      return exited(
+          launch, std::nullopt, std::nullopt,
+          "not started: its packed allocation ended first (" + reason + ")" + job_suffix(launch),
+          true);
+    }
     if (!launch.started) reason += ", before the worker started";
     if (launch.slurm_state == "FAILED" || launch.slurm_state == "COMPLETED")
       reason += " (see the batch log slurm-*.log)";
@@ -725,7 +826,12 @@ struct SlurmExecutor::Impl {
       }
     }
     for (const auto id : finished) {
-      by_external_id.erase(launches.at(id).external_id);
+      const auto [first, last] = by_external_id.equal_range(launches.at(id).external_id);
+      for (auto it = first; it != last; ++it) {
+        if (it->second != id) continue;
+        by_external_id.erase(it);
+        break;
+      }
       launches.erase(id);
     }
   }
@@ -774,6 +880,18 @@ struct SlurmExecutor::Impl {
       if (found.empty()) found = field_value(line, "JobId");
     }
     return found;
+  }
+
+  /// A job of a packed allocation: withdrawn if nothing claimed it yet, else its worker gets
+  /// SIGNAL through slurm.cancel (the other jobs of the allocation go on).
+  static void stop_in_allocation(Launch& launch, const std::string& signal) {
+    std::error_code error;
+    if (fs::create_directory(launch.job_dir / kClaimDir, error)) {
+      launch.dropped = true;
+      launch.dropped_reason = "withdrawn from its packed allocation before it started";
+      return;
+    }
+    write_file_atomically(launch.job_dir / kCancelFile, signal + "\n");
   }
 
   void scancel(const Launch& launch, const std::vector<std::string>& options) {
@@ -877,6 +995,10 @@ void SlurmExecutor::terminate(LaunchId id) {
     launch.dropped = true;
     return;
   }
+  if (launch.in_allocation) {
+    impl_->stop_in_allocation(launch, "TERM");
+    return;
+  }
   if (launch.started || launch.slurm_state == "RUNNING")
     impl_->scancel(launch, {"--batch", "--signal=TERM"});
   else
@@ -888,6 +1010,10 @@ void SlurmExecutor::kill(LaunchId id) {
   launch.kill_requested = true;
   if (!launch.submitted) {
     launch.dropped = true;
+    return;
+  }
+  if (launch.in_allocation) {
+    impl_->stop_in_allocation(launch, "KILL");
     return;
   }
   impl_->scancel(launch, {});
@@ -915,9 +1041,9 @@ std::optional<LaunchId> SlurmExecutor::adopt(const std::string& job_id,
     }
   }
   if (slurm_id.empty()) return std::nullopt;
-  if (const auto existing = impl.by_external_id.find(slurm_id);
-      existing != impl.by_external_id.end())
-    return existing->second;
+  const auto [first, last] = impl.by_external_id.equal_range(slurm_id);
+  for (auto it = first; it != last; ++it)
+    if (impl.launches.at(it->second).job_dir == dir) return it->second;
   Impl::Launch launch;
   launch.id = impl.next_id++;
   launch.job_id = job_id;
@@ -927,8 +1053,10 @@ std::optional<LaunchId> SlurmExecutor::adopt(const std::string& job_id,
   launch.submitted_at = Clock::time_point{};  // any later snapshot tells whether Slurm knows it
   launch.offset = stdout_offset;
   launch.time_limit = "unknown";
+  // Jobs of a packed allocation share its id and have no batch script of their own.
+  launch.in_allocation = slurm_id.find('_') == std::string::npos && !fs::exists(dir / kBatchFile);
   const LaunchId id = launch.id;
-  impl.by_external_id[slurm_id] = id;
+  impl.by_external_id.emplace(slurm_id, id);
   impl.launches.emplace(id, std::move(launch));
   impl.queue_refresh_wanted = true;
   return id;

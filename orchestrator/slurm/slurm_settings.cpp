@@ -173,11 +173,12 @@ SlurmSettings slurm_settings_from_json(const nlohmann::json& backend) {
   SlurmSettings settings;
   if (doc->is_null()) return settings;
   if (!doc->is_object()) bad(where, "must be an object, found " + describe(*doc));
-  reject_unknown_keys(*doc,
-                      {"partition", "account", "extra_sbatch", "pack_max_seconds", "max_array_size",
-                       "size_classes", "poll_interval_s", "checkpoint_signal_lead_s",
-                       "mpi_launcher", "max_queued_cores", "submissions_dir", "exit_file_grace_s"},
-                      where);
+  reject_unknown_keys(
+      *doc,
+      {"partition", "account", "extra_sbatch", "pack_max_seconds", "max_array_size", "size_classes",
+       "poll_interval_s", "checkpoint_signal_lead_s", "mpi_launcher", "max_queued_cores",
+       "submissions_dir", "exit_file_grace_s", "pack_mode", "pack_slots"},
+      where);
   const auto& d = *doc;
   if (d.contains("partition"))
     settings.partition = require_string(d["partition"], where + "/partition");
@@ -191,6 +192,15 @@ SlurmSettings slurm_settings_from_json(const nlohmann::json& backend) {
   if (d.contains("pack_max_seconds"))
     settings.pack_max_seconds =
         require_integer(d["pack_max_seconds"], where + "/pack_max_seconds", 0);
+  if (d.contains("pack_mode")) {
+    settings.pack_mode = require_string(d["pack_mode"], where + "/pack_mode");
+    if (settings.pack_mode != "array" && settings.pack_mode != "allocation")
+      bad(where + "/pack_mode",
+          "must be \"array\" or \"allocation\", found \"" + settings.pack_mode + "\"");
+  }
+  if (d.contains("pack_slots"))
+    settings.pack_slots =
+        static_cast<int>(require_integer(d["pack_slots"], where + "/pack_slots", 1));
   if (d.contains("max_array_size"))
     settings.max_array_size = static_cast<std::size_t>(
         require_integer(d["max_array_size"], where + "/max_array_size", 1));

@@ -161,10 +161,13 @@ class SlurmExecutorTest : public ::testing::Test {
     ASSERT_EQ(got.started.size(), count) << "workers did not start within 60 s";
   }
 
-  static const ExecutorEvent* exited_of(const Collected& got, LaunchId id) {
+  /// The exited event of ID (a failure, and an empty event, when there is none).
+  static const ExecutorEvent& exited_of(const Collected& got, LaunchId id) {
     for (const auto& event : got.exited)
-      if (event.id == id) return &event;
-    return nullptr;
+      if (event.id == id) return event;
+    ADD_FAILURE() << "no exited event for launch " << id;
+    static const ExecutorEvent none{};
+    return none;
   }
 
   static std::string event_names(const std::vector<std::string>& lines) {
@@ -223,23 +226,54 @@ TEST_F(SlurmExecutorTest, PackedJobsShareOneArrayEachWithItsOwnFiles) {
   ASSERT_EQ(got.exited.size(), ids.size());
   std::string array_id;
   for (std::size_t i = 0; i < ids.size(); ++i) {
-    const ExecutorEvent* exited = exited_of(got, ids[i]);
-    ASSERT_NE(exited, nullptr);
-    const std::string base = exited->external_id.substr(0, exited->external_id.find('_'));
+    const ExecutorEvent& exited = exited_of(got, ids[i]);
+    const std::string base = exited.external_id.substr(0, exited.external_id.find('_'));
     if (array_id.empty()) array_id = base;
     EXPECT_EQ(base, array_id) << "same array";
-    EXPECT_EQ(exited->external_id, array_id + "_" + std::to_string(i));
+    EXPECT_EQ(exited.external_id, array_id + "_" + std::to_string(i));
     if (i < 3) {
-      EXPECT_EQ(exited->exit_code, 0) << exited->reason;
+      EXPECT_EQ(exited.exit_code, 0) << exited.reason;
       EXPECT_EQ(event_names(got.lines[ids[i]]), "hello,progress,result");
     } else {
-      EXPECT_EQ(exited->exit_code, 1);
-      EXPECT_FALSE(exited->transient) << "a worker's own failure is not retried by Slurm policy";
-      EXPECT_NE(exited->reason.find("worker exited with status 1"), std::string::npos)
-          << exited->reason;
+      EXPECT_EQ(exited.exit_code, 1);
+      EXPECT_FALSE(exited.transient) << "a worker's own failure is not retried by Slurm policy";
+      EXPECT_NE(exited.reason.find("worker exited with status 1"), std::string::npos)
+          << exited.reason;
       EXPECT_EQ(event_names(got.lines[ids[i]]), "hello,error");
     }
   }
+}
+
+TEST_F(SlurmExecutorTest, PackedAllocationRunsSeveralJobsPerCoreInTurn) {
+  settings_.pack_max_seconds = 3600;
+  settings_.pack_mode = "allocation";
+  settings_.pack_slots = 2;
+  SlurmExecutor executor(settings_);
+  // Lane 0 runs jobs 0, 2, 4; lane 1 runs 1, 3. Job 0 runs until terminated; job 4 is
+  // withdrawn before its lane reaches it.
+  std::vector<LaunchId> ids;
+  ids.push_back(executor.launch(request("alloc-long", {"sleep", "120"})));
+  for (int i = 1; i <= 3; ++i)
+    ids.push_back(executor.launch(request("alloc" + std::to_string(i), {"ok"})));
+  ids.push_back(executor.launch(request("alloc-withdrawn", {"ok"})));
+  Collected got;
+  collect(executor, got, 2, 60s);  // jobs 1 and 3 on lane 1
+  EXPECT_EQ(executor.submissions(), 1u);
+  executor.terminate(ids[4]);
+  executor.terminate(ids[0]);
+  collect(executor, got, ids.size(), 60s);
+  ASSERT_EQ(got.exited.size(), ids.size());
+  const std::string allocation = exited_of(got, ids[0]).external_id;
+  for (const auto id : ids) EXPECT_EQ(exited_of(got, id).external_id, allocation);
+  EXPECT_EQ(exited_of(got, ids[0]).exit_code, kExitCheckpointed) << exited_of(got, ids[0]).reason;
+  EXPECT_NE(exited_of(got, ids[0]).reason.find("terminated on request"), std::string::npos);
+  for (int i = 1; i <= 3; ++i) {
+    EXPECT_EQ(exited_of(got, ids[i]).exit_code, 0) << exited_of(got, ids[i]).reason;
+    EXPECT_EQ(event_names(got.lines[ids[i]]), "hello,progress,result");
+  }
+  EXPECT_NE(exited_of(got, ids[4]).reason.find("withdrawn"), std::string::npos)
+      << exited_of(got, ids[4]).reason;
+  EXPECT_TRUE(got.lines[ids[4]].empty()) << "a withdrawn job never runs";
 }
 
 TEST_F(SlurmExecutorTest, ScancelOfARunningJobIsCancelledAndRetryable) {
@@ -342,8 +376,8 @@ TEST_F(SlurmExecutorTest, RestartedOrchestratorAdoptsWithoutResubmitting) {
   collect(second, got, 2, 60s);
   EXPECT_EQ(second.submissions(), 0u) << "adopting never submits";
   ASSERT_EQ(got.exited.size(), 2u);
-  EXPECT_EQ(exited_of(got, *running)->exit_code, 0) << exited_of(got, *running)->reason;
-  EXPECT_EQ(exited_of(got, *finished)->exit_code, 0) << exited_of(got, *finished)->reason;
+  EXPECT_EQ(exited_of(got, *running).exit_code, 0) << exited_of(got, *running).reason;
+  EXPECT_EQ(exited_of(got, *finished).exit_code, 0) << exited_of(got, *finished).reason;
   // Lines before the offset are not repeated; the rest arrive, ending with the result.
   const auto names = event_names(got.lines[*running]);
   EXPECT_EQ(names.find("hello"), std::string::npos) << names;

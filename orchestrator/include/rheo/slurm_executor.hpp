@@ -12,6 +12,9 @@
 //   slurm.stderr      the worker's stderr
 //   slurm.signal      "<signal> <epoch seconds>" if the wrapper received SIGTERM
 //   slurm.exit_code   the worker's exit status ($?), written when it ends
+//   slurm.claim/      packed allocations only: made by whoever takes the job (the allocation
+//                     to run it, or the orchestrator to withdraw it)
+//   slurm.cancel      packed allocations only: "TERM" or "KILL" for the running worker
 #include <chrono>
 #include <cstdint>
 #include <filesystem>
@@ -39,8 +42,13 @@ struct SlurmSettings {
   std::string account;                    ///< --account (empty: the user's default)
   std::vector<std::string> extra_sbatch;  ///< extra sbatch options, e.g. "--qos=short"
   /// Jobs whose class time limit is at most this many seconds, with one MPI rank, are packed:
-  /// the launches between two polls go into one job array per class. 0 disables packing.
+  /// the launches between two polls go together, per size class. 0 disables packing.
   std::int64_t pack_max_seconds = 3600;
+  /// How packed jobs go together: "array" (one job array, a task per job) or "allocation"
+  /// (one allocation of pack_slots cores running its jobs one after another on each core,
+  /// lasting at most pack_max_seconds: for many runs much shorter than Slurm's start-up cost).
+  std::string pack_mode = "array";
+  int pack_slots = 8;                 ///< cores of one packed allocation
   std::size_t max_array_size = 1000;  ///< tasks per array (keep <= the cluster's MaxArraySize)
   std::vector<SlurmSizeClass> size_classes;  ///< sorted by max_N; at least one (a default)
   double poll_interval_s = 10.0;             ///< seconds between squeue calls
