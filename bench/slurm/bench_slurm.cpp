@@ -3,7 +3,8 @@
 // client commands it runs). Workers are the tests' protocol-speaking shell script, so the
 // figures measure the executor and Slurm, not LAMMPS.
 //
-//   bench_slurm [--jobs N] [--mode packed|single] [--dir DIR] [--poll-interval S]
+//   bench_slurm [--jobs N] [--mode packed|allocation|single] [--dir DIR] [--poll-interval S]
+// packed: job arrays; allocation: pack_mode "allocation" with 2 slots; single: one sbatch each.
 #include <sys/resource.h>
 
 #include <chrono>
@@ -34,7 +35,7 @@ double seconds_since(Clock::time_point start) {
 
 [[noreturn]] void usage_error(const std::string& message) {
   std::cerr << "bench_slurm: " << message
-            << "\nusage: bench_slurm [--jobs N] [--mode packed|single] [--dir DIR] "
+            << "\nusage: bench_slurm [--jobs N] [--mode packed|allocation|single] [--dir DIR] "
                "[--poll-interval S]\n";
   std::exit(2);
 }
@@ -63,10 +64,13 @@ int main(int argc, char** argv) {
     else
       usage_error("unknown argument " + arg);
   }
-  if (mode != "packed" && mode != "single") usage_error("--mode must be packed or single");
+  if (mode != "packed" && mode != "single" && mode != "allocation")
+    usage_error("--mode must be packed, allocation or single");
 
   rheo::SlurmSettings settings;
-  settings.pack_max_seconds = mode == "packed" ? 3600 : 0;
+  settings.pack_max_seconds = mode == "single" ? 0 : 3600;
+  settings.pack_mode = mode == "allocation" ? "allocation" : "array";
+  settings.pack_slots = 2;  // the cores of the test node
   settings.poll_interval_s = poll_interval;
   settings.size_classes = {rheo::SlurmSizeClass{1'000'000, "00:10:00", 1, 1}};
   settings.max_queued_cores = static_cast<int>(jobs);
