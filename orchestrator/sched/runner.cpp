@@ -21,6 +21,7 @@
 #include "rheo/job_spec.hpp"
 #include "rheo/local_executor.hpp"
 #include "rheo/scheduler.hpp"
+#include "rheo/slurm_executor.hpp"
 #include "rheo/store.hpp"
 
 namespace rheo {
@@ -378,6 +379,11 @@ class StoreSink final : public SchedulerSink {
     }
   }
 
+  /// An attempt recorded by an earlier orchestrator whose worker was re-attached.
+  void adopt(const std::string& job_id, std::int64_t attempt_id) {
+    attempt_ids_[job_id] = attempt_id;
+  }
+
   std::size_t failed() const { return failed_; }
 
  private:
@@ -392,32 +398,69 @@ class StoreSink final : public SchedulerSink {
   std::size_t failed_ = 0;
 };
 
-std::unique_ptr<Executor> make_executor(const RunOptions& options, const Campaign& campaign,
-                                        int cores) {
-  (void)campaign;
-  if (options.backend == "local") return std::make_unique<LocalExecutor>(cores);
-  if (options.backend == "slurm") {
-    // Enabled by the Slurm executor (rheo/slurm_executor.hpp, branch slurm).
-    throw RunError("--backend slurm: the Slurm executor is not built into this rheosweep");
+struct Backend {
+  std::unique_ptr<Executor> executor;
+  SlurmExecutor* slurm = nullptr;         ///< the executor, when it is Slurm
+  std::optional<SlurmSettings> settings;  ///< Slurm only
+};
+
+Backend make_backend(const RunOptions& options, const Campaign& campaign, int cores) {
+  Backend b;
+  if (options.backend == "local") {
+    b.executor = std::make_unique<LocalExecutor>(cores);
+  } else if (options.backend == "slurm") {
+    b.settings = slurm_settings_from_json(campaign.backend);
+    if (options.cores > 0) b.settings->max_queued_cores = options.cores;
+    auto slurm = make_slurm_executor(*b.settings);
+    b.slurm = slurm.get();
+    b.executor = std::move(slurm);
+  } else {
+    throw RunError("unknown backend '" + options.backend + "' (expected local or slurm)");
   }
-  throw RunError("unknown backend '" + options.backend + "' (expected local or slurm)");
+  return b;
 }
+
+/// Attempts under Slurm are re-attached instead (their workers run on): the result maps their
+/// job ids to the executor's launch id and the attempt id.
+struct Adopted {
+  LaunchId launch = 0;
+  std::int64_t attempt_id = 0;
+};
 
 /// Ends the attempts a crashed orchestrator left open. Their workers are killed first; a
 /// result the worker completed meanwhile (result.json) is recorded instead of recomputed.
-void recover(Store& store) {
+std::map<std::string, Adopted> recover(Store& store, SlurmExecutor* slurm) {
+  std::map<std::string, Adopted> adopted;
   const auto open = store.open_attempts();
-  if (open.empty()) return;
+  if (open.empty()) return adopted;
   std::set<std::string> job_files;
   std::map<std::int64_t, fs::path> dirs;
+  std::vector<AttemptRow> local;
   for (const auto& a : open) {
     auto row = store.job(a.job_id);
     if (!row) continue;
     dirs[a.attempt_id] = row->job_dir;
+    if (a.executor == "slurm") {
+      if (!slurm) {
+        throw RunError("attempt " + std::to_string(a.attempt_id) + " of job " + a.job_id +
+                       " runs under Slurm (job " +
+                       (a.external_id.empty() ? std::string("?") : a.external_id) +
+                       "); run with --backend slurm to re-attach it");
+      }
+      if (auto id = slurm->adopt(a.job_id, a.external_id, row->job_dir, 0)) {
+        adopted[a.job_id] = Adopted{*id, a.attempt_id};
+        spdlog::info("job {}: re-attached to Slurm job {}", a.job_id, slurm->external_id(*id));
+        continue;
+      }
+      store.abandon_attempt(a.attempt_id, "orchestrator stopped before Slurm accepted attempt " +
+                                              std::to_string(a.attempt_id));
+      continue;
+    }
+    local.push_back(a);
     job_files.insert((fs::path(row->job_dir) / "JOB.json").string());
   }
   kill_leftover_workers(job_files);
-  for (const auto& a : open) {
+  for (const auto& a : local) {
     const fs::path dir = dirs[a.attempt_id];
     if (auto result = leftover_result(dir, a.job_id)) {
       const std::string status = result->value("status", "");
@@ -444,6 +487,7 @@ void recover(Store& store) {
     store.abandon_attempt(a.attempt_id, reason);
     spdlog::info("job {}: {}; it resumes from its last checkpoint", a.job_id, reason);
   }
+  return adopted;
 }
 
 }  // namespace
@@ -526,8 +570,9 @@ int run_campaign(const RunOptions& options) {
   const fs::path jobs_root = fs::absolute(jobs_root_for(options.db));
   fs::create_directories(jobs_root);
 
+  Backend backend = make_backend(options, campaign, cores);
   SignalGuard signals;
-  recover(*store);
+  const auto adopted = recover(*store, backend.slurm);
   const std::int64_t campaign_id = store->sync_campaign(campaign, jobs_root);
   const auto runnable = store->runnable_jobs(campaign_id);
 
@@ -536,7 +581,6 @@ int run_campaign(const RunOptions& options) {
     if (entry.kind == PlanEntry::Kind::finished) ++finished_before;
   }
 
-  auto executor = make_executor(options, campaign, cores);
   const bool live =
       options.progress == RunOptions::Progress::live ||
       (options.progress == RunOptions::Progress::automatic && ::isatty(STDERR_FILENO));
@@ -544,9 +588,10 @@ int run_campaign(const RunOptions& options) {
   for (const auto& r : runnable) total_cost += r.cost;
   Progress progress(live, runnable.size(), total_cost);
 
+  const int capacity = backend.executor->capacity();
   spdlog::info("campaign {}: {} jobs, {} finished earlier, {} to run on {} core{} ({}), db {}",
-               campaign.name, campaign.jobs.size(), finished_before, runnable.size(), cores,
-               cores == 1 ? "" : "s", options.backend, options.db.string());
+               campaign.name, campaign.jobs.size(), finished_before, runnable.size(), capacity,
+               capacity == 1 ? "" : "s", options.backend, options.db.string());
 
   SchedulerOptions sched;
   sched.worker_command = options.worker_command;
@@ -554,6 +599,7 @@ int run_campaign(const RunOptions& options) {
   sched.timeout = options.timeout;
   sched.kill_grace = options.kill_grace;
   sched.backoff_initial = options.backoff_initial;
+  sched.enforce_timeout = !backend.slurm;  // Slurm enforces it without counting queue time
 
   std::map<std::string, JobRow> rows;
   std::vector<ScheduledJob> jobs;
@@ -564,16 +610,28 @@ int run_campaign(const RunOptions& options) {
     doc["job_id"] = r.job_id;
     doc["job_dir"] = dir.string();
     const JobSpec spec = job_spec_from_json(doc);  // refuses a spec the worker would refuse
-    write_file_atomically(dir / "JOB.json", to_json(spec).dump(2) + "\n");
-    jobs.push_back(
-        ScheduledJob{r.job_id, dir, std::max(1, spec.mpi_ranks), r.cost, r.has_checkpoint});
+    if (!adopted.count(r.job_id)) {
+      write_file_atomically(dir / "JOB.json", to_json(spec).dump(2) + "\n");
+    }
+    int job_cores = std::max(1, spec.mpi_ranks);
+    if (backend.settings && !backend.settings->size_classes.empty()) {
+      job_cores = std::max(1, backend.settings->size_class_for(spec.N).cores);
+    }
+    jobs.push_back(ScheduledJob{r.job_id, dir, job_cores, r.cost, r.has_checkpoint});
     rows.emplace(r.job_id, r);
   }
 
   StoreSink sink(*store, options.backend, rows, progress);
   SteadyClock clock;
-  Scheduler scheduler(*executor, sink, clock, sched);
-  for (auto& j : jobs) scheduler.add(std::move(j));
+  Scheduler scheduler(*backend.executor, sink, clock, sched);
+  for (auto& j : jobs) {
+    if (auto it = adopted.find(j.job_id); it != adopted.end()) {
+      sink.adopt(j.job_id, it->second.attempt_id);
+      scheduler.adopt(std::move(j), it->second.launch);
+    } else {
+      scheduler.add(std::move(j));
+    }
+  }
 
   int handled_signals = 0;
   try {

@@ -72,6 +72,28 @@ void Scheduler::add(ScheduledJob job) {
   requeue(std::move(job), 0, resume, clock_.now());
 }
 
+void Scheduler::adopt(ScheduledJob job, LaunchId id, int attempt) {
+  if (job.cores < 1) {
+    throw std::invalid_argument("job " + job.job_id + ": cores must be >= 1, found " +
+                                std::to_string(job.cores));
+  }
+  if (running_.count(id)) throw std::invalid_argument("launch id adopted twice");
+  if (!known_.emplace(job.job_id, true).second) {
+    throw std::invalid_argument("job " + job.job_id + " added twice");
+  }
+  Running run;
+  run.job = std::move(job);
+  run.attempt = attempt;
+  run.resume = run.job.resume;
+  run.saw_checkpoint = run.job.resume;
+  run.started_at = clock_.now();
+  if (options_.timeout && options_.enforce_timeout) {
+    run.deadline = run.started_at + *options_.timeout;
+  }
+  cores_busy_ += std::min(run.job.cores, std::max(1, executor_.capacity()));
+  running_.emplace(id, std::move(run));
+}
+
 void Scheduler::requeue(ScheduledJob job, int attempts_done, bool resume,
                         Clock::time_point ready_at) {
   Queued q{std::move(job), attempts_done, resume, ready_at};
@@ -119,7 +141,9 @@ void Scheduler::launch(std::size_t queue_index) {
   run.resume = q.resume;
   run.saw_checkpoint = q.resume;
   run.started_at = clock_.now();
-  if (options_.timeout) run.deadline = run.started_at + *options_.timeout;
+  if (options_.timeout && options_.enforce_timeout) {
+    run.deadline = run.started_at + *options_.timeout;
+  }
 
   LaunchRequest request;
   request.job_id = run.job.job_id;

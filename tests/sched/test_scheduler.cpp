@@ -405,3 +405,48 @@ TEST(Scheduler, RejectsDuplicateJobsAndBadCores) {
   EXPECT_THROW(h.scheduler.add(job("a", 2)), std::invalid_argument);
   EXPECT_THROW(h.scheduler.add(job("b", 1, 0)), std::invalid_argument);
 }
+
+TEST(Scheduler, AdoptedWorkerCountsAsRunningAndIsRecorded) {
+  ManualClock clock;
+  RecordingSink sink;
+  FakeExecutor executor(clock, 2, [](const LaunchRequest& r, int) { return succeed(r, 1000ms); });
+  Scheduler scheduler(executor, sink, clock, options());
+  // An executor re-attaches a worker of an earlier orchestrator: here, a launch made directly.
+  LaunchRequest earlier;
+  earlier.job_id = "adopted";
+  earlier.cores = 2;
+  const LaunchId id = executor.launch(earlier);
+  scheduler.adopt(ScheduledJob{"adopted", "/jobs/adopted", 2, 1.0, true}, id, 1);
+  scheduler.add(job("next", 100));
+  EXPECT_THROW(scheduler.add(job("adopted", 1)), std::invalid_argument);
+  scheduler.run_to_completion();
+  // "next" waited for the adopted worker's two cores.
+  ASSERT_EQ(executor.launches.size(), 2u);
+  EXPECT_EQ(executor.launches[1].at - executor.launches[0].at, 1000ms);
+  ASSERT_EQ(sink.ends_of("adopted").size(), 1u);
+  EXPECT_EQ(sink.ends_of("adopted")[0].outcome, AttemptOutcome::result);
+  EXPECT_TRUE(sink.launching.size() == 1 && sink.launching[0].job_id == "next");
+}
+
+TEST(Scheduler, TimeoutLeftToTheExecutorIsPassedOnNotEnforced) {
+  auto o = options();
+  o.timeout = std::chrono::seconds(5);
+  o.enforce_timeout = false;
+  Harness h(1, [](const LaunchRequest& r, int) {
+    Script s;
+    s.duration = 10000ms;
+    if (r.timeout && *r.timeout == std::chrono::seconds(5)) {  // the executor's own limit
+      s.duration = 5000ms;
+      s.exit_code = std::nullopt;
+      s.signal = SIGTERM;
+      s.reason = "Slurm TIMEOUT (time limit 00:00:05)";
+    }
+    return s;
+  }, o);
+  h.scheduler.add(job("a", 1));
+  h.scheduler.run_to_completion();
+  EXPECT_TRUE(h.executor.terminated.empty());
+  ASSERT_EQ(h.sink.ends.size(), 1u);
+  EXPECT_EQ(h.sink.ends[0].second.outcome, AttemptOutcome::timeout);
+  EXPECT_EQ(h.sink.ends[0].second.disposition, JobDisposition::failed);
+}

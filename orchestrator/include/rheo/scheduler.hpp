@@ -116,6 +116,9 @@ struct SchedulerOptions {
   std::vector<std::string> worker_command;
   int max_attempts = 3;                         ///< attempts per job in this run, >= 1
   std::optional<std::chrono::seconds> timeout;  ///< per-job wall-clock limit
+  /// Whether the scheduler enforces `timeout` itself; false leaves it to the executor (it is
+  /// still passed in LaunchRequest::timeout), e.g. Slurm, where queue time must not count.
+  bool enforce_timeout = true;
   std::chrono::milliseconds kill_grace{30000};  ///< SIGTERM -> SIGKILL delay
   std::chrono::milliseconds backoff_initial{2000};
   double backoff_factor = 2.0;
@@ -138,6 +141,11 @@ class Scheduler {
 
   /// Queues JOB. Throws std::invalid_argument for a duplicate job id or cores < 1.
   void add(ScheduledJob job);
+
+  /// Takes over a worker launched by an earlier orchestrator and re-attached by the executor
+  /// (e.g. SlurmExecutor::adopt): it counts as running attempt ATTEMPT of JOB under launch ID,
+  /// its events come from later polls. Throws std::invalid_argument like add().
+  void adopt(ScheduledJob job, LaunchId id, int attempt = 1);
 
   /// Launches what fits, waits for executor events (at most max_wait, less when a backoff or a
   /// deadline is due sooner), handles them and the timers. Returns false once nothing is
