@@ -1,1 +1,25 @@
-# tests for sched
+# tests for sched. tests/fakes is added from here (the fake worker is only used by these tests).
+add_subdirectory(${PROJECT_SOURCE_DIR}/tests/fakes ${CMAKE_BINARY_DIR}/tests/fakes)
+
+# Scheduler unit tests: simulated executor, no processes, no sleeps.
+add_executable(sched_tests test_scheduler.cpp)
+target_link_libraries(sched_tests PRIVATE rheo_core GTest::gtest_main rheo_warnings)
+gtest_discover_tests(sched_tests DISCOVERY_TIMEOUT 60)
+
+# LocalExecutor with real processes (the fake worker and /bin/sh one-liners).
+add_executable(local_executor_tests test_local_executor.cpp)
+target_link_libraries(local_executor_tests PRIVATE rheo_core GTest::gtest_main rheo_warnings)
+target_compile_definitions(local_executor_tests PRIVATE
+  RHEO_FAKE_WORKER="$<TARGET_FILE:rheosweep-fake-worker>")
+add_dependencies(local_executor_tests rheosweep-fake-worker)
+gtest_discover_tests(local_executor_tests DISCOVERY_TIMEOUT 60)
+
+# `rheosweep` end to end with the fake worker and the real Store: outcomes, busy database,
+# SIGINT/SIGTERM, the SIGKILL fault test, query/export/plan.
+add_executable(run_tests test_run.cpp)
+target_link_libraries(run_tests PRIVATE rheo_core GTest::gtest_main rheo_warnings)
+target_compile_definitions(run_tests PRIVATE
+  RHEOSWEEP_EXE="$<TARGET_FILE:rheosweep>"
+  RHEO_FAKE_WORKER="$<TARGET_FILE:rheosweep-fake-worker>")
+add_dependencies(run_tests rheosweep rheosweep-fake-worker)
+gtest_discover_tests(run_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 120)
