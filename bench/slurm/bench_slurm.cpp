@@ -70,7 +70,8 @@ int main(int argc, char** argv) {
   rheo::SlurmSettings settings;
   settings.pack_max_seconds = mode == "single" ? 0 : 3600;
   settings.pack_mode = mode == "allocation" ? "allocation" : "array";
-  settings.pack_slots = 2;  // the cores of the test node
+  settings.pack_slots = 2;     // the cores of the test node
+  settings.pack_wait_s = 0.0;  // every job is launched before the first poll anyway
   settings.poll_interval_s = poll_interval;
   settings.size_classes = {rheo::SlurmSizeClass{1'000'000, "00:10:00", 1, 1}};
   settings.max_queued_cores = static_cast<int>(jobs);

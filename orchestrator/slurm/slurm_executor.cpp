@@ -166,9 +166,13 @@ struct SlurmExecutor::Impl {
   SlurmSettings settings;
   std::string user = current_user();
   LaunchId next_id = 1;
-  std::map<LaunchId, Launch> launches;                         ///< not yet reported exited
-  std::multimap<std::string, LaunchId> by_external_id;         ///< shared by a packed allocation
-  std::map<std::size_t, std::vector<LaunchId>> pending_packs;  ///< size class -> launches
+  std::map<LaunchId, Launch> launches;                  ///< not yet reported exited
+  std::multimap<std::string, LaunchId> by_external_id;  ///< shared by a packed allocation
+  struct PendingPack {
+    std::vector<LaunchId> ids;
+    Clock::time_point since{};  ///< when the first of them was launched
+  };
+  std::map<std::size_t, PendingPack> pending_packs;  ///< by size class
   std::vector<ExecutorEvent> queued_events;
   int capacity_cores = 1;
   std::size_t submission_count = 0;
@@ -357,14 +361,23 @@ struct SlurmExecutor::Impl {
 
   /// Submits every pending pack as job arrays of at most max_array_size tasks.
   void flush_packs() {
-    auto packs = std::move(pending_packs);
-    pending_packs.clear();
-    for (auto& [class_index, ids] : packs) {
+    const auto now = Clock::now();
+    const auto wait = std::chrono::duration<double>(settings.pack_wait_s);
+    const bool allocation = settings.pack_mode == "allocation";
+    for (auto pack = pending_packs.begin(); pack != pending_packs.end();) {
+      const std::size_t class_index = pack->first;
       std::vector<LaunchId> live;
-      for (const auto id : ids)
+      for (const auto id : pack->second.ids)
         if (launches.count(id) != 0 && !launches.at(id).dropped) live.push_back(id);
-      const bool allocation = settings.pack_mode == "allocation";
+      if (live.empty()) {
+        pack = pending_packs.erase(pack);
+        continue;
+      }
       const std::size_t chunk = allocation ? allocation_capacity(live) : settings.max_array_size;
+      if (now - pack->second.since < wait && live.size() < chunk) {
+        ++pack;  // more launches may join it
+        continue;
+      }
       for (std::size_t begin = 0; begin < live.size(); begin += chunk) {
         const std::size_t end = std::min(live.size(), begin + chunk);
         const std::vector<LaunchId> part(live.begin() + static_cast<long>(begin),
@@ -374,6 +387,7 @@ struct SlurmExecutor::Impl {
         else
           submit_array(class_index, part);
       }
+      pack = pending_packs.erase(pack);
     }
   }
 
@@ -960,7 +974,9 @@ LaunchId SlurmExecutor::launch(const LaunchRequest& request) {
   const LaunchId id = launch.id;
   auto& stored = impl.launches.emplace(id, std::move(launch)).first->second;
   if (stored.packed) {
-    impl.pending_packs[class_index].push_back(id);
+    auto& pack = impl.pending_packs[class_index];
+    if (pack.ids.empty()) pack.since = Clock::now();
+    pack.ids.push_back(id);
     return id;
   }
   try {
@@ -977,8 +993,8 @@ std::vector<ExecutorEvent> SlurmExecutor::poll(std::chrono::milliseconds timeout
   const auto deadline = Clock::now() + timeout;
   std::vector<ExecutorEvent> events = std::move(impl.queued_events);
   impl.queued_events.clear();
-  impl.flush_packs();
   while (true) {
+    impl.flush_packs();
     const auto since_scan = Clock::now() - impl.last_scan;
     if (since_scan >= kScanInterval) impl.scan(events);
     const auto now = Clock::now();

@@ -177,7 +177,7 @@ SlurmSettings slurm_settings_from_json(const nlohmann::json& backend) {
       *doc,
       {"partition", "account", "extra_sbatch", "pack_max_seconds", "max_array_size", "size_classes",
        "poll_interval_s", "checkpoint_signal_lead_s", "mpi_launcher", "max_queued_cores",
-       "submissions_dir", "exit_file_grace_s", "pack_mode", "pack_slots"},
+       "submissions_dir", "exit_file_grace_s", "pack_mode", "pack_slots", "pack_wait_s"},
       where);
   const auto& d = *doc;
   if (d.contains("partition"))
@@ -201,6 +201,8 @@ SlurmSettings slurm_settings_from_json(const nlohmann::json& backend) {
   if (d.contains("pack_slots"))
     settings.pack_slots =
         static_cast<int>(require_integer(d["pack_slots"], where + "/pack_slots", 1));
+  if (d.contains("pack_wait_s"))
+    settings.pack_wait_s = require_number(d["pack_wait_s"], where + "/pack_wait_s", 0);
   if (d.contains("max_array_size"))
     settings.max_array_size = static_cast<std::size_t>(
         require_integer(d["max_array_size"], where + "/max_array_size", 1));

@@ -98,6 +98,7 @@ class SlurmExecutorTest : public ::testing::Test {
     fs::create_directories(root_);
     settings_.poll_interval_s = 0.5;
     settings_.exit_file_grace_s = 1.0;
+    settings_.pack_wait_s = 0.5;
     settings_.checkpoint_signal_lead_s = 30;
     settings_.max_queued_cores = 8;
     settings_.size_classes = {SlurmSizeClass{1000000, "00:05:00", 1, 1}};
@@ -350,8 +351,10 @@ TEST_F(SlurmExecutorTest, RestartedOrchestratorAdoptsWithoutResubmitting) {
     const LaunchId running = first.launch(request("adopt-running", {"sleep", "6"}));
     const LaunchId finished = first.launch(request("adopt-finished", {"ok"}));
     Collected got;
-    for (auto& event : first.poll(0ms))  // sends the pack
-      if (event.kind == ExecutorEvent::Kind::started) got.started.push_back(event);
+    const auto deadline = std::chrono::steady_clock::now() + 10s;
+    while (first.external_id(finished).empty() && std::chrono::steady_clock::now() < deadline)
+      for (auto& event : first.poll(100ms))  // sends the pack after pack_wait_s
+        if (event.kind == ExecutorEvent::Kind::started) got.started.push_back(event);
     running_id = first.external_id(running);
     finished_id = first.external_id(finished);
     ASSERT_FALSE(running_id.empty() || finished_id.empty());

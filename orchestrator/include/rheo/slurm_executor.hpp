@@ -48,7 +48,10 @@ struct SlurmSettings {
   /// (one allocation of pack_slots cores running its jobs one after another on each core,
   /// lasting at most pack_max_seconds: for many runs much shorter than Slurm's start-up cost).
   std::string pack_mode = "array";
-  int pack_slots = 8;                 ///< cores of one packed allocation
+  int pack_slots = 8;  ///< cores of one packed allocation
+  /// A pack is submitted once its first job has waited this long for others to join it, or
+  /// when it is full (max_array_size tasks, or a full allocation).
+  double pack_wait_s = 5.0;
   std::size_t max_array_size = 1000;  ///< tasks per array (keep <= the cluster's MaxArraySize)
   std::vector<SlurmSizeClass> size_classes;  ///< sorted by max_N; at least one (a default)
   double poll_interval_s = 10.0;             ///< seconds between squeue calls
