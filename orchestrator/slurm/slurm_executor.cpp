@@ -173,7 +173,6 @@ struct SlurmExecutor::Impl {
     Clock::time_point since{};  ///< when the first of them was launched
   };
   std::map<std::size_t, PendingPack> pending_packs;  ///< by size class
-  std::vector<ExecutorEvent> queued_events;
   int capacity_cores = 1;
   std::size_t submission_count = 0;
   std::uint64_t array_sequence = 0;
@@ -829,7 +828,7 @@ struct SlurmExecutor::Impl {
     for (auto& [id, launch] : launches) {
       // Jobs Slurm last saw pending cannot have written anything: their files are looked at
       // again once a queue snapshot shows them started (at most poll_interval_s later).
-      if (launch.slurm_state == "PENDING") continue;
+      if (launch.slurm_state == "PENDING" && !launch.dropped) continue;
       if (launch.submitted) {
         check_started(launch, events);
         if (launch.started) read_lines(launch, false, events);
@@ -991,8 +990,7 @@ LaunchId SlurmExecutor::launch(const LaunchRequest& request) {
 std::vector<ExecutorEvent> SlurmExecutor::poll(std::chrono::milliseconds timeout) {
   auto& impl = *impl_;
   const auto deadline = Clock::now() + timeout;
-  std::vector<ExecutorEvent> events = std::move(impl.queued_events);
-  impl.queued_events.clear();
+  std::vector<ExecutorEvent> events;
   while (true) {
     impl.flush_packs();
     const auto since_scan = Clock::now() - impl.last_scan;
