@@ -956,8 +956,9 @@ LaunchId SlurmExecutor::launch(const LaunchRequest& request) {
     class_index = static_cast<std::size_t>(&chosen - impl.settings.size_classes.data());
     size_class = chosen;
   }
-  auto limit = parse_slurm_time(size_class.time_limit);
-  if (request.timeout && *request.timeout < limit) limit = *request.timeout;
+  // request.timeout is the scheduler's to enforce (its timeout is final; a Slurm time limit
+  // means checkpoint and resume), so it does not shorten the class's limit.
+  const auto limit = parse_slurm_time(size_class.time_limit);
   launch.time_limit = format_slurm_time(limit);
   launch.size_class = class_index;
   const int ranks = size_class.mpi_ranks;

@@ -115,6 +115,7 @@ class SlurmExecutor : public Executor {
   /// std::runtime_error with sbatch's message); packed ones at the next poll(), as one array
   /// per size class (an sbatch failure then arrives as an `exited` event).
   /// The size class comes from N in JOB.json in the job directory (request.cores if absent).
+  /// request.timeout is not used (the scheduler enforces its own timeouts).
   LaunchId launch(const LaunchRequest& request) override;
   /// Events: `started` when the worker begins (external_id = Slurm id, host, pid on that
   /// host); one `line` per stdout line (text without its '\n'; so each line event stands for
