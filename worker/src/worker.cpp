@@ -604,7 +604,9 @@ bool launched_under_mpi() {
   for (const char* name : {"OMPI_COMM_WORLD_SIZE", "PMI_SIZE", "PMIX_SIZE", "MPI_LOCALNRANKS"}) {
     if (const char* v = std::getenv(name); v != nullptr && std::atoi(v) > 1) return true;
   }
-  return false;
+  // srun with PMIx exports PMIX_RANK and the step's task count but none of the sizes above.
+  const char* step_tasks = std::getenv("SLURM_STEP_NUM_TASKS");
+  return std::getenv("PMIX_RANK") != nullptr && step_tasks != nullptr && std::atoi(step_tasks) > 1;
 }
 
 void write_file_atomically(const fs::path& file, const std::string& text) {
