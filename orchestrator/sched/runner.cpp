@@ -546,6 +546,10 @@ fs::path find_worker(const std::optional<fs::path>& explicit_path) {
     if (executable(sibling)) return sibling;
     tried.push_back(sibling.string());
   }
+#ifdef RHEO_BUILD_TREE_WORKER
+  if (const fs::path built(RHEO_BUILD_TREE_WORKER); executable(built)) return built;
+  tried.push_back(RHEO_BUILD_TREE_WORKER);
+#endif
   if (const char* path = std::getenv("PATH")) {
     std::stringstream ss(path);
     for (std::string dir; std::getline(ss, dir, ':');) {
