@@ -190,7 +190,7 @@ std::optional<json> leftover_result(const fs::path& job_dir, const std::string& 
   if (!doc.contains("event")) doc["event"] = "result";
   DecodedLine decoded = decode_event_line(doc.dump());
   if (!decoded.event || decoded.event->type != EventType::result) return std::nullopt;
-  if (decoded.event->body.value("job_id", job_id) != job_id) return std::nullopt;
+  if (event_text(decoded.event->body, "job_id", job_id) != job_id) return std::nullopt;
   return decoded.event->body;
 }
 
@@ -292,8 +292,8 @@ class StoreSink final : public SchedulerSink {
     const std::int64_t attempt = attempt_ids_.at(job.job_id);
     switch (event.type) {
       case EventType::hello:
-        store_.record_worker_hello(attempt, event.body.value("worker", ""),
-                                   event.body.value("lammps_version", ""));
+        store_.record_worker_hello(attempt, event_text(event.body, "worker", ""),
+                                   event_text(event.body, "lammps_version", ""));
         break;
       case EventType::checkpoint:
         if (event.body["step"].is_number()) {
@@ -303,7 +303,7 @@ class StoreSink final : public SchedulerSink {
       case EventType::error:
         progress_.clear();
         spdlog::warn("job {} ({}): worker error ({}): {}", job.job_id, describe(row(job)),
-                     event.body.value("kind", "?"), event.body.value("message", ""));
+                     event_text(event.body, "kind", "?"), event_text(event.body, "message", ""));
         break;
       case EventType::progress:
       case EventType::result:
@@ -327,9 +327,9 @@ class StoreSink final : public SchedulerSink {
     const JobRow& r = row(job);
     progress_.clear();
     if (end.disposition == JobDisposition::finished) {
-      const std::string status = end.result->value("status", "");
+      const std::string status = event_text(*end.result, "status", "");
       if (status == "failed") {
-        const std::string reason = end.result->value("reason", "worker reported failure");
+        const std::string reason = event_text(*end.result, "reason", "worker reported failure");
         store_.end_attempt(attempt, end.exit_code, "failed", reason, JobStatus::failed);
         progress_.failed(r.cost);
         ++failed_;
@@ -338,7 +338,7 @@ class StoreSink final : public SchedulerSink {
       }
       try {
         store_.record_result(attempt, job.job_id, *end.result,
-                             end.result->value("series_file", "series.csv"));
+                             event_text(*end.result, "series_file", "series.csv"));
         if (end.exit_code) store_.set_attempt_exit_code(attempt, *end.exit_code);
       } catch (const StoreError& e) {
         store_.end_attempt(attempt, end.exit_code, "failed",
@@ -352,7 +352,7 @@ class StoreSink final : public SchedulerSink {
       }
       progress_.finished(r.cost);
       spdlog::info("job {} ({}) {} after {} steps{}", job.job_id, describe(r), status,
-                   end.result->value("steps", std::int64_t{0}), progress_.plain_suffix());
+                   event_text(*end.result, "steps", "?"), progress_.plain_suffix());
       return;
     }
     const std::string outcome = to_string(end.outcome);
@@ -463,14 +463,15 @@ std::map<std::string, Adopted> recover(Store& store, SlurmExecutor* slurm) {
   for (const auto& a : local) {
     const fs::path dir = dirs[a.attempt_id];
     if (auto result = leftover_result(dir, a.job_id)) {
-      const std::string status = result->value("status", "");
+      const std::string status = event_text(*result, "status", "");
       try {
         if (status == "failed") {
           store.end_attempt(a.attempt_id, std::nullopt, "failed",
-                            result->value("reason", "worker reported failure"), JobStatus::failed);
+                            event_text(*result, "reason", "worker reported failure"),
+                            JobStatus::failed);
         } else {
           store.record_result(a.attempt_id, a.job_id, *result,
-                              result->value("series_file", "series.csv"));
+                              event_text(*result, "series_file", "series.csv"));
         }
         spdlog::info("job {}: recorded the result its worker wrote while no orchestrator ran",
                      a.job_id);
@@ -637,8 +638,8 @@ int run_campaign(const RunOptions& options) {
   try {
     for (;;) {
       const int signals_now = g_signal_count.load();
-      if (signals_now > handled_signals) {
-        handled_signals = signals_now;
+      while (handled_signals < signals_now) {
+        ++handled_signals;
         progress.clear();
         if (handled_signals == 1) {
           spdlog::warn("{}: stopping; workers checkpoint and exit (again to kill them)",

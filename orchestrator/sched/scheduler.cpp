@@ -31,6 +31,14 @@ bool deterministic_error_kind(const std::string& kind) {
 
 }  // namespace
 
+std::string event_text(const nlohmann::json& body, const char* key, const std::string& fallback) {
+  if (!body.is_object()) return fallback;
+  auto it = body.find(key);
+  if (it == body.end() || it->is_null()) return fallback;
+  if (it->is_string()) return it->get<std::string>();
+  return it->dump();
+}
+
 std::string to_string(AttemptOutcome outcome) {
   switch (outcome) {
     case AttemptOutcome::result:
@@ -273,8 +281,8 @@ void Scheduler::handle_exit(LaunchId id, Running run, const ExecutorEvent& event
     end.outcome = exit75 ? AttemptOutcome::checkpointed : AttemptOutcome::interrupted;
     end.message = "stopped by the orchestrator (" + how + ")";
   } else if (run.error) {
-    const std::string kind = run.error->value("kind", "");
-    const std::string message = run.error->value("message", "");
+    const std::string kind = event_text(*run.error, "kind", "");
+    const std::string message = event_text(*run.error, "message", "");
     end.outcome = deterministic_error_kind(kind) ? AttemptOutcome::failed : AttemptOutcome::crashed;
     end.message = kind + " error: " + message;
   } else if (exit75) {

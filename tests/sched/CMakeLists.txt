@@ -23,3 +23,15 @@ target_compile_definitions(run_tests PRIVATE
   RHEO_FAKE_WORKER="$<TARGET_FILE:rheosweep-fake-worker>")
 add_dependencies(run_tests rheosweep rheosweep-fake-worker)
 gtest_discover_tests(run_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 120)
+
+# End to end with the real LAMMPS worker (a tiny campaign, N = 300, a few thousand steps).
+if(TARGET rheosweep-worker)
+  add_executable(e2e_worker_tests test_e2e_worker.cpp)
+  target_link_libraries(e2e_worker_tests PRIVATE rheo_core GTest::gtest_main rheo_warnings)
+  target_compile_definitions(e2e_worker_tests PRIVATE
+    RHEOSWEEP_EXE="$<TARGET_FILE:rheosweep>"
+    RHEOSWEEP_WORKER_EXE="$<TARGET_FILE:rheosweep-worker>"
+    RHEO_FAKE_WORKER="$<TARGET_FILE:rheosweep-fake-worker>")
+  add_dependencies(e2e_worker_tests rheosweep rheosweep-worker)
+  gtest_discover_tests(e2e_worker_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300)
+endif()

@@ -432,17 +432,20 @@ TEST(Scheduler, TimeoutLeftToTheExecutorIsPassedOnNotEnforced) {
   auto o = options();
   o.timeout = std::chrono::seconds(5);
   o.enforce_timeout = false;
-  Harness h(1, [](const LaunchRequest& r, int) {
-    Script s;
-    s.duration = 10000ms;
-    if (r.timeout && *r.timeout == std::chrono::seconds(5)) {  // the executor's own limit
-      s.duration = 5000ms;
-      s.exit_code = std::nullopt;
-      s.signal = SIGTERM;
-      s.reason = "Slurm TIMEOUT (time limit 00:00:05)";
-    }
-    return s;
-  }, o);
+  Harness h(
+      1,
+      [](const LaunchRequest& r, int) {
+        Script s;
+        s.duration = 10000ms;
+        if (r.timeout && *r.timeout == std::chrono::seconds(5)) {  // the executor's own limit
+          s.duration = 5000ms;
+          s.exit_code = std::nullopt;
+          s.signal = SIGTERM;
+          s.reason = "Slurm TIMEOUT (time limit 00:00:05)";
+        }
+        return s;
+      },
+      o);
   h.scheduler.add(job("a", 1));
   h.scheduler.run_to_completion();
   EXPECT_TRUE(h.executor.terminated.empty());

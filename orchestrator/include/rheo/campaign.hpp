@@ -2,11 +2,10 @@
 // Campaigns: a JSON file (schemas/campaign.schema.json) expanded into jobs.
 #include <cstdint>
 #include <filesystem>
+#include <nlohmann/json.hpp>
 #include <stdexcept>
 #include <string>
 #include <vector>
-
-#include <nlohmann/json.hpp>
 
 #include "rheo/job_spec.hpp"
 
@@ -33,12 +32,12 @@ class CampaignError : public std::runtime_error {
 
 /// One simulation of a campaign. `spec` is complete except for job_dir (set by the runner).
 struct PlannedJob {
-  std::string job_id;          ///< identity: hash of everything that changes the physics
-  std::size_t state_index = 0; ///< index into Campaign::states
-  int realization = 0;         ///< 0 .. realizations-1
-  JobSpec spec;                ///< N, P, mu_ext, seed, protocol, run
-  double cost = 0;             ///< expected cost (arbitrary units ~ particle-steps) for ordering
-  nlohmann::json identity;     ///< the canonical document that was hashed into job_id
+  std::string job_id;           ///< identity: hash of everything that changes the physics
+  std::size_t state_index = 0;  ///< index into Campaign::states
+  int realization = 0;          ///< 0 .. realizations-1
+  JobSpec spec;                 ///< N, P, mu_ext, seed, protocol, run
+  double cost = 0;              ///< expected cost (arbitrary units ~ particle-steps) for ordering
+  nlohmann::json identity;      ///< the canonical document that was hashed into job_id
 };
 
 struct CampaignState {
@@ -56,8 +55,8 @@ struct Campaign {
   std::filesystem::path file;
   std::uint64_t seed = 0;
   int realizations = 1;
-  nlohmann::json document;     ///< the campaign as read (after validation)
-  nlohmann::json backend;      ///< backend settings ({} when absent), see docs/slurm.md
+  nlohmann::json document;  ///< the campaign as read (after validation)
+  nlohmann::json backend;   ///< backend settings ({} when absent), see docs/slurm.md
   std::vector<CampaignState> states;
   std::vector<PlannedJob> jobs;  ///< every simulation, in state / mu_ext / realization order
 };

@@ -4,21 +4,20 @@
 #include <chrono>
 #include <cstdint>
 #include <filesystem>
+#include <nlohmann/json.hpp>
 #include <optional>
 #include <string>
 #include <vector>
-
-#include <nlohmann/json.hpp>
 
 namespace rheo {
 
 /// What to launch: one worker invocation for one job.
 struct LaunchRequest {
   std::string job_id;
-  std::filesystem::path job_dir;     ///< holds JOB.json; the worker writes only here
-  std::vector<std::string> argv;     ///< full argument vector, argv[0] = worker executable
-  int cores = 1;                     ///< cores the job occupies (MPI ranks)
-  bool resume = false;               ///< argv already carries --resume when true
+  std::filesystem::path job_dir;  ///< holds JOB.json; the worker writes only here
+  std::vector<std::string> argv;  ///< full argument vector, argv[0] = worker executable
+  int cores = 1;                  ///< cores the job occupies (MPI ranks)
+  bool resume = false;            ///< argv already carries --resume when true
   std::optional<std::chrono::seconds> timeout;  ///< wall-clock limit, if any
 };
 
@@ -28,20 +27,20 @@ using LaunchId = std::uint64_t;
 /// Something that happened to a launched worker.
 struct ExecutorEvent {
   enum class Kind {
-    started,    ///< running; `pid`/`external_id`/`host` set
-    line,       ///< one protocol line from the worker's stdout (`text`)
-    exited,     ///< the worker is gone: `exit_code` or `signal` set, `reason` says how
+    started,  ///< running; `pid`/`external_id`/`host` set
+    line,     ///< one protocol line from the worker's stdout (`text`)
+    exited,   ///< the worker is gone: `exit_code` or `signal` set, `reason` says how
   };
   Kind kind;
   LaunchId id = 0;
   std::string text;
   std::optional<int> exit_code;
   std::optional<int> signal;
-  std::string reason;        ///< e.g. "timeout", "TIMEOUT (Slurm)", "NODE_FAIL", "killed"
-  bool transient = false;    ///< on exit: the executor believes a retry may succeed
+  std::string reason;      ///< e.g. "timeout", "TIMEOUT (Slurm)", "NODE_FAIL", "killed"
+  bool transient = false;  ///< on exit: the executor believes a retry may succeed
   std::int64_t pid = 0;
   std::string host;
-  std::string external_id;   ///< e.g. Slurm job id
+  std::string external_id;  ///< e.g. Slurm job id
 };
 
 class Executor {

@@ -36,6 +36,10 @@
 
 namespace rheo {
 
+/// Field KEY of a worker event as text: a string as is, a number or other value as JSON,
+/// FALLBACK when absent or null. Never throws (workers' output is data, not code).
+std::string event_text(const nlohmann::json& body, const char* key, const std::string& fallback);
+
 /// Monotonic time source.
 class Clock {
  public:

@@ -1,0 +1,55 @@
+// End to end with the REAL worker (LAMMPS): a tiny campaign through `rheosweep run`.
+#include <gtest/gtest.h>
+
+#include "cli_harness.hpp"
+
+using namespace rheo;
+using namespace rheo::testing;
+using namespace std::chrono_literals;
+
+TEST(EndToEnd, TinyCampaignWithTheRealWorker) {
+  Sweep s;
+  nlohmann::json doc = {{"name", "e2e"},
+                        {"seed", 5},
+                        {"realizations", 1},
+                        {"run",
+                         {{"min_steps", 2000},
+                          {"max_steps", 4000},
+                          {"sample_interval", 50},
+                          {"checkpoint_interval", 2000}}},
+                        {"states", {{{"P", 1e-3}, {"N", 300}, {"mu_ext", {0.2, 0.4}}}}}};
+  std::ofstream(s.campaign) << doc.dump(2);
+
+  std::string out, err;
+  const int rc = s.run({"run", s.campaign.string(), "--db", s.db.string(), "-j", "2", "--worker",
+                        RHEOSWEEP_WORKER_EXE},
+                       &out, &err, 300s);
+  ASSERT_EQ(rc, 0) << err;
+  EXPECT_EQ(s.scalar("SELECT count(*) FROM results"), 2);
+  EXPECT_EQ(s.scalar("SELECT count(*) FROM runs WHERE status IN ('done', 'arrested', "
+                     "'non_simple_shear', 'box_guard')"),
+            2);
+  EXPECT_GT(s.scalar("SELECT count(*) FROM samples"), 40);
+  EXPECT_EQ(s.scalar("SELECT count(*) FROM attempts WHERE outcome = 'result' AND exit_code = 0"),
+            2);
+  EXPECT_EQ(s.scalar("SELECT count(*) FROM attempts WHERE worker LIKE 'rheosweep-worker%'"), 2)
+      << "hello event recorded";
+  for (const auto& row : s.rows("SELECT job_dir FROM jobs")) {
+    const fs::path dir = row[0].get<std::string>();
+    EXPECT_TRUE(fs::exists(dir / "result.json")) << dir;
+    EXPECT_TRUE(fs::exists(dir / "series.csv")) << dir;
+    EXPECT_TRUE(fs::exists(dir / "log.lammps")) << dir;
+    EXPECT_TRUE(fs::exists(dir / "worker.stderr")) << dir;
+    EXPECT_FALSE(fs::exists(dir / "protocol-garbage.log")) << slurp(dir / "protocol-garbage.log");
+  }
+  // The mu column of runs carries a steady-state mean.
+  EXPECT_EQ(s.scalar("SELECT count(*) FROM runs WHERE mu IS NOT NULL"), 2);
+
+  // Running it again runs nothing.
+  ASSERT_EQ(
+      s.run({"run", s.campaign.string(), "--db", s.db.string(), "--worker", RHEOSWEEP_WORKER_EXE},
+            &out, &err, 60s),
+      0)
+      << err;
+  EXPECT_EQ(s.scalar("SELECT count(*) FROM attempts"), 2);
+}
