@@ -53,3 +53,50 @@ TEST(EndToEnd, TinyCampaignWithTheRealWorker) {
       << err;
   EXPECT_EQ(s.scalar("SELECT count(*) FROM attempts"), 2);
 }
+
+TEST(EndToEnd, RealWorkerCheckpointsOnSigintAndResumes) {
+  Sweep s;
+  nlohmann::json doc = {{"name", "e2e-resume"},
+                        {"seed", 9},
+                        {"realizations", 1},
+                        {"run",
+                         {{"min_steps", 30000},
+                          {"max_steps", 30000},
+                          {"sample_interval", 100},
+                          {"checkpoint_interval", 0}}},
+                        {"states", {{{"P", 1e-3}, {"N", 300}, {"mu_ext", {0.3}}}}}};
+  std::ofstream(s.campaign) << doc.dump(2);
+  std::vector<std::string> args{"run",      s.campaign.string(), "--db", s.db.string(), "-j", "1",
+                                "--worker", RHEOSWEEP_WORKER_EXE};
+  auto first = s.start(args);
+  // Until the worker has said hello (it is running LAMMPS), then SIGINT the orchestrator.
+  const auto end = std::chrono::steady_clock::now() + 60s;
+  while (s.poll_scalar("SELECT count(*) FROM attempts WHERE worker IS NOT NULL AND "
+                       "worker <> ''") < 1 &&
+         std::chrono::steady_clock::now() < end) {
+    std::this_thread::sleep_for(20ms);
+  }
+  std::this_thread::sleep_for(300ms);
+  first->signal(SIGINT);
+  auto rc = first->wait(60s);
+  ASSERT_TRUE(rc);
+  if (*rc == 0) GTEST_SKIP() << "the run finished before the signal arrived";
+  ASSERT_EQ(*rc, 130) << first->err();
+  EXPECT_EQ(s.scalar("SELECT count(*) FROM attempts WHERE outcome = 'checkpointed' AND "
+                     "exit_code = 75"),
+            1)
+      << first->err();
+  EXPECT_EQ(s.scalar("SELECT count(*) FROM jobs WHERE status = 'pending' AND "
+                     "last_checkpoint_step > 0"),
+            1);
+
+  auto second = s.start(args);
+  ASSERT_EQ(second->wait(300s), 0) << second->err();
+  EXPECT_EQ(s.scalar("SELECT count(*) FROM results"), 1);
+  const fs::path dir = s.rows("SELECT job_dir FROM jobs")[0][0].get<std::string>();
+  EXPECT_NE(slurp(dir / "worker.stderr").find("attempt 1 (resume)"), std::string::npos);
+  // The imported series has every sample once: 30000 / 100 steps.
+  EXPECT_EQ(s.scalar("SELECT count(DISTINCT step) FROM samples"),
+            s.scalar("SELECT count(*) FROM samples"));
+  EXPECT_EQ(s.scalar("SELECT max(step) FROM samples"), 30000);
+}
