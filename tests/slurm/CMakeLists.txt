@@ -5,7 +5,9 @@ add_executable(slurm_tests test_slurm_settings.cpp test_slurm_executor.cpp)
 target_link_libraries(slurm_tests PRIVATE rheo_core GTest::gtest_main rheo_warnings)
 target_compile_definitions(slurm_tests PRIVATE
   RHEO_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
-  RHEO_TEST_WORKER="${CMAKE_CURRENT_SOURCE_DIR}/protocol-worker.sh")
+  RHEO_TEST_WORKER="${CMAKE_CURRENT_SOURCE_DIR}/protocol-worker.sh"
+  RHEO_REAL_WORKER="$<TARGET_FILE:rheosweep-worker>")
+add_dependencies(slurm_tests rheosweep-worker)
 
 # One Slurm for the whole ctest run: started before the first Slurm test, stopped after the
 # last (only if the fixture started it). Run directly, slurm_tests starts and stops its own.

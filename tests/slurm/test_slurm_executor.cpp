@@ -440,13 +440,12 @@ TEST_F(SlurmExecutorTest, SbatchRefusalThrowsWithSlurmsWords) {
   EXPECT_EQ(executor.active(), 0u);
 }
 
-// Opt-in (needs a built worker with LAMMPS): RHEO_WORKER=<build>/worker/rheosweep-worker.
-// Checks that the MPI launcher and the worker agree: one MPI world in which only rank 0 speaks.
+// The real worker (LAMMPS) under Slurm with 2 MPI ranks: checks that the MPI launcher and the
+// worker agree (one MPI world in which only rank 0 speaks). RHEO_WORKER overrides the worker.
 TEST_F(SlurmExecutorTest, RealWorkerRunsWithTwoMpiRanks) {
   const char* worker = std::getenv("RHEO_WORKER");
-  if (worker == nullptr || !fs::exists(worker))
-    GTEST_SKIP() << "set RHEO_WORKER=<build>/worker/rheosweep-worker to run the real worker "
-                    "under Slurm with 2 MPI ranks";
+  if (worker == nullptr) worker = RHEO_REAL_WORKER;
+  ASSERT_TRUE(fs::exists(worker)) << worker << ": no such worker";
   JobSpec spec;
   spec.job_id = "mpi2";
   spec.N = 200;
