@@ -1,6 +1,7 @@
 #include "rheo/campaign.hpp"
 
 #include <algorithm>
+#include <cctype>
 #include <cerrno>
 #include <cmath>
 #include <cstdio>
@@ -8,6 +9,7 @@
 #include <fstream>
 #include <map>
 #include <optional>
+#include <set>
 #include <sstream>
 #include <unordered_map>
 
@@ -17,8 +19,8 @@
 namespace rheo {
 namespace {
 
-using nlohmann::json;
 using campaign_detail::describe_value;
+using nlohmann::json;
 
 std::string format_issues(const std::string& file, const std::vector<CampaignIssue>& issues) {
   std::string out;
@@ -133,7 +135,6 @@ bool value_matches(const json* condition, double value) {
 // A (P, N) state as written, before its parameters are layered.
 struct Candidate {
   std::string where;    ///< the state or grid that defines it
-  std::string P_where;  ///< pointer of its P value
   std::string N_where;  ///< pointer of its N value
   double P = 0;
   std::int64_t N = 0;
@@ -161,8 +162,8 @@ class Builder {
       add("/states", "missing: a campaign needs \"states\" or \"grid\" (or both)");
       return states;
     }
-    const bool config_clean = clean("/run") && clean("/protocol") && clean("/overrides") &&
-                              clean("/mpi_ranks");
+    const bool config_clean =
+        clean("/run") && clean("/protocol") && clean("/overrides") && clean("/mpi_ranks");
     read_rules();
     const auto candidates = read_candidates();
     read_size_classes();
@@ -171,8 +172,8 @@ class Builder {
       const auto key = std::make_pair(candidate.P, candidate.N);
       if (auto it = seen.find(key); it != seen.end()) {
         add(candidate.where, "duplicate state P=" + number_text(candidate.P) +
-                                 ", N=" + std::to_string(candidate.N) + " (first at " +
-                                 it->second + "); expected each (P, N) once");
+                                 ", N=" + std::to_string(candidate.N) + " (first at " + it->second +
+                                 "); expected each (P, N) once");
         continue;
       }
       seen.emplace(key, candidate.where);
@@ -182,8 +183,8 @@ class Builder {
     for (const auto& rule : rules_) {
       if (!rule.used && config_clean && all_candidates_read_) {
         add(rule.layer.where + "/where",
-            "matches no state of the campaign, found " + describe_value(doc_.at(
-                json::json_pointer(rule.layer.where + "/where"))));
+            "matches no state of the campaign, found " +
+                describe_value(doc_.at(json::json_pointer(rule.layer.where + "/where"))));
       }
     }
     return states;
@@ -219,6 +220,9 @@ class Builder {
 
   std::vector<Candidate> read_candidates() {
     std::vector<Candidate> out;
+    for (const char* key : {"states", "grid"}) {
+      if (doc_.contains(key) && !clean(std::string("/") + key)) all_candidates_read_ = false;
+    }
     if (auto it = doc_.find("states"); it != doc_.end() && it->is_array()) {
       for (std::size_t i = 0; i < it->size(); ++i) {
         const std::string where = "/states/" + std::to_string(i);
@@ -229,7 +233,6 @@ class Builder {
         const json& state = (*it)[i];
         Candidate c;
         c.where = where;
-        c.P_where = where + "/P";
         c.N_where = where + "/N";
         c.P = state.at("P").get<double>();
         c.N = static_cast<std::int64_t>(state.at("N").get<double>());
@@ -258,7 +261,6 @@ class Builder {
           for (std::size_t n = 0; n < sizes.size(); ++n) {
             Candidate c;
             c.where = where;
-            c.P_where = where + "/P/" + std::to_string(p);
             c.N_where = where + "/N/" + std::to_string(n);
             c.P = pressures[p].get<double>();
             c.N = static_cast<std::int64_t>(sizes[n].get<double>());
@@ -275,7 +277,7 @@ class Builder {
 
   void read_size_classes() {
     const json::json_pointer pointer("/backend/slurm/size_classes");
-    if (!doc_.contains(pointer) || !clean("/backend")) return;
+    if (!clean("/backend") || !doc_.contains(pointer)) return;
     const json& classes = doc_.at(pointer);
     double previous = 0;
     for (std::size_t i = 0; i < classes.size(); ++i) {
@@ -288,8 +290,8 @@ class Builder {
       }
       if (entry.contains("cores") && entry.contains("mpi_ranks") &&
           entry.at("mpi_ranks").get<int>() > entry.at("cores").get<int>()) {
-        add(where + "/mpi_ranks", "must be <= cores (" + entry.at("cores").dump() +
-                                      "), found " + entry.at("mpi_ranks").dump());
+        add(where + "/mpi_ranks", "must be <= cores (" + entry.at("cores").dump() + "), found " +
+                                      entry.at("mpi_ranks").dump());
       }
       previous = std::max(previous, max_N);
     }
@@ -317,16 +319,19 @@ class Builder {
         return {};
       }
       if (log && from <= 0) {
-        add(c.mu_where + "/from", "must be > 0 for \"spacing\": \"log\", found " +
-                                      number_text(from));
+        add(c.mu_where + "/from",
+            "must be > 0 for \"spacing\": \"log\", found " + number_text(from));
         return {};
       }
       for (int i = 0; i < count; ++i) {
         const double t = count == 1 ? 0.0 : static_cast<double>(i) / (count - 1);
         double v = log ? from * std::pow(to / from, t) : from + (to - from) * t;
-        if (i == 0) v = from;
-        else if (i == count - 1) v = to;
-        else v = round_significant(v, kRangeDigits);
+        if (i == 0)
+          v = from;
+        else if (i == count - 1)
+          v = to;
+        else
+          v = round_significant(v, kRangeDigits);
         values.push_back(v);
       }
     }
@@ -345,7 +350,8 @@ class Builder {
     std::vector<Layer> layers;
     layers.push_back(layer_of(doc_, ""));
     for (auto& rule : rules_) {
-      if (value_matches(rule.where_P, c.P) && value_matches(rule.where_N, static_cast<double>(c.N))) {
+      if (value_matches(rule.where_P, c.P) &&
+          value_matches(rule.where_N, static_cast<double>(c.N))) {
         rule.used = true;
         layers.push_back(rule.layer);
       }
@@ -384,8 +390,8 @@ class Builder {
     check_order(c, origins, run, "run/sample_interval", "run/max_steps");
     if (largest_size_class_ > 0 && static_cast<double>(c.N) > largest_size_class_) {
       add(c.N_where, "must be <= the largest Slurm size class max_N (" +
-                         number_text(largest_size_class_) + " in /backend/slurm/size_classes), found " +
-                         std::to_string(c.N));
+                         number_text(largest_size_class_) +
+                         " in /backend/slurm/size_classes), found " + std::to_string(c.N));
     }
     auto mu_ext = expand_mu_ext(c);
     if (issues_.size() != before) return std::nullopt;
@@ -445,9 +451,22 @@ std::vector<PlannedJob> expand_jobs(const std::vector<CampaignState>& states,
                                     std::uint64_t campaign_seed, int realizations,
                                     std::vector<CampaignIssue>& issues) {
   std::vector<PlannedJob> jobs;
+  std::size_t total = 0;
+  for (const auto& state : states)
+    total += state.mu_ext.size() * static_cast<std::size_t>(realizations);
+  jobs.reserve(total);
   std::unordered_map<std::string, std::size_t> by_id;
+  by_id.reserve(total);
   for (std::size_t s = 0; s < states.size(); ++s) {
     const CampaignState& state = states[s];
+    // Every job of a state shares protocol and run; only N, P, mu_ext and seed differ
+    // (job_identity of each spec gives the same document, which the tests check).
+    JobSpec state_spec;
+    state_spec.N = state.N;
+    state_spec.P = state.P;
+    state_spec.protocol = state.protocol;
+    state_spec.run = state.run;
+    const json state_identity = job_identity(state_spec);
     for (double mu : state.mu_ext) {
       std::vector<std::uint32_t> point_seeds;
       for (int r = 0; r < realizations; ++r) {
@@ -467,7 +486,9 @@ std::vector<PlannedJob> expand_jobs(const std::vector<CampaignState>& states,
         job.spec.mpi_ranks = state.mpi_ranks;
         job.spec.protocol = state.protocol;
         job.spec.run = state.run;
-        job.identity = job_identity(job.spec);
+        job.identity = state_identity;
+        job.identity["mu_ext"] = mu;
+        job.identity["seed"] = seed;
         job.job_id = job_id_from_identity(job.identity);
         job.spec.job_id = job.job_id;
         job.cost = job_cost(job.spec);
@@ -483,15 +504,71 @@ std::vector<PlannedJob> expand_jobs(const std::vector<CampaignState>& states,
   return jobs;
 }
 
-}  // namespace
+// Finds keys named twice in one object: the parser keeps the last value silently, which would
+// drop, say, the first of two "mu_ext" lists without a word.
+class DuplicateKeyFinder : public json::json_sax_t {
+ public:
+  const std::vector<std::string>& duplicates() const { return duplicates_; }
 
-CampaignError::CampaignError(std::string file, std::vector<CampaignIssue> issues)
-    : std::runtime_error(format_issues(file, issues)),
-      file_(std::move(file)),
-      issues_(std::move(issues)) {}
+  bool null() override { return value_done(); }
+  bool boolean(bool) override { return value_done(); }
+  bool number_integer(number_integer_t) override { return value_done(); }
+  bool number_unsigned(number_unsigned_t) override { return value_done(); }
+  bool number_float(number_float_t, const string_t&) override { return value_done(); }
+  bool string(string_t&) override { return value_done(); }
+  bool binary(binary_t&) override { return value_done(); }
+  bool start_object(std::size_t) override {
+    stack_.push_back({true, {}, {}, 0});
+    return true;
+  }
+  bool key(string_t& name) override {
+    Frame& frame = stack_.back();
+    frame.key = name;
+    if (!frame.keys.insert(name).second) duplicates_.push_back(pointer());
+    return true;
+  }
+  bool end_object() override {
+    stack_.pop_back();
+    return value_done();
+  }
+  bool start_array(std::size_t) override {
+    stack_.push_back({false, {}, {}, 0});
+    return true;
+  }
+  bool end_array() override {
+    stack_.pop_back();
+    return value_done();
+  }
+  bool parse_error(std::size_t, const std::string&, const nlohmann::detail::exception&) override {
+    return false;
+  }
 
-Campaign campaign_from_json(const nlohmann::json& doc, const std::string& source) {
-  std::vector<CampaignIssue> issues = campaign_detail::schema_issues(doc);
+ private:
+  struct Frame {
+    bool object;
+    std::set<std::string> keys;
+    std::string key;
+    std::size_t index;
+  };
+  bool value_done() {
+    if (!stack_.empty() && !stack_.back().object) ++stack_.back().index;
+    return true;
+  }
+  std::string pointer() const {
+    std::string out;
+    for (const auto& frame : stack_) {
+      out += "/" + (frame.object ? campaign_detail::escape_pointer_token(frame.key)
+                                 : std::to_string(frame.index));
+    }
+    return out;
+  }
+  std::vector<Frame> stack_;
+  std::vector<std::string> duplicates_;
+};
+
+Campaign build_campaign(const json& doc, const std::string& source,
+                        std::vector<CampaignIssue> issues) {
+  for (auto& issue : campaign_detail::schema_issues(doc)) issues.push_back(std::move(issue));
   if (!doc.is_object()) throw CampaignError(source, std::move(issues));
   Builder builder(doc, issues);
   std::vector<CampaignState> states = builder.build();
@@ -505,9 +582,8 @@ Campaign campaign_from_json(const nlohmann::json& doc, const std::string& source
       if (!seen) unique.push_back(std::move(issue));
     }
     issues = std::move(unique);
-    std::stable_sort(issues.begin(), issues.end(), [](const auto& a, const auto& b) {
-      return pointer_less(a.where, b.where);
-    });
+    std::stable_sort(issues.begin(), issues.end(),
+                     [](const auto& a, const auto& b) { return pointer_less(a.where, b.where); });
     throw CampaignError(source, std::move(issues));
   }
   Campaign campaign;
@@ -523,6 +599,17 @@ Campaign campaign_from_json(const nlohmann::json& doc, const std::string& source
   return campaign;
 }
 
+}  // namespace
+
+CampaignError::CampaignError(std::string file, std::vector<CampaignIssue> issues)
+    : std::runtime_error(format_issues(file, issues)),
+      file_(std::move(file)),
+      issues_(std::move(issues)) {}
+
+Campaign campaign_from_json(const nlohmann::json& doc, const std::string& source) {
+  return build_campaign(doc, source, {});
+}
+
 Campaign campaign_from_text(const std::string& text, const std::string& source) {
   json doc;
   try {
@@ -532,7 +619,15 @@ Campaign campaign_from_text(const std::string& text, const std::string& source) 
     throw CampaignError(source,
                         {{line_and_column(text, offset), "not valid JSON: " + syntax_message(e)}});
   }
-  return campaign_from_json(doc, source);
+  DuplicateKeyFinder finder;
+  json::sax_parse(text, &finder);
+  std::vector<CampaignIssue> issues;
+  for (const auto& where : finder.duplicates()) {
+    issues.push_back({where,
+                      "duplicate key; expected each key once in an object (only the last "
+                      "value would be used)"});
+  }
+  return build_campaign(doc, source, std::move(issues));
 }
 
 Campaign load_campaign(const std::filesystem::path& file) {

@@ -5,6 +5,8 @@
 
 #include <algorithm>
 #include <filesystem>
+#include <fstream>
+#include <sstream>
 #include <string>
 #include <vector>
 
@@ -21,7 +23,9 @@ struct BadCase {
   std::size_t issues;   ///< expected number of issues in all
 };
 
-std::ostream& operator<<(std::ostream& out, const BadCase& c) { return out << c.file; }
+std::ostream& operator<<(std::ostream& out, const BadCase& c) {
+  return out << c.file;
+}
 
 const BadCase kCases[] = {
     {"syntax_missing_comma", "4:10", "not valid JSON: syntax error while parsing object", 1},
@@ -49,11 +53,11 @@ const BadCase kCases[] = {
     {"unknown_protocol_key", "/protocol/damping",
      "unknown property; expected one of: Pdamp, d_max, d_min, drag, dt, gamma_n", 1},
     {"unknown_state_run_key", "/states/1/run/max_step",
-     "unknown property; expected one of: arrest_min_phi", 1},
-    {"unknown_state_key", "/states/0/pressure", "unknown property; expected one of: N, P, mpi_ranks",
-     1},
-    {"missing_state_mu_ext", "/states/1/mu_ext", "missing required property (expected array or object)",
-     1},
+     "unknown property; did you mean \"max_steps\"? expected one of: arrest_min_phi", 1},
+    {"unknown_state_key", "/states/0/pressure",
+     "unknown property; expected one of: N, P, mpi_ranks", 1},
+    {"missing_state_mu_ext", "/states/1/mu_ext",
+     "missing required property (expected array or object)", 1},
     {"min_steps_above_max_steps", "/run/min_steps",
      "must be <= max_steps (100000, set at /run/max_steps), found 200000", 1},
     {"state_max_steps_below_min_steps", "/states/1/run/max_steps",
@@ -67,14 +71,17 @@ const BadCase kCases[] = {
     {"duplicate_state", "/states/2", "duplicate state P=0.001, N=300 (first at /states/0)", 1},
     {"duplicate_state_in_grid", "/grid", "duplicate state P=0.01, N=1000 (first at /states/1)", 1},
     {"grid_pressures_not_list", "/grid/P", "expected array, found number 0.0001", 1},
+    // Only the real mistake: the override is not blamed for matching no (unreadable) state.
+    {"states_not_list", "/states", "expected array, found object {\"N\":300", 1},
+    {"duplicate_key", "/states/1/mu_ext", "duplicate key; expected each key once", 1},
     {"no_states", "/states", "missing: a campaign needs \"states\" or \"grid\"", 1},
     {"override_matches_nothing", "/overrides/0/where",
      "matches no state of the campaign, found {\"P\":1e-05}", 1},
     {"override_without_where", "/overrides/0/where", "missing required property (expected object)",
      1},
     {"backend_partition_number", "/backend/slurm/partition", "expected string, found integer 5", 1},
-    {"backend_unknown_kind", "/backend/kubernetes", "unknown property; expected one of: local, slurm",
-     1},
+    {"backend_unknown_kind", "/backend/kubernetes",
+     "unknown property; expected one of: local, slurm", 1},
     {"backend_time_limit_format", "/backend/slurm/size_classes/0/time_limit",
      "expected a string matching ^([0-9]+-)?[0-9]{1,3}:[0-5][0-9]:[0-5][0-9]$, found \"5h\"", 1},
     {"backend_size_classes_unordered", "/backend/slurm/size_classes/1/max_N",
@@ -82,7 +89,8 @@ const BadCase kCases[] = {
     {"backend_ranks_above_cores", "/backend/slurm/size_classes/0/mpi_ranks",
      "must be <= cores (2), found 4", 1},
     {"state_larger_than_size_classes", "/states/1/N",
-     "must be <= the largest Slurm size class max_N (500 in /backend/slurm/size_classes), found 1000",
+     "must be <= the largest Slurm size class max_N (500 in /backend/slurm/size_classes), found "
+     "1000",
      1},
     {"local_timeout_negative", "/backend/local/job_timeout_s", "must be > 0, found -5", 1},
     // Every issue of a file is reported, not only the first.
@@ -112,8 +120,8 @@ TEST_P(MalformedCampaign, IsRefusedWithTheExpectedIssue) {
     EXPECT_EQ(e.issues().size(), c.issues) << all;
     // what() names the file first on every line.
     const std::string what = e.what();
-    const std::string expected_line = file.string() + ": " +
-                                      (std::string(c.where).empty() ? "" : std::string(c.where) + ": ");
+    const std::string expected_line =
+        file.string() + ": " + (std::string(c.where).empty() ? "" : std::string(c.where) + ": ");
     EXPECT_NE(what.find(expected_line), std::string::npos) << what;
   }
 }
@@ -145,6 +153,16 @@ TEST(MalformedCampaignFiles, ManyIssuesAreAllListed) {
     const std::vector<std::string> expected = {"/colour", "/name", "/seed", "/states/0/P",
                                                "/states/1/mu_ext"};
     EXPECT_EQ(where, expected) << e.what();
+    // what(): one "FILE: WHERE: MESSAGE" line per issue, in the same order.
+    std::istringstream lines(e.what());
+    std::string line;
+    std::size_t count = 0;
+    while (std::getline(lines, line)) {
+      ASSERT_LT(count, expected.size());
+      EXPECT_EQ(line.rfind(e.file() + ": " + expected[count] + ": ", 0), 0U) << line;
+      ++count;
+    }
+    EXPECT_EQ(count, expected.size());
   }
 }
 
@@ -198,6 +216,56 @@ TEST(CampaignSemantics, RangeCollidingAfterRoundingIsRefused) {
     EXPECT_EQ(e.issues()[0].where, "/states/0/mu_ext");
     EXPECT_NE(e.issues()[0].message.find("after rounding"), std::string::npos) << e.what();
   }
+}
+
+}  // namespace
+
+namespace {
+
+// Every value of a valid campaign replaced by values of other types and out-of-range numbers:
+// the loader must either accept the result or throw CampaignError with at least one issue
+// that points into the document, never another exception and never a crash.
+void collect_pointers(const nlohmann::json& value, const std::string& pointer,
+                      std::vector<std::string>& out) {
+  out.push_back(pointer);
+  if (value.is_object()) {
+    for (const auto& [key, child] : value.items())
+      collect_pointers(child, pointer + "/" + key, out);
+  } else if (value.is_array()) {
+    for (std::size_t i = 0; i < value.size(); ++i) {
+      collect_pointers(value[i], pointer + "/" + std::to_string(i), out);
+    }
+  }
+}
+
+TEST(MalformedCampaignFiles, AnyValueReplacedGivesIssuesNotCrashes) {
+  std::ifstream in(std::filesystem::path(RHEO_CAMPAIGN_TEST_DATA) / "good" / "layered.json");
+  const auto good = nlohmann::json::parse(in);
+  std::vector<std::string> pointers;
+  collect_pointers(good, "", pointers);
+  const std::vector<nlohmann::json> replacements = {
+      nullptr, "text", -1, 0, 1.5, 1e300, nlohmann::json::array(), nlohmann::json::object(), true};
+  std::size_t refused = 0;
+  for (const auto& pointer : pointers) {
+    if (pointer.empty() || pointer == "/$schema" || pointer == "/description") continue;
+    for (const auto& replacement : replacements) {
+      auto doc = good;
+      doc[nlohmann::json::json_pointer(pointer)] = replacement;
+      try {
+        (void)rheo::campaign_from_json(doc, "mutated");
+      } catch (const rheo::CampaignError& e) {
+        ++refused;
+        ASSERT_FALSE(e.issues().empty()) << pointer << " = " << replacement.dump();
+        for (const auto& issue : e.issues()) {
+          EXPECT_FALSE(issue.message.empty()) << pointer;
+          EXPECT_TRUE(issue.where.empty() || issue.where.front() == '/') << issue.where;
+        }
+      } catch (const std::exception& e) {
+        ADD_FAILURE() << pointer << " = " << replacement.dump() << ": " << e.what();
+      }
+    }
+  }
+  EXPECT_GT(refused, pointers.size());
 }
 
 }  // namespace
