@@ -1,6 +1,6 @@
 -- rheosweep database, schema version 1 (the base every migration starts from).
 -- Applied to an empty database in one transaction; db/migrations/NNN_*.sql bring it to the
--- current version (PRAGMA user_version); db/views.sql is (re)created after every migration.
+-- current version (PRAGMA user_version); db/views.sql is re-created on every read-write open.
 -- Reference: docs/database.md. Column lists of `results` and `samples` follow
 -- common/include/rheo/series_format.hpp (kStatObservables, kSeriesColumns); store_tests checks
 -- that they agree.
@@ -78,7 +78,6 @@ CREATE TABLE results (
   steady_samples  INTEGER,
   wall_s      REAL,
   series_samples  INTEGER NOT NULL,       -- rows imported into samples
-  raw         TEXT NOT NULL,              -- the worker's result event (JSON)
   recorded_at TEXT NOT NULL,
   "I" REAL,
   "I_var" REAL,
@@ -179,7 +178,8 @@ CREATE TABLE results (
   "D_trace_var" REAL,
   "D_trace_err" REAL,
   "D_trace_n" INTEGER,
-  "D_trace_neff" REAL
+  "D_trace_neff" REAL,
+  raw         TEXT NOT NULL               -- the worker's result event (JSON); last, as it is long
 );
 
 -- The time series imported from each worker's series.csv (one row per sample).

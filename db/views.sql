@@ -1,6 +1,7 @@
--- Public views: stable names that users' SQL relies on (docs/database.md). Re-created after
--- every migration, so they always match the tables. Column lists follow kStatObservables
--- (common/include/rheo/series_format.hpp); store_tests checks that they agree.
+-- Public views: stable names that users' SQL relies on (docs/database.md). Re-created
+-- whenever the orchestrator opens the database for writing, so they always match the tables.
+-- Column lists follow kStatObservables (common/include/rheo/series_format.hpp); store_tests
+-- checks that they agree.
 DROP VIEW IF EXISTS points;
 DROP VIEW IF EXISTS runs;
 
@@ -73,59 +74,101 @@ WITH member AS (
   JOIN jobs j ON j.job_id = cj.job_id
   LEFT JOIN results r ON r.job_id = j.job_id AND j.status = 'done'
   WHERE cj.in_campaign = 1
-), mean AS (
+), centred AS (
+  SELECT m.*,
+    m."I" - avg(m."I") OVER point AS "I_d",
+    m."I_paper" - avg(m."I_paper") OVER point AS "I_paper_d",
+    m."shear_rate" - avg(m."shear_rate") OVER point AS "shear_rate_d",
+    m."gdot_paper" - avg(m."gdot_paper") OVER point AS "gdot_paper_d",
+    m."mu" - avg(m."mu") OVER point AS "mu_d",
+    m."phi" - avg(m."phi") OVER point AS "phi_d",
+    m."Z" - avg(m."Z") OVER point AS "Z_d",
+    m."a_c" - avg(m."a_c") OVER point AS "a_c_d",
+    m."N1_P" - avg(m."N1_P") OVER point AS "N1_P_d",
+    m."N0_P" - avg(m."N0_P") OVER point AS "N0_P_d",
+    m."pressure" - avg(m."pressure") OVER point AS "pressure_d",
+    m."tau" - avg(m."tau") OVER point AS "tau_d",
+    m."N1" - avg(m."N1") OVER point AS "N1_d",
+    m."N0" - avg(m."N0") OVER point AS "N0_d",
+    m."beta" - avg(m."beta") OVER point AS "beta_d",
+    m."ke" - avg(m."ke") OVER point AS "ke_d",
+    m."lx" - avg(m."lx") OVER point AS "lx_d",
+    m."ly" - avg(m."ly") OVER point AS "ly_d",
+    m."lz" - avg(m."lz") OVER point AS "lz_d",
+    m."D_trace" - avg(m."D_trace") OVER point AS "D_trace_d"
+  FROM member m
+  WINDOW point AS (PARTITION BY campaign, state_index, P, N, mu_ext)
+), grouped AS (
   SELECT campaign, state_index, P, N, mu_ext,
     count(*) AS n_realizations,
     sum(job_status = 'done') AS n_done,
     sum(job_status = 'arrested') AS n_arrested,
     sum(job_status IN ('non_simple_shear', 'box_guard')) AS n_not_simple_shear,
     sum(job_status = 'failed') AS n_failed,
-    avg(m."I") AS "I", count(m."I") AS "I_k", sum(m."I_err" * m."I_err") AS "I_e2",
-    avg(m."I_paper") AS "I_paper", count(m."I_paper") AS "I_paper_k", sum(m."I_paper_err" * m."I_paper_err") AS "I_paper_e2",
-    avg(m."shear_rate") AS "shear_rate", count(m."shear_rate") AS "shear_rate_k", sum(m."shear_rate_err" * m."shear_rate_err") AS "shear_rate_e2",
-    avg(m."gdot_paper") AS "gdot_paper", count(m."gdot_paper") AS "gdot_paper_k", sum(m."gdot_paper_err" * m."gdot_paper_err") AS "gdot_paper_e2",
-    avg(m."mu") AS "mu", count(m."mu") AS "mu_k", sum(m."mu_err" * m."mu_err") AS "mu_e2",
-    avg(m."phi") AS "phi", count(m."phi") AS "phi_k", sum(m."phi_err" * m."phi_err") AS "phi_e2",
-    avg(m."Z") AS "Z", count(m."Z") AS "Z_k", sum(m."Z_err" * m."Z_err") AS "Z_e2",
-    avg(m."a_c") AS "a_c", count(m."a_c") AS "a_c_k", sum(m."a_c_err" * m."a_c_err") AS "a_c_e2",
-    avg(m."N1_P") AS "N1_P", count(m."N1_P") AS "N1_P_k", sum(m."N1_P_err" * m."N1_P_err") AS "N1_P_e2",
-    avg(m."N0_P") AS "N0_P", count(m."N0_P") AS "N0_P_k", sum(m."N0_P_err" * m."N0_P_err") AS "N0_P_e2",
-    avg(m."pressure") AS "pressure", count(m."pressure") AS "pressure_k", sum(m."pressure_err" * m."pressure_err") AS "pressure_e2",
-    avg(m."tau") AS "tau", count(m."tau") AS "tau_k", sum(m."tau_err" * m."tau_err") AS "tau_e2",
-    avg(m."N1") AS "N1", count(m."N1") AS "N1_k", sum(m."N1_err" * m."N1_err") AS "N1_e2",
-    avg(m."N0") AS "N0", count(m."N0") AS "N0_k", sum(m."N0_err" * m."N0_err") AS "N0_e2",
-    avg(m."beta") AS "beta", count(m."beta") AS "beta_k", sum(m."beta_err" * m."beta_err") AS "beta_e2",
-    avg(m."ke") AS "ke", count(m."ke") AS "ke_k", sum(m."ke_err" * m."ke_err") AS "ke_e2",
-    avg(m."lx") AS "lx", count(m."lx") AS "lx_k", sum(m."lx_err" * m."lx_err") AS "lx_e2",
-    avg(m."ly") AS "ly", count(m."ly") AS "ly_k", sum(m."ly_err" * m."ly_err") AS "ly_e2",
-    avg(m."lz") AS "lz", count(m."lz") AS "lz_k", sum(m."lz_err" * m."lz_err") AS "lz_e2",
-    avg(m."D_trace") AS "D_trace", count(m."D_trace") AS "D_trace_k", sum(m."D_trace_err" * m."D_trace_err") AS "D_trace_e2"
-  FROM member m GROUP BY campaign, state_index, P, N, mu_ext
+    avg("I") AS "I", count("I") AS "I_k", sum("I_d" * "I_d") AS "I_ss",
+    sum("I_err" * "I_err") AS "I_e2",
+    avg("I_paper") AS "I_paper", count("I_paper") AS "I_paper_k", sum("I_paper_d" * "I_paper_d") AS "I_paper_ss",
+    sum("I_paper_err" * "I_paper_err") AS "I_paper_e2",
+    avg("shear_rate") AS "shear_rate", count("shear_rate") AS "shear_rate_k", sum("shear_rate_d" * "shear_rate_d") AS "shear_rate_ss",
+    sum("shear_rate_err" * "shear_rate_err") AS "shear_rate_e2",
+    avg("gdot_paper") AS "gdot_paper", count("gdot_paper") AS "gdot_paper_k", sum("gdot_paper_d" * "gdot_paper_d") AS "gdot_paper_ss",
+    sum("gdot_paper_err" * "gdot_paper_err") AS "gdot_paper_e2",
+    avg("mu") AS "mu", count("mu") AS "mu_k", sum("mu_d" * "mu_d") AS "mu_ss",
+    sum("mu_err" * "mu_err") AS "mu_e2",
+    avg("phi") AS "phi", count("phi") AS "phi_k", sum("phi_d" * "phi_d") AS "phi_ss",
+    sum("phi_err" * "phi_err") AS "phi_e2",
+    avg("Z") AS "Z", count("Z") AS "Z_k", sum("Z_d" * "Z_d") AS "Z_ss",
+    sum("Z_err" * "Z_err") AS "Z_e2",
+    avg("a_c") AS "a_c", count("a_c") AS "a_c_k", sum("a_c_d" * "a_c_d") AS "a_c_ss",
+    sum("a_c_err" * "a_c_err") AS "a_c_e2",
+    avg("N1_P") AS "N1_P", count("N1_P") AS "N1_P_k", sum("N1_P_d" * "N1_P_d") AS "N1_P_ss",
+    sum("N1_P_err" * "N1_P_err") AS "N1_P_e2",
+    avg("N0_P") AS "N0_P", count("N0_P") AS "N0_P_k", sum("N0_P_d" * "N0_P_d") AS "N0_P_ss",
+    sum("N0_P_err" * "N0_P_err") AS "N0_P_e2",
+    avg("pressure") AS "pressure", count("pressure") AS "pressure_k", sum("pressure_d" * "pressure_d") AS "pressure_ss",
+    sum("pressure_err" * "pressure_err") AS "pressure_e2",
+    avg("tau") AS "tau", count("tau") AS "tau_k", sum("tau_d" * "tau_d") AS "tau_ss",
+    sum("tau_err" * "tau_err") AS "tau_e2",
+    avg("N1") AS "N1", count("N1") AS "N1_k", sum("N1_d" * "N1_d") AS "N1_ss",
+    sum("N1_err" * "N1_err") AS "N1_e2",
+    avg("N0") AS "N0", count("N0") AS "N0_k", sum("N0_d" * "N0_d") AS "N0_ss",
+    sum("N0_err" * "N0_err") AS "N0_e2",
+    avg("beta") AS "beta", count("beta") AS "beta_k", sum("beta_d" * "beta_d") AS "beta_ss",
+    sum("beta_err" * "beta_err") AS "beta_e2",
+    avg("ke") AS "ke", count("ke") AS "ke_k", sum("ke_d" * "ke_d") AS "ke_ss",
+    sum("ke_err" * "ke_err") AS "ke_e2",
+    avg("lx") AS "lx", count("lx") AS "lx_k", sum("lx_d" * "lx_d") AS "lx_ss",
+    sum("lx_err" * "lx_err") AS "lx_e2",
+    avg("ly") AS "ly", count("ly") AS "ly_k", sum("ly_d" * "ly_d") AS "ly_ss",
+    sum("ly_err" * "ly_err") AS "ly_e2",
+    avg("lz") AS "lz", count("lz") AS "lz_k", sum("lz_d" * "lz_d") AS "lz_ss",
+    sum("lz_err" * "lz_err") AS "lz_e2",
+    avg("D_trace") AS "D_trace", count("D_trace") AS "D_trace_k", sum("D_trace_d" * "D_trace_d") AS "D_trace_ss",
+    sum("D_trace_err" * "D_trace_err") AS "D_trace_e2"
+  FROM centred GROUP BY campaign, state_index, P, N, mu_ext
 ), spread AS (
-  SELECT a.*,
-    CASE WHEN a."I_k" > 1 THEN sqrt(sum((m."I" - a."I") * (m."I" - a."I")) / (a."I_k" - 1)) END AS "I_spread",
-    CASE WHEN a."I_paper_k" > 1 THEN sqrt(sum((m."I_paper" - a."I_paper") * (m."I_paper" - a."I_paper")) / (a."I_paper_k" - 1)) END AS "I_paper_spread",
-    CASE WHEN a."shear_rate_k" > 1 THEN sqrt(sum((m."shear_rate" - a."shear_rate") * (m."shear_rate" - a."shear_rate")) / (a."shear_rate_k" - 1)) END AS "shear_rate_spread",
-    CASE WHEN a."gdot_paper_k" > 1 THEN sqrt(sum((m."gdot_paper" - a."gdot_paper") * (m."gdot_paper" - a."gdot_paper")) / (a."gdot_paper_k" - 1)) END AS "gdot_paper_spread",
-    CASE WHEN a."mu_k" > 1 THEN sqrt(sum((m."mu" - a."mu") * (m."mu" - a."mu")) / (a."mu_k" - 1)) END AS "mu_spread",
-    CASE WHEN a."phi_k" > 1 THEN sqrt(sum((m."phi" - a."phi") * (m."phi" - a."phi")) / (a."phi_k" - 1)) END AS "phi_spread",
-    CASE WHEN a."Z_k" > 1 THEN sqrt(sum((m."Z" - a."Z") * (m."Z" - a."Z")) / (a."Z_k" - 1)) END AS "Z_spread",
-    CASE WHEN a."a_c_k" > 1 THEN sqrt(sum((m."a_c" - a."a_c") * (m."a_c" - a."a_c")) / (a."a_c_k" - 1)) END AS "a_c_spread",
-    CASE WHEN a."N1_P_k" > 1 THEN sqrt(sum((m."N1_P" - a."N1_P") * (m."N1_P" - a."N1_P")) / (a."N1_P_k" - 1)) END AS "N1_P_spread",
-    CASE WHEN a."N0_P_k" > 1 THEN sqrt(sum((m."N0_P" - a."N0_P") * (m."N0_P" - a."N0_P")) / (a."N0_P_k" - 1)) END AS "N0_P_spread",
-    CASE WHEN a."pressure_k" > 1 THEN sqrt(sum((m."pressure" - a."pressure") * (m."pressure" - a."pressure")) / (a."pressure_k" - 1)) END AS "pressure_spread",
-    CASE WHEN a."tau_k" > 1 THEN sqrt(sum((m."tau" - a."tau") * (m."tau" - a."tau")) / (a."tau_k" - 1)) END AS "tau_spread",
-    CASE WHEN a."N1_k" > 1 THEN sqrt(sum((m."N1" - a."N1") * (m."N1" - a."N1")) / (a."N1_k" - 1)) END AS "N1_spread",
-    CASE WHEN a."N0_k" > 1 THEN sqrt(sum((m."N0" - a."N0") * (m."N0" - a."N0")) / (a."N0_k" - 1)) END AS "N0_spread",
-    CASE WHEN a."beta_k" > 1 THEN sqrt(sum((m."beta" - a."beta") * (m."beta" - a."beta")) / (a."beta_k" - 1)) END AS "beta_spread",
-    CASE WHEN a."ke_k" > 1 THEN sqrt(sum((m."ke" - a."ke") * (m."ke" - a."ke")) / (a."ke_k" - 1)) END AS "ke_spread",
-    CASE WHEN a."lx_k" > 1 THEN sqrt(sum((m."lx" - a."lx") * (m."lx" - a."lx")) / (a."lx_k" - 1)) END AS "lx_spread",
-    CASE WHEN a."ly_k" > 1 THEN sqrt(sum((m."ly" - a."ly") * (m."ly" - a."ly")) / (a."ly_k" - 1)) END AS "ly_spread",
-    CASE WHEN a."lz_k" > 1 THEN sqrt(sum((m."lz" - a."lz") * (m."lz" - a."lz")) / (a."lz_k" - 1)) END AS "lz_spread",
-    CASE WHEN a."D_trace_k" > 1 THEN sqrt(sum((m."D_trace" - a."D_trace") * (m."D_trace" - a."D_trace")) / (a."D_trace_k" - 1)) END AS "D_trace_spread"
-  FROM mean a JOIN member m ON m.campaign = a.campaign AND m.state_index = a.state_index
-    AND m.P = a.P AND m.N = a.N AND m.mu_ext = a.mu_ext
-  GROUP BY a.campaign, a.state_index, a.P, a.N, a.mu_ext
+  SELECT *,
+    CASE WHEN "I_k" > 1 THEN sqrt("I_ss" / ("I_k" - 1)) END AS "I_spread",
+    CASE WHEN "I_paper_k" > 1 THEN sqrt("I_paper_ss" / ("I_paper_k" - 1)) END AS "I_paper_spread",
+    CASE WHEN "shear_rate_k" > 1 THEN sqrt("shear_rate_ss" / ("shear_rate_k" - 1)) END AS "shear_rate_spread",
+    CASE WHEN "gdot_paper_k" > 1 THEN sqrt("gdot_paper_ss" / ("gdot_paper_k" - 1)) END AS "gdot_paper_spread",
+    CASE WHEN "mu_k" > 1 THEN sqrt("mu_ss" / ("mu_k" - 1)) END AS "mu_spread",
+    CASE WHEN "phi_k" > 1 THEN sqrt("phi_ss" / ("phi_k" - 1)) END AS "phi_spread",
+    CASE WHEN "Z_k" > 1 THEN sqrt("Z_ss" / ("Z_k" - 1)) END AS "Z_spread",
+    CASE WHEN "a_c_k" > 1 THEN sqrt("a_c_ss" / ("a_c_k" - 1)) END AS "a_c_spread",
+    CASE WHEN "N1_P_k" > 1 THEN sqrt("N1_P_ss" / ("N1_P_k" - 1)) END AS "N1_P_spread",
+    CASE WHEN "N0_P_k" > 1 THEN sqrt("N0_P_ss" / ("N0_P_k" - 1)) END AS "N0_P_spread",
+    CASE WHEN "pressure_k" > 1 THEN sqrt("pressure_ss" / ("pressure_k" - 1)) END AS "pressure_spread",
+    CASE WHEN "tau_k" > 1 THEN sqrt("tau_ss" / ("tau_k" - 1)) END AS "tau_spread",
+    CASE WHEN "N1_k" > 1 THEN sqrt("N1_ss" / ("N1_k" - 1)) END AS "N1_spread",
+    CASE WHEN "N0_k" > 1 THEN sqrt("N0_ss" / ("N0_k" - 1)) END AS "N0_spread",
+    CASE WHEN "beta_k" > 1 THEN sqrt("beta_ss" / ("beta_k" - 1)) END AS "beta_spread",
+    CASE WHEN "ke_k" > 1 THEN sqrt("ke_ss" / ("ke_k" - 1)) END AS "ke_spread",
+    CASE WHEN "lx_k" > 1 THEN sqrt("lx_ss" / ("lx_k" - 1)) END AS "lx_spread",
+    CASE WHEN "ly_k" > 1 THEN sqrt("ly_ss" / ("ly_k" - 1)) END AS "ly_spread",
+    CASE WHEN "lz_k" > 1 THEN sqrt("lz_ss" / ("lz_k" - 1)) END AS "lz_spread",
+    CASE WHEN "D_trace_k" > 1 THEN sqrt("D_trace_ss" / ("D_trace_k" - 1)) END AS "D_trace_spread"
+  FROM grouped
 )
 SELECT campaign, state_index, P, N, mu_ext, n_realizations, n_done, n_arrested,
   n_not_simple_shear, n_failed, (n_done = n_realizations) AS usable,

@@ -1,13 +1,19 @@
 // Tests of the SQLite Store: schema and migrations, campaign sync and plan, the attempt
 // lifecycle, result import, the public views and the read-only query guard.
+#include <fcntl.h>
 #include <gtest/gtest.h>
+#include <signal.h>
 #include <sqlite3.h>
+#include <sys/stat.h>
+#include <sys/wait.h>
 #include <unistd.h>
 
+#include <chrono>
 #include <cmath>
 #include <fstream>
 #include <set>
 #include <sstream>
+#include <thread>
 
 #include "rheo/series_format.hpp"
 #include "rheo/store.hpp"
@@ -453,12 +459,22 @@ TEST_F(StoreTest, SeriesColumnsAreMappedByName) {
   const std::string job_id = campaign.jobs[0].job_id;
   const std::int64_t attempt = store->begin_attempt(job_id, "local", "h", 5, "");
   store->record_result(attempt, job_id, result_event("arrested"),
-                       write_text("s.csv", "mu,step,phi\r\n0.5,10,0.6\r\nnan,20,0.61\r\n"));
+                       write_text("s.csv",
+                                  "mu,step,phi\r\n0.5,10,0.6\r\nnan,20,0.61\r\n"
+                                  "-nan,30,inf\r\n+1e-3,40,-inf\r\n"));
   EXPECT_EQ(count(*store,
                   "SELECT count(*) FROM samples WHERE step = 10 AND mu = 0.5 AND "
                   "phi = 0.6 AND strain IS NULL"),
             1);
   EXPECT_EQ(count(*store, "SELECT count(*) FROM samples WHERE step = 20 AND mu IS NULL"), 1);
+  EXPECT_EQ(count(*store,
+                  "SELECT count(*) FROM samples WHERE step = 30 AND mu IS NULL AND "
+                  "phi > 1e308"),
+            1);
+  EXPECT_EQ(count(*store,
+                  "SELECT count(*) FROM samples WHERE step = 40 AND mu = 0.001 AND "
+                  "phi < -1e308"),
+            1);
   EXPECT_EQ(store->job(job_id)->status, JobStatus::arrested);
 }
 
@@ -525,11 +541,17 @@ TEST_F(StoreTest, MalformedSeriesIsRejectedWithFileAndLineAndChangesNothing) {
                StoreError);
   // Bad events are refused too.
   auto bad_status = result_event("running");
+  auto unknown_status = result_event("steady");
+  auto other_job = result_event("done");
+  other_job["job_id"] = "someone-else";
   auto no_steps = result_event("done");
   no_steps.erase("steps");
+  auto null_stat = result_event("done");
+  null_stat["stats"]["mu"] = nullptr;
+  null_stat["stats"]["phi"] = {{"mean", nullptr}, {"err", nullptr}, {"n", 0}};
   auto bad_stat = result_event("done");
   bad_stat["stats"]["mu"] = {{"mean", "high"}};
-  for (const auto& event : {bad_status, no_steps, bad_stat}) {
+  for (const auto& event : {bad_status, unknown_status, other_job, no_steps, bad_stat}) {
     EXPECT_THROW(store->record_result(attempt, job_id, event, write_series("ok.csv", 3)),
                  StoreError)
         << event.dump();
@@ -538,9 +560,13 @@ TEST_F(StoreTest, MalformedSeriesIsRejectedWithFileAndLineAndChangesNothing) {
   EXPECT_EQ(count(*store, "SELECT count(*) FROM results"), 0);
   EXPECT_EQ(store->job(job_id)->status, JobStatus::running);
   EXPECT_EQ(store->open_attempts().size(), 1u);
-  // The same attempt can still record a good result.
-  store->record_result(attempt, job_id, result_event("done"), write_series("good.csv", 3));
+  // The same attempt can still record a good result; null statistics are stored as NULL.
+  store->record_result(attempt, job_id, null_stat, write_series("good.csv", 3));
   EXPECT_EQ(count(*store, "SELECT count(*) FROM samples"), 3);
+  EXPECT_EQ(count(*store,
+                  "SELECT count(*) FROM results WHERE mu IS NULL AND phi IS NULL AND "
+                  "phi_n = 0"),
+            1);
 }
 
 // --- views -------------------------------------------------------------------------------
@@ -744,6 +770,101 @@ TEST_F(StoreTest, StatusCountsPerCampaignAndStateWithRunningAndFailures) {
   // The same summary from a read-only store (what `rheosweep status` opens).
   store.reset();
   EXPECT_EQ(open_ro()->status().json, status);
+}
+
+// --- concurrency and crashes -------------------------------------------------------------
+
+TEST_F(StoreTest, ReadersAreNotBlockedAndSeeOnlyCommittedState) {
+  auto store = open_rw();
+  const auto campaign = make_campaign("c", {{1e-4, 1000, {0.2, 0.3}}}, 1);
+  store->sync_campaign(campaign, dir_);
+  auto ro = open_ro();
+  // The writer is in the middle of a transaction (as during a long series import).
+  ASSERT_EQ(sqlite3_exec(store->handle(),
+                         "BEGIN IMMEDIATE; UPDATE jobs SET status = 'failed', message = 'x';",
+                         nullptr, nullptr, nullptr),
+            SQLITE_OK);
+  const auto start = std::chrono::steady_clock::now();
+  EXPECT_EQ(ro->status().json["campaigns"][0]["counts"]["pending"], 2);
+  EXPECT_EQ(ro->query("SELECT count(*) FROM runs WHERE status = 'failed'").rows[0][0], 0);
+  EXPECT_LT(std::chrono::steady_clock::now() - start, std::chrono::seconds(5));  // no busy wait
+  ASSERT_EQ(sqlite3_exec(store->handle(), "ROLLBACK", nullptr, nullptr, nullptr), SQLITE_OK);
+}
+
+TEST_F(StoreTest, KillDuringResultImportLeavesTheLastCommittedState) {
+  {
+    auto store = open_rw();
+    store->sync_campaign(make_campaign("c", {{1e-4, 1000, {0.2}}}, 1), dir_);
+  }
+  const std::string job_id = make_campaign("c", {{1e-4, 1000, {0.2}}}, 1).jobs[0].job_id;
+  const fs::path fifo = dir_ / "series.fifo";
+  ASSERT_EQ(mkfifo(fifo.c_str(), 0600), 0);
+  const pid_t child = fork();
+  ASSERT_GE(child, 0);
+  if (child == 0) {
+    // The child is the orchestrator: it starts an attempt, checkpoints, then imports a result
+    // whose series arrives through the FIFO; it is killed while the import is in progress.
+    try {
+      auto store = open_rw();
+      const std::int64_t attempt = store->begin_attempt(job_id, "local", "h", getpid(), "");
+      store->record_checkpoint(attempt, 30000);
+      store->record_result(attempt, job_id, result_event("done"), fifo);
+    } catch (...) {
+      _exit(3);
+    }
+    _exit(4);
+  }
+  {
+    std::string text;
+    for (std::size_t c = 0; c < kSeriesColumns.size(); ++c) {
+      text += (c ? "," : "") + std::string(kSeriesColumns[c]);
+    }
+    text += "\n";
+    for (int k = 1; k <= 20000; ++k) {
+      text += std::to_string(k);
+      for (std::size_t c = 1; c < kSeriesColumns.size(); ++c) text += ",0.5";
+      text += "\n";
+    }
+    // Open without blocking (a child that died early must not hang the test), then write
+    // the rows but never close: the child imports them inside its open transaction and waits
+    // for the rest of the file when it is killed.
+    signal(SIGPIPE, SIG_IGN);
+    int fd = -1;
+    const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(20);
+    while (fd < 0 && std::chrono::steady_clock::now() < deadline) {
+      fd = ::open(fifo.c_str(), O_WRONLY | O_NONBLOCK);
+      if (fd < 0) std::this_thread::sleep_for(std::chrono::milliseconds(5));
+    }
+    ASSERT_GE(fd, 0) << "the child never opened the series file";
+    fcntl(fd, F_SETFL, 0);
+    std::size_t written = 0;
+    while (written < text.size()) {
+      const ssize_t n = ::write(fd, text.data() + written, text.size() - written);
+      ASSERT_GT(n, 0) << "the child stopped reading";
+      written += static_cast<std::size_t>(n);
+    }
+    std::this_thread::sleep_for(std::chrono::milliseconds(200));
+    kill(child, SIGKILL);
+    int wstatus = 0;
+    waitpid(child, &wstatus, 0);
+    ::close(fd);
+    ASSERT_TRUE(WIFSIGNALED(wstatus)) << "the child finished before it was killed";
+  }
+  auto store = open_rw();
+  EXPECT_EQ(store->integrity_check(), "ok");
+  EXPECT_EQ(count(*store, "SELECT count(*) FROM samples"), 0);
+  EXPECT_EQ(count(*store, "SELECT count(*) FROM results"), 0);
+  const auto job = store->job(job_id);
+  EXPECT_EQ(job->status, JobStatus::running);
+  EXPECT_TRUE(job->has_checkpoint);
+  const auto open = store->open_attempts();
+  ASSERT_EQ(open.size(), 1u);
+  // The restarted orchestrator abandons the lost attempt and runs the job again.
+  store->abandon_attempt(open[0].attempt_id, "orchestrator was killed");
+  const std::int64_t again = store->begin_attempt(job_id, "local", "h", 1, "");
+  store->record_result(again, job_id, result_event("done"), write_series("s.csv", 7));
+  EXPECT_EQ(count(*store, "SELECT count(*) FROM samples"), 7);
+  EXPECT_EQ(store->integrity_check(), "ok");
 }
 
 TEST(JobStatusNames, RoundTripAndTerminality) {
