@@ -48,7 +48,10 @@ struct SlurmSettings {
   /// (one allocation of pack_slots cores running its jobs one after another on each core,
   /// lasting at most pack_max_seconds: for many runs much shorter than Slurm's start-up cost).
   std::string pack_mode = "array";
-  int pack_slots = 8;                 ///< cores of one packed allocation
+  int pack_slots = 8;  ///< cores of one packed allocation
+  /// A pack is submitted once its first job has waited this long for others to join it, or
+  /// when it is full (max_array_size tasks, or a full allocation).
+  double pack_wait_s = 5.0;
   std::size_t max_array_size = 1000;  ///< tasks per array (keep <= the cluster's MaxArraySize)
   std::vector<SlurmSizeClass> size_classes;  ///< sorted by max_N; at least one (a default)
   double poll_interval_s = 10.0;             ///< seconds between squeue calls
@@ -112,6 +115,7 @@ class SlurmExecutor : public Executor {
   /// std::runtime_error with sbatch's message); packed ones at the next poll(), as one array
   /// per size class (an sbatch failure then arrives as an `exited` event).
   /// The size class comes from N in JOB.json in the job directory (request.cores if absent).
+  /// request.timeout is not used (the scheduler enforces its own timeouts).
   LaunchId launch(const LaunchRequest& request) override;
   /// Events: `started` when the worker begins (external_id = Slurm id, host, pid on that
   /// host); one `line` per stdout line (text without its '\n'; so each line event stands for
