@@ -77,7 +77,7 @@ void Scheduler::add(ScheduledJob job) {
     throw std::invalid_argument("job " + job.job_id + " added twice");
   }
   bool resume = job.resume;
-  requeue(std::move(job), 0, resume, clock_.now());
+  requeue(std::move(job), 0, 0, resume, clock_.now());
 }
 
 void Scheduler::adopt(ScheduledJob job, LaunchId id, int attempt) {
@@ -102,9 +102,9 @@ void Scheduler::adopt(ScheduledJob job, LaunchId id, int attempt) {
   running_.emplace(id, std::move(run));
 }
 
-void Scheduler::requeue(ScheduledJob job, int attempts_done, bool resume,
+void Scheduler::requeue(ScheduledJob job, int attempts_done, int failures, bool resume,
                         Clock::time_point ready_at) {
-  Queued q{std::move(job), attempts_done, resume, ready_at};
+  Queued q{std::move(job), attempts_done, failures, resume, ready_at};
   // Stable: among equal costs, the earlier-added job stays first.
   auto pos =
       std::upper_bound(queue_.begin(), queue_.end(), q.job.cost,
@@ -146,6 +146,7 @@ void Scheduler::launch(std::size_t queue_index) {
   Running run;
   run.job = std::move(q.job);
   run.attempt = q.attempts_done + 1;
+  run.failures = q.failures;
   run.resume = q.resume;
   run.saw_checkpoint = q.resume;
   run.started_at = clock_.now();
@@ -198,15 +199,21 @@ void Scheduler::finish(Running& run, AttemptEnd end, bool saw_checkpoint) {
   } else if (stopping_ && (end.outcome == AttemptOutcome::checkpointed ||
                            end.outcome == AttemptOutcome::interrupted || transient)) {
     end.disposition = JobDisposition::stopped;
-  } else if ((transient || resumed_elsewhere) && run.attempt < options_.max_attempts) {
+  } else if (resumed_elsewhere && run.checkpointed_now) {
+    // Stopped itself after a new checkpoint (a Slurm time limit, say): progress, not failure.
+    end.disposition = JobDisposition::retry;
+    end.resume_next = true;
+  } else if ((transient || resumed_elsewhere) && run.failures + 1 < options_.max_attempts) {
+    ++run.failures;
     end.disposition = JobDisposition::retry;
     end.resume_next = saw_checkpoint;
-    end.retry_delay = resumed_elsewhere ? milliseconds(0) : backoff(run.attempt);
+    end.retry_delay = resumed_elsewhere ? milliseconds(0) : backoff(run.failures);
   } else {
     end.disposition = JobDisposition::failed;
     if (transient || resumed_elsewhere) {
-      end.message += " (gave up after " + std::to_string(run.attempt) + " attempt" +
-                     (run.attempt == 1 ? "" : "s") + ")";
+      const int failed = run.failures + 1;
+      end.message += " (gave up after " + std::to_string(failed) + " failed attempt" +
+                     (failed == 1 ? "" : "s") + ")";
     }
   }
 
@@ -223,7 +230,8 @@ void Scheduler::finish(Running& run, AttemptEnd end, bool saw_checkpoint) {
       ++stopped_;
       break;
     case JobDisposition::retry:
-      requeue(std::move(run.job), run.attempt, end.resume_next, clock_.now() + end.retry_delay);
+      requeue(std::move(run.job), run.attempt, run.failures, end.resume_next,
+              clock_.now() + end.retry_delay);
       break;
   }
 }
@@ -245,6 +253,7 @@ void Scheduler::handle_line(Running& run, const std::string& text) {
       return;  // reported with the attempt's end
     case EventType::checkpoint:
       run.saw_checkpoint = true;
+      run.checkpointed_now = true;
       break;
     case EventType::error:
       if (!run.error) run.error = event.body;

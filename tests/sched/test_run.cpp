@@ -62,7 +62,8 @@ TEST(Run, RecordsEveryOutcomeAndRerunsOnlyWhatFailed) {
   EXPECT_EQ(status_of(s, 0.3), "done");
   EXPECT_EQ(status_of(s, 0.4), "failed");
   EXPECT_TRUE(contains(message_of(s, 0.4), "SIGABRT")) << message_of(s, 0.4);
-  EXPECT_TRUE(contains(message_of(s, 0.4), "gave up after 2 attempts")) << message_of(s, 0.4);
+  EXPECT_TRUE(contains(message_of(s, 0.4), "gave up after 2 failed attempts"))
+      << message_of(s, 0.4);
   EXPECT_EQ(status_of(s, 0.5), "failed");
   EXPECT_TRUE(contains(message_of(s, 0.5), "Lost atoms")) << message_of(s, 0.5);
   EXPECT_EQ(status_of(s, 0.6), "failed");

@@ -158,7 +158,8 @@ TEST(Scheduler, GivesUpAfterMaxAttempts) {
   auto ends = h.sink.ends_of("bad");
   ASSERT_EQ(ends.size(), 3u);
   EXPECT_EQ(ends[2].disposition, JobDisposition::failed);
-  EXPECT_NE(ends[2].message.find("gave up after 3 attempts"), std::string::npos) << ends[2].message;
+  EXPECT_NE(ends[2].message.find("gave up after 3 failed attempts"), std::string::npos)
+      << ends[2].message;
   EXPECT_FALSE(ends[0].resume_next);  // no checkpoint seen: start over
   EXPECT_EQ(h.scheduler.counts().failed, 1u);
 }
@@ -452,4 +453,42 @@ TEST(Scheduler, TimeoutLeftToTheExecutorIsPassedOnNotEnforced) {
   ASSERT_EQ(h.sink.ends.size(), 1u);
   EXPECT_EQ(h.sink.ends[0].second.outcome, AttemptOutcome::timeout);
   EXPECT_EQ(h.sink.ends[0].second.disposition, JobDisposition::failed);
+}
+
+TEST(Scheduler, CheckpointedTimeSlicesAreProgressNotFailures) {
+  // Five slices that each checkpoint and exit 75 (a Slurm time limit), then the result: more
+  // launches than max_attempts, none of them a failure.
+  Harness h(1, [](const LaunchRequest& r, int n) {
+    if (n <= 5) {
+      Script s;
+      s.lines = {checkpoint_line(1000 * n)};
+      s.exit_code = kExitCheckpointed;
+      s.reason = "Slurm time limit 00:10:00 near: SIGTERM, worker checkpointed (exit 75): resume";
+      return s;
+    }
+    return succeed(r);
+  });
+  h.scheduler.add(job("long", 1));
+  h.scheduler.run_to_completion();
+  auto ends = h.sink.ends_of("long");
+  ASSERT_EQ(ends.size(), 6u);
+  for (int i = 0; i < 5; ++i) {
+    EXPECT_EQ(ends[i].outcome, AttemptOutcome::checkpointed);
+    EXPECT_EQ(ends[i].disposition, JobDisposition::retry);
+    EXPECT_TRUE(ends[i].resume_next);
+  }
+  EXPECT_EQ(ends[5].outcome, AttemptOutcome::result);
+}
+
+TEST(Scheduler, Exit75WithoutNewCheckpointCountsAsFailure) {
+  Harness h(1, [](const LaunchRequest&, int) {
+    Script s;
+    s.exit_code = kExitCheckpointed;  // claims a checkpoint but reported none
+    return s;
+  });
+  h.scheduler.add(job("stuck", 1));
+  h.scheduler.run_to_completion();
+  auto ends = h.sink.ends_of("stuck");
+  ASSERT_EQ(ends.size(), 3u);
+  EXPECT_EQ(ends[2].disposition, JobDisposition::failed);
 }

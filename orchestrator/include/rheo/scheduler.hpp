@@ -10,7 +10,7 @@
 //   the executor has runs alone.
 // - Deterministic outcomes are final, never retried: a `result` event (any classification,
 //   also "failed"), an `error` event of kind spec/lammps/numeric/internal, exit code 2 (bad spec).
-// - Transient outcomes are retried with exponential backoff, up to max_attempts attempts in
+// - Transient outcomes are retried with exponential backoff, up to max_attempts failures in
 //   this run: a crash (a signal, or a non-zero exit without an error event), an `error` of kind
 //   io, an exit 0 without a result event, an executor that says the worker was lost, a launch
 //   that failed. The retry resumes from the last checkpoint when one was seen.
@@ -118,7 +118,10 @@ class SchedulerSink {
 struct SchedulerOptions {
   /// The worker command; the scheduler appends `--job <job_dir>/JOB.json [--resume]`.
   std::vector<std::string> worker_command;
-  int max_attempts = 3;                         ///< attempts per job in this run, >= 1
+  /// Failed attempts per job in this run before it is given up, >= 1. An attempt that stopped
+  /// itself with exit 75 after a new checkpoint (e.g. before a Slurm time limit) made progress
+  /// and is not counted.
+  int max_attempts = 3;
   std::optional<std::chrono::seconds> timeout;  ///< per-job wall-clock limit
   /// Whether the scheduler enforces `timeout` itself; false leaves it to the executor (it is
   /// still passed in LaunchRequest::timeout), e.g. Slurm, where queue time must not count.
@@ -179,10 +182,13 @@ class Scheduler {
     std::optional<nlohmann::json> result;
     std::optional<nlohmann::json> error;
     bool saw_checkpoint = false;
+    bool checkpointed_now = false;  ///< a checkpoint event came in this attempt
+    int failures = 0;               ///< failed attempts of this job before this one
   };
   struct Queued {
     ScheduledJob job;
     int attempts_done = 0;  ///< attempts already made in this run
+    int failures = 0;       ///< of which failed (see SchedulerOptions::max_attempts)
     bool resume = false;
     Clock::time_point ready_at;
   };
@@ -202,7 +208,8 @@ class Scheduler {
   void check_timers();
   std::chrono::milliseconds wait_budget() const;
   std::chrono::milliseconds backoff(int attempts_done) const;
-  void requeue(ScheduledJob job, int attempts_done, bool resume, Clock::time_point ready_at);
+  void requeue(ScheduledJob job, int attempts_done, int failures, bool resume,
+               Clock::time_point ready_at);
 
   Executor& executor_;
   SchedulerSink& sink_;
