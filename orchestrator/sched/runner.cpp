@@ -600,7 +600,11 @@ int run_campaign(const RunOptions& options) {
   sched.timeout = options.timeout;
   sched.kill_grace = options.kill_grace;
   sched.backoff_initial = options.backoff_initial;
-  sched.enforce_timeout = !backend.slurm;  // Slurm enforces it without counting queue time
+  sched.enforce_timeout = !backend.slurm;  // it would count queue time
+  if (backend.slurm && options.timeout) {
+    spdlog::warn("--timeout is not used with --backend slurm: each size class's time_limit "
+                 "applies (docs/slurm.md)");
+  }
 
   std::map<std::string, JobRow> rows;
   std::vector<ScheduledJob> jobs;
