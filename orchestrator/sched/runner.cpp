@@ -491,6 +491,45 @@ std::map<std::string, Adopted> recover(Store& store, SlurmExecutor* slurm) {
   return adopted;
 }
 
+/// An executable named NAME: itself if it has a '/', else the first on PATH.
+std::optional<fs::path> on_path(const std::string& name) {
+  if (name.find('/') != std::string::npos) return fs::path(name);
+  const char* path = std::getenv("PATH");
+  if (!path) return std::nullopt;
+  std::stringstream ss(path);
+  for (std::string dir; std::getline(ss, dir, ':');) {
+    if (dir.empty()) continue;
+    const fs::path candidate = fs::path(dir) / name;
+    if (::access(candidate.c_str(), X_OK) == 0) return candidate;
+  }
+  return std::nullopt;
+}
+
+/// The launcher prefix for a local MPI job of RANKS ranks.
+std::vector<std::string> mpi_launcher(const RunOptions& options, int ranks) {
+  std::vector<std::string> argv;
+  for (const auto& arg : options.mpi_launcher) {
+    std::string a = arg;
+    if (auto pos = a.find("{ranks}"); pos != std::string::npos) {
+      a.replace(pos, 7, std::to_string(ranks));
+    }
+    argv.push_back(a);
+  }
+  if (argv.empty()) return argv;
+  const auto exe = on_path(argv.front());
+  if (!exe) {
+    throw RunError("a job wants " + std::to_string(ranks) + " MPI ranks but " + argv.front() +
+                   " is not on PATH");
+  }
+  argv.front() = exe->string();
+  // Open MPI refuses to run as root unless told; workers of a root orchestrator are root.
+  if (::geteuid() == 0) {
+    ::setenv("OMPI_ALLOW_RUN_AS_ROOT", "1", 0);
+    ::setenv("OMPI_ALLOW_RUN_AS_ROOT_CONFIRM", "1", 0);
+  }
+  return argv;
+}
+
 }  // namespace
 
 fs::path jobs_root_for(const fs::path& db) {
@@ -602,8 +641,9 @@ int run_campaign(const RunOptions& options) {
   sched.backoff_initial = options.backoff_initial;
   sched.enforce_timeout = !backend.slurm;  // it would count queue time
   if (backend.slurm && options.timeout) {
-    spdlog::warn("--timeout is not used with --backend slurm: each size class's time_limit "
-                 "applies (docs/slurm.md)");
+    spdlog::warn(
+        "--timeout is not used with --backend slurm: each size class's time_limit "
+        "applies (docs/slurm.md)");
   }
 
   std::map<std::string, JobRow> rows;
@@ -622,7 +662,9 @@ int run_campaign(const RunOptions& options) {
     if (backend.settings && !backend.settings->size_classes.empty()) {
       job_cores = std::max(1, backend.settings->size_class_for(spec.N).cores);
     }
-    jobs.push_back(ScheduledJob{r.job_id, dir, job_cores, r.cost, r.has_checkpoint});
+    ScheduledJob job{r.job_id, dir, job_cores, r.cost, r.has_checkpoint, {}};
+    if (!backend.slurm && spec.mpi_ranks > 1) job.launcher = mpi_launcher(options, spec.mpi_ranks);
+    jobs.push_back(std::move(job));
     rows.emplace(r.job_id, r);
   }
 

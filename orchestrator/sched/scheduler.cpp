@@ -157,7 +157,9 @@ void Scheduler::launch(std::size_t queue_index) {
   LaunchRequest request;
   request.job_id = run.job.job_id;
   request.job_dir = run.job.job_dir;
-  request.argv = options_.worker_command;
+  request.argv = run.job.launcher;
+  request.argv.insert(request.argv.end(), options_.worker_command.begin(),
+                      options_.worker_command.end());
   request.argv.push_back("--job");
   request.argv.push_back((run.job.job_dir / "JOB.json").string());
   if (run.resume) request.argv.push_back("--resume");

@@ -206,7 +206,7 @@ ScheduledJob fake_job(const fs::path& root, const std::string& id, const std::st
   spec.job_dir = dir;
   std::ofstream(dir / "JOB.json") << to_json(spec).dump(2);
   std::ofstream(dir / "fake.json") << nlohmann::json{{"mode", mode}, {"seconds", seconds}}.dump();
-  return ScheduledJob{id, dir, 1, 1.0, false};
+  return ScheduledJob{id, dir, 1, 1.0, false, {}};
 }
 
 }  // namespace

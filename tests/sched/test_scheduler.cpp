@@ -11,7 +11,7 @@ using namespace std::chrono_literals;
 namespace {
 
 ScheduledJob job(const std::string& id, double cost, int cores = 1) {
-  return ScheduledJob{id, "/jobs/" + id, cores, cost, false};
+  return ScheduledJob{id, "/jobs/" + id, cores, cost, false, {}};
 }
 
 SchedulerOptions options() {
@@ -417,7 +417,7 @@ TEST(Scheduler, AdoptedWorkerCountsAsRunningAndIsRecorded) {
   earlier.job_id = "adopted";
   earlier.cores = 2;
   const LaunchId id = executor.launch(earlier);
-  scheduler.adopt(ScheduledJob{"adopted", "/jobs/adopted", 2, 1.0, true}, id, 1);
+  scheduler.adopt(ScheduledJob{"adopted", "/jobs/adopted", 2, 1.0, true, {}}, id, 1);
   scheduler.add(job("next", 100));
   EXPECT_THROW(scheduler.add(job("adopted", 1)), std::invalid_argument);
   scheduler.run_to_completion();
@@ -491,4 +491,15 @@ TEST(Scheduler, Exit75WithoutNewCheckpointCountsAsFailure) {
   auto ends = h.sink.ends_of("stuck");
   ASSERT_EQ(ends.size(), 3u);
   EXPECT_EQ(ends[2].disposition, JobDisposition::failed);
+}
+
+TEST(Scheduler, LauncherIsPrependedToTheWorkerCommand) {
+  Harness h(4, [](const LaunchRequest& r, int) { return succeed(r); });
+  auto j = job("mpi", 1, 4);
+  j.launcher = {"/usr/bin/mpirun", "-np", "4"};
+  h.scheduler.add(j);
+  h.scheduler.run_to_completion();
+  EXPECT_EQ(h.executor.launches[0].request.argv,
+            (std::vector<std::string>{"/usr/bin/mpirun", "-np", "4", "/bin/worker", "--job",
+                                      "/jobs/mpi/JOB.json"}));
 }

@@ -27,6 +27,10 @@ struct RunOptions {
   std::chrono::milliseconds kill_grace{30000};
   std::chrono::milliseconds backoff_initial{2000};
   enum class Progress { automatic, live, plain } progress = Progress::automatic;
+  /// Local backend: how a job with mpi_ranks > 1 is started; "{ranks}" is substituted and
+  /// argv[0] is looked up on PATH. Open MPI's mpirun (Debian's); --oversubscribe lets a job
+  /// wider than the machine run (alone) anyway.
+  std::vector<std::string> mpi_launcher = {"mpirun", "--oversubscribe", "-np", "{ranks}"};
 };
 
 /// Where job directories live for database DB: "<DB>.jobs/" next to it (<DB>.jobs/<job_id>/).

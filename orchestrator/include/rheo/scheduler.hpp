@@ -61,6 +61,8 @@ struct ScheduledJob {
   int cores = 1;                  ///< cores it occupies while running (MPI ranks)
   double cost = 0;                ///< expected cost; higher runs first
   bool resume = false;            ///< first launch resumes from the job dir's checkpoint
+  /// Prepended to the worker command for this job, e.g. {"/usr/bin/mpirun", "-np", "4"}.
+  std::vector<std::string> launcher;
 };
 
 /// How one attempt ended (stored as the attempt's outcome, see to_string).
