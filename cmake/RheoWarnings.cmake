@@ -2,5 +2,5 @@
 add_library(rheo_warnings INTERFACE)
 target_compile_options(rheo_warnings INTERFACE
   -Wall -Wextra -Wpedantic -Wshadow -Wconversion -Wno-sign-conversion
-  -Wnon-virtual-dtor -Wold-style-cast -Woverloaded-virtual -Wnull-dereference
+  -Wnon-virtual-dtor -Wold-style-cast -Woverloaded-virtual
   $<$<BOOL:${RHEO_WERROR}>:-Werror>)

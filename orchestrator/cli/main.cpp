@@ -11,6 +11,7 @@
 #include <iostream>
 #include <map>
 
+#include "analysis_commands.hpp"
 #include "rheo/campaign.hpp"
 #include "rheo/runner.hpp"
 #include "rheo/store.hpp"
@@ -339,6 +340,32 @@ int main(int argc, char** argv) {
       ->check(CLI::IsMember({"runs", "points"}))
       ->default_val("runs");
 
+  rheo::cli::FitCommandOptions fit_options;
+  std::optional<double> alpha_mu;
+  std::optional<std::string> fit_campaign;
+  auto add_fit_options = [&](CLI::App* cmd) {
+    cmd->add_option("--db", db, "SQLite database")->required();
+    cmd->add_option("--I-min", fit_options.fit.I_min, "smallest inertial number fitted")
+        ->default_val(6e-3);
+    cmd->add_option("--I-max", fit_options.fit.I_max, "largest inertial number fitted")
+        ->default_val(6e-2);
+    cmd->add_option("--alpha-mu", alpha_mu, "fix the mu(I) exponent (DeGiuli et al.: 0.35)");
+    cmd->add_option("--campaign", fit_campaign, "only this campaign's points");
+    cmd->add_flag("--include-unusable", fit_options.fit.include_unusable,
+                  "also fit points with an arrested or non-simple-shear realization");
+  };
+  auto* fit = app.add_subcommand(
+      "fit", "power-law fits mu(I) = mu_c + A I^alpha and phi(I) = phi_c - B I^beta per (P, N)");
+  add_fit_options(fit);
+  fit->add_option("--format", fit_options.format, "output format")
+      ->check(CLI::IsMember({"table", "csv", "json"}))
+      ->default_val("table");
+  std::string plot_prefix;
+  auto* plot = app.add_subcommand(
+      "plot", "mu(I) and phi(I) with their fits: PREFIX.gp, PREFIX.dat and PREFIX.png (gnuplot)");
+  add_fit_options(plot);
+  plot->add_option("--out", plot_prefix, "output prefix, e.g. figures/rheology")->required();
+
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
@@ -365,6 +392,16 @@ int main(int argc, char** argv) {
       run_options.backoff_initial =
           std::chrono::milliseconds(static_cast<std::int64_t>(retry_delay_s * 1000.0));
       return rheo::run_campaign(run_options);
+    }
+    if (*fit || *plot) {
+      fit_options.fit.fixed_alpha_mu = alpha_mu;
+      fit_options.campaign = fit_campaign;
+      try {
+        return *fit ? rheo::cli::cmd_fit(db, fit_options)
+                    : rheo::cli::cmd_plot(db, fit_options, plot_prefix);
+      } catch (const std::invalid_argument& e) {
+        throw UsageError(e.what());
+      }
     }
     if (*status) return cmd_status(db, as_json);
     if (*query) return cmd_query(db, sql, query_format);
