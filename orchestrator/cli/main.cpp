@@ -113,12 +113,17 @@ int cmd_plan(const fs::path& file, const std::optional<fs::path>& db, bool as_js
   }
   std::cout << "campaign \"" << campaign.name << "\" (" << file.string() << ")\n";
   table.print(std::cout);
-  char hours[32];
-  std::snprintf(hours, sizeof hours, "%.1f", summary["core_hours_upper_bound"].get<double>());
+  const double core_hours = summary["core_hours_upper_bound"].get<double>();
+  char hours[48];
+  if (core_hours >= 1.0) {
+    std::snprintf(hours, sizeof hours, "%.1f core-hours", core_hours);
+  } else {
+    std::snprintf(hours, sizeof hours, "%.1f core-minutes", core_hours * 60.0);
+  }
   std::cout << campaign.states.size() << " states, " << campaign.realizations << " realization"
             << (campaign.realizations == 1 ? "" : "s") << ": " << campaign.jobs.size()
             << " simulations; estimated cost " << fmt_g(summary["total_cost"].get<double>())
-            << " particle-steps (at most " << hours << " core-hours)\n";
+            << " particle-steps (at most " << hours << ")\n";
   if (db) {
     const json& d = summary["db"];
     std::cout << "against " << db->string() << ": " << d["new"] << " new, " << d["finished"]
