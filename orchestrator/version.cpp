@@ -1,5 +1,7 @@
 #include "rheo/version.hpp"
 
 namespace rheo {
-std::string_view rheosweep_version() { return RHEO_VERSION; }
+std::string_view rheosweep_version() {
+  return RHEO_VERSION;
+}
 }  // namespace rheo

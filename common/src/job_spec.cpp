@@ -26,7 +26,8 @@ void check_schema(const nlohmann::json& doc) {
 
 ProtocolParams protocol_from_json(const nlohmann::json& doc, const std::string& pointer) {
   ProtocolParams p;
-  if (!doc.is_object()) throw SpecError(pointer, "expected an object, found " + json_type_name(doc));
+  if (!doc.is_object())
+    throw SpecError(pointer, "expected an object, found " + json_type_name(doc));
   take(doc, "d_min", p.d_min);
   take(doc, "d_max", p.d_max);
   take(doc, "rho_p", p.rho_p);
@@ -47,7 +48,8 @@ ProtocolParams protocol_from_json(const nlohmann::json& doc, const std::string& 
 
 RunParams run_from_json(const nlohmann::json& doc, const std::string& pointer) {
   RunParams r;
-  if (!doc.is_object()) throw SpecError(pointer, "expected an object, found " + json_type_name(doc));
+  if (!doc.is_object())
+    throw SpecError(pointer, "expected an object, found " + json_type_name(doc));
   take(doc, "sample_interval", r.sample_interval);
   take(doc, "min_steps", r.min_steps);
   take(doc, "max_steps", r.max_steps);
@@ -69,9 +71,9 @@ RunParams run_from_json(const nlohmann::json& doc, const std::string& pointer) {
                                                 "), found " + std::to_string(r.min_steps));
   }
   if (r.sample_interval > r.max_steps) {
-    throw SpecError(pointer + "/sample_interval",
-                    "must be <= max_steps (" + std::to_string(r.max_steps) + "), found " +
-                        std::to_string(r.sample_interval));
+    throw SpecError(pointer + "/sample_interval", "must be <= max_steps (" +
+                                                      std::to_string(r.max_steps) + "), found " +
+                                                      std::to_string(r.sample_interval));
   }
   return r;
 }
@@ -86,7 +88,8 @@ JobSpec job_spec_from_json(const nlohmann::json& doc) {
   s.seed = doc.at("seed").get<std::uint32_t>();
   take(doc, "mpi_ranks", s.mpi_ranks);
   s.job_dir = doc.at("job_dir").get<std::string>();
-  if (auto it = doc.find("protocol"); it != doc.end()) s.protocol = protocol_from_json(*it, "/protocol");
+  if (auto it = doc.find("protocol"); it != doc.end())
+    s.protocol = protocol_from_json(*it, "/protocol");
   if (auto it = doc.find("run"); it != doc.end()) s.run = run_from_json(*it, "/run");
   return s;
 }
@@ -110,9 +113,17 @@ JobSpec load_job_spec(const std::filesystem::path& file) {
 }
 
 nlohmann::json to_json(const ProtocolParams& p) {
-  return {{"d_min", p.d_min}, {"d_max", p.d_max}, {"rho_p", p.rho_p},   {"k_n", p.k_n},
-          {"gamma_n", p.gamma_n}, {"dt", p.dt},   {"Pdamp", p.Pdamp},   {"drag", p.drag},
-          {"phi_0", p.phi_0}, {"ptemp", p.ptemp}, {"neighbor_skin", p.neighbor_skin}};
+  return {{"d_min", p.d_min},
+          {"d_max", p.d_max},
+          {"rho_p", p.rho_p},
+          {"k_n", p.k_n},
+          {"gamma_n", p.gamma_n},
+          {"dt", p.dt},
+          {"Pdamp", p.Pdamp},
+          {"drag", p.drag},
+          {"phi_0", p.phi_0},
+          {"ptemp", p.ptemp},
+          {"neighbor_skin", p.neighbor_skin}};
 }
 
 nlohmann::json to_json(const RunParams& r) {

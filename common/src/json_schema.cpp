@@ -25,9 +25,12 @@ std::string context_to_pointer(const std::vector<std::string>& context) {
     }
     std::string escaped;
     for (char c : token) {
-      if (c == '~') escaped += "~0";
-      else if (c == '/') escaped += "~1";
-      else escaped += c;
+      if (c == '~')
+        escaped += "~0";
+      else if (c == '/')
+        escaped += "~1";
+      else
+        escaped += c;
     }
     pointer += "/" + escaped;
   }

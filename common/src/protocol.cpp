@@ -18,11 +18,16 @@ constexpr std::array<std::pair<EventType, std::string_view>, 5> kNames{{
 // Required fields per event type (docs/worker-protocol.md).
 std::vector<std::string_view> required_fields(EventType type) {
   switch (type) {
-    case EventType::hello: return {"protocol", "worker", "lammps_version", "job_id"};
-    case EventType::progress: return {"step", "strain", "phi", "I", "mu", "Z"};
-    case EventType::checkpoint: return {"step", "file"};
-    case EventType::result: return {"status", "steps", "converged", "stats", "series_file"};
-    case EventType::error: return {"message", "kind"};
+    case EventType::hello:
+      return {"protocol", "worker", "lammps_version", "job_id"};
+    case EventType::progress:
+      return {"step", "strain", "phi", "I", "mu", "Z"};
+    case EventType::checkpoint:
+      return {"step", "file"};
+    case EventType::result:
+      return {"status", "steps", "converged", "stats", "series_file"};
+    case EventType::error:
+      return {"message", "kind"};
   }
   return {};
 }
@@ -83,7 +88,8 @@ DecodedLine decode_event_line(std::string_view line) {
   }
   for (auto field : required_fields(*type)) {
     if (!doc.contains(std::string(field))) {
-      out.error = "event \"" + ev->get<std::string>() + "\" lacks field \"" + std::string(field) + "\"";
+      out.error =
+          "event \"" + ev->get<std::string>() + "\" lacks field \"" + std::string(field) + "\"";
       return out;
     }
   }

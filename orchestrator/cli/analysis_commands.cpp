@@ -25,8 +25,7 @@ std::vector<RheologyPoint> read_points(const std::filesystem::path& db,
                                        const std::optional<std::string>& campaign) {
   if (!std::filesystem::exists(db)) throw StoreError(db.string() + ": no such database");
   auto store = Store::open(db, Store::Mode::read_only);
-  std::string sql =
-      "SELECT P, N, mu_ext, I, I_err, mu, mu_err, phi, phi_err, usable FROM points";
+  std::string sql = "SELECT P, N, mu_ext, I, I_err, mu, mu_err, phi, phi_err, usable FROM points";
   if (campaign) sql += " WHERE campaign = " + sql_quote(*campaign);
   const auto result = store->query(sql);
   std::vector<RheologyPoint> points;

@@ -7,8 +7,8 @@ using nlohmann::json;
 
 namespace {
 json minimal() {
-  return {{"schema", "rheosweep.job/1"}, {"N", 300}, {"P", 1e-3}, {"mu_ext", 0.3},
-          {"seed", 42}, {"job_dir", "/tmp/x"}};
+  return {{"schema", "rheosweep.job/1"}, {"N", 300}, {"P", 1e-3}, {"mu_ext", 0.3}, {"seed", 42},
+          {"job_dir", "/tmp/x"}};
 }
 std::string pointer_of(const json& doc) {
   try {
@@ -47,19 +47,26 @@ TEST(JobSpec, BadFieldsAreNamed) {
   auto d = minimal();
   d.erase("P");
   EXPECT_EQ(pointer_of(d), "");  // required property missing is reported at the object
-  d = minimal(); d["P"] = 0.0;
+  d = minimal();
+  d["P"] = 0.0;
   EXPECT_EQ(pointer_of(d), "/P");
-  d = minimal(); d["N"] = 1;
+  d = minimal();
+  d["N"] = 1;
   EXPECT_EQ(pointer_of(d), "/N");
-  d = minimal(); d["N"] = "300";
+  d = minimal();
+  d["N"] = "300";
   EXPECT_EQ(pointer_of(d), "/N");
-  d = minimal(); d["mu_ext"] = -0.1;
+  d = minimal();
+  d["mu_ext"] = -0.1;
   EXPECT_EQ(pointer_of(d), "/mu_ext");
-  d = minimal(); d["protocol"] = {{"dtt", 0.01}};
+  d = minimal();
+  d["protocol"] = {{"dtt", 0.01}};
   EXPECT_EQ(pointer_of(d), "/protocol");
-  d = minimal(); d["run"] = {{"min_steps", 10}, {"max_steps", 5}};
+  d = minimal();
+  d["run"] = {{"min_steps", 10}, {"max_steps", 5}};
   EXPECT_EQ(pointer_of(d), "/run/min_steps");
-  d = minimal(); d["protocol"] = {{"d_min", 1.2}};
+  d = minimal();
+  d["protocol"] = {{"d_min", 1.2}};
   EXPECT_EQ(pointer_of(d), "/protocol/d_min");
 }
 

@@ -3,26 +3,25 @@
 // JOB.json into the job directory and read by rheosweep-worker. Schema: schemas/job.schema.json.
 #include <cstdint>
 #include <filesystem>
+#include <nlohmann/json.hpp>
 #include <stdexcept>
 #include <string>
-
-#include <nlohmann/json.hpp>
 
 namespace rheo {
 
 /// Physical protocol of the paper (LAMMPS units lj). Defaults are the paper's values.
 struct ProtocolParams {
-  double d_min = 0.9;            ///< smallest diameter (uniform distribution)
-  double d_max = 1.1;            ///< largest diameter
-  double rho_p = 1.91;           ///< particle density
-  double k_n = 1.0;              ///< normal spring constant
-  double gamma_n = 0.5;          ///< normal damping (1/time, gran/hooke convention)
-  double dt = 0.02;              ///< time step
-  double Pdamp = 0.2256;         ///< barostat damping time
-  double drag = 0.05;            ///< barostat drag factor
-  double phi_0 = 0.05;           ///< initial volume fraction
-  double ptemp = 1.0;            ///< barostat ptemp (sets the barostat mass)
-  double neighbor_skin = 0.2;    ///< neighbor list skin
+  double d_min = 0.9;          ///< smallest diameter (uniform distribution)
+  double d_max = 1.1;          ///< largest diameter
+  double rho_p = 1.91;         ///< particle density
+  double k_n = 1.0;            ///< normal spring constant
+  double gamma_n = 0.5;        ///< normal damping (1/time, gran/hooke convention)
+  double dt = 0.02;            ///< time step
+  double Pdamp = 0.2256;       ///< barostat damping time
+  double drag = 0.05;          ///< barostat drag factor
+  double phi_0 = 0.05;         ///< initial volume fraction
+  double ptemp = 1.0;          ///< barostat ptemp (sets the barostat mass)
+  double neighbor_skin = 0.2;  ///< neighbor list skin
   bool operator==(const ProtocolParams&) const = default;
 };
 
@@ -37,30 +36,30 @@ struct SteadyCriteria {
 
 /// Run control: sampling, length, classification thresholds, checkpoints.
 struct RunParams {
-  std::int64_t sample_interval = 100;        ///< steps between samples
-  std::int64_t min_steps = 10000;            ///< never stop (converged) before this
-  std::int64_t max_steps = 1000000;          ///< hard upper bound; stop unconverged
-  std::int64_t checkpoint_interval = 100000; ///< steps between restart files (0: only on signal)
-  double arrest_shear_rate = 1e-9;           ///< engineering shear rate below which flow arrested
-  double arrest_min_phi = 0.5;               ///< arrest is judged only once the packing is dense
-  double arrest_window_time = 200.0;         ///< arrest certain after this long (time units) below rate
-  double beta_threshold = 0.95;              ///< steady |beta| below this: non_simple_shear
-  double min_box_height = 3.0;               ///< box guard: smallest height in mean diameters
-  double progress_interval_s = 1.0;          ///< seconds between progress events (at most)
+  std::int64_t sample_interval = 100;         ///< steps between samples
+  std::int64_t min_steps = 10000;             ///< never stop (converged) before this
+  std::int64_t max_steps = 1000000;           ///< hard upper bound; stop unconverged
+  std::int64_t checkpoint_interval = 100000;  ///< steps between restart files (0: only on signal)
+  double arrest_shear_rate = 1e-9;            ///< engineering shear rate below which flow arrested
+  double arrest_min_phi = 0.5;                ///< arrest is judged only once the packing is dense
+  double arrest_window_time = 200.0;  ///< arrest certain after this long (time units) below rate
+  double beta_threshold = 0.95;       ///< steady |beta| below this: non_simple_shear
+  double min_box_height = 3.0;        ///< box guard: smallest height in mean diameters
+  double progress_interval_s = 1.0;   ///< seconds between progress events (at most)
   SteadyCriteria steady;
   bool operator==(const RunParams&) const = default;
 };
 
 struct JobSpec {
-  std::string job_id;                 ///< identity hash (hex), set by the orchestrator
-  std::int64_t N = 0;                 ///< number of particles, >= 2
-  double P = 0.0;                     ///< applied pressure, > 0
-  double mu_ext = 0.0;                ///< applied shear stress ratio tau_ext / P_ext, >= 0
-  std::uint32_t seed = 1;             ///< RNG seed (1 .. 2^31-1, LAMMPS-compatible)
-  int mpi_ranks = 1;                  ///< MPI ranks the job wants (1: serial)
+  std::string job_id;      ///< identity hash (hex), set by the orchestrator
+  std::int64_t N = 0;      ///< number of particles, >= 2
+  double P = 0.0;          ///< applied pressure, > 0
+  double mu_ext = 0.0;     ///< applied shear stress ratio tau_ext / P_ext, >= 0
+  std::uint32_t seed = 1;  ///< RNG seed (1 .. 2^31-1, LAMMPS-compatible)
+  int mpi_ranks = 1;       ///< MPI ranks the job wants (1: serial)
   ProtocolParams protocol;
   RunParams run;
-  std::filesystem::path job_dir;      ///< where every file of this run goes
+  std::filesystem::path job_dir;  ///< where every file of this run goes
 };
 
 /// A specification error. what() reads "SOURCE: POINTER: MESSAGE" (empty parts left out).

@@ -1,9 +1,8 @@
 #pragma once
 // JSON Schema validation (valijson, draft 7) with errors as JSON pointers.
+#include <nlohmann/json.hpp>
 #include <string>
 #include <vector>
-
-#include <nlohmann/json.hpp>
 
 namespace rheo {
 

@@ -1,11 +1,10 @@
 #pragma once
 // The worker protocol: versioned JSON lines on the worker's stdout, one event per line.
 // Specification: docs/worker-protocol.md; schema: schemas/worker-event.schema.json.
+#include <nlohmann/json.hpp>
 #include <optional>
 #include <string>
 #include <string_view>
-
-#include <nlohmann/json.hpp>
 
 namespace rheo {
 

@@ -26,17 +26,18 @@ namespace rheo {
 ///   lx..yz      box lengths and tilts (LAMMPS convention, as the box is after any flip)
 ///   sigma_*     Cauchy stress components (tension positive)
 inline constexpr std::array<std::string_view, 38> kSeriesColumns{
-    "step",     "time",     "strain",   "shear_rate", "gdot_paper", "I",        "I_paper",
-    "mu",       "N1_P",     "N0_P",     "pressure",   "tau",        "N1",       "N0",
-    "phi",      "Z",        "a_c",      "fabric_xx",  "fabric_yy",  "fabric_zz", "fabric_xy",
-    "fabric_xz", "fabric_yz", "beta",   "ke",         "lx",         "ly",       "lz",
-    "xy",       "xz",       "yz",       "sigma_xx",   "sigma_yy",   "sigma_zz", "sigma_xy",
-    "sigma_xz", "sigma_yz", "D_trace"};
+    "step",      "time",      "strain", "shear_rate", "gdot_paper", "I",         "I_paper",
+    "mu",        "N1_P",      "N0_P",   "pressure",   "tau",        "N1",        "N0",
+    "phi",       "Z",         "a_c",    "fabric_xx",  "fabric_yy",  "fabric_zz", "fabric_xy",
+    "fabric_xz", "fabric_yz", "beta",   "ke",         "lx",         "ly",        "lz",
+    "xy",        "xz",        "yz",     "sigma_xx",   "sigma_yy",   "sigma_zz",  "sigma_xy",
+    "sigma_xz",  "sigma_yz",  "D_trace"};
 
 /// The observables that get steady-state statistics in the `result` event and in the `runs`
 /// view (mean X, variance X_var, standard error X_err), in this order.
 inline constexpr std::array<std::string_view, 20> kStatObservables{
-    "I",  "I_paper", "shear_rate", "gdot_paper", "mu",   "phi",  "Z",  "a_c", "N1_P", "N0_P",
-    "pressure", "tau", "N1",       "N0",         "beta", "ke",   "lx", "ly",  "lz",   "D_trace"};
+    "I",    "I_paper", "shear_rate", "gdot_paper", "mu",  "phi",    "Z",
+    "a_c",  "N1_P",    "N0_P",       "pressure",   "tau", "N1",     "N0",
+    "beta", "ke",      "lx",         "ly",         "lz",  "D_trace"};
 
 }  // namespace rheo
