@@ -18,3 +18,17 @@ set_tests_properties(slurm_up PROPERTIES FIXTURES_SETUP slurm RESOURCE_LOCK slur
 set_tests_properties(slurm_down PROPERTIES FIXTURES_CLEANUP slurm RESOURCE_LOCK slurm TIMEOUT 60)
 gtest_discover_tests(slurm_tests DISCOVERY_TIMEOUT 60
   PROPERTIES FIXTURES_REQUIRED slurm RESOURCE_LOCK slurm TIMEOUT 180)
+
+# `rheosweep run --backend slurm` end to end: the real rheosweep, the fake worker as the Slurm
+# jobs' worker, the same one-node Slurm (a small campaign; SIGKILLed orchestrator restarted;
+# scancel retried).
+add_executable(slurm_run_tests test_run_slurm.cpp)
+target_include_directories(slurm_run_tests PRIVATE ${PROJECT_SOURCE_DIR}/tests/sched)
+target_link_libraries(slurm_run_tests PRIVATE rheo_core GTest::gtest_main rheo_warnings)
+target_compile_definitions(slurm_run_tests PRIVATE
+  RHEO_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+  RHEOSWEEP_EXE="$<TARGET_FILE:rheosweep>"
+  RHEO_FAKE_WORKER="$<TARGET_FILE:rheosweep-fake-worker>")
+add_dependencies(slurm_run_tests rheosweep rheosweep-fake-worker)
+gtest_discover_tests(slurm_run_tests DISCOVERY_TIMEOUT 60
+  PROPERTIES FIXTURES_REQUIRED slurm RESOURCE_LOCK slurm TIMEOUT 180)

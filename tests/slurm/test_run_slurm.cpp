@@ -1,0 +1,312 @@
+// `rheosweep run --backend slurm` end to end: the real rheosweep executable, the real Store, the
+// fake worker (tests/fakes) as the Slurm jobs' worker, and a real one-node Slurm (started by
+// scripts/slurm-up.sh when this process runs as root and no Slurm answers). Without root and
+// without Slurm these tests skip, unless CI=true or RHEO_REQUIRE_SLURM=1, where they fail.
+#include <gtest/gtest.h>
+#include <unistd.h>
+
+#include <chrono>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <set>
+#include <string>
+#include <vector>
+
+#include "cli_harness.hpp"
+
+namespace rheo {
+namespace {
+namespace fs = std::filesystem;
+using namespace std::chrono_literals;
+using testing::Child;
+using testing::slurp;
+using testing::Sweep;
+
+bool slurm_required() {
+  const char* ci = std::getenv("CI");
+  const char* require = std::getenv("RHEO_REQUIRE_SLURM");
+  return (ci != nullptr && std::string(ci) == "true") ||
+         (require != nullptr && std::string(require) == "1");
+}
+
+bool slurm_answers() {
+  return std::system(
+             "sinfo -h -o %T 2>/dev/null | grep -Eq '^(idle|mixed|allocated|completing)'") == 0;
+}
+
+/// Starts Slurm for this test process when none answers (as root, with scripts/slurm-up.sh) and
+/// stops at exit what it started. Under ctest the slurm_up fixture has started it already.
+class SlurmCluster {
+ public:
+  static SlurmCluster& instance() {
+    static SlurmCluster cluster;
+    return cluster;
+  }
+  /// Empty when Slurm is usable, else why not.
+  const std::string& unavailable() const { return unavailable_; }
+  ~SlurmCluster() {
+    if (started_) std::system(script("slurm-down.sh").c_str());
+  }
+
+ private:
+  SlurmCluster() {
+    if (slurm_answers()) return;
+    if (::geteuid() != 0) {
+      unavailable_ =
+          "no Slurm answers (sinfo) and not root, so scripts/slurm-up.sh cannot start one";
+      return;
+    }
+    state_dir_ = fs::temp_directory_path() / ("rheo-slurm-run-state-" + std::to_string(::getpid()));
+    const int status = std::system(script("slurm-up.sh").c_str());
+    started_ = fs::exists(state_dir_);
+    if (status != 0 || !slurm_answers())
+      unavailable_ = "scripts/slurm-up.sh failed (status " + std::to_string(status) +
+                     "); see /var/log/slurm/*.log";
+  }
+  std::string script(const std::string& name) const {
+    return "RHEO_SLURM_STATE_DIR='" + state_dir_.string() + "' '" + RHEO_SOURCE_DIR + "/scripts/" +
+           name + "' >&2";
+  }
+  std::string unavailable_;
+  fs::path state_dir_;
+  bool started_ = false;
+};
+
+#define REQUIRE_SLURM()                                                                          \
+  do {                                                                                           \
+    const std::string& why = SlurmCluster::instance().unavailable();                             \
+    if (!why.empty()) {                                                                          \
+      if (slurm_required()) FAIL() << "Slurm is required here (CI/RHEO_REQUIRE_SLURM): " << why; \
+      GTEST_SKIP() << "no Slurm: " << why << " (run as root, or start Slurm first)";             \
+    }                                                                                            \
+  } while (false)
+
+std::size_t count_lines(const fs::path& file) {
+  std::ifstream in(file);
+  std::size_t n = 0;
+  for (std::string line; std::getline(in, line);) ++n;
+  return n;
+}
+
+bool contains(const std::string& text, const std::string& needle) {
+  return text.find(needle) != std::string::npos;
+}
+
+/// A campaign of MU_EXT values (one job each) whose backend is the test Slurm: short polls and
+/// a generous time limit (no job of these tests comes near it).
+class SlurmRunTest : public ::testing::Test {
+ protected:
+  void SetUp() override { REQUIRE_SLURM(); }
+
+  void TearDown() override {
+    // Cancel whatever this test left in Slurm's queue (and nothing else).
+    std::error_code error;
+    const fs::path jobs = sweep_.db.string() + ".jobs";
+    for (const auto& entry : fs::directory_iterator(jobs, error)) {
+      std::ifstream in(entry.path() / "slurm.job_id");
+      std::string slurm_id;
+      if (in >> slurm_id && std::isdigit(static_cast<unsigned char>(slurm_id[0])))
+        std::system(("scancel " + slurm_id + " >/dev/null 2>&1").c_str());
+    }
+  }
+
+  void write_campaign(const std::vector<double>& mu_ext, const nlohmann::json& slurm_extra) {
+    sweep_.write_campaign(mu_ext);
+    nlohmann::json doc = nlohmann::json::parse(slurp(sweep_.campaign));
+    nlohmann::json slurm = {{"poll_interval_s", 0.5},
+                            {"exit_file_grace_s", 1},
+                            {"pack_wait_s", 0.5},
+                            {"checkpoint_signal_lead_s", 30},
+                            {"size_classes", {{{"max_N", 1000000}, {"time_limit", "00:05:00"}}}}};
+    slurm.update(slurm_extra);
+    doc["backend"] = {{"slurm", slurm}};
+    std::ofstream(sweep_.campaign) << doc.dump(2);
+  }
+
+  std::unique_ptr<Child> start_run() { return sweep_.start_run({"--backend", "slurm", "-j", "8"}); }
+
+  /// Polls SQL (a count) until it is at least AT_LEAST; false after LIMIT.
+  bool wait_for(const std::string& sql, std::int64_t at_least, std::chrono::seconds limit) {
+    const auto end = std::chrono::steady_clock::now() + limit;
+    while (std::chrono::steady_clock::now() < end) {
+      if (sweep_.poll_scalar(sql) >= at_least) return true;
+      std::this_thread::sleep_for(50ms);
+    }
+    return false;
+  }
+
+  std::vector<fs::path> job_dirs() const {
+    std::vector<fs::path> dirs;
+    for (const auto& row : sweep_.rows("SELECT job_dir FROM jobs ORDER BY job_id"))
+      dirs.emplace_back(row[0].get<std::string>());
+    return dirs;
+  }
+
+  /// Every job done with exactly one result, no attempt open, the database sound, and
+  /// `rheosweep status` content.
+  void expect_all_done_once(std::size_t jobs) {
+    const auto n = static_cast<std::int64_t>(jobs);
+    EXPECT_EQ(sweep_.scalar("SELECT count(*) FROM jobs"), n);
+    EXPECT_EQ(sweep_.scalar("SELECT count(*) FROM results"), n);
+    EXPECT_EQ(sweep_.scalar("SELECT count(*) FROM (SELECT job_id FROM results GROUP BY job_id "
+                            "HAVING count(*) > 1)"),
+              0);
+    EXPECT_EQ(sweep_.scalar("SELECT count(*) FROM runs WHERE status <> 'done'"), 0);
+    EXPECT_EQ(sweep_.scalar("SELECT count(*) FROM attempts WHERE ended_at IS NULL"), 0);
+    EXPECT_EQ(sweep_.scalar("SELECT count(*) FROM attempts WHERE executor <> 'slurm'"), 0);
+    EXPECT_EQ(sweep_.store()->integrity_check(), "ok");
+    // Every job's series once (the fake worker writes 20 samples; a resumed one no duplicate).
+    EXPECT_EQ(sweep_.scalar("SELECT count(*) FROM samples"), 20 * n);
+    EXPECT_EQ(sweep_.scalar("SELECT count(*) FROM (SELECT job_id, step FROM samples GROUP BY "
+                            "job_id, step HAVING count(*) > 1)"),
+              0);
+    std::string out, err;
+    EXPECT_EQ(sweep_.run({"status", "--db", sweep_.db.string()}, &out, &err), 0) << err;
+    EXPECT_FALSE(out.empty());
+  }
+
+  Sweep sweep_;
+};
+
+// A small campaign packed into a job array: submitted, run, and recorded through Slurm.
+TEST_F(SlurmRunTest, SmallCampaignRunsAndIsRecordedThroughSlurm) {
+  const std::vector<double> mus = {0.1, 0.2, 0.3, 0.4, 0.5, 0.6};
+  write_campaign(mus, nlohmann::json::object());
+  sweep_.env["RHEO_FAKE_SECONDS"] = "1";
+  auto run = start_run();
+  const auto rc = run->wait(90s);
+  ASSERT_TRUE(rc) << "run did not finish in 90 s:\n" << run->err();
+  ASSERT_EQ(*rc, 0) << run->err();
+
+  expect_all_done_once(mus.size());
+  // One attempt per job, each with the Slurm id it ran under (an array task "<array>_<task>"),
+  // the same id as the job directory's slurm.job_id; all tasks of one array (one sbatch).
+  EXPECT_EQ(sweep_.scalar("SELECT count(*) FROM attempts"), 6);
+  std::set<std::string> ids, arrays;
+  for (const auto& row : sweep_.rows("SELECT a.external_id, j.job_dir, a.outcome, a.exit_code "
+                                     "FROM attempts a JOIN jobs j USING (job_id)")) {
+    ASSERT_TRUE(row[0].is_string()) << "attempt without a Slurm id";
+    const std::string id = row[0].get<std::string>();
+    const fs::path dir = row[1].get<std::string>();
+    EXPECT_FALSE(id.empty());
+    ids.insert(id);
+    arrays.insert(id.substr(0, id.find('_')));
+    std::string recorded;
+    std::ifstream(dir / "slurm.job_id") >> recorded;
+    EXPECT_EQ(recorded, id) << dir;
+    EXPECT_EQ(slurp(dir / "slurm.exit_code").substr(0, 1), "0") << dir;
+    EXPECT_EQ(count_lines(dir / "completions.log"), 1u) << dir;
+    EXPECT_TRUE(fs::exists(dir / "slurm.started")) << dir;
+  }
+  EXPECT_EQ(ids.size(), 6u);
+  EXPECT_EQ(arrays.size(), 1u) << "the six short jobs go into one job array";
+  EXPECT_TRUE(contains(run->err(), "slurm")) << run->err();
+}
+
+// The fault test under Slurm: the orchestrator SIGKILLed while it submits, while the jobs run
+// and after some finished, then restarted with the same command until a run ends by itself.
+// Slurm's jobs run on meanwhile; every restart re-attaches them: no job is submitted twice, no
+// worker runs to completion twice, every job ends with exactly one result.
+TEST_F(SlurmRunTest, SigkilledOrchestratorReattachesWithoutDuplicateSubmissions) {
+  const std::vector<double> mus = {0.1, 0.2, 0.3, 0.4, 0.5, 0.6};
+  write_campaign(mus, {{"pack_max_seconds", 0}});  // one sbatch per job: six Slurm jobs
+  sweep_.env["RHEO_FAKE_SECONDS"] = "2";
+  int kills = 0;
+  auto kill_when = [&](const std::string& sql, std::int64_t at_least) {
+    auto run = start_run();
+    ASSERT_TRUE(wait_for(sql, at_least, 60s)) << "never reached: " << sql << "\n" << run->err();
+    run->signal(SIGKILL);
+    ASSERT_EQ(run->wait(10s), 128 + SIGKILL);
+    ++kills;
+  };
+  // 1. right after the first submission was begun (an attempt row exists)
+  kill_when("SELECT count(*) FROM attempts", 1);
+  if (HasFatalFailure()) return;
+  // 2. while workers run under Slurm (started recorded, attempt open)
+  kill_when("SELECT count(*) FROM attempts WHERE ended_at IS NULL AND external_id <> ''", 1);
+  if (HasFatalFailure()) return;
+  // 3. after a first result was imported
+  kill_when("SELECT count(*) FROM results", 1);
+  if (HasFatalFailure()) return;
+  ASSERT_EQ(kills, 3);
+
+  auto last = start_run();
+  const auto rc = last->wait(90s);
+  ASSERT_TRUE(rc) << "run did not finish in 90 s:\n" << last->err();
+  ASSERT_EQ(*rc, 0) << last->err();
+  // Killed after the first result, the last run finds the other jobs' attempts open.
+  EXPECT_TRUE(contains(last->err(), "re-attached to Slurm job")) << last->err();
+
+  expect_all_done_once(mus.size());
+  for (const auto& dir : job_dirs()) {
+    // The fake worker logs every run to completion: once per job, never a second time.
+    EXPECT_EQ(count_lines(dir / "completions.log"), 1u) << dir;
+    // Each job reached Slurm once: the attempts that have a Slurm id all share one.
+    std::set<std::string> slurm_ids;
+    for (const auto& row :
+         sweep_.rows("SELECT external_id FROM attempts a JOIN jobs j USING (job_id) WHERE "
+                     "j.job_dir = '" +
+                     dir.string() + "' AND external_id <> ''"))
+      slurm_ids.insert(row[0].get<std::string>());
+    EXPECT_EQ(slurm_ids.size(), 1u) << dir;
+    // An attempt abandoned as lost never reached Slurm; only one attempt ran a worker.
+    EXPECT_EQ(sweep_.scalar("SELECT count(*) FROM attempts a JOIN jobs j USING (job_id) WHERE "
+                            "j.job_dir = '" +
+                            dir.string() + "' AND (outcome IS NULL OR outcome <> 'lost')"),
+              1)
+        << dir;
+    EXPECT_FALSE(fs::exists(dir / "slurm-previous")) << dir << " was submitted again";
+  }
+  // Slurm itself ran six batch jobs of this campaign, no more (names rheo-<job id>.<n>).
+  std::set<std::string> submitted;
+  for (const auto& dir : job_dirs())
+    for (const auto& entry : fs::directory_iterator(dir))
+      if (entry.path().filename().string().rfind("slurm-", 0) == 0 &&
+          entry.path().extension() == ".log")
+        submitted.insert(entry.path().string());
+  EXPECT_EQ(submitted.size(), 6u);
+}
+
+// `scancel` of a running job: Slurm's CANCELLED is a transient end; the runner submits the job
+// again, it resumes from its checkpoint, and the campaign finishes.
+TEST_F(SlurmRunTest, ScancelledJobIsRetriedAndFinishes) {
+  write_campaign({0.1, 0.2}, {{"pack_max_seconds", 0}});
+  sweep_.env["RHEO_FAKE_SECONDS"] = "6";
+  auto run = start_run();
+  // Until a worker has written its first interval checkpoint (a quarter of its run).
+  ASSERT_TRUE(
+      wait_for("SELECT count(*) FROM attempts WHERE ended_at IS NULL AND "
+               "external_id <> '' AND last_checkpoint_step IS NOT NULL",
+               1, 60s))
+      << run->err();
+  const auto open = sweep_.rows(
+      "SELECT a.external_id, a.job_id FROM attempts a WHERE ended_at IS NULL AND external_id <> "
+      "'' AND last_checkpoint_step IS NOT NULL LIMIT 1");
+  ASSERT_EQ(open.size(), 1u);
+  const std::string slurm_id = open[0][0].get<std::string>();
+  const std::string job_id = open[0][1].get<std::string>();
+  ASSERT_EQ(std::system(("scancel " + slurm_id).c_str()), 0);
+
+  const auto rc = run->wait(90s);
+  ASSERT_TRUE(rc) << "run did not finish in 90 s:\n" << run->err();
+  ASSERT_EQ(*rc, 0) << run->err();
+  expect_all_done_once(2);
+
+  const auto attempts =
+      sweep_.rows("SELECT external_id, outcome, message FROM attempts WHERE job_id = '" + job_id +
+                  "' ORDER BY attempt_id");
+  ASSERT_EQ(attempts.size(), 2u) << "the cancelled job runs once more";
+  EXPECT_EQ(attempts[0][0].get<std::string>(), slurm_id);
+  EXPECT_TRUE(contains(attempts[0][2].get<std::string>(), "CANCELLED")) << attempts[0][2];
+  EXPECT_NE(attempts[1][0].get<std::string>(), slurm_id) << "a new Slurm job";
+  const fs::path dir = sweep_.rows("SELECT job_dir FROM jobs WHERE job_id = '" + job_id + "'")[0][0]
+                           .get<std::string>();
+  const std::string completions = slurp(dir / "completions.log");
+  EXPECT_EQ(count_lines(dir / "completions.log"), 1u);
+  EXPECT_TRUE(contains(completions, "resume=1")) << completions;
+  EXPECT_TRUE(fs::exists(dir / "slurm-previous")) << "the cancelled attempt's files are kept";
+}
+
+}  // namespace
+}  // namespace rheo
