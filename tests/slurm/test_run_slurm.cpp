@@ -6,6 +6,7 @@
 #include <unistd.h>
 
 #include <chrono>
+#include <cstdio>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
@@ -91,6 +92,42 @@ std::size_t count_lines(const fs::path& file) {
 
 bool contains(const std::string& text, const std::string& needle) {
   return text.find(needle) != std::string::npos;
+}
+
+/// What a shell command printed on stdout.
+std::string output_of(const std::string& command) {
+  std::string text;
+  if (FILE* pipe = ::popen(command.c_str(), "r")) {
+    char buffer[4096];
+    for (std::size_t n; (n = std::fread(buffer, 1, sizeof buffer, pipe)) > 0;)
+      text.append(buffer, n);
+    ::pclose(pipe);
+  }
+  return text;
+}
+
+/// The file of Slurm's job completion log (one line per finished job), or empty when the
+/// cluster writes none (JobCompType other than jobcomp/filetxt).
+fs::path job_completion_log() {
+  const std::string config = output_of("scontrol show config 2>/dev/null");
+  if (!contains(config, "jobcomp/filetxt")) return {};
+  const auto at = config.find("JobCompLoc");
+  if (at == std::string::npos) return {};
+  const auto eq = config.find('=', at);
+  const auto end = config.find('\n', eq);
+  std::string location = config.substr(eq + 1, end - eq - 1);
+  while (!location.empty() && location.front() == ' ') location.erase(0, 1);
+  while (!location.empty() && location.back() == ' ') location.pop_back();
+  return location;
+}
+
+/// The Slurm jobs of the completion log that ran in DIR (their "JobId=... JobState=..." lines).
+std::vector<std::string> slurm_jobs_in(const fs::path& log, const fs::path& dir) {
+  std::vector<std::string> jobs;
+  std::ifstream in(log);
+  for (std::string line; std::getline(in, line);)
+    if (contains(line + " ", " WorkDir=" + dir.string() + " ")) jobs.push_back(line);
+  return jobs;
 }
 
 /// A campaign of MU_EXT values (one job each) whose backend is the test Slurm: short polls and
@@ -266,6 +303,17 @@ TEST_F(SlurmRunTest, SigkilledOrchestratorReattachesWithoutDuplicateSubmissions)
           entry.path().extension() == ".log")
         submitted.insert(entry.path().string());
   EXPECT_EQ(submitted.size(), 6u);
+  // And Slurm's own record of finished jobs says so: one Slurm job per job directory.
+  if (const fs::path log = job_completion_log(); !log.empty()) {
+    for (const auto& dir : job_dirs()) {
+      std::vector<std::string> ran = slurm_jobs_in(log, dir);
+      for (int i = 0; i < 50 && ran.empty(); ++i) {  // slurmctld writes it as the job ends
+        std::this_thread::sleep_for(100ms);
+        ran = slurm_jobs_in(log, dir);
+      }
+      EXPECT_EQ(ran.size(), 1u) << dir << " in " << log;
+    }
+  }
 }
 
 // `scancel` of a running job: Slurm's CANCELLED is a transient end; the runner submits the job
@@ -298,7 +346,9 @@ TEST_F(SlurmRunTest, ScancelledJobIsRetriedAndFinishes) {
                   "' ORDER BY attempt_id");
   ASSERT_EQ(attempts.size(), 2u) << "the cancelled job runs once more";
   EXPECT_EQ(attempts[0][0].get<std::string>(), slurm_id);
-  EXPECT_TRUE(contains(attempts[0][2].get<std::string>(), "CANCELLED")) << attempts[0][2];
+  EXPECT_EQ(attempts[0][1].get<std::string>(), "checkpointed") << attempts[0][2];
+  EXPECT_TRUE(contains(attempts[0][2].get<std::string>(), "exit 75")) << attempts[0][2];
+  EXPECT_EQ(attempts[1][1].get<std::string>(), "result") << attempts[1][2];
   EXPECT_NE(attempts[1][0].get<std::string>(), slurm_id) << "a new Slurm job";
   const fs::path dir = sweep_.rows("SELECT job_dir FROM jobs WHERE job_id = '" + job_id + "'")[0][0]
                            .get<std::string>();
@@ -306,6 +356,17 @@ TEST_F(SlurmRunTest, ScancelledJobIsRetriedAndFinishes) {
   EXPECT_EQ(count_lines(dir / "completions.log"), 1u);
   EXPECT_TRUE(contains(completions, "resume=1")) << completions;
   EXPECT_TRUE(fs::exists(dir / "slurm-previous")) << "the cancelled attempt's files are kept";
+  if (const fs::path log = job_completion_log(); !log.empty()) {
+    std::vector<std::string> ran = slurm_jobs_in(log, dir);
+    for (int i = 0; i < 50 && ran.size() < 2; ++i) {
+      std::this_thread::sleep_for(100ms);
+      ran = slurm_jobs_in(log, dir);
+    }
+    ASSERT_EQ(ran.size(), 2u) << log;
+    EXPECT_TRUE(contains(ran[0], "JobId=" + slurm_id + " ")) << ran[0];
+    EXPECT_TRUE(contains(ran[0], "JobState=CANCELLED")) << ran[0];
+    EXPECT_TRUE(contains(ran[1], "JobState=COMPLETED")) << ran[1];
+  }
 }
 
 }  // namespace
