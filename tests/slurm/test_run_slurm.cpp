@@ -10,6 +10,7 @@
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
+#include <functional>
 #include <set>
 #include <string>
 #include <vector>
@@ -250,21 +251,45 @@ TEST_F(SlurmRunTest, SigkilledOrchestratorReattachesWithoutDuplicateSubmissions)
   write_campaign(mus, {{"pack_max_seconds", 0}});  // one sbatch per job: six Slurm jobs
   sweep_.env["RHEO_FAKE_SECONDS"] = "2";
   int kills = 0;
-  auto kill_when = [&](const std::string& sql, std::int64_t at_least) {
+  auto kill_when = [&](const std::function<bool()>& moment, const std::string& what) {
     auto run = start_run();
-    ASSERT_TRUE(wait_for(sql, at_least, 60s)) << "never reached: " << sql << "\n" << run->err();
+    const auto end = std::chrono::steady_clock::now() + 60s;
+    while (!moment() && std::chrono::steady_clock::now() < end) std::this_thread::sleep_for(1ms);
+    ASSERT_TRUE(moment()) << "never reached: " << what << "\n" << run->err();
     run->signal(SIGKILL);
     ASSERT_EQ(run->wait(10s), 128 + SIGKILL);
     ++kills;
   };
-  // 1. right after the first submission was begun (an attempt row exists)
-  kill_when("SELECT count(*) FROM attempts", 1);
+  auto count_at_least = [&](const std::string& sql, std::int64_t n) {
+    return [this, sql, n] { return sweep_.poll_scalar(sql) >= n; };
+  };
+  // 1. while sbatch runs for some job (its slurm.job_id says "submitting <name>"; sbatch goes
+  // on and Slurm accepts the job: the next run must find it by name, not submit it again), or,
+  // should sbatch be too quick to be seen, once some job was submitted
+  const fs::path jobs_root = sweep_.db.string() + ".jobs";
+  bool killed_in_sbatch = false;
+  kill_when(
+      [&] {
+        std::error_code error;
+        for (const auto& entry : fs::directory_iterator(jobs_root, error)) {
+          const std::string mark = slurp(entry.path() / "slurm.job_id");
+          if (mark.rfind("submitting", 0) == 0) return killed_in_sbatch = true;
+          if (!mark.empty() && sweep_.poll_scalar("SELECT count(*) FROM attempts") >= 4)
+            return true;
+        }
+        return false;
+      },
+      "a submission");
   if (HasFatalFailure()) return;
-  // 2. while workers run under Slurm (started recorded, attempt open)
-  kill_when("SELECT count(*) FROM attempts WHERE ended_at IS NULL AND external_id <> ''", 1);
+  std::cerr << "first SIGKILL " << (killed_in_sbatch ? "while sbatch ran" : "after a submission")
+            << '\n';
+  // 2. while workers run under Slurm (a started attempt still open)
+  kill_when(count_at_least(
+                "SELECT count(*) FROM attempts WHERE ended_at IS NULL AND external_id <> ''", 1),
+            "a running worker");
   if (HasFatalFailure()) return;
   // 3. after a first result was imported
-  kill_when("SELECT count(*) FROM results", 1);
+  kill_when(count_at_least("SELECT count(*) FROM results", 1), "a result");
   if (HasFatalFailure()) return;
   ASSERT_EQ(kills, 3);
 
@@ -293,7 +318,16 @@ TEST_F(SlurmRunTest, SigkilledOrchestratorReattachesWithoutDuplicateSubmissions)
                             dir.string() + "' AND (outcome IS NULL OR outcome <> 'lost')"),
               1)
         << dir;
-    EXPECT_FALSE(fs::exists(dir / "slurm-previous")) << dir << " was submitted again";
+    // A job launched again after a lost attempt keeps that attempt's files: it never started.
+    if (fs::exists(dir / "slurm-previous")) {
+      EXPECT_EQ(sweep_.scalar("SELECT count(*) FROM attempts a JOIN jobs j USING (job_id) WHERE "
+                              "j.job_dir = '" +
+                              dir.string() + "' AND outcome = 'lost'"),
+                1)
+          << dir << " was submitted again";
+      EXPECT_FALSE(fs::exists(dir / "slurm-previous" / "slurm.started")) << dir;
+      std::cerr << dir.filename().string() << ": first attempt lost before Slurm accepted it\n";
+    }
   }
   // Slurm itself ran six batch jobs of this campaign, no more (names rheo-<job id>.<n>).
   std::set<std::string> submitted;
@@ -303,6 +337,9 @@ TEST_F(SlurmRunTest, SigkilledOrchestratorReattachesWithoutDuplicateSubmissions)
           entry.path().extension() == ".log")
         submitted.insert(entry.path().string());
   EXPECT_EQ(submitted.size(), 6u);
+  // Nothing of this campaign is left in Slurm's queue (a job submitted twice would still be).
+  const std::string queue = output_of("squeue -h -o '%i %Z' 2>/dev/null");
+  EXPECT_FALSE(contains(queue, jobs_root.string())) << queue;
   // And Slurm's own record of finished jobs says so: one Slurm job per job directory.
   if (const fs::path log = job_completion_log(); !log.empty()) {
     for (const auto& dir : job_dirs()) {
