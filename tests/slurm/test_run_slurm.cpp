@@ -353,6 +353,54 @@ TEST_F(SlurmRunTest, SigkilledOrchestratorReattachesWithoutDuplicateSubmissions)
   }
 }
 
+// The orchestrator SIGKILLed while sbatch runs (a slow sbatch, as on a busy controller): sbatch
+// lives on and Slurm accepts the job after the orchestrator died. The next run must wait for
+// that sbatch instead of deciding at once that Slurm never got the job and submitting it again.
+TEST_F(SlurmRunTest, SigkillDuringASlowSbatchSubmitsNothingTwice) {
+  const fs::path bin = sweep_.dir.path() / "bin";
+  fs::create_directories(bin);
+  const std::string real_sbatch = output_of("command -v sbatch");
+  ASSERT_FALSE(real_sbatch.empty());
+  std::ofstream(bin / "sbatch") << "#!/bin/sh\nsleep 1.5\nexec "
+                                << real_sbatch.substr(0, real_sbatch.find('\n')) << " \"$@\"\n";
+  fs::permissions(bin / "sbatch", fs::perms::owner_all);
+  sweep_.env["PATH"] = bin.string() + ":" + std::getenv("PATH");
+  write_campaign({0.1, 0.2}, {{"pack_max_seconds", 0}});
+  sweep_.env["RHEO_FAKE_SECONDS"] = "1";
+  const fs::path jobs_root = sweep_.db.string() + ".jobs";
+  {
+    auto first = start_run();
+    const auto end = std::chrono::steady_clock::now() + 30s;
+    bool in_sbatch = false;
+    while (!in_sbatch && std::chrono::steady_clock::now() < end) {
+      std::error_code error;
+      for (const auto& entry : fs::directory_iterator(jobs_root, error))
+        if (slurp(entry.path() / "slurm.job_id").rfind("submitting", 0) == 0) in_sbatch = true;
+      std::this_thread::sleep_for(5ms);
+    }
+    ASSERT_TRUE(in_sbatch) << first->err();
+    first->signal(SIGKILL);
+    ASSERT_EQ(first->wait(10s), 128 + SIGKILL);
+  }
+  auto second = start_run();
+  const auto rc = second->wait(90s);
+  ASSERT_TRUE(rc) << "run did not finish in 90 s:\n" << second->err();
+  ASSERT_EQ(*rc, 0) << second->err();
+  // Until no job of this campaign is left in Slurm (a second submission would still run).
+  for (int i = 0;
+       i < 100 && contains(output_of("squeue -h -o '%i %Z' 2>/dev/null"), jobs_root.string()); ++i)
+    std::this_thread::sleep_for(100ms);
+  std::this_thread::sleep_for(2s);  // sbatch calls still sleeping in the wrapper
+  EXPECT_FALSE(contains(output_of("squeue -h -o '%i %Z' 2>/dev/null"), jobs_root.string()))
+      << "a job was submitted twice";
+  expect_all_done_once(2);
+  for (const auto& dir : job_dirs())
+    EXPECT_EQ(count_lines(dir / "completions.log"), 1u) << dir << ": ran twice";
+  if (const fs::path log = job_completion_log(); !log.empty())
+    for (const auto& dir : job_dirs())
+      EXPECT_EQ(slurm_jobs_in(log, dir).size(), 1u) << dir << " in " << log;
+}
+
 // `scancel` of a running job: Slurm's CANCELLED is a transient end; the runner submits the job
 // again, it resumes from its checkpoint, and the campaign finishes.
 TEST_F(SlurmRunTest, ScancelledJobIsRetriedAndFinishes) {
