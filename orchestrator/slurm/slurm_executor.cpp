@@ -5,9 +5,11 @@
 
 #include <pwd.h>
 #include <spdlog/spdlog.h>
+#include <sys/stat.h>
 #include <unistd.h>
 
 #include <algorithm>
+#include <cctype>
 #include <csignal>
 #include <fstream>
 #include <map>
@@ -73,6 +75,36 @@ std::optional<std::string> read_small_file(const fs::path& file) {
   std::ostringstream text;
   text << in.rdbuf();
   return text.str();
+}
+
+/// How long adopt() waits for an sbatch that an earlier orchestrator left running.
+constexpr auto kOrphanSbatchWait = std::chrono::seconds(120);
+
+/// Whether a process of this user still runs `sbatch --parsable SCRIPT` for a script naming
+/// job NAME ("#SBATCH --job-name=NAME"): an sbatch started by an orchestrator that died while
+/// it ran. sbatch outlives its parent and may still get the job accepted (a busy controller
+/// makes it retry for minutes). Only this host's processes are seen.
+bool sbatch_still_submitting(const std::string& name) {
+  const std::string wanted = "#SBATCH --job-name=" + name + "\n";
+  std::error_code error;
+  for (const auto& entry : fs::directory_iterator("/proc", error)) {
+    const std::string pid = entry.path().filename().string();
+    if (pid.empty() ||
+        !std::all_of(pid.begin(), pid.end(), [](unsigned char c) { return std::isdigit(c) != 0; }))
+      continue;
+    struct stat owner {};
+    if (::stat(entry.path().c_str(), &owner) != 0 || owner.st_uid != ::getuid()) continue;
+    std::ifstream in(entry.path() / "cmdline", std::ios::binary);
+    std::vector<std::string> argv;
+    for (std::string arg; std::getline(in, arg, '\0');) argv.push_back(arg);
+    if (std::find(argv.begin(), argv.end(), "--parsable") == argv.end()) continue;
+    for (const auto& arg : argv) {
+      if (arg.size() < 4 || arg.compare(arg.size() - 3, 3, ".sh") != 0) continue;
+      const auto script = read_small_file(arg);
+      if (script && script->find(wanted) != std::string::npos) return true;
+    }
+  }
+  return false;
 }
 
 void write_file_atomically(const fs::path& file, const std::string& text) {
@@ -865,6 +897,17 @@ struct SlurmExecutor::Impl {
     long index = -1;
     fields >> mark >> name >> index;
     if (mark != kSubmittingMark) return recorded;
+    // Looking the name up while that sbatch still runs would miss the job it is about to get
+    // accepted, and the job would be submitted a second time.
+    if (sbatch_still_submitting(name)) {
+      spdlog::info(
+          "slurm: {} is still being submitted by an earlier orchestrator's sbatch; "
+          "waiting for it",
+          name);
+      const auto give_up = Clock::now() + kOrphanSbatchWait;
+      while (sbatch_still_submitting(name) && Clock::now() < give_up)
+        std::this_thread::sleep_for(std::chrono::milliseconds(100));
+    }
     std::string base;
     const std::vector<std::string> argv{
         settings.squeue, "-h", "-t", "all", "-u", user, "-n", name, "-o", "%A"};

@@ -386,6 +386,9 @@ TEST_F(SlurmRunTest, SigkillDuringASlowSbatchSubmitsNothingTwice) {
   const auto rc = second->wait(90s);
   ASSERT_TRUE(rc) << "run did not finish in 90 s:\n" << second->err();
   ASSERT_EQ(*rc, 0) << second->err();
+  EXPECT_TRUE(contains(second->err(), "still being submitted by an earlier orchestrator's sbatch"))
+      << second->err();
+  EXPECT_TRUE(contains(second->err(), "re-attached to Slurm job")) << second->err();
   // Until no job of this campaign is left in Slurm (a second submission would still run).
   for (int i = 0;
        i < 100 && contains(output_of("squeue -h -o '%i %Z' 2>/dev/null"), jobs_root.string()); ++i)
@@ -396,9 +399,10 @@ TEST_F(SlurmRunTest, SigkillDuringASlowSbatchSubmitsNothingTwice) {
   expect_all_done_once(2);
   for (const auto& dir : job_dirs())
     EXPECT_EQ(count_lines(dir / "completions.log"), 1u) << dir << ": ran twice";
-  if (const fs::path log = job_completion_log(); !log.empty())
+  if (const fs::path log = job_completion_log(); !log.empty()) {
     for (const auto& dir : job_dirs())
       EXPECT_EQ(slurm_jobs_in(log, dir).size(), 1u) << dir << " in " << log;
+  }
 }
 
 // `scancel` of a running job: Slurm's CANCELLED is a transient end; the runner submits the job
