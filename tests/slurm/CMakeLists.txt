@@ -30,5 +30,5 @@ target_compile_definitions(slurm_run_tests PRIVATE
   RHEOSWEEP_EXE="$<TARGET_FILE:rheosweep>"
   RHEO_FAKE_WORKER="$<TARGET_FILE:rheosweep-fake-worker>")
 add_dependencies(slurm_run_tests rheosweep rheosweep-fake-worker)
-gtest_discover_tests(slurm_run_tests DISCOVERY_TIMEOUT 60
+gtest_discover_tests(slurm_run_tests DISCOVERY_TIMEOUT 60 TEST_PREFIX slurm_run.
   PROPERTIES FIXTURES_REQUIRED slurm RESOURCE_LOCK slurm TIMEOUT 180)
