@@ -458,5 +458,39 @@ TEST_F(SlurmRunTest, ScancelledJobIsRetriedAndFinishes) {
   }
 }
 
+// A job that runs into its class's time limit (Slurm's smallest, one minute): Slurm sends
+// SIGTERM checkpoint_signal_lead_s (30 s) before it, or up to a minute earlier, the worker
+// checkpoints, and the runner submits it again to continue from the checkpoint. 40 s of work,
+// so the first attempt is always cut short; about 45 s in all.
+TEST_F(SlurmRunTest, JobOverItsTimeLimitResumesFromItsCheckpoint) {
+  write_campaign({0.1}, {{"pack_max_seconds", 0},
+                         {"checkpoint_signal_lead_s", 30},
+                         {"size_classes", {{{"max_N", 1000000}, {"time_limit", "00:01:00"}}}}});
+  sweep_.env["RHEO_FAKE_SECONDS"] = "40";
+  const auto t0 = std::chrono::steady_clock::now();
+  auto run = start_run();
+  const auto rc = run->wait(150s);
+  ASSERT_TRUE(rc) << "run did not finish in 150 s:\n" << run->err();
+  ASSERT_EQ(*rc, 0) << run->err();
+  std::cerr << "time-limit run took "
+            << std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count()
+            << " s\n";
+  expect_all_done_once(1);
+  const auto attempts = sweep_.rows(
+      "SELECT external_id, outcome, exit_code, message FROM attempts ORDER BY "
+      "attempt_id");
+  ASSERT_GE(attempts.size(), 2u) << "the job outlived its one-minute limit";
+  EXPECT_EQ(attempts[0][1].get<std::string>(), "checkpointed") << attempts[0][3];
+  EXPECT_EQ(attempts[0][2].get<std::int64_t>(), 75);
+  EXPECT_EQ(attempts.back()[1].get<std::string>(), "result") << attempts.back()[3];
+  const fs::path dir = job_dirs().at(0);
+  const std::string completions = slurp(dir / "completions.log");
+  EXPECT_EQ(count_lines(dir / "completions.log"), 1u);
+  EXPECT_TRUE(contains(completions, "resume=1")) << completions;
+  EXPECT_TRUE(fs::exists(dir / "slurm.signal") ||
+              fs::exists(dir / "slurm-previous" / "slurm.signal"))
+      << "Slurm's time-limit signal reached the worker";
+}
+
 }  // namespace
 }  // namespace rheo
