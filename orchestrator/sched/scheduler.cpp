@@ -299,6 +299,7 @@ void Scheduler::handle_exit(LaunchId id, Running run, const ExecutorEvent& event
   } else if (exit75) {
     end.outcome = AttemptOutcome::checkpointed;
     end.message = "worker stopped by a signal from outside after checkpointing (exit 75)";
+    if (!event.reason.empty()) end.message += ": " + event.reason;
   } else if (event.exit_code && *event.exit_code == kExitBadSpec) {
     end.outcome = AttemptOutcome::failed;
     end.message = "worker rejected the job specification (exit code 2, see worker.stderr)";
