@@ -333,6 +333,7 @@ struct SlurmExecutor::Impl {
            << "#SBATCH --chdir=" << chdir.string() << "\n";
     if (!settings.partition.empty()) header << "#SBATCH --partition=" << settings.partition << "\n";
     if (!settings.account.empty()) header << "#SBATCH --account=" << settings.account << "\n";
+    if (!settings.qos.empty()) header << "#SBATCH --qos=" << settings.qos << "\n";
     for (const auto& option : settings.extra_sbatch) header << "#SBATCH " << option << "\n";
     return header.str();
   }

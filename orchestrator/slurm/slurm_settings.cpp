@@ -175,14 +175,16 @@ SlurmSettings slurm_settings_from_json(const nlohmann::json& backend) {
   if (!doc->is_object()) bad(where, "must be an object, found " + describe(*doc));
   reject_unknown_keys(
       *doc,
-      {"partition", "account", "extra_sbatch", "pack_max_seconds", "max_array_size", "size_classes",
-       "poll_interval_s", "checkpoint_signal_lead_s", "mpi_launcher", "max_queued_cores",
-       "submissions_dir", "exit_file_grace_s", "pack_mode", "pack_slots", "pack_wait_s"},
+      {"partition", "account", "qos", "extra_sbatch", "pack_max_seconds", "max_array_size",
+       "size_classes", "poll_interval_s", "checkpoint_signal_lead_s", "mpi_launcher",
+       "max_queued_cores", "submissions_dir", "exit_file_grace_s", "pack_mode", "pack_slots",
+       "pack_wait_s"},
       where);
   const auto& d = *doc;
   if (d.contains("partition"))
     settings.partition = require_string(d["partition"], where + "/partition");
   if (d.contains("account")) settings.account = require_string(d["account"], where + "/account");
+  if (d.contains("qos")) settings.qos = require_string(d["qos"], where + "/qos");
   if (d.contains("extra_sbatch"))
     settings.extra_sbatch = require_strings(d["extra_sbatch"], where + "/extra_sbatch");
   for (std::size_t i = 0; i < settings.extra_sbatch.size(); ++i)

@@ -38,7 +38,7 @@ TEST(SlurmTime, FormatsRoundingUpToMinutes) {
 
 TEST(SlurmSettings, ReadsTheCampaignBackendObject) {
   const auto backend = nlohmann::json::parse(R"({"slurm": {
-      "partition": "short", "account": "granular", "extra_sbatch": ["--qos=normal"],
+      "partition": "short", "account": "granular", "qos": "normal", "extra_sbatch": ["--qos=normal"],
       "pack_max_seconds": 1800, "poll_interval_s": 2.5, "checkpoint_signal_lead_s": 120,
       "size_classes": [
         {"max_N": 5000, "time_limit": "00:30:00"},
@@ -46,6 +46,7 @@ TEST(SlurmSettings, ReadsTheCampaignBackendObject) {
   const SlurmSettings settings = slurm_settings_from_json(backend);
   EXPECT_EQ(settings.partition, "short");
   EXPECT_EQ(settings.account, "granular");
+  EXPECT_EQ(settings.qos, "normal");
   ASSERT_EQ(settings.extra_sbatch.size(), 1u);
   EXPECT_EQ(settings.pack_max_seconds, 1800);
   EXPECT_DOUBLE_EQ(settings.poll_interval_s, 2.5);

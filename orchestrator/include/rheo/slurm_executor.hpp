@@ -40,6 +40,7 @@ struct SlurmSizeClass {
 struct SlurmSettings {
   std::string partition;                  ///< --partition (empty: the cluster's default)
   std::string account;                    ///< --account (empty: the user's default)
+  std::string qos;                        ///< --qos (empty: the association's default)
   std::vector<std::string> extra_sbatch;  ///< extra sbatch options, e.g. "--qos=short"
   /// Jobs whose class time limit is at most this many seconds, with one MPI rank, are packed:
   /// the launches between two polls go together, per size class. 0 disables packing.
