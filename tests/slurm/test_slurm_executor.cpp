@@ -15,71 +15,12 @@
 #include "rheo/job_spec.hpp"
 #include "rheo/protocol.hpp"
 #include "rheo/slurm_executor.hpp"
+#include "slurm_cluster.hpp"
 
 namespace rheo {
 namespace {
 namespace fs = std::filesystem;
 using namespace std::chrono_literals;
-
-bool slurm_required() {
-  const char* ci = std::getenv("CI");
-  const char* require = std::getenv("RHEO_REQUIRE_SLURM");
-  return (ci != nullptr && std::string(ci) == "true") ||
-         (require != nullptr && std::string(require) == "1");
-}
-
-bool slurm_answers() {
-  return std::system(
-             "sinfo -h -o %T 2>/dev/null | grep -Eq '^(idle|mixed|allocated|completing)'") == 0;
-}
-
-/// Starts Slurm for this test process when none answers (as root, with scripts/slurm-up.sh)
-/// and stops at exit what it started (scripts/slurm-down.sh, with the same private state dir).
-/// Under ctest the slurm_up fixture has usually started it already, and nothing happens here.
-class SlurmCluster {
- public:
-  static SlurmCluster& instance() {
-    static SlurmCluster cluster;
-    return cluster;
-  }
-  /// Empty when Slurm is usable, else why not.
-  const std::string& unavailable() const { return unavailable_; }
-  ~SlurmCluster() {
-    if (started_) std::system(script("slurm-down.sh").c_str());
-  }
-
- private:
-  SlurmCluster() {
-    if (slurm_answers()) return;
-    if (::geteuid() != 0) {
-      unavailable_ =
-          "no Slurm answers (sinfo) and not root, so scripts/slurm-up.sh cannot start one";
-      return;
-    }
-    state_dir_ = fs::temp_directory_path() / ("rheo-slurm-state-" + std::to_string(::getpid()));
-    const int status = std::system(script("slurm-up.sh").c_str());
-    started_ = fs::exists(state_dir_);
-    if (status != 0 || !slurm_answers())
-      unavailable_ = "scripts/slurm-up.sh failed (status " + std::to_string(status) +
-                     "); see /var/log/slurm/*.log";
-  }
-  std::string script(const std::string& name) const {
-    return "RHEO_SLURM_STATE_DIR='" + state_dir_.string() + "' '" + RHEO_SOURCE_DIR + "/scripts/" +
-           name + "' >&2";
-  }
-  std::string unavailable_;
-  fs::path state_dir_;
-  bool started_ = false;
-};
-
-#define REQUIRE_SLURM()                                                                          \
-  do {                                                                                           \
-    const std::string& why = SlurmCluster::instance().unavailable();                             \
-    if (!why.empty()) {                                                                          \
-      if (slurm_required()) FAIL() << "Slurm is required here (CI/RHEO_REQUIRE_SLURM): " << why; \
-      GTEST_SKIP() << "no Slurm: " << why << " (run as root, or start Slurm first)";             \
-    }                                                                                            \
-  } while (false)
 
 struct Collected {
   std::vector<ExecutorEvent> started, exited;
