@@ -23,21 +23,26 @@ std::string context_to_pointer(const std::vector<std::string>& context) {
     if (token.size() >= 2 && token.front() == '"' && token.back() == '"') {
       token = token.substr(1, token.size() - 2);
     }
-    std::string escaped;
-    for (char c : token) {
-      if (c == '~')
-        escaped += "~0";
-      else if (c == '/')
-        escaped += "~1";
-      else
-        escaped += c;
-    }
-    pointer += "/" + escaped;
+    pointer += "/" + escape_json_pointer_token(token);
   }
   return pointer;
 }
 
 }  // namespace
+
+std::string escape_json_pointer_token(const std::string& token) {
+  std::string escaped;
+  for (char c : token) {
+    if (c == '~') {
+      escaped += "~0";
+    } else if (c == '/') {
+      escaped += "~1";
+    } else {
+      escaped += c;
+    }
+  }
+  return escaped;
+}
 
 std::string json_type_name(const nlohmann::json& value) {
   if (value.is_null()) return "null";

@@ -557,8 +557,8 @@ class DuplicateKeyFinder : public json::json_sax_t {
   std::string pointer() const {
     std::string out;
     for (const auto& frame : stack_) {
-      out += "/" + (frame.object ? campaign_detail::escape_pointer_token(frame.key)
-                                 : std::to_string(frame.index));
+      out +=
+          "/" + (frame.object ? escape_json_pointer_token(frame.key) : std::to_string(frame.index));
     }
     return out;
   }

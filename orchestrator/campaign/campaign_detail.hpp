@@ -16,9 +16,6 @@ const nlohmann::json& campaign_schema();
 /// ("failed to validate item #3") are dropped in favour of the specific ones beneath them.
 std::vector<CampaignIssue> schema_issues(const nlohmann::json& doc);
 
-/// RFC 6901 escaping of one reference token.
-std::string escape_pointer_token(const std::string& token);
-
 /// Short human form of a value for messages: numbers and strings as JSON, long containers
 /// abbreviated.
 std::string describe_value(const nlohmann::json& value);

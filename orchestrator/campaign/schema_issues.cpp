@@ -219,7 +219,7 @@ std::optional<CampaignIssue> rewrite(const SchemaIssue& issue, const json& doc) 
 
   if (starts_with(text, "Missing required property")) {
     const std::string name = quoted_between(text, '\'', '\'');
-    const std::string where = issue.pointer + "/" + escape_pointer_token(name);
+    const std::string where = issue.pointer + "/" + escape_json_pointer_token(name);
     const auto target = applicable_at(root, doc, where);
     return CampaignIssue{where,
                          "missing required property (expected " + expected_types(target) + ")"};
@@ -227,7 +227,7 @@ std::optional<CampaignIssue> rewrite(const SchemaIssue& issue, const json& doc) 
   if (starts_with(text, "Object contains a property that could not be validated")) {
     const std::string tail = text.substr(text.find(':') + 1);
     const std::string name = quoted_between(tail, '\'', '\'');
-    return CampaignIssue{issue.pointer + "/" + escape_pointer_token(name),
+    return CampaignIssue{issue.pointer + "/" + escape_json_pointer_token(name),
                          "unknown property; " + suggestion(name, schemas) +
                              "expected one of: " + allowed_properties(schemas)};
   }
@@ -308,19 +308,6 @@ std::optional<CampaignIssue> rewrite(const SchemaIssue& issue, const json& doc) 
 const nlohmann::json& campaign_schema() {
   static const json schema = json::parse(embedded::campaign_schema);
   return schema;
-}
-
-std::string escape_pointer_token(const std::string& token) {
-  std::string escaped;
-  for (char c : token) {
-    if (c == '~')
-      escaped += "~0";
-    else if (c == '/')
-      escaped += "~1";
-    else
-      escaped += c;
-  }
-  return escaped;
 }
 
 std::string describe_value(const nlohmann::json& value) {

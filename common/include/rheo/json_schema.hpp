@@ -16,6 +16,9 @@ struct SchemaIssue {
 std::vector<SchemaIssue> validate_against_schema(const nlohmann::json& doc,
                                                  const std::string& schema_text);
 
+/// One JSON pointer reference token, escaped per RFC 6901 ('~' -> "~0", '/' -> "~1").
+std::string escape_json_pointer_token(const std::string& token);
+
 /// Short description of a JSON value's type ("string", "integer", "number", "object", ...).
 std::string json_type_name(const nlohmann::json& value);
 
