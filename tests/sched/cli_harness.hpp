@@ -1,6 +1,7 @@
 #pragma once
 // Helpers for tests that run the real `rheosweep` executable with the fake worker.
 #include <fcntl.h>
+#include <gtest/gtest.h>
 #include <signal.h>
 #include <sys/wait.h>
 #include <unistd.h>
@@ -170,5 +171,23 @@ struct Sweep {
     return r.empty() ? fs::path() : fs::path(r[0][0].get<std::string>());
   }
 };
+
+/// The end state every sweep of fake jobs must reach, however often it was interrupted: JOBS
+/// jobs, one result each, all done, no attempt left open, the database intact, and each job's
+/// 20 fake samples exactly once (a resumed series adds no duplicate).
+inline void expect_each_job_done_once(const Sweep& s, std::int64_t jobs) {
+  EXPECT_EQ(s.scalar("SELECT count(*) FROM jobs"), jobs);
+  EXPECT_EQ(s.scalar("SELECT count(*) FROM results"), jobs);
+  EXPECT_EQ(s.scalar("SELECT count(*) FROM (SELECT job_id FROM results GROUP BY job_id "
+                     "HAVING count(*) > 1)"),
+            0);
+  EXPECT_EQ(s.scalar("SELECT count(*) FROM runs WHERE status <> 'done'"), 0);
+  EXPECT_EQ(s.scalar("SELECT count(*) FROM attempts WHERE ended_at IS NULL"), 0);
+  EXPECT_EQ(s.store()->integrity_check(), "ok");
+  EXPECT_EQ(s.scalar("SELECT count(*) FROM samples"), 20 * jobs);
+  EXPECT_EQ(s.scalar("SELECT count(*) FROM (SELECT job_id, step FROM samples GROUP BY job_id, "
+                     "step HAVING count(*) > 1)"),
+            0);
+}
 
 }  // namespace rheo::testing

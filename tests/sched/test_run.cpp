@@ -204,20 +204,8 @@ TEST(Run, SurvivesSigkillAtAnyMomentWithoutLosingOrRepeatingWork) {
   EXPECT_EQ(*final_rc, 0);
   EXPECT_GE(kills, 5);
 
-  EXPECT_EQ(s.scalar("SELECT count(*) FROM jobs"), 20);
-  EXPECT_EQ(s.scalar("SELECT count(*) FROM results"), 20);
-  EXPECT_EQ(s.scalar("SELECT count(*) FROM (SELECT job_id FROM results GROUP BY job_id "
-                     "HAVING count(*) > 1)"),
-            0);
-  EXPECT_EQ(s.scalar("SELECT count(*) FROM runs WHERE status <> 'done'"), 0);
-  EXPECT_EQ(s.scalar("SELECT count(*) FROM attempts WHERE ended_at IS NULL"), 0);
+  expect_each_job_done_once(s, 20);
   EXPECT_GT(s.scalar("SELECT count(*) FROM attempts WHERE outcome = 'lost'"), 0);
-  EXPECT_EQ(s.store()->integrity_check(), "ok");
-  // Every job's samples once (20 steps each, no duplicate from a resumed series).
-  EXPECT_EQ(s.scalar("SELECT count(*) FROM samples"), 20 * 20);
-  EXPECT_EQ(s.scalar("SELECT count(*) FROM (SELECT job_id, step FROM samples GROUP BY job_id, "
-                     "step HAVING count(*) > 1)"),
-            0);
   std::size_t completions = 0;
   for (const auto& row : s.rows("SELECT job_dir FROM jobs")) {
     const fs::path dir = row[0].get<std::string>();

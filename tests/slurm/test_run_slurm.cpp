@@ -127,20 +127,8 @@ class SlurmRunTest : public ::testing::Test {
   /// `rheosweep status` content.
   void expect_all_done_once(std::size_t jobs) {
     const auto n = static_cast<std::int64_t>(jobs);
-    EXPECT_EQ(sweep_.scalar("SELECT count(*) FROM jobs"), n);
-    EXPECT_EQ(sweep_.scalar("SELECT count(*) FROM results"), n);
-    EXPECT_EQ(sweep_.scalar("SELECT count(*) FROM (SELECT job_id FROM results GROUP BY job_id "
-                            "HAVING count(*) > 1)"),
-              0);
-    EXPECT_EQ(sweep_.scalar("SELECT count(*) FROM runs WHERE status <> 'done'"), 0);
-    EXPECT_EQ(sweep_.scalar("SELECT count(*) FROM attempts WHERE ended_at IS NULL"), 0);
+    testing::expect_each_job_done_once(sweep_, n);
     EXPECT_EQ(sweep_.scalar("SELECT count(*) FROM attempts WHERE executor <> 'slurm'"), 0);
-    EXPECT_EQ(sweep_.store()->integrity_check(), "ok");
-    // Every job's series once (the fake worker writes 20 samples; a resumed one no duplicate).
-    EXPECT_EQ(sweep_.scalar("SELECT count(*) FROM samples"), 20 * n);
-    EXPECT_EQ(sweep_.scalar("SELECT count(*) FROM (SELECT job_id, step FROM samples GROUP BY "
-                            "job_id, step HAVING count(*) > 1)"),
-              0);
     std::string out, err;
     EXPECT_EQ(sweep_.run({"status", "--db", sweep_.db.string()}, &out, &err), 0) << err;
     EXPECT_FALSE(out.empty());
