@@ -35,9 +35,9 @@ inline constexpr std::array<std::string_view, 38> kSeriesColumns{
 
 /// The observables that get steady-state statistics in the `result` event and in the `runs`
 /// view (mean X, variance X_var, standard error X_err), in this order.
-inline constexpr std::array<std::string_view, 20> kStatObservables{
-    "I",    "I_paper", "shear_rate", "gdot_paper", "mu",  "phi",    "Z",
-    "a_c",  "N1_P",    "N0_P",       "pressure",   "tau", "N1",     "N0",
-    "beta", "ke",      "lx",         "ly",         "lz",  "D_trace"};
+inline constexpr std::array<std::string_view, 21> kStatObservables{
+    "I",    "I_paper", "shear_rate", "gdot_paper", "mu",  "phi",     "Z",
+    "a_c",  "N1_P",    "N0_P",       "pressure",   "tau", "N1",      "N0",
+    "beta", "ke",      "lx",         "ly",         "lz",  "D_trace", "trD_g"};
 
 }  // namespace rheo
