@@ -31,7 +31,10 @@ SELECT
   r."ly", r."ly_var", r."ly_err",
   r."lz", r."lz_var", r."lz_err",
   r."D_trace", r."D_trace_var", r."D_trace_err",
+  r."trD_g", r."trD_g_var", r."trD_g_err",
   r.converged, r.steps, r.time, r.strain, r.transient_steps, r.steady_samples, r.wall_s,
+  r.analysis_version, r.stop, r.targets_met, r.stationary, r.decorrelated, r.blocks,
+  r.block_samples, r.tau_int, r.shear_rate_window,
   CASE WHEN r.job_id IS NULL OR r.reason = '' THEN j.message ELSE r.reason END AS reason,
   j.seed, j.attempts, j.cost, j.job_dir,
   (SELECT c.name FROM campaign_jobs cj JOIN campaigns c USING (campaign_id)
@@ -49,6 +52,7 @@ FROM jobs j LEFT JOIN results r ON r.job_id = j.job_id;
 CREATE VIEW points AS
 WITH member AS (
   SELECT c.name AS campaign, cj.state_index, j.P, j.N, j.mu_ext, j.status AS job_status,
+    r.analysis_version,
     r."I", r."I_err",
     r."I_paper", r."I_paper_err",
     r."shear_rate", r."shear_rate_err",
@@ -68,7 +72,8 @@ WITH member AS (
     r."lx", r."lx_err",
     r."ly", r."ly_err",
     r."lz", r."lz_err",
-    r."D_trace", r."D_trace_err"
+    r."D_trace", r."D_trace_err",
+    r."trD_g", r."trD_g_err"
   FROM campaign_jobs cj
   JOIN campaigns c ON c.campaign_id = cj.campaign_id
   JOIN jobs j ON j.job_id = cj.job_id
@@ -95,7 +100,8 @@ WITH member AS (
     m."lx" - avg(m."lx") OVER point AS "lx_d",
     m."ly" - avg(m."ly") OVER point AS "ly_d",
     m."lz" - avg(m."lz") OVER point AS "lz_d",
-    m."D_trace" - avg(m."D_trace") OVER point AS "D_trace_d"
+    m."D_trace" - avg(m."D_trace") OVER point AS "D_trace_d",
+    m."trD_g" - avg(m."trD_g") OVER point AS "trD_g_d"
   FROM member m
   WINDOW point AS (PARTITION BY campaign, state_index, P, N, mu_ext)
 ), grouped AS (
@@ -104,6 +110,8 @@ WITH member AS (
     sum(job_status = 'done') AS n_done,
     sum(job_status = 'arrested') AS n_arrested,
     sum(job_status IN ('non_simple_shear', 'box_guard')) AS n_not_simple_shear,
+    sum(job_status = 'not_steady') AS n_not_steady,
+    min(analysis_version) AS analysis_version,
     sum(job_status = 'failed') AS n_failed,
     avg("I") AS "I", count("I") AS "I_k", sum("I_d" * "I_d") AS "I_ss",
     sum("I_err" * "I_err") AS "I_e2",
@@ -144,7 +152,9 @@ WITH member AS (
     avg("lz") AS "lz", count("lz") AS "lz_k", sum("lz_d" * "lz_d") AS "lz_ss",
     sum("lz_err" * "lz_err") AS "lz_e2",
     avg("D_trace") AS "D_trace", count("D_trace") AS "D_trace_k", sum("D_trace_d" * "D_trace_d") AS "D_trace_ss",
-    sum("D_trace_err" * "D_trace_err") AS "D_trace_e2"
+    avg("trD_g") AS "trD_g", count("trD_g") AS "trD_g_k", sum("trD_g_d" * "trD_g_d") AS "trD_g_ss",
+    sum("D_trace_err" * "D_trace_err") AS "D_trace_e2",
+    sum("trD_g_err" * "trD_g_err") AS "trD_g_e2"
   FROM centred GROUP BY campaign, state_index, P, N, mu_ext
 ), spread AS (
   SELECT *,
@@ -167,11 +177,13 @@ WITH member AS (
     CASE WHEN "lx_k" > 1 THEN sqrt("lx_ss" / ("lx_k" - 1)) END AS "lx_spread",
     CASE WHEN "ly_k" > 1 THEN sqrt("ly_ss" / ("ly_k" - 1)) END AS "ly_spread",
     CASE WHEN "lz_k" > 1 THEN sqrt("lz_ss" / ("lz_k" - 1)) END AS "lz_spread",
-    CASE WHEN "D_trace_k" > 1 THEN sqrt("D_trace_ss" / ("D_trace_k" - 1)) END AS "D_trace_spread"
+    CASE WHEN "D_trace_k" > 1 THEN sqrt("D_trace_ss" / ("D_trace_k" - 1)) END AS "D_trace_spread",
+    CASE WHEN "trD_g_k" > 1 THEN sqrt("trD_g_ss" / ("trD_g_k" - 1)) END AS "trD_g_spread"
   FROM grouped
 )
 SELECT campaign, state_index, P, N, mu_ext, n_realizations, n_done, n_arrested,
-  n_not_simple_shear, n_failed, (n_done = n_realizations) AS usable,
+  n_not_simple_shear, n_not_steady, n_failed, (n_done = n_realizations) AS usable,
+  analysis_version,
   "I", "I_spread",
   CASE WHEN "I_k" > 0 THEN max(sqrt("I_e2") / "I_k", coalesce("I_spread", 0.0) / sqrt("I_k")) END AS "I_err",
   "I_paper", "I_paper_spread",
@@ -211,5 +223,7 @@ SELECT campaign, state_index, P, N, mu_ext, n_realizations, n_done, n_arrested,
   "lz", "lz_spread",
   CASE WHEN "lz_k" > 0 THEN max(sqrt("lz_e2") / "lz_k", coalesce("lz_spread", 0.0) / sqrt("lz_k")) END AS "lz_err",
   "D_trace", "D_trace_spread",
-  CASE WHEN "D_trace_k" > 0 THEN max(sqrt("D_trace_e2") / "D_trace_k", coalesce("D_trace_spread", 0.0) / sqrt("D_trace_k")) END AS "D_trace_err"
+  CASE WHEN "D_trace_k" > 0 THEN max(sqrt("D_trace_e2") / "D_trace_k", coalesce("D_trace_spread", 0.0) / sqrt("D_trace_k")) END AS "D_trace_err",
+  "trD_g", "trD_g_spread",
+  CASE WHEN "trD_g_k" > 0 THEN max(sqrt("trD_g_e2") / "trD_g_k", coalesce("trD_g_spread", 0.0) / sqrt("trD_g_k")) END AS "trD_g_err"
 FROM spread;

@@ -66,6 +66,14 @@ RunParams run_from_json(const nlohmann::json& doc, const std::string& pointer) {
     take(*it, "plateau_levels", r.steady.plateau_levels);
     take(*it, "min_steady_samples", r.steady.min_steady_samples);
   }
+  if (auto it = doc.find("precision"); it != doc.end()) {
+    take(*it, "mu_rel_err", r.precision.mu_rel_err);
+    take(*it, "phi_err", r.precision.phi_err);
+    take(*it, "I_rel_err", r.precision.I_rel_err);
+    take(*it, "stationarity_z", r.precision.stationarity_z);
+    take(*it, "min_blocks", r.precision.min_blocks);
+    take(*it, "block_tau", r.precision.block_tau);
+  }
   if (r.min_steps > r.max_steps) {
     throw SpecError(pointer + "/min_steps", "must be <= max_steps (" + std::to_string(r.max_steps) +
                                                 "), found " + std::to_string(r.min_steps));
@@ -126,6 +134,12 @@ nlohmann::json to_json(const ProtocolParams& p) {
           {"neighbor_skin", p.neighbor_skin}};
 }
 
+nlohmann::json to_json(const PrecisionTargets& p) {
+  return {{"mu_rel_err", p.mu_rel_err},         {"phi_err", p.phi_err},
+          {"I_rel_err", p.I_rel_err},           {"stationarity_z", p.stationarity_z},
+          {"min_blocks", p.min_blocks},         {"block_tau", p.block_tau}};
+}
+
 nlohmann::json to_json(const RunParams& r) {
   return {{"sample_interval", r.sample_interval},
           {"min_steps", r.min_steps},
@@ -141,7 +155,8 @@ nlohmann::json to_json(const RunParams& r) {
            {{"steady_to_transient", r.steady.steady_to_transient},
             {"plateau_tolerance", r.steady.plateau_tolerance},
             {"plateau_levels", r.steady.plateau_levels},
-            {"min_steady_samples", r.steady.min_steady_samples}}}};
+            {"min_steady_samples", r.steady.min_steady_samples}}},
+          {"precision", to_json(r.precision)}};
 }
 
 nlohmann::json to_json(const JobSpec& s) {

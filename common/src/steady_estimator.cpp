@@ -565,3 +565,18 @@ PrecisionVerdict judge_precision(const EstimatorResult& result, const PrecisionT
 }
 
 }  // namespace rheo
+
+namespace rheo {
+
+EstimatorSettings estimator_settings(const PrecisionTargets& targets, double mean_diameter,
+                                     double rho_p) {
+  EstimatorSettings s;
+  s.mean_diameter = mean_diameter;
+  s.rho_p = rho_p;
+  s.min_blocks = targets.min_blocks;
+  s.max_blocks = std::max(32, targets.min_blocks);
+  s.block_tau = targets.block_tau;
+  return s;
+}
+
+}  // namespace rheo

@@ -31,6 +31,9 @@ nlohmann::json job_identity(const JobSpec& spec) {
   // worker saves its state and reports progress.
   run.erase("checkpoint_interval");
   run.erase("progress_interval_s");
+  // Fields added after identity version 1 enter the identity only when they differ from their
+  // defaults, so that the jobs of existing campaigns keep their ids (and their results).
+  if (spec.run.precision == PrecisionTargets{}) run.erase("precision");
   return {{"identity", "rheosweep.job-identity/1"},
           {"N", spec.N},
           {"P", spec.P},

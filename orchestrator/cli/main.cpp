@@ -12,6 +12,7 @@
 #include <map>
 
 #include "analysis_commands.hpp"
+#include "rheo/reanalyze.hpp"
 #include "rheo/campaign.hpp"
 #include "rheo/runner.hpp"
 #include "rheo/store.hpp"
@@ -133,6 +134,20 @@ int cmd_plan(const fs::path& file, const std::optional<fs::path>& db, bool as_js
   return kExitSuccess;
 }
 
+// --- reanalyze --------------------------------------------------------------------------------
+
+int cmd_reanalyze(const fs::path& db, const std::optional<std::string>& campaign) {
+  if (!fs::exists(db)) throw rheo::StoreError(db.string() + ": no such database");
+  auto store = rheo::Store::open(db, rheo::Store::Mode::read_write);
+  const rheo::ReanalysisSummary summary = rheo::reanalyze(*store, campaign, false);
+  std::cout << "reanalyzed " << summary.results << " result" << (summary.results == 1 ? "" : "s")
+            << " with analysis version " << rheo::kAnalysisVersion;
+  for (const auto& [status, count] : summary.by_status) std::cout << ", " << count << ' ' << status;
+  std::cout << "; " << summary.status_changed << " changed classification\n";
+  for (const auto& line : summary.changes) std::cout << "  " << line << '\n';
+  return kExitSuccess;
+}
+
 // --- status / query / export ------------------------------------------------------------------
 
 std::unique_ptr<rheo::Store> open_existing(const fs::path& db) {
@@ -154,7 +169,7 @@ int cmd_status(const fs::path& db, bool as_json) {
   const json campaigns = status.value("campaigns", json::array());
   if (campaigns.empty()) std::cout << db.string() << ": no campaign has been run\n";
   static const char* kStatuses[] = {"pending",          "running",   "done",  "arrested",
-                                    "non_simple_shear", "box_guard", "failed"};
+                                    "non_simple_shear", "box_guard", "not_steady", "failed"};
   for (const auto& c : campaigns) {
     const json& counts = c["counts"];
     std::cout << "campaign \"" << c.value("name", "") << "\": " << c.value("jobs", 0) << " jobs";
@@ -365,6 +380,13 @@ int main(int argc, char** argv) {
   fit->add_option("--format", fit_options.format, "output format")
       ->check(CLI::IsMember({"table", "csv", "json"}))
       ->default_val("table");
+  std::optional<std::string> reanalyze_campaign;
+  auto* reanalyze = app.add_subcommand(
+      "reanalyze",
+      "recompute every finished job's statistics and classification from its stored series with "
+      "the current analysis (no simulation reruns); upgrades an older database");
+  reanalyze->add_option("--db", db, "SQLite database")->required();
+  reanalyze->add_option("--campaign", reanalyze_campaign, "only this campaign's jobs");
   std::string plot_prefix;
   auto* plot = app.add_subcommand(
       "plot", "mu(I) and phi(I) with their fits: PREFIX.gp, PREFIX.dat and PREFIX.png (gnuplot)");
@@ -408,6 +430,7 @@ int main(int argc, char** argv) {
         throw UsageError(e.what());
       }
     }
+    if (*reanalyze) return cmd_reanalyze(db, reanalyze_campaign);
     if (*status) return cmd_status(db, as_json);
     if (*query) return cmd_query(db, sql, query_format);
     if (*exp) {

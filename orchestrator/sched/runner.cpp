@@ -1,3 +1,4 @@
+#include "rheo/reanalyze.hpp"
 #include "rheo/runner.hpp"
 
 #include <fcntl.h>
@@ -611,6 +612,12 @@ int run_campaign(const RunOptions& options) {
 
   WriterLock lock(options.db);
   auto store = Store::open(options.db, Store::Mode::read_write);
+  if (const int stale = store->stale_result_count(kAnalysisVersion); stale > 0) {
+    const ReanalysisSummary re = reanalyze(*store, std::nullopt, true);
+    spdlog::info("reanalyzed {} result{} of an older analysis from their stored series ({} "
+                 "changed classification)",
+                 re.results, re.results == 1 ? "" : "s", re.status_changed);
+  }
   const fs::path jobs_root = fs::absolute(jobs_root_for(options.db));
   fs::create_directories(jobs_root);
 

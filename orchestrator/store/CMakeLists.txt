@@ -12,5 +12,7 @@ add_library(rheo_store_sql OBJECT)
 rheo_embed_text(rheo_store_sql store_schema_v1 ${PROJECT_SOURCE_DIR}/db/schema.sql)
 rheo_embed_text(rheo_store_sql store_migration_v2
                 ${PROJECT_SOURCE_DIR}/db/migrations/002_attempt_worker.sql)
+rheo_embed_text(rheo_store_sql store_migration_v3
+                ${PROJECT_SOURCE_DIR}/db/migrations/003_estimators.sql)
 rheo_embed_text(rheo_store_sql store_views ${PROJECT_SOURCE_DIR}/db/views.sql)
 target_sources(rheo_core PRIVATE $<TARGET_OBJECTS:rheo_store_sql>)

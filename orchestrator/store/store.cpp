@@ -5,6 +5,8 @@
 #include <map>
 #include <set>
 #include <string_view>
+#include <variant>
+#include <type_traits>
 
 #include "rheo/series_format.hpp"
 #include "series_csv.hpp"
@@ -13,6 +15,7 @@
 namespace rheo::embedded {
 extern const char* const store_schema_v1;
 extern const char* const store_migration_v2;
+extern const char* const store_migration_v3;
 extern const char* const store_views;
 }  // namespace rheo::embedded
 
@@ -22,13 +25,14 @@ namespace {
 using sql::Statement;
 using sql::Transaction;
 
-constexpr std::array<std::pair<JobStatus, std::string_view>, 7> kStatusNames{{
+constexpr std::array<std::pair<JobStatus, std::string_view>, 8> kStatusNames{{
     {JobStatus::pending, "pending"},
     {JobStatus::running, "running"},
     {JobStatus::done, "done"},
     {JobStatus::arrested, "arrested"},
     {JobStatus::non_simple_shear, "non_simple_shear"},
     {JobStatus::box_guard, "box_guard"},
+    {JobStatus::not_steady, "not_steady"},
     {JobStatus::failed, "failed"},
 }};
 
@@ -37,12 +41,14 @@ constexpr std::array<std::pair<JobStatus, std::string_view>, 7> kStatusNames{{
 const char* const* const kMigrations[] = {
     &embedded::store_schema_v1,
     &embedded::store_migration_v2,
+    &embedded::store_migration_v3,
 };
 constexpr int kCurrentVersion = static_cast<int>(std::size(kMigrations));
 
 bool is_result_status(JobStatus status) {
   return status == JobStatus::done || status == JobStatus::arrested ||
-         status == JobStatus::non_simple_shear || status == JobStatus::box_guard;
+         status == JobStatus::non_simple_shear || status == JobStatus::box_guard ||
+         status == JobStatus::not_steady;
 }
 
 constexpr std::string_view kNow = "strftime('%Y-%m-%dT%H:%M:%fZ', 'now')";
@@ -239,8 +245,8 @@ JobStatus job_status_from_string(const std::string& name) {
     if (text == name) return value;
   }
   throw StoreError("unknown job status '" + name +
-                   "' (expected pending, running, done, arrested, non_simple_shear, box_guard "
-                   "or failed)");
+                   "' (expected pending, running, done, arrested, non_simple_shear, box_guard, "
+                   "not_steady or failed)");
 }
 
 bool is_terminal(JobStatus status) {
@@ -281,7 +287,10 @@ std::unique_ptr<Store> Store::open(const std::filesystem::path& path, Mode mode)
       if (version != kCurrentVersion) {
         throw StoreError("schema version " + std::to_string(version) + ", this rheosweep reads " +
                          std::to_string(kCurrentVersion) +
-                         (version < kCurrentVersion ? " (`rheosweep run` upgrades it)" : ""));
+                         (version < kCurrentVersion
+                              ? " (`rheosweep reanalyze --db FILE` upgrades it and recomputes "
+                                "its statistics)"
+                              : ""));
       }
       sqlite3_set_authorizer(db, read_only_authorizer, nullptr);
     } else {
@@ -295,7 +304,13 @@ std::unique_ptr<Store> Store::open(const std::filesystem::path& path, Mode mode)
         }
       }
       sql::exec(db, "PRAGMA synchronous = NORMAL");
+      const int before = read_user_version(db);
       store->migrate();
+      // A migration may edit table definitions in place (003): a fresh connection parses them.
+      if (before != kCurrentVersion) {
+        store.reset();
+        return open(path, mode);
+      }
     }
   } catch (const StoreError& e) {
     throw StoreError(name + ": " + e.what());
@@ -623,18 +638,77 @@ std::string optional_text(const nlohmann::json& object, const char* field) {
   return object.at(field).get<std::string>();
 }
 
-std::string results_insert_sql() {
-  std::string columns =
-      "job_id, attempt_id, status, reason, converged, steps, time, strain, transient_steps, "
-      "steady_samples, wall_s, series_samples, raw, recorded_at";
-  std::string values = "?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, " + std::string(kNow);
+/// The analysis columns of `results` (everything a reanalysis replaces) with their values from
+/// a result event: the run summary, the analysis fields and, per kStatObservables X, X, X_var,
+/// X_err, X_n, X_neff.
+struct AnalysisColumn {
+  std::string name;
+  std::variant<std::monostate, std::int64_t, double, std::string> value;
+};
+
+std::vector<AnalysisColumn> analysis_columns(const nlohmann::json& event,
+                                             const std::string& context) {
+  std::vector<AnalysisColumn> out;
+  auto number = [&](const char* field) -> AnalysisColumn {
+    const auto v = optional_number(event, field, context);
+    return {field, v ? decltype(AnalysisColumn::value)(*v) : std::monostate{}};
+  };
+  auto integer = [&](const char* field) -> AnalysisColumn {
+    const auto v = optional_integer(event, field, context);
+    return {field, v ? decltype(AnalysisColumn::value)(*v) : std::monostate{}};
+  };
+  auto flag = [&](const char* field) -> AnalysisColumn {
+    if (!event.contains(field) || !event.at(field).is_boolean()) return {field, std::monostate{}};
+    return {field, static_cast<std::int64_t>(event.at(field).get<bool>() ? 1 : 0)};
+  };
+  out.push_back(number("strain"));
+  out.push_back(integer("transient_steps"));
+  out.push_back(integer("steady_samples"));
+  const auto version = optional_integer(event, "analysis_version", context);
+  out.push_back({"analysis_version", version.value_or(1)});
+  const std::string stop = optional_text(event, "stop");
+  out.push_back(
+      {"stop", stop.empty() ? decltype(AnalysisColumn::value)(std::monostate{}) : stop});
+  out.push_back(integer("blocks"));
+  out.push_back(number("block_samples"));
+  out.push_back(number("tau_int"));
+  out.push_back(flag("decorrelated"));
+  out.push_back(flag("targets_met"));
+  out.push_back(flag("stationary"));
+  out.push_back(number("shear_rate_window"));
+  out.push_back(number("mean_diameter"));
+  const auto& stats = event.at("stats");
   for (std::string_view x : kStatObservables) {
     const std::string name(x);
-    columns += ", \"" + name + "\", \"" + name + "_var\", \"" + name + "_err\", \"" + name +
-               "_n\", \"" + name + "_neff\"";
-    values += ", ?, ?, ?, ?, ?";
+    const nlohmann::json empty = nlohmann::json::object();
+    const nlohmann::json& stat =
+        stats.contains(name) && !stats.at(name).is_null() ? stats.at(name) : empty;
+    const std::string where = context + "/stats/" + name;
+    if (!stat.is_object()) throw StoreError(where + ": expected an object");
+    auto put = [&out](std::string column, auto value) {
+      out.push_back({std::move(column), value ? decltype(AnalysisColumn::value)(*value)
+                                              : std::monostate{}});
+    };
+    put(name, optional_number(stat, "mean", where));
+    put(name + "_var", optional_number(stat, "var", where));
+    put(name + "_err", optional_number(stat, "err", where));
+    put(name + "_n", optional_integer(stat, "n", where));
+    put(name + "_neff", optional_number(stat, "n_eff", where));
   }
-  return "INSERT INTO results (" + columns + ") VALUES (" + values + ")";
+  return out;
+}
+
+void bind_value(Statement& stmt, int index, const AnalysisColumn& column) {
+  std::visit(
+      [&](const auto& v) {
+        using T = std::decay_t<decltype(v)>;
+        if constexpr (std::is_same_v<T, std::monostate>) {
+          stmt.bind_null(index);
+        } else {
+          stmt.bind(index, v);
+        }
+      },
+      column.value);
 }
 
 }  // namespace
@@ -674,7 +748,8 @@ void Store::record_result(std::int64_t attempt_id, const std::string& job_id,
   }
   if (!is_result_status(status)) {
     throw StoreError(context + "/status: '" + to_string(status) +
-                     "' is not a result (expected done, arrested, non_simple_shear or box_guard)");
+                     "' is not a result (expected done, arrested, non_simple_shear, box_guard or "
+                     "not_steady)");
   }
   const auto& converged = required(result_event, "converged", context);
   if (!converged.is_boolean()) throw StoreError(context + "/converged: expected true or false");
@@ -720,7 +795,17 @@ void Store::record_result(std::int64_t attempt_id, const std::string& job_id,
         insert_sample->reset();
       });
 
-  Statement insert(db_, results_insert_sql());
+  const std::vector<AnalysisColumn> analysis = analysis_columns(result_event, context);
+  std::string columns =
+      "job_id, attempt_id, status, reason, converged, steps, time, wall_s, series_samples, raw, "
+      "recorded_at, analyzed_at";
+  std::string values = "?, ?, ?, ?, ?, ?, ?, ?, ?, ?, " + std::string(kNow) + ", " +
+                       std::string(kNow);
+  for (const auto& column : analysis) {
+    columns += ", \"" + column.name + "\"";
+    values += ", ?";
+  }
+  Statement insert(db_, "INSERT INTO results (" + columns + ") VALUES (" + values + ")");
   insert.bind(1, job_id)
       .bind(2, attempt_id)
       .bind(3, to_string(status))
@@ -728,31 +813,103 @@ void Store::record_result(std::int64_t attempt_id, const std::string& job_id,
       .bind(5, converged.get<bool>() ? 1 : 0)
       .bind(6, *steps)
       .bind(7, optional_number(result_event, "time", context))
-      .bind(8, optional_number(result_event, "strain", context))
-      .bind(9, optional_integer(result_event, "transient_steps", context))
-      .bind(10, optional_integer(result_event, "steady_samples", context))
-      .bind(11, optional_number(result_event, "wall_s", context))
-      .bind(12, samples)
-      .bind(13, result_event.dump(-1, ' ', false, nlohmann::json::error_handler_t::replace));
-  int index = 14;
-  for (std::string_view x : kStatObservables) {
-    const std::string name(x);
-    const nlohmann::json empty = nlohmann::json::object();
-    const nlohmann::json& stat =
-        stats.contains(name) && !stats.at(name).is_null() ? stats.at(name) : empty;
-    const std::string where = context + "/stats/" + name;
-    if (!stat.is_object()) throw StoreError(where + ": expected an object");
-    insert.bind(index++, optional_number(stat, "mean", where));
-    insert.bind(index++, optional_number(stat, "var", where));
-    insert.bind(index++, optional_number(stat, "err", where));
-    insert.bind(index++, optional_integer(stat, "n", where));
-    insert.bind(index++, optional_number(stat, "n_eff", where));
-  }
+      .bind(8, optional_number(result_event, "wall_s", context))
+      .bind(9, samples)
+      .bind(10, result_event.dump(-1, ' ', false, nlohmann::json::error_handler_t::replace));
+  int index = 11;
+  for (const auto& column : analysis) bind_value(insert, index++, column);
   insert.run();
 
   Statement end(db_, with_now("UPDATE attempts SET ended_at = $NOW, outcome = 'result', "
                               "message = ? WHERE attempt_id = ?"));
   end.bind(1, reason).bind(2, attempt_id).run();
+  Statement job(db_, "UPDATE jobs SET status = ?, message = ? WHERE job_id = ?");
+  job.bind(1, to_string(status)).bind(2, reason).bind(3, job_id).run();
+  tx.commit();
+}
+
+// --- reanalysis ------------------------------------------------------------------------
+
+std::vector<StoredResult> Store::stored_results(const std::optional<std::string>& campaign) const {
+  std::string sql =
+      "SELECT r.job_id, r.status, r.analysis_version, r.raw, j.spec, r.series_samples "
+      "FROM results r JOIN jobs j ON j.job_id = r.job_id";
+  if (campaign) {
+    sql += " WHERE r.job_id IN (SELECT cj.job_id FROM campaign_jobs cj JOIN campaigns c "
+           "USING (campaign_id) WHERE c.name = ?)";
+  }
+  sql += " ORDER BY r.job_id";
+  Statement stmt(db_, sql);
+  if (campaign) stmt.bind(1, *campaign);
+  std::vector<StoredResult> out;
+  while (stmt.step()) {
+    StoredResult r;
+    r.job_id = stmt.text(0);
+    r.status = job_status_from_string(stmt.text(1));
+    r.analysis_version = static_cast<int>(stmt.int64(2));
+    try {
+      r.event = nlohmann::json::parse(stmt.text(3));
+      r.spec = nlohmann::json::parse(stmt.text(4));
+    } catch (const nlohmann::json::exception& e) {
+      throw StoreError("job " + r.job_id + ": stored result or spec is not JSON: " + e.what());
+    }
+    r.series_samples = stmt.int64(5);
+    out.push_back(std::move(r));
+  }
+  return out;
+}
+
+int Store::stale_result_count(int analysis_version) const {
+  Statement stmt(db_, "SELECT count(*) FROM results WHERE analysis_version < ?");
+  stmt.bind(1, analysis_version);
+  stmt.step();
+  return static_cast<int>(stmt.int64(0));
+}
+
+void Store::scan_samples(const std::string& job_id, std::int64_t first_row,
+                         const std::function<void(const SeriesValues&)>& visit) const {
+  std::string columns;
+  for (std::size_t i = 0; i < kSeriesColumns.size(); ++i) {
+    if (i > 0) columns += ", ";
+    columns += "\"" + std::string(kSeriesColumns[i]) + "\"";
+  }
+  Statement stmt(db_, "SELECT " + columns +
+                          " FROM samples WHERE job_id = ? ORDER BY step LIMIT -1 OFFSET ?");
+  stmt.bind(1, job_id).bind(2, first_row);
+  SeriesValues row{};
+  while (stmt.step()) {
+    for (std::size_t i = 0; i < row.size(); ++i) {
+      const int c = static_cast<int>(i);
+      row[i] = stmt.is_null(c) ? std::nan("") : stmt.real(c);
+    }
+    visit(row);
+  }
+}
+
+void Store::replace_analysis(const std::string& job_id, const nlohmann::json& event) {
+  const std::string context = "reanalysis of job " + job_id;
+  Transaction tx(db_);
+  if (!event.is_object() || !event.contains("stats") || !event.at("status").is_string()) {
+    throw StoreError(context + ": expected a result object with status and stats");
+  }
+  const JobStatus status = job_status_from_string(event.at("status").get<std::string>());
+  if (!is_result_status(status)) {
+    throw StoreError(context + "/status: '" + to_string(status) + "' is not a result");
+  }
+  const std::vector<AnalysisColumn> analysis = analysis_columns(event, context);
+  std::string set = "status = ?, reason = ?, converged = ?, raw = ?, analyzed_at = " +
+                    std::string(kNow);
+  for (const auto& column : analysis) set += ", \"" + column.name + "\" = ?";
+  Statement update(db_, "UPDATE results SET " + set + " WHERE job_id = ?");
+  const std::string reason = optional_text(event, "reason");
+  update.bind(1, to_string(status))
+      .bind(2, reason)
+      .bind(3, event.value("converged", false) ? 1 : 0)
+      .bind(4, event.dump(-1, ' ', false, nlohmann::json::error_handler_t::replace));
+  int index = 5;
+  for (const auto& column : analysis) bind_value(update, index++, column);
+  update.bind(index, job_id).run();
+  if (sql::changes(db_) != 1) throw StoreError(context + ": the job has no result");
   Statement job(db_, "UPDATE jobs SET status = ?, message = ? WHERE job_id = ?");
   job.bind(1, to_string(status)).bind(2, reason).bind(3, job_id).run();
   tx.commit();

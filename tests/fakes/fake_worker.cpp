@@ -39,6 +39,7 @@
 #include <string>
 #include <thread>
 
+#include "rheo/run_analysis.hpp"
 #include "rheo/job_spec.hpp"
 #include "rheo/protocol.hpp"
 #include "rheo/series_format.hpp"
@@ -194,6 +195,8 @@ int run_to_result(const Job& job, const std::string& status) {
       {"wall_s",
        std::chrono::duration<double>(std::chrono::steady_clock::now() - g_main_entered).count()},
       {"series_file", "series.csv"},
+      {"analysis_version", rheo::kAnalysisVersion},
+      {"stop", status == "done" ? "converged" : status == "arrested" ? "arrested" : "max_steps"},
       {"stats", stats_for(job.spec.mu_ext)}};
   json file_doc = result;
   file_doc["v"] = rheo::kProtocolVersion;

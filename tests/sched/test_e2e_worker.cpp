@@ -27,8 +27,9 @@ TEST(EndToEnd, TinyCampaignWithTheRealWorker) {
   ASSERT_EQ(rc, 0) << err;
   EXPECT_EQ(s.scalar("SELECT count(*) FROM results"), 2);
   EXPECT_EQ(s.scalar("SELECT count(*) FROM runs WHERE status IN ('done', 'arrested', "
-                     "'non_simple_shear', 'box_guard')"),
+                     "'non_simple_shear', 'box_guard', 'not_steady')"),
             2);
+  EXPECT_EQ(s.scalar("SELECT count(*) FROM runs WHERE analysis_version = 2"), 2);
   EXPECT_GT(s.scalar("SELECT count(*) FROM samples"), 40);
   EXPECT_EQ(s.scalar("SELECT count(*) FROM attempts WHERE outcome = 'result' AND exit_code = 0"),
             2);

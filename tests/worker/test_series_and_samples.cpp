@@ -229,9 +229,17 @@ TEST(RunMonitor, StateRoundTripsThroughJson) {
   EXPECT_EQ(a.samples(), b.samples());
 }
 
+/// Scans FILE for analyse_run.
+SeriesScan file_scan(const fs::path& file) {
+  return [file](std::int64_t first, const std::function<void(const SeriesValues&)>& visit) {
+    scan_series(file, first, [&visit](std::int64_t, const SeriesRow& row) { visit(row); });
+  };
+}
+
 TEST(RunMonitor, ConvergesOnAStationarySeriesAfterATransient) {
-  // A ramp for the first 200 samples, then stationary noise: the transient end is found near
-  // 200 and the plateau criteria hold once enough steady samples exist.
+  // A ramp for the first 200 samples, then stationary noise in a box sheared at a constant
+  // rate under a constant stress: the transient end is found near 200 and the precision targets
+  // hold once enough steady samples exist.
   const auto file = temp_file("monitor.csv");
   RunParams params;
   params.steady.min_steady_samples = 256;
@@ -243,9 +251,15 @@ TEST(RunMonitor, ConvergesOnAStationarySeriesAfterATransient) {
   };
   {
     SeriesWriter w = SeriesWriter::create(file);
+    double xy = 0;
     for (int i = 0; i < 4000; ++i) {
       SeriesRow r = flowing_row(100 * (i + 1), 2.0 * (i + 1), 1e-3, 0.6);
       const double ramp = i < 200 ? 1.0 - i / 200.0 : 0.0;
+      xy += 1e-3 * 10 * 2.0;
+      r[series_column("xy")] = std::remainder(xy, 10.0);
+      r[series_column("sigma_xx")] = r[series_column("sigma_yy")] = r[series_column("sigma_zz")] =
+          -1e-3;
+      r[series_column("sigma_xy")] = 3e-4 * (1 + 0.01 * noise());
       r[series_column("mu")] = 0.3 + ramp + 0.02 * noise();
       r[series_column("phi")] = 0.6 - 0.1 * ramp + 0.001 * noise();
       r[series_column("I")] = 0.01 + 0.1 * ramp + 0.001 * noise();
@@ -257,12 +271,34 @@ TEST(RunMonitor, ConvergesOnAStationarySeriesAfterATransient) {
   const auto end = m.transient_end();
   ASSERT_TRUE(end.has_value());
   EXPECT_NEAR(static_cast<double>(*end), 200.0, 40.0);
-  EXPECT_TRUE(m.converged(file));
-  const SteadyAnalysis a =
-      analyse_steady_part(file, *end, {"mu", "phi", "I", "beta"}, params.steady, 1.0, 1.91);
-  EXPECT_NEAR(a.stats.at("mu").mean, 0.3, 0.002);
-  EXPECT_NEAR(a.mean_abs_beta, 1.0, 1e-12);
-  EXPECT_EQ(a.rows, 4000 - *end);
+  const DecisionCheck check = m.check(file, 1.91);
+  EXPECT_TRUE(check.converged) << check.why_not;
+  const RunAnalysis a = analyse_run(StopCause::converged, "", end, 4000, file_scan(file), params,
+                                    1.0, 1.91);
+  EXPECT_EQ(a.status, "done") << a.reason;
+  EXPECT_TRUE(a.converged);
+  EXPECT_NEAR(a.window.estimates.at("mu").value, 0.3, 0.002);
+  EXPECT_NEAR(a.window.estimates.at("phi").value, 0.6, 1e-3);
+  EXPECT_NEAR(std::fabs(a.window.estimates.at("beta").value), 1.0, 1e-9);
+  EXPECT_EQ(a.window.intervals, 4000 - *end - 1);
+  fs::remove(file);
+}
+
+TEST(RunMonitor, AShortSteadyPartDoesNotConverge) {
+  const auto file = temp_file("monitor-short.csv");
+  RunParams params;
+  RunMonitor m(params, 1.0);
+  {
+    SeriesWriter w = SeriesWriter::create(file);
+    for (int i = 0; i < 100; ++i) {
+      SeriesRow r = flowing_row(100 * (i + 1), 2.0 * (i + 1), 1e-3, 0.6 - 0.001 * i);
+      r[series_column("mu")] = 0.3 - 0.001 * i;
+      r[series_column("I")] = 0.01;
+      w.append(r);
+      m.observe(r);
+    }
+  }
+  EXPECT_FALSE(m.check(file, 1.91).converged);
   fs::remove(file);
 }
 
@@ -325,7 +361,7 @@ TEST(AtomicWrite, ReplacesTheFileWholeAndLeavesNoTemporary) {
 namespace rheo::worker {
 namespace {
 
-TEST(SteadyAnalysis, MeanFlowOfASimpleShearSeriesThroughFlips) {
+TEST(RunAnalysis, MeanFlowOfASimpleShearSeriesThroughFlips) {
   // Simple shear at g = 2e-3 with noisy stresses; the cells flip several times. The mean flow
   // must be exactly simple shear (|beta| = 1, mu = tau/P) and the time-integrated rate g.
   const auto file = fs::temp_directory_path() / ("rheo_meanflow_" + std::to_string(::getpid()));
@@ -348,14 +384,15 @@ TEST(SteadyAnalysis, MeanFlowOfASimpleShearSeriesThroughFlips) {
       w.append(r);
     }
   }
-  SteadyCriteria criteria;
-  const SteadyAnalysis a = analyse_steady_part(file, 0, {"mu"}, criteria, 1.0, 1.91);
-  EXPECT_EQ(a.rows, 2000);
-  EXPECT_NEAR(std::fabs(a.mean_flow.beta), 1.0, 1e-9);
-  EXPECT_NEAR(a.mean_flow_shear_rate, g, 1e-9);
-  EXPECT_NEAR(a.mean_flow.mu, 0.25, 1e-3);
-  EXPECT_NEAR(a.mean_flow.pressure, 1e-3, 1e-6);
-  EXPECT_NEAR(a.mean_abs_beta, 0.85, 1e-12);
+  const RunAnalysis a =
+      analyse_run(StopCause::max_steps, "", 0, 2000, file_scan(file), RunParams{}, 1.0, 1.91);
+  EXPECT_EQ(a.window.intervals, 1999);
+  const auto& e = a.window.estimates;
+  EXPECT_NEAR(std::fabs(e.at("beta").value), 1.0, 1e-9);  // per-sample beta (0.8, -0.9) unused
+  EXPECT_NEAR(e.at("shear_rate").value, g, 1e-9);
+  EXPECT_NEAR(e.at("mu").value, 0.25, 1e-3);
+  EXPECT_NEAR(e.at("pressure").value, 1e-3, 1e-6);
+  EXPECT_NEAR(a.run_strain, g * dt * 1999, 1e-6);
   fs::remove(file);
 }
 

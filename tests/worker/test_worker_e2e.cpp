@@ -17,6 +17,7 @@
 #include <thread>
 #include <vector>
 
+#include "rheo/run_analysis.hpp"
 #include "rheo/json_schema.hpp"
 #include "rheo/protocol.hpp"
 #include "rheo/worker/sample.hpp"
@@ -188,7 +189,10 @@ TEST(WorkerEndToEnd, ShortDenseRunIsPhysical) {
   EXPECT_GT(mu, 0.0);
   EXPECT_LT(mu, 0.2);
   EXPECT_GT(Z, 4.0);
-  EXPECT_GT(std::fabs(r.at("mean_flow").at("beta").get<double>()), 0.9);
+  EXPECT_GT(std::fabs(s.at("beta").at("mean").get<double>()), 0.9);
+  EXPECT_EQ(r.at("analysis_version"), kAnalysisVersion);
+  EXPECT_EQ(r.at("stop"), "max_steps");  // 12,000 steps cannot meet the precision targets
+  EXPECT_EQ(r.at("converged"), false);
   EXPECT_NEAR(s.at("pressure").at("mean").get<double>(), 1e-2, 1e-3);
   EXPECT_EQ(column(job.file("series.csv"), "step").size(), 120u);
   const std::string log = read_text(job.file("log.lammps"));

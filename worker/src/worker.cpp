@@ -19,6 +19,7 @@
 
 #include "rheo/job_spec.hpp"
 #include "rheo/protocol.hpp"
+#include "rheo/run_analysis.hpp"
 #include "rheo/series_format.hpp"
 #include "rheo/worker/lammps_input.hpp"
 #include "rheo/worker/placement.hpp"
@@ -113,11 +114,6 @@ json finite_or_null(double v) {
   return std::isfinite(v) ? json(v) : json(nullptr);
 }
 
-json stats_to_json(const SteadyStats& s) {
-  return {{"mean", finite_or_null(s.mean)},         {"var", finite_or_null(s.variance)},
-          {"err", finite_or_null(s.std_error)},     {"n", s.samples},
-          {"n_eff", finite_or_null(s.n_effective)}, {"plateau", s.plateau}};
-}
 
 /// Fails (WorkerError) with a protocol error kind.
 class WorkerError : public std::runtime_error {
@@ -287,7 +283,7 @@ class Run {
   fs::path job_path(const char* name) const { return spec_.job_dir / name; }
   void start_lammps(bool resumed);
   void checkpoint(const std::string& reason);
-  json finish(const std::string& status, std::string reason, bool converged);
+  json finish(const std::string& status, const std::string& reason, bool converged);
   double elapsed_s() const {
     return std::chrono::duration<double>(Clock::now() - started_).count();
   }
@@ -345,54 +341,29 @@ void Run::checkpoint(const std::string& reason) {
   }
 }
 
-json Run::finish(const std::string& status, std::string reason, bool converged) {
+json Run::finish(const std::string& status, const std::string& reason, bool converged) {
   json result;
   if (comm_.rank == 0) series_->flush();
   if (comm_.rank != 0) return result;
-  const auto transient = monitor_->transient_end();
-  const std::int64_t rows = series_->rows();
-  // Without a detected transient end (unconverged, arrested, box guard) the second half of the
-  // series stands in for the steady part.
-  const std::int64_t first_steady = transient ? std::min(*transient, rows) : rows / 2;
-  std::vector<std::string> names(kStatObservables.begin(), kStatObservables.end());
-  const SteadyAnalysis analysis =
-      analyse_steady_part(job_path(kSeriesFile), first_steady, names, spec_.run.steady,
-                          state_.packing.mean_diameter, state_.packing.rho_p);
-  std::string final_status = status;
-  const double abs_beta = std::fabs(analysis.mean_flow.beta);
-  if (final_status == "done" && !(abs_beta >= spec_.run.beta_threshold)) {
-    final_status = "non_simple_shear";
-    char text[200];
-    std::snprintf(text, sizeof text,
-                  "steady mean flow has |beta| = %.4g, below the threshold %.4g (mean of "
-                  "per-sample |beta| %.4g)",
-                  abs_beta, spec_.run.beta_threshold, analysis.mean_abs_beta);
-    reason = text;
-  }
-  const json mean_flow = {{"beta", finite_or_null(analysis.mean_flow.beta)},
-                          {"mu", finite_or_null(analysis.mean_flow.mu)},
-                          {"shear_rate", finite_or_null(analysis.mean_flow_shear_rate)},
-                          {"I", finite_or_null(analysis.mean_flow.I)},
-                          {"N1_P", finite_or_null(analysis.mean_flow.N1_P)},
-                          {"N0_P", finite_or_null(analysis.mean_flow.N0_P)},
-                          {"pressure", finite_or_null(analysis.mean_flow.pressure)}};
-  json stats = json::object();
-  for (const auto& name : names) stats[name] = stats_to_json(analysis.stats.at(name));
+  const StopCause stop = status == "arrested"    ? StopCause::arrested
+                         : status == "box_guard" ? StopCause::box_guard
+                         : converged             ? StopCause::converged
+                                                 : StopCause::max_steps;
+  const fs::path series_file = job_path(kSeriesFile);
+  const RunAnalysis analysis = analyse_run(
+      stop, reason, monitor_->transient_end(), series_->rows(),
+      [&series_file](std::int64_t first_row, const std::function<void(const SeriesValues&)>& visit) {
+        scan_series(series_file, first_row,
+                    [&visit](std::int64_t, const SeriesRow& row) { visit(row); });
+      },
+      spec_.run, state_.packing.mean_diameter, state_.packing.rho_p);
   const std::int64_t step = static_cast<std::int64_t>(last_row_[series_column("step")]);
-  result = {{"job_id", spec_.job_id},
-            {"status", final_status},
-            {"reason", reason},
-            {"converged", converged},
-            {"steps", step},
-            {"time", last_row_[series_column("time")]},
-            {"strain", last_row_[series_column("strain")]},
-            {"transient_steps", first_steady * spec_.run.sample_interval},
-            {"steady_samples", analysis.rows},
-            {"mean_abs_beta", finite_or_null(analysis.mean_abs_beta)},
-            {"mean_flow", mean_flow},
-            {"wall_s", state_.wall_s_before + elapsed_s()},
-            {"series_file", kSeriesFile},
-            {"stats", stats}};
+  result = result_fields(analysis, spec_.run.sample_interval);
+  result["job_id"] = spec_.job_id;
+  result["steps"] = step;
+  result["time"] = last_row_[series_column("time")];
+  result["wall_s"] = state_.wall_s_before + elapsed_s();
+  result["series_file"] = kSeriesFile;
   write_file_atomically(job_path(kResultFile), result.dump(1) + "\n");
   emit_(EventType::result, result);
   return result;
@@ -513,7 +484,7 @@ int Run::execute() {
       } else if (comm_.rank == 0) {
         if (monitor_->decision_due(step)) {
           series_->flush();
-          if (monitor_->converged(job_path(kSeriesFile)))
+          if (monitor_->check(job_path(kSeriesFile), state_.packing.rho_p).converged)
             action = static_cast<int>(Action::converged);
         }
         if (action == static_cast<int>(Action::next) && step >= run.max_steps) {

@@ -34,6 +34,19 @@ struct SteadyCriteria {
   bool operator==(const SteadyCriteria&) const = default;
 };
 
+/// Precision targets that decide a run's length (docs/campaigns.md, `run.precision`): the
+/// worker stops once every target is met with enough decorrelated blocks and the steady window
+/// is stationary. A target of 0 is off.
+struct PrecisionTargets {
+  double mu_rel_err = 0.01;   ///< relative standard error of mu
+  double phi_err = 5e-4;      ///< standard error of phi
+  double I_rel_err = 0;       ///< relative standard error of I (off by default)
+  double stationarity_z = 3;  ///< |tr(D)/g| and half-to-half differences within z errors
+  int min_blocks = 16;        ///< decorrelated jackknife blocks needed
+  double block_tau = 3;       ///< a block spans at least this many correlation times
+  bool operator==(const PrecisionTargets&) const = default;
+};
+
 /// Run control: sampling, length, classification thresholds, checkpoints.
 struct RunParams {
   std::int64_t sample_interval = 100;         ///< steps between samples
@@ -47,6 +60,7 @@ struct RunParams {
   double min_box_height = 3.0;        ///< box guard: smallest height in mean diameters
   double progress_interval_s = 1.0;   ///< seconds between progress events (at most)
   SteadyCriteria steady;
+  PrecisionTargets precision;
   bool operator==(const RunParams&) const = default;
 };
 
@@ -97,6 +111,7 @@ JobSpec load_job_spec(const std::filesystem::path& file);
 nlohmann::json to_json(const JobSpec& spec);
 nlohmann::json to_json(const ProtocolParams& p);
 nlohmann::json to_json(const RunParams& r);
+nlohmann::json to_json(const PrecisionTargets& p);
 ProtocolParams protocol_from_json(const nlohmann::json& doc, const std::string& pointer);
 RunParams run_from_json(const nlohmann::json& doc, const std::string& pointer);
 

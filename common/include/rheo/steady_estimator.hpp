@@ -32,6 +32,7 @@
 #include <string>
 #include <vector>
 
+#include "rheo/job_spec.hpp"
 #include "rheo/observables.hpp"
 
 namespace rheo {
@@ -55,9 +56,11 @@ struct EstimatorSettings {
   int min_blocks = 16;   ///< fewer decorrelated blocks than this: not decorrelated
   int max_blocks = 32;   ///< at most this many jackknife blocks
   double block_tau = 3;  ///< a block spans at least this many integrated correlation times
-  int plateau_levels = 3;
-  double plateau_tolerance = 0.2;
 };
+
+/// The settings a run's precision targets imply.
+EstimatorSettings estimator_settings(const PrecisionTargets& targets, double mean_diameter,
+                                     double rho_p);
 
 /// One observable's steady-state statistics.
 struct Estimate {
@@ -108,15 +111,6 @@ struct MeanState {
 };
 std::map<std::string, double> headline_values(const MeanState& mean, double mean_diameter,
                                               double rho_p);
-
-/// Run-length and stationarity targets (campaign `run.precision`, docs/campaigns.md).
-struct PrecisionTargets {
-  double mu_rel_err = 0.01;  ///< relative standard error of mu (0: no target)
-  double phi_err = 5e-4;     ///< standard error of phi (0: no target)
-  double I_rel_err = 0;      ///< relative standard error of I (0: no target)
-  double stationarity_z = 3; ///< |tr(D)/g| and half-to-half differences within z errors
-  bool operator==(const PrecisionTargets&) const = default;
-};
 
 struct PrecisionVerdict {
   bool targets_met = false;  ///< every target met, blocks decorrelated

@@ -4,6 +4,7 @@
 // PRAGMA user_version migrations. Reference: docs/database.md.
 #include <cstdint>
 #include <filesystem>
+#include <functional>
 #include <memory>
 #include <nlohmann/json.hpp>
 #include <optional>
@@ -12,6 +13,7 @@
 #include <vector>
 
 #include "rheo/campaign.hpp"
+#include "rheo/run_analysis.hpp"
 
 struct sqlite3;
 
@@ -23,11 +25,20 @@ class StoreError : public std::runtime_error {
 };
 
 /// Job states as stored (the `status` column of `runs`).
-/// pending, running, done, arrested, non_simple_shear, box_guard, failed.
-enum class JobStatus { pending, running, done, arrested, non_simple_shear, box_guard, failed };
+/// pending, running, done, arrested, non_simple_shear, box_guard, not_steady, failed.
+enum class JobStatus {
+  pending,
+  running,
+  done,
+  arrested,
+  non_simple_shear,
+  box_guard,
+  not_steady,
+  failed
+};
 std::string to_string(JobStatus status);
 JobStatus job_status_from_string(const std::string& name);  ///< throws StoreError
-bool is_terminal(JobStatus status);  ///< done, arrested, non_simple_shear, box_guard, failed
+bool is_terminal(JobStatus status);  ///< every status but pending and running
 
 struct JobRow {
   std::string job_id;
@@ -62,6 +73,16 @@ struct PlanEntry {
   std::string job_id;
   enum class Kind { new_job, finished, rerun, resume } kind;
   JobStatus status = JobStatus::pending;  ///< current status when known
+};
+
+/// A recorded result as the reanalysis needs it.
+struct StoredResult {
+  std::string job_id;
+  JobStatus status = JobStatus::done;
+  int analysis_version = 1;
+  nlohmann::json event;  ///< the result event as last recorded (results.raw)
+  nlohmann::json spec;   ///< the job's JOB.json document
+  std::int64_t series_samples = 0;
 };
 
 struct StatusSummary {
@@ -141,6 +162,20 @@ class Store {
   /// "FILE:LINE: ..." and changes nothing. Event fields: docs/database.md "Results".
   void record_result(std::int64_t attempt_id, const std::string& job_id,
                      const nlohmann::json& result_event, const std::filesystem::path& series_csv);
+
+  // --- reanalysis -----------------------------------------------------------------------
+  /// Every recorded result (of CAMPAIGN's jobs when given), by job id.
+  std::vector<StoredResult> stored_results(const std::optional<std::string>& campaign) const;
+  /// Results whose analysis_version is below ANALYSIS_VERSION.
+  int stale_result_count(int analysis_version) const;
+  /// Visits the stored samples of JOB_ID from row FIRST_ROW on, in step order (NULL -> NaN).
+  void scan_samples(const std::string& job_id, std::int64_t first_row,
+                    const std::function<void(const SeriesValues&)>& visit) const;
+  /// Replaces the analysis of JOB_ID's result with EVENT's (status, reason, converged, the
+  /// analysis fields and every statistic; raw becomes EVENT) and sets the job's status, in
+  /// one transaction. Throws StoreError (changing nothing) if the job has no result or EVENT's
+  /// status is not a result classification.
+  void replace_analysis(const std::string& job_id, const nlohmann::json& event);
 
   // --- reading --------------------------------------------------------------------------
   StatusSummary status() const;

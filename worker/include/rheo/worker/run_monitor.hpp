@@ -1,8 +1,8 @@
 #pragma once
-// The worker's run-length and classification logic, free of LAMMPS: it watches every sample
-// (arrest, box guard, numeric failure), keeps fixed-memory coarse series of mu, phi and I for
-// transient detection, and at decision points re-scans series.csv from the transient end with
-// streaming block averaging to judge whether the blocking errors have reached a plateau.
+// The worker's run-length logic, free of LAMMPS: it watches every sample (arrest, box guard,
+// numeric failure), keeps fixed-memory coarse series of mu, phi and I for transient detection,
+// and at decision points re-scans series.csv from the transient end with the steady-state
+// estimators (rheo/steady_estimator.hpp) to judge whether the precision targets are met.
 #include <cstdint>
 #include <filesystem>
 #include <map>
@@ -12,13 +12,11 @@
 #include <vector>
 
 #include "rheo/job_spec.hpp"
+#include "rheo/run_analysis.hpp"
 #include "rheo/steady_state.hpp"
 #include "rheo/worker/sample.hpp"
 
 namespace rheo::worker {
-
-/// Observables whose blocking errors must plateau (and whose transients are detected).
-inline constexpr std::array<std::string_view, 3> kConvergenceObservables{"mu", "phi", "I"};
 
 enum class StopReason { none, arrested, box_guard, numeric };
 
@@ -27,28 +25,11 @@ struct SampleVerdict {
   std::string reason;  ///< human text when stop != none
 };
 
-/// Statistics over the steady part of series.csv.
-struct SteadyAnalysis {
-  std::int64_t first_row = 0;                ///< first steady sample (row index)
-  std::int64_t rows = 0;                     ///< steady samples analysed
-  std::map<std::string, SteadyStats> stats;  ///< by observable name
-  double mean_abs_beta = 0;                  ///< mean of |beta| over the steady part (NaN if none)
-  /// Observables of the mean flow over the whole steady part: L from the unwrapped cells at its
-  /// first and last sample, sigma the mean Cauchy stress. Sample-to-sample box noise (barostat
-  /// oscillations, small N) makes per-sample beta and mu noisy and |beta| biased below 1; the
-  /// mean flow is what the run's deformation actually was. NaN with fewer than 2 samples.
-  FlowObservables mean_flow{};
-  double mean_flow_shear_rate = 0;  ///< engineering shear rate g of the mean flow
-  bool plateaus_reached = false;    ///< all kConvergenceObservables have a plateau
+/// The steady-window verdict of a decision point.
+struct DecisionCheck {
+  bool converged = false;  ///< targets met, stationary, steady part long enough
+  std::string why_not;     ///< human text when not converged
 };
-
-/// Scans FILE from FIRST_ROW and computes SteadyStats for every name in NAMES (streaming,
-/// O(log n) memory per observable), the mean |beta| and the mean-flow observables (MEAN_DIAMETER
-/// and RHO_P enter its inertial number).
-SteadyAnalysis analyse_steady_part(const std::filesystem::path& file, std::int64_t first_row,
-                                   const std::vector<std::string>& names,
-                                   const SteadyCriteria& criteria, double mean_diameter,
-                                   double rho_p);
 
 class RunMonitor {
  public:
@@ -59,7 +40,7 @@ class RunMonitor {
 
   /// First steady sample from MSER on the coarse series of mu, phi and I (the latest of the
   /// three), or nullopt while any of them is still drifting or too short.
-  std::optional<std::int64_t> transient_end() const;
+  std::optional<std::int64_t> transient_end() const { return rheo::transient_end(coarse_); }
 
   std::int64_t samples() const { return samples_; }
 
@@ -67,10 +48,10 @@ class RunMonitor {
   /// 10% since the previous decision. Advances the next decision point when true.
   bool decision_due(std::int64_t step);
 
-  /// The convergence test of a decision point on FILE (series.csv) with ROWS rows: the transient
-  /// has ended, the steady part is >= steady_to_transient x transient and >= min_steady_samples,
-  /// and the blocking errors of mu, phi and I have plateaued.
-  bool converged(const std::filesystem::path& file) const;
+  /// The convergence test of a decision point on FILE (series.csv): the transient has ended,
+  /// the steady part is >= steady_to_transient x transient and >= min_steady_samples, the
+  /// precision targets are met with enough decorrelated blocks, and the window is stationary.
+  DecisionCheck check(const std::filesystem::path& file, double rho_p) const;
 
   nlohmann::json to_json() const;
   void restore(const nlohmann::json& j);

@@ -1,0 +1,95 @@
+#include "rheo/reanalyze.hpp"
+
+#include <cmath>
+
+#include "rheo/run_analysis.hpp"
+
+namespace rheo {
+namespace {
+
+/// Why the worker stopped: recorded since analysis version 2, inferred before.
+StopCause stop_cause_of(const StoredResult& r) {
+  if (r.event.contains("stop") && r.event.at("stop").is_string()) {
+    if (auto cause = stop_cause_from_string(r.event.at("stop").get<std::string>())) return *cause;
+  }
+  if (r.status == JobStatus::arrested) return StopCause::arrested;
+  if (r.status == JobStatus::box_guard) return StopCause::box_guard;
+  return r.event.value("converged", false) ? StopCause::converged : StopCause::max_steps;
+}
+
+/// The worker's own reason for stopping (arrest, box guard), without the analysis's additions.
+std::string stop_reason_of(const StoredResult& r) {
+  for (const char* field : {"stop_reason", "reason"}) {
+    if (r.event.contains(field) && r.event.at(field).is_string()) {
+      return r.event.at(field).get<std::string>();
+    }
+  }
+  return "";
+}
+
+/// The packing's mean diameter: recorded since analysis version 2; before, recovered exactly
+/// from a sample's I = g d sqrt(rho_p / P).
+double mean_diameter_of(const Store& store, const StoredResult& r, double rho_p) {
+  if (r.event.contains("mean_diameter") && r.event.at("mean_diameter").is_number()) {
+    return r.event.at("mean_diameter").get<double>();
+  }
+  double d = std::nan("");
+  const std::size_t I = series_index("I"), g = series_index("shear_rate"),
+                    P = series_index("pressure");
+  store.scan_samples(r.job_id, 0, [&](const SeriesValues& row) {
+    if (std::isfinite(d)) return;
+    if (row[g] > 0 && row[P] > 0 && std::isfinite(row[I])) d = row[I] / (row[g] * std::sqrt(rho_p / row[P]));
+  });
+  return std::isfinite(d) ? d : 1.0;
+}
+
+}  // namespace
+
+ReanalysisSummary reanalyze(Store& store, const std::optional<std::string>& campaign,
+                            bool only_stale) {
+  if (campaign && !store.campaign_id(*campaign)) {
+    throw StoreError("no campaign named \"" + *campaign + "\" in this database");
+  }
+  ReanalysisSummary summary;
+  for (const StoredResult& r : store.stored_results(campaign)) {
+    if (only_stale && r.analysis_version >= kAnalysisVersion) continue;
+    nlohmann::json doc = r.spec;
+    doc["job_dir"] = ".";
+    JobSpec spec;
+    try {
+      spec = job_spec_from_json(doc);
+    } catch (const SpecError& e) {
+      throw StoreError("job " + r.job_id + ": stored spec: " + e.what());
+    }
+    const double d = mean_diameter_of(store, r, spec.protocol.rho_p);
+    std::vector<CoarseSeries> coarse(kTransientObservables.size());
+    std::int64_t rows = 0;
+    store.scan_samples(r.job_id, 0, [&](const SeriesValues& row) {
+      for (std::size_t i = 0; i < kTransientObservables.size(); ++i) {
+        coarse[i].add(row[series_index(kTransientObservables[i])]);
+      }
+      ++rows;
+    });
+    const RunAnalysis analysis = analyse_run(
+        stop_cause_of(r), stop_reason_of(r), transient_end(coarse), rows,
+        [&store, &r](std::int64_t first, const std::function<void(const SeriesValues&)>& visit) {
+          store.scan_samples(r.job_id, first, visit);
+        },
+        spec.run, d, spec.protocol.rho_p);
+    nlohmann::json event = r.event;
+    event.update(result_fields(analysis, spec.run.sample_interval));
+    event.erase("mean_flow");
+    event.erase("mean_abs_beta");
+    store.replace_analysis(r.job_id, event);
+    ++summary.results;
+    ++summary.by_status[analysis.status];
+    if (analysis.status != to_string(r.status)) {
+      ++summary.status_changed;
+      summary.changes.push_back(r.job_id + ": " + to_string(r.status) + " -> " + analysis.status +
+                                (analysis.reason.empty() ? "" : " (" + analysis.reason + ")"));
+    }
+  }
+  return summary;
+}
+
+}  // namespace rheo
