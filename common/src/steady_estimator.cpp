@@ -424,10 +424,15 @@ EstimatorResult estimate_steady_window(const FlowSampleSource& source,
   }
   bool key_plateaus = true;
   double tau_max = 0.5;
-  for (const char* name : kKeyObservables) {
+  std::vector<std::string> gating = settings.gating;
+  if (gating.empty()) gating.assign(kKeyObservables.begin(), kKeyObservables.end());
+  for (const auto& name : gating) {
     const std::size_t o = output_index(name);
+    if (o >= kOutputs) continue;
     tau_max = std::max(tau_max, tau[o]);
     key_plateaus = key_plateaus && plateau[o];
+    if (!result.gating.empty()) result.gating += ", ";
+    result.gating += name;
   }
   result.tau_int_max = tau_max;
   const double block_length = std::max(1.0, settings.block_tau * tau_max);
@@ -520,7 +525,8 @@ PrecisionVerdict judge_precision(const EstimatorResult& result, const PrecisionT
     }
   }
   if (!result.key_plateaus) {
-    note("the blocking of a key observable (I, mu, phi, pressure, Z) found no optimal block");
+    note("the blocking of " + result.gating + " found no optimal block yet (too few samples for "
+         "their correlation time)");
   } else if (!result.decorrelated) {
     std::snprintf(text, sizeof text,
                   "%lld samples hold %.1f decorrelated blocks (correlation time %.4g samples); "
@@ -576,6 +582,9 @@ EstimatorSettings estimator_settings(const PrecisionTargets& targets, double mea
   s.min_blocks = targets.min_blocks;
   s.max_blocks = std::max(32, targets.min_blocks);
   s.block_tau = targets.block_tau;
+  if (targets.mu_rel_err > 0) s.gating.emplace_back("mu");
+  if (targets.phi_err > 0) s.gating.emplace_back("phi");
+  if (targets.I_rel_err > 0) s.gating.emplace_back("I");
   return s;
 }
 

@@ -369,3 +369,136 @@ TEST(WorkerEndToEnd, OneAndTwoMpiRanksFollowTheSameTrajectory) {
 
 }  // namespace
 }  // namespace rheo::worker
+
+namespace rheo::worker {
+namespace {
+
+std::vector<SeriesRow> read_rows(const fs::path& file) {
+  std::vector<SeriesRow> rows;
+  scan_series(file, 0, [&](std::int64_t, const SeriesRow& row) { rows.push_back(row); });
+  return rows;
+}
+
+/// ROWS from FIRST on re-binned into bins of WIDTH samples: the first row stays (the window's
+/// starting cell); each bin is one row with the cell and clock of its last sample and the mean
+/// of its stresses and state variables, as a run sampled every WIDTH x 100 steps with averaging
+/// would have recorded it. An incomplete last bin is dropped.
+std::vector<SeriesRow> rebinned(const std::vector<SeriesRow>& rows, std::size_t first,
+                                std::size_t width) {
+  // Carry the unwrapped cell: the tilt moves by more than half a box length within a coarse bin,
+  // which no sampling could unwrap afterwards.
+  std::vector<SeriesRow> unwrapped = rows;
+  Cell previous{rows[first][series_column("lx")], rows[first][series_column("ly")],
+                rows[first][series_column("lz")], rows[first][series_column("xy")],
+                rows[first][series_column("xz")], rows[first][series_column("yz")]};
+  for (std::size_t i = first + 1; i < rows.size(); ++i) {
+    const Cell next = unwrap_cell(
+        previous, Cell{rows[i][series_column("lx")], rows[i][series_column("ly")],
+                       rows[i][series_column("lz")], rows[i][series_column("xy")],
+                       rows[i][series_column("xz")], rows[i][series_column("yz")]});
+    unwrapped[i][series_column("xy")] = next.xy;
+    unwrapped[i][series_column("xz")] = next.xz;
+    unwrapped[i][series_column("yz")] = next.yz;
+    previous = next;
+  }
+  std::vector<SeriesRow> out{rows[first]};
+  static constexpr std::array<const char*, 15> kAveraged{
+      "sigma_xx", "sigma_yy",  "sigma_zz",  "sigma_xy",  "sigma_xz",  "sigma_yz",  "phi", "Z",
+      "ke",       "fabric_xx", "fabric_yy", "fabric_zz", "fabric_xy", "fabric_xz", "fabric_yz"};
+  for (std::size_t start = first + 1; start + width <= rows.size(); start += width) {
+    SeriesRow bin = unwrapped[start + width - 1];
+    for (const char* name : kAveraged) {
+      double sum = 0;
+      for (std::size_t i = start; i < start + width; ++i) sum += rows[i][series_column(name)];
+      bin[series_column(name)] = sum / static_cast<double>(width);
+    }
+    out.push_back(bin);
+  }
+  return out;
+}
+
+RunAnalysis analyse_rows(const std::vector<SeriesRow>& rows, std::int64_t first_row,
+                         const JobSpec& spec, double mean_diameter) {
+  return analyse_run(
+      StopCause::max_steps, "", first_row, static_cast<std::int64_t>(rows.size()),
+      [&rows](std::int64_t first, const std::function<void(const SeriesValues&)>& visit) {
+        for (auto i = static_cast<std::size_t>(first); i < rows.size(); ++i) visit(rows[i]);
+      },
+      spec.run, mean_diameter, spec.protocol.rho_p);
+}
+
+// Real short runs (N = 300, P = 1e-2): the barostat drag identity of docs/physics.md holds for
+// the headline values, and re-binning the series from 100 to 1,000 and 10,000 steps changes the
+// headline I, mu and beta by less than one standard error. A bin is only meaningful while the
+// tilt moves by much less than a box length within it (flips cannot be undone beyond half a box
+// length, and at 0.29 lx per bin the coarse finite difference of L was measured 9.5% off), so
+// a width is tried where the mean flow moves the tilt by less than 0.15 lx per bin.
+TEST(WorkerPhysics, DragIdentityAndRebinningInvarianceOnRealRuns) {
+  int rebinnings = 0;
+  for (const double mu_ext : {0.15, 0.2, 0.3}) {
+    Job job("drag-" + std::to_string(mu_ext));
+    json doc = base_spec(job.dir(), 300, 1e-2, mu_ext);
+    doc["run"]["max_steps"] = 120000;
+    doc["run"]["min_steps"] = 120000;  // a fixed length: this test needs the whole series
+    job.write_spec(doc);
+    const Outcome o = job.run_worker();
+    ASSERT_EQ(o.exit_code, kExitOk) << o.stderr_text;
+    const json result = json::parse(std::ifstream(job.file("result.json")));
+    const JobSpec spec = load_job_spec(job.file("JOB.json"));
+    ASSERT_TRUE(result.at("transient_found").get<bool>()) << result.dump(1);
+    const auto rows = read_rows(job.file("series.csv"));
+    const auto first = static_cast<std::int64_t>(result.at("transient_steps").get<double>() / 100);
+    const double d = result.at("mean_diameter").get<double>();
+    const RunAnalysis fine = analyse_rows(rows, first, spec, d);
+    const auto& e = fine.window.estimates;
+
+    // Drag identity: |sigma_xy| / P = mu_ext - 2 f_drag ptemp Pdamp (N/V) g / P.
+    double inverse_volume = 0;
+    std::int64_t n = 0;
+    for (auto i = static_cast<std::size_t>(first); i < rows.size(); ++i) {
+      inverse_volume += 1 / (rows[i][series_column("lx")] * rows[i][series_column("ly")] *
+                             rows[i][series_column("lz")]);
+      ++n;
+    }
+    const double number_density = 300 * inverse_volume / static_cast<double>(n);
+    const double P = e.at("pressure").value, g = e.at("shear_rate").value;
+    const double mu_xy = std::fabs(fine.window.mean_sigma[0][1]) / P;
+    const double drag_term = 2 * spec.protocol.drag * spec.protocol.ptemp * spec.protocol.Pdamp *
+                             number_density * g / P;
+    EXPECT_NEAR(mu_xy, mu_ext - drag_term, 5e-4)
+        << "mu_ext " << mu_ext << " mu_xy " << mu_xy << " drag term " << drag_term;
+    EXPECT_LT(e.at("mu").value, mu_ext);
+
+    // Re-binning to 1,000 and 10,000 steps.
+    double lx = 0, ly = 0;
+    for (auto i = static_cast<std::size_t>(first); i < rows.size(); ++i) {
+      lx += rows[i][series_column("lx")];
+      ly += rows[i][series_column("ly")];
+    }
+    for (const std::size_t width : {10U, 100U}) {
+      const double tilt_per_bin = g * static_cast<double>(width) *
+                                  static_cast<double>(spec.run.sample_interval) * spec.protocol.dt *
+                                  ly / lx;
+      if (tilt_per_bin >= 0.15) continue;
+      ++rebinnings;
+      const auto coarse_rows = rebinned(rows, static_cast<std::size_t>(first), width);
+      const RunAnalysis coarse = analyse_rows(coarse_rows, 0, spec, d);
+      for (const char* name : {"I", "mu", "beta"}) {
+        const auto& a = e.at(name);
+        const auto& b = coarse.window.estimates.at(name);
+        EXPECT_LT(std::fabs(a.value - b.value), a.err)
+            << name << " in bins of " << width << " samples: " << a.value << " vs " << b.value
+            << " (err " << a.err << "), mu_ext " << mu_ext << " tilt/bin " << tilt_per_bin
+            << " g " << g << " vs " << coarse.window.estimates.at("shear_rate").value
+            << " L_yy " << fine.window.mean_L[1][1] << " vs " << coarse.window.mean_L[1][1]
+            << " L_xy " << fine.window.mean_L[0][1] << " vs " << coarse.window.mean_L[0][1]
+            << " L_xz " << fine.window.mean_L[0][2] << " vs " << coarse.window.mean_L[0][2]
+            << " L_yz " << fine.window.mean_L[1][2] << " vs " << coarse.window.mean_L[1][2];
+      }
+    }
+  }
+  EXPECT_GE(rebinnings, 2);  // 1,000-step bins at mu_ext 0.15 and 0.2
+}
+
+}  // namespace
+}  // namespace rheo::worker

@@ -56,6 +56,9 @@ struct EstimatorSettings {
   int min_blocks = 16;   ///< fewer decorrelated blocks than this: not decorrelated
   int max_blocks = 32;   ///< at most this many jackknife blocks
   double block_tau = 3;  ///< a block spans at least this many integrated correlation times
+  /// Observables whose correlation times set the block length and must be decorrelated: those
+  /// with precision targets (estimator_settings); empty means kKeyObservables.
+  std::vector<std::string> gating;
 };
 
 /// The settings a run's precision targets imply.
@@ -80,12 +83,13 @@ struct EstimatorResult {
   std::int64_t intervals = 0;                 ///< sample intervals in the window
   int blocks = 0;                             ///< jackknife blocks used
   double block_samples = 0;                   ///< mean samples per block
-  double tau_int_max = 0;                     ///< largest tau_int of the key observables
+  double tau_int_max = 0;                     ///< largest tau_int of the gating observables
   double decorrelated_blocks = 0;  ///< intervals / (block_tau x tau_int_max)
   int required_blocks = 16;        ///< EstimatorSettings::min_blocks
-  bool key_plateaus = false;       ///< every key observable's blocking met the optimal-block rule
+  bool key_plateaus = false;  ///< every gating observable's blocking met the optimal-block rule
+  std::string gating;         ///< the gating observables, comma-separated
   bool decorrelated = false;  ///< blocks >= min_blocks, each >= block_tau x tau_int_max, and
-                              ///< every key observable's blocking reached a plateau
+                              ///< every gating observable's blocking reached a plateau
   double shear_rate_window = 0;  ///< time of one sample interval (the shear-rate Delta window)
   double duration = 0;           ///< time spanned by the window
   double strain = 0;             ///< g_bar x duration: engineering strain of the mean flow
@@ -93,8 +97,8 @@ struct EstimatorResult {
   Mat3 mean_sigma{};             ///< sigma_bar
 };
 
-/// Observables whose correlation times set the block length.
-inline constexpr std::array<const char*, 5> kKeyObservables{"I", "mu", "phi", "pressure", "Z"};
+/// Observables whose correlation times set the block length when no precision target names any.
+inline constexpr std::array<const char*, 3> kKeyObservables{"I", "mu", "phi"};
 
 /// The estimators over the samples SOURCE visits (>= 3 samples for any estimate; with fewer
 /// every value is NaN and intervals says how many there were).
