@@ -25,6 +25,7 @@ find_package(SQLite3 REQUIRED)
 find_package(Boost 1.74 REQUIRED COMPONENTS filesystem)
 find_package(LAMMPS REQUIRED)
 find_package(Threads REQUIRED)
+find_package(GSL REQUIRED)  # nonlinear least squares of the analysis (Debian libgsl-dev)
 
 add_subdirectory(common)
 add_subdirectory(worker)

@@ -4,7 +4,8 @@ target_compile_definitions(rheo_core PRIVATE RHEO_VERSION="${PROJECT_VERSION}")
 target_include_directories(rheo_core PUBLIC include)
 target_link_libraries(rheo_core
   PUBLIC rheo_common nlohmann_json::nlohmann_json
-  PRIVATE valijson SQLite::SQLite3 spdlog::spdlog Boost::filesystem Threads::Threads rheo_warnings)
+  PRIVATE valijson SQLite::SQLite3 spdlog::spdlog Boost::filesystem Threads::Threads GSL::gsl
+          rheo_warnings)
 add_subdirectory(campaign)
 add_subdirectory(store)
 add_subdirectory(sched)

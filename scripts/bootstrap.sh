@@ -7,7 +7,7 @@ packages=(
   liblammps-dev lammps openmpi-bin libopenmpi-dev
   libsqlite3-dev sqlite3 nlohmann-json3-dev libvalijson-dev
   libboost-dev libboost-filesystem-dev libspdlog-dev libfmt-dev libcli11-dev
-  libgtest-dev libgmock-dev parallel python3 gnuplot-nox
+  libgtest-dev libgmock-dev parallel python3 gnuplot-nox libgsl-dev chromium
 )
 if [[ "${1:-}" == "--with-slurm" ]]; then packages+=(slurm-wlm munge); fi
 missing=()

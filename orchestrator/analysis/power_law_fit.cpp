@@ -1,5 +1,11 @@
-// fit_power_law: y = c + s A x^alpha by profiling alpha (linear in c, A for fixed alpha),
-// then Gauss-Newton polishing and covariance from the Jacobian at the optimum.
+// fit_power_law: y = c + s A x^alpha. A profile scan of alpha (linear in c, A for fixed alpha)
+// gives a global starting point; GSL's gsl_multifit_nlinear (trust-region Levenberg-Marquardt)
+// then minimises chi2 on all parameters and gives the covariance (J^T W J)^-1.
+#include <gsl/gsl_errno.h>
+#include <gsl/gsl_matrix.h>
+#include <gsl/gsl_multifit_nlinear.h>
+#include <gsl/gsl_vector.h>
+
 #include <algorithm>
 #include <array>
 #include <cmath>
@@ -93,89 +99,94 @@ double golden_section(const Problem& p, double lo, double hi) {
   return f1 <= f2 ? x1 : x2;
 }
 
-template <std::size_t K>
-using Matrix = std::array<std::array<double, K>, K>;
+// --- GSL nonlinear least squares (gsl_multifit_nlinear, Levenberg-Marquardt) ---------------
 
-// Inverts a symmetric positive definite matrix after scaling it to unit diagonal (Cholesky).
-// Returns false if it is singular to working precision.
-template <std::size_t K>
-bool invert_spd(const Matrix<K>& m, Matrix<K>& inverse) {
-  std::array<double, K> d{};
-  for (std::size_t i = 0; i < K; ++i) {
-    if (!(m[i][i] > 0) || !std::isfinite(m[i][i])) return false;
-    d[i] = 1 / std::sqrt(m[i][i]);
-  }
-  Matrix<K> l{};
-  for (std::size_t i = 0; i < K; ++i) {
-    for (std::size_t j = 0; j <= i; ++j) {
-      double sum = m[i][j] * d[i] * d[j];
-      for (std::size_t k = 0; k < j; ++k) sum -= l[i][k] * l[j][k];
-      if (i == j) {
-        if (!(sum > 1e-13)) return false;
-        l[i][i] = std::sqrt(sum);
-      } else {
-        l[i][j] = sum / l[j][j];
-      }
-    }
-  }
-  // inverse of the scaled matrix = L^-T L^-1, column by column.
-  for (std::size_t col = 0; col < K; ++col) {
-    std::array<double, K> v{};
-    for (std::size_t i = 0; i < K; ++i) {
-      double sum = (i == col) ? 1.0 : 0.0;
-      for (std::size_t k = 0; k < i; ++k) sum -= l[i][k] * v[k];
-      v[i] = sum / l[i][i];
-    }
-    for (std::size_t ii = K; ii-- > 0;) {
-      double sum = v[ii];
-      for (std::size_t k = ii + 1; k < K; ++k) sum -= l[k][ii] * v[k];
-      v[ii] = sum / l[ii][ii];
-    }
-    for (std::size_t i = 0; i < K; ++i) inverse[i][col] = v[i] * d[i] * d[col];
-  }
-  return true;
+struct GslData {
+  const Problem* p;
+  double alpha_fixed;  // used when the exponent is not a parameter
+  bool free_alpha;
+};
+
+// Residuals (unweighted; GSL applies the weights): f_i = c + s A x_i^alpha - y_i.
+int gsl_residuals(const gsl_vector* params, void* data, gsl_vector* f) {
+  const auto& d = *static_cast<const GslData*>(data);
+  const double c = gsl_vector_get(params, 0), A = gsl_vector_get(params, 1);
+  const double alpha = d.free_alpha ? gsl_vector_get(params, 2) : d.alpha_fixed;
+  for (std::size_t i = 0; i < d.p->x.size(); ++i)
+    gsl_vector_set(f, i, c + d.p->s * A * std::pow(d.p->x[i], alpha) - d.p->y[i]);
+  return GSL_SUCCESS;
 }
 
-// J^T W J and J^T W r for the parameters (c, A[, alpha]).
-template <std::size_t K>
-void normal_equations(const Problem& p, double c, double A, double alpha, Matrix<K>& jtj,
-                      std::array<double, K>& jtr) {
-  jtj = {};
-  jtr = {};
-  for (std::size_t i = 0; i < p.x.size(); ++i) {
-    const double xa = std::pow(p.x[i], alpha);
-    std::array<double, 3> g{1.0, p.s * xa, p.s * A * xa * std::log(p.x[i])};
-    const double r = p.y[i] - c - p.s * A * xa;
-    for (std::size_t a = 0; a < K; ++a) {
-      jtr[a] += p.w[i] * g[a] * r;
-      for (std::size_t b = 0; b < K; ++b) jtj[a][b] += p.w[i] * g[a] * g[b];
-    }
+int gsl_jacobian(const gsl_vector* params, void* data, gsl_matrix* J) {
+  const auto& d = *static_cast<const GslData*>(data);
+  const double A = gsl_vector_get(params, 1);
+  const double alpha = d.free_alpha ? gsl_vector_get(params, 2) : d.alpha_fixed;
+  for (std::size_t i = 0; i < d.p->x.size(); ++i) {
+    const double xa = std::pow(d.p->x[i], alpha);
+    gsl_matrix_set(J, i, 0, 1.0);
+    gsl_matrix_set(J, i, 1, d.p->s * xa);
+    if (d.free_alpha) gsl_matrix_set(J, i, 2, d.p->s * A * xa * std::log(d.p->x[i]));
   }
+  return GSL_SUCCESS;
 }
 
-// Gauss-Newton steps on (c, A, alpha), each accepted only if chi2 does not grow and alpha
-// stays inside the search interval.
-void polish(const Problem& p, double& c, double& A, double& alpha) {
-  double chi2 = chi2_at(p, c, A, alpha);
-  for (int it = 0; it < 20; ++it) {
-    Matrix<3> jtj, inv;
-    std::array<double, 3> jtr;
-    normal_equations<3>(p, c, A, alpha, jtj, jtr);
-    if (!invert_spd<3>(jtj, inv)) return;
-    std::array<double, 3> step{};
-    for (std::size_t a = 0; a < 3; ++a)
-      for (std::size_t b = 0; b < 3; ++b) step[a] += inv[a][b] * jtr[b];
-    const double c1 = c + step[0], A1 = A + step[1], alpha1 = alpha + step[2];
-    if (!(alpha1 >= kAlphaMin && alpha1 <= kAlphaMax)) return;
-    const double chi2_new = chi2_at(p, c1, A1, alpha1);
-    if (!(chi2_new <= chi2)) return;
-    const bool stalled = chi2_new == chi2;
-    c = c1;
-    A = A1;
-    alpha = alpha1;
-    chi2 = chi2_new;
-    if (stalled) return;
+struct GslResult {
+  double c = kNaN, A = kNaN, alpha = kNaN;
+  std::array<double, 3> variance{kNaN, kNaN, kNaN};  // diagonal of (J^T W J)^-1
+  bool converged = false;
+  bool singular = false;
+};
+
+// Minimises chi2 from (c, A, alpha) with GSL's trust-region Levenberg-Marquardt solver and
+// returns the optimum with the covariance (J^T W J)^-1 (unscaled). With free_alpha false the
+// exponent stays at ALPHA. With iterate false only the covariance at the start is computed.
+GslResult gsl_fit(const Problem& p, double c, double A, double alpha, bool free_alpha,
+                  bool iterate = true) {
+  const std::size_t n = p.x.size(), k = free_alpha ? 3 : 2;
+  GslData data{&p, alpha, free_alpha};
+  gsl_multifit_nlinear_fdf fdf{};
+  fdf.f = gsl_residuals;
+  fdf.df = gsl_jacobian;
+  fdf.fvv = nullptr;
+  fdf.n = n;
+  fdf.p = k;
+  fdf.params = &data;
+  gsl_multifit_nlinear_parameters params = gsl_multifit_nlinear_default_parameters();
+  params.trs = gsl_multifit_nlinear_trs_lm;
+  params.scale = gsl_multifit_nlinear_scale_more;
+  gsl_multifit_nlinear_workspace* work =
+      gsl_multifit_nlinear_alloc(gsl_multifit_nlinear_trust, &params, n, k);
+  gsl_vector* x0 = gsl_vector_alloc(k);
+  gsl_vector* w = gsl_vector_alloc(n);
+  gsl_matrix* covar = gsl_matrix_alloc(k, k);
+  gsl_vector_set(x0, 0, c);
+  gsl_vector_set(x0, 1, A);
+  if (free_alpha) gsl_vector_set(x0, 2, alpha);
+  for (std::size_t i = 0; i < n; ++i) gsl_vector_set(w, i, p.w[i]);
+
+  GslResult out;
+  int info = 0;
+  gsl_multifit_nlinear_winit(x0, w, &fdf, work);
+  const int status =
+      iterate ? gsl_multifit_nlinear_driver(200, 1e-12, 1e-12, 0.0, nullptr, nullptr, &info, work)
+              : GSL_SUCCESS;
+  const gsl_vector* best = gsl_multifit_nlinear_position(work);
+  out.c = gsl_vector_get(best, 0);
+  out.A = gsl_vector_get(best, 1);
+  out.alpha = free_alpha ? gsl_vector_get(best, 2) : alpha;
+  out.converged = status == GSL_SUCCESS || status == GSL_EMAXITER;
+  // Columns of J with |R_ii| <= 1e-12 |R_11| are dropped (zero rows/columns): singular.
+  gsl_multifit_nlinear_covar(gsl_multifit_nlinear_jac(work), 1e-12, covar);
+  for (std::size_t a = 0; a < k; ++a) {
+    out.variance[a] = gsl_matrix_get(covar, a, a);
+    if (!(out.variance[a] > 0)) out.singular = true;
   }
+  if (!free_alpha) out.variance[2] = 0.0;
+  gsl_matrix_free(covar);
+  gsl_vector_free(w);
+  gsl_vector_free(x0);
+  gsl_multifit_nlinear_free(work);
+  return out;
 }
 
 PowerLawFit failure(PowerLawFit fit, std::string message) {
@@ -202,6 +213,9 @@ std::size_t count_distinct(std::vector<double> values) {
 PowerLawFit fit_power_law(const std::vector<double>& x, const std::vector<double>& y,
                           const std::vector<double>& y_err, Sign sign,
                           std::optional<double> fixed_alpha) {
+  // GSL's default error handler aborts the process; every GSL status is checked here instead.
+  static const bool gsl_handler_off = (gsl_set_error_handler_off(), true);
+  (void)gsl_handler_off;
   PowerLawFit fit;
   fit.alpha_fixed = fixed_alpha.has_value();
   fit.n = static_cast<int>(x.size());
@@ -263,14 +277,7 @@ PowerLawFit fit_power_law(const std::vector<double>& x, const std::vector<double
   const LinearSolution lin = solve_linear(p, alpha);
   if (!lin.ok) return failure(fit, "power-law fit: linear least squares for (c, A) is singular");
   double c = lin.c, A = lin.A;
-  if (!fixed_alpha) polish(p, c, A, alpha);
-
-  const double chi2 = chi2_at(p, c, A, alpha);
-  const double dof = static_cast<double>(x.size() - n_params);
-  fit.c = c;
-  fit.A = A;
-  fit.alpha = alpha;
-  fit.chi2_per_dof = chi2 / dof;
+  const double profile_chi2_value = chi2_at(p, c, A, alpha);
 
   if (!fixed_alpha) {
     double term = 0, size = 0;
@@ -284,24 +291,34 @@ PowerLawFit fit_power_law(const std::vector<double>& x, const std::vector<double
                      "(y does not vary with x)");
   }
 
-  std::array<double, 3> variance{};
-  const double scale = y_err.empty() ? fit.chi2_per_dof : 1.0;
-  if (fixed_alpha) {
-    Matrix<2> jtj, inv;
-    std::array<double, 2> jtr;
-    normal_equations<2>(p, c, A, alpha, jtj, jtr);
-    if (!invert_spd<2>(jtj, inv))
-      return failure(fit, "power-law fit: covariance of (c, A) is singular");
-    variance = {inv[0][0] * scale, inv[1][1] * scale, 0.0};
+  // GSL from the profile optimum; its optimum is kept when it is no worse and the exponent
+  // stays in the search interval (else the profile optimum on the bound is kept).
+  GslResult g = gsl_fit(p, c, A, alpha, !fixed_alpha);
+  const bool gsl_inside =
+      fixed_alpha || (std::isfinite(g.alpha) && g.alpha >= kAlphaMin && g.alpha <= kAlphaMax);
+  if (gsl_inside && std::isfinite(g.c) && std::isfinite(g.A) &&
+      chi2_at(p, g.c, g.A, g.alpha) <= profile_chi2_value) {
+    c = g.c;
+    A = g.A;
+    alpha = g.alpha;
   } else {
-    Matrix<3> jtj, inv;
-    std::array<double, 3> jtr;
-    normal_equations<3>(p, c, A, alpha, jtj, jtr);
-    if (!invert_spd<3>(jtj, inv))
-      return failure(fit, "power-law fit: exponent undetermined (fitted amplitude A = " +
-                              std::to_string(A) + " is too close to 0)");
-    variance = {inv[0][0] * scale, inv[1][1] * scale, inv[2][2] * scale};
+    g = gsl_fit(p, c, A, alpha, !fixed_alpha, /*iterate=*/false);  // covariance there
   }
+  if (g.singular) {
+    if (fixed_alpha) return failure(fit, "power-law fit: covariance of (c, A) is singular");
+    return failure(fit, "power-law fit: exponent undetermined (fitted amplitude A = " +
+                            std::to_string(A) + " is too close to 0)");
+  }
+
+  const double chi2 = chi2_at(p, c, A, alpha);
+  const double dof = static_cast<double>(x.size() - n_params);
+  fit.c = c;
+  fit.A = A;
+  fit.alpha = alpha;
+  fit.chi2_per_dof = chi2 / dof;
+  const double scale = y_err.empty() ? fit.chi2_per_dof : 1.0;
+  const std::array<double, 3> variance{g.variance[0] * scale, g.variance[1] * scale,
+                                       g.variance[2] * scale};
   fit.c_err = std::sqrt(variance[0]);
   fit.A_err = std::sqrt(variance[1]);
   fit.alpha_err = std::sqrt(variance[2]);
