@@ -41,9 +41,10 @@ struct PowerLawFit {
 /// > 0, y finite, at least 3 points (4 with alpha free), at least 2 (3) distinct x values,
 /// fixed alpha finite and > 0.
 /// Method: for fixed alpha the model is linear in (c, A); chi2(alpha) is profiled on a dense
-/// scan of [kAlphaMin, kAlphaMax], refined by golden section around the best scan point, then
-/// polished by Gauss-Newton steps on all three parameters. Errors from (J^T W J)^-1 at the
-/// optimum.
+/// scan of [kAlphaMin, kAlphaMax] and refined by golden section around the best scan point (a
+/// global starting point), then GSL's gsl_multifit_nlinear (trust-region Levenberg-Marquardt)
+/// minimises chi2 on all parameters. Errors from (J^T W J)^-1 at the optimum
+/// (gsl_multifit_nlinear_covar). Turns GSL's abort-on-error handler off for the process.
 PowerLawFit fit_power_law(const std::vector<double>& x, const std::vector<double>& y,
                           const std::vector<double>& y_err, Sign sign,
                           std::optional<double> fixed_alpha);
@@ -122,5 +123,90 @@ struct PlotFiles {
 PlotFiles write_rheology_plot(const std::vector<RheologyPoint>& points,
                               const std::vector<StateFit>& fits,
                               const std::filesystem::path& out_prefix);
+
+// --- Inertial-number convention ---------------------------------------------------------------
+
+/// Which inertial number a fit uses. The database has both: `I` = g d sqrt(rho_p / P) with g
+/// the engineering shear rate (standard), and `I_paper` = gdot_paper (d/2) sqrt(rho_p / P) =
+/// I / 4, the paper's formula. The paper's fit window 6e-3 < I < 6e-2 is in its own I.
+enum class IConvention { paper, standard };
+std::string to_string(IConvention convention);            ///< "paper" | "standard"
+IConvention parse_i_convention(const std::string& name);  ///< throws std::invalid_argument
+/// The `points`/`runs` column holding that convention's I: "I_paper" or "I".
+std::string i_column(IConvention convention);
+
+// --- Agreement of per-state parameters ----------------------------------------------------------
+
+/// Whether values with 1-sigma errors agree with one common value: the inverse-variance
+/// weighted mean, chi2 = sum ((v - mean)/err)^2 with n - 1 degrees of freedom and its
+/// p-value (GSL's gsl_cdf_chisq_Q). agree = p_value >= p_threshold. Entries whose value or
+/// error is not finite or whose error is not > 0 are skipped (n counts the others); with
+/// n < 2, ok is false.
+struct AgreementTest {
+  int n = 0;
+  double mean = 0, mean_err = 0, chi2 = 0, p_value = 0;
+  int dof = 0;
+  bool agree = false;
+  bool ok = false;
+  std::string message;
+};
+AgreementTest test_agreement(const std::vector<double>& values, const std::vector<double>& errors,
+                             double p_threshold = 0.05);
+
+// --- Fluctuation scaling
+// --------------------------------------------------------------------------
+
+/// The paper's fluctuation-scaling exponents of one property: N^a P^b Delta = (P^c I)^d, and
+/// its fitted d (whole range) and d+ (high-I range, where the paper reports one), with
+/// e = d (c - 1/2) - b. Unreported values are NaN.
+struct ScalingExponents {
+  std::string
+      property;       ///< runs/points column stem: pressure, shear_rate, tau, N1, N0, phi, Z, a_c
+  std::string label;  ///< for figures: P, shear rate, tau, N_1, N_0, phi, Z, a_c
+  double a = 0.5, b = 0, c = 0;
+  double paper_d = 0, paper_d_err = 0, paper_e = 0;
+  double paper_d_high = 0, paper_d_high_err = 0, paper_e_high = 0;
+};
+/// The paper's table (variance Delta, not the relative variance), in the order above.
+const std::vector<ScalingExponents>& paper_scaling_exponents();
+
+/// One (P, N, mu_ext) point's variance Delta of a property (mean over its done realizations
+/// of the steady-state population variance, the `X_var` columns of `runs`).
+struct FluctuationPoint {
+  double P = 0;
+  long long N = 0;
+  double I = 0;  ///< in the fit's convention
+  double delta = 0;
+  bool usable = true;
+};
+
+/// Fit of log10(N^a P^b Delta) = log10(K) + d log10(P^c I), unweighted linear least squares
+/// (GSL gsl_fit_linear; errors from the residual scatter, as the paper's regression), over
+/// points with I_lo <= I < I_hi.
+struct FluctuationFit {
+  std::string property;
+  std::string range;  ///< "all", "low" (I < split) or "high" (I >= split)
+  double a = 0, b = 0, c = 0;
+  double I_lo = 0, I_hi = 0;  ///< the I range of the fit (0 / inf: open)
+  int n = 0;
+  double d = 0, d_err = 0, log10_K = 0, log10_K_err = 0, e = 0, e_err = 0, r2 = 0;
+  bool ok = false;
+  std::string message;
+};
+
+struct FluctuationOptions {
+  std::optional<double> split_I;  ///< also fit I < split and I >= split separately
+  bool include_unusable = false;
+};
+
+/// Fits one property: the whole range, and with split_I the two ranges. Points with a
+/// non-finite or non-positive I, Delta or P are skipped; at least 3 points are needed.
+std::vector<FluctuationFit> fit_fluctuation(const std::vector<FluctuationPoint>& points,
+                                            const ScalingExponents& exponents,
+                                            const FluctuationOptions& options = {});
+
+/// x = P^c I and y = N^a P^b Delta of a point (the scaled axes of the paper's figure).
+double scaled_x(const FluctuationPoint& p, const ScalingExponents& e);
+double scaled_y(const FluctuationPoint& p, const ScalingExponents& e);
 
 }  // namespace rheo
