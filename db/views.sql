@@ -213,3 +213,23 @@ SELECT campaign, state_index, P, N, mu_ext, n_realizations, n_done, n_arrested,
   "D_trace", "D_trace_spread",
   CASE WHEN "D_trace_k" > 0 THEN max(sqrt("D_trace_e2") / "D_trace_k", coalesce("D_trace_spread", 0.0) / sqrt("D_trace_k")) END AS "D_trace_err"
 FROM spread;
+
+-- Fits written by `rheosweep fit` (tables of db/migrations/004_fits.sql; docs/analysis.md).
+-- Recomputed on demand: run `rheosweep fit --db FILE` again after new results.
+DROP VIEW IF EXISTS fits;
+DROP VIEW IF EXISTS fit_agreement;
+DROP VIEW IF EXISTS fluctuation_fits;
+CREATE VIEW fits AS
+SELECT campaign, variant, P, N, pooled, members, n_points, n_excluded,
+  mu_c, mu_c_err, A_mu, A_mu_err, alpha_mu, alpha_mu_err, alpha_mu_fixed, R2_mu, chi2_mu, ok_mu,
+  phi_c, phi_c_err, A_phi, A_phi_err, alpha_phi, alpha_phi_err, alpha_phi_fixed, R2_phi,
+  chi2_phi, ok_phi, message, I_convention, I_min, I_max, fitted_at
+FROM analysis_fits;
+CREATE VIEW fit_agreement AS
+SELECT campaign, variant, parameter, P_max, n_states, mean, mean_err, chi2, dof, p_value, agree,
+  message, fitted_at
+FROM analysis_agreement;
+CREATE VIEW fluctuation_fits AS
+SELECT campaign, property, range, a, b, c, I_lo, I_hi, n_points, d, d_err, e, e_err, log10_K,
+  log10_K_err, R2, ok, paper_d, paper_d_err, paper_e, message, I_convention, fitted_at
+FROM analysis_fluctuation_fits;

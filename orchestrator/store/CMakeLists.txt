@@ -4,7 +4,8 @@ target_sources(rheo_core PRIVATE
   ${CMAKE_CURRENT_SOURCE_DIR}/store.cpp
   ${CMAKE_CURRENT_SOURCE_DIR}/sqlite.cpp
   ${CMAKE_CURRENT_SOURCE_DIR}/series_csv.cpp
-  ${CMAKE_CURRENT_SOURCE_DIR}/format.cpp)
+  ${CMAKE_CURRENT_SOURCE_DIR}/format.cpp
+  ${CMAKE_CURRENT_SOURCE_DIR}/analysis_rows.cpp)
 # The embedding custom commands only get build rules in the directory that defines them, so
 # the embedded scripts are compiled by an object library of this directory and linked into
 # rheo_core.
@@ -12,5 +13,7 @@ add_library(rheo_store_sql OBJECT)
 rheo_embed_text(rheo_store_sql store_schema_v1 ${PROJECT_SOURCE_DIR}/db/schema.sql)
 rheo_embed_text(rheo_store_sql store_migration_v2
                 ${PROJECT_SOURCE_DIR}/db/migrations/002_attempt_worker.sql)
+# NOTE for merging: 004_fits.sql must come after 003 once that migration is on main.
+rheo_embed_text(rheo_store_sql store_migration_v4 ${PROJECT_SOURCE_DIR}/db/migrations/004_fits.sql)
 rheo_embed_text(rheo_store_sql store_views ${PROJECT_SOURCE_DIR}/db/views.sql)
 target_sources(rheo_core PRIVATE $<TARGET_OBJECTS:rheo_store_sql>)

@@ -13,6 +13,7 @@
 namespace rheo::embedded {
 extern const char* const store_schema_v1;
 extern const char* const store_migration_v2;
+extern const char* const store_migration_v4;
 extern const char* const store_views;
 }  // namespace rheo::embedded
 
@@ -37,6 +38,9 @@ constexpr std::array<std::pair<JobStatus, std::string_view>, 7> kStatusNames{{
 const char* const* const kMigrations[] = {
     &embedded::store_schema_v1,
     &embedded::store_migration_v2,
+    // On this branch 004_fits.sql is the third script; after the merge with 003 it is the
+    // fourth (the lead orders it after store_migration_v3).
+    &embedded::store_migration_v4,
 };
 constexpr int kCurrentVersion = static_cast<int>(std::size(kMigrations));
 

@@ -158,7 +158,7 @@ class StoreTest : public ::testing::Test {
 TEST_F(StoreTest, FreshDatabaseIsCurrentWalWithForeignKeys) {
   auto store = open_rw();
   EXPECT_EQ(store->schema_version(), Store::current_schema_version());
-  EXPECT_EQ(Store::current_schema_version(), 2);
+  EXPECT_EQ(Store::current_schema_version(), 3);  // 004_fits.sql is the 3rd script here
   EXPECT_EQ(count(*store, "PRAGMA foreign_keys"), 1);
   sqlite3_stmt* stmt = nullptr;
   sqlite3_prepare_v2(store->handle(), "PRAGMA journal_mode", -1, &stmt, nullptr);
@@ -168,7 +168,7 @@ TEST_F(StoreTest, FreshDatabaseIsCurrentWalWithForeignKeys) {
   EXPECT_EQ(store->integrity_check(), "ok");
   // Reopening is idempotent.
   store.reset();
-  EXPECT_EQ(open_rw()->schema_version(), 2);
+  EXPECT_EQ(open_rw()->schema_version(), Store::current_schema_version());
 }
 
 TEST_F(StoreTest, UpgradesAVersion1DatabaseInPlace) {
@@ -195,7 +195,7 @@ TEST_F(StoreTest, UpgradesAVersion1DatabaseInPlace) {
   }
   EXPECT_THROW(open_ro(), StoreError);  // a reader never migrates
   auto store = open_rw();
-  EXPECT_EQ(store->schema_version(), 2);
+  EXPECT_EQ(store->schema_version(), Store::current_schema_version());
   ASSERT_TRUE(store->job("old"));
   EXPECT_EQ(store->job("old")->N, 300);
   const auto attempts = store->attempts("old");
@@ -683,13 +683,13 @@ TEST_F(StoreTest, QueryRefusesWritesAndChangesNothing) {
   EXPECT_EQ(count(*check, "SELECT count(*) FROM samples"), 5);
   EXPECT_EQ(count(*check, "SELECT count(*) FROM results WHERE mu = 0.3"), 1);
   EXPECT_EQ(count(*check, "SELECT count(*) FROM sqlite_schema WHERE name IN ('runs', 't')"), 1);
-  EXPECT_EQ(check->schema_version(), 2);
+  EXPECT_EQ(check->schema_version(), Store::current_schema_version());
   EXPECT_EQ(check->integrity_check(), "ok");
 
   // Reads pass, including reporting pragmas; several statements give the last one's rows.
   EXPECT_EQ(ro->query("SELECT count(*) AS n FROM runs").columns, std::vector<std::string>{"n"});
   EXPECT_FALSE(ro->query("PRAGMA table_info(points)").rows.empty());
-  EXPECT_EQ(ro->query("PRAGMA user_version").rows[0][0], 2);
+  EXPECT_EQ(ro->query("PRAGMA user_version").rows[0][0], Store::current_schema_version());
   const auto last = ro->query("SELECT 1; -- comment\n SELECT 'a', 2.5, NULL;  ");
   ASSERT_EQ(last.rows.size(), 1u);
   EXPECT_EQ(last.rows[0][0], "a");
@@ -743,7 +743,7 @@ TEST_F(StoreTest, StatusCountsPerCampaignAndStateWithRunningAndFailures) {
   store->record_checkpoint(running, 5000);
 
   const nlohmann::json status = store->status().json;
-  EXPECT_EQ(status["schema_version"], 2);
+  EXPECT_EQ(status["schema_version"], Store::current_schema_version());
   ASSERT_EQ(status["campaigns"].size(), 1u);
   const auto& c = status["campaigns"][0];
   EXPECT_EQ(c["name"], "paper");

@@ -158,6 +158,17 @@ class Store {
   /// Throws StoreError for any other view name.
   std::string export_table(const std::string& view, ExportFormat format) const;
 
+  /// Rows of one derived analysis table (a table named analysis_*, db/migrations/004_fits.sql).
+  struct AnalysisRows {
+    std::string table;
+    std::vector<std::string> columns;
+    std::vector<std::vector<nlohmann::json>> rows;  ///< null, number, boolean or string cells
+  };
+  /// In one transaction: deletes CAMPAIGN's rows (column `campaign`) from each table and
+  /// inserts the given rows (`rheosweep fit`). Needs a read-write store; refuses tables not
+  /// named analysis_*. Throws StoreError; on error nothing changes.
+  void replace_analysis_rows(const std::string& campaign, const std::vector<AnalysisRows>& tables);
+
   sqlite3* handle() const { return db_; }  ///< for tests and benchmarks only
 
  private:

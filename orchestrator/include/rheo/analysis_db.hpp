@@ -1,0 +1,67 @@
+#pragma once
+// The analysis of one campaign read from a database: the points in a chosen inertial-number
+// convention, the per-state and pooled fits (alpha_mu free and fixed), the agreement of the
+// pooled states' parameters, and the fluctuation scaling; and their storage in the analysis_*
+// tables behind the `fits`, `fit_agreement` and `fluctuation_fits` views (docs/analysis.md).
+#include <map>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "rheo/analysis.hpp"
+#include "rheo/store.hpp"
+
+namespace rheo {
+
+struct AnalysisOptions {
+  FitOptions fit;                               ///< I window in the chosen convention
+  IConvention convention = IConvention::paper;  ///< which I the fits and windows use
+  double fixed_alpha_mu = 0.35;                 ///< the 'fixed' variant (DeGiuli et al.)
+  FluctuationOptions fluctuations;
+};
+
+/// One row of `points` with what the report draws (I in the analysis convention).
+struct PointRow {
+  RheologyPoint fit;  ///< P, N, mu_ext, I, I_err, mu, mu_err, phi, phi_err, usable
+  double I_standard = 0, I_paper = 0;
+  double Z = 0, Z_err = 0, N1_P = 0, N1_P_err = 0, N0_P = 0, N0_P_err = 0;
+  int n_realizations = 0, n_done = 0, n_arrested = 0, n_not_simple_shear = 0, n_failed = 0;
+};
+
+struct ParameterAgreement {
+  std::string variant;    ///< "free" or "fixed"
+  std::string parameter;  ///< mu_c, A_mu, alpha_mu, phi_c, A_phi, alpha_phi
+  double P_max = 0;
+  AgreementTest test;
+};
+
+struct CampaignAnalysis {
+  std::string campaign;
+  AnalysisOptions options;
+  std::vector<PointRow> points;
+  std::vector<StateFit> free_fits;   ///< alpha_mu free (rows of fit_rheology)
+  std::vector<StateFit> fixed_fits;  ///< alpha_mu = options.fixed_alpha_mu
+  std::vector<ParameterAgreement> agreement;
+  std::map<std::string, std::vector<FluctuationPoint>> fluctuation_points;  ///< by property
+  std::vector<FluctuationFit> fluctuation_fits;
+};
+
+/// Campaign names in the database, in creation order.
+std::vector<std::string> campaign_names(const Store& store);
+
+/// Reads CAMPAIGN's points and variances from a read-only STORE and fits them. Throws
+/// std::invalid_argument for bad options, StoreError on database errors.
+CampaignAnalysis analyse_campaign(const Store& store, const std::string& campaign,
+                                  const AnalysisOptions& options);
+
+/// Replaces ANALYSIS.campaign's rows of the analysis_* tables (STORE read-write).
+/// FITTED_AT: ISO-8601 UTC time stamp stored with every row.
+void store_analysis(Store& store, const CampaignAnalysis& analysis, const std::string& fitted_at);
+
+/// The current time as ISO-8601 UTC with milliseconds (2026-12-13T09:41:27.123Z).
+std::string utc_now();
+
+/// SQL string literal ('...' with quotes doubled).
+std::string sql_quote(const std::string& text);
+
+}  // namespace rheo
