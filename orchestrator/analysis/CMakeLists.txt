@@ -1,2 +1,2 @@
-target_sources(rheo_core PRIVATE power_law_fit.cpp fit_rheology.cpp format_fits.cpp fluctuations.cpp
+target_sources(rheo_core PRIVATE power_law_fit.cpp fit_rheology.cpp format_fits.cpp fluctuations.cpp analysis_db.cpp report.cpp
   rheology_plot.cpp)

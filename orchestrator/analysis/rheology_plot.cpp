@@ -137,6 +137,10 @@ bool run_gnuplot(const fs::path& script) {
 
 }  // namespace
 
+bool analysis_detail::run_gnuplot_script(const std::filesystem::path& script) {
+  return run_gnuplot(script);
+}
+
 PlotFiles write_rheology_plot(const std::vector<RheologyPoint>& points,
                               const std::vector<StateFit>& fits,
                               const std::filesystem::path& out_prefix) {

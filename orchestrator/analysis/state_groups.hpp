@@ -1,6 +1,7 @@
 #pragma once
 // Internal to the analysis sources: grouping of points by (P, N) state.
 #include <cstddef>
+#include <filesystem>
 #include <vector>
 
 #include "rheo/analysis.hpp"
@@ -15,6 +16,10 @@ struct StateGroup {
   long long N = 0;
   std::vector<std::size_t> indices;  ///< into the points, in input order
 };
+
+/// Runs gnuplot on SCRIPT (argument vector, stdin /dev/null). False if gnuplot is not on
+/// PATH; throws std::runtime_error if it fails.
+bool run_gnuplot_script(const std::filesystem::path& script);
 
 /// Groups POINTS by (P, N); groups sorted by P, then N.
 std::vector<StateGroup> group_by_state(const std::vector<RheologyPoint>& points);

@@ -1,69 +1,97 @@
 #include "analysis_commands.hpp"
 
+#include <algorithm>
 #include <iostream>
 #include <stdexcept>
 
+#include "rheo/report.hpp"
 #include "rheo/store.hpp"
 
 namespace rheo::cli {
 namespace {
 
-std::string sql_quote(const std::string& text) {
-  std::string out = "'";
-  for (char c : text) {
-    out += c;
-    if (c == '\'') out += '\'';
-  }
-  return out + "'";
-}
-
-double number_or_nan(const nlohmann::json& cell) {
-  return cell.is_number() ? cell.get<double>() : std::numeric_limits<double>::quiet_NaN();
-}
-
-std::vector<RheologyPoint> read_points(const std::filesystem::path& db,
-                                       const std::optional<std::string>& campaign) {
+std::unique_ptr<Store> open_read_only(const std::filesystem::path& db) {
   if (!std::filesystem::exists(db)) throw StoreError(db.string() + ": no such database");
-  auto store = Store::open(db, Store::Mode::read_only);
-  std::string sql = "SELECT P, N, mu_ext, I, I_err, mu, mu_err, phi, phi_err, usable FROM points";
-  if (campaign) sql += " WHERE campaign = " + sql_quote(*campaign);
-  const auto result = store->query(sql);
-  std::vector<RheologyPoint> points;
-  for (const auto& row : result.rows) {
-    RheologyPoint p{};
-    p.P = number_or_nan(row[0]);
-    p.N = row[1].is_number() ? row[1].get<long long>() : 0;
-    p.mu_ext = number_or_nan(row[2]);
-    p.I = number_or_nan(row[3]);
-    p.I_err = number_or_nan(row[4]);
-    p.mu = number_or_nan(row[5]);
-    p.mu_err = number_or_nan(row[6]);
-    p.phi = number_or_nan(row[7]);
-    p.phi_err = number_or_nan(row[8]);
-    p.usable = row[9].is_number() && row[9].get<double>() != 0;
-    points.push_back(p);
+  return Store::open(db, Store::Mode::read_only);
+}
+
+std::vector<std::string> selected_campaigns(const Store& store, const std::filesystem::path& db,
+                                            const std::optional<std::string>& campaign) {
+  const auto names = campaign_names(store);
+  if (campaign) {
+    if (std::find(names.begin(), names.end(), *campaign) == names.end())
+      throw std::invalid_argument(db.string() + ": no campaign named \"" + *campaign + "\"");
+    return {*campaign};
   }
-  if (points.empty()) {
-    throw std::runtime_error(db.string() + ": the points view is empty" +
-                             (campaign ? " for campaign \"" + *campaign + "\"" : std::string()) +
-                             " (nothing has run yet?)");
+  if (names.empty()) throw std::runtime_error(db.string() + ": no campaign has been run");
+  return names;
+}
+
+void print_agreement(const CampaignAnalysis& a, const std::string& variant) {
+  for (const auto& g : a.agreement) {
+    if (g.variant != variant) continue;
+    std::cout << "pooled P < " << g.P_max << ": per-state " << g.parameter << ": " << g.test.message
+              << '\n';
   }
-  return points;
 }
 
 }  // namespace
 
 int cmd_fit(const std::filesystem::path& db, const FitCommandOptions& options) {
-  const auto points = read_points(db, options.campaign);
-  const auto fits = fit_rheology(points, options.fit);
-  std::cout << format_fits(fits, parse_format(options.format));
+  AnalysisOptions analysis = options.analysis;
+  if (options.alpha_mu) analysis.fixed_alpha_mu = *options.alpha_mu;
+  std::vector<CampaignAnalysis> results;
+  {
+    // A database from an older rheosweep is upgraded first (the analysis tables are new).
+    if (options.store) {
+      if (!std::filesystem::exists(db)) throw StoreError(db.string() + ": no such database");
+      Store::open(db, Store::Mode::read_write);
+    }
+    auto store = open_read_only(db);
+    for (const auto& name : selected_campaigns(*store, db, options.campaign))
+      results.push_back(analyse_campaign(*store, name, analysis));
+  }
+  const Format format = parse_format(options.format);
+  const std::string variant = options.alpha_mu ? "fixed" : "free";
+  for (const auto& a : results) {
+    if (a.points.empty()) {
+      std::cerr << "campaign \"" << a.campaign << "\": the points view is empty (nothing has run "
+                << "yet?)\n";
+    }
+    if (results.size() > 1 && format == Format::table)
+      std::cout << "campaign \"" << a.campaign << "\"\n";
+    if (format == Format::table)
+      std::cout << "I = " << i_column(analysis.convention) << " (" << to_string(analysis.convention)
+                << " convention), fitted over " << analysis.fit.I_min << " < I < "
+                << analysis.fit.I_max << '\n';
+    std::cout << format_fits(options.alpha_mu ? a.fixed_fits : a.free_fits, format);
+    if (format == Format::table) print_agreement(a, variant);
+  }
+  if (options.store) {
+    auto store = Store::open(db, Store::Mode::read_write);
+    const std::string now = utc_now();
+    for (const auto& a : results) store_analysis(*store, a, now);
+    if (format == Format::table)
+      std::cerr << "stored in " << db.string()
+                << " (views fits, fit_agreement, fluctuation_fits)\n";
+  }
   return 0;
 }
 
 int cmd_plot(const std::filesystem::path& db, const FitCommandOptions& options,
              const std::filesystem::path& out_prefix) {
-  const auto points = read_points(db, options.campaign);
-  const auto fits = fit_rheology(points, options.fit);
+  auto store = open_read_only(db);
+  std::vector<RheologyPoint> points;
+  std::vector<StateFit> fits;
+  AnalysisOptions analysis = options.analysis;
+  if (options.alpha_mu) analysis.fixed_alpha_mu = *options.alpha_mu;
+  for (const auto& name : selected_campaigns(*store, db, options.campaign)) {
+    const auto a = analyse_campaign(*store, name, analysis);
+    for (const auto& p : a.points) points.push_back(p.fit);
+    const auto& f = options.alpha_mu ? a.fixed_fits : a.free_fits;
+    fits.insert(fits.end(), f.begin(), f.end());
+  }
+  if (points.empty()) throw std::runtime_error(db.string() + ": the points view is empty");
   const auto files = write_rheology_plot(points, fits, out_prefix);
   std::cout << "wrote " << files.script.string() << " and " << files.data.string() << '\n';
   if (files.png) {
@@ -71,6 +99,24 @@ int cmd_plot(const std::filesystem::path& db, const FitCommandOptions& options,
   } else if (!files.message.empty()) {
     std::cout << files.message << '\n';
   }
+  return 0;
+}
+
+int cmd_report(const std::filesystem::path& db, const std::filesystem::path& out,
+               const ReportCommandOptions& options) {
+  ReportOptions r;
+  r.db = db;
+  r.out = out;
+  r.campaign = options.fit.campaign;
+  r.analysis = options.fit.analysis;
+  if (options.fit.alpha_mu) r.analysis.fixed_alpha_mu = *options.fit.alpha_mu;
+  r.series_jobs = options.series_jobs;
+  const ReportSummary s = write_report(r);
+  for (const auto& w : s.warnings) std::cerr << "warning: " << w << '\n';
+  std::cout << "report of campaign \"" << s.campaign << "\": " << s.figures << " figures, "
+            << s.tables << " tables";
+  if (s.open_jobs > 0) std::cout << " (" << s.open_jobs << " jobs still open)";
+  std::cout << "\n" << s.index.string() << '\n';
   return 0;
 }
 

@@ -346,30 +346,50 @@ int main(int argc, char** argv) {
       ->default_val("runs");
 
   rheo::cli::FitCommandOptions fit_options;
-  std::optional<double> alpha_mu;
+  std::optional<double> alpha_mu, split_I;
   std::optional<std::string> fit_campaign;
+  std::string i_convention = "paper";
   auto add_fit_options = [&](CLI::App* cmd) {
     cmd->add_option("--db", db, "SQLite database")->required();
-    cmd->add_option("--I-min", fit_options.fit.I_min, "smallest inertial number fitted")
+    cmd->add_option("--I-convention", i_convention,
+                    "paper: fit I_paper = I/4 (the paper's formula and window); standard: I")
+        ->check(CLI::IsMember({"paper", "standard"}))
+        ->default_val("paper");
+    cmd->add_option("--I-min", fit_options.analysis.fit.I_min, "smallest inertial number fitted")
         ->default_val(6e-3);
-    cmd->add_option("--I-max", fit_options.fit.I_max, "largest inertial number fitted")
+    cmd->add_option("--I-max", fit_options.analysis.fit.I_max, "largest inertial number fitted")
         ->default_val(6e-2);
-    cmd->add_option("--alpha-mu", alpha_mu, "fix the mu(I) exponent (DeGiuli et al.: 0.35)");
+    cmd->add_option("--alpha-mu", alpha_mu,
+                    "show the fits with the mu(I) exponent fixed (DeGiuli et al.: 0.35)");
+    cmd->add_option("--split-I", split_I,
+                    "fluctuation scaling: also fit below and above this inertial number");
     cmd->add_option("--campaign", fit_campaign, "only this campaign's points");
-    cmd->add_flag("--include-unusable", fit_options.fit.include_unusable,
+    cmd->add_flag("--include-unusable", fit_options.analysis.fit.include_unusable,
                   "also fit points with an arrested or non-simple-shear realization");
   };
   auto* fit = app.add_subcommand(
-      "fit", "power-law fits mu(I) = mu_c + A I^alpha and phi(I) = phi_c - B I^beta per (P, N)");
+      "fit",
+      "power-law fits mu(I) = mu_c + A I^alpha and phi(I) = phi_c - B I^beta per (P, N), "
+      "pooled fit, fluctuation scaling; stored in the database (views fits, fluctuation_fits)");
   add_fit_options(fit);
   fit->add_option("--format", fit_options.format, "output format")
       ->check(CLI::IsMember({"table", "csv", "json"}))
       ->default_val("table");
+  bool no_store = false;
+  fit->add_flag("--no-store", no_store, "print only; do not write the fits into the database");
   std::string plot_prefix;
   auto* plot = app.add_subcommand(
       "plot", "mu(I) and phi(I) with their fits: PREFIX.gp, PREFIX.dat and PREFIX.png (gnuplot)");
   add_fit_options(plot);
   plot->add_option("--out", plot_prefix, "output prefix, e.g. figures/rheology")->required();
+  rheo::cli::ReportCommandOptions report_options;
+  std::string report_dir;
+  auto* report = app.add_subcommand(
+      "report", "static report folder: index.html, figures (SVG, PNG), tables (CSV); read-only");
+  add_fit_options(report);
+  report->add_option("--out", report_dir, "output folder (created)")->required();
+  report->add_option("--series", report_options.series_jobs,
+                     "job id whose time series to draw (repeatable; default: a few chosen)");
 
   try {
     app.parse(argc, argv);
@@ -398,12 +418,19 @@ int main(int argc, char** argv) {
           std::chrono::milliseconds(static_cast<std::int64_t>(retry_delay_s * 1000.0));
       return rheo::run_campaign(run_options);
     }
-    if (*fit || *plot) {
-      fit_options.fit.fixed_alpha_mu = alpha_mu;
+    if (*fit || *plot || *report) {
+      fit_options.alpha_mu = alpha_mu;
       fit_options.campaign = fit_campaign;
+      fit_options.store = !no_store;
+      fit_options.analysis.fluctuations.split_I = split_I;
+      fit_options.analysis.fluctuations.include_unusable =
+          fit_options.analysis.fit.include_unusable;
       try {
-        return *fit ? rheo::cli::cmd_fit(db, fit_options)
-                    : rheo::cli::cmd_plot(db, fit_options, plot_prefix);
+        fit_options.analysis.convention = rheo::parse_i_convention(i_convention);
+        if (*fit) return rheo::cli::cmd_fit(db, fit_options);
+        if (*plot) return rheo::cli::cmd_plot(db, fit_options, plot_prefix);
+        report_options.fit = fit_options;
+        return rheo::cli::cmd_report(db, report_dir, report_options);
       } catch (const std::invalid_argument& e) {
         throw UsageError(e.what());
       }

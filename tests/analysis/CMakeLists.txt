@@ -1,4 +1,12 @@
 add_executable(analysis_tests test_power_law_fit.cpp test_fit_rheology.cpp test_format_fits.cpp
-  test_rheology_plot.cpp test_fluctuations.cpp)
-target_link_libraries(analysis_tests PRIVATE rheo_core GTest::gtest_main rheo_warnings)
+  test_rheology_plot.cpp test_fluctuations.cpp test_report.cpp test_analysis_cli.cpp)
+target_link_libraries(analysis_tests PRIVATE rheo_core SQLite::SQLite3 GTest::gtest_main
+  rheo_warnings)
+target_compile_definitions(analysis_tests PRIVATE RHEOSWEEP_EXE="$<TARGET_FILE:rheosweep>")
+add_dependencies(analysis_tests rheosweep)
 gtest_discover_tests(analysis_tests DISCOVERY_TIMEOUT 60)
+# Headless Chromium on a generated report (skips without chromium unless CI=true).
+add_executable(report_browser_tests test_report_browser.cpp)
+target_link_libraries(report_browser_tests PRIVATE rheo_core SQLite::SQLite3 GTest::gtest_main
+  rheo_warnings)
+gtest_discover_tests(report_browser_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300)

@@ -1,0 +1,117 @@
+#pragma once
+// A synthetic sweep database with known rheology and fluctuation scaling, written through the
+// Store (schema, views) and direct inserts (jobs, results, samples), for the fit and report
+// tests. Realizations are offset by -eps, 0, +eps so the realization mean is exact.
+#include <sqlite3.h>
+
+#include <cmath>
+#include <filesystem>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+#include "rheo/analysis.hpp"
+#include "rheo/store.hpp"
+
+namespace rheo::test {
+
+struct SyntheticState {
+  double P;
+  long long N;
+  double mu_c, A_mu, alpha_mu, phi_c, A_phi, alpha_phi;
+};
+
+struct SyntheticCampaign {
+  std::string name = "synthetic";
+  std::vector<SyntheticState> states;
+  std::vector<double> I_paper;  ///< the paper's I of each (P, N, mu_ext) point
+  double eps_mu = 2e-3, eps_phi = 1e-3;
+  double K = 0.01;             ///< N^a P^b Delta = K (P^c I_paper)^d, d = the paper's d
+  bool unusable_point = true;  ///< per state, one extra point: done + arrested + pending
+  int series_samples = 50;     ///< samples imported for every done job
+};
+
+/// The variance the synthetic database stores for PROPERTY at (P, N, I_paper).
+inline double synthetic_delta(const SyntheticCampaign& c, const ScalingExponents& e, double P,
+                              long long N, double I) {
+  return c.K * std::pow(std::pow(P, e.c) * I, e.paper_d) /
+         (std::pow(static_cast<double>(N), e.a) * std::pow(P, e.b));
+}
+
+inline void exec_sql(sqlite3* db, const std::string& sql) {
+  char* err = nullptr;
+  if (sqlite3_exec(db, sql.c_str(), nullptr, nullptr, &err) != SQLITE_OK) {
+    std::string m = err ? err : "?";
+    sqlite3_free(err);
+    throw std::runtime_error("synthetic db: " + m + " in " + sql.substr(0, 200));
+  }
+}
+
+inline std::string q(double v) {
+  char buf[64];
+  std::snprintf(buf, sizeof buf, "%.17g", v);
+  return buf;
+}
+
+inline void build_synthetic_db(const std::filesystem::path& path, const SyntheticCampaign& c) {
+  auto store = Store::open(path, Store::Mode::read_write);
+  sqlite3* db = store->handle();
+  exec_sql(db, "BEGIN");
+  exec_sql(db, "INSERT INTO campaigns (name, source, hash, created_at, updated_at) VALUES ('" +
+                   c.name + "', '{}', '0', 'then', 'then')");
+  const std::string cid = "(SELECT campaign_id FROM campaigns WHERE name = '" + c.name + "')";
+  int job = 0;
+  auto add_job = [&](int state, const SyntheticState& s, double I, int r, const char* status,
+                     bool with_result) {
+    const std::string id = c.name.substr(0, 3) + "j" + std::to_string(job++);
+    const double mu = s.mu_c + s.A_mu * std::pow(I, s.alpha_mu) + (r - 1) * c.eps_mu;
+    const double phi = s.phi_c - s.A_phi * std::pow(I, s.alpha_phi) + (r - 1) * c.eps_phi;
+    const double mu_ext = std::round((s.mu_c + s.A_mu * std::pow(I, s.alpha_mu)) * 1e6) / 1e6;
+    exec_sql(db,
+             "INSERT INTO jobs (job_id, N, P, mu_ext, realization, seed, spec, job_dir, "
+             "status, created_at) VALUES ('" +
+                 id + "', " + std::to_string(s.N) + ", " + q(s.P) + ", " + q(mu_ext) + ", " +
+                 std::to_string(r) + ", 1, '{}', '/tmp/" + id + "', '" + status + "', 'then')");
+    exec_sql(db, "INSERT INTO campaign_jobs (campaign_id, job_id, state_index) VALUES (" + cid +
+                     ", '" + id + "', " + std::to_string(state) + ")");
+    if (!with_result) return;
+    exec_sql(db, "INSERT INTO attempts (job_id, started_at, executor) VALUES ('" + id +
+                     "', 'then', 'local')");
+    std::string cols =
+        "job_id, attempt_id, status, converged, steps, series_samples, "
+        "recorded_at, raw, \"I\", \"I_err\", \"I_paper\", \"I_paper_err\", mu, "
+        "mu_err, phi, phi_err, \"Z\", \"Z_err\", \"N1_P\", \"N1_P_err\", "
+        "\"N0_P\", \"N0_P_err\"";
+    std::string vals = "'" + id + "', last_insert_rowid(), '" + status + "', 1, 1000, " +
+                       std::to_string(c.series_samples) + ", 'then', '{}', " + q(4 * I) + ", " +
+                       q(4e-4 * I) + ", " + q(I) + ", " + q(1e-4 * I) + ", " + q(mu) + ", 1e-4, " +
+                       q(phi) + ", 5e-5, " + q(4 + 10 * I) + ", 0.01, " + q(0.1 * I) + ", 0.001, " +
+                       q(-0.2 * I) + ", 0.001";
+    for (const auto& e : paper_scaling_exponents()) {
+      cols += ", \"" + e.property + "_var\"";
+      vals += ", " + q(synthetic_delta(c, e, s.P, s.N, I));
+    }
+    exec_sql(db, "INSERT INTO results (" + cols + ") VALUES (" + vals + ")");
+    for (int k = 0; k < c.series_samples; ++k) {
+      exec_sql(db,
+               "INSERT INTO samples (job_id, step, time, \"I\", \"I_paper\", mu, phi, "
+               "\"Z\") VALUES ('" +
+                   id + "', " + std::to_string(k * 100) + ", " + q(k * 0.5) + ", " +
+                   q(4 * I * (1 + 0.1 * std::sin(k))) + ", " + q(I * (1 + 0.1 * std::sin(k))) +
+                   ", " + q(mu + 0.01 * std::cos(k)) + ", " + q(phi) + ", " + q(4 + 10 * I) + ")");
+    }
+  };
+  for (std::size_t si = 0; si < c.states.size(); ++si) {
+    const auto& s = c.states[si];
+    for (double I : c.I_paper)
+      for (int r = 0; r < 3; ++r) add_job(static_cast<int>(si), s, I, r, "done", true);
+    if (c.unusable_point) {
+      add_job(static_cast<int>(si), s, 1e-4, 0, "done", true);
+      add_job(static_cast<int>(si), s, 1e-4, 1, "arrested", true);
+      add_job(static_cast<int>(si), s, 1e-4, 2, "pending", false);
+    }
+  }
+  exec_sql(db, "COMMIT");
+}
+
+}  // namespace rheo::test
