@@ -52,6 +52,10 @@ int cmd_fit(const std::filesystem::path& db, const FitCommandOptions& options) {
       results.push_back(analyse_campaign(*store, name, analysis));
   }
   const Format format = parse_format(options.format);
+  if (format != Format::table && results.size() > 1)
+    throw std::invalid_argument(db.string() + " has " + std::to_string(results.size()) +
+                                " campaigns: choose one with --campaign NAME for " +
+                                options.format + " output");
   const std::string variant = options.alpha_mu ? "fixed" : "free";
   for (const auto& a : results) {
     if (a.points.empty()) {

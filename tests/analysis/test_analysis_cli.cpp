@@ -105,6 +105,13 @@ TEST_F(AnalysisCli, BadInputExitsTwo) {
   const CliRun r = rheosweep("report --db " + db_.string() + " --out " + (dir_ / "r2").string());
   EXPECT_EQ(r.rc, 2) << r.out;
   EXPECT_NE(r.out.find("--campaign"), std::string::npos) << r.out;
+  // One CSV/JSON document per call: several campaigns need --campaign; the table lists each.
+  EXPECT_EQ(rheosweep("fit --no-store --format json --db " + db_.string()).rc, 2);
+  EXPECT_EQ(rheosweep("fit --no-store --format json --campaign synthetic --db " + db_.string()).rc,
+            0);
+  const CliRun table = rheosweep("fit --no-store --db " + db_.string());
+  EXPECT_EQ(table.rc, 0) << table.out;
+  EXPECT_NE(table.out.find("campaign \"second\""), std::string::npos) << table.out;
 }
 
 }  // namespace
