@@ -165,7 +165,8 @@ std::string figure_script(const Figure& f) {
     if (f.panels.size() == 1) body << "set title " << gp_quote(f.title) << "\n";
     body << p.setup;
     if (p.clauses.empty()) {
-      body << "unset logscale\nset xrange [0:1]\nset yrange [0:1]\nunset key\n"
+      body << "unset logscale\nunset arrow\nset format x '%g'\nset format y '%g'\nunset "
+              "xtics\nunset ytics\nset xrange [0:1]\nset yrange [0:1]\nunset key\n"
               "set label 'no data' at graph 0.5, graph 0.5 center\nplot 2 notitle\n";
     } else {
       body << "plot ";

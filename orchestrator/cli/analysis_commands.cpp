@@ -28,11 +28,16 @@ std::vector<std::string> selected_campaigns(const Store& store, const std::files
 }
 
 void print_agreement(const CampaignAnalysis& a, const std::string& variant) {
+  bool any = false;
   for (const auto& g : a.agreement) {
-    if (g.variant != variant) continue;
+    if (g.variant != variant || !g.test.ok) continue;
+    any = true;
     std::cout << "pooled P < " << g.P_max << ": per-state " << g.parameter << ": " << g.test.message
               << '\n';
   }
+  if (!any && a.options.fit.pooled_P_max)
+    std::cout << "pooled P < " << *a.options.fit.pooled_P_max
+              << ": fewer than 2 states with ok fits, no agreement test\n";
 }
 
 }  // namespace
