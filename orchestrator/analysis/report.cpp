@@ -914,12 +914,13 @@ ReportSummary write_report(const ReportOptions& o) {
   std::ostringstream h;
   h << "<!DOCTYPE html>\n<html lang=\"en\">\n<head>\n<meta charset=\"utf-8\">\n"
     << "<title>rheosweep report: " << html_escape(campaign) << "</title>\n"
-    << "<style>\nbody{font-family:sans-serif;margin:1.5em auto;max-width:1250px;color:#222}"
+    << "<style>\nbody{font-family:sans-serif;margin:1.5em auto;max-width:1260px;color:#222}"
        "\ntable{border-collapse:collapse;font-size:0.85em;margin:0.5em 0}"
        "\ntd,th{border:1px solid #ccc;padding:2px 6px;text-align:right}"
-       "\nth{background:#f0f0f0}\nfigure{display:inline-block;margin:0.5em;vertical-align:top}"
-       "\nfigure img{max-width:100%;border:1px solid #ddd}\nfigcaption{font-size:0.85em;"
-       "max-width:900px}\n.banner{background:#fff3cd;border:1px solid #e0c060;padding:0.6em}"
+       "\nth{background:#f0f0f0}\nfigure{display:inline-block;margin:0.4em;vertical-align:top;"
+       "width:600px}\nfigure.wide{width:1200px}\nfigure img{width:100%;height:auto;border:1px "
+       "solid #ddd}\nfigcaption{font-size:0.85em}\n.banner{background:#fff3cd;border:1px solid "
+       "#e0c060;padding:0.6em}"
        "\n.meta td{text-align:left}\n</style>\n</head>\n<body>\n";
   h << "<h1>rheosweep report: campaign &ldquo;" << html_escape(campaign) << "&rdquo;</h1>\n";
   if (summary.open_jobs > 0)
@@ -960,7 +961,8 @@ ReportSummary write_report(const ReportOptions& o) {
     h << "<li><a href=\"#table-" << t.name << "\">" << html_escape(t.title) << "</a></li>\n";
   h << "</ul>\n<h2>Figures</h2>\n";
   for (const Figure& f : figures) {
-    h << "<figure id=\"fig-" << f.name << "\">\n";
+    h << "<figure id=\"fig-" << f.name << "\"" << (f.width > 1000 ? " class=\"wide\"" : "")
+      << ">\n";
     if (gnuplot_ok)
       h << "<img src=\"" << f.name << ".svg\" width=\"" << f.width << "\" height=\"" << f.height
         << "\" alt=\"" << html_escape(f.name) << "\">\n";
