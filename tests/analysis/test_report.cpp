@@ -270,3 +270,39 @@ TEST_F(ReportTest, UnknownCampaignAndSeriesAreBadInput) {
 
 }  // namespace
 }  // namespace rheo
+
+namespace rheo {
+namespace {
+
+TEST_F(ReportTest, CampaignWithNothingRunYetStillGivesAPage) {
+  {
+    auto store = Store::open(db_, Store::Mode::read_write);
+    test::exec_sql(store->handle(),
+                   "INSERT INTO campaigns (name, source, hash, created_at, updated_at) VALUES "
+                   "('fresh', '{}', '1', 'then', 'then');"
+                   "INSERT INTO jobs (job_id, N, P, mu_ext, realization, seed, spec, job_dir, "
+                   "created_at) VALUES ('new1', 300, 1e-3, 0.2, 0, 1, '{}', '/tmp/new1', 'then');"
+                   "INSERT INTO campaign_jobs (campaign_id, job_id, state_index) VALUES ((SELECT "
+                   "campaign_id FROM campaigns WHERE name = 'fresh'), 'new1', 0);");
+  }
+  ReportOptions o;
+  o.db = db_;
+  o.out = dir_ / "fresh";
+  EXPECT_THROW(write_report(o), std::invalid_argument);  // two campaigns: which one?
+  o.campaign = "fresh";
+  const ReportSummary s = write_report(o);
+  EXPECT_EQ(s.open_jobs, 1);
+  const std::string html = [&] {
+    std::ifstream in(s.index);
+    std::stringstream b;
+    b << in.rdbuf();
+    return b.str();
+  }();
+  EXPECT_NE(html.find("1 of 1 jobs are open"), std::string::npos);
+  EXPECT_NE(html.find("1 (no results yet)"), std::string::npos);
+  EXPECT_EQ(read_csv(o.out / "points.csv").rows.size(), 1u);  // the point, no values yet
+  EXPECT_TRUE(fs::exists(o.out / "status_P0.svg"));
+}
+
+}  // namespace
+}  // namespace rheo
