@@ -717,11 +717,13 @@ ReportSummary write_report(const ReportOptions& o) {
   }
 
   bool gnuplot_ok = true;
+  const fs::path gnuplot_log = fs::absolute(o.out / "gnuplot.log");
+  fs::remove(gnuplot_log, ec);
   for (const Figure& f : figures) {
     write_file(o.out / (f.name + ".dat"), f.data.empty() ? "# no data\n" : f.data);
     const fs::path script = o.out / (f.name + ".gp");
     write_file(script, figure_script(f));
-    if (gnuplot_ok && !analysis_detail::run_gnuplot_script(fs::absolute(script))) {
+    if (gnuplot_ok && !analysis_detail::run_gnuplot_script(fs::absolute(script), gnuplot_log)) {
       gnuplot_ok = false;
       summary.warnings.push_back(
           "gnuplot is not on PATH (Debian: gnuplot-nox): figures were not rendered; run "

@@ -106,7 +106,7 @@ std::string curve_block(const StateFit& fit, const PowerLawFit& pl, double sign,
 }
 
 // Runs gnuplot on SCRIPT. Returns false if gnuplot is not on PATH; throws if it fails.
-bool run_gnuplot(const fs::path& script) {
+bool run_gnuplot(const fs::path& script, const fs::path& stderr_log = {}) {
   const std::string program = "gnuplot";
   const std::string script_arg = script.string();
   std::vector<char*> argv{const_cast<char*>(program.c_str()), const_cast<char*>(script_arg.c_str()),
@@ -114,6 +114,10 @@ bool run_gnuplot(const fs::path& script) {
   posix_spawn_file_actions_t actions;
   posix_spawn_file_actions_init(&actions);
   posix_spawn_file_actions_addopen(&actions, STDIN_FILENO, "/dev/null", O_RDONLY, 0);
+  const std::string log = stderr_log.string();
+  if (!log.empty())
+    posix_spawn_file_actions_addopen(&actions, STDERR_FILENO, log.c_str(),
+                                     O_WRONLY | O_CREAT | O_APPEND, 0644);
   pid_t pid = 0;
   const int rc = posix_spawnp(&pid, program.c_str(), &actions, nullptr, argv.data(), environ);
   posix_spawn_file_actions_destroy(&actions);
@@ -131,14 +135,15 @@ bool run_gnuplot(const fs::path& script) {
                              (WIFEXITED(status)
                                   ? "exit status " + std::to_string(WEXITSTATUS(status))
                                   : "signal " + std::to_string(WTERMSIG(status))) +
-                             ")");
+                             ")" + (log.empty() ? std::string() : "; its messages: " + log));
   return true;
 }
 
 }  // namespace
 
-bool analysis_detail::run_gnuplot_script(const std::filesystem::path& script) {
-  return run_gnuplot(script);
+bool analysis_detail::run_gnuplot_script(const std::filesystem::path& script,
+                                         const std::filesystem::path& stderr_log) {
+  return run_gnuplot(script, stderr_log);
 }
 
 PlotFiles write_rheology_plot(const std::vector<RheologyPoint>& points,

@@ -17,9 +17,10 @@ struct StateGroup {
   std::vector<std::size_t> indices;  ///< into the points, in input order
 };
 
-/// Runs gnuplot on SCRIPT (argument vector, stdin /dev/null). False if gnuplot is not on
-/// PATH; throws std::runtime_error if it fails.
-bool run_gnuplot_script(const std::filesystem::path& script);
+/// Runs gnuplot on SCRIPT (argument vector, stdin /dev/null; stderr appended to STDERR_LOG
+/// when given). False if gnuplot is not on PATH; throws std::runtime_error if it fails.
+bool run_gnuplot_script(const std::filesystem::path& script,
+                        const std::filesystem::path& stderr_log = {});
 
 /// Groups POINTS by (P, N); groups sorted by P, then N.
 std::vector<StateGroup> group_by_state(const std::vector<RheologyPoint>& points);
