@@ -16,6 +16,7 @@ namespace rheo::embedded {
 extern const char* const store_schema_v1;
 extern const char* const store_migration_v2;
 extern const char* const store_migration_v3;
+extern const char* const store_migration_v4;
 extern const char* const store_views;
 }  // namespace rheo::embedded
 
@@ -42,6 +43,7 @@ const char* const* const kMigrations[] = {
     &embedded::store_schema_v1,
     &embedded::store_migration_v2,
     &embedded::store_migration_v3,
+    &embedded::store_migration_v4,
 };
 constexpr int kCurrentVersion = static_cast<int>(std::size(kMigrations));
 

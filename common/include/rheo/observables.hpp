@@ -1,6 +1,6 @@
 #pragma once
 // Pure functions computing the paper's observables from box matrices and stress tensors.
-// Conventions (../shared/physics.md): h has the cell vectors as columns,
+// Conventions (docs/physics.md): h has the cell vectors as columns,
 //   a = (lx, 0, 0), b = (xy, ly, 0), c = (xz, yz, lz)   (LAMMPS restricted triclinic);
 // sigma is the Cauchy stress, tension positive (= minus the LAMMPS pressure tensor).
 // The velocity gradient is L[i][j] = dv_i/dx_j, so simple shear dv_x/dy = g is L[0][1] = g.

@@ -10,7 +10,7 @@
 namespace rheo {
 
 /// Every column of series.csv, in file order. The first three are the sample's clock; the rest
-/// are observables (docs/physics-notes in ../shared/physics.md give the formulas):
+/// are observables (docs/physics.md gives the formulas):
 ///   shear_rate  engineering shear rate g = sqrt(2 D:D)
 ///   gdot_paper  the paper's strain rate (1/2) sqrt(2 D:D) = g/2
 ///   I           standard inertial number g dbar sqrt(rho_p/P)

@@ -92,7 +92,7 @@ std::uint32_t derive_seed(std::uint64_t campaign_seed, double P, std::int64_t N,
 /// earlier when steady or arrested). Used to run the longest jobs first.
 double job_cost(const JobSpec& spec);
 
-/// Particle-steps per core-second of this model on one core (../shared/physics.md); turns
+/// Particle-steps per core-second of this model on one core (docs/physics.md); turns
 /// costs into core-hours in plan_summary.
 inline constexpr double kParticleStepsPerCoreSecond = 8e6;
 
