@@ -1,6 +1,7 @@
 # rheo_common: code shared by worker and orchestrator (job spec, protocol codec, observables,
 # steady-state analysis). Depends on nothing of ours.
 add_library(rheo_common STATIC
+  src/json_limits.cpp
   src/json_schema.cpp
   src/job_spec.cpp
   src/protocol.cpp

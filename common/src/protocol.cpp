@@ -4,6 +4,8 @@
 #include <stdexcept>
 #include <utility>
 
+#include "rheo/json_limits.hpp"
+
 namespace rheo {
 namespace {
 
@@ -57,6 +59,10 @@ std::string encode_event(EventType type, const nlohmann::json& fields) {
 
 DecodedLine decode_event_line(std::string_view line) {
   DecodedLine out;
+  if (json_depth_exceeded_at(line)) {
+    out.error = "not JSON: " + json_depth_message();
+    return out;
+  }
   nlohmann::json doc = nlohmann::json::parse(line.begin(), line.end(), nullptr, false);
   if (doc.is_discarded()) {
     out.error = "not JSON";

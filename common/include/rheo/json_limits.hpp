@@ -1,0 +1,27 @@
+#pragma once
+// Limits on untrusted JSON text (campaign files, worker output, files a worker left behind).
+// nlohmann::json's parser is iterative, but serialising, comparing and validating a document
+// recurse once per nesting level: 80,000 nested arrays overflow the stack. Every parse of text
+// that did not come from this program checks the nesting first.
+#include <cstddef>
+#include <optional>
+#include <string>
+#include <string_view>
+
+namespace rheo {
+
+/// Deepest nesting of arrays and objects accepted in any untrusted JSON text. Real documents
+/// (campaigns, results) nest at most 6 levels.
+inline constexpr int kMaxJsonDepth = 64;
+
+/// Where TEXT's nesting of '[' / '{' (outside string literals) first exceeds MAX_DEPTH: the
+/// zero-based byte offset of the bracket that opens level MAX_DEPTH + 1. nullopt if it never
+/// does. Linear in TEXT, no recursion, no allocation; it does not check the syntax (the parser
+/// does that afterwards).
+std::optional<std::size_t> json_depth_exceeded_at(std::string_view text,
+                                                  int max_depth = kMaxJsonDepth);
+
+/// "nested deeper than 64 levels of arrays/objects" (the message of every depth refusal).
+std::string json_depth_message(int max_depth = kMaxJsonDepth);
+
+}  // namespace rheo
