@@ -1,5 +1,9 @@
 #include "rheo/campaign.hpp"
 
+#include <fcntl.h>
+#include <sys/stat.h>
+#include <unistd.h>
+
 #include <algorithm>
 #include <cctype>
 #include <cerrno>
@@ -14,6 +18,7 @@
 #include <unordered_map>
 
 #include "campaign_detail.hpp"
+#include "rheo/json_limits.hpp"
 #include "rheo/json_schema.hpp"
 
 namespace rheo {
@@ -164,6 +169,14 @@ class Builder {
     }
     const bool config_clean =
         clean("/run") && clean("/protocol") && clean("/overrides") && clean("/mpi_ranks");
+    // Counted before anything is expanded: a grid of 10^8 jobs must not be built to be refused.
+    if (const double jobs = counted_jobs(); jobs > static_cast<double>(kMaxCampaignJobs)) {
+      add("", "expands to " + number_text(jobs) +
+                  " simulations (states x mu_ext values x realizations); at most " +
+                  std::to_string(kMaxCampaignJobs) +
+                  " per campaign: split it into several campaigns");
+      return states;
+    }
     read_rules();
     const auto candidates = read_candidates();
     read_size_classes();
@@ -191,6 +204,43 @@ class Builder {
   }
 
  private:
+  /// Simulations the document asks for, counted from the sizes of its lists (no expansion;
+  /// parts with the wrong shape count 0, the schema reports them).
+  double counted_jobs() const {
+    auto mu_count = [](const json& state) -> double {
+      const auto mu = state.find("mu_ext");
+      if (mu == state.end()) return 0;
+      if (mu->is_array()) return static_cast<double>(mu->size());
+      if (mu->is_object() && mu->contains("count") && (*mu)["count"].is_number()) {
+        return std::max(0.0, (*mu)["count"].get<double>());
+      }
+      return 0;
+    };
+    auto size_of = [](const json& object, const char* key) -> double {
+      const auto it = object.find(key);
+      if (it == object.end()) return 0;
+      return it->is_array() ? static_cast<double>(it->size()) : 1.0;
+    };
+    double jobs = 0;
+    if (auto it = doc_.find("states"); it != doc_.end() && it->is_array()) {
+      for (const auto& state : *it) {
+        if (state.is_object()) jobs += mu_count(state);
+      }
+    }
+    if (auto it = doc_.find("grid"); it != doc_.end()) {
+      auto add_grid = [&](const json& grid) {
+        if (grid.is_object()) jobs += size_of(grid, "P") * size_of(grid, "N") * mu_count(grid);
+      };
+      if (it->is_array()) {
+        for (const auto& grid : *it) add_grid(grid);
+      } else {
+        add_grid(*it);
+      }
+    }
+    const auto r = doc_.find("realizations");
+    return jobs * (r != doc_.end() && r->is_number() ? std::max(1.0, r->get<double>()) : 1.0);
+  }
+
   void add(std::string where, std::string message) {
     issues_.push_back({std::move(where), std::move(message)});
   }
@@ -599,6 +649,39 @@ Campaign build_campaign(const json& doc, const std::string& source,
   return campaign;
 }
 
+// Offset of the first number token spelled TOKEN in TEXT outside string literals (the start
+// of TEXT if there is none).
+std::size_t number_token_offset(const std::string& text, const std::string& token) {
+  if (token.empty()) return 0;
+  auto is_number_char = [](char c) {
+    return std::isdigit(static_cast<unsigned char>(c)) != 0 || c == '-' || c == '+' || c == '.' ||
+           c == 'e' || c == 'E';
+  };
+  bool in_string = false, escaped = false;
+  for (std::size_t i = 0; i < text.size(); ++i) {
+    const char c = text[i];
+    if (in_string) {
+      if (escaped) {
+        escaped = false;
+      } else if (c == '\\') {
+        escaped = true;
+      } else if (c == '"') {
+        in_string = false;
+      }
+      continue;
+    }
+    if (c == '"') {
+      in_string = true;
+      continue;
+    }
+    if ((i == 0 || !is_number_char(text[i - 1])) && text.compare(i, token.size(), token) == 0 &&
+        (i + token.size() == text.size() || !is_number_char(text[i + token.size()]))) {
+      return i;
+    }
+  }
+  return 0;
+}
+
 }  // namespace
 
 CampaignError::CampaignError(std::string file, std::vector<CampaignIssue> issues)
@@ -611,6 +694,10 @@ Campaign campaign_from_json(const nlohmann::json& doc, const std::string& source
 }
 
 Campaign campaign_from_text(const std::string& text, const std::string& source) {
+  if (auto at = json_depth_exceeded_at(text)) {
+    throw CampaignError(source,
+                        {{line_and_column(text, *at), "not valid JSON: " + json_depth_message()}});
+  }
   json doc;
   try {
     doc = json::parse(text);
@@ -618,6 +705,20 @@ Campaign campaign_from_text(const std::string& text, const std::string& source) 
     const std::size_t offset = e.byte == 0 ? 0 : e.byte - 1;
     throw CampaignError(source,
                         {{line_and_column(text, offset), "not valid JSON: " + syntax_message(e)}});
+  } catch (const json::out_of_range& e) {
+    // A number beyond the range of a double (1e400): the parser names the token, not where it
+    // is; the first token of that spelling is the one it stopped at.
+    const std::string what = e.what();
+    std::string token;
+    if (auto open = what.find('\''); open != std::string::npos) {
+      if (auto close = what.find('\'', open + 1); close != std::string::npos) {
+        token = what.substr(open + 1, close - open - 1);
+      }
+    }
+    throw CampaignError(source, {{line_and_column(text, number_token_offset(text, token)),
+                                  "not valid JSON: number " + token +
+                                      " is out of range; expected a finite number of magnitude "
+                                      "below 1.8e308"}});
   }
   DuplicateKeyFinder finder;
   json::sax_parse(text, &finder);
@@ -631,14 +732,58 @@ Campaign campaign_from_text(const std::string& text, const std::string& source) 
 }
 
 Campaign load_campaign(const std::filesystem::path& file) {
-  std::ifstream in(file, std::ios::binary);
-  if (!in) {
-    throw CampaignError(file.string(),
-                        {{"", std::string("cannot open for reading: ") + std::strerror(errno)}});
+  const std::string name = file.string();
+  auto fail = [&](const std::string& message) -> CampaignError {
+    return CampaignError(name, {{"", message}});
+  };
+  // Only a regular file of bounded size: a directory, a FIFO (which would block) or a device
+  // such as /dev/zero (which never ends) is refused before anything is read.
+  struct stat st {};
+  if (::stat(name.c_str(), &st) != 0) {
+    throw fail(std::string("cannot open for reading: ") + std::strerror(errno));
   }
-  std::ostringstream text;
-  text << in.rdbuf();
-  return campaign_from_text(text.str(), file.string());
+  auto kind_of = [](mode_t mode) -> std::string {
+    if (S_ISDIR(mode)) return "a directory";
+    if (S_ISFIFO(mode)) return "a FIFO";
+    if (S_ISCHR(mode)) return "a character device";
+    if (S_ISBLK(mode)) return "a block device";
+    if (S_ISSOCK(mode)) return "a socket";
+    return "not a regular file";
+  };
+  if (!S_ISREG(st.st_mode)) {
+    throw fail("is " + kind_of(st.st_mode) + "; expected a campaign JSON file");
+  }
+  const int fd = ::open(name.c_str(), O_RDONLY | O_NONBLOCK | O_CLOEXEC);
+  if (fd < 0) throw fail(std::string("cannot open for reading: ") + std::strerror(errno));
+  std::string text;
+  bool too_big = false;
+  int read_errno = 0;
+  if (::fstat(fd, &st) != 0 || !S_ISREG(st.st_mode)) {
+    read_errno = EINVAL;
+  } else {
+    char buf[65536];
+    for (;;) {
+      const ssize_t n = ::read(fd, buf, sizeof buf);
+      if (n < 0 && errno == EINTR) continue;
+      if (n < 0) {
+        read_errno = errno;
+        break;
+      }
+      if (n == 0) break;
+      if (text.size() + static_cast<std::size_t>(n) > kMaxCampaignBytes) {
+        too_big = true;
+        break;
+      }
+      text.append(buf, static_cast<std::size_t>(n));
+    }
+  }
+  ::close(fd);
+  if (read_errno != 0) throw fail(std::string("cannot read: ") + std::strerror(read_errno));
+  if (too_big) {
+    throw fail("larger than " + std::to_string(kMaxCampaignBytes >> 20) +
+               " MiB; expected a campaign JSON file (a real one is a few kB)");
+  }
+  return campaign_from_text(text, name);
 }
 
 }  // namespace rheo

@@ -8,6 +8,10 @@
 
 namespace rheo::campaign_detail {
 
+/// Longest string (value or key) a campaign may hold; longer ones are reported before the
+/// schema's patterns are matched (std::regex recursion would overflow the stack).
+inline constexpr std::size_t kMaxCampaignString = 1024;
+
 /// The embedded text of schemas/campaign.schema.json.
 const nlohmann::json& campaign_schema();
 

@@ -1,5 +1,6 @@
 #include <algorithm>
 #include <cctype>
+#include <cstdint>
 #include <optional>
 #include <set>
 #include <string_view>
@@ -303,6 +304,50 @@ std::optional<CampaignIssue> rewrite(const SchemaIssue& issue, const json& doc) 
   return CampaignIssue{issue.pointer, text + " (found " + found + ")"};
 }
 
+// Replaces each string (value or key) longer than kMaxCampaignString in VALUE by its first
+// kMaxCampaignString characters, recording an issue at its pointer WHERE, and each unsigned
+// integer above 2^63-1 by 2^63-1. Recurses once per
+// nesting level (the text was checked against kMaxJsonDepth before it was parsed).
+void shorten_long_strings(json& value, const std::string& where, std::set<std::string>& pointers,
+                          std::vector<CampaignIssue>& issues) {
+  auto report = [&](const std::string& pointer, std::size_t size, const char* what) {
+    pointers.insert(pointer);
+    issues.push_back({pointer, std::string(what) + " of " + std::to_string(size) +
+                                   " characters; expected at most " +
+                                   std::to_string(kMaxCampaignString)});
+  };
+  if (value.is_number_unsigned() &&
+      value.get<std::uint64_t>() > static_cast<std::uint64_t>(INT64_MAX)) {
+    // valijson reads integers as int64_t: 2^64-1 would be checked as -1 ("must be >= 0").
+    // Any bound of the schema lies below 2^63, so 2^63-1 stands in for the check.
+    value = INT64_MAX;
+  } else if (value.is_string()) {
+    auto& text = value.get_ref<std::string&>();
+    if (text.size() > kMaxCampaignString) {
+      report(where, text.size(), "string");
+      text.resize(kMaxCampaignString);
+    }
+  } else if (value.is_array()) {
+    for (std::size_t i = 0; i < value.size(); ++i) {
+      shorten_long_strings(value[i], where + "/" + std::to_string(i), pointers, issues);
+    }
+  } else if (value.is_object()) {
+    std::vector<std::string> long_keys;
+    for (auto it = value.begin(); it != value.end(); ++it) {
+      if (it.key().size() > kMaxCampaignString) {
+        long_keys.push_back(it.key());
+      } else {
+        shorten_long_strings(it.value(), where + "/" + escape_json_pointer_token(it.key()),
+                             pointers, issues);
+      }
+    }
+    for (const auto& key : long_keys) {
+      report(where + "/" + escape_json_pointer_token(key.substr(0, 40)) + "...", key.size(), "key");
+      value.erase(key);
+    }
+  }
+}
+
 }  // namespace
 
 const nlohmann::json& campaign_schema() {
@@ -319,7 +364,14 @@ std::string describe_value(const nlohmann::json& value) {
 
 std::vector<CampaignIssue> schema_issues(const nlohmann::json& doc) {
   std::vector<CampaignIssue> out;
-  for (const auto& issue : validate_against_schema(doc, embedded::campaign_schema)) {
+  // Schema patterns are matched with std::regex, which recurses once per character: a name of
+  // 100k characters overflows the stack. Strings longer than any real value are reported here
+  // and validated as a shortened copy, so the schema's own checks still run on the rest.
+  std::set<std::string> too_long;
+  json shortened = doc;
+  shorten_long_strings(shortened, "", too_long, out);
+  for (const auto& issue : validate_against_schema(shortened, embedded::campaign_schema)) {
+    if (too_long.count(issue.pointer)) continue;
     auto rewritten = rewrite(issue, doc);
     if (!rewritten) continue;
     const bool seen = std::any_of(out.begin(), out.end(), [&](const CampaignIssue& other) {

@@ -61,8 +61,17 @@ struct Campaign {
   std::vector<PlannedJob> jobs;  ///< every simulation, in state / mu_ext / realization order
 };
 
+/// Most simulations one campaign may expand to (the paper's campaign has 1,728). A larger one
+/// is refused before it is expanded ("split it into several campaigns").
+inline constexpr std::size_t kMaxCampaignJobs = 100000;
+
+/// Largest campaign file read (16 MiB); a longer file is refused without reading the rest.
+inline constexpr std::size_t kMaxCampaignBytes = std::size_t{16} << 20;
+
 /// Reads, validates (schema + semantics) and expands FILE. Throws CampaignError listing every
-/// issue found; never returns a partially valid campaign.
+/// issue found; never returns a partially valid campaign. FILE must be a regular file of at
+/// most kMaxCampaignBytes (a directory, FIFO or device is refused before it is read), nested
+/// at most kMaxJsonDepth levels.
 Campaign load_campaign(const std::filesystem::path& file);
 
 /// Same from an in-memory document; SOURCE names it in errors.
