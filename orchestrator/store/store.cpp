@@ -1,11 +1,13 @@
 #include "rheo/store.hpp"
 
 #include <array>
+#include <chrono>
 #include <cmath>
 #include <map>
 #include <set>
 #include <string_view>
 
+#include "read_only_open.hpp"
 #include "rheo/series_format.hpp"
 #include "series_csv.hpp"
 #include "sqlite.hpp"
@@ -167,12 +169,46 @@ nlohmann::json cell(sqlite3_stmt* stmt, int column) {
   }
 }
 
-Store::QueryResult collect(Statement& stmt) {
+/// Progress handler of a bounded read: non-zero (interrupt) once the deadline has passed.
+int past_deadline(void* deadline) {
+  return std::chrono::steady_clock::now() >
+                 *static_cast<const std::chrono::steady_clock::time_point*>(deadline)
+             ? 1
+             : 0;
+}
+
+/// The rows of STMT, at most LIMITS.max_rows (0: any number) within LIMITS.timeout (0: none).
+Store::QueryResult collect(Statement& stmt, const Store::ReadLimits& limits = {}) {
   Store::QueryResult result;
   const int count = sqlite3_column_count(stmt.handle());
   for (int c = 0; c < count; ++c)
     result.columns.emplace_back(sqlite3_column_name(stmt.handle(), c));
-  while (stmt.step()) {
+  sqlite3* db = sqlite3_db_handle(stmt.handle());
+  const auto deadline = std::chrono::steady_clock::now() + limits.timeout;
+  struct HandlerGuard {
+    sqlite3* db;
+    ~HandlerGuard() { sqlite3_progress_handler(db, 0, nullptr, nullptr); }
+  } guard{db};
+  if (limits.timeout.count() > 0) {
+    sqlite3_progress_handler(db, 10000, past_deadline,
+                             const_cast<void*>(static_cast<const void*>(&deadline)));
+  }
+  for (;;) {
+    bool more = false;
+    try {
+      more = stmt.step();
+    } catch (const StoreError&) {
+      if (limits.timeout.count() > 0 && std::chrono::steady_clock::now() > deadline) {
+        throw StoreError("query stopped after " + std::to_string(limits.timeout.count() / 1000) +
+                         " s (--timeout); nothing was printed");
+      }
+      throw;
+    }
+    if (!more) break;
+    if (limits.max_rows > 0 && static_cast<std::int64_t>(result.rows.size()) >= limits.max_rows) {
+      throw StoreError("more than " + std::to_string(limits.max_rows) +
+                       " rows (--max-rows); nothing was printed: add a LIMIT or raise --max-rows");
+    }
     std::vector<nlohmann::json> row;
     row.reserve(static_cast<std::size_t>(count));
     for (int c = 0; c < count; ++c) row.push_back(cell(stmt.handle(), c));
@@ -264,7 +300,10 @@ std::unique_ptr<Store> Store::open(const std::filesystem::path& path, Mode mode)
   sqlite3* db = nullptr;
   const int flags =
       mode == Mode::read_only ? SQLITE_OPEN_READONLY : SQLITE_OPEN_READWRITE | SQLITE_OPEN_CREATE;
-  const int rc = sqlite3_open_v2(name.c_str(), &db, flags | SQLITE_OPEN_NOMUTEX, nullptr);
+  // Read-only: also an archived database in a read-only directory (read_only_open.hpp).
+  const int rc = mode == Mode::read_only
+                     ? ((db = sql::open_read_only_connection(name)), SQLITE_OK)
+                     : sqlite3_open_v2(name.c_str(), &db, flags | SQLITE_OPEN_NOMUTEX, nullptr);
   if (rc != SQLITE_OK) {
     std::string message = db ? sqlite3_errmsg(db) : sqlite3_errstr(rc);
     sqlite3_close_v2(db);
@@ -572,6 +611,19 @@ void Store::set_attempt_exit_code(std::int64_t attempt_id, int exit_code) {
   find_attempt(db_, attempt_id);
   Statement stmt(db_, "UPDATE attempts SET exit_code = ? WHERE attempt_id = ?");
   stmt.bind(1, exit_code).bind(2, attempt_id).run();
+  tx.commit();
+}
+
+void Store::set_job_dir(const std::string& job_id, const std::filesystem::path& dir) {
+  Transaction tx(db_);
+  Statement open(db_, "SELECT count(*) FROM attempts WHERE job_id = ? AND ended_at IS NULL");
+  open.bind(1, job_id);
+  open.step();
+  if (open.int64(0) > 0) {
+    throw StoreError("job " + job_id + ": its directory cannot move while an attempt is open");
+  }
+  Statement stmt(db_, "UPDATE jobs SET job_dir = ? WHERE job_id = ?");
+  stmt.bind(1, dir.string()).bind(2, job_id).run();
   tx.commit();
 }
 
@@ -904,7 +956,7 @@ Store::QueryResult Store::query(const std::string& sql) const {
   }
   if (statements.empty()) throw StoreError("query: no SQL statement given");
   QueryResult result;
-  for (auto& stmt : statements) result = collect(*stmt);
+  for (auto& stmt : statements) result = collect(*stmt, read_limits_);
   return result;
 }
 
@@ -918,7 +970,7 @@ std::string Store::export_table(const std::string& view, ExportFormat format) co
     throw StoreError("export: unknown view '" + view + "' (expected runs or points)");
   }
   Statement stmt(db_, "SELECT * FROM " + view + " ORDER BY " + order);
-  return format_rows(collect(stmt), format);
+  return format_rows(collect(stmt, read_limits_), format);
 }
 
 }  // namespace rheo

@@ -2,6 +2,7 @@
 // The Store owns every SQL statement of rheosweep. One writer (the orchestrator); WAL mode;
 // foreign keys on; every state change is one transaction; schema in db/ with
 // PRAGMA user_version migrations. Reference: docs/database.md.
+#include <chrono>
 #include <cstdint>
 #include <filesystem>
 #include <memory>
@@ -126,6 +127,9 @@ class Store {
   /// Records the exit code of an attempt already ended by record_result (the process exits
   /// after its result event). Throws StoreError if the attempt is unknown.
   void set_attempt_exit_code(std::int64_t attempt_id, int exit_code);
+  /// Points job JOB_ID at directory DIR (the sweep folder was moved: job directories live next
+  /// to the database). Refused (StoreError) while the job has an open attempt.
+  void set_job_dir(const std::string& job_id, const std::filesystem::path& dir);
   /// Provenance from the worker's `hello` event.
   void record_worker_hello(std::int64_t attempt_id, const std::string& worker,
                            const std::string& lammps_version);
@@ -158,6 +162,15 @@ class Store {
   /// Throws StoreError for any other view name.
   std::string export_table(const std::string& view, ExportFormat format) const;
 
+  /// Bounds of query() and export_table(): more than MAX_ROWS rows (0: no bound) throws
+  /// StoreError "more than N rows (--max-rows)..."; a statement still running after TIMEOUT
+  /// (0: none) is interrupted and throws "query stopped after S s (--timeout)...".
+  struct ReadLimits {
+    std::int64_t max_rows = 0;
+    std::chrono::milliseconds timeout{0};
+  };
+  void set_read_limits(const ReadLimits& limits) { read_limits_ = limits; }
+
   sqlite3* handle() const { return db_; }  ///< for tests and benchmarks only
 
  private:
@@ -165,6 +178,7 @@ class Store {
   void migrate();
   sqlite3* db_ = nullptr;
   Mode mode_;
+  ReadLimits read_limits_;
 };
 
 /// Formats rows as CSV (header line, RFC 4180 quoting, reals round-trip exactly, NULL empty)
