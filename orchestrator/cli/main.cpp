@@ -13,6 +13,7 @@
 
 #include "analysis_commands.hpp"
 #include "rheo/campaign.hpp"
+#include "rheo/output_file.hpp"
 #include "rheo/runner.hpp"
 #include "rheo/store.hpp"
 #include "rheo/version.hpp"
@@ -199,8 +200,19 @@ int cmd_status(const fs::path& db, bool as_json) {
   return kExitSuccess;
 }
 
-int cmd_query(const fs::path& db, const std::string& sql, const std::string& format) {
+/// --max-rows and --timeout of query and export.
+struct ReadBounds {
+  std::int64_t max_rows = 0;
+  double timeout_s = 0;
+  rheo::Store::ReadLimits limits() const {
+    return {max_rows, std::chrono::milliseconds(static_cast<std::int64_t>(timeout_s * 1000.0))};
+  }
+};
+
+int cmd_query(const fs::path& db, const std::string& sql, const std::string& format,
+              const ReadBounds& bounds) {
   auto store = open_existing(db);
+  store->set_read_limits(bounds.limits());
   const auto result = store->query(sql);
   if (format == "csv") {
     std::cout << rheo::format_rows(result, rheo::ExportFormat::csv);
@@ -231,17 +243,14 @@ int cmd_query(const fs::path& db, const std::string& sql, const std::string& for
 }
 
 int cmd_export(const fs::path& db, const std::string& format, const std::optional<fs::path>& out,
-               const std::string& view) {
+               const std::string& view, const ReadBounds& bounds) {
+  if (out) rheo::refuse_database_output(*out, db);  // before anything is opened or written
   auto store = open_existing(db);
+  store->set_read_limits(bounds.limits());
   const std::string text = store->export_table(
       view, format == "csv" ? rheo::ExportFormat::csv : rheo::ExportFormat::json);
   if (out) {
-    std::ofstream file(*out, std::ios::trunc);
-    if (!file) throw rheo::RunError(out->string() + ": cannot write");
-    file << text;
-    if (format == "json") file << '\n';
-    file.close();
-    if (!file) throw rheo::RunError(out->string() + ": write failed");
+    rheo::write_output_file(*out, format == "json" ? text + '\n' : text);
   } else {
     std::cout << text;
     if (format == "json") std::cout << '\n';
@@ -257,8 +266,8 @@ void setup_logging() {
 
 }  // namespace
 
-int main(int argc, char** argv) {
-  setup_logging();
+/// Parses the arguments and runs one command; returns its exit code.
+static int run_command_line(int argc, char** argv) {
   CLI::App app{"rheosweep " + std::string(rheo::rheosweep_version()) +
                ": campaigns of stress-controlled DEM shear simulations (LAMMPS), run and "
                "recorded in SQLite"};
@@ -303,20 +312,20 @@ int main(int argc, char** argv) {
                   "rheosweep, then PATH)");
   run->add_option("--max-attempts", run_options.max_attempts,
                   "attempts per job in this run for transient failures (crash, lost worker)")
-      ->check(CLI::PositiveNumber)
+      ->check(CLI::Range(1, 1000))
       ->default_val(3);
   run->add_option("--timeout", timeout_s,
                   "per-job wall-clock limit in seconds (SIGTERM, checkpoint, job failed)")
-      ->check(CLI::PositiveNumber);
+      ->check(CLI::Range(1, 366 * 86400));
   run->add_option("--kill-grace", kill_grace_s,
                   "seconds between SIGTERM and SIGKILL when stopping a worker")
-      ->check(CLI::NonNegativeNumber)
+      ->check(CLI::Range(0.0, 86400.0))
       ->default_val(30);
 
   double retry_delay_s = 2;
   run->add_option("--retry-delay", retry_delay_s,
                   "seconds before the first retry of a transient failure (doubles each time)")
-      ->check(CLI::NonNegativeNumber)
+      ->check(CLI::Range(0.0, 3600.0))
       ->default_val(2);
 
   auto* status = app.add_subcommand("status", "progress per state and each failure's reason");
@@ -333,6 +342,18 @@ int main(int argc, char** argv) {
       ->check(CLI::IsMember({"table", "csv", "json"}))
       ->default_val("table");
 
+  ReadBounds query_bounds, export_bounds;
+  query
+      ->add_option("--max-rows", query_bounds.max_rows,
+                   "refuse a result of more rows (0: no bound); nothing is printed then")
+      ->check(CLI::NonNegativeNumber)
+      ->default_val(1000000);
+  query
+      ->add_option("--timeout", query_bounds.timeout_s,
+                   "stop a query running longer, in seconds (0: no limit)")
+      ->check(CLI::Range(0.0, 86400.0))
+      ->default_val(600);
+
   std::string export_format, view = "runs";
   std::optional<std::string> out;
   auto* exp = app.add_subcommand("export", "write the runs or points view as CSV or JSON");
@@ -344,6 +365,14 @@ int main(int argc, char** argv) {
   exp->add_option("--view", view, "which view")
       ->check(CLI::IsMember({"runs", "points"}))
       ->default_val("runs");
+  exp->add_option("--max-rows", export_bounds.max_rows,
+                  "refuse an export of more rows (0: no bound, the default)")
+      ->check(CLI::NonNegativeNumber)
+      ->default_val(0);
+  exp->add_option("--timeout", export_bounds.timeout_s,
+                  "stop an export running longer, in seconds (0: no limit)")
+      ->check(CLI::Range(0.0, 86400.0))
+      ->default_val(600);
 
   rheo::cli::FitCommandOptions fit_options;
   std::optional<double> alpha_mu;
@@ -409,14 +438,17 @@ int main(int argc, char** argv) {
       }
     }
     if (*status) return cmd_status(db, as_json);
-    if (*query) return cmd_query(db, sql, query_format);
+    if (*query) return cmd_query(db, sql, query_format, query_bounds);
     if (*exp) {
       std::optional<fs::path> out_path;
       if (out) out_path = *out;
-      return cmd_export(db, export_format, out_path, view);
+      return cmd_export(db, export_format, out_path, view, export_bounds);
     }
   } catch (const rheo::CampaignError& e) {
     std::cerr << e.what() << '\n';
+    return kExitBadInput;
+  } catch (const rheo::OutputRefused& e) {
+    std::cerr << "rheosweep: " << e.what() << '\n';
     return kExitBadInput;
   } catch (const UsageError& e) {
     std::cerr << "rheosweep: " << e.what() << '\n';
@@ -426,4 +458,17 @@ int main(int argc, char** argv) {
     return kExitRuntime;
   }
   return kExitBadInput;
+}
+
+int main(int argc, char** argv) {
+  setup_logging();
+  const int code = run_command_line(argc, argv);
+  // What the command printed must have reached stdout: `export > /dev/full` is a failure.
+  try {
+    rheo::flush_stdout_or_throw();
+  } catch (const rheo::OutputError& e) {
+    spdlog::error("{}", e.what());
+    return code == kExitSuccess ? kExitRuntime : code;
+  }
+  return code;
 }
