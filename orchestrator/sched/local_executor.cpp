@@ -8,10 +8,12 @@
 #endif
 
 #include <fcntl.h>
+#include <poll.h>
 #include <signal.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <boost/process/args.hpp>
 #include <boost/process/child.hpp>
 #include <boost/process/exe.hpp>
@@ -20,6 +22,7 @@
 #include <boost/process/posix.hpp>
 #include <boost/process/start_dir.hpp>
 #include <cerrno>
+#include <chrono>
 #include <condition_variable>
 #include <cstring>
 #include <deque>
@@ -104,34 +107,77 @@ struct LocalExecutor::Impl {
     ready.notify_one();
   }
 
-  /// Reader thread: forwards stdout lines, then waits for the exit and reports it.
+  /// Whether PID has exited (a zombie not yet reaped); does not reap it.
+  static bool has_exited(pid_t pid) {
+    siginfo_t info{};
+    return ::waitid(P_PID, static_cast<id_t>(pid), &info, WEXITED | WNOHANG | WNOWAIT) == 0 &&
+           info.si_pid == pid;
+  }
+
+  /// Queues one stdout line; a line longer than kMaxWorkerLineBytes arrives as its first
+  /// kMaxWorkerLineBytes bytes behind a "[line of N bytes truncated] " marker (not an event).
+  void push_line(LaunchId id, std::string text, std::size_t dropped) {
+    if (!text.empty() && text.back() == '\r') text.pop_back();
+    ExecutorEvent e;
+    e.kind = ExecutorEvent::Kind::line;
+    e.id = id;
+    e.text = dropped == 0 ? std::move(text)
+                          : "[line of " + std::to_string(text.size() + dropped) +
+                                " bytes truncated] " + text;
+    push(std::move(e));
+  }
+
+  /// Reader thread: forwards stdout lines until the worker has exited and its output is read,
+  /// then reports the exit. The end of the worker process ends the job even if a descendant
+  /// that left its process group (setsid) still holds the pipe open: the reader then stops at
+  /// the output that was there when the worker exited.
   void read_worker(LaunchId id, pid_t pid, int fd) {
-    std::string pending;
+    std::string pending;      // the current line, at most kMaxWorkerLineBytes of it
+    std::size_t dropped = 0;  // bytes of the current line beyond the cap
     char buf[65536];
+    bool worker_gone = false;
+    auto last_check = std::chrono::steady_clock::now();
     for (;;) {
-      ssize_t n = ::read(fd, buf, sizeof buf);
-      if (n < 0 && errno == EINTR) continue;
-      if (n <= 0) break;
-      pending.append(buf, static_cast<std::size_t>(n));
-      std::size_t start = 0;
-      for (std::size_t nl; (nl = pending.find('\n', start)) != std::string::npos; start = nl + 1) {
-        ExecutorEvent e;
-        e.kind = ExecutorEvent::Kind::line;
-        e.id = id;
-        e.text = pending.substr(start, nl - start);
-        if (!e.text.empty() && e.text.back() == '\r') e.text.pop_back();
-        push(std::move(e));
+      if (!worker_gone) {
+        pollfd p{fd, POLLIN, 0};
+        const int ready_fds = ::poll(&p, 1, 100);
+        if (ready_fds < 0 && errno != EINTR) break;
+        const auto now = std::chrono::steady_clock::now();
+        if (ready_fds <= 0 || now - last_check >= std::chrono::milliseconds(100)) {
+          last_check = now;
+          if (has_exited(pid)) {
+            // Read what is in the pipe now, without waiting for writers that outlive it.
+            worker_gone = true;
+            ::fcntl(fd, F_SETFL, ::fcntl(fd, F_GETFL) | O_NONBLOCK);
+          }
+        }
+        if (ready_fds <= 0 && !worker_gone) continue;
       }
-      pending.erase(0, start);
+      const ssize_t n = ::read(fd, buf, sizeof buf);
+      if (n < 0 && errno == EINTR) continue;
+      if (n <= 0) break;  // EOF, or (after the exit) nothing more buffered: EAGAIN
+      // Only the new bytes are searched for newlines: a huge line costs linear time.
+      std::size_t start = 0;
+      const auto count = static_cast<std::size_t>(n);
+      for (;;) {
+        const void* nl_ptr = std::memchr(buf + start, '\n', count - start);
+        const std::size_t end =
+            nl_ptr ? static_cast<std::size_t>(static_cast<const char*>(nl_ptr) - buf) : count;
+        const std::size_t room =
+            kMaxWorkerLineBytes - std::min(kMaxWorkerLineBytes, pending.size());
+        const std::size_t take = std::min(room, end - start);
+        pending.append(buf + start, take);
+        dropped += end - start - take;
+        if (!nl_ptr) break;
+        push_line(id, std::move(pending), dropped);
+        pending.clear();
+        dropped = 0;
+        start = end + 1;
+      }
     }
     ::close(fd);
-    if (!pending.empty()) {  // last line without newline
-      ExecutorEvent e;
-      e.kind = ExecutorEvent::Kind::line;
-      e.id = id;
-      e.text = std::move(pending);
-      push(std::move(e));
-    }
+    if (!pending.empty() || dropped > 0) push_line(id, std::move(pending), dropped);  // no '\n'
+
     // Wait without reaping, mark exited (so nobody signals a recycled pid), then reap.
     siginfo_t info{};
     while (::waitid(P_PID, static_cast<id_t>(pid), &info, WEXITED | WNOWAIT) != 0 &&

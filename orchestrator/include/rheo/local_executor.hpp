@@ -4,15 +4,22 @@
 //   stdin is /dev/null.
 // - each worker leads its own process group, so terminate()/kill() reach its children too
 //   (SIGTERM / SIGKILL to the group);
-// - stdout is read line by line by one reader thread per worker and delivered by poll();
+// - stdout is read line by line by one reader thread per worker and delivered by poll(); the
+//   worker's exit ends the reading (a descendant that keeps the pipe open does not hold it);
 // - stderr is appended to <job_dir>/worker.stderr;
 // - the exit is reported with the exit code, or the signal that ended the worker.
 // LaunchRequest::timeout is not enforced here: the Scheduler enforces timeouts.
+#include <cstddef>
 #include <memory>
 
 #include "rheo/executor.hpp"
 
 namespace rheo {
+
+/// Longest stdout line of a worker delivered whole (1 MiB; events are a few kB). A longer line
+/// is delivered as "[line of N bytes truncated] " followed by its first kMaxWorkerLineBytes
+/// bytes, which is not an event.
+inline constexpr std::size_t kMaxWorkerLineBytes = std::size_t{1} << 20;
 
 class LocalExecutor final : public Executor {
  public:
