@@ -3,6 +3,7 @@
 #include <fcntl.h>
 #include <spdlog/spdlog.h>
 #include <sys/file.h>
+#include <sys/stat.h>
 #include <unistd.h>
 
 #include <atomic>
@@ -19,7 +20,9 @@
 
 #include "rheo/campaign.hpp"
 #include "rheo/job_spec.hpp"
+#include "rheo/json_limits.hpp"
 #include "rheo/local_executor.hpp"
+#include "rheo/result_check.hpp"
 #include "rheo/scheduler.hpp"
 #include "rheo/slurm_executor.hpp"
 #include "rheo/store.hpp"
@@ -38,7 +41,8 @@ extern "C" void on_stop_signal(int sig) {
   g_signal_count.fetch_add(1);
 }
 
-/// Installs SIGINT/SIGTERM handlers for the life of the object; ignores SIGPIPE.
+/// Installs SIGINT/SIGTERM/SIGHUP handlers for the life of the object; ignores SIGPIPE. A hang-up
+/// (the terminal or ssh session of `run` closed) stops like SIGTERM: workers checkpoint.
 class SignalGuard {
  public:
   SignalGuard() {
@@ -49,6 +53,7 @@ class SignalGuard {
     sigemptyset(&sa.sa_mask);
     sigaction(SIGINT, &sa, &old_int_);
     sigaction(SIGTERM, &sa, &old_term_);
+    sigaction(SIGHUP, &sa, &old_hup_);
     struct sigaction ign {};
     ign.sa_handler = SIG_IGN;
     sigemptyset(&ign.sa_mask);
@@ -57,6 +62,7 @@ class SignalGuard {
   ~SignalGuard() {
     sigaction(SIGINT, &old_int_, nullptr);
     sigaction(SIGTERM, &old_term_, nullptr);
+    sigaction(SIGHUP, &old_hup_, nullptr);
     sigaction(SIGPIPE, &old_pipe_, nullptr);
   }
   SignalGuard(const SignalGuard&) = delete;
@@ -64,7 +70,7 @@ class SignalGuard {
 
  private:
   struct sigaction old_int_ {
-  }, old_term_{}, old_pipe_{};
+  }, old_term_{}, old_hup_{}, old_pipe_{};
 };
 
 std::string utc_now() {
@@ -114,6 +120,14 @@ std::string format_duration(double seconds) {
   return buf;
 }
 
+/// The pid recorded in lock file PATH, or "" if none can be read.
+std::string lock_holder_pid(const fs::path& path) {
+  std::ifstream in(path);
+  std::string pid;
+  if (!(in >> pid) || pid.find_first_not_of("0123456789") != std::string::npos) return "";
+  return pid;
+}
+
 // --- leftover workers of a crashed orchestrator -------------------------------------------
 
 /// argv of process PID, or empty if it is gone / unreadable.
@@ -156,12 +170,52 @@ std::vector<pid_t> workers_of(const std::set<std::string>& job_files,
   return pids;
 }
 
+/// Parent of PID (0 if unknown).
+pid_t parent_of(pid_t pid) {
+  std::ifstream stat("/proc/" + std::to_string(pid) + "/stat");
+  std::string line;
+  if (!std::getline(stat, line)) return 0;
+  const auto close = line.rfind(')');
+  if (close == std::string::npos) return 0;
+  std::istringstream rest(line.substr(close + 1));
+  std::string state;
+  long ppid = 0;
+  rest >> state >> ppid;
+  return static_cast<pid_t>(ppid);
+}
+
+/// A live `rheosweep` (a process running this executable, not this process) that PID descends
+/// from (through mpirun and the like): the orchestrator that owns the worker. 0 if none.
+pid_t owning_orchestrator(pid_t pid) {
+  struct stat self {};
+  if (::stat("/proc/self/exe", &self) != 0) return 0;
+  for (pid_t p = parent_of(pid), hops = 0; p > 1 && hops < 64; p = parent_of(p), ++hops) {
+    if (p == ::getpid()) return 0;
+    struct stat exe {};
+    if (::stat(("/proc/" + std::to_string(p) + "/exe").c_str(), &exe) == 0 &&
+        exe.st_dev == self.st_dev && exe.st_ino == self.st_ino && process_running(p)) {
+      return p;
+    }
+  }
+  return 0;
+}
+
 /// Kills every process running one of JOB_FILES (with its process group) and waits until they
-/// are gone. Throws RunError if some survive 10 s.
+/// are gone. Throws RunError if some survive 10 s, and before killing anything if one of them
+/// belongs to a live orchestrator (a copy of the database, or a database reached by another
+/// path, whose jobs are running): that worker is not a leftover.
 void kill_leftover_workers(const std::set<std::string>& job_files) {
   if (job_files.empty()) return;
   std::map<pid_t, std::string> which;
   auto pids = workers_of(job_files, &which);
+  for (pid_t pid : pids) {
+    if (const pid_t owner = owning_orchestrator(pid)) {
+      throw RunError("worker pid " + std::to_string(pid) + " of " + which[pid] +
+                     " belongs to the running `rheosweep` pid " + std::to_string(owner) +
+                     " (another database with the same job directories); not killed. Stop that "
+                     "run first, or use a database of your own");
+    }
+  }
   for (pid_t pid : pids) {
     const pid_t group = ::getpgid(pid);
     spdlog::warn("killing leftover worker pid {} of {} (from an earlier run)", pid, which[pid]);
@@ -180,11 +234,29 @@ void kill_leftover_workers(const std::set<std::string>& job_files) {
   }
 }
 
+/// Bounds of protocol-garbage.log: per logged line, and per job and run.
+constexpr std::size_t kMaxGarbageLineBytes = 4096;
+constexpr std::size_t kMaxGarbageLogBytes = std::size_t{1} << 20;
+
+/// Largest result.json read back from a job directory (real ones are a few kB).
+constexpr std::size_t kMaxResultFileBytes = std::size_t{4} << 20;
+
 /// The result a worker left in JOB_DIR/result.json, if it is a complete result for JOB_ID.
 std::optional<json> leftover_result(const fs::path& job_dir, const std::string& job_id) {
-  std::ifstream in(job_dir / "result.json");
+  std::ifstream in(job_dir / "result.json", std::ios::binary);
   if (!in) return std::nullopt;
-  json doc = json::parse(in, nullptr, false);
+  // A result is a few kB; anything much larger, or nested deeper than any result, is not one.
+  std::string text(kMaxResultFileBytes + 1, '\0');
+  in.read(text.data(), static_cast<std::streamsize>(text.size()));
+  text.resize(static_cast<std::size_t>(in.gcount()));
+  if (text.size() > kMaxResultFileBytes || json_depth_exceeded_at(text)) {
+    spdlog::warn(
+        "{}: not a result (larger than {} bytes or nested deeper than {} levels); "
+        "ignored",
+        (job_dir / "result.json").string(), kMaxResultFileBytes, kMaxJsonDepth);
+    return std::nullopt;
+  }
+  json doc = json::parse(text, nullptr, false);
   if (!doc.is_object()) return std::nullopt;
   if (!doc.contains("v")) doc["v"] = kProtocolVersion;
   if (!doc.contains("event")) doc["event"] = "result";
@@ -263,6 +335,19 @@ class Progress {
   bool shown_ = false;
 };
 
+/// What a result of job JOB_ID (row ROW, directory DIR) is checked against.
+ResultExpectation expectation(const std::string& job_id, const fs::path& dir, const JobRow& row) {
+  ResultExpectation e{job_id, dir, std::nullopt};
+  const json* interval = nullptr;
+  if (row.spec.is_object() && row.spec.contains("run") && row.spec["run"].is_object() &&
+      row.spec["run"].contains("sample_interval")) {
+    interval = &row.spec["run"]["sample_interval"];
+  }
+  if (interval && interval->is_number_integer()) e.sample_interval = interval->get<std::int64_t>();
+  if (!e.sample_interval) e.sample_interval = RunParams{}.sample_interval;
+  return e;
+}
+
 // --- the sink: every state change goes to the Store ------------------------------------------
 
 class StoreSink final : public SchedulerSink {
@@ -313,7 +398,24 @@ class StoreSink final : public SchedulerSink {
 
   void on_garbage(const ScheduledJob& job, const std::string& line,
                   const std::string& why) override {
-    append_line(job.job_dir / "protocol-garbage.log", utc_now() + " " + why + ": " + line);
+    // Bounded: each line at most kMaxGarbageLineBytes, at most kMaxGarbageLogBytes per job and
+    // run; a worker printing without end cannot fill the disk.
+    std::size_t& logged = garbage_bytes_[job.job_id];
+    if (logged < kMaxGarbageLogBytes) {
+      std::string entry = utc_now() + " " + why + ": ";
+      if (line.size() > kMaxGarbageLineBytes) {
+        entry += line.substr(0, kMaxGarbageLineBytes) + "... (" + std::to_string(line.size()) +
+                 " bytes, the rest not logged)";
+      } else {
+        entry += line;
+      }
+      logged += entry.size() + 1;
+      if (logged >= kMaxGarbageLogBytes) {
+        entry += "\n" + utc_now() + " rheosweep: " + std::to_string(kMaxGarbageLogBytes) +
+                 " bytes logged for this attempt; further lines that are not events are dropped";
+      }
+      append_line(job.job_dir / "protocol-garbage.log", entry);
+    }
     if (warned_garbage_.insert(job.job_id).second) {
       progress_.clear();
       spdlog::warn("job {}: worker printed a line that is not a protocol event ({}); kept in {}",
@@ -327,6 +429,12 @@ class StoreSink final : public SchedulerSink {
     const JobRow& r = row(job);
     progress_.clear();
     if (end.disposition == JobDisposition::finished) {
+      if (auto problem = result_problem(*end.result, expectation(job.job_id, job.job_dir, r))) {
+        reject_result(attempt, job.job_id, job.job_dir, end.exit_code, *problem);
+        progress_.failed(r.cost);
+        ++failed_;
+        return;
+      }
       const std::string status = event_text(*end.result, "status", "");
       if (status == "failed") {
         const std::string reason = event_text(*end.result, "reason", "worker reported failure");
@@ -337,17 +445,28 @@ class StoreSink final : public SchedulerSink {
         return;
       }
       try {
-        store_.record_result(attempt, job.job_id, *end.result,
-                             event_text(*end.result, "series_file", "series.csv"));
+        // A busy or full database may recover: retry with backoff (0.25, 0.5, 1 s) before
+        // giving up on recording (the result stays in result.json either way).
+        for (int retry = 0;; ++retry) {
+          try {
+            store_.record_result(attempt, job.job_id, *end.result,
+                                 event_text(*end.result, "series_file", "series.csv"));
+            break;
+          } catch (const StoreError& e) {
+            if (retry == 3) throw;
+            spdlog::warn("job {}: recording its result failed ({}); retrying", job.job_id,
+                         e.what());
+            std::this_thread::sleep_for(std::chrono::milliseconds(250) * (1 << retry));
+          }
+        }
         if (end.exit_code) store_.set_attempt_exit_code(attempt, *end.exit_code);
       } catch (const StoreError& e) {
-        store_.end_attempt(attempt, end.exit_code, "failed",
-                           std::string("result could not be recorded: ") + e.what(),
-                           JobStatus::failed);
+        const std::string message = std::string("result could not be recorded: ") + e.what() +
+                                    "; kept in result.json, the next run records it";
+        store_.end_attempt(attempt, end.exit_code, "failed", message, JobStatus::failed);
         progress_.failed(r.cost);
         ++failed_;
-        spdlog::error("job {} ({}): result could not be recorded: {}", job.job_id, describe(r),
-                      e.what());
+        spdlog::error("job {} ({}): {}", job.job_id, describe(r), message);
         return;
       }
       progress_.finished(r.cost);
@@ -389,12 +508,27 @@ class StoreSink final : public SchedulerSink {
  private:
   const JobRow& row(const ScheduledJob& job) const { return rows_.at(job.job_id); }
 
+  /// Ends ATTEMPT as failed because its result is not one (nothing of it is recorded) and
+  /// keeps the worker's result.json as result.json.rejected for inspection.
+  void reject_result(std::int64_t attempt, const std::string& job_id, const fs::path& job_dir,
+                     std::optional<int> exit_code, const std::string& problem) {
+    const std::string message = "invalid result: " + problem;
+    store_.end_attempt(attempt, exit_code, "invalid_result", message, JobStatus::failed);
+    std::error_code ec;
+    if (fs::exists(job_dir / "result.json", ec)) {
+      fs::rename(job_dir / "result.json", job_dir / "result.json.rejected", ec);
+    }
+    spdlog::error("job {}: {}; nothing of it was recorded{}", job_id, message,
+                  progress_.plain_suffix());
+  }
+
   Store& store_;
   std::string executor_;
   std::map<std::string, JobRow> rows_;
   Progress& progress_;
   std::map<std::string, std::int64_t> attempt_ids_;
   std::set<std::string> warned_garbage_;
+  std::map<std::string, std::size_t> garbage_bytes_;  ///< logged per job in this run
   std::size_t failed_ = 0;
 };
 
@@ -462,7 +596,20 @@ std::map<std::string, Adopted> recover(Store& store, SlurmExecutor* slurm) {
   kill_leftover_workers(job_files);
   for (const auto& a : local) {
     const fs::path dir = dirs[a.attempt_id];
-    if (auto result = leftover_result(dir, a.job_id)) {
+    std::optional<json> result = leftover_result(dir, a.job_id);
+    if (result) {
+      const auto row = store.job(a.job_id);
+      if (auto problem = result_problem(*result, expectation(a.job_id, dir, *row))) {
+        spdlog::warn(
+            "job {}: leftover result.json is not a result ({}); kept as "
+            "result.json.rejected, the job runs again",
+            a.job_id, *problem);
+        std::error_code ec;
+        fs::rename(dir / "result.json", dir / "result.json.rejected", ec);
+        result.reset();
+      }
+    }
+    if (result) {
       const std::string status = event_text(*result, "status", "");
       try {
         if (status == "failed") {
@@ -489,6 +636,34 @@ std::map<std::string, Adopted> recover(Store& store, SlurmExecutor* slurm) {
     spdlog::info("job {}: {}; it resumes from its last checkpoint", a.job_id, reason);
   }
   return adopted;
+}
+
+/// A job that is to run but whose worker already finished: a valid result.json in DIR that
+/// was never recorded (the store failed while recording it, or the database was restored from
+/// a backup). Records it under a new attempt and returns true; the job is not computed again.
+/// A result.json that is not a valid result is left for the next attempt to replace.
+bool record_kept_result(Store& store, const std::string& executor, const JobRow& row,
+                        const fs::path& dir) {
+  std::error_code ec;
+  if (!fs::exists(dir / "result.json", ec)) return false;
+  const auto result = leftover_result(dir, row.job_id);
+  if (!result || event_text(*result, "status", "") == "failed") return false;
+  if (result_problem(*result, expectation(row.job_id, dir, row))) return false;
+  const std::int64_t attempt = store.begin_attempt(row.job_id, executor, "", 0, "");
+  try {
+    store.record_result(attempt, row.job_id, *result,
+                        event_text(*result, "series_file", "series.csv"));
+  } catch (const StoreError& e) {
+    store.end_attempt(attempt, std::nullopt, "crashed",
+                      std::string("kept result.json could not be recorded: ") + e.what(),
+                      JobStatus::pending);
+    return false;
+  }
+  spdlog::info(
+      "job {} ({}): recorded the result.json its worker wrote earlier (not recorded "
+      "then); not computed again",
+      row.job_id, describe(row));
+  return true;
 }
 
 /// An executable named NAME: itself if it has a '/', else the first on PATH.
@@ -537,7 +712,39 @@ fs::path jobs_root_for(const fs::path& db) {
 }
 
 WriterLock::WriterLock(const fs::path& db) {
-  const std::string path = db.string() + ".lock";
+  // 1. By identity: an open-file-description lock on one byte of the database file itself, far
+  //    beyond the bytes SQLite locks (0x40000000 + 512). Every path that reaches the file (a
+  //    symlink, a hard link, another relative spelling) meets the same lock. The file is
+  //    created empty if absent (SQLite treats an empty file as a new database).
+  db_fd_ = ::open(db.c_str(), O_RDWR | O_CREAT | O_CLOEXEC, 0644);
+  if (db_fd_ < 0) {
+    throw RunError(db.string() + ": cannot open the database: " + std::strerror(errno));
+  }
+  struct flock range {};
+  range.l_type = F_WRLCK;
+  range.l_whence = SEEK_SET;
+  range.l_start = kIdentityLockOffset;
+  range.l_len = 1;
+  if (::fcntl(db_fd_, F_OFD_SETLK, &range) != 0) {
+    const int err = errno;
+    ::close(db_fd_);
+    db_fd_ = -1;
+    if (err == EAGAIN || err == EACCES) {
+      std::error_code ec;
+      const fs::path real = fs::weakly_canonical(db, ec);
+      const std::string holder = lock_holder_pid(fs::path((ec ? db : real).string() + ".lock"));
+      throw RunError(db.string() + " is in use by another `rheosweep run`" +
+                     (holder.empty() ? "" : " (pid " + holder + ")") +
+                     (!ec && real != fs::absolute(db) ? " through " + real.string() : "") +
+                     "; wait for it to finish or stop it first");
+    }
+    throw RunError(db.string() + ": cannot lock: " + std::strerror(err));
+  }
+  // 2. By name, on "<resolved DB>.lock": what earlier versions lock, and where the pid of the
+  //    holder is written for the message above.
+  std::error_code ec;
+  const fs::path real = fs::weakly_canonical(db, ec);
+  const std::string path = (ec ? db : real).string() + ".lock";
   fd_ = ::open(path.c_str(), O_RDWR | O_CREAT | O_CLOEXEC, 0644);
   if (fd_ < 0) throw RunError(path + ": cannot open the lock file: " + std::strerror(errno));
   if (::flock(fd_, LOCK_EX | LOCK_NB) != 0) {
@@ -546,6 +753,8 @@ WriterLock::WriterLock(const fs::path& db) {
     const ssize_t n = ::pread(fd_, buf, sizeof buf - 1, 0);
     ::close(fd_);
     fd_ = -1;
+    ::close(db_fd_);
+    db_fd_ = -1;
     if (err == EWOULDBLOCK) {
       std::string holder = n > 0 ? std::string(buf, static_cast<std::size_t>(n)) : "";
       while (!holder.empty() && (holder.back() == '\n' || holder.back() == ' ')) holder.pop_back();
@@ -562,7 +771,8 @@ WriterLock::WriterLock(const fs::path& db) {
 }
 
 WriterLock::~WriterLock() {
-  if (fd_ >= 0) ::close(fd_);  // releases the flock
+  if (fd_ >= 0) ::close(fd_);        // releases the flock
+  if (db_fd_ >= 0) ::close(db_fd_);  // releases the identity lock (the Store is closed by now)
 }
 
 fs::path find_worker(const std::optional<fs::path>& explicit_path) {
@@ -652,15 +862,43 @@ int run_campaign(const RunOptions& options) {
 
   std::map<std::string, JobRow> rows;
   std::vector<ScheduledJob> jobs;
+  std::size_t setup_failed = 0;
+  std::size_t relocated = 0;
   for (const auto& r : runnable) {
-    const fs::path dir = r.job_dir.empty() ? jobs_root / r.job_id : fs::path(r.job_dir);
-    fs::create_directories(dir);
-    json doc = r.spec;
-    doc["job_id"] = r.job_id;
-    doc["job_dir"] = dir.string();
-    const JobSpec spec = job_spec_from_json(doc);  // refuses a spec the worker would refuse
-    if (!adopted.count(r.job_id)) {
-      write_file_atomically(dir / "JOB.json", to_json(spec).dump(2) + "\n");
+    // The recorded job directory while it exists. One that is gone while DB.jobs/<job_id>
+    // beside the database exists means the sweep folder was moved (`mv`): the job continues
+    // there, from the checkpoints found there, instead of from scratch at the old path.
+    fs::path dir = r.job_dir.empty() ? jobs_root / r.job_id : fs::path(r.job_dir);
+    std::error_code exists_ec;
+    if (!adopted.count(r.job_id) && dir != jobs_root / r.job_id && !fs::exists(dir, exists_ec) &&
+        fs::is_directory(jobs_root / r.job_id, exists_ec)) {
+      dir = jobs_root / r.job_id;
+      store->set_job_dir(r.job_id, dir);
+      ++relocated;
+    }
+    if (!adopted.count(r.job_id) && record_kept_result(*store, options.backend, r, dir)) {
+      progress.finished(r.cost);
+      continue;
+    }
+    JobSpec spec;
+    try {
+      fs::create_directories(dir);
+      json doc = r.spec;
+      doc["job_id"] = r.job_id;
+      doc["job_dir"] = dir.string();
+      spec = job_spec_from_json(doc);  // refuses a spec the worker would refuse
+      if (!adopted.count(r.job_id)) {
+        write_file_atomically(dir / "JOB.json", to_json(spec).dump(2) + "\n");
+      }
+    } catch (const std::exception& e) {
+      // One job directory that cannot be made or written fails that job, not the run.
+      const std::string message = "job directory " + dir.string() + ": " + e.what();
+      const std::int64_t attempt = store->begin_attempt(r.job_id, options.backend, "", 0, "");
+      store->end_attempt(attempt, std::nullopt, "launch_failed", message, JobStatus::failed);
+      progress.failed(r.cost);
+      ++setup_failed;
+      spdlog::error("job {} ({}) failed: {}", r.job_id, describe(r), message);
+      continue;
     }
     int job_cores = std::max(1, spec.mpi_ranks);
     if (backend.settings && !backend.settings->size_classes.empty()) {
@@ -672,6 +910,12 @@ int run_campaign(const RunOptions& options) {
     rows.emplace(r.job_id, r);
   }
 
+  if (relocated > 0) {
+    spdlog::info(
+        "{} job director{} no longer at the recorded path, continued under {} (the "
+        "sweep folder was moved)",
+        relocated, relocated == 1 ? "y" : "ies", jobs_root.string());
+  }
   StoreSink sink(*store, options.backend, rows, progress);
   SteadyClock clock;
   Scheduler scheduler(*backend.executor, sink, clock, sched);
@@ -693,7 +937,9 @@ int run_campaign(const RunOptions& options) {
         progress.clear();
         if (handled_signals == 1) {
           spdlog::warn("{}: stopping; workers checkpoint and exit (again to kill them)",
-                       g_signal.load() == SIGINT ? "SIGINT" : "SIGTERM");
+                       g_signal.load() == SIGINT   ? "SIGINT"
+                       : g_signal.load() == SIGHUP ? "SIGHUP"
+                                                   : "SIGTERM");
         } else {
           spdlog::warn("killing the workers");
         }
@@ -720,9 +966,10 @@ int run_campaign(const RunOptions& options) {
                  counts.failed, counts.stopped);
     return 128 + sig;
   }
+  const std::size_t failed = sink.failed() + setup_failed;
   spdlog::info("campaign {}: {} finished, {} failed in this run", campaign.name,
-               counts.finished + counts.failed - sink.failed(), sink.failed());
-  return sink.failed() > 0 ? 1 : 0;
+               counts.finished + counts.failed - sink.failed(), failed);
+  return failed > 0 ? 1 : 0;
 }
 
 }  // namespace rheo

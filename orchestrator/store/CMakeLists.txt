@@ -16,5 +16,6 @@ rheo_embed_text(rheo_store_sql store_views ${PROJECT_SOURCE_DIR}/db/views.sql)
 target_sources(rheo_core PRIVATE $<TARGET_OBJECTS:rheo_store_sql>)
 # Hardening (issue 8): safe output files, result validation, read-only opening.
 target_sources(rheo_core PRIVATE
-  ${CMAKE_CURRENT_SOURCE_DIR}/read_only_open.cpp
-  ${CMAKE_CURRENT_SOURCE_DIR}/output_file.cpp)
+  ${CMAKE_CURRENT_SOURCE_DIR}/output_file.cpp
+  ${CMAKE_CURRENT_SOURCE_DIR}/result_check.cpp
+  ${CMAKE_CURRENT_SOURCE_DIR}/read_only_open.cpp)

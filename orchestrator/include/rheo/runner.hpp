@@ -36,9 +36,11 @@ struct RunOptions {
 /// Where job directories live for database DB: "<DB>.jobs/" next to it (<DB>.jobs/<job_id>/).
 std::filesystem::path jobs_root_for(const std::filesystem::path& db);
 
-/// Exclusive writer lock of a database: flock(2) on "<DB>.lock", held for the object's life
-/// and released by the kernel if the process dies (even by SIGKILL). The file records the
-/// holder's pid.
+/// Exclusive writer lock of a database, held for the object's life and released by the kernel
+/// if the process dies (even by SIGKILL). Keyed on the file's identity: an open-file-description
+/// lock (F_OFD_SETLK) on byte kIdentityLockOffset of DB itself (created empty if absent), so
+/// a symlink, a hard link or another spelling of the path meets the same lock; plus flock(2)
+/// on "<DB resolved>.lock", which records the holder's pid. Destroy it after the Store.
 class WriterLock {
  public:
   /// Throws RunError "DB is in use by another `rheosweep run` (pid N)" at once if held.
@@ -47,8 +49,13 @@ class WriterLock {
   WriterLock(const WriterLock&) = delete;
   WriterLock& operator=(const WriterLock&) = delete;
 
+  /// The byte of the database file that carries the identity lock (SQLite locks bytes
+  /// 0x40000000 .. 0x40000200 only).
+  static constexpr long long kIdentityLockOffset = 1LL << 40;
+
  private:
-  int fd_ = -1;
+  int fd_ = -1;     ///< "<DB>.lock" (flock)
+  int db_fd_ = -1;  ///< DB itself (OFD lock)
 };
 
 /// Runs the campaign to completion (or until SIGINT/SIGTERM). Returns the exit code: 0 every
