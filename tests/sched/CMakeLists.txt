@@ -35,3 +35,13 @@ if(TARGET rheosweep-worker)
   add_dependencies(e2e_worker_tests rheosweep rheosweep-worker)
   gtest_discover_tests(e2e_worker_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300)
 endif()
+
+# Hostile input (issue 8): tampered campaigns, databases and job directories, misbehaving
+# workers (the fake worker and shell scripts); docs/cli.md "Failure behaviour".
+add_executable(hostile_tests test_hostile.cpp)
+target_link_libraries(hostile_tests PRIVATE rheo_core GTest::gtest_main rheo_warnings)
+target_compile_definitions(hostile_tests PRIVATE
+  RHEOSWEEP_EXE="$<TARGET_FILE:rheosweep>"
+  RHEO_FAKE_WORKER="$<TARGET_FILE:rheosweep-fake-worker>")
+add_dependencies(hostile_tests rheosweep rheosweep-fake-worker)
+gtest_discover_tests(hostile_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 180)

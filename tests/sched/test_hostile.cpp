@@ -1,0 +1,613 @@
+// Hostile input (issue 8): the real `rheosweep` executable against tampered campaign files,
+// databases and job directories, and workers that misbehave (the fake worker, or a shell
+// script that speaks the protocol). Each case asserts the exit code, the message, and that the
+// database and the finished results are unchanged. docs/cli.md, "Failure behaviour".
+#include <gtest/gtest.h>
+#include <sys/stat.h>
+#include <sys/types.h>
+
+#include <fstream>
+#include <set>
+
+#include "cli_harness.hpp"
+
+using namespace rheo;
+using namespace rheo::testing;
+using namespace std::chrono_literals;
+
+namespace {
+
+bool contains(const std::string& text, const std::string& needle) {
+  return text.find(needle) != std::string::npos;
+}
+
+std::string read_bytes(const fs::path& p) {
+  std::ifstream in(p, std::ios::binary);
+  std::ostringstream ss;
+  ss << in.rdbuf();
+  return ss.str();
+}
+
+void write_text(const fs::path& p, const std::string& text) {
+  std::ofstream out(p, std::ios::binary | std::ios::trunc);
+  out << text;
+}
+
+/// A finished sweep of 3 fake jobs (all done), shared by the cases that tamper with it.
+struct FinishedSweep : Sweep {
+  FinishedSweep() {
+    write_campaign({0.1, 0.2, 0.3});
+    auto r = start_run({"-j", "2"});
+    const auto rc = r->wait(60s);
+    EXPECT_EQ(rc, 0) << r->err();
+  }
+  /// What must not change: the results and the database's integrity.
+  std::vector<std::vector<nlohmann::json>> results() const {
+    return rows("SELECT job_id, status, steps, mu FROM runs ORDER BY job_id");
+  }
+};
+
+/// Waits until COUNT attempts have a pid and are open.
+bool wait_for_running(const Sweep& s, std::int64_t count, std::chrono::milliseconds limit = 15s) {
+  const auto end = std::chrono::steady_clock::now() + limit;
+  while (std::chrono::steady_clock::now() < end) {
+    if (s.poll_scalar("SELECT count(*) FROM attempts WHERE pid > 0 AND ended_at IS NULL") >=
+        count) {
+      return true;
+    }
+    std::this_thread::sleep_for(20ms);
+  }
+  return false;
+}
+
+bool alive(pid_t pid) {
+  return ::kill(pid, 0) == 0;
+}
+
+/// A worker that is a shell script: prints hello, copies DIR/series.csv into the job directory,
+/// prints the result template DIR/result.tmpl with @ID@ replaced by the job id, and writes the
+/// same to result.json. PRELUDE runs first (shell code; $dir is the job directory).
+fs::path scripted_worker(const fs::path& dir, const std::string& result_template,
+                         const std::string& series, const std::string& prelude = "") {
+  write_text(dir / "result.tmpl", result_template);
+  write_text(dir / "series.tmpl", series);
+  const fs::path script = dir / "worker.sh";
+  write_text(script,
+             "#!/bin/sh\n"
+             "job=\"$2\"; dir=$(dirname \"$job\")\n"
+             "id=$(sed -n 's/^ *\"job_id\": *\"\\([^\"]*\\)\".*/\\1/p' \"$job\" | head -n 1)\n"
+             "printf '{\"v\":1,\"event\":\"hello\",\"protocol\":1,\"worker\":\"script\","
+             "\"lammps_version\":\"none\",\"job_id\":\"%s\"}\\n' \"$id\"\n" +
+                 prelude + "\ncp '" + (dir / "series.tmpl").string() +
+                 "' \"$dir/series.csv\"\n"
+                 "sed \"s/@ID@/$id/g\" '" +
+                 (dir / "result.tmpl").string() +
+                 "' > \"$dir/result.json\"\n"
+                 "sed \"s/@ID@/$id/g\" '" +
+                 (dir / "result.tmpl").string() + "'\n");
+  ::chmod(script.c_str(), 0755);
+  return script;
+}
+
+/// A valid result line of STEPS steps (stats for mu only) and its series (one row per 100).
+std::string good_result(std::int64_t steps = 200, const std::string& extra = "") {
+  return R"({"v":1,"event":"result","job_id":"@ID@","status":"done","steps":)" +
+         std::to_string(steps) +
+         R"(,"converged":true,"series_file":"series.csv","stats":{"mu":{"mean":0.1,"var":0.01,)"
+         R"("err":0.001,"n":2,"n_eff":2,"plateau":true}})" +
+         extra + "}\n";
+}
+std::string good_series(std::int64_t steps = 200) {
+  std::string text = "step,mu\n";
+  for (std::int64_t s = 100; s <= steps; s += 100) text += std::to_string(s) + ",0.1\n";
+  return text;
+}
+
+/// Runs the scripted worker WORKER on a one-job campaign; returns the exit code.
+int run_scripted(Sweep& s, const fs::path& worker, std::string* err = nullptr,
+                 std::chrono::seconds limit = 60s) {
+  return s.run({"run", s.campaign.string(), "--db", s.db.string(), "--worker", worker.string(),
+                "--max-attempts", "1", "--retry-delay", "0.05"},
+               nullptr, err, limit);
+}
+
+std::string last_attempt_message(const Sweep& s) {
+  auto r = s.rows("SELECT outcome || ': ' || message FROM attempts ORDER BY attempt_id DESC");
+  return r.empty() ? "" : r[0][0].get<std::string>();
+}
+
+}  // namespace
+
+// --- 1. export onto the database ---------------------------------------------------------
+
+TEST(Hostile, ExportRefusesTheDatabaseAndItsCompanionsByIdentity) {
+  FinishedSweep s;
+  const auto before = s.results();
+  const std::string bytes = read_bytes(s.db);
+  fs::create_symlink(s.db, s.dir.path() / "link.db");
+  fs::create_hard_link(s.db, s.dir.path() / "hard.db");
+  const std::vector<fs::path> targets{
+      s.db,
+      s.dir.path() / "link.db",
+      s.dir.path() / "hard.db",
+      s.dir.path() / "." / "sweep.db",
+      fs::path(s.db.string() + "-wal"),  // absent now: same directory and name
+      fs::path(s.db.string() + "-shm"),
+  };
+  for (const auto& out : targets) {
+    std::string err;
+    EXPECT_EQ(s.run({"export", "--db", s.db.string(), "--format", "csv", "--out", out.string()},
+                    nullptr, &err),
+              2)
+        << out;
+    EXPECT_TRUE(contains(err, "is the database")) << err;
+  }
+  EXPECT_EQ(read_bytes(s.db), bytes);
+  EXPECT_EQ(s.results(), before);
+  EXPECT_EQ(s.store()->integrity_check(), "ok");
+
+  // A real export replaces its file in one rename and leaves no temporary file behind.
+  const fs::path out = s.dir.path() / "runs.csv";
+  write_text(out, "old\n");
+  ASSERT_EQ(s.run({"export", "--db", s.db.string(), "--format", "csv", "--out", out.string()}), 0);
+  EXPECT_TRUE(contains(read_bytes(out), "job_id"));
+  for (const auto& entry : fs::directory_iterator(s.dir.path())) {
+    EXPECT_FALSE(contains(entry.path().filename().string(), ".runs.csv.")) << entry.path();
+  }
+}
+
+// --- 2. writer lock by identity; a live orchestrator's workers are never killed ----------
+
+TEST(Hostile, SymlinkedDatabaseMeetsTheSameLockAndCopiesDoNotKillLiveWorkers) {
+  Sweep s;
+  s.write_campaign({0.1});
+  s.env["RHEO_FAKE_MODE"] = "hang";
+  // The database is created by the first run through a symlink in another directory.
+  fs::create_directories(s.dir.path() / "other");
+  const fs::path link = s.dir.path() / "other" / "link.db";
+  write_text(s.db, "");
+  fs::create_symlink(s.db, link);
+  auto first = s.start({"run", s.campaign.string(), "--db", link.string(), "--worker",
+                        RHEO_FAKE_WORKER, "--kill-grace", "5"});
+  ASSERT_TRUE(wait_for_running(s, 1)) << first->err();
+  const auto pid = s.rows("SELECT pid FROM attempts WHERE ended_at IS NULL")[0][0].get<pid_t>();
+  ASSERT_TRUE(alive(pid));
+
+  std::string err;
+  const auto t0 = std::chrono::steady_clock::now();
+  EXPECT_EQ(s.run({"run", s.campaign.string(), "--db", s.db.string(), "--worker", RHEO_FAKE_WORKER},
+                  nullptr, &err, 20s),
+            1);
+  EXPECT_LT(std::chrono::steady_clock::now() - t0, 5s);
+  EXPECT_TRUE(contains(err, "is in use by another `rheosweep run`")) << err;
+
+  // A copy of the live database (with its WAL) has the same open attempt and job directory:
+  // its `run` must not take the live worker for a leftover.
+  const fs::path copy = s.dir.path() / "copy.db";
+  fs::copy_file(s.db, copy);
+  std::error_code ec;
+  fs::copy_file(s.db.string() + "-wal", copy.string() + "-wal", ec);
+  EXPECT_EQ(s.run({"run", s.campaign.string(), "--db", copy.string(), "--worker", RHEO_FAKE_WORKER},
+                  nullptr, &err, 20s),
+            1);
+  EXPECT_TRUE(contains(err, "belongs to the running `rheosweep`")) << err;
+  EXPECT_TRUE(alive(pid)) << "a live orchestrator's worker was killed";
+
+  first->signal(SIGINT);
+  EXPECT_EQ(first->wait(20s), 130) << first->err();
+  EXPECT_EQ(s.scalar("SELECT count(*) FROM attempts WHERE outcome = 'checkpointed'"), 1);
+}
+
+// --- 7. SIGHUP, full stdout ----------------------------------------------------------------
+
+TEST(Hostile, SighupStopsLikeSigtermWithCheckpoints) {
+  Sweep s;
+  s.write_campaign({0.1, 0.2});
+  s.env["RHEO_FAKE_MODE"] = "hang";
+  auto run = s.start_run({"-j", "2"});
+  ASSERT_TRUE(wait_for_running(s, 2)) << run->err();
+  run->signal(SIGHUP);
+  ASSERT_EQ(run->wait(20s), 129) << run->err();
+  EXPECT_TRUE(contains(run->err(), "SIGHUP")) << run->err();
+  EXPECT_EQ(s.scalar("SELECT count(*) FROM attempts WHERE outcome = 'checkpointed'"), 2);
+  EXPECT_EQ(s.scalar("SELECT count(*) FROM attempts WHERE ended_at IS NULL"), 0);
+}
+
+TEST(Hostile, WritesToAFullStdoutFail) {
+  FinishedSweep s;
+  for (const auto& args :
+       std::vector<std::vector<std::string>>{{"export", "--db", s.db.string(), "--format", "csv"},
+                                             {"query", "--db", s.db.string(), "SELECT * FROM runs"},
+                                             {"status", "--db", s.db.string()}}) {
+    std::vector<std::string> argv{RHEOSWEEP_EXE};
+    argv.insert(argv.end(), args.begin(), args.end());
+    Child child(argv, {}, "/dev/full", s.dir.path() / "full.err");
+    EXPECT_EQ(child.wait(30s), 1) << args[0];
+    EXPECT_TRUE(contains(child.err(), "stdout: write failed: No space left on device"))
+        << child.err();
+  }
+}
+
+// --- 8. a read-only archived database ----------------------------------------------------
+
+TEST(Hostile, ReadOnlyArchivedDatabaseCanBeReadByEveryReadingCommand) {
+  FinishedSweep s;
+  const auto before = s.results();
+  const fs::path archive = s.dir.path() / "archive";
+  fs::create_directories(archive);
+  const fs::path db = archive / "sweep.db";
+  fs::copy_file(s.db, db);
+  // Root ignores permissions, so the WAL index is blocked another way: a directory where
+  // SQLite would create sweep.db-shm. The file and the directory are made read-only too (that
+  // alone is enough for other users).
+  fs::create_directory(archive / "sweep.db-shm");
+  ::chmod(db.c_str(), 0444);
+  ::chmod(archive.c_str(), 0555);
+  std::string out, err;
+  EXPECT_EQ(s.run({"status", "--db", db.string()}, &out, &err), 0) << err;
+  EXPECT_TRUE(contains(out, "3 done")) << out;
+  EXPECT_EQ(s.run({"query", "--db", db.string(), "SELECT count(*) AS n FROM runs"}, &out, &err), 0)
+      << err;
+  EXPECT_TRUE(contains(out, "3")) << out;
+  EXPECT_EQ(s.run({"export", "--db", db.string(), "--format", "json"}, &out, &err), 0) << err;
+  EXPECT_TRUE(contains(out, "job_id")) << out;
+  EXPECT_EQ(s.run({"plan", s.campaign.string(), "--db", db.string()}, &out, &err), 0) << err;
+  EXPECT_TRUE(contains(out, "3 finished")) << out;
+  EXPECT_EQ(s.run({"fit", "--db", db.string()}, &out, &err), 0) << err;
+  ::chmod(archive.c_str(), 0755);
+  EXPECT_EQ(s.results(), before);
+}
+
+// --- 9, 10, 14, 17: campaign files ----------------------------------------------------------
+
+TEST(Hostile, CampaignFilesThatAreNotCampaignsExitTwoWithWhereAndWhat) {
+  Sweep s;
+  const fs::path file = s.dir.path() / "c.json";
+  struct Case {
+    std::string text;
+    std::string message;
+  };
+  const std::string nested = std::string(80000, '[') + std::string(80000, ']');
+  const std::string long_name = "{\"name\": \"" + std::string(100000, 'a') + "\", \"seed\": 1}";
+  const std::vector<Case> cases{
+      {nested, "1:65: not valid JSON: nested deeper than 64 levels"},
+      {"{\"name\": \"x\", \"seed\": [{\"a\": " + std::string(100, '[') + "}]}",
+       "1:91: not valid JSON: nested deeper than 64"},
+      {long_name, "/name: string of 100000 characters; expected at most 1024"},
+      {"{\n  \"name\": \"x\",\n  \"seed\": 1e400\n}",
+       "3:11: not valid JSON: number 1e400 is out "
+       "of range"},
+  };
+  for (const auto& c : cases) {
+    write_text(file, c.text);
+    for (const char* command : {"validate", "plan"}) {
+      std::string err;
+      EXPECT_EQ(s.run({command, file.string()}, nullptr, &err), 2) << command << ": " << err;
+      EXPECT_TRUE(contains(err, file.string() + ": " + c.message)) << err;
+    }
+  }
+  // run refuses before creating anything.
+  write_text(file, nested);
+  std::string err;
+  EXPECT_EQ(s.run({"run", file.string(), "--db", s.db.string(), "--worker", RHEO_FAKE_WORKER},
+                  nullptr, &err),
+            2)
+      << err;
+  EXPECT_FALSE(fs::exists(s.db));
+}
+
+TEST(Hostile, OnlyRegularCampaignFilesOfBoundedSizeAreRead) {
+  Sweep s;
+  const fs::path fifo = s.dir.path() / "fifo.json";
+  ASSERT_EQ(::mkfifo(fifo.c_str(), 0644), 0);
+  const fs::path big = s.dir.path() / "big.json";
+  {
+    std::ofstream out(big);
+    out << "{\"name\": \"x\", \"seed\": 1, \"pad\": \"" << std::string(17 << 20, ' ') << "\"}";
+  }
+  const std::vector<std::pair<std::string, std::string>> cases{
+      {s.dir.path().string(), "is a directory; expected a campaign JSON file"},
+      {fifo.string(), "is a FIFO; expected a campaign JSON file"},
+      {"/dev/zero", "is a character device; expected a campaign JSON file"},
+      {big.string(), "larger than 16 MiB"},
+  };
+  for (const auto& [file, message] : cases) {
+    std::string err;
+    const auto t0 = std::chrono::steady_clock::now();
+    EXPECT_EQ(s.run({"validate", file}, nullptr, &err, 20s), 2) << file;
+    EXPECT_LT(std::chrono::steady_clock::now() - t0, 10s) << file;
+    EXPECT_TRUE(contains(err, file + ": " + message)) << err;
+  }
+}
+
+TEST(Hostile, SeedsUpToTwoToThe64MinusOneAreAccepted) {
+  Sweep s;
+  s.write_campaign({0.1});
+  auto doc = nlohmann::json::parse(slurp(s.campaign));
+  doc["seed"] = std::numeric_limits<std::uint64_t>::max();
+  write_text(s.campaign, doc.dump());
+  std::string out, err;
+  EXPECT_EQ(s.run({"validate", s.campaign.string()}, &out, &err), 0) << err;
+  doc["seed"] = 9223372036854775808ull;  // 2^63
+  write_text(s.campaign, doc.dump());
+  EXPECT_EQ(s.run({"validate", s.campaign.string()}, &out, &err), 0) << err;
+}
+
+TEST(Hostile, OutOfRangeRunOptionsExitTwo) {
+  Sweep s;
+  s.write_campaign({0.1});
+  for (const auto& [option, value] :
+       std::vector<std::pair<std::string, std::string>>{{"--kill-grace", "1e300"},
+                                                        {"--retry-delay", "1e300"},
+                                                        {"--kill-grace", "-1"},
+                                                        {"--timeout", "0"},
+                                                        {"--max-attempts", "100000"}}) {
+    std::string err;
+    EXPECT_EQ(s.run({"run", s.campaign.string(), "--db", s.db.string(), "--worker",
+                     RHEO_FAKE_WORKER, option, value},
+                    nullptr, &err),
+              2)
+        << option << " " << value << ": " << err;
+    EXPECT_TRUE(contains(err, option)) << err;
+  }
+  EXPECT_FALSE(fs::exists(s.db));
+}
+
+// --- 9 (worker side): a nested result line, a nested leftover result.json --------------
+
+TEST(Hostile, DeeplyNestedWorkerOutputAndLeftoverResultDoNotCrash) {
+  Sweep s;
+  s.write_campaign({0.1});
+  const std::string nested = std::string(80000, '[') + std::string(80000, ']');
+  const auto worker = scripted_worker(
+      s.dir.path(),
+      R"({"v":1,"event":"result","job_id":"@ID@","status":"done","steps":0,"converged":true,)"
+      R"("series_file":"series.csv","stats":)" +
+          nested + "}\n",
+      "step,mu\n");
+  std::string err;
+  EXPECT_EQ(run_scripted(s, worker, &err), 1) << err;
+  EXPECT_EQ(s.scalar("SELECT count(*) FROM results"), 0);
+  const fs::path job_dir = s.job_dir_of_mu(0.1);
+  EXPECT_TRUE(contains(slurp(job_dir / "protocol-garbage.log"), "nested deeper than 64"));
+
+  // The same document left as result.json of a job that runs again: ignored, recomputed.
+  write_text(job_dir / "result.json", "{\"job_id\": \"x\", \"stats\": " + nested + "}");
+  auto again = s.start_run();
+  ASSERT_EQ(again->wait(60s), 0) << again->err();
+  EXPECT_EQ(s.scalar("SELECT count(*) FROM results"), 1);
+}
+
+// --- 6. results that are not results ---------------------------------------------------------
+
+TEST(Hostile, ResultsThatAreNotResultsFailTheAttemptAndRecordNothing) {
+  struct Case {
+    std::string name, result, series, message;
+  };
+  const std::string stats_mu =
+      R"("stats":{"mu":{"mean":0.1,"var":0.01,"err":0.001,"n":2,"n_eff":2,"plateau":true}})";
+  const std::vector<Case> cases{
+      {"no job_id",
+       R"({"v":1,"event":"result","status":"done","steps":200,"converged":true,)"
+       R"("series_file":"series.csv",)" +
+           stats_mu + "}\n",
+       good_series(), "/job_id: missing"},
+      {"negative steps",
+       R"({"v":1,"event":"result","job_id":"@ID@","status":"done","steps":-5,"converged":true,)"
+       R"("series_file":"series.csv",)" +
+           stats_mu + "}\n",
+       good_series(), "/steps: expected a non-negative integer, found -5"},
+      {"negative n",
+       R"({"v":1,"event":"result","job_id":"@ID@","status":"done","steps":200,"converged":true,)"
+       R"("series_file":"series.csv","stats":{"mu":{"mean":0.1,"var":0.01,"err":0.001,"n":-2}}})"
+       "\n",
+       good_series(), "/stats/mu/n: expected a non-negative integer, found -2"},
+      {"negative variance",
+       R"({"v":1,"event":"result","job_id":"@ID@","status":"done","steps":200,"converged":true,)"
+       R"("series_file":"series.csv","stats":{"mu":{"mean":0.1,"var":-1,"err":0.001,"n":2}}})"
+       "\n",
+       good_series(), "/stats/mu/var: expected a finite non-negative number, found -1"},
+      {"absurd mean",
+       R"({"v":1,"event":"result","job_id":"@ID@","status":"done","steps":200,"converged":true,)"
+       R"("series_file":"series.csv","stats":{"mu":{"mean":-1e300,"var":0.1,"err":0.001,"n":2}}})"
+       "\n",
+       good_series(), "/stats/mu/mean: expected a finite number of magnitude < 1e+100"},
+      {"series cut at a line boundary", good_result(2000), good_series(400),
+       "last sample at step 400 of 4 rows, expected the result's steps 2000"},
+      {"series cut inside a line", good_result(200), "step,mu\n100,0.1\n20",
+       "the last line is cut"},
+      {"series outside the job directory",
+       R"({"v":1,"event":"result","job_id":"@ID@","status":"done","steps":200,"converged":true,)"
+       R"("series_file":"../../etc/passwd",)" +
+           stats_mu + "}\n",
+       good_series(), "/series_file: expected a path inside the job directory"},
+  };
+  for (const auto& c : cases) {
+    SCOPED_TRACE(c.name);
+    Sweep s;
+    s.write_campaign({0.1});
+    const auto worker = scripted_worker(s.dir.path(), c.result, c.series);
+    std::string err;
+    EXPECT_EQ(run_scripted(s, worker, &err), 1) << err;
+    EXPECT_EQ(s.scalar("SELECT count(*) FROM results"), 0);
+    EXPECT_EQ(s.scalar("SELECT count(*) FROM samples"), 0);
+    EXPECT_EQ(s.rows("SELECT status FROM runs")[0][0], "failed");
+    const std::string message = last_attempt_message(s);
+    EXPECT_TRUE(contains(message, "invalid_result: invalid result: ")) << message;
+    EXPECT_TRUE(contains(message, c.message)) << message;
+    EXPECT_TRUE(fs::exists(s.job_dir_of_mu(0.1) / "result.json.rejected"));
+  }
+  // The scripted worker itself is fine when its result is.
+  Sweep s;
+  s.write_campaign({0.1});
+  std::string err;
+  EXPECT_EQ(run_scripted(s, scripted_worker(s.dir.path(), good_result(), good_series()), &err), 0)
+      << err;
+  EXPECT_EQ(s.scalar("SELECT count(*) FROM results"), 1);
+}
+
+// --- 3. a finished result that was not recorded is kept and recorded later --------------
+
+TEST(Hostile, AResultJsonThatWasNeverRecordedIsRecordedNotRecomputed) {
+  Sweep s;
+  s.write_campaign({0.1});
+  s.env["RHEO_FAKE_MODE"] = "fail";
+  ASSERT_EQ(s.start_run({"--max-attempts", "1"})->wait(60s), 1);
+  const fs::path job_dir = s.job_dir_of_mu(0.1);
+  const std::string id = s.rows("SELECT job_id FROM jobs")[0][0].get<std::string>();
+  // As if a worker had finished and the store had failed to record it.
+  std::string result = good_result();
+  result.replace(result.find("@ID@"), 4, id);
+  write_text(job_dir / "result.json", result);
+  write_text(job_dir / "series.csv", good_series());
+  auto again = s.start_run();
+  ASSERT_EQ(again->wait(60s), 0) << again->err();
+  EXPECT_EQ(s.scalar("SELECT count(*) FROM results"), 1);
+  EXPECT_EQ(s.scalar("SELECT steps FROM runs"), 200);
+  EXPECT_FALSE(fs::exists(job_dir / "completions.log"));  // the fake worker never completed it
+}
+
+// --- 11, 12: worker output -------------------------------------------------------------------
+
+TEST(Hostile, AChildThatKeepsStdoutOpenDoesNotHoldTheJob) {
+  Sweep s;
+  s.write_campaign({0.1});
+  // The worker leaves a daemon behind (own session) that keeps the worker's stdout for 30 s.
+  const auto worker =
+      scripted_worker(s.dir.path(), good_result(), good_series(), "setsid sleep 30 &");
+  const auto t0 = std::chrono::steady_clock::now();
+  std::string err;
+  EXPECT_EQ(run_scripted(s, worker, &err, 60s), 0) << err;
+  EXPECT_LT(std::chrono::steady_clock::now() - t0, 15s);
+  EXPECT_EQ(s.scalar("SELECT count(*) FROM results"), 1);
+}
+
+TEST(Hostile, AHugeLineIsCutAndTheGarbageLogIsBounded) {
+  Sweep s;
+  s.write_campaign({0.1});
+  // 64 MiB on one line, then 20,000 short garbage lines, then the result.
+  const auto worker = scripted_worker(
+      s.dir.path(), good_result(), good_series(),
+      "head -c 67108864 /dev/zero | tr '\\0' x; echo; i=0; while [ $i -lt 20000 ]; do echo "
+      "\"garbage line $i with some padding to make it longer than a few bytes\"; i=$((i+1)); "
+      "done");
+  const auto t0 = std::chrono::steady_clock::now();
+  std::string err;
+  EXPECT_EQ(run_scripted(s, worker, &err, 120s), 0) << err;
+  EXPECT_LT(std::chrono::steady_clock::now() - t0, 60s);
+  const fs::path log = s.job_dir_of_mu(0.1) / "protocol-garbage.log";
+  EXPECT_LT(fs::file_size(log), (1u << 20) + 16384);
+  const std::string text = slurp(log);
+  EXPECT_TRUE(contains(text, "[line of 67108864 bytes truncated]")) << text.substr(0, 300);
+  EXPECT_TRUE(contains(text, "further lines that are not events are dropped"));
+  EXPECT_EQ(s.scalar("SELECT count(*) FROM results"), 1);
+}
+
+// --- 16. one unwritable job directory ----------------------------------------------------
+
+TEST(Hostile, AnUnusableJobDirectoryFailsThatJobOnly) {
+  Sweep s;
+  s.write_campaign({0.1, 0.2, 0.3});
+  s.env["RHEO_FAKE_MODE"] = "fail";
+  ASSERT_EQ(s.start_run({"--max-attempts", "1"})->wait(60s), 1);
+  // The job directory of mu_ext 0.2 is replaced by a file: it cannot be created or written.
+  const fs::path broken = s.job_dir_of_mu(0.2);
+  fs::remove_all(broken);
+  write_text(broken, "not a directory\n");
+  s.env["RHEO_FAKE_MODE"] = "succeed";
+  std::string err;
+  auto again = s.start_run({"-j", "2"});
+  ASSERT_EQ(again->wait(60s), 1) << again->err();
+  EXPECT_EQ(s.scalar("SELECT count(*) FROM results"), 2);
+  const auto r = s.rows("SELECT status, reason FROM runs WHERE abs(mu_ext - 0.2) < 1e-9");
+  EXPECT_EQ(r[0][0], "failed");
+  EXPECT_TRUE(contains(r[0][1].get<std::string>(), "job directory " + broken.string())) << r[0][1];
+  EXPECT_EQ(read_bytes(broken), "not a directory\n");
+}
+
+// --- 13. query / export bounds -------------------------------------------------------------
+
+TEST(Hostile, EndlessQueriesStopAtTheRowCapOrTheTimeout) {
+  FinishedSweep s;
+  const std::string endless =
+      "WITH RECURSIVE c(x) AS (SELECT 1 UNION ALL SELECT x + 1 FROM c) SELECT x FROM c";
+  std::string out, err;
+  auto t0 = std::chrono::steady_clock::now();
+  EXPECT_EQ(s.run({"query", "--db", s.db.string(), endless, "--max-rows", "1000"}, &out, &err), 1);
+  EXPECT_TRUE(contains(err, "more than 1000 rows (--max-rows)")) << err;
+  EXPECT_TRUE(out.empty()) << out.substr(0, 200);
+  // The default cap holds too (a million rows), in bounded time.
+  EXPECT_EQ(s.run({"query", "--db", s.db.string(), endless}, &out, &err), 1);
+  EXPECT_TRUE(contains(err, "more than 1000000 rows")) << err;
+  EXPECT_LT(std::chrono::steady_clock::now() - t0, 60s);
+  // An aggregate over an endless CTE returns no row until it ends: the timeout stops it.
+  t0 = std::chrono::steady_clock::now();
+  EXPECT_EQ(s.run({"query", "--db", s.db.string(),
+                   "WITH RECURSIVE c(x) AS (SELECT 1 UNION ALL SELECT x + 1 FROM c) "
+                   "SELECT count(*) FROM c",
+                   "--timeout", "1"},
+                  &out, &err),
+            1);
+  EXPECT_TRUE(contains(err, "query stopped after 1 s (--timeout)")) << err;
+  EXPECT_LT(std::chrono::steady_clock::now() - t0, 20s);
+  EXPECT_EQ(
+      s.run({"export", "--db", s.db.string(), "--format", "csv", "--max-rows", "2"}, &out, &err),
+      1);
+  EXPECT_TRUE(contains(err, "more than 2 rows")) << err;
+  EXPECT_EQ(s.store()->integrity_check(), "ok");
+}
+
+// --- 15. campaign size cap -----------------------------------------------------------------
+
+TEST(Hostile, GridsAboveTheCapAreRefusedBeforeExpansion) {
+  Sweep s;
+  nlohmann::json P = nlohmann::json::array(), N = nlohmann::json::array();
+  for (int i = 0; i < 1000; ++i) {
+    P.push_back(1e-4 * (1 + i));
+    N.push_back(300 + i);
+  }
+  nlohmann::json doc = {{"name", "huge"},
+                        {"seed", 1},
+                        {"realizations", 100},
+                        {"grid", {{"P", P}, {"N", N}, {"mu_ext", {0.1}}}}};
+  write_text(s.campaign, doc.dump());
+  for (const char* command : {"validate", "plan"}) {
+    std::string err;
+    const auto t0 = std::chrono::steady_clock::now();
+    EXPECT_EQ(s.run({command, s.campaign.string()}, nullptr, &err), 2) << err;
+    EXPECT_LT(std::chrono::steady_clock::now() - t0, 10s);
+    EXPECT_TRUE(contains(err, "expands to 100000000 simulations")) << err;
+    EXPECT_TRUE(contains(err, "at most 100000 per campaign")) << err;
+  }
+}
+
+// --- 4. a moved sweep folder ---------------------------------------------------------------
+
+TEST(Hostile, AMovedSweepFolderResumesFromItsCheckpointsAtTheNewPlace) {
+  Sweep s;
+  s.write_campaign({0.1});
+  s.env["RHEO_FAKE_SECONDS"] = "3";
+  auto first = s.start_run();
+  const auto end = std::chrono::steady_clock::now() + 20s;
+  while (s.poll_scalar("SELECT count(*) FROM jobs WHERE last_checkpoint_step IS NOT NULL") < 1 &&
+         std::chrono::steady_clock::now() < end) {
+    std::this_thread::sleep_for(20ms);
+  }
+  first->signal(SIGTERM);
+  ASSERT_EQ(first->wait(20s), 143) << first->err();
+  const fs::path old_jobs = s.db.string() + ".jobs";
+  const fs::path moved = s.dir.path() / "moved";
+  fs::create_directories(moved);
+  fs::rename(s.db, moved / "sweep.db");
+  fs::rename(old_jobs, moved / "sweep.db.jobs");
+  s.db = moved / "sweep.db";
+  s.env["RHEO_FAKE_SECONDS"] = "0";
+  auto again = s.start_run();
+  ASSERT_EQ(again->wait(60s), 0) << again->err();
+  EXPECT_FALSE(fs::exists(old_jobs)) << "the old path was re-created";
+  const fs::path dir = s.job_dir_of_mu(0.1);
+  EXPECT_EQ(dir.parent_path(), moved / "sweep.db.jobs");
+  EXPECT_TRUE(contains(slurp(dir / "completions.log"), "resume=1"))
+      << slurp(dir / "completions.log");
+  expect_each_job_done_once(s, 1);
+}
