@@ -30,8 +30,8 @@ constexpr int kExitBadInput = 2;
 
 constexpr const char* kExitCodesHelp =
     "Exit codes: 0 success; 1 runtime failure (database in use or unusable, a job failed, a\n"
-    "query refused); 2 bad input (usage, invalid campaign); 130/143 `run` stopped by\n"
-    "SIGINT/SIGTERM (the sweep resumes with the same command).";
+    "query refused); 2 bad input (usage, invalid campaign); 130/143/129 `run` stopped by\n"
+    "SIGINT/SIGTERM/SIGHUP (the sweep resumes with the same command).";
 
 /// Bad input (exit 2) found by the CLI itself.
 class UsageError : public std::runtime_error {
