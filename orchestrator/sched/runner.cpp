@@ -949,11 +949,28 @@ int run_campaign(const RunOptions& options) {
       progress.set_running(scheduler.counts().running);
       progress.draw();
     }
-  } catch (...) {
-    // A broken store: stop the workers (the executor's destructor kills what remains).
+  } catch (const std::exception& e) {
+    // A broken store (locked past the busy timeout, disk full): stop gracefully. Every worker
+    // gets SIGTERM and --kill-grace to checkpoint and exit; only then does the executor's
+    // destructor kill what remains. Their attempts stay open in the database, and the next
+    // `run` finds them (recovery) and resumes from the checkpoints.
     progress.clear();
+    spdlog::error("{}", e.what());
+    const std::size_t running = backend.executor->active();
+    if (running > 0) {
+      spdlog::error(
+          "stopping: {} worker{} checkpoint and exit (at most {:.0f} s); run the same "
+          "command again to resume",
+          running, running == 1 ? "" : "s",
+          std::chrono::duration<double>(options.kill_grace).count());
+    }
     scheduler.stop();
-    throw;
+    const auto deadline = std::chrono::steady_clock::now() + options.kill_grace;
+    while (backend.executor->active() > 0 && std::chrono::steady_clock::now() < deadline) {
+      backend.executor->poll(std::chrono::milliseconds(100));  // events are dropped: no store
+    }
+    throw RunError(std::string("stopped because the database failed: ") + e.what() +
+                   "; nothing finished was lost, run the same command again to resume");
   }
   progress.set_running(0);
   progress.draw(true);

@@ -3,6 +3,7 @@
 // script that speaks the protocol). Each case asserts the exit code, the message, and that the
 // database and the finished results are unchanged. docs/cli.md, "Failure behaviour".
 #include <gtest/gtest.h>
+#include <sqlite3.h>
 #include <sys/stat.h>
 #include <sys/types.h>
 
@@ -610,4 +611,42 @@ TEST(Hostile, AMovedSweepFolderResumesFromItsCheckpointsAtTheNewPlace) {
   EXPECT_TRUE(contains(slurp(dir / "completions.log"), "resume=1"))
       << slurp(dir / "completions.log");
   expect_each_job_done_once(s, 1);
+}
+
+// --- 3. a database that fails mid-run: workers checkpoint, nothing is lost -----------------
+
+TEST(Hostile, ADatabaseLockedPastTheBusyTimeoutStopsTheRunGracefully) {
+  Sweep s;
+  s.write_campaign({0.1, 0.2});
+  s.env["RHEO_FAKE_MODES"] = R"({"0.1":"hang","0.2":"crash-once"})";
+  auto run = s.start({"run", s.campaign.string(), "--db", s.db.string(), "--worker",
+                      RHEO_FAKE_WORKER, "-j", "2", "--retry-delay", "1", "--kill-grace", "10"});
+  // Once the crash is recorded, another client takes the write lock and keeps it: the retry's
+  // begin_attempt waits the 10 s busy timeout and fails.
+  const auto end = std::chrono::steady_clock::now() + 15s;
+  while (s.poll_scalar("SELECT count(*) FROM attempts WHERE outcome = 'crashed'") < 1 &&
+         std::chrono::steady_clock::now() < end) {
+    std::this_thread::sleep_for(10ms);
+  }
+  ASSERT_EQ(s.scalar("SELECT count(*) FROM attempts WHERE outcome = 'crashed'"), 1) << run->err();
+  const auto hang_pid =
+      s.rows("SELECT pid FROM attempts WHERE ended_at IS NULL AND pid > 0")[0][0].get<pid_t>();
+  auto holder = Store::open(s.db, Store::Mode::read_write);
+  ASSERT_EQ(sqlite3_exec(holder->handle(), "BEGIN IMMEDIATE", nullptr, nullptr, nullptr),
+            SQLITE_OK);
+  const auto rc = run->wait(60s);
+  sqlite3_exec(holder->handle(), "ROLLBACK", nullptr, nullptr, nullptr);
+  holder.reset();
+  ASSERT_EQ(rc, 1) << run->err();
+  EXPECT_TRUE(contains(run->err(), "stopped because the database failed")) << run->err();
+  EXPECT_TRUE(contains(run->err(), "checkpoint and exit")) << run->err();
+  EXPECT_FALSE(alive(hang_pid));
+  // The worker stopped by itself after its checkpoint (SIGTERM), not by SIGKILL.
+  EXPECT_TRUE(fs::exists(s.job_dir_of_mu(0.1) / "fake.state"));
+  EXPECT_EQ(s.store()->integrity_check(), "ok");
+
+  s.env.erase("RHEO_FAKE_MODES");
+  auto again = s.start_run({"-j", "2"});
+  ASSERT_EQ(again->wait(60s), 0) << again->err();
+  expect_each_job_done_once(s, 2);
 }
