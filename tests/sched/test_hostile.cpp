@@ -207,6 +207,15 @@ TEST(Hostile, SighupStopsLikeSigtermWithCheckpoints) {
   s.env["RHEO_FAKE_MODE"] = "hang";
   auto run = s.start_run({"-j", "2"});
   ASSERT_TRUE(wait_for_running(s, 2)) << run->err();
+  // Both workers have their signal handlers (they print their pid after installing them).
+  const auto end = std::chrono::steady_clock::now() + 15s;
+  auto ready = [&] {
+    int n = 0;
+    for (double mu : {0.1, 0.2})
+      n += contains(slurp(s.job_dir_of_mu(mu) / "worker.stderr"), "fake worker pid");
+    return n == 2;
+  };
+  while (!ready() && std::chrono::steady_clock::now() < end) std::this_thread::sleep_for(10ms);
   run->signal(SIGHUP);
   ASSERT_EQ(run->wait(20s), 129) << run->err();
   EXPECT_TRUE(contains(run->err(), "SIGHUP")) << run->err();
