@@ -24,9 +24,11 @@ std::string signal_name(int sig) {
   return abbrev ? std::string("SIG") + abbrev : "signal " + std::to_string(sig);
 }
 
-/// Error kinds the worker reports for problems a retry cannot fix.
+/// Error kinds the worker reports for problems a retry cannot fix. "io" (a file could not be
+/// read or written) and "checkpoint" (the checkpoint to resume from is unusable: the retry
+/// starts afresh) can be.
 bool deterministic_error_kind(const std::string& kind) {
-  return kind != "io";
+  return kind != "io" && kind != "checkpoint";
 }
 
 }  // namespace
@@ -296,6 +298,12 @@ void Scheduler::handle_exit(LaunchId id, Running run, const ExecutorEvent& event
     const std::string message = event_text(*run.error, "message", "");
     end.outcome = deterministic_error_kind(kind) ? AttemptOutcome::failed : AttemptOutcome::crashed;
     end.message = kind + " error: " + message;
+    if (kind == "checkpoint") {
+      // The checkpoint cannot be resumed from (truncated, inconsistent): the retry starts
+      // afresh instead of failing on the same file every time.
+      run.saw_checkpoint = false;
+      end.message += "; the next attempt starts afresh";
+    }
   } else if (exit75) {
     end.outcome = AttemptOutcome::checkpointed;
     end.message = "worker stopped by a signal from outside after checkpointing (exit 75)";

@@ -22,6 +22,8 @@
 //   badspec     exit 2 with a message on stderr
 //   hang        never finishes
 //   hang-hard   never finishes and ignores SIGTERM
+//   bad-checkpoint  with --resume: an error event of kind "checkpoint" naming fake.state, exit
+//               1 (a corrupt checkpoint); without --resume: like succeed
 // SIGTERM/SIGINT (all modes but hang-hard): write fake.state, emit a checkpoint event, exit 75.
 // --resume continues from fake.state. Every completed run appends one line to
 // <job_dir>/completions.log (tests check that no job completes twice).
@@ -269,6 +271,13 @@ int main(int argc, char** argv) {
                                 {"resumed", job.resume}});
 
   const std::string& mode = job.mode;
+  if (mode == "bad-checkpoint") {
+    if (!job.resume) return run_to_result(job, "done");
+    emit(rheo::EventType::error,
+         {{"message", (job.dir / "fake.state").string() + ": unusable checkpoint: truncated"},
+          {"kind", "checkpoint"}});
+    return rheo::kExitFailed;
+  }
   if (mode == "succeed" || mode == "slow") return run_to_result(job, "done");
   if (mode == "arrest") return run_to_result(job, "arrested");
   if (mode == "garbage") {

@@ -659,3 +659,34 @@ TEST(Hostile, ADatabaseLockedPastTheBusyTimeoutStopsTheRunGracefully) {
   ASSERT_EQ(again->wait(60s), 0) << again->err();
   expect_each_job_done_once(s, 2);
 }
+
+// --- 5. a corrupt checkpoint -----------------------------------------------------------------
+
+TEST(Hostile, AnUnusableCheckpointFallsBackToAFreshStartRecordedInTheAttempt) {
+  Sweep s;
+  s.write_campaign({0.1});
+  s.env["RHEO_FAKE_SECONDS"] = "3";
+  auto first = s.start_run();
+  const auto end = std::chrono::steady_clock::now() + 20s;
+  while (s.poll_scalar("SELECT count(*) FROM jobs WHERE last_checkpoint_step IS NOT NULL") < 1 &&
+         std::chrono::steady_clock::now() < end) {
+    std::this_thread::sleep_for(20ms);
+  }
+  first->signal(SIGTERM);
+  ASSERT_EQ(first->wait(20s), 143) << first->err();
+  // The worker finds its checkpoint unusable when resuming (kind "checkpoint").
+  s.env["RHEO_FAKE_SECONDS"] = "0";
+  s.env["RHEO_FAKE_MODE"] = "bad-checkpoint";
+  auto again = s.start_run();
+  ASSERT_EQ(again->wait(60s), 0) << again->err();
+  const auto attempts = s.rows("SELECT outcome, message FROM attempts ORDER BY attempt_id");
+  ASSERT_EQ(attempts.size(), 3u);
+  EXPECT_EQ(attempts[1][0], "crashed");
+  const std::string message = attempts[1][1].get<std::string>();
+  EXPECT_TRUE(contains(message, "checkpoint error: ")) << message;
+  EXPECT_TRUE(contains(message, "fake.state: unusable checkpoint")) << message;
+  EXPECT_TRUE(contains(message, "the next attempt starts afresh")) << message;
+  EXPECT_EQ(attempts[2][0], "result");
+  EXPECT_TRUE(contains(slurp(s.job_dir_of_mu(0.1) / "completions.log"), "resume=0"));
+  expect_each_job_done_once(s, 1);
+}

@@ -406,11 +406,19 @@ int Run::execute() {
     resumed = fs::exists(state_file, ec);
   }
   if (resumed) {
-    state_ = RunState::from_json(json::parse(read_text(state_file)));
+    // A checkpoint that cannot be used is reported as kind "checkpoint", naming the file: the
+    // orchestrator then starts the job afresh instead of failing on it at every run.
+    try {
+      state_ = RunState::from_json(json::parse(read_text(state_file)));
+    } catch (const json::exception& e) {
+      throw WorkerError("checkpoint", state_file.string() + ": unusable checkpoint: " + e.what());
+    } catch (const WorkerError& e) {
+      throw WorkerError("checkpoint", state_file.string() + ": unusable checkpoint: " + e.what());
+    }
     if (state_.packing.atoms != spec_.N) {
-      throw WorkerError("io", state_file.string() + ": /atoms: checkpoint has " +
-                                  std::to_string(state_.packing.atoms) + " atoms, job has " +
-                                  std::to_string(spec_.N));
+      throw WorkerError("checkpoint", state_file.string() + ": /atoms: checkpoint has " +
+                                          std::to_string(state_.packing.atoms) +
+                                          " atoms, job has " + std::to_string(spec_.N));
     }
   } else if (comm_.rank == 0) {
     // A fresh run replaces whatever an earlier attempt left.
@@ -434,13 +442,14 @@ int Run::execute() {
   if (resumed) {
     const fs::path restart = job_path(state_.restart_file.c_str());
     if (!fs::exists(restart)) {
-      throw WorkerError("io",
+      throw WorkerError("checkpoint",
                         restart.string() + ": restart file named by checkpoint.json is missing");
     }
     lammps_->commands(resume_commands(spec_, restart));
     if (lammps_->step() != state_.step) {
-      throw WorkerError("io", restart.string() + ": at step " + std::to_string(lammps_->step()) +
-                                  ", checkpoint.json says " + std::to_string(state_.step));
+      throw WorkerError("checkpoint", restart.string() + ": at step " +
+                                          std::to_string(lammps_->step()) +
+                                          ", checkpoint.json says " + std::to_string(state_.step));
     }
     if (comm_.rank == 0) {
       series_.emplace(
