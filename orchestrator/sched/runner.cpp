@@ -412,7 +412,8 @@ class StoreSink final : public SchedulerSink {
       logged += entry.size() + 1;
       if (logged >= kMaxGarbageLogBytes) {
         entry += "\n" + utc_now() + " rheosweep: " + std::to_string(kMaxGarbageLogBytes) +
-                 " bytes logged for this attempt; further lines that are not events are dropped";
+                 " bytes logged for this job in this run; further lines that are not events are "
+                 "dropped";
       }
       append_line(job.job_dir / "protocol-garbage.log", entry);
     }

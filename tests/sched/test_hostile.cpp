@@ -2,6 +2,7 @@
 // databases and job directories, and workers that misbehave (the fake worker, or a shell
 // script that speaks the protocol). Each case asserts the exit code, the message, and that the
 // database and the finished results are unchanged. docs/cli.md, "Failure behaviour".
+#include <grp.h>
 #include <gtest/gtest.h>
 #include <sqlite3.h>
 #include <sys/stat.h>
@@ -240,30 +241,66 @@ TEST(Hostile, WritesToAFullStdoutFail) {
 
 // --- 8. a read-only archived database ----------------------------------------------------
 
+/// Runs rheosweep ARGS with file permissions in force: as user nobody (65534) when this test
+/// runs as root (root ignores permissions), else as this user. Returns the exit code.
+int run_with_permissions(const std::vector<std::string>& args, std::string* out, std::string* err,
+                         const fs::path& dir) {
+  const fs::path out_file = dir / "perm.out", err_file = dir / "perm.err";
+  const pid_t pid = ::fork();
+  if (pid == 0) {
+    const int o = ::open(out_file.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+    const int e = ::open(err_file.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+    ::dup2(o, 1);
+    ::dup2(e, 2);
+    if (::geteuid() == 0 &&
+        (::setgroups(0, nullptr) != 0 || ::setgid(65534) != 0 || ::setuid(65534) != 0)) {
+      ::_exit(126);
+    }
+    std::vector<std::string> argv{RHEOSWEEP_EXE};
+    argv.insert(argv.end(), args.begin(), args.end());
+    std::vector<char*> c_args;
+    for (auto& a : argv) c_args.push_back(a.data());
+    c_args.push_back(nullptr);
+    ::execv(c_args[0], c_args.data());
+    ::_exit(127);
+  }
+  int status = 0;
+  ::waitpid(pid, &status, 0);
+  *out = slurp(out_file);
+  *err = slurp(err_file);
+  return WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
+}
+
 TEST(Hostile, ReadOnlyArchivedDatabaseCanBeReadByEveryReadingCommand) {
   FinishedSweep s;
   const auto before = s.results();
   const fs::path archive = s.dir.path() / "archive";
   fs::create_directories(archive);
   const fs::path db = archive / "sweep.db";
-  fs::copy_file(s.db, db);
-  // Root ignores permissions, so the WAL index is blocked another way: a directory where
-  // SQLite would create sweep.db-shm. The file and the directory are made read-only too (that
-  // alone is enough for other users).
-  fs::create_directory(archive / "sweep.db-shm");
+  fs::copy_file(s.db, db);  // closed cleanly: no -wal, no -shm
+  ::chmod(s.dir.path().c_str(), 0755);
   ::chmod(db.c_str(), 0444);
-  ::chmod(archive.c_str(), 0555);
+  ::chmod(archive.c_str(), 0555);  // SQLite cannot create sweep.db-shm here
   std::string out, err;
-  EXPECT_EQ(s.run({"status", "--db", db.string()}, &out, &err), 0) << err;
+  const fs::path logs = s.dir.path();
+  EXPECT_EQ(run_with_permissions({"status", "--db", db.string()}, &out, &err, logs), 0) << err;
   EXPECT_TRUE(contains(out, "3 done")) << out;
-  EXPECT_EQ(s.run({"query", "--db", db.string(), "SELECT count(*) AS n FROM runs"}, &out, &err), 0)
+  EXPECT_EQ(run_with_permissions({"query", "--db", db.string(), "SELECT count(*) AS n FROM runs"},
+                                 &out, &err, logs),
+            0)
       << err;
   EXPECT_TRUE(contains(out, "3")) << out;
-  EXPECT_EQ(s.run({"export", "--db", db.string(), "--format", "json"}, &out, &err), 0) << err;
+  EXPECT_EQ(
+      run_with_permissions({"export", "--db", db.string(), "--format", "json"}, &out, &err, logs),
+      0)
+      << err;
   EXPECT_TRUE(contains(out, "job_id")) << out;
-  EXPECT_EQ(s.run({"plan", s.campaign.string(), "--db", db.string()}, &out, &err), 0) << err;
+  EXPECT_EQ(
+      run_with_permissions({"plan", s.campaign.string(), "--db", db.string()}, &out, &err, logs), 0)
+      << err;
   EXPECT_TRUE(contains(out, "3 finished")) << out;
-  EXPECT_EQ(s.run({"fit", "--db", db.string()}, &out, &err), 0) << err;
+  EXPECT_EQ(run_with_permissions({"fit", "--db", db.string()}, &out, &err, logs), 0) << err;
+  EXPECT_FALSE(fs::exists(archive / "sweep.db-shm"));
   ::chmod(archive.c_str(), 0755);
   EXPECT_EQ(s.results(), before);
 }
