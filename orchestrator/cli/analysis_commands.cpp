@@ -1,5 +1,6 @@
 #include "analysis_commands.hpp"
 
+#include <unistd.h>
 #include <algorithm>
 #include <iostream>
 #include <stdexcept>
@@ -42,13 +43,24 @@ void print_agreement(const CampaignAnalysis& a, const std::string& variant) {
 
 }  // namespace
 
+/// Whether DB and its directory can be written (for its -wal and -shm).
+static bool database_writable(const std::filesystem::path& db) {
+  const std::filesystem::path dir = std::filesystem::absolute(db).parent_path();
+  return ::access(db.c_str(), W_OK) == 0 && ::access(dir.c_str(), W_OK | X_OK) == 0;
+}
+
 int cmd_fit(const std::filesystem::path& db, const FitCommandOptions& options) {
   AnalysisOptions analysis = options.analysis;
   if (options.alpha_mu) analysis.fixed_alpha_mu = *options.alpha_mu;
   std::vector<CampaignAnalysis> results;
+  bool store_fits = options.store;
+  if (store_fits && std::filesystem::exists(db) && !database_writable(db)) {
+    std::cerr << db.string() << ": read-only database: the fits are printed, not stored\n";
+    store_fits = false;
+  }
   {
     // A database from an older rheosweep is upgraded first (the analysis tables are new).
-    if (options.store) {
+    if (store_fits) {
       if (!std::filesystem::exists(db)) throw StoreError(db.string() + ": no such database");
       Store::open(db, Store::Mode::read_write);
     }
@@ -76,7 +88,7 @@ int cmd_fit(const std::filesystem::path& db, const FitCommandOptions& options) {
     std::cout << format_fits(options.alpha_mu ? a.fixed_fits : a.free_fits, format);
     if (format == Format::table) print_agreement(a, variant);
   }
-  if (options.store) {
+  if (store_fits) {
     auto store = Store::open(db, Store::Mode::read_write);
     const std::string now = utc_now();
     for (const auto& a : results) store_analysis(*store, a, now);

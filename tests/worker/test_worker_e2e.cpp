@@ -226,7 +226,8 @@ TEST(WorkerEndToEnd, SigtermCheckpointsAndResumeCompletesWithoutGapOrDuplicate) 
   EXPECT_EQ(last.at("series_rows").get<int>(), stopped_at / 100);
 
   const Outcome second = job.run_worker(true);
-  ASSERT_EQ(second.exit_code, kExitOk) << second.stderr_text;
+  ASSERT_EQ(second.exit_code, kExitOk)
+      << second.stderr_text << (second.events.empty() ? "" : second.events.back().dump());
   EXPECT_EQ(second.events.front().at("resumed"), true);
   ASSERT_EQ(of_type(second, "result").size(), 1u);
   EXPECT_EQ(of_type(second, "result").front()->at("steps"), 20000);
