@@ -208,7 +208,7 @@ int cmd_status(const fs::path& db, bool as_json) {
       for (const auto& f : failures) {
         std::cout << "  " << f.value("job_id", "") << " P=" << fmt_g(f.value("P", 0.0))
                   << " N=" << f.value("N", 0) << " mu_ext=" << fmt_g(f.value("mu_ext", 0.0))
-                  << " r=" << f.value("realization", 0) << ": " << f.value("message", "") << '\n';
+                  << " r=" << f.value("realization", 0) << ": " << f.value("reason", "") << '\n';
       }
     }
   }

@@ -87,6 +87,10 @@ TEST(Run, RecordsEveryOutcomeAndRerunsOnlyWhatFailed) {
   std::string out;
   ASSERT_EQ(s.run({"plan", s.campaign.string(), "--db", s.db.string()}, &out), 0);
   EXPECT_TRUE(contains(out, "3 finished, 3 to re-run")) << out;
+  // `status` lists each failure with its reason (it printed them empty).
+  ASSERT_EQ(s.run({"status", "--db", s.db.string()}, &out), 0);
+  EXPECT_TRUE(contains(out, "Lost atoms")) << out;
+  EXPECT_TRUE(contains(out, "SIGABRT")) << out;
 
   // Fixed: the failed jobs run again, the finished ones do not.
   s.env["RHEO_FAKE_MODES"] = "{}";
