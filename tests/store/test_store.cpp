@@ -15,6 +15,7 @@
 #include <sstream>
 #include <thread>
 
+#include "rheo/reanalyze.hpp"
 #include "rheo/series_format.hpp"
 #include "rheo/store.hpp"
 
@@ -881,6 +882,68 @@ TEST(JobStatusNames, RoundTripAndTerminality) {
   EXPECT_FALSE(is_terminal(JobStatus::running));
   EXPECT_TRUE(is_terminal(JobStatus::failed));
   EXPECT_TRUE(is_terminal(JobStatus::box_guard));
+}
+
+}  // namespace
+}  // namespace rheo
+
+// --- reanalysis ------------------------------------------------------------------------------
+
+namespace rheo {
+namespace {
+
+/// A simple-shear history (g = 2e-4, a sample every 2 time units, tilt flipping at half the box)
+/// under a constant stress with mu = 0.15, whose per-sample columns carry biased values (mu 0.07)
+/// as an analysis-version-1 worker would have averaged them.
+double sheared_series(std::size_t c, int k) {
+  const std::string_view name = kSeriesColumns[c];
+  const double t = 2.0 * (k + 1), g = 2e-4;
+  if (name == "time") return t;
+  if (name == "lx" || name == "ly" || name == "lz") return 10;
+  if (name == "xy") return std::remainder(g * 10 * t, 10.0);
+  if (name == "sigma_xx" || name == "sigma_yy" || name == "sigma_zz") return -1e-3;
+  if (name == "sigma_xy") return 1.5e-4;
+  if (name == "pressure") return 1e-3;
+  if (name == "shear_rate") return g;
+  if (name == "I") return g * std::sqrt(1.91 / 1e-3) * (1 + 0.01 * std::sin(1.3 * k));
+  if (name == "mu") return 0.07 + 0.01 * std::sin(1.3 * k);
+  if (name == "phi") return 0.6 + 0.001 * std::sin(0.7 * k);
+  if (name == "Z") return 5.5;
+  return 0.0;
+}
+
+TEST_F(StoreTest, ReanalyzeRecomputesAnOlderResultFromItsStoredSeries) {
+  auto store = open_rw();
+  const auto campaign = make_campaign("c", {{1e-3, 300, {0.2}}}, 1);
+  store->sync_campaign(campaign, dir_ / "jobs");
+  const std::string job_id = campaign.jobs[0].job_id;
+  const std::int64_t attempt = store->begin_attempt(job_id, "local", "host", 42, "");
+  store->record_result(attempt, job_id, result_event("done", {{"mu", {0.07, 0.001}}}),
+                       write_series("old.csv", 2000, sheared_series));
+  EXPECT_EQ(count(*store, "SELECT count(*) FROM results WHERE analysis_version = 1"), 1);
+  EXPECT_EQ(store->stale_result_count(kAnalysisVersion), 1);
+
+  const ReanalysisSummary summary = reanalyze(*store, std::nullopt, true);
+  EXPECT_EQ(summary.results, 1);
+  EXPECT_EQ(summary.by_status.at("done"), 1);
+  EXPECT_EQ(store->stale_result_count(kAnalysisVersion), 0);
+  const auto rows = count(*store, "SELECT count(*) FROM runs WHERE analysis_version = 2 AND "
+                                  "status = 'done' AND abs(mu - 0.15) < 1e-6 AND "
+                                  "abs(shear_rate - 2e-4) < 1e-9 AND trD_g IS NOT NULL");
+  EXPECT_EQ(rows, 1);
+  // The stored series itself is untouched (per-sample mu stays what the worker wrote).
+  EXPECT_EQ(count(*store, "SELECT count(*) FROM samples WHERE mu < 0.1"), 2000);
+  // Nothing stale is left: a second pass does nothing; a full pass recomputes the same values.
+  EXPECT_EQ(reanalyze(*store, std::nullopt, true).results, 0);
+  EXPECT_EQ(reanalyze(*store, std::nullopt, false).results, 1);
+  EXPECT_EQ(count(*store, "SELECT count(*) FROM runs WHERE abs(mu - 0.15) < 1e-6"), 1);
+  EXPECT_THROW(reanalyze(*store, std::string("no such campaign"), false), StoreError);
+  // not_steady is a status the migrated schema accepts.
+  nlohmann::json event = store->stored_results(std::nullopt)[0].event;
+  event["status"] = "not_steady";
+  event["reason"] = "test";
+  EXPECT_NO_THROW(store->replace_analysis(job_id, event));
+  EXPECT_EQ(count(*store, "SELECT count(*) FROM jobs WHERE status = 'not_steady'"), 1);
 }
 
 }  // namespace
