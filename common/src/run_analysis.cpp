@@ -74,17 +74,21 @@ std::optional<std::int64_t> transient_end(const std::vector<CoarseSeries>& coars
 
 std::string_view to_string(StopCause cause) {
   switch (cause) {
-    case StopCause::converged: return "converged";
-    case StopCause::max_steps: return "max_steps";
-    case StopCause::arrested: return "arrested";
-    case StopCause::box_guard: return "box_guard";
+    case StopCause::converged:
+      return "converged";
+    case StopCause::max_steps:
+      return "max_steps";
+    case StopCause::arrested:
+      return "arrested";
+    case StopCause::box_guard:
+      return "box_guard";
   }
   return "max_steps";
 }
 
 std::optional<StopCause> stop_cause_from_string(std::string_view name) {
-  for (StopCause c : {StopCause::converged, StopCause::max_steps, StopCause::arrested,
-                      StopCause::box_guard}) {
+  for (StopCause c :
+       {StopCause::converged, StopCause::max_steps, StopCause::arrested, StopCause::box_guard}) {
     if (to_string(c) == name) return c;
   }
   return std::nullopt;
@@ -160,9 +164,12 @@ RunAnalysis analyse_run(StopCause stop, const std::string& stop_reason,
 nlohmann::json result_fields(const RunAnalysis& a, std::int64_t sample_interval) {
   nlohmann::json stats = nlohmann::json::object();
   for (const auto& [name, e] : a.window.estimates) {
-    stats[name] = {{"mean", finite_or_null(e.value)},   {"var", finite_or_null(e.var)},
-                   {"err", finite_or_null(e.err)},      {"n", e.n},
-                   {"n_eff", finite_or_null(e.n_eff)},  {"tau_int", finite_or_null(e.tau_int)},
+    stats[name] = {{"mean", finite_or_null(e.value)},
+                   {"var", finite_or_null(e.var)},
+                   {"err", finite_or_null(e.err)},
+                   {"n", e.n},
+                   {"n_eff", finite_or_null(e.n_eff)},
+                   {"tau_int", finite_or_null(e.tau_int)},
                    {"plateau", e.plateau}};
   }
   return {{"status", a.status},

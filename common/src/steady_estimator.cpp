@@ -14,8 +14,8 @@ namespace {
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 
 // Per-sample vector y_k: rates and instantaneous values, weighted by the interval dt_k.
-constexpr std::size_t kL = 0;        // 9 entries, row-major L
-constexpr std::size_t kSigma = 9;    // xx yy zz xy xz yz
+constexpr std::size_t kL = 0;      // 9 entries, row-major L
+constexpr std::size_t kSigma = 9;  // xx yy zz xy xz yz
 constexpr std::size_t kPhi = 15;
 constexpr std::size_t kZ = 16;
 constexpr std::size_t kKe = 17;
@@ -357,7 +357,8 @@ EstimatorResult estimate_steady_window(const FlowSampleSource& source,
       for (std::size_t i = 0; i < kGroups[k].count; ++i) {
         norm2 += dir[kGroups[k].first + i] * dir[kGroups[k].first + i];
       }
-      if (norm2 > 0) ratio = std::max(ratio, group_scale[k] > 0 ? std::sqrt(norm2) / group_scale[k] : 1.0);
+      if (norm2 > 0)
+        ratio = std::max(ratio, group_scale[k] > 0 ? std::sqrt(norm2) / group_scale[k] : 1.0);
     }
     if (ratio > 0 && std::isfinite(ratio)) {
       const double eps = std::min(1.0, 1e-6 / ratio);
@@ -439,11 +440,11 @@ EstimatorResult estimate_steady_window(const FlowSampleSource& source,
   const auto decorrelated_blocks = static_cast<std::int64_t>(nd / block_length);
   const std::vector<Sums> all_bins = bins.all();
   auto even = [](std::int64_t v) { return v - v % 2; };
-  std::int64_t B = std::clamp<std::int64_t>(decorrelated_blocks, settings.min_blocks,
-                                            settings.max_blocks);
+  std::int64_t B =
+      std::clamp<std::int64_t>(decorrelated_blocks, settings.min_blocks, settings.max_blocks);
   B = std::min<std::int64_t>(even(B), even(static_cast<std::int64_t>(all_bins.size())));
-  result.decorrelated = key_plateaus && decorrelated_blocks >= settings.min_blocks &&
-                        B >= settings.min_blocks;
+  result.decorrelated =
+      key_plateaus && decorrelated_blocks >= settings.min_blocks && B >= settings.min_blocks;
   result.decorrelated_blocks = nd / block_length;
   result.required_blocks = settings.min_blocks;
   result.key_plateaus = key_plateaus;
@@ -525,7 +526,8 @@ PrecisionVerdict judge_precision(const EstimatorResult& result, const PrecisionT
     }
   }
   if (!result.key_plateaus) {
-    note("the blocking of " + result.gating + " found no optimal block yet (too few samples for "
+    note("the blocking of " + result.gating +
+         " found no optimal block yet (too few samples for "
          "their correlation time)");
   } else if (!result.decorrelated) {
     std::snprintf(text, sizeof text,

@@ -38,7 +38,8 @@ double mean_diameter_of(const Store& store, const StoredResult& r, double rho_p)
                     P = series_index("pressure");
   store.scan_samples(r.job_id, 0, [&](const SeriesValues& row) {
     if (std::isfinite(d)) return;
-    if (row[g] > 0 && row[P] > 0 && std::isfinite(row[I])) d = row[I] / (row[g] * std::sqrt(rho_p / row[P]));
+    if (row[g] > 0 && row[P] > 0 && std::isfinite(row[I]))
+      d = row[I] / (row[g] * std::sqrt(rho_p / row[P]));
   });
   return std::isfinite(d) ? d : 1.0;
 }

@@ -120,8 +120,8 @@ TEST(SteadyEstimator, FluctuatingBoxWithFlipsGivesTheExactMeanShearRate) {
 TEST(SteadyEstimator, ProjectedShearStressAveragesToTheHeadlineValue) {
   Gaussian gauss(7);
   std::vector<FlowSample> samples = shear_history(2001, 2e-4, 0.02, 2.0);
-  for (auto& s : samples) s.sigma = stress(1e-3 * (1 + 0.1 * gauss()), 1.2e-4 * (1 + 0.3 * gauss()),
-                                           1e-5 * gauss());
+  for (auto& s : samples)
+    s.sigma = stress(1e-3 * (1 + 0.1 * gauss()), 1.2e-4 * (1 + 0.3 * gauss()), 1e-5 * gauss());
   const EstimatorResult r = estimate_steady_window(source_of(samples), EstimatorSettings{});
   const RateDecomposition rates = decompose(r.mean_L);
   const Mat3 D = deviator(rates.D);
@@ -176,7 +176,8 @@ TEST(StoppingRule, StopsAnAr1RunNearTheAnalyticLength) {
   std::size_t stopped = 0;
   for (double n = 1000; n < 200000; n *= 1.1) {  // decision points, as the worker has them
     const auto count = static_cast<std::size_t>(n);
-    const EstimatorResult r = estimate_steady_window(source_of(samples, count), EstimatorSettings{});
+    const EstimatorResult r =
+        estimate_steady_window(source_of(samples, count), EstimatorSettings{});
     const PrecisionVerdict v = judge_precision(r, targets);
     if (v.targets_met && v.stationary) {
       stopped = count;

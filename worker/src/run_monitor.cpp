@@ -106,8 +106,7 @@ nlohmann::json RunMonitor::to_json() const {
 void RunMonitor::restore(const nlohmann::json& j) {
   samples_ = j.at("samples").get<std::int64_t>();
   for (std::size_t i = 0; i < coarse_.size(); ++i) {
-    coarse_[i] =
-        CoarseSeries::from_json(j.at("coarse").at(std::string(kTransientObservables[i])));
+    coarse_[i] = CoarseSeries::from_json(j.at("coarse").at(std::string(kTransientObservables[i])));
   }
   const auto& slow = j.at("slow_since");
   if (slow.is_null()) {

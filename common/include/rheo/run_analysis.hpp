@@ -60,7 +60,7 @@ struct RunAnalysis {
   std::int64_t first_steady_row = 0;
   std::int64_t rows = 0;
   StopCause stop = StopCause::max_steps;
-  std::string stop_reason;  ///< the worker's reason for stopping (arrest, box guard)
+  std::string stop_reason;     ///< the worker's reason for stopping (arrest, box guard)
   EstimatorResult window;      ///< estimators over the steady window
   PrecisionVerdict precision;  ///< of the window
   double run_strain = 0;       ///< engineering strain of the mean flow over the whole run

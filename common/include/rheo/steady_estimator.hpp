@@ -67,29 +67,29 @@ EstimatorSettings estimator_settings(const PrecisionTargets& targets, double mea
 
 /// One observable's steady-state statistics.
 struct Estimate {
-  double value = 0;     ///< headline value (NaN if undefined, e.g. mu of an arrested run)
-  double err = 0;       ///< jackknife standard error
-  double var = 0;       ///< fluctuation Delta (population variance; see the header comment)
-  std::int64_t n = 0;   ///< sample intervals in the window
-  double n_eff = 0;     ///< effective independent samples: var(u) / err^2 of the linearised u
-  double tau_int = 0;   ///< integrated correlation time of u, in samples (FP blocking)
-  bool plateau = false; ///< the blocking errors of u reached a plateau
+  double value = 0;      ///< headline value (NaN if undefined, e.g. mu of an arrested run)
+  double err = 0;        ///< jackknife standard error
+  double var = 0;        ///< fluctuation Delta (population variance; see the header comment)
+  std::int64_t n = 0;    ///< sample intervals in the window
+  double n_eff = 0;      ///< effective independent samples: var(u) / err^2 of the linearised u
+  double tau_int = 0;    ///< integrated correlation time of u, in samples (FP blocking)
+  bool plateau = false;  ///< the blocking errors of u reached a plateau
 };
 
 /// Estimates of a window, and of its two halves (for the stationarity check).
 struct EstimatorResult {
   std::map<std::string, Estimate> estimates;  ///< by observable name (kStatObservables)
   std::map<std::string, Estimate> first_half, second_half;  ///< value and err only
-  std::int64_t intervals = 0;                 ///< sample intervals in the window
-  int blocks = 0;                             ///< jackknife blocks used
-  double block_samples = 0;                   ///< mean samples per block
-  double tau_int_max = 0;                     ///< largest tau_int of the gating observables
+  std::int64_t intervals = 0;                               ///< sample intervals in the window
+  int blocks = 0;                                           ///< jackknife blocks used
+  double block_samples = 0;                                 ///< mean samples per block
+  double tau_int_max = 0;          ///< largest tau_int of the gating observables
   double decorrelated_blocks = 0;  ///< intervals / (block_tau x tau_int_max)
   int required_blocks = 16;        ///< EstimatorSettings::min_blocks
-  bool key_plateaus = false;  ///< every gating observable's blocking met the optimal-block rule
-  std::string gating;         ///< the gating observables, comma-separated
-  bool decorrelated = false;  ///< blocks >= min_blocks, each >= block_tau x tau_int_max, and
-                              ///< every gating observable's blocking reached a plateau
+  bool key_plateaus = false;     ///< every gating observable's blocking met the optimal-block rule
+  std::string gating;            ///< the gating observables, comma-separated
+  bool decorrelated = false;     ///< blocks >= min_blocks, each >= block_tau x tau_int_max, and
+                                 ///< every gating observable's blocking reached a plateau
   double shear_rate_window = 0;  ///< time of one sample interval (the shear-rate Delta window)
   double duration = 0;           ///< time spanned by the window
   double strain = 0;             ///< g_bar x duration: engineering strain of the mean flow
@@ -117,9 +117,9 @@ std::map<std::string, double> headline_values(const MeanState& mean, double mean
                                               double rho_p);
 
 struct PrecisionVerdict {
-  bool targets_met = false;  ///< every target met, blocks decorrelated
-  bool stationary = false;   ///< tr(D)/g and the halves agree within stationarity_z errors
-  std::string unmet;         ///< what is missing, human text ("" when targets_met)
+  bool targets_met = false;    ///< every target met, blocks decorrelated
+  bool stationary = false;     ///< tr(D)/g and the halves agree within stationarity_z errors
+  std::string unmet;           ///< what is missing, human text ("" when targets_met)
   std::string not_stationary;  ///< why the window is not stationary ("" when stationary)
 };
 
