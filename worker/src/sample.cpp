@@ -54,17 +54,7 @@ SeriesRow make_sample(const RawState& raw, const PackingProperties& packing,
   set("step", static_cast<double>(raw.step));
   set("time", raw.time);
   set("strain", history.strain);
-  set("shear_rate", rates.g);
-  set("gdot_paper", rates.gdot);
-  set("I", flow.I);
-  set("I_paper", flow.I_paper);
-  set("mu", flow.mu);
-  set("N1_P", flow.N1_P);
-  set("N0_P", flow.N0_P);
-  set("pressure", flow.pressure);
-  set("tau", flow.mu * flow.pressure);
-  set("N1", flow.N1_P * flow.pressure);
-  set("N0", flow.N0_P * flow.pressure);
+  visit_flow_values(rates, flow, set);
   set("phi", volume_fraction(packing.sum_d3, cell_volume(raw.cell)));
   set("Z", raw.contact_sum / atoms);
   set("a_c", fabric_anisotropy(fabric));
@@ -74,7 +64,6 @@ SeriesRow make_sample(const RawState& raw, const PackingProperties& packing,
   set("fabric_xy", raw.fabric[3]);
   set("fabric_xz", raw.fabric[4]);
   set("fabric_yz", raw.fabric[5]);
-  set("beta", flow.beta);
   set("ke", raw.kinetic_energy / atoms);
   set("lx", raw.cell.lx);
   set("ly", raw.cell.ly);

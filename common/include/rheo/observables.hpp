@@ -64,6 +64,25 @@ struct FlowObservables {
 FlowObservables flow_observables(const Mat3& sigma, const RateDecomposition& rates,
                                  double mean_diameter, double rho_p);
 
+/// Calls SET(name, value) for the rate and stress observables that per-sample series rows and
+/// steady-state headline values share, under their series.csv / database names: shear_rate,
+/// gdot_paper, I, I_paper, mu, N1_P, N0_P, pressure, tau, N1, N0, beta.
+template <class Set>
+void visit_flow_values(const RateDecomposition& rates, const FlowObservables& flow, Set&& set) {
+  set("shear_rate", rates.g);
+  set("gdot_paper", rates.gdot);
+  set("I", flow.I);
+  set("I_paper", flow.I_paper);
+  set("mu", flow.mu);
+  set("N1_P", flow.N1_P);
+  set("N0_P", flow.N0_P);
+  set("pressure", flow.pressure);
+  set("tau", flow.mu * flow.pressure);
+  set("N1", flow.N1_P * flow.pressure);
+  set("N0", flow.N0_P * flow.pressure);
+  set("beta", flow.beta);
+}
+
 /// Cauchy stress (tension positive) from the LAMMPS pressure tensor components
 /// (compute pressure: pxx, pyy, pzz, pxy, pxz, pyz): sigma = -p.
 Mat3 stress_from_lammps_pressure(double pxx, double pyy, double pzz, double pxy, double pxz,
