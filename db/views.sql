@@ -4,6 +4,7 @@
 -- checks that they agree.
 DROP VIEW IF EXISTS points;
 DROP VIEW IF EXISTS runs;
+DROP VIEW IF EXISTS targets;
 
 -- One row per simulation (job). `campaign` is the campaign the job currently belongs to (for a
 -- job dropped from every campaign: the last one it belonged to); in_campaign = 0 marks jobs no
@@ -41,7 +42,11 @@ SELECT
     WHERE cj.job_id = j.job_id ORDER BY cj.in_campaign DESC, cj.campaign_id DESC LIMIT 1)
     AS campaign,
   coalesce((SELECT max(cj.in_campaign) FROM campaign_jobs cj WHERE cj.job_id = j.job_id), 0)
-    AS in_campaign
+    AS in_campaign,
+  coalesce((SELECT pj.role FROM placement_jobs pj WHERE pj.job_id = j.job_id
+    ORDER BY pj.campaign_id DESC, pj.target LIMIT 1), 'grid') AS placement,
+  (SELECT pj.target FROM placement_jobs pj WHERE pj.job_id = j.job_id AND pj.role <> 'arrest'
+    ORDER BY pj.campaign_id DESC, pj.target LIMIT 1) AS I_target
 FROM jobs j LEFT JOIN results r ON r.job_id = j.job_id;
 
 -- One row per (campaign, state, P, N, mu_ext) over the jobs currently in the campaign.
@@ -247,3 +252,10 @@ CREATE VIEW fluctuation_fits AS
 SELECT campaign, property, range, a, b, c, I_lo, I_hi, n_points, d, d_err, e, e_err, log10_K,
   log10_K_err, R2, ok, paper_d, paper_d_err, paper_e, message, I_convention, fitted_at
 FROM analysis_fluctuation_fits;
+
+-- How each I target and arrest boundary of a campaign stands (docs/placement.md): written by
+-- `run` after every result of a state with I_target or arrest_boundary.
+CREATE VIEW targets AS
+SELECT c.name AS campaign, p.P, p.N, p.kind, p.target, p.I_convention, p.tolerance, p.status,
+  p.mu_ext, p."I", p."I_err", p.lo, p.hi, p.probes, p.reason, p.updated_at
+FROM placements p JOIN campaigns c ON c.campaign_id = p.campaign_id;

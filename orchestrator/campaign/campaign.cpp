@@ -143,8 +143,9 @@ struct Candidate {
   std::string N_where;  ///< pointer of its N value
   double P = 0;
   std::int64_t N = 0;
-  const json* mu_ext = nullptr;
+  const json* mu_ext = nullptr;  ///< null when the state gives none
   std::string mu_where;
+  const json* object = nullptr;  ///< the state or grid object itself
   std::optional<Layer> own;  ///< the grid's or state's own settings
 };
 
@@ -286,8 +287,9 @@ class Builder {
         c.N_where = where + "/N";
         c.P = state.at("P").get<double>();
         c.N = static_cast<std::int64_t>(state.at("N").get<double>());
-        c.mu_ext = &state.at("mu_ext");
+        c.mu_ext = state.contains("mu_ext") ? &state.at("mu_ext") : nullptr;
         c.mu_where = where + "/mu_ext";
+        c.object = &state;
         c.own = layer_of(state, where);
         out.push_back(std::move(c));
       }
@@ -314,8 +316,9 @@ class Builder {
             c.N_where = where + "/N/" + std::to_string(n);
             c.P = pressures[p].get<double>();
             c.N = static_cast<std::int64_t>(sizes[n].get<double>());
-            c.mu_ext = &grid->at("mu_ext");
+            c.mu_ext = grid->contains("mu_ext") ? &grid->at("mu_ext") : nullptr;
             c.mu_where = where + "/mu_ext";
+            c.object = grid;
             c.own = layer_of(*grid, where);
             out.push_back(std::move(c));
           }
@@ -443,13 +446,39 @@ class Builder {
                          number_text(largest_size_class_) +
                          " in /backend/slurm/size_classes), found " + std::to_string(c.N));
     }
-    auto mu_ext = expand_mu_ext(c);
+    std::vector<double> mu_ext;
+    if (c.mu_ext != nullptr) mu_ext = expand_mu_ext(c);
+    const json& object = *c.object;
+    if (c.mu_ext == nullptr && !object.contains("I_target") &&
+        !object.contains("arrest_boundary")) {
+      add(c.where, "missing: a state needs \"mu_ext\", \"I_target\" or \"arrest_boundary\"");
+    }
+    for (const char* key : {"I_tolerance", "I_convention", "max_probes"}) {
+      if (object.contains(key) && !object.contains("I_target")) {
+        add(c.where + "/" + key, std::string("applies only with \"I_target\", which this state "
+                                             "does not give"));
+      }
+    }
     if (issues_.size() != before) return std::nullopt;
 
     CampaignState state;
     state.P = c.P;
     state.N = c.N;
     state.mu_ext = std::move(mu_ext);
+    if (auto it = object.find("I_target"); it != object.end()) {
+      state.I_target = it->get<std::vector<double>>();
+      std::sort(state.I_target.begin(), state.I_target.end());
+    }
+    state.I_tolerance = object.value("I_tolerance", kDefaultITolerance);
+    state.I_target_paper = object.value("I_convention", std::string("paper")) == "paper";
+    state.max_probes = object.value("max_probes", kDefaultMaxProbes);
+    if (auto it = object.find("arrest_boundary"); it != object.end()) {
+      ArrestBoundarySearch search;
+      search.tolerance = it->value("tolerance", search.tolerance);
+      search.realizations = it->value("realizations", search.realizations);
+      search.max_probes = it->value("max_probes", search.max_probes);
+      state.arrest_boundary = search;
+    }
     state.where = c.where;
     state.mpi_ranks = mpi_ranks;
     try {
@@ -497,6 +526,54 @@ class Builder {
   bool all_candidates_read_ = true;  ///< no state or grid was skipped for schema issues
 };
 
+// The seed of realization REALIZATION at MU of STATE: derive_seed, salted until it differs from
+// the seeds of the realizations before it at the same point.
+std::uint32_t point_seed(const CampaignState& state, std::uint64_t campaign_seed, double mu,
+                         int realization) {
+  std::vector<std::uint32_t> point_seeds;
+  std::uint32_t seed = 0;
+  for (int r = 0; r <= realization; ++r) {
+    std::uint32_t salt = 0;
+    seed = derive_seed(campaign_seed, state.P, state.N, mu, r, salt);
+    while (std::find(point_seeds.begin(), point_seeds.end(), seed) != point_seeds.end()) {
+      seed = derive_seed(campaign_seed, state.P, state.N, mu, r, ++salt);
+    }
+    point_seeds.push_back(seed);
+  }
+  return seed;
+}
+
+PlannedJob point_job(const CampaignState& state, std::size_t state_index,
+                     const json& state_identity, double mu, int realization,
+                     std::uint32_t seed) {
+  PlannedJob job;
+  job.state_index = state_index;
+  job.realization = realization;
+  job.spec.N = state.N;
+  job.spec.P = state.P;
+  job.spec.mu_ext = mu;
+  job.spec.seed = seed;
+  job.spec.mpi_ranks = state.mpi_ranks;
+  job.spec.protocol = state.protocol;
+  job.spec.run = state.run;
+  job.identity = state_identity;
+  job.identity["mu_ext"] = mu;
+  job.identity["seed"] = seed;
+  job.job_id = job_id_from_identity(job.identity);
+  job.spec.job_id = job.job_id;
+  job.cost = job_cost(job.spec);
+  return job;
+}
+
+json state_identity_of(const CampaignState& state) {
+  JobSpec state_spec;
+  state_spec.N = state.N;
+  state_spec.P = state.P;
+  state_spec.protocol = state.protocol;
+  state_spec.run = state.run;
+  return job_identity(state_spec);
+}
+
 std::vector<PlannedJob> expand_jobs(const std::vector<CampaignState>& states,
                                     std::uint64_t campaign_seed, int realizations,
                                     std::vector<CampaignIssue>& issues) {
@@ -511,12 +588,7 @@ std::vector<PlannedJob> expand_jobs(const std::vector<CampaignState>& states,
     const CampaignState& state = states[s];
     // Every job of a state shares protocol and run; only N, P, mu_ext and seed differ
     // (job_identity of each spec gives the same document, which the tests check).
-    JobSpec state_spec;
-    state_spec.N = state.N;
-    state_spec.P = state.P;
-    state_spec.protocol = state.protocol;
-    state_spec.run = state.run;
-    const json state_identity = job_identity(state_spec);
+    const json state_identity = state_identity_of(state);
     for (double mu : state.mu_ext) {
       std::vector<std::uint32_t> point_seeds;
       for (int r = 0; r < realizations; ++r) {
@@ -526,22 +598,7 @@ std::vector<PlannedJob> expand_jobs(const std::vector<CampaignState>& states,
           seed = derive_seed(campaign_seed, state.P, state.N, mu, r, ++salt);
         }
         point_seeds.push_back(seed);
-        PlannedJob job;
-        job.state_index = s;
-        job.realization = r;
-        job.spec.N = state.N;
-        job.spec.P = state.P;
-        job.spec.mu_ext = mu;
-        job.spec.seed = seed;
-        job.spec.mpi_ranks = state.mpi_ranks;
-        job.spec.protocol = state.protocol;
-        job.spec.run = state.run;
-        job.identity = state_identity;
-        job.identity["mu_ext"] = mu;
-        job.identity["seed"] = seed;
-        job.job_id = job_id_from_identity(job.identity);
-        job.spec.job_id = job.job_id;
-        job.cost = job_cost(job.spec);
+        PlannedJob job = point_job(state, s, state_identity, mu, r, seed);
         if (auto [it, inserted] = by_id.emplace(job.job_id, jobs.size()); !inserted) {
           issues.push_back({state.where, "job identity " + job.job_id + " of mu_ext=" +
                                              number_text(mu) + " collides with job " +
@@ -683,6 +740,23 @@ std::size_t number_token_offset(const std::string& text, const std::string& toke
 }
 
 }  // namespace
+
+bool has_placement(const Campaign& campaign) {
+  return std::any_of(campaign.states.begin(), campaign.states.end(), [](const CampaignState& s) {
+    return !s.I_target.empty() || s.arrest_boundary.has_value();
+  });
+}
+
+PlannedJob planned_job(const Campaign& campaign, std::size_t state_index, double mu_ext,
+                       int realization) {
+  const CampaignState& state = campaign.states.at(state_index);
+  if (realization < 0 || !(mu_ext >= 0)) {
+    throw std::invalid_argument("planned_job: realization and mu_ext must be >= 0");
+  }
+  const double mu = mu_ext == 0.0 ? 0.0 : mu_ext;
+  return point_job(state, state_index, state_identity_of(state), mu, realization,
+                   point_seed(state, campaign.seed, mu, realization));
+}
 
 CampaignError::CampaignError(std::string file, std::vector<CampaignIssue> issues)
     : std::runtime_error(format_issues(file, issues)),

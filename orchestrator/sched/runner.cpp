@@ -23,6 +23,7 @@
 #include "rheo/job_spec.hpp"
 #include "rheo/json_limits.hpp"
 #include "rheo/local_executor.hpp"
+#include "rheo/placement_driver.hpp"
 #include "rheo/result_check.hpp"
 #include "rheo/scheduler.hpp"
 #include "rheo/slurm_executor.hpp"
@@ -286,6 +287,11 @@ class Progress {
     done_cost_ += cost;
   }
   void set_running(std::size_t running) { running_ = running; }
+  /// A job placement created during the run.
+  void add_job(double cost) {
+    ++total_;
+    total_cost_ += cost;
+  }
 
   /// Call before writing a log line (clears the live line).
   void clear() {
@@ -836,6 +842,8 @@ int run_campaign(const RunOptions& options) {
   SignalGuard signals;
   const auto adopted = recover(*store, backend.slurm);
   const std::int64_t campaign_id = store->sync_campaign(campaign, jobs_root);
+  PlacementDriver placement(campaign, *store, campaign_id, jobs_root);
+  placement.top_up();
   const auto runnable = store->runnable_jobs(campaign_id);
 
   std::size_t finished_before = 0;
@@ -872,7 +880,9 @@ int run_campaign(const RunOptions& options) {
   std::vector<ScheduledJob> jobs;
   std::size_t setup_failed = 0;
   std::size_t relocated = 0;
-  for (const auto& r : runnable) {
+  // The job to schedule for R, or nothing when it needs no run (a result kept on disk was
+  // recorded) or its directory cannot be set up (the job fails, not the run).
+  auto prepare = [&](const JobRow& r) -> std::optional<ScheduledJob> {
     // The recorded job directory while it exists. One that is gone while DB.jobs/<job_id>
     // beside the database exists means the sweep folder was moved (`mv`): the job continues
     // there, from the checkpoints found there, instead of from scratch at the old path.
@@ -886,7 +896,7 @@ int run_campaign(const RunOptions& options) {
     }
     if (!adopted.count(r.job_id) && record_kept_result(*store, options.backend, r, dir)) {
       progress.finished(r.cost);
-      continue;
+      return std::nullopt;
     }
     JobSpec spec;
     try {
@@ -906,7 +916,7 @@ int run_campaign(const RunOptions& options) {
       progress.failed(r.cost);
       ++setup_failed;
       spdlog::error("job {} ({}) failed: {}", r.job_id, describe(r), message);
-      continue;
+      return std::nullopt;
     }
     int job_cores = std::max(1, spec.mpi_ranks);
     if (backend.settings && !backend.settings->size_classes.empty()) {
@@ -914,8 +924,13 @@ int run_campaign(const RunOptions& options) {
     }
     ScheduledJob job{r.job_id, dir, job_cores, r.cost, r.has_checkpoint, {}};
     if (!backend.slurm && spec.mpi_ranks > 1) job.launcher = mpi_launcher(options, spec.mpi_ranks);
-    jobs.push_back(std::move(job));
     rows.emplace(r.job_id, r);
+    return job;
+  };
+  std::set<std::string> scheduled;
+  for (const auto& r : runnable) {
+    scheduled.insert(r.job_id);
+    if (auto job = prepare(r)) jobs.push_back(std::move(*job));
   }
 
   if (relocated > 0) {
@@ -936,6 +951,25 @@ int run_campaign(const RunOptions& options) {
     }
   }
 
+  // Jobs placement creates once results are in (target-I probes, further realizations,
+  // arrest-boundary probes) join the running scheduler.
+  std::size_t ended_seen = 0;
+  auto place_more = [&]() -> std::size_t {
+    std::size_t added = 0;
+    if (scheduler.stopping()) return added;
+    for (const std::string& id : placement.top_up()) {
+      if (!scheduled.insert(id).second) continue;
+      const auto row = store->job(id);
+      if (!row || is_terminal(row->status)) continue;
+      progress.add_job(row->cost);
+      if (auto job = prepare(*row)) {
+        scheduler.add(std::move(*job));
+        ++added;
+      }
+    }
+    return added;
+  };
+
   int handled_signals = 0;
   try {
     for (;;) {
@@ -953,7 +987,12 @@ int run_campaign(const RunOptions& options) {
         }
         scheduler.stop();
       }
-      if (!scheduler.step()) break;
+      const bool more = scheduler.step();
+      const auto now = scheduler.counts();
+      if (now.finished + now.failed != ended_seen || !more) {
+        ended_seen = now.finished + now.failed;
+        if (place_more() == 0 && !more) break;
+      }
       progress.set_running(scheduler.counts().running);
       progress.draw();
     }

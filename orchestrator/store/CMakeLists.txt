@@ -5,7 +5,8 @@ target_sources(rheo_core PRIVATE
   ${CMAKE_CURRENT_SOURCE_DIR}/sqlite.cpp
   ${CMAKE_CURRENT_SOURCE_DIR}/series_csv.cpp
   ${CMAKE_CURRENT_SOURCE_DIR}/format.cpp
-  ${CMAKE_CURRENT_SOURCE_DIR}/analysis_rows.cpp)
+  ${CMAKE_CURRENT_SOURCE_DIR}/analysis_rows.cpp
+  ${CMAKE_CURRENT_SOURCE_DIR}/placement_rows.cpp)
 # The embedding custom commands only get build rules in the directory that defines them, so
 # the embedded scripts are compiled by an object library of this directory and linked into
 # rheo_core.
@@ -16,6 +17,8 @@ rheo_embed_text(rheo_store_sql store_migration_v2
 rheo_embed_text(rheo_store_sql store_migration_v3
                 ${PROJECT_SOURCE_DIR}/db/migrations/003_estimators.sql)
 rheo_embed_text(rheo_store_sql store_migration_v4 ${PROJECT_SOURCE_DIR}/db/migrations/004_fits.sql)
+rheo_embed_text(rheo_store_sql store_migration_v5
+                ${PROJECT_SOURCE_DIR}/db/migrations/005_placement.sql)
 rheo_embed_text(rheo_store_sql store_views ${PROJECT_SOURCE_DIR}/db/views.sql)
 target_sources(rheo_core PRIVATE $<TARGET_OBJECTS:rheo_store_sql>)
 # Hardening (issue 8): safe output files, result validation, read-only opening.

@@ -19,6 +19,7 @@ extern const char* const store_schema_v1;
 extern const char* const store_migration_v2;
 extern const char* const store_migration_v3;
 extern const char* const store_migration_v4;
+extern const char* const store_migration_v5;
 extern const char* const store_views;
 }  // namespace rheo::embedded
 
@@ -46,6 +47,7 @@ const char* const* const kMigrations[] = {
     &embedded::store_migration_v2,
     &embedded::store_migration_v3,
     &embedded::store_migration_v4,
+    &embedded::store_migration_v5,
 };
 constexpr int kCurrentVersion = static_cast<int>(std::size(kMigrations));
 

@@ -4,6 +4,7 @@ add_executable(campaign_tests
   test_campaign_expansion.cpp
   test_campaign_identity.cpp
   test_shipped_campaigns.cpp
+  test_placement.cpp
 )
 target_link_libraries(campaign_tests PRIVATE rheo_core GTest::gtest_main rheo_warnings)
 target_compile_definitions(campaign_tests PRIVATE

@@ -22,6 +22,12 @@
 //   badspec     exit 2 with a message on stderr
 //   hang        never finishes
 //   hang-hard   never finishes and ignores SIGTERM
+//   rheology    a known flow rule: I(mu_ext) = ((mu_ext - mu_c) / A)^(1/alpha) above
+//               mu_arrest (result "done" with that I, I_paper = I/4, relative error I_rel_err,
+//               times a log-normal noise of relative width `noise` drawn from the job's seed),
+//               "arrested" below. Parameters: RHEO_FAKE_RHEOLOGY, a JSON object with mu_c (0.1),
+//               A (0.4), alpha (0.45), mu_arrest (mu_c), noise (0), I_rel_err (0.02). Also
+//               appends "mu_ext seed" to $RHEO_FAKE_PROBE_LOG when set.
 //   bad-checkpoint  with --resume: an error event of kind "checkpoint" naming fake.state, exit
 //               1 (a corrupt checkpoint); without --resume: like succeed
 // SIGTERM/SIGINT (all modes but hang-hard): write fake.state, emit a checkpoint event, exit 75.
@@ -31,6 +37,9 @@
 
 #include <atomic>
 #include <chrono>
+#include <cmath>
+#include <cstdint>
+#include <tuple>
 #include <csignal>
 #include <cstdio>
 #include <cstdlib>
@@ -116,6 +125,56 @@ json stats_for(double mu_ext) {
   return stats;
 }
 
+/// The flow rule of mode "rheology" (see the usage above).
+struct FlowRule {
+  double mu_c = 0.1, A = 0.4, alpha = 0.45, mu_arrest = 0.1, noise = 0, I_rel_err = 0.02;
+};
+
+FlowRule flow_rule() {
+  FlowRule rule;
+  const char* text = std::getenv("RHEO_FAKE_RHEOLOGY");
+  json doc = text ? json::parse(text, nullptr, false) : json::object();
+  if (!doc.is_object()) doc = json::object();
+  rule.mu_c = doc.value("mu_c", rule.mu_c);
+  rule.A = doc.value("A", rule.A);
+  rule.alpha = doc.value("alpha", rule.alpha);
+  rule.mu_arrest = doc.value("mu_arrest", rule.mu_c);
+  rule.noise = doc.value("noise", rule.noise);
+  rule.I_rel_err = doc.value("I_rel_err", rule.I_rel_err);
+  return rule;
+}
+
+/// A standard normal number determined by SEED (splitmix64, Box-Muller).
+double normal_from_seed(std::uint64_t seed) {
+  auto next = [&seed]() {
+    std::uint64_t z = (seed += 0x9e3779b97f4a7c15ull);
+    z = (z ^ (z >> 30)) * 0xbf58476d1ce4e5b9ull;
+    z = (z ^ (z >> 27)) * 0x94d049bb133111ebull;
+    return double((z ^ (z >> 31)) >> 11) * 0x1.0p-53;
+  };
+  const double u1 = std::max(next(), 1e-300), u2 = next();
+  return std::sqrt(-2 * std::log(u1)) * std::cos(2 * M_PI * u2);
+}
+
+/// Result status and statistics of mode "rheology" for SPEC.
+std::pair<std::string, json> rheology_result(const rheo::JobSpec& spec) {
+  const FlowRule rule = flow_rule();
+  json stats = stats_for(spec.mu_ext);
+  if (spec.mu_ext < rule.mu_arrest || spec.mu_ext <= rule.mu_c) return {"arrested", stats};
+  const double I = std::pow((spec.mu_ext - rule.mu_c) / rule.A, 1 / rule.alpha) *
+                   std::exp(rule.noise * normal_from_seed(spec.seed));
+  auto set = [&](const char* name, double mean) {
+    stats[name]["mean"] = mean;
+    stats[name]["err"] = rule.I_rel_err * mean;
+    stats[name]["var"] = std::pow(rule.I_rel_err * mean, 2) * 10;
+  };
+  set("I", I);
+  set("I_paper", I / 4);
+  set("shear_rate", I);
+  set("gdot_paper", I / 2);
+  return {"done", stats};
+}
+
 struct Job {
   rheo::JobSpec spec;
   fs::path dir;
@@ -131,7 +190,7 @@ struct Job {
   std::exit(rheo::kExitCheckpointed);
 }
 
-int run_to_result(const Job& job, const std::string& status) {
+int run_to_result(const Job& job, std::string status) {
   constexpr std::int64_t kSteps = 2000, kInterval = 100;
   const fs::path series = job.dir / "series.csv";
   std::int64_t step = 0;
@@ -184,6 +243,13 @@ int run_to_result(const Job& job, const std::string& status) {
     }
   }
   out.close();
+  json stats = stats_for(job.spec.mu_ext);
+  if (job.mode == "rheology") {
+    std::tie(status, stats) = rheology_result(job.spec);
+    if (const char* log = std::getenv("RHEO_FAKE_PROBE_LOG")) {
+      std::ofstream(log, std::ios::app) << job.spec.mu_ext << ' ' << job.spec.seed << '\n';
+    }
+  }
   json result = {
       {"job_id", job.spec.job_id},
       {"status", status},
@@ -199,7 +265,7 @@ int run_to_result(const Job& job, const std::string& status) {
       {"series_file", "series.csv"},
       {"analysis_version", rheo::kAnalysisVersion},
       {"stop", status == "done" ? "converged" : status == "arrested" ? "arrested" : "max_steps"},
-      {"stats", stats_for(job.spec.mu_ext)}};
+      {"stats", stats}};
   json file_doc = result;
   file_doc["v"] = rheo::kProtocolVersion;
   file_doc["event"] = "result";
@@ -281,7 +347,7 @@ int main(int argc, char** argv) {
           {"kind", "checkpoint"}});
     return rheo::kExitFailed;
   }
-  if (mode == "succeed" || mode == "slow") return run_to_result(job, "done");
+  if (mode == "succeed" || mode == "slow" || mode == "rheology") return run_to_result(job, "done");
   if (mode == "arrest") return run_to_result(job, "arrested");
   if (mode == "garbage") {
     std::cout << "this is not JSON\n{\"v\":1,\"event\":\"nonsense\"}\n[1,2,3]\n" << std::flush;

@@ -3,6 +3,7 @@
 #include <cstdint>
 #include <filesystem>
 #include <nlohmann/json.hpp>
+#include <optional>
 #include <stdexcept>
 #include <string>
 #include <vector>
@@ -40,10 +41,31 @@ struct PlannedJob {
   nlohmann::json identity;      ///< the canonical document that was hashed into job_id
 };
 
+/// Relative tolerance on I of a target-I state when the campaign gives none.
+inline constexpr double kDefaultITolerance = 0.15;
+/// Probes one target may use when the campaign gives no max_probes.
+inline constexpr int kDefaultMaxProbes = 8;
+
+/// An arrest-boundary search of a state (docs/placement.md): bisection on mu_ext between the
+/// largest arrested and the smallest flowing mu_ext, REALIZATIONS runs per probe.
+struct ArrestBoundarySearch {
+  double tolerance = 0.005;  ///< stop when the bracket is at most this wide (in mu_ext)
+  int realizations = 3;
+  int max_probes = 20;
+};
+
 struct CampaignState {
   double P = 0;
   std::int64_t N = 0;
-  std::vector<double> mu_ext;  ///< ascending, no duplicates
+  std::vector<double> mu_ext;  ///< ascending, no duplicates (may be empty with targets)
+  /// Inertial numbers to place mu_ext for (see I_target_paper), ascending.
+  std::vector<double> I_target;
+  double I_tolerance = kDefaultITolerance;  ///< relative, error of I included
+  /// I_target is in the paper's convention (results' I_paper = I/4, the default) or the
+  /// standard one (results' I).
+  bool I_target_paper = true;
+  int max_probes = kDefaultMaxProbes;       ///< per target
+  std::optional<ArrestBoundarySearch> arrest_boundary;
   std::string where;           ///< JSON pointer of its definition ("/states/2", "/grid/0")
   int mpi_ranks = 1;           ///< ranks (cores) each of its jobs wants
   ProtocolParams protocol;     ///< effective: defaults < campaign < overrides < grid/state
@@ -96,6 +118,16 @@ std::string job_id_from_identity(const nlohmann::json& identity);
 /// 1 .. 2^31-1. SALT is bumped by expansion only when two realizations of one point collide.
 std::uint32_t derive_seed(std::uint64_t campaign_seed, double P, std::int64_t N, double mu_ext,
                           int realization, std::uint32_t salt = 0);
+
+/// Whether any state places its runs itself (I_target or arrest_boundary).
+bool has_placement(const Campaign& campaign);
+
+/// The job of realization REALIZATION at MU_EXT of state STATE_INDEX, exactly as the expansion
+/// would make it for a mu_ext list (same identity, seed and cost): placement (target-I probes,
+/// arrest-boundary probes) creates its jobs with this. Throws std::out_of_range for a bad
+/// state index and std::invalid_argument for a negative realization or mu_ext.
+PlannedJob planned_job(const Campaign& campaign, std::size_t state_index, double mu_ext,
+                       int realization);
 
 /// Expected cost of a job in particle-steps: N x max_steps (an upper bound: the worker stops
 /// earlier when steady or arrested). Used to run the longest jobs first.

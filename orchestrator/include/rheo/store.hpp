@@ -86,6 +86,42 @@ struct StoredResult {
   std::int64_t series_samples = 0;
 };
 
+/// A job of a campaign as placement sees it (Store::placement_runs).
+struct PlacementJobRow {
+  std::string job_id;
+  double P = 0;
+  std::int64_t N = 0;
+  double mu_ext = 0;
+  int realization = 0;
+  JobStatus status = JobStatus::pending;
+  std::optional<double> I, I_err, I_paper, I_paper_err;  ///< of its result
+  std::string reason;
+  std::string role = "grid";  ///< grid, probe, realization or arrest (placement_jobs)
+  double target = 0;
+  bool in_campaign = false;  ///< linked to the campaign now
+};
+
+/// A job placement creates (or links to one more target).
+struct PlacedJob {
+  PlannedJob job;
+  std::string role;  ///< probe, realization or arrest
+  double target = 0;
+};
+
+/// One row of the `placements` table (the `targets` view).
+struct PlacementRecord {
+  double P = 0;
+  std::int64_t N = 0;
+  std::string kind;  ///< I_target or arrest_boundary
+  double target = 0;
+  std::string I_convention;  ///< paper or standard
+  double tolerance = 0;
+  std::string status;  ///< searching, reached, unreachable
+  std::optional<double> mu_ext, I, I_err, lo, hi;
+  int probes = 0;
+  std::string reason;
+};
+
 struct StatusSummary {
   nlohmann::json json;  ///< per-campaign, per-state counts and failures (docs/database.md)
 };
@@ -123,6 +159,20 @@ class Store {
   std::optional<JobRow> job(const std::string& job_id) const;
   /// The id of the campaign named NAME, if it was ever synced.
   std::optional<std::int64_t> campaign_id(const std::string& name) const;
+
+  // --- placement (docs/placement.md) -----------------------------------------------------
+  /// Every job linked to the campaign now, and every job placement made for it earlier (also
+  /// one a later sync unlinked), with its role and the I of its result; a job placed for two
+  /// targets is listed once per target.
+  std::vector<PlacementJobRow> placement_runs(std::int64_t campaign_id) const;
+  /// In one transaction: inserts each job (pending) unless it exists, links it to the campaign
+  /// under its state index, and records its role and target.
+  void add_placement_jobs(std::int64_t campaign_id, const std::vector<PlacedJob>& jobs,
+                          const std::filesystem::path& jobs_root);
+  /// Replaces the campaign's rows of `placements` with RECORDS (one transaction).
+  void record_placements(std::int64_t campaign_id, const std::vector<PlacementRecord>& records);
+  /// The campaign's rows of `placements`, by P, N, kind, target.
+  std::vector<PlacementRecord> placements(std::int64_t campaign_id) const;
 
   // --- attempts -------------------------------------------------------------------------
   /// Starts an attempt and sets the job running (one transaction).

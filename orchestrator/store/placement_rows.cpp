@@ -1,0 +1,158 @@
+// Store: the jobs placement creates and the state of each target (db/migrations/005).
+#include "rheo/store.hpp"
+#include "sqlite.hpp"
+
+namespace rheo {
+namespace {
+
+std::optional<double> optional_real(const sql::Statement& stmt, int column) {
+  if (stmt.is_null(column)) return std::nullopt;
+  return stmt.real(column);
+}
+
+constexpr std::string_view kNow = "strftime('%Y-%m-%dT%H:%M:%fZ', 'now')";
+
+}  // namespace
+
+std::vector<PlacementJobRow> Store::placement_runs(std::int64_t campaign_id) const {
+  sql::Statement stmt(db_,
+                      "SELECT j.job_id, j.P, j.N, j.mu_ext, j.realization, j.status, r.\"I\", "
+                      "r.\"I_err\", r.\"I_paper\", r.\"I_paper_err\", "
+                      "CASE WHEN r.job_id IS NULL OR r.reason = '' THEN j.message ELSE r.reason "
+                      "END, coalesce(pj.role, 'grid'), coalesce(pj.target, 0), "
+                      "coalesce(cj.in_campaign, 0) "
+                      "FROM jobs j "
+                      "LEFT JOIN campaign_jobs cj ON cj.job_id = j.job_id AND cj.campaign_id = ?1 "
+                      "LEFT JOIN placement_jobs pj ON pj.job_id = j.job_id AND pj.campaign_id = ?1 "
+                      "LEFT JOIN results r ON r.job_id = j.job_id "
+                      "WHERE cj.in_campaign = 1 OR pj.job_id IS NOT NULL "
+                      "ORDER BY j.P, j.N, j.mu_ext, j.realization, j.job_id");
+  stmt.bind(1, campaign_id);
+  std::vector<PlacementJobRow> rows;
+  while (stmt.step()) {
+    PlacementJobRow row;
+    row.job_id = stmt.text(0);
+    row.P = stmt.real(1);
+    row.N = stmt.int64(2);
+    row.mu_ext = stmt.real(3);
+    row.realization = static_cast<int>(stmt.int64(4));
+    row.status = job_status_from_string(stmt.text(5));
+    row.I = optional_real(stmt, 6);
+    row.I_err = optional_real(stmt, 7);
+    row.I_paper = optional_real(stmt, 8);
+    row.I_paper_err = optional_real(stmt, 9);
+    row.reason = stmt.text(10);
+    row.role = stmt.text(11);
+    row.target = stmt.real(12);
+    row.in_campaign = stmt.int64(13) != 0;
+    rows.push_back(std::move(row));
+  }
+  return rows;
+}
+
+void Store::add_placement_jobs(std::int64_t campaign_id, const std::vector<PlacedJob>& jobs,
+                               const std::filesystem::path& jobs_root) {
+  if (mode_ != Mode::read_write) throw StoreError("placing jobs needs a read-write database");
+  sql::Transaction tx(db_);
+  sql::Statement insert_job(
+      db_, "INSERT INTO jobs (job_id, N, P, mu_ext, realization, seed, spec, job_dir, status, "
+           "cost, created_at) VALUES (?, ?, ?, ?, ?, ?, ?, ?, 'pending', ?, " +
+               std::string(kNow) + ") ON CONFLICT (job_id) DO NOTHING");
+  sql::Statement link(db_,
+                      "INSERT INTO campaign_jobs (campaign_id, job_id, state_index, in_campaign) "
+                      "VALUES (?, ?, ?, 1) ON CONFLICT (campaign_id, job_id) DO UPDATE SET "
+                      "in_campaign = 1, state_index = excluded.state_index");
+  sql::Statement role(db_, "INSERT INTO placement_jobs (campaign_id, job_id, role, target, "
+                           "created_at) VALUES (?, ?, ?, ?, " +
+                               std::string(kNow) + ") ON CONFLICT DO NOTHING");
+  for (const PlacedJob& placed : jobs) {
+    const PlannedJob& planned = placed.job;
+    if (planned.job_id.empty()) throw StoreError("a placed job has no id");
+    if (placed.role != "probe" && placed.role != "realization" && placed.role != "arrest") {
+      throw StoreError("placed job " + planned.job_id + ": unknown role '" + placed.role + "'");
+    }
+    JobSpec spec = planned.spec;
+    spec.job_id = planned.job_id;
+    nlohmann::json document = to_json(spec);
+    document.erase("job_dir");
+    insert_job.bind(1, planned.job_id)
+        .bind(2, spec.N)
+        .bind(3, spec.P)
+        .bind(4, spec.mu_ext)
+        .bind(5, planned.realization)
+        .bind(6, static_cast<std::int64_t>(spec.seed))
+        .bind(7, document.dump())
+        .bind(8, (jobs_root / planned.job_id).string())
+        .bind(9, planned.cost);
+    insert_job.run();
+    link.bind(1, campaign_id)
+        .bind(2, planned.job_id)
+        .bind(3, static_cast<std::int64_t>(planned.state_index));
+    link.run();
+    role.bind(1, campaign_id).bind(2, planned.job_id).bind(3, placed.role).bind(4, placed.target);
+    role.run();
+  }
+  tx.commit();
+}
+
+void Store::record_placements(std::int64_t campaign_id,
+                              const std::vector<PlacementRecord>& records) {
+  if (mode_ != Mode::read_write) throw StoreError("recording placements needs a read-write database");
+  sql::Transaction tx(db_);
+  sql::Statement clear(db_, "DELETE FROM placements WHERE campaign_id = ?");
+  clear.bind(1, campaign_id).run();
+  sql::Statement insert(db_,
+                        "INSERT INTO placements (campaign_id, P, N, kind, target, I_convention, "
+                        "tolerance, status, mu_ext, \"I\", \"I_err\", lo, hi, probes, reason, "
+                        "updated_at) VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, " +
+                            std::string(kNow) + ")");
+  for (const PlacementRecord& r : records) {
+    insert.bind(1, campaign_id)
+        .bind(2, r.P)
+        .bind(3, r.N)
+        .bind(4, r.kind)
+        .bind(5, r.target)
+        .bind(6, r.I_convention)
+        .bind(7, r.tolerance)
+        .bind(8, r.status)
+        .bind(9, r.mu_ext)
+        .bind(10, r.I)
+        .bind(11, r.I_err)
+        .bind(12, r.lo)
+        .bind(13, r.hi)
+        .bind(14, r.probes)
+        .bind(15, r.reason);
+    insert.run();
+  }
+  tx.commit();
+}
+
+std::vector<PlacementRecord> Store::placements(std::int64_t campaign_id) const {
+  sql::Statement stmt(db_,
+                      "SELECT P, N, kind, target, I_convention, tolerance, status, mu_ext, "
+                      "\"I\", \"I_err\", lo, hi, probes, reason FROM placements "
+                      "WHERE campaign_id = ? ORDER BY P, N, kind, target");
+  stmt.bind(1, campaign_id);
+  std::vector<PlacementRecord> out;
+  while (stmt.step()) {
+    PlacementRecord r;
+    r.P = stmt.real(0);
+    r.N = stmt.int64(1);
+    r.kind = stmt.text(2);
+    r.target = stmt.real(3);
+    r.I_convention = stmt.text(4);
+    r.tolerance = stmt.real(5);
+    r.status = stmt.text(6);
+    r.mu_ext = optional_real(stmt, 7);
+    r.I = optional_real(stmt, 8);
+    r.I_err = optional_real(stmt, 9);
+    r.lo = optional_real(stmt, 10);
+    r.hi = optional_real(stmt, 11);
+    r.probes = static_cast<int>(stmt.int64(12));
+    r.reason = stmt.text(13);
+    out.push_back(std::move(r));
+  }
+  return out;
+}
+
+}  // namespace rheo
