@@ -148,6 +148,13 @@ PlacementOutcome place_target(const CampaignState& state, int realizations, doub
       best = &p;
     }
   }
+  // Once further realizations were made for the target at one point, it stays there.
+  for (const auto& run : runs) {
+    if (run.role == PlacementRole::realization && run.target == target) {
+      if (const auto it = points.find(run.mu_ext); it != points.end()) best = &it->second;
+      break;
+    }
+  }
   std::set<std::string> probe_jobs, open_probes;
   std::optional<std::string> unusable;
   for (const auto& run : runs) {

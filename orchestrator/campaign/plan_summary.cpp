@@ -1,4 +1,5 @@
 #include "rheo/campaign.hpp"
+#include "rheo/placement.hpp"
 
 namespace rheo {
 
@@ -12,9 +13,26 @@ nlohmann::json plan_summary(const Campaign& campaign) {
     total_cost += job.cost;
   }
   nlohmann::json states = nlohmann::json::array();
+  int total_placed = 0;
+  double placed_cost = 0;
   for (std::size_t i = 0; i < campaign.states.size(); ++i) {
     const CampaignState& state = campaign.states[i];
+    const int placed = expected_placement_runs(state, campaign.realizations);
+    total_placed += placed;
+    placed_cost += placed * static_cast<double>(state.N) * static_cast<double>(state.run.max_steps);
+    nlohmann::json boundary = nullptr;
+    if (state.arrest_boundary) {
+      boundary = {{"tolerance", state.arrest_boundary->tolerance},
+                  {"realizations", state.arrest_boundary->realizations},
+                  {"max_probes", state.arrest_boundary->max_probes}};
+    }
     states.push_back({{"index", i},
+                      {"I_target", state.I_target},
+                      {"I_tolerance", state.I_tolerance},
+                      {"I_convention", state.I_target_paper ? "paper" : "standard"},
+                      {"max_probes", state.max_probes},
+                      {"arrest_boundary", boundary},
+                      {"expected_placement_runs", placed},
                       {"where", state.where},
                       {"P", state.P},
                       {"N", state.N},
@@ -33,8 +51,11 @@ nlohmann::json plan_summary(const Campaign& campaign) {
           {"total_states", campaign.states.size()},
           {"total_jobs", campaign.jobs.size()},
           {"total_cost", total_cost},
+          {"expected_placement_runs", total_placed},
+          {"placement_cost", placed_cost},
           {"cost_unit", "particle-steps (N x max_steps per job, an upper bound)"},
-          {"core_hours_upper_bound", total_cost / kParticleStepsPerCoreSecond / 3600.0},
+          {"core_hours_upper_bound",
+           (total_cost + placed_cost) / kParticleStepsPerCoreSecond / 3600.0},
           {"states", states}};
 }
 

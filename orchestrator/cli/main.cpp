@@ -5,15 +5,19 @@
 #include <unistd.h>
 
 #include <CLI/CLI.hpp>
+#include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
 #include <iostream>
 #include <map>
+#include <set>
 
 #include "analysis_commands.hpp"
 #include "rheo/reanalyze.hpp"
 #include "rheo/campaign.hpp"
+#include "rheo/cost_model.hpp"
+#include "rheo/local_executor.hpp"
 #include "rheo/output_file.hpp"
 #include "rheo/runner.hpp"
 #include "rheo/store.hpp"
@@ -62,6 +66,57 @@ int cmd_validate(const fs::path& file) {
   return kExitSuccess;
 }
 
+/// The cost model's estimate of what is left: remaining jobs, placed runs to come, core time
+/// and an ETA on this machine's cores (docs/placement.md, "Cost model").
+/// STORE may be null (no database: the built-in speed, max_steps for every run).
+json remaining_cost(const rheo::Campaign& campaign, const rheo::Store* store,
+                    std::optional<std::int64_t> campaign_id,
+                    const std::vector<rheo::JobRow>& runnable) {
+  const bool known = store != nullptr && campaign_id.has_value();
+  const rheo::CostModel model(known ? store->cost_samples(*campaign_id)
+                                    : std::vector<rheo::CostSample>{});
+  const auto placements =
+      known ? store->placements(*campaign_id) : std::vector<rheo::PlacementRecord>{};
+  const rheo::CostEstimate estimate =
+      rheo::estimate_remaining(campaign, model, runnable, placements);
+  const int cores = rheo::hardware_cores();
+  return {{"jobs", estimate.jobs},
+          {"placement_runs", estimate.placement_runs},
+          {"particle_steps", estimate.particle_steps},
+          {"core_hours", estimate.core_seconds / 3600.0},
+          {"core_hours_upper_bound", estimate.upper_bound_core_seconds / 3600.0},
+          {"particle_steps_per_core_second", model.particle_steps_per_core_second()},
+          {"calibration_runs", model.calibration_runs()},
+          {"cores", cores},
+          {"eta_hours", estimate.core_seconds / 3600.0 / std::max(1, cores)}};
+}
+
+void print_remaining(const json& r) {
+  const double eta_h = r["eta_hours"].get<double>();
+  char eta[48];
+  if (eta_h >= 1.0) {
+    std::snprintf(eta, sizeof eta, "%.1f h", eta_h);
+  } else if (eta_h * 60.0 < 1.0) {
+    std::snprintf(eta, sizeof eta, "under 1 min");
+  } else {
+    std::snprintf(eta, sizeof eta, "%.0f min", std::ceil(eta_h * 60.0));
+  }
+  const auto calibrated = r["calibration_runs"].get<std::size_t>();
+  std::cout << "remaining: " << r["jobs"].get<std::size_t>() << " jobs";
+  if (r["placement_runs"].get<double>() > 0) {
+    std::cout << " + about " << fmt_g(r["placement_runs"].get<double>()) << " placed runs";
+  }
+  std::cout << ", about "
+            << rheo::format_core_time(r["core_hours"].get<double>() * 3600.0) << " (at most "
+            << rheo::format_core_time(r["core_hours_upper_bound"].get<double>() * 3600.0)
+            << "), ETA " << eta << " on " << r["cores"].get<int>() << " cores; "
+            << fmt_g(r["particle_steps_per_core_second"].get<double>())
+            << " particle-steps per core-second "
+            << (calibrated > 0 ? "from " + std::to_string(calibrated) + " finished runs"
+                               : std::string("(default: no finished run yet)"))
+            << '\n';
+}
+
 int cmd_plan(const fs::path& file, const std::optional<fs::path>& db, bool as_json) {
   const auto campaign = rheo::load_campaign(file);
   json summary = rheo::plan_summary(campaign);
@@ -72,7 +127,32 @@ int cmd_plan(const fs::path& file, const std::optional<fs::path>& db, bool as_js
         {"new", 0}, {"finished", 0}, {"rerun", 0}, {"resume", 0}};
     if (fs::exists(*db)) {
       auto store = rheo::Store::open(*db, rheo::Store::Mode::read_only);
-      for (const auto& e : store->plan(campaign)) {
+      const auto id = store->campaign_id(campaign.name);
+      // What run would run: the jobs plan says are new, to re-run or to resume, and the jobs
+      // placement made earlier that are not finished.
+      std::vector<rheo::JobRow> to_run;
+      std::set<std::string> listed;
+      const auto entries = store->plan(campaign);
+      for (std::size_t k = 0; k < entries.size(); ++k) {
+        if (entries[k].kind == rheo::PlanEntry::Kind::finished) continue;
+        const rheo::PlannedJob& job = campaign.jobs[k];
+        rheo::JobRow row;
+        row.job_id = job.job_id;
+        row.N = job.spec.N;
+        row.P = job.spec.P;
+        row.mu_ext = job.spec.mu_ext;
+        row.spec = rheo::to_json(job.spec);
+        row.spec.erase("job_dir");
+        to_run.push_back(row);
+        listed.insert(job.job_id);
+      }
+      if (id) {
+        for (const auto& row : store->runnable_jobs(*id)) {
+          if (listed.insert(row.job_id).second) to_run.push_back(row);
+        }
+      }
+      summary["remaining"] = remaining_cost(campaign, store.get(), id, to_run);
+      for (const auto& e : entries) {
         switch (e.kind) {
           case rheo::PlanEntry::Kind::new_job:
             ++kinds["new"];
@@ -99,19 +179,58 @@ int cmd_plan(const fs::path& file, const std::optional<fs::path>& db, bool as_js
                      {"to_run", kinds["new"] + kinds["rerun"] + kinds["resume"]}};
   }
 
+  if (!summary.contains("remaining")) {
+    std::vector<rheo::JobRow> to_run;
+    for (const auto& job : campaign.jobs) {
+      rheo::JobRow row;
+      row.job_id = job.job_id;
+      row.N = job.spec.N;
+      row.P = job.spec.P;
+      row.mu_ext = job.spec.mu_ext;
+      row.spec = rheo::to_json(job.spec);
+      row.spec.erase("job_dir");
+      to_run.push_back(row);
+    }
+    summary["remaining"] = remaining_cost(campaign, nullptr, std::nullopt, to_run);
+  }
+
   if (as_json) {
     std::cout << summary.dump(2) << '\n';
     return kExitSuccess;
   }
 
-  rheo::cli::Table table({"state", "P", "N", "mu_ext", "ranks", "max_steps", "jobs", "cost"});
+  const bool any_placement = summary["expected_placement_runs"].get<int>() > 0;
+  std::vector<std::string> header{"state", "P", "N", "mu_ext", "ranks", "max_steps", "jobs", "cost"};
+  if (any_placement) {
+    header.insert(header.begin() + 4, "placement");
+    header.push_back("placed_runs");
+  }
+  rheo::cli::Table table(header);
   for (const auto& s : summary["states"]) {
-    table.add({std::to_string(s["index"].get<std::size_t>()), fmt_g(s["P"].get<double>()),
-               std::to_string(s["N"].get<std::int64_t>()),
-               mu_list(s["mu_ext"].get<std::vector<double>>()),
-               std::to_string(s["mpi_ranks"].get<int>()),
-               std::to_string(s["max_steps"].get<std::int64_t>()),
-               std::to_string(s["jobs"].get<std::size_t>()), fmt_g(s["cost"].get<double>())});
+    const auto mus = s["mu_ext"].get<std::vector<double>>();
+    std::vector<std::string> row{std::to_string(s["index"].get<std::size_t>()),
+                                 fmt_g(s["P"].get<double>()),
+                                 std::to_string(s["N"].get<std::int64_t>()),
+                                 mus.empty() ? "-" : mu_list(mus),
+                                 std::to_string(s["mpi_ranks"].get<int>()),
+                                 std::to_string(s["max_steps"].get<std::int64_t>()),
+                                 std::to_string(s["jobs"].get<std::size_t>()),
+                                 fmt_g(s["cost"].get<double>())};
+    if (any_placement) {
+      std::string placement;
+      const auto targets = s["I_target"].get<std::vector<double>>();
+      if (!targets.empty()) {
+        placement = std::string(s["I_convention"] == "paper" ? "I_paper" : "I") + " " +
+                    mu_list(targets) + " +-" + fmt_g(100 * s["I_tolerance"].get<double>()) + "%";
+      }
+      if (!s["arrest_boundary"].is_null()) {
+        placement += std::string(placement.empty() ? "" : "; ") + "arrest +-" +
+                     fmt_g(s["arrest_boundary"]["tolerance"].get<double>());
+      }
+      row.insert(row.begin() + 4, placement.empty() ? "-" : placement);
+      row.push_back("~" + std::to_string(s["expected_placement_runs"].get<int>()));
+    }
+    table.add(row);
   }
   std::cout << "campaign \"" << campaign.name << "\" (" << file.string() << ")\n";
   table.print(std::cout);
@@ -124,8 +243,15 @@ int cmd_plan(const fs::path& file, const std::optional<fs::path>& db, bool as_js
   }
   std::cout << campaign.states.size() << " states, " << campaign.realizations << " realization"
             << (campaign.realizations == 1 ? "" : "s") << ": " << campaign.jobs.size()
-            << " simulations; estimated cost " << fmt_g(summary["total_cost"].get<double>())
+            << " simulations";
+  if (any_placement) {
+    std::cout << " + about " << summary["expected_placement_runs"].get<int>()
+              << " placed by I_target / arrest_boundary (3 probes per target)";
+  }
+  std::cout << "; estimated cost "
+            << fmt_g(summary["total_cost"].get<double>() + summary["placement_cost"].get<double>())
             << " particle-steps (at most " << hours << ")\n";
+  print_remaining(summary["remaining"]);
   if (db) {
     const json& d = summary["db"];
     std::cout << "against " << db->string() << ": " << d["new"] << " new, " << d["finished"]
@@ -160,10 +286,70 @@ std::int64_t count_of(const json& counts, const char* name) {
   return counts.contains(name) ? counts[name].get<std::int64_t>() : 0;
 }
 
+/// The I targets and arrest boundaries of campaign C (the `targets` view) and the cost model's
+/// estimate of what is left, as {"targets": [...], "remaining": {...}}; null for a campaign
+/// whose stored document this build cannot read (written by another version).
+json placement_and_cost(const rheo::Store& store, const json& c) {
+  const std::int64_t id = c.value("campaign_id", std::int64_t{0});
+  const auto source = store.campaign_source(id);
+  if (!source) return nullptr;
+  std::optional<rheo::Campaign> campaign;
+  try {
+    campaign = rheo::campaign_from_json(json::parse(source->first), source->second);
+  } catch (const std::exception&) {
+    return nullptr;
+  }
+  json targets = json::array();
+  auto opt = [](const std::optional<double>& v) { return v ? json(*v) : json(nullptr); };
+  for (const auto& p : store.placements(id)) {
+    targets.push_back({{"P", p.P},           {"N", p.N},
+                       {"kind", p.kind},     {"target", p.target},
+                       {"I_convention", p.I_convention},
+                       {"tolerance", p.tolerance},
+                       {"status", p.status}, {"mu_ext", opt(p.mu_ext)},
+                       {"I", opt(p.I)},      {"I_err", opt(p.I_err)},
+                       {"lo", opt(p.lo)},    {"hi", opt(p.hi)},
+                       {"probes", p.probes}, {"reason", p.reason}});
+  }
+  return {{"targets", targets},
+          {"remaining", remaining_cost(*campaign, &store, id, store.runnable_jobs(id))}};
+}
+
+void print_placement_and_cost(const json& extra) {
+  if (extra.is_null()) return;
+  if (!extra["targets"].empty()) {
+    rheo::cli::Table table({"P", "N", "target", "status", "mu_ext", "I", "probes", "reason"});
+    auto num = [](const json& v) { return v.is_null() ? std::string("-") : fmt_g(v.get<double>()); };
+    for (const auto& p : extra["targets"]) {
+      const bool boundary = p["kind"] == "arrest_boundary";
+      std::string mu = num(p["mu_ext"]);
+      if (boundary && !p["lo"].is_null() && !p["hi"].is_null()) {
+        mu += " [" + num(p["lo"]) + ", " + num(p["hi"]) + "]";
+      }
+      std::string I = num(p["I"]);
+      if (!p["I_err"].is_null()) I += " +- " + num(p["I_err"]);
+      table.add({num(p["P"]), std::to_string(p["N"].get<std::int64_t>()),
+                 boundary ? std::string("arrest")
+                          : (p["I_convention"] == "paper" ? "I_paper=" : "I=") + num(p["target"]),
+                 p["status"].get<std::string>(), mu, I,
+                 std::to_string(p["probes"].get<int>()), p["reason"].get<std::string>()});
+    }
+    std::cout << "targets:\n";
+    table.print(std::cout);
+  }
+  print_remaining(extra["remaining"]);
+}
+
 int cmd_status(const fs::path& db, bool as_json) {
   auto store = open_existing(db);
-  const json status = store->status().json;
+  json status = store->status().json;
   if (as_json) {
+    for (auto& c : status["campaigns"]) {
+      const json extra = placement_and_cost(*store, c);
+      if (extra.is_null()) continue;
+      c["targets"] = extra["targets"];
+      c["remaining"] = extra["remaining"];
+    }
     std::cout << status.dump(2) << '\n';
     return kExitSuccess;
   }
@@ -202,6 +388,7 @@ int cmd_status(const fs::path& db, bool as_json) {
                   << " pid " << r.value("pid", 0) << " since " << r.value("started_at", "") << '\n';
       }
     }
+    print_placement_and_cost(placement_and_cost(*store, c));
     const auto failures = c.value("failures", json::array());
     if (!failures.empty()) {
       std::cout << "failures:\n";

@@ -3,7 +3,7 @@ target_sources(rheo_core PRIVATE
   scheduler.cpp
 )
 target_sources(rheo_core PRIVATE local_executor.cpp)
-target_sources(rheo_core PRIVATE runner.cpp placement_driver.cpp)
+target_sources(rheo_core PRIVATE runner.cpp placement_driver.cpp cost_model.cpp)
 # A rheosweep run from the build tree finds the worker built beside it (installed copies find
 # their sibling in bin/ first).
 set_source_files_properties(runner.cpp TARGET_DIRECTORY rheo_core PROPERTIES

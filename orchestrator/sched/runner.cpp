@@ -366,6 +366,9 @@ class StoreSink final : public SchedulerSink {
         rows_(std::move(rows)),
         progress_(progress) {}
 
+  /// A job that joined the run after the sink was made (placement).
+  void add_row(const JobRow& row) { rows_.emplace(row.job_id, row); }
+
   void on_launching(const ScheduledJob& job, int attempt, bool resume) override {
     std::error_code ec;
     fs::remove(job.job_dir / "result.json", ec);  // a result.json present later is this attempt's
@@ -963,6 +966,7 @@ int run_campaign(const RunOptions& options) {
       if (!row || is_terminal(row->status)) continue;
       progress.add_job(row->cost);
       if (auto job = prepare(*row)) {
+        sink.add_row(*row);
         scheduler.add(std::move(*job));
         ++added;
       }

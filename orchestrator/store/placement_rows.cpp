@@ -127,6 +127,38 @@ void Store::record_placements(std::int64_t campaign_id,
   tx.commit();
 }
 
+std::optional<std::pair<std::string, std::string>> Store::campaign_source(
+    std::int64_t campaign_id) const {
+  sql::Statement stmt(db_, "SELECT source, file FROM campaigns WHERE campaign_id = ?");
+  stmt.bind(1, campaign_id);
+  if (!stmt.step()) return std::nullopt;
+  return std::make_pair(stmt.text(0), stmt.text(1));
+}
+
+std::vector<CostSample> Store::cost_samples(std::int64_t campaign_id) const {
+  sql::Statement stmt(db_,
+                      "SELECT j.P, j.N, j.mu_ext, j.status, r.steps, r.wall_s, "
+                      "coalesce(json_extract(j.spec, '$.mpi_ranks'), 1), r.\"I\" "
+                      "FROM campaign_jobs cj JOIN jobs j ON j.job_id = cj.job_id "
+                      "JOIN results r ON r.job_id = j.job_id "
+                      "WHERE cj.campaign_id = ? ORDER BY j.P, j.N, j.mu_ext");
+  stmt.bind(1, campaign_id);
+  std::vector<CostSample> out;
+  while (stmt.step()) {
+    CostSample sample;
+    sample.P = stmt.real(0);
+    sample.N = stmt.int64(1);
+    sample.mu_ext = stmt.real(2);
+    sample.status = job_status_from_string(stmt.text(3));
+    sample.steps = stmt.is_null(4) ? 0 : stmt.int64(4);
+    sample.wall_s = stmt.is_null(5) ? 0 : stmt.real(5);
+    sample.ranks = static_cast<int>(stmt.int64(6));
+    sample.I = optional_real(stmt, 7);
+    out.push_back(sample);
+  }
+  return out;
+}
+
 std::vector<PlacementRecord> Store::placements(std::int64_t campaign_id) const {
   sql::Statement stmt(db_,
                       "SELECT P, N, kind, target, I_convention, tolerance, status, mu_ext, "

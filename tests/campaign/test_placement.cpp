@@ -313,3 +313,46 @@ TEST(PlacementCampaign, RefusesAStateWithNothingToRunAndStrayOptions) {
     EXPECT_NE(std::string(e.what()).find("/states/0/I_target/0"), std::string::npos) << e.what();
   }
 }
+
+// --- the cost model -------------------------------------------------------------------------
+
+#include "rheo/cost_model.hpp"
+
+TEST(CostModel, CalibratesSpeedAndStepsFromFinishedRuns) {
+  // steps = 2000 I^-0.5 at P = 1e-3; 1e6 particle-steps per core-second; one arrest at 0.12.
+  std::vector<CostSample> runs;
+  for (double mu : {0.15, 0.2, 0.3, 0.4}) {
+    CostSample run;
+    run.P = 1e-3;
+    run.N = 1000;
+    run.mu_ext = mu;
+    run.I = std::pow((mu - 0.1) / 0.5, 2.0);
+    run.steps = static_cast<std::int64_t>(2000 * std::pow(*run.I, -0.5));
+    run.wall_s = double(run.N) * double(run.steps) / 1e6;
+    runs.push_back(run);
+  }
+  CostSample arrested;
+  arrested.P = 1e-3;
+  arrested.N = 1000;
+  arrested.mu_ext = 0.12;
+  arrested.status = JobStatus::arrested;
+  arrested.steps = 5000;
+  arrested.wall_s = 5.0;
+  runs.push_back(arrested);
+  const CostModel model(runs);
+  EXPECT_NEAR(model.particle_steps_per_core_second(), 1e6, 1e3);
+  EXPECT_EQ(model.calibration_runs(), 5u);
+  EXPECT_NEAR(model.expected_steps_at_I(1e-3, 0.01, 100, 10000000), 2000 / 0.1, 40);
+  // Between two finished runs, I is interpolated; at or below an arrest, the arrest's steps.
+  const auto I = model.expected_I(1e-3, 1000, 0.25);
+  ASSERT_TRUE(I);
+  EXPECT_GT(*I, *runs[1].I);
+  EXPECT_LT(*I, *runs[2].I);
+  EXPECT_FALSE(model.expected_I(1e-3, 1000, 0.11));
+  EXPECT_DOUBLE_EQ(model.expected_steps(1e-3, 1000, 0.11, 100, 1000000), 5000);
+  // Bounded by the run's limits; max_steps without any finished run.
+  EXPECT_DOUBLE_EQ(model.expected_steps_at_I(1e-3, 1e-8, 100, 50000), 50000);
+  const CostModel empty({});
+  EXPECT_DOUBLE_EQ(empty.expected_steps(1e-3, 1000, 0.3, 100, 77777), 77777);
+  EXPECT_DOUBLE_EQ(empty.particle_steps_per_core_second(), kParticleStepsPerCoreSecond);
+}

@@ -159,7 +159,7 @@ class StoreTest : public ::testing::Test {
 TEST_F(StoreTest, FreshDatabaseIsCurrentWalWithForeignKeys) {
   auto store = open_rw();
   EXPECT_EQ(store->schema_version(), Store::current_schema_version());
-  EXPECT_EQ(Store::current_schema_version(), 4);
+  EXPECT_EQ(Store::current_schema_version(), 5);
   EXPECT_EQ(count(*store, "PRAGMA foreign_keys"), 1);
   sqlite3_stmt* stmt = nullptr;
   sqlite3_prepare_v2(store->handle(), "PRAGMA journal_mode", -1, &stmt, nullptr);

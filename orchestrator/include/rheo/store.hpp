@@ -101,6 +101,18 @@ struct PlacementJobRow {
   bool in_campaign = false;  ///< linked to the campaign now
 };
 
+/// One finished run as the cost model sees it (Store::cost_samples).
+struct CostSample {
+  double P = 0;
+  std::int64_t N = 0;
+  double mu_ext = 0;
+  JobStatus status = JobStatus::done;
+  std::int64_t steps = 0;
+  double wall_s = 0;
+  int ranks = 1;
+  std::optional<double> I;  ///< standard convention
+};
+
 /// A job placement creates (or links to one more target).
 struct PlacedJob {
   PlannedJob job;
@@ -157,6 +169,8 @@ class Store {
   /// Jobs of the campaign that still need work (pending, or running left over), most costly first.
   std::vector<JobRow> runnable_jobs(std::int64_t campaign_id) const;
   std::optional<JobRow> job(const std::string& job_id) const;
+  /// The campaign document (JSON text) and file name as last synced.
+  std::optional<std::pair<std::string, std::string>> campaign_source(std::int64_t campaign_id) const;
   /// The id of the campaign named NAME, if it was ever synced.
   std::optional<std::int64_t> campaign_id(const std::string& name) const;
 
@@ -171,6 +185,8 @@ class Store {
                           const std::filesystem::path& jobs_root);
   /// Replaces the campaign's rows of `placements` with RECORDS (one transaction).
   void record_placements(std::int64_t campaign_id, const std::vector<PlacementRecord>& records);
+  /// Every finished run of the campaign with a result, for the cost model (rheo/cost_model.hpp).
+  std::vector<CostSample> cost_samples(std::int64_t campaign_id) const;
   /// The campaign's rows of `placements`, by P, N, kind, target.
   std::vector<PlacementRecord> placements(std::int64_t campaign_id) const;
 

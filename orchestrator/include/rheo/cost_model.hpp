@@ -1,0 +1,68 @@
+#pragma once
+// The cost model behind `plan --db` and `status`: what the rest of a campaign will cost, from
+// this machine's speed and the steps the campaign's own finished runs needed, not from
+// max_steps alone (docs/placement.md, "Cost model").
+//
+// - Speed: particle-steps per core-second = sum(N x steps) / sum(wall_s x ranks) over the
+//   finished runs; kParticleStepsPerCoreSecond when there is none.
+// - Steps of a run that has not finished: the steps finished runs needed, by P and I. Its I is
+//   interpolated on the finished runs of its state (linear in I^0.45 against mu_ext), or from
+//   the initial guess mu_ext = 0.1 + 0.4 I_paper^0.45 when the state has none; then
+//   ln(steps) is fitted linearly in ln(I) over the done runs at its P (all runs when its P has
+//   fewer than two distinct I). A mu_ext at or below the state's largest arrested mu_ext costs
+//   the median steps of the arrested runs. Always within [min_steps, max_steps]; max_steps
+//   when nothing has finished.
+#include <cstdint>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "rheo/campaign.hpp"
+#include "rheo/store.hpp"
+
+namespace rheo {
+
+class CostModel {
+ public:
+  explicit CostModel(std::vector<CostSample> finished);
+
+  double particle_steps_per_core_second() const { return speed_; }
+  /// Runs the speed was calibrated on (0: the built-in default).
+  std::size_t calibration_runs() const { return calibration_runs_; }
+  std::size_t finished_runs() const { return finished_.size(); }
+
+  /// Expected I (standard convention) at MU_EXT in state (P, N); nullopt when it arrests.
+  std::optional<double> expected_I(double P, std::int64_t N, double mu_ext) const;
+  /// Expected steps of a run at (P, N, MU_EXT), within [MIN_STEPS, MAX_STEPS].
+  double expected_steps(double P, std::int64_t N, double mu_ext, std::int64_t min_steps,
+                        std::int64_t max_steps) const;
+  /// Expected steps of a flowing run at inertial number I (standard) and pressure P.
+  double expected_steps_at_I(double P, double I, std::int64_t min_steps,
+                             std::int64_t max_steps) const;
+
+ private:
+  std::vector<CostSample> finished_;
+  double speed_;
+  std::size_t calibration_runs_ = 0;
+};
+
+/// What is left of a campaign.
+struct CostEstimate {
+  std::size_t jobs = 0;              ///< runnable jobs (pending or running)
+  double placement_runs = 0;         ///< runs placement is expected to add
+  double particle_steps = 0;         ///< of both
+  double core_seconds = 0;           ///< particle_steps x ranks / speed
+  double upper_bound_core_seconds = 0;  ///< the same at max_steps for every run
+};
+
+/// Remaining cost of CAMPAIGN: RUNNABLE jobs, and for each I target or boundary that is still
+/// searching (PLACEMENTS; none recorded means not started), the runs expected_placement_runs
+/// counts less the probes already made.
+CostEstimate estimate_remaining(const Campaign& campaign, const CostModel& model,
+                                const std::vector<JobRow>& runnable,
+                                const std::vector<PlacementRecord>& placements);
+
+/// "3.2 core-hours" / "41 core-minutes".
+std::string format_core_time(double core_seconds);
+
+}  // namespace rheo

@@ -1,0 +1,196 @@
+#include "rheo/cost_model.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <map>
+
+#include "rheo/placement.hpp"
+
+namespace rheo {
+namespace {
+
+constexpr double kSecantExponent = 0.45;
+
+double clamp_steps(double steps, std::int64_t min_steps, std::int64_t max_steps) {
+  return std::clamp(steps, static_cast<double>(min_steps), static_cast<double>(max_steps));
+}
+
+double median(std::vector<double> values) {
+  std::sort(values.begin(), values.end());
+  const std::size_t n = values.size();
+  return n % 2 ? values[n / 2] : 0.5 * (values[n / 2 - 1] + values[n / 2]);
+}
+
+// ln(steps) = a + b ln(I) by least squares; nullopt with fewer than two distinct I.
+std::optional<std::pair<double, double>> log_fit(const std::vector<std::pair<double, double>>& xy) {
+  if (xy.size() < 2) return std::nullopt;
+  double sx = 0, sy = 0, sxx = 0, sxy = 0;
+  for (const auto& [x, y] : xy) {
+    sx += x;
+    sy += y;
+    sxx += x * x;
+    sxy += x * y;
+  }
+  const double n = static_cast<double>(xy.size());
+  const double denominator = n * sxx - sx * sx;
+  if (!(std::abs(denominator) > 1e-12)) return std::nullopt;
+  const double b = (n * sxy - sx * sy) / denominator;
+  return std::make_pair((sy - b * sx) / n, b);
+}
+
+}  // namespace
+
+CostModel::CostModel(std::vector<CostSample> finished)
+    : finished_(std::move(finished)), speed_(kParticleStepsPerCoreSecond) {
+  double particle_steps = 0, core_seconds = 0;
+  for (const auto& run : finished_) {
+    if (run.steps <= 0 || !(run.wall_s > 0)) continue;
+    particle_steps += static_cast<double>(run.N) * static_cast<double>(run.steps);
+    core_seconds += run.wall_s * std::max(1, run.ranks);
+    ++calibration_runs_;
+  }
+  if (calibration_runs_ > 0 && core_seconds > 0) speed_ = particle_steps / core_seconds;
+}
+
+std::optional<double> CostModel::expected_I(double P, std::int64_t N, double mu_ext) const {
+  std::vector<std::pair<double, double>> flowing;  // (mu_ext, I^0.45)
+  double largest_arrested = -1;
+  for (const auto& run : finished_) {
+    if (run.P != P || run.N != N) continue;
+    if (run.status == JobStatus::arrested) largest_arrested = std::max(largest_arrested, run.mu_ext);
+    if (run.status == JobStatus::done && run.I && *run.I > 0) {
+      flowing.emplace_back(run.mu_ext, std::pow(*run.I, kSecantExponent));
+    }
+  }
+  if (mu_ext <= largest_arrested) return std::nullopt;
+  if (flowing.empty()) {
+    // The initial guess mu_ext = 0.1 + 0.4 I_paper^0.45, inverted; I = 4 I_paper.
+    if (mu_ext <= 0.1) return std::nullopt;
+    return 4.0 * std::pow((mu_ext - 0.1) / 0.4, 1.0 / kSecantExponent);
+  }
+  std::sort(flowing.begin(), flowing.end());
+  if (flowing.size() == 1) {
+    // Slope of the initial guess: d mu / d I_paper^0.45 = 0.4, d I^0.45 = 4^0.45 d I_paper^0.45.
+    const double u = flowing[0].second + (mu_ext - flowing[0].first) *
+                                             std::pow(4.0, kSecantExponent) / 0.4;
+    return u > 0 ? std::optional<double>(std::pow(u, 1.0 / kSecantExponent)) : std::nullopt;
+  }
+  std::size_t hi = 1;
+  while (hi + 1 < flowing.size() && flowing[hi].first < mu_ext) ++hi;
+  const auto& [m0, u0] = flowing[hi - 1];
+  const auto& [m1, u1] = flowing[hi];
+  const double u = m1 == m0 ? u0 : u0 + (u1 - u0) * (mu_ext - m0) / (m1 - m0);
+  if (!(u > 0)) return std::nullopt;
+  return std::pow(u, 1.0 / kSecantExponent);
+}
+
+double CostModel::expected_steps_at_I(double P, double I, std::int64_t min_steps,
+                                      std::int64_t max_steps) const {
+  std::vector<std::pair<double, double>> same_P, all;
+  for (const auto& run : finished_) {
+    if (run.status != JobStatus::done || !run.I || !(*run.I > 0) || run.steps <= 0) continue;
+    const std::pair<double, double> xy{std::log(*run.I), std::log(double(run.steps))};
+    all.push_back(xy);
+    if (run.P == P) same_P.push_back(xy);
+  }
+  auto fit = log_fit(same_P);
+  if (!fit) fit = log_fit(all);
+  if (fit) return clamp_steps(std::exp(fit->first + fit->second * std::log(I)), min_steps, max_steps);
+  if (!same_P.empty()) return clamp_steps(std::exp(same_P[0].second), min_steps, max_steps);
+  if (!all.empty()) return clamp_steps(std::exp(all[0].second), min_steps, max_steps);
+  return static_cast<double>(max_steps);
+}
+
+double CostModel::expected_steps(double P, std::int64_t N, double mu_ext, std::int64_t min_steps,
+                                 std::int64_t max_steps) const {
+  if (finished_.empty()) return static_cast<double>(max_steps);
+  const auto I = expected_I(P, N, mu_ext);
+  if (!I) {
+    std::vector<double> arrested;
+    for (const auto& run : finished_) {
+      if (run.status == JobStatus::arrested && run.steps > 0) arrested.push_back(double(run.steps));
+    }
+    return arrested.empty() ? static_cast<double>(min_steps)
+                            : clamp_steps(median(arrested), min_steps, max_steps);
+  }
+  return expected_steps_at_I(P, *I, min_steps, max_steps);
+}
+
+CostEstimate estimate_remaining(const Campaign& campaign, const CostModel& model,
+                                const std::vector<JobRow>& runnable,
+                                const std::vector<PlacementRecord>& placements) {
+  CostEstimate estimate;
+  const double speed = model.particle_steps_per_core_second();
+  // Ranks share a run's particle-steps: its core time does not depend on them.
+  auto add = [&](double N, double steps, double max_steps) {
+    estimate.particle_steps += N * steps;
+    estimate.core_seconds += N * steps / speed;
+    estimate.upper_bound_core_seconds += N * max_steps / speed;
+  };
+  for (const JobRow& row : runnable) {
+    // The stored spec's run bounds (the spec itself was validated when it was made).
+    const nlohmann::json run = row.spec.value("run", nlohmann::json::object());
+    const RunParams defaults;
+    const std::int64_t min_steps = run.value("min_steps", defaults.min_steps);
+    const std::int64_t max_steps = run.value("max_steps", defaults.max_steps);
+    ++estimate.jobs;
+    add(double(row.N), model.expected_steps(row.P, row.N, row.mu_ext, min_steps, max_steps),
+        double(max_steps));
+  }
+  for (const CampaignState& state : campaign.states) {
+    auto record_of = [&](const std::string& kind, double target) -> const PlacementRecord* {
+      for (const auto& r : placements) {
+        if (r.P == state.P && r.N == state.N && r.kind == kind && r.target == target) return &r;
+      }
+      return nullptr;
+    };
+    const double R = campaign.realizations;
+    for (double target : state.I_target) {
+      const PlacementRecord* record = record_of("I_target", target);
+      if (record && record->status != "searching") continue;
+      const double probes = std::max(1.0, 3.0 - (record ? record->probes : 0));
+      const double runs = probes + (R - 1);
+      const double I = state.I_target_paper ? 4 * target : target;
+      estimate.placement_runs += runs;
+      const double steps =
+          model.expected_steps_at_I(state.P, I, state.run.min_steps, state.run.max_steps);
+      for (int k = 0; k < static_cast<int>(runs); ++k) {
+        add(double(state.N), steps, double(state.run.max_steps));
+      }
+    }
+    if (state.arrest_boundary) {
+      const PlacementRecord* record = record_of("arrest_boundary", 0);
+      if (record && record->status != "searching") continue;
+      CampaignState boundary_only = state;
+      boundary_only.I_target.clear();
+      const double runs = std::max<double>(
+          state.arrest_boundary->realizations,
+          expected_placement_runs(boundary_only, campaign.realizations) -
+              (record ? record->probes : 0) * state.arrest_boundary->realizations);
+      estimate.placement_runs += runs;
+      const double steps = model.expected_steps(state.P, state.N,
+                                                peyneau_roux_mu_c(double(state.N)),
+                                                state.run.min_steps, state.run.max_steps);
+      for (int k = 0; k < static_cast<int>(runs); ++k) {
+        add(double(state.N), steps, double(state.run.max_steps));
+      }
+    }
+  }
+  return estimate;
+}
+
+std::string format_core_time(double core_seconds) {
+  char text[48];
+  const double hours = core_seconds / 3600.0;
+  if (hours >= 1.0) {
+    std::snprintf(text, sizeof text, "%.1f core-hours", hours);
+  } else if (core_seconds < 60.0) {
+    std::snprintf(text, sizeof text, "%.0f core-seconds", core_seconds);
+  } else {
+    std::snprintf(text, sizeof text, "%.1f core-minutes", core_seconds / 60.0);
+  }
+  return text;
+}
+
+}  // namespace rheo
