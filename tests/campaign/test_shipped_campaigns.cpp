@@ -103,3 +103,30 @@ TEST(QuickstartCampaign, IsSmallAndShowsFlowAndArrest) {
 }
 
 }  // namespace
+
+namespace {
+
+TEST(PaperAdaptiveCampaign, HasThePapersStatesWithTargetsInsteadOfGrids) {
+  const auto paper = rheo::load_campaign(kCampaigns / "paper.json");
+  const auto adaptive = rheo::load_campaign(kCampaigns / "paper-adaptive.json");
+  ASSERT_EQ(adaptive.states.size(), paper.states.size());
+  EXPECT_TRUE(adaptive.jobs.empty());
+  EXPECT_TRUE(rheo::has_placement(adaptive));
+  for (std::size_t i = 0; i < paper.states.size(); ++i) {
+    const auto& a = adaptive.states[i];
+    const auto& p = paper.states[i];
+    EXPECT_EQ(a.P, p.P);
+    EXPECT_EQ(a.N, p.N);
+    EXPECT_EQ(a.run.max_steps, p.run.max_steps) << a.where;
+    EXPECT_EQ(a.mpi_ranks, p.mpi_ranks) << a.where;
+    EXPECT_EQ(a.I_target.size(), 6U) << a.where;
+    EXPECT_TRUE(a.I_target_paper);
+    // Same protocol, so a placed job at a grid mu_ext would be the grid's job.
+    EXPECT_EQ(rheo::job_identity(rheo::planned_job(adaptive, i, 0.2, 0).spec).dump(),
+              rheo::job_identity(rheo::planned_job(paper, i, 0.2, 0).spec).dump());
+  }
+  const auto plan = rheo::plan_summary(adaptive);
+  EXPECT_LT(plan.at("expected_placement_runs").get<int>(), 1728 / 1.5);
+}
+
+}  // namespace
