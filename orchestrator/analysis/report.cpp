@@ -716,6 +716,57 @@ ReportSummary write_report(const ReportOptions& o) {
     figures.push_back(f);
   }
 
+  // Placement (docs/placement.md): the I targets and arrest boundaries of the campaign.
+  const auto target_rows = store->query(
+      "SELECT P, N, kind, target, I_convention, tolerance, status, mu_ext, \"I\", \"I_err\", "
+      "lo, hi, probes, reason FROM targets WHERE campaign = " +
+      qc + " ORDER BY kind, P, N, target");
+  {
+    // mu_c,arrest(N) per pressure beside Peyneau and Roux's fit 0.091 + 2.87 N^-1/2.
+    Figure f;
+    f.name = "arrest_boundary";
+    f.title = "arrest boundary μ_{c,arrest} vs N";
+    f.width = 760;
+    f.height = 520;
+    Panel p;
+    p.setup =
+        "set logscale x\nset xlabel 'N'\nset ylabel 'μ_{c,arrest}'\n"
+        "set offsets graph 0.08, graph 0.08, graph 0.1, graph 0.1\n";
+    std::map<double, std::string> by_P;
+    double N_min = 0, N_max = 0;
+    for (const auto& r : target_rows.rows) {
+      if (str(r[2]) != "arrest_boundary" || str(r[6]) != "reached") continue;
+      const double N = num(r[1]);
+      by_P[num(r[0])] += dat(N) + " " + dat(num(r[7])) + " " + dat(num(r[10])) + " " +
+                         dat(num(r[11])) + "\n";
+      N_min = N_min == 0 ? N : std::min(N_min, N);
+      N_max = std::max(N_max, N);
+    }
+    for (const auto& [P, block] : by_P) {
+      p.clauses.push_back(f.at(f.add_block(block)) +
+                          " using 1:2:3:4 with yerrorbars pt 7 ps 1.1 title " +
+                          gp_quote("P = " + g(P, 3)));
+    }
+    if (!by_P.empty()) {
+      std::string curve;
+      const double lo = 0.7 * N_min, hi = 1.4 * N_max;
+      for (int k = 0; k <= 40; ++k) {
+        const double N = lo * std::pow(hi / lo, k / 40.0);
+        curve += dat(N) + " " + dat(0.091 + 2.87 / std::sqrt(N)) + "\n";
+      }
+      p.clauses.push_back(f.at(f.add_block(curve)) +
+                          " using 1:2 with lines lc rgb '#555555' dt 2 title "
+                          "'Peyneau-Roux 0.091 + 2.87 N^{-1/2}'");
+      f.panels.push_back(p);
+      f.caption =
+          "Bisection of the arrest boundary (<code>arrest_boundary</code> states): the midpoint of "
+          "the final bracket [largest arrested, smallest flowing mu_ext] with the bracket as "
+          "error bar; a mu_ext is arrested when any realization arrests. Dashed: the finite-size "
+          "fit of Peyneau and Roux that the paper quotes.";
+      figures.push_back(f);
+    }
+  }
+
   bool gnuplot_ok = true;
   const fs::path gnuplot_log = fs::absolute(o.out / "gnuplot.log");
   fs::remove(gnuplot_log, ec);
@@ -896,6 +947,33 @@ ReportSummary write_report(const ReportOptions& o) {
     t.show_html = a.points.size() <= 1000;
     tables.push_back(t);
   }
+  if (!target_rows.rows.empty()) {
+    Table t;
+    t.name = "targets";
+    t.title = "I targets and arrest boundaries";
+    t.caption =
+        "Placement (docs/placement.md; the <code>targets</code> view): each I target with the "
+        "mu_ext found and the mean I of its realizations, each arrest boundary with its "
+        "bracket [lo, hi].";
+    t.columns = {"P", "N", "kind", "target", "I_convention", "tolerance", "status", "mu_ext",
+                 "I", "I_err", "lo", "hi", "probes", "reason"};
+    for (const auto& r : target_rows.rows) {
+      std::vector<std::string> row;
+      for (const auto& cell : r) row.push_back(cell.is_number() ? g(num(cell)) : str(cell));
+      t.rows.push_back(row);
+      const bool boundary = str(r[2]) == "arrest_boundary";
+      t.html.push_back({g(num(r[0]), 3), str(r[1]),
+                        boundary ? "arrest boundary" : html_escape(str(r[4])) + " I = " +
+                                                           g(num(r[3]), 3),
+                        str(r[6]),
+                        boundary ? pm(num(r[7]), 0) + " in [" + g(num(r[10]), 4) + ", " +
+                                       g(num(r[11]), 4) + "]"
+                                 : pm(num(r[7]), 0),
+                        boundary ? "&ndash;" : pm(num(r[8]), num(r[9])), str(r[12]),
+                        html_escape(str(r[13]))});
+    }
+    tables.push_back(t);
+  }
   {
     Table t;
     t.name = "jobs";
@@ -991,6 +1069,8 @@ ReportSummary write_report(const ReportOptions& o) {
       head = {"property", "range", "a", "b", "c", "points", "d", "e", "paper d", "paper e"};
     if (t.name == "points")
       head = {"P", "N", "mu_ext", "done", "usable", "I", "mu", "phi", "Z", "N1/P", "N0/P"};
+    if (t.name == "targets")
+      head = {"P", "N", "target", "status", "mu_ext", "I", "probes", "reason"};
     h << "<table class=\"data\" id=\"data-" << t.name << "\">\n<tr>";
     for (const auto& c : head) h << "<th>" << html_escape(c) << "</th>";
     h << "</tr>\n";

@@ -266,9 +266,15 @@ PlacementOutcome place_target(const CampaignState& state, int realizations, doub
   } else {
     x = initial_mu_ext_guess(target);
   }
-  // Stay strictly inside the bracket, away from its ends.
+  // Stay strictly inside the bracket, away from its ends; against an arrested end the secant
+  // knows nothing of the arrest, so bisect there.
   if (lo != nullptr && hi != nullptr) {
     const double width = hi->mu - lo->mu;
+    if (!lo_flows && hi_flows && width <= kArrestGap) {
+      return unreachable("below the smallest I that flows: I=" + fmt(hi->mean_I()) +
+                         " at mu_ext=" + fmt(hi->mu) + ", arrested at mu_ext=" + fmt(lo->mu));
+    }
+    if (!lo_flows && x < lo->mu + 0.1 * width) x = 0.5 * (lo->mu + hi->mu);
     x = std::clamp(x, lo->mu + 0.1 * width, hi->mu - 0.1 * width);
   } else if (lo != nullptr) {
     x = std::max(x, lo->mu + 0.005);

@@ -110,4 +110,21 @@ TEST(PlacementRun, BisectsTheArrestBoundaryAndReportsAnUnreachableTarget) {
   EXPECT_EQ(target[0][0].get<std::string>(), "unreachable");
   EXPECT_FALSE(target[0][1].get<std::string>().empty());
   EXPECT_NE(run->err().find("unreachable"), std::string::npos) << run->err();
+
+  // status lists the targets; the report plots the boundary and tables the targets.
+  std::string out, err;
+  ASSERT_EQ(s.run({"status", "--db", s.db.string()}, &out, &err), 0) << err;
+  EXPECT_NE(out.find("targets:"), std::string::npos) << out;
+  EXPECT_NE(out.find("unreachable"), std::string::npos) << out;
+  EXPECT_NE(out.find("remaining: 0 jobs"), std::string::npos) << out;
+  const fs::path report = s.dir.path() / "report";
+  ASSERT_EQ(s.run({"report", "--db", s.db.string(), "--out", report.string()}, &out, &err), 0)
+      << err;
+  const auto table = lines_of(report / "targets.csv");
+  ASSERT_EQ(table.size(), 3u);
+  EXPECT_EQ(table[0].rfind("P,N,kind,target", 0), 0u) << table[0];
+  EXPECT_TRUE(fs::exists(report / "arrest_boundary.gp"));
+  const std::string html = slurp(report / "index.html");
+  EXPECT_NE(html.find("arrest_boundary"), std::string::npos);
+  EXPECT_NE(html.find("table-targets"), std::string::npos);
 }

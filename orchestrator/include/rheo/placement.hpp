@@ -68,6 +68,9 @@ struct StatePlacement {
   std::vector<PlacementRequest> requests;
 };
 
+/// A target bracketed by an arrested mu_ext and a flowing one (I above the target) at most
+/// this far apart lies below the smallest I that flows: it is unreachable.
+inline constexpr double kArrestGap = 0.002;
 /// Probes are placed on this grid of mu_ext (so that job identities stay short and readable).
 inline constexpr double kMuExtResolution = 1e-4;
 /// Largest mu_ext a probe may use; a target not reached below it is unreachable.
