@@ -737,8 +737,8 @@ ReportSummary write_report(const ReportOptions& o) {
     for (const auto& r : target_rows.rows) {
       if (str(r[2]) != "arrest_boundary" || str(r[6]) != "reached") continue;
       const double N = num(r[1]);
-      by_P[num(r[0])] += dat(N) + " " + dat(num(r[7])) + " " + dat(num(r[10])) + " " +
-                         dat(num(r[11])) + "\n";
+      by_P[num(r[0])] +=
+          dat(N) + " " + dat(num(r[7])) + " " + dat(num(r[10])) + " " + dat(num(r[11])) + "\n";
       N_min = N_min == 0 ? N : std::min(N_min, N);
       N_max = std::max(N_max, N);
     }
@@ -955,22 +955,20 @@ ReportSummary write_report(const ReportOptions& o) {
         "Placement (docs/placement.md; the <code>targets</code> view): each I target with the "
         "mu_ext found and the mean I of its realizations, each arrest boundary with its "
         "bracket [lo, hi].";
-    t.columns = {"P", "N", "kind", "target", "I_convention", "tolerance", "status", "mu_ext",
-                 "I", "I_err", "lo", "hi", "probes", "reason"};
+    t.columns = {"P",      "N", "kind",  "target", "I_convention", "tolerance", "status",
+                 "mu_ext", "I", "I_err", "lo",     "hi",           "probes",    "reason"};
     for (const auto& r : target_rows.rows) {
       std::vector<std::string> row;
       for (const auto& cell : r) row.push_back(cell.is_number() ? g(num(cell)) : str(cell));
       t.rows.push_back(row);
       const bool boundary = str(r[2]) == "arrest_boundary";
-      t.html.push_back({g(num(r[0]), 3), str(r[1]),
-                        boundary ? "arrest boundary" : html_escape(str(r[4])) + " I = " +
-                                                           g(num(r[3]), 3),
-                        str(r[6]),
-                        boundary ? pm(num(r[7]), 0) + " in [" + g(num(r[10]), 4) + ", " +
-                                       g(num(r[11]), 4) + "]"
-                                 : pm(num(r[7]), 0),
-                        boundary ? "&ndash;" : pm(num(r[8]), num(r[9])), str(r[12]),
-                        html_escape(str(r[13]))});
+      t.html.push_back(
+          {g(num(r[0]), 3), str(r[1]),
+           boundary ? "arrest boundary" : html_escape(str(r[4])) + " I = " + g(num(r[3]), 3),
+           str(r[6]),
+           boundary ? pm(num(r[7]), 0) + " in [" + g(num(r[10]), 4) + ", " + g(num(r[11]), 4) + "]"
+                    : pm(num(r[7]), 0),
+           boundary ? "&ndash;" : pm(num(r[8]), num(r[9])), str(r[12]), html_escape(str(r[13]))});
     }
     tables.push_back(t);
   }

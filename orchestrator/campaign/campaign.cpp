@@ -544,8 +544,7 @@ std::uint32_t point_seed(const CampaignState& state, std::uint64_t campaign_seed
 }
 
 PlannedJob point_job(const CampaignState& state, std::size_t state_index,
-                     const json& state_identity, double mu, int realization,
-                     std::uint32_t seed) {
+                     const json& state_identity, double mu, int realization, std::uint32_t seed) {
   PlannedJob job;
   job.state_index = state_index;
   job.realization = realization;

@@ -10,13 +10,11 @@
 namespace rheo {
 namespace {
 
-std::string fmt(double value) {
-  char text[32];
-  std::snprintf(text, sizeof text, "%.4g", value);
-  return text;
-}
+std::string fmt(double value) { return placement_number(value); }
 
-double on_grid(double mu) { return std::round(mu / kMuExtResolution) * kMuExtResolution; }
+double on_grid(double mu) {
+  return std::round(mu / kMuExtResolution) * kMuExtResolution;
+}
 
 bool is_open(JobStatus status) {
   return status == JobStatus::pending || status == JobStatus::running;
@@ -110,7 +108,9 @@ bool exists_at(const std::map<double, Point>& points, double mu) {
 // The secant variable: mu_ext is close to linear in I^kGuessExponent (the initial guess's
 // form mu_c + A I^0.45), much closer than in ln I near arrest.
 constexpr double kGuessExponent = 0.45;
-double secant_variable(double I) { return std::pow(I, kGuessExponent); }
+double secant_variable(double I) {
+  return std::pow(I, kGuessExponent);
+}
 
 // Slope d mu_ext / d I^0.45 through two flowing points, when positive (I grows with mu_ext).
 std::optional<double> secant_slope(const Point& a, const Point& b) {
@@ -143,8 +143,8 @@ PlacementOutcome place_target(const CampaignState& state, int realizations, doub
   for (const auto& [mu, p] : points) {
     if (!p.has_I() || p.arrested > 0) continue;
     if (std::abs(p.first_I - target) + p.first_I_err > tolerance) continue;
-    if (best == nullptr || std::abs(std::log(p.first_I / target)) <
-                               std::abs(std::log(best->first_I / target))) {
+    if (best == nullptr ||
+        std::abs(std::log(p.first_I / target)) < std::abs(std::log(best->first_I / target))) {
       best = &p;
     }
   }
@@ -211,8 +211,8 @@ PlacementOutcome place_target(const CampaignState& state, int realizations, doub
     const Point* near = nullptr;
     for (const auto& [mu, p] : points) {
       if (!p.has_I()) continue;
-      if (near == nullptr || std::abs(std::log(p.mean_I() / target)) <
-                                 std::abs(std::log(near->mean_I() / target))) {
+      if (near == nullptr ||
+          std::abs(std::log(p.mean_I() / target)) < std::abs(std::log(near->mean_I() / target))) {
         near = &p;
       }
     }
@@ -388,10 +388,9 @@ PlacementOutcome place_boundary(const CampaignState& state, const ArrestBoundary
   out.reason = "probing mu_ext=" + fmt(x);
   if (requests.empty() && at != points.end()) {
     // Every realization exists but the point is neither arrested nor flowing: some failed.
-    return unreachable("the probe at mu_ext=" + fmt(x) + " has no usable result (" +
-                       (at->second.unusable_reason.empty() ? "unknown"
-                                                           : at->second.unusable_reason) +
-                       ")");
+    return unreachable(
+        "the probe at mu_ext=" + fmt(x) + " has no usable result (" +
+        (at->second.unusable_reason.empty() ? "unknown" : at->second.unusable_reason) + ")");
   }
   return out;
 }
@@ -432,9 +431,19 @@ std::string to_string(PlacementStatus status) {
   return "searching";
 }
 
-double initial_mu_ext_guess(double I) { return 0.1 + 0.4 * std::pow(std::max(I, 0.0), 0.45); }
+std::string placement_number(double value) {
+  char text[32];
+  std::snprintf(text, sizeof text, "%.4g", value);
+  return text;
+}
 
-double peyneau_roux_mu_c(double N) { return 0.091 + 2.87 / std::sqrt(std::max(N, 1.0)); }
+double initial_mu_ext_guess(double I) {
+  return 0.1 + 0.4 * std::pow(std::max(I, 0.0), 0.45);
+}
+
+double peyneau_roux_mu_c(double N) {
+  return 0.091 + 2.87 / std::sqrt(std::max(N, 1.0));
+}
 
 StatePlacement place_state(const CampaignState& state, int realizations,
                            const std::vector<PlacementRun>& runs) {

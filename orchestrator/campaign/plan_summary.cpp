@@ -44,19 +44,19 @@ nlohmann::json plan_summary(const Campaign& campaign) {
                       {"jobs", jobs_per_state[i]},
                       {"cost", cost_per_state[i]}});
   }
-  return {{"campaign", campaign.name},
-          {"file", campaign.file.string()},
-          {"seed", campaign.seed},
-          {"realizations", campaign.realizations},
-          {"total_states", campaign.states.size()},
-          {"total_jobs", campaign.jobs.size()},
-          {"total_cost", total_cost},
-          {"expected_placement_runs", total_placed},
-          {"placement_cost", placed_cost},
-          {"cost_unit", "particle-steps (N x max_steps per job, an upper bound)"},
-          {"core_hours_upper_bound",
-           (total_cost + placed_cost) / kParticleStepsPerCoreSecond / 3600.0},
-          {"states", states}};
+  return {
+      {"campaign", campaign.name},
+      {"file", campaign.file.string()},
+      {"seed", campaign.seed},
+      {"realizations", campaign.realizations},
+      {"total_states", campaign.states.size()},
+      {"total_jobs", campaign.jobs.size()},
+      {"total_cost", total_cost},
+      {"expected_placement_runs", total_placed},
+      {"placement_cost", placed_cost},
+      {"cost_unit", "particle-steps (N x max_steps per job, an upper bound)"},
+      {"core_hours_upper_bound", (total_cost + placed_cost) / kParticleStepsPerCoreSecond / 3600.0},
+      {"states", states}};
 }
 
 }  // namespace rheo

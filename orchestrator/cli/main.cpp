@@ -14,11 +14,11 @@
 #include <set>
 
 #include "analysis_commands.hpp"
-#include "rheo/reanalyze.hpp"
 #include "rheo/campaign.hpp"
 #include "rheo/cost_model.hpp"
 #include "rheo/local_executor.hpp"
 #include "rheo/output_file.hpp"
+#include "rheo/reanalyze.hpp"
 #include "rheo/runner.hpp"
 #include "rheo/store.hpp"
 #include "rheo/version.hpp"
@@ -66,6 +66,18 @@ int cmd_validate(const fs::path& file) {
   return kExitSuccess;
 }
 
+/// A planned job as the database would hold it before its first run.
+rheo::JobRow job_row_of(const rheo::PlannedJob& job) {
+  rheo::JobRow row;
+  row.job_id = job.job_id;
+  row.N = job.spec.N;
+  row.P = job.spec.P;
+  row.mu_ext = job.spec.mu_ext;
+  row.spec = rheo::to_json(job.spec);
+  row.spec.erase("job_dir");
+  return row;
+}
+
 /// The cost model's estimate of what is left: remaining jobs, placed runs to come, core time
 /// and an ETA on this machine's cores (docs/placement.md, "Cost model").
 /// STORE may be null (no database: the built-in speed, max_steps for every run).
@@ -106,8 +118,8 @@ void print_remaining(const json& r) {
   if (r["placement_runs"].get<double>() > 0) {
     std::cout << " + about " << fmt_g(r["placement_runs"].get<double>()) << " placed runs";
   }
-  std::cout << ", about "
-            << rheo::format_core_time(r["core_hours"].get<double>() * 3600.0) << " (at most "
+  std::cout << ", about " << rheo::format_core_time(r["core_hours"].get<double>() * 3600.0)
+            << " (at most "
             << rheo::format_core_time(r["core_hours_upper_bound"].get<double>() * 3600.0)
             << "), ETA " << eta << " on " << r["cores"].get<int>() << " cores; "
             << fmt_g(r["particle_steps_per_core_second"].get<double>())
@@ -135,16 +147,8 @@ int cmd_plan(const fs::path& file, const std::optional<fs::path>& db, bool as_js
       const auto entries = store->plan(campaign);
       for (std::size_t k = 0; k < entries.size(); ++k) {
         if (entries[k].kind == rheo::PlanEntry::Kind::finished) continue;
-        const rheo::PlannedJob& job = campaign.jobs[k];
-        rheo::JobRow row;
-        row.job_id = job.job_id;
-        row.N = job.spec.N;
-        row.P = job.spec.P;
-        row.mu_ext = job.spec.mu_ext;
-        row.spec = rheo::to_json(job.spec);
-        row.spec.erase("job_dir");
-        to_run.push_back(row);
-        listed.insert(job.job_id);
+        to_run.push_back(job_row_of(campaign.jobs[k]));
+        listed.insert(campaign.jobs[k].job_id);
       }
       if (id) {
         for (const auto& row : store->runnable_jobs(*id)) {
@@ -181,16 +185,7 @@ int cmd_plan(const fs::path& file, const std::optional<fs::path>& db, bool as_js
 
   if (!summary.contains("remaining")) {
     std::vector<rheo::JobRow> to_run;
-    for (const auto& job : campaign.jobs) {
-      rheo::JobRow row;
-      row.job_id = job.job_id;
-      row.N = job.spec.N;
-      row.P = job.spec.P;
-      row.mu_ext = job.spec.mu_ext;
-      row.spec = rheo::to_json(job.spec);
-      row.spec.erase("job_dir");
-      to_run.push_back(row);
-    }
+    for (const auto& job : campaign.jobs) to_run.push_back(job_row_of(job));
     summary["remaining"] = remaining_cost(campaign, nullptr, std::nullopt, to_run);
   }
 
@@ -200,7 +195,8 @@ int cmd_plan(const fs::path& file, const std::optional<fs::path>& db, bool as_js
   }
 
   const bool any_placement = summary["expected_placement_runs"].get<int>() > 0;
-  std::vector<std::string> header{"state", "P", "N", "mu_ext", "ranks", "max_steps", "jobs", "cost"};
+  std::vector<std::string> header{"state", "P",         "N",    "mu_ext",
+                                  "ranks", "max_steps", "jobs", "cost"};
   if (any_placement) {
     header.insert(header.begin() + 4, "placement");
     header.push_back("placed_runs");
@@ -302,14 +298,20 @@ json placement_and_cost(const rheo::Store& store, const json& c) {
   json targets = json::array();
   auto opt = [](const std::optional<double>& v) { return v ? json(*v) : json(nullptr); };
   for (const auto& p : store.placements(id)) {
-    targets.push_back({{"P", p.P},           {"N", p.N},
-                       {"kind", p.kind},     {"target", p.target},
+    targets.push_back({{"P", p.P},
+                       {"N", p.N},
+                       {"kind", p.kind},
+                       {"target", p.target},
                        {"I_convention", p.I_convention},
                        {"tolerance", p.tolerance},
-                       {"status", p.status}, {"mu_ext", opt(p.mu_ext)},
-                       {"I", opt(p.I)},      {"I_err", opt(p.I_err)},
-                       {"lo", opt(p.lo)},    {"hi", opt(p.hi)},
-                       {"probes", p.probes}, {"reason", p.reason}});
+                       {"status", p.status},
+                       {"mu_ext", opt(p.mu_ext)},
+                       {"I", opt(p.I)},
+                       {"I_err", opt(p.I_err)},
+                       {"lo", opt(p.lo)},
+                       {"hi", opt(p.hi)},
+                       {"probes", p.probes},
+                       {"reason", p.reason}});
   }
   return {{"targets", targets},
           {"remaining", remaining_cost(*campaign, &store, id, store.runnable_jobs(id))}};
@@ -319,7 +321,9 @@ void print_placement_and_cost(const json& extra) {
   if (extra.is_null()) return;
   if (!extra["targets"].empty()) {
     rheo::cli::Table table({"P", "N", "target", "status", "mu_ext", "I", "probes", "reason"});
-    auto num = [](const json& v) { return v.is_null() ? std::string("-") : fmt_g(v.get<double>()); };
+    auto num = [](const json& v) {
+      return v.is_null() ? std::string("-") : fmt_g(v.get<double>());
+    };
     for (const auto& p : extra["targets"]) {
       const bool boundary = p["kind"] == "arrest_boundary";
       std::string mu = num(p["mu_ext"]);
@@ -331,8 +335,8 @@ void print_placement_and_cost(const json& extra) {
       table.add({num(p["P"]), std::to_string(p["N"].get<std::int64_t>()),
                  boundary ? std::string("arrest")
                           : (p["I_convention"] == "paper" ? "I_paper=" : "I=") + num(p["target"]),
-                 p["status"].get<std::string>(), mu, I,
-                 std::to_string(p["probes"].get<int>()), p["reason"].get<std::string>()});
+                 p["status"].get<std::string>(), mu, I, std::to_string(p["probes"].get<int>()),
+                 p["reason"].get<std::string>()});
     }
     std::cout << "targets:\n";
     table.print(std::cout);

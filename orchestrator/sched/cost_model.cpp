@@ -58,7 +58,8 @@ std::optional<double> CostModel::expected_I(double P, std::int64_t N, double mu_
   double largest_arrested = -1;
   for (const auto& run : finished_) {
     if (run.P != P || run.N != N) continue;
-    if (run.status == JobStatus::arrested) largest_arrested = std::max(largest_arrested, run.mu_ext);
+    if (run.status == JobStatus::arrested)
+      largest_arrested = std::max(largest_arrested, run.mu_ext);
     if (run.status == JobStatus::done && run.I && *run.I > 0) {
       flowing.emplace_back(run.mu_ext, std::pow(*run.I, kSecantExponent));
     }
@@ -72,8 +73,8 @@ std::optional<double> CostModel::expected_I(double P, std::int64_t N, double mu_
   std::sort(flowing.begin(), flowing.end());
   if (flowing.size() == 1) {
     // Slope of the initial guess: d mu / d I_paper^0.45 = 0.4, d I^0.45 = 4^0.45 d I_paper^0.45.
-    const double u = flowing[0].second + (mu_ext - flowing[0].first) *
-                                             std::pow(4.0, kSecantExponent) / 0.4;
+    const double u =
+        flowing[0].second + (mu_ext - flowing[0].first) * std::pow(4.0, kSecantExponent) / 0.4;
     return u > 0 ? std::optional<double>(std::pow(u, 1.0 / kSecantExponent)) : std::nullopt;
   }
   std::size_t hi = 1;
@@ -96,7 +97,8 @@ double CostModel::expected_steps_at_I(double P, double I, std::int64_t min_steps
   }
   auto fit = log_fit(same_P);
   if (!fit) fit = log_fit(all);
-  if (fit) return clamp_steps(std::exp(fit->first + fit->second * std::log(I)), min_steps, max_steps);
+  if (fit)
+    return clamp_steps(std::exp(fit->first + fit->second * std::log(I)), min_steps, max_steps);
   if (!same_P.empty()) return clamp_steps(std::exp(same_P[0].second), min_steps, max_steps);
   if (!all.empty()) return clamp_steps(std::exp(all[0].second), min_steps, max_steps);
   return static_cast<double>(max_steps);
@@ -164,14 +166,14 @@ CostEstimate estimate_remaining(const Campaign& campaign, const CostModel& model
       if (record && record->status != "searching") continue;
       CampaignState boundary_only = state;
       boundary_only.I_target.clear();
-      const double runs = std::max<double>(
-          state.arrest_boundary->realizations,
-          expected_placement_runs(boundary_only, campaign.realizations) -
-              (record ? record->probes : 0) * state.arrest_boundary->realizations);
+      const double runs =
+          std::max<double>(state.arrest_boundary->realizations,
+                           expected_placement_runs(boundary_only, campaign.realizations) -
+                               (record ? record->probes : 0) * state.arrest_boundary->realizations);
       estimate.placement_runs += runs;
-      const double steps = model.expected_steps(state.P, state.N,
-                                                peyneau_roux_mu_c(double(state.N)),
-                                                state.run.min_steps, state.run.max_steps);
+      const double steps =
+          model.expected_steps(state.P, state.N, peyneau_roux_mu_c(double(state.N)),
+                               state.run.min_steps, state.run.max_steps);
       for (int k = 0; k < static_cast<int>(runs); ++k) {
         add(double(state.N), steps, double(state.run.max_steps));
       }

@@ -8,16 +8,12 @@
 namespace rheo {
 namespace {
 
-std::string fmt(double value) {
-  char text[32];
-  std::snprintf(text, sizeof text, "%.4g", value);
-  return text;
-}
+std::string fmt(double value) { return placement_number(value); }
 
 }  // namespace
 
-PlacementDriver::PlacementDriver(const Campaign& campaign, Store& store,
-                                 std::int64_t campaign_id, std::filesystem::path jobs_root)
+PlacementDriver::PlacementDriver(const Campaign& campaign, Store& store, std::int64_t campaign_id,
+                                 std::filesystem::path jobs_root)
     : campaign_(campaign),
       store_(store),
       campaign_id_(campaign_id),
@@ -95,9 +91,9 @@ std::vector<std::string> PlacementDriver::top_up() {
       record.reason = outcome.reason;
       records.push_back(record);
 
-      const std::string what = "P=" + fmt(state.P) + " N=" + std::to_string(state.N) + " " +
-                               (outcome.arrest_boundary ? "arrest boundary"
-                                                        : "I target " + fmt(outcome.target));
+      const std::string what =
+          "P=" + fmt(state.P) + " N=" + std::to_string(state.N) + " " +
+          (outcome.arrest_boundary ? "arrest boundary" : "I target " + fmt(outcome.target));
       std::string line = record.status;
       if (outcome.status == PlacementStatus::reached && outcome.mu_ext) {
         line += " at mu_ext=" + fmt(*outcome.mu_ext);

@@ -1,4 +1,3 @@
-#include "rheo/reanalyze.hpp"
 #include "rheo/runner.hpp"
 
 #include <fcntl.h>
@@ -24,6 +23,7 @@
 #include "rheo/json_limits.hpp"
 #include "rheo/local_executor.hpp"
 #include "rheo/placement_driver.hpp"
+#include "rheo/reanalyze.hpp"
 #include "rheo/result_check.hpp"
 #include "rheo/scheduler.hpp"
 #include "rheo/slurm_executor.hpp"

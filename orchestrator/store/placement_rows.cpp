@@ -55,16 +55,18 @@ void Store::add_placement_jobs(std::int64_t campaign_id, const std::vector<Place
   if (mode_ != Mode::read_write) throw StoreError("placing jobs needs a read-write database");
   sql::Transaction tx(db_);
   sql::Statement insert_job(
-      db_, "INSERT INTO jobs (job_id, N, P, mu_ext, realization, seed, spec, job_dir, status, "
-           "cost, created_at) VALUES (?, ?, ?, ?, ?, ?, ?, ?, 'pending', ?, " +
-               std::string(kNow) + ") ON CONFLICT (job_id) DO NOTHING");
+      db_,
+      "INSERT INTO jobs (job_id, N, P, mu_ext, realization, seed, spec, job_dir, status, "
+      "cost, created_at) VALUES (?, ?, ?, ?, ?, ?, ?, ?, 'pending', ?, " +
+          std::string(kNow) + ") ON CONFLICT (job_id) DO NOTHING");
   sql::Statement link(db_,
                       "INSERT INTO campaign_jobs (campaign_id, job_id, state_index, in_campaign) "
                       "VALUES (?, ?, ?, 1) ON CONFLICT (campaign_id, job_id) DO UPDATE SET "
                       "in_campaign = 1, state_index = excluded.state_index");
-  sql::Statement role(db_, "INSERT INTO placement_jobs (campaign_id, job_id, role, target, "
-                           "created_at) VALUES (?, ?, ?, ?, " +
-                               std::string(kNow) + ") ON CONFLICT DO NOTHING");
+  sql::Statement role(db_,
+                      "INSERT INTO placement_jobs (campaign_id, job_id, role, target, "
+                      "created_at) VALUES (?, ?, ?, ?, " +
+                          std::string(kNow) + ") ON CONFLICT DO NOTHING");
   for (const PlacedJob& placed : jobs) {
     const PlannedJob& planned = placed.job;
     if (planned.job_id.empty()) throw StoreError("a placed job has no id");
@@ -97,7 +99,8 @@ void Store::add_placement_jobs(std::int64_t campaign_id, const std::vector<Place
 
 void Store::record_placements(std::int64_t campaign_id,
                               const std::vector<PlacementRecord>& records) {
-  if (mode_ != Mode::read_write) throw StoreError("recording placements needs a read-write database");
+  if (mode_ != Mode::read_write)
+    throw StoreError("recording placements needs a read-write database");
   sql::Transaction tx(db_);
   sql::Statement clear(db_, "DELETE FROM placements WHERE campaign_id = ?");
   clear.bind(1, campaign_id).run();

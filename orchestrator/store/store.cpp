@@ -43,11 +43,8 @@ constexpr std::array<std::pair<JobStatus, std::string_view>, 8> kStatusNames{{
 /// Schema scripts by the version they produce: [0] creates version 1 on an empty database,
 /// [k] upgrades version k to k + 1. Append only; never edit a released script.
 const char* const* const kMigrations[] = {
-    &embedded::store_schema_v1,
-    &embedded::store_migration_v2,
-    &embedded::store_migration_v3,
-    &embedded::store_migration_v4,
-    &embedded::store_migration_v5,
+    &embedded::store_schema_v1,    &embedded::store_migration_v2, &embedded::store_migration_v3,
+    &embedded::store_migration_v4, &embedded::store_migration_v5,
 };
 constexpr int kCurrentVersion = static_cast<int>(std::size(kMigrations));
 

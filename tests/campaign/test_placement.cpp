@@ -302,8 +302,7 @@ TEST(PlacementCampaign, RefusesAStateWithNothingToRunAndStrayOptions) {
                         "\"arrest_boundary\""),
               std::string::npos)
         << text;
-    EXPECT_NE(text.find("/states/0/I_tolerance: applies only with \"I_target\""),
-              std::string::npos)
+    EXPECT_NE(text.find("/states/0/I_tolerance: applies only with \"I_target\""), std::string::npos)
         << text;
   }
   try {

@@ -38,9 +38,8 @@
 #include <atomic>
 #include <chrono>
 #include <cmath>
-#include <cstdint>
-#include <tuple>
 #include <csignal>
+#include <cstdint>
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
@@ -49,10 +48,11 @@
 #include <sstream>
 #include <string>
 #include <thread>
+#include <tuple>
 
-#include "rheo/run_analysis.hpp"
 #include "rheo/job_spec.hpp"
 #include "rheo/protocol.hpp"
+#include "rheo/run_analysis.hpp"
 #include "rheo/series_format.hpp"
 
 namespace fs = std::filesystem;
@@ -264,7 +264,9 @@ int run_to_result(const Job& job, std::string status) {
        std::chrono::duration<double>(std::chrono::steady_clock::now() - g_main_entered).count()},
       {"series_file", "series.csv"},
       {"analysis_version", rheo::kAnalysisVersion},
-      {"stop", status == "done" ? "converged" : status == "arrested" ? "arrested" : "max_steps"},
+      {"stop", status == "done"       ? "converged"
+               : status == "arrested" ? "arrested"
+                                      : "max_steps"},
       {"stats", stats}};
   json file_doc = result;
   file_doc["v"] = rheo::kProtocolVersion;

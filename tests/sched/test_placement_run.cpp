@@ -35,10 +35,8 @@ std::vector<std::string> lines_of(const fs::path& p) {
 // nor lose one.
 TEST(PlacementRun, ReachesTargetsAndResumesAfterSigkillWithoutRepeatingAProbe) {
   Sweep s;
-  write(s, {{"P", 1e-3},
-            {"N", 300},
-            {"I_target", {0.005, 0.02, 0.08}},
-            {"I_convention", "standard"}});
+  write(s,
+        {{"P", 1e-3}, {"N", 300}, {"I_target", {0.005, 0.02, 0.08}}, {"I_convention", "standard"}});
   s.env["RHEO_FAKE_MODE"] = "rheology";
   s.env["RHEO_FAKE_RHEOLOGY"] = R"({"mu_c": 0.08, "A": 0.6, "alpha": 0.6, "noise": 0.03})";
   s.env["RHEO_FAKE_SECONDS"] = "0.3";
@@ -56,8 +54,9 @@ TEST(PlacementRun, ReachesTargetsAndResumesAfterSigkillWithoutRepeatingAProbe) {
   auto run = s.start_run({"-j", "2"});
   ASSERT_EQ(run->wait(120s), 0) << run->err();
 
-  const auto targets = s.rows("SELECT target, status, mu_ext, \"I\", probes, reason FROM targets "
-                              "ORDER BY target");
+  const auto targets = s.rows(
+      "SELECT target, status, mu_ext, \"I\", probes, reason FROM targets "
+      "ORDER BY target");
   ASSERT_EQ(targets.size(), 3u);
   for (const auto& row : targets) {
     const double target = row[0].get<double>();
@@ -78,8 +77,7 @@ TEST(PlacementRun, ReachesTargetsAndResumesAfterSigkillWithoutRepeatingAProbe) {
             3);
   // A second run has nothing left to do.
   std::string out, err;
-  ASSERT_EQ(s.run({"run", s.campaign.string(), "--db", s.db.string(), "--worker",
-                   RHEO_FAKE_WORKER},
+  ASSERT_EQ(s.run({"run", s.campaign.string(), "--db", s.db.string(), "--worker", RHEO_FAKE_WORKER},
                   &out, &err),
             0)
       << err;
@@ -98,8 +96,9 @@ TEST(PlacementRun, BisectsTheArrestBoundaryAndReportsAnUnreachableTarget) {
   s.env["RHEO_FAKE_RHEOLOGY"] = R"({"mu_c": 0.08, "A": 0.6, "alpha": 0.6, "mu_arrest": 0.21})";
   auto run = s.start_run({"-j", "2"});
   ASSERT_EQ(run->wait(120s), 0) << run->err();
-  const auto boundary = s.rows("SELECT status, lo, hi, mu_ext FROM targets WHERE kind = "
-                               "'arrest_boundary'");
+  const auto boundary = s.rows(
+      "SELECT status, lo, hi, mu_ext FROM targets WHERE kind = "
+      "'arrest_boundary'");
   ASSERT_EQ(boundary.size(), 1u);
   EXPECT_EQ(boundary[0][0].get<std::string>(), "reached");
   EXPECT_LE(boundary[0][1].get<double>(), 0.21);

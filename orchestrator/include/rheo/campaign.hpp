@@ -64,7 +64,7 @@ struct CampaignState {
   /// I_target is in the paper's convention (results' I_paper = I/4, the default) or the
   /// standard one (results' I).
   bool I_target_paper = true;
-  int max_probes = kDefaultMaxProbes;       ///< per target
+  int max_probes = kDefaultMaxProbes;  ///< per target
   std::optional<ArrestBoundarySearch> arrest_boundary;
   std::string where;           ///< JSON pointer of its definition ("/states/2", "/grid/0")
   int mpi_ranks = 1;           ///< ranks (cores) each of its jobs wants

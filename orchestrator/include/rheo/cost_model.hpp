@@ -48,10 +48,10 @@ class CostModel {
 
 /// What is left of a campaign.
 struct CostEstimate {
-  std::size_t jobs = 0;              ///< runnable jobs (pending or running)
-  double placement_runs = 0;         ///< runs placement is expected to add
-  double particle_steps = 0;         ///< of both
-  double core_seconds = 0;           ///< particle_steps x ranks / speed
+  std::size_t jobs = 0;                 ///< runnable jobs (pending or running)
+  double placement_runs = 0;            ///< runs placement is expected to add
+  double particle_steps = 0;            ///< of both
+  double core_seconds = 0;              ///< particle_steps x ranks / speed
   double upper_bound_core_seconds = 0;  ///< the same at max_steps for every run
 };
 

@@ -44,13 +44,13 @@ struct PlacementOutcome {
   bool arrest_boundary = false;  ///< false: an I target
   double target = 0;             ///< I* of an I target; 0 for the arrest boundary
   PlacementStatus status = PlacementStatus::searching;
-  std::optional<double> mu_ext;   ///< found mu_ext; for the boundary the bracket's midpoint
+  std::optional<double> mu_ext;  ///< found mu_ext; for the boundary the bracket's midpoint
   /// Mean I and its error over the done realizations at mu_ext (the decision to stop used
   /// the first of them, the probe, alone).
   std::optional<double> I, I_err;
-  std::optional<double> lo, hi;   ///< bracket on mu_ext (arrested/below target, above target)
-  int probes = 0;                 ///< finished probes of this target
-  std::string reason;             ///< what it waits for, or why it cannot be reached
+  std::optional<double> lo, hi;  ///< bracket on mu_ext (arrested/below target, above target)
+  int probes = 0;                ///< finished probes of this target
+  std::string reason;            ///< what it waits for, or why it cannot be reached
 };
 
 /// A job placement wants created.
@@ -62,7 +62,7 @@ struct PlacementRequest {
 };
 
 struct StatePlacement {
-  std::vector<PlacementOutcome> outcomes;   ///< one per I target, then the boundary if asked
+  std::vector<PlacementOutcome> outcomes;  ///< one per I target, then the boundary if asked
   /// Jobs to create now, or existing jobs to link to one more target (a probe two targets
   /// share); each (mu_ext, realization, role, target) once.
   std::vector<PlacementRequest> requests;
@@ -75,6 +75,9 @@ inline constexpr double kArrestGap = 0.002;
 inline constexpr double kMuExtResolution = 1e-4;
 /// Largest mu_ext a probe may use; a target not reached below it is unreachable.
 inline constexpr double kMaxProbeMuExt = 2.0;
+
+/// A number as placement's messages print it (4 significant digits).
+std::string placement_number(double value);
 
 /// First guess of mu_ext for inertial number I when a state has no run yet:
 /// mu_ext = 0.1 + 0.4 I^0.45 (mu(I) of frictionless spheres, roughly).

@@ -170,7 +170,8 @@ class Store {
   std::vector<JobRow> runnable_jobs(std::int64_t campaign_id) const;
   std::optional<JobRow> job(const std::string& job_id) const;
   /// The campaign document (JSON text) and file name as last synced.
-  std::optional<std::pair<std::string, std::string>> campaign_source(std::int64_t campaign_id) const;
+  std::optional<std::pair<std::string, std::string>> campaign_source(
+      std::int64_t campaign_id) const;
   /// The id of the campaign named NAME, if it was ever synced.
   std::optional<std::int64_t> campaign_id(const std::string& name) const;
 
