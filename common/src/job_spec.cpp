@@ -74,6 +74,12 @@ RunParams run_from_json(const nlohmann::json& doc, const std::string& pointer) {
     take(*it, "min_blocks", r.precision.min_blocks);
     take(*it, "block_tau", r.precision.block_tau);
   }
+  if (auto it = doc.find("jamming"); it != doc.end()) {
+    take(*it, "ke_ratio", r.jamming.ke_ratio);
+    take(*it, "rate", r.jamming.rate);
+    take(*it, "pressure_tol", r.jamming.pressure_tol);
+    take(*it, "hold_time", r.jamming.hold_time);
+  }
   if (r.min_steps > r.max_steps) {
     throw SpecError(pointer + "/min_steps", "must be <= max_steps (" + std::to_string(r.max_steps) +
                                                 "), found " + std::to_string(r.min_steps));
@@ -95,6 +101,13 @@ JobSpec job_spec_from_json(const nlohmann::json& doc) {
   s.mu_ext = doc.at("mu_ext").get<double>();
   s.seed = doc.at("seed").get<std::uint32_t>();
   take(doc, "mpi_ranks", s.mpi_ranks);
+  if (auto it = doc.find("kind"); it != doc.end())
+    s.kind = job_kind_from_string(it->get<std::string>(), "/kind");
+  if (s.kind == JobKind::isotropic && s.mu_ext != 0.0) {
+    throw SpecError("/mu_ext",
+                    "must be 0 for an isotropic job (no shear stress is applied), found " +
+                        std::to_string(s.mu_ext));
+  }
   s.job_dir = doc.at("job_dir").get<std::string>();
   if (auto it = doc.find("protocol"); it != doc.end())
     s.protocol = protocol_from_json(*it, "/protocol");
@@ -140,6 +153,13 @@ nlohmann::json to_json(const PrecisionTargets& p) {
           {"min_blocks", p.min_blocks},         {"block_tau", p.block_tau}};
 }
 
+nlohmann::json to_json(const JammingCriteria& j) {
+  return {{"ke_ratio", j.ke_ratio},
+          {"rate", j.rate},
+          {"pressure_tol", j.pressure_tol},
+          {"hold_time", j.hold_time}};
+}
+
 nlohmann::json to_json(const RunParams& r) {
   return {{"sample_interval", r.sample_interval},
           {"min_steps", r.min_steps},
@@ -156,12 +176,14 @@ nlohmann::json to_json(const RunParams& r) {
             {"plateau_tolerance", r.steady.plateau_tolerance},
             {"plateau_levels", r.steady.plateau_levels},
             {"min_steady_samples", r.steady.min_steady_samples}}},
-          {"precision", to_json(r.precision)}};
+          {"precision", to_json(r.precision)},
+          {"jamming", to_json(r.jamming)}};
 }
 
 nlohmann::json to_json(const JobSpec& s) {
   return {{"schema", "rheosweep.job/1"},
           {"job_id", s.job_id},
+          {"kind", to_string(s.kind)},
           {"N", s.N},
           {"P", s.P},
           {"mu_ext", s.mu_ext},

@@ -101,6 +101,7 @@ double round_significant(double value, int digits) {
 }
 
 constexpr int kRangeDigits = 6;
+constexpr std::uint32_t kIsotropicSalt = 0x69736f00U;  // "iso\0": isotropic seeds' own stream
 
 // One level of parameter settings: the campaign itself, an override rule, a grid or a state.
 struct Layer {
@@ -146,7 +147,16 @@ struct Candidate {
   const json* mu_ext = nullptr;
   std::string mu_where;
   std::optional<Layer> own;  ///< the grid's or state's own settings
+  const json* isotropic = nullptr;  ///< its "isotropic" (jamming reference) request, if any
 };
+
+// Isotropic (jamming) jobs asked for by a state's or grid's "isotropic": true means the
+// campaign's realizations, a number that many, false or absent none.
+int isotropic_count(const json* request, int realizations) {
+  if (request == nullptr) return 0;
+  if (request->is_boolean()) return request->get<bool>() ? realizations : 0;
+  return request->get<int>();
+}
 
 // Where a parameter's effective value was last set: layer index and pointer.
 struct Origin {
@@ -289,6 +299,7 @@ class Builder {
         c.mu_ext = &state.at("mu_ext");
         c.mu_where = where + "/mu_ext";
         c.own = layer_of(state, where);
+        if (auto iso = state.find("isotropic"); iso != state.end()) c.isotropic = &*iso;
         out.push_back(std::move(c));
       }
     }
@@ -317,6 +328,7 @@ class Builder {
             c.mu_ext = &grid->at("mu_ext");
             c.mu_where = where + "/mu_ext";
             c.own = layer_of(*grid, where);
+            if (auto iso = grid->find("isotropic"); iso != grid->end()) c.isotropic = &*iso;
             out.push_back(std::move(c));
           }
         }
@@ -452,6 +464,9 @@ class Builder {
     state.mu_ext = std::move(mu_ext);
     state.where = c.where;
     state.mpi_ranks = mpi_ranks;
+    const auto r = doc_.find("realizations");
+    state.isotropic =
+        isotropic_count(c.isotropic, r != doc_.end() && r->is_number_integer() ? r->get<int>() : 1);
     try {
       state.protocol = protocol_from_json(protocol, c.where + "/protocol");
       state.run = run_from_json(run, c.where + "/run");
@@ -503,7 +518,8 @@ std::vector<PlannedJob> expand_jobs(const std::vector<CampaignState>& states,
   std::vector<PlannedJob> jobs;
   std::size_t total = 0;
   for (const auto& state : states)
-    total += state.mu_ext.size() * static_cast<std::size_t>(realizations);
+    total += state.mu_ext.size() * static_cast<std::size_t>(realizations) +
+             static_cast<std::size_t>(state.isotropic);
   jobs.reserve(total);
   std::unordered_map<std::string, std::size_t> by_id;
   by_id.reserve(total);
@@ -549,6 +565,35 @@ std::vector<PlannedJob> expand_jobs(const std::vector<CampaignState>& states,
         }
         jobs.push_back(std::move(job));
       }
+    }
+    // The state's jamming reference: isotropic jobs at its (P, N), seeded apart from the shear
+    // jobs (a salt of their own), with "kind" in their identity.
+    std::vector<std::uint32_t> iso_seeds;
+    for (int r = 0; r < state.isotropic; ++r) {
+      std::uint32_t salt = kIsotropicSalt;
+      std::uint32_t seed = derive_seed(campaign_seed, state.P, state.N, 0.0, r, salt);
+      while (std::find(iso_seeds.begin(), iso_seeds.end(), seed) != iso_seeds.end()) {
+        seed = derive_seed(campaign_seed, state.P, state.N, 0.0, r, ++salt);
+      }
+      iso_seeds.push_back(seed);
+      PlannedJob job;
+      job.state_index = s;
+      job.realization = r;
+      job.spec = state_spec;
+      job.spec.kind = JobKind::isotropic;
+      job.spec.mu_ext = 0.0;
+      job.spec.seed = seed;
+      job.spec.mpi_ranks = state.mpi_ranks;
+      job.identity = job_identity(job.spec);
+      job.job_id = job_id_from_identity(job.identity);
+      job.spec.job_id = job.job_id;
+      job.cost = job_cost(job.spec);
+      if (auto [it, inserted] = by_id.emplace(job.job_id, jobs.size()); !inserted) {
+        issues.push_back({state.where, "job identity " + job.job_id +
+                                           " of an isotropic job collides with job " +
+                                           std::to_string(it->second) + "; change the seed"});
+      }
+      jobs.push_back(std::move(job));
     }
   }
   return jobs;

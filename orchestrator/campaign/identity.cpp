@@ -34,13 +34,18 @@ nlohmann::json job_identity(const JobSpec& spec) {
   // Fields added after identity version 1 enter the identity only when they differ from their
   // defaults, so that the jobs of existing campaigns keep their ids (and their results).
   if (spec.run.precision == PrecisionTargets{}) run.erase("precision");
-  return {{"identity", "rheosweep.job-identity/1"},
-          {"N", spec.N},
-          {"P", spec.P},
-          {"mu_ext", spec.mu_ext == 0.0 ? 0.0 : spec.mu_ext},
-          {"seed", spec.seed},
-          {"protocol", to_json(spec.protocol)},
-          {"run", run}};
+  // The jamming criteria decide only an isotropic job's run.
+  if (spec.kind == JobKind::shear || spec.run.jamming == JammingCriteria{}) run.erase("jamming");
+  nlohmann::json identity = {{"identity", "rheosweep.job-identity/1"},
+                             {"N", spec.N},
+                             {"P", spec.P},
+                             {"mu_ext", spec.mu_ext == 0.0 ? 0.0 : spec.mu_ext},
+                             {"seed", spec.seed},
+                             {"protocol", to_json(spec.protocol)},
+                             {"run", run}};
+  // Likewise the kind: shear jobs hash as they did before kinds existed.
+  if (spec.kind != JobKind::shear) identity["kind"] = to_string(spec.kind);
+  return identity;
 }
 
 std::string job_id_from_identity(const nlohmann::json& identity) {

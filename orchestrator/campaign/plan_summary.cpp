@@ -19,6 +19,7 @@ nlohmann::json plan_summary(const Campaign& campaign) {
                       {"P", state.P},
                       {"N", state.N},
                       {"mu_ext", state.mu_ext},
+                      {"isotropic", state.isotropic},
                       {"mpi_ranks", state.mpi_ranks},
                       {"min_steps", state.run.min_steps},
                       {"max_steps", state.run.max_steps},

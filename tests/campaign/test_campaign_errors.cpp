@@ -55,7 +55,7 @@ const BadCase kCases[] = {
     {"unknown_state_run_key", "/states/1/run/max_step",
      "unknown property; did you mean \"max_steps\"? expected one of: arrest_min_phi", 1},
     {"unknown_state_key", "/states/0/pressure",
-     "unknown property; expected one of: N, P, mpi_ranks", 1},
+     "unknown property; expected one of: N, P, isotropic, mpi_ranks", 1},
     {"missing_state_mu_ext", "/states/1/mu_ext",
      "missing required property (expected array or object)", 1},
     {"min_steps_above_max_steps", "/run/min_steps",
@@ -92,6 +92,9 @@ const BadCase kCases[] = {
      "must be <= the largest Slurm size class max_N (500 in /backend/slurm/size_classes), found "
      "1000",
      1},
+    {"isotropic_zero", "/states/0/isotropic", "must be >= 1, found 0", 1},
+    {"isotropic_string", "/states/1/isotropic", "expected boolean or integer, found string", 1},
+    {"jamming_ke_ratio_zero", "/run/jamming/ke_ratio", "must be > 0, found 0", 1},
     {"local_timeout_negative", "/backend/local/job_timeout_s", "must be > 0, found -5", 1},
     // Every issue of a file is reported, not only the first.
     {"many_issues", "/states/1/mu_ext", "must have at least 1 element(s)", 5},

@@ -194,4 +194,101 @@ TEST(JobIdentity, CampaignSeedChangesEveryJob) {
   EXPECT_EQ(difference(ids(expand(kBase)), ids(expand(changed))).size(), 15U);
 }
 
+TEST(JobIdentity, IsotropicJobsFollowTheirStateAndLeaveShearIdsAlone) {
+  json with = kBase;
+  with["states"][0]["isotropic"] = true;  // the campaign's 3 realizations
+  with["states"][1]["isotropic"] = 2;
+  const auto c = expand(with);
+  ASSERT_EQ(c.jobs.size(), 15U + 3U + 2U);
+  EXPECT_EQ(c.states[0].isotropic, 3);
+  EXPECT_EQ(c.states[1].isotropic, 2);
+  std::set<std::string> shear, isotropic;
+  std::set<std::uint32_t> iso_seeds;
+  for (const auto& job : c.jobs) {
+    if (job.spec.kind == rheo::JobKind::shear) {
+      shear.insert(job.job_id);
+      EXPECT_FALSE(job.identity.contains("kind"));
+      EXPECT_FALSE(job.identity.at("run").contains("jamming"));
+      continue;
+    }
+    isotropic.insert(job.job_id);
+    iso_seeds.insert(job.spec.seed);
+    EXPECT_EQ(job.spec.mu_ext, 0.0);
+    EXPECT_EQ(job.identity.at("kind"), "isotropic");
+    EXPECT_EQ(rheo::job_identity(job.spec), job.identity);
+    EXPECT_EQ(job.spec.P, c.states[job.state_index].P);
+    EXPECT_EQ(job.spec.N, c.states[job.state_index].N);
+  }
+  // Shear jobs keep the ids they have without isotropic jobs (and before kinds existed).
+  EXPECT_EQ(shear, ids(expand(kBase)));
+  EXPECT_EQ(isotropic.size(), 5U);
+  EXPECT_EQ(iso_seeds.size(), 5U);
+  // A state's isotropic jobs come after its shear jobs.
+  EXPECT_EQ(c.jobs[8].spec.kind, rheo::JobKind::shear);
+  EXPECT_EQ(c.jobs[9].spec.kind, rheo::JobKind::isotropic);
+  EXPECT_EQ(c.jobs[11].state_index, 0U);
+  EXPECT_EQ(c.jobs[12].spec.kind, rheo::JobKind::shear);
+  EXPECT_EQ(c.jobs.back().state_index, 1U);
+  // false asks for none; a grid takes the same key.
+  json none = kBase;
+  none["states"][0]["isotropic"] = false;
+  EXPECT_EQ(ids(expand(none)), ids(expand(kBase)));
+}
+
+TEST(JobIdentity, JammingCriteriaChangeOnlyIsotropicIds) {
+  json base = kBase;
+  base["states"][0]["isotropic"] = 1;
+  json changed = base;
+  changed["run"]["jamming"] = {{"ke_ratio", 1e-9}};
+  const auto a = ids(expand(base)), b = ids(expand(changed));
+  EXPECT_EQ(difference(a, b).size(), 1U);  // only the isotropic job
+  // Its kind and its seed stream keep it apart from a shear job at mu_ext = 0.
+  json zero = kBase;
+  zero["states"][0]["mu_ext"] = {0.0};
+  zero["states"][0]["isotropic"] = 1;
+  const auto z = expand(zero);
+  std::set<std::string> zero_ids = ids(z);
+  EXPECT_EQ(zero_ids.size(), z.jobs.size());
+}
+
+TEST(JobSpecKind, ParsedCheckedAndWritten) {
+  json doc = {{"schema", "rheosweep.job/1"},
+              {"N", 100},
+              {"P", 1e-3},
+              {"mu_ext", 0},
+              {"seed", 3},
+              {"job_dir", "."},
+              {"kind", "isotropic"}};
+  const rheo::JobSpec spec = rheo::job_spec_from_json(doc);
+  EXPECT_EQ(spec.kind, rheo::JobKind::isotropic);
+  EXPECT_EQ(rheo::to_json(spec).at("kind"), "isotropic");
+  EXPECT_EQ(rheo::job_spec_from_json(rheo::to_json(spec)).kind, rheo::JobKind::isotropic);
+  json old = doc;
+  old.erase("kind");  // a JOB.json from before kinds: shear
+  EXPECT_EQ(rheo::job_spec_from_json(old).kind, rheo::JobKind::shear);
+  json sheared = doc;
+  sheared["mu_ext"] = 0.2;
+  try {
+    (void)rheo::job_spec_from_json(sheared);
+    FAIL() << "an isotropic job with mu_ext 0.2 was accepted";
+  } catch (const rheo::SpecError& e) {
+    EXPECT_EQ(e.pointer(), "/mu_ext");
+    EXPECT_NE(e.message().find("must be 0 for an isotropic job"), std::string::npos);
+  }
+  json bad = doc;
+  bad["kind"] = "oscillatory";
+  try {
+    (void)rheo::job_spec_from_json(bad);
+    FAIL() << "an unknown kind was accepted";
+  } catch (const rheo::SpecError& e) {
+    EXPECT_EQ(e.pointer(), "/kind");
+  }
+  json criteria = doc;
+  criteria["run"] = {{"jamming", {{"ke_ratio", 1e-9}, {"hold_time", 50}}}};
+  const auto parsed = rheo::job_spec_from_json(criteria);
+  EXPECT_EQ(parsed.run.jamming.ke_ratio, 1e-9);
+  EXPECT_EQ(parsed.run.jamming.hold_time, 50);
+  EXPECT_EQ(parsed.run.jamming.rate, rheo::JammingCriteria{}.rate);
+}
+
 }  // namespace

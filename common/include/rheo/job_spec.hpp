@@ -47,6 +47,18 @@ struct PrecisionTargets {
   bool operator==(const PrecisionTargets&) const = default;
 };
 
+/// When an isotropic (jamming) run counts as jammed (docs/physics.md, "Jamming reference"): for
+/// `hold_time` time units on end, the kinetic pressure (2/3) (N/V) ke is below `ke_ratio` x P,
+/// the box's dimensionless strain rate sqrt(2 D:D) dbar sqrt(rho_p/P) (D with its trace) is
+/// below `rate`, and the measured pressure is within a relative `pressure_tol` of P.
+struct JammingCriteria {
+  double ke_ratio = 1e-8;
+  double rate = 1e-4;
+  double pressure_tol = 1e-4;
+  double hold_time = 200.0;
+  bool operator==(const JammingCriteria&) const = default;
+};
+
 /// Run control: sampling, length, classification thresholds, checkpoints.
 struct RunParams {
   std::int64_t sample_interval = 100;         ///< steps between samples
@@ -61,11 +73,21 @@ struct RunParams {
   double progress_interval_s = 1.0;   ///< seconds between progress events (at most)
   SteadyCriteria steady;
   PrecisionTargets precision;
+  JammingCriteria jamming;  ///< isotropic jobs only
   bool operator==(const RunParams&) const = default;
 };
 
+/// What a job simulates. shear: stress-controlled simple shear at mu_ext (the default);
+/// isotropic: the same preparation and barostat with sigma_xx = sigma_yy = sigma_zz = P and no
+/// shear stress or tilt imposed, run until jammed (the jamming reference Z_J(P, N)).
+enum class JobKind { shear, isotropic };
+std::string to_string(JobKind kind);
+/// "shear" or "isotropic"; throws SpecError otherwise (POINTER names the field).
+JobKind job_kind_from_string(const std::string& name, const std::string& pointer);
+
 struct JobSpec {
   std::string job_id;      ///< identity hash (hex), set by the orchestrator
+  JobKind kind = JobKind::shear;
   std::int64_t N = 0;      ///< number of particles, >= 2
   double P = 0.0;          ///< applied pressure, > 0
   double mu_ext = 0.0;     ///< applied shear stress ratio tau_ext / P_ext, >= 0
@@ -99,7 +121,18 @@ class SpecError : public std::runtime_error {
   std::string message_;
 };
 
-/// Parses and checks a job document (schema + semantic checks: N >= 2, P > 0, mu_ext >= 0,
+inline std::string to_string(JobKind kind) {
+  return kind == JobKind::isotropic ? "isotropic" : "shear";
+}
+
+inline JobKind job_kind_from_string(const std::string& name, const std::string& pointer) {
+  if (name == "shear") return JobKind::shear;
+  if (name == "isotropic") return JobKind::isotropic;
+  throw SpecError(pointer, "expected \"shear\" or \"isotropic\", found \"" + name + "\"");
+}
+
+/// Parses and checks a job document (schema + semantic checks: N >= 2, P > 0, mu_ext >= 0
+/// (0 for an isotropic job),
 /// d_min <= d_max, min_steps <= max_steps, ...). Missing optional fields take the defaults above.
 /// Throws SpecError naming the field. Does not touch the filesystem.
 JobSpec job_spec_from_json(const nlohmann::json& doc);
@@ -112,6 +145,7 @@ nlohmann::json to_json(const JobSpec& spec);
 nlohmann::json to_json(const ProtocolParams& p);
 nlohmann::json to_json(const RunParams& r);
 nlohmann::json to_json(const PrecisionTargets& p);
+nlohmann::json to_json(const JammingCriteria& j);
 ProtocolParams protocol_from_json(const nlohmann::json& doc, const std::string& pointer);
 RunParams run_from_json(const nlohmann::json& doc, const std::string& pointer);
 

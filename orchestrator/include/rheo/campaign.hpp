@@ -46,6 +46,7 @@ struct CampaignState {
   std::vector<double> mu_ext;  ///< ascending, no duplicates
   std::string where;           ///< JSON pointer of its definition ("/states/2", "/grid/0")
   int mpi_ranks = 1;           ///< ranks (cores) each of its jobs wants
+  int isotropic = 0;           ///< isotropic (jamming reference) jobs at its (P, N)
   ProtocolParams protocol;     ///< effective: defaults < campaign < overrides < grid/state
   RunParams run;               ///< effective, same layering
 };
@@ -58,7 +59,9 @@ struct Campaign {
   nlohmann::json document;  ///< the campaign as read (after validation)
   nlohmann::json backend;   ///< backend settings ({} when absent), docs/campaigns.md
   std::vector<CampaignState> states;
-  std::vector<PlannedJob> jobs;  ///< every simulation, in state / mu_ext / realization order
+  /// every simulation, in state / mu_ext / realization order; a state's isotropic jobs
+  /// (JobKind::isotropic, mu_ext 0) follow its shear jobs
+  std::vector<PlannedJob> jobs;
 };
 
 /// Most simulations one campaign may expand to (the paper's campaign has 1,728). A larger one
@@ -84,7 +87,8 @@ Campaign campaign_from_text(const std::string& text, const std::string& source);
 
 /// The canonical document that identifies a job's physics: N, P, mu_ext, seed, the full
 /// protocol and the run parameters that change what is computed or how it is classified
-/// (everything in RunParams except checkpoint_interval and progress_interval_s). Neither the
+/// (everything in RunParams except checkpoint_interval and progress_interval_s), and the kind
+/// when it is not shear (so shear jobs keep the ids they had before kinds). Neither the
 /// campaign name, the realization index, mpi_ranks nor job_dir is part of it.
 nlohmann::json job_identity(const JobSpec& spec);
 
