@@ -9,6 +9,7 @@ add_library(rheo_common STATIC
   src/steady_state.cpp
   src/steady_estimator.cpp
   src/run_analysis.cpp
+  src/jamming.cpp
 )
 rheo_embed_text(rheo_common job_schema ${PROJECT_SOURCE_DIR}/schemas/job.schema.json)
 target_include_directories(rheo_common PUBLIC include)

@@ -199,6 +199,64 @@ TEST(WorkerEndToEnd, ShortDenseRunIsPhysical) {
   EXPECT_NE(log.find("nph/sphere"), std::string::npos);
 }
 
+// The jamming reference: compressed at P without shear until jammed (docs/physics.md).
+TEST(WorkerEndToEnd, IsotropicRunJamsNearIsostaticity) {
+  Job job("isotropic");
+  json spec = base_spec(job.dir(), 100, 1e-3, 0.0);
+  spec["kind"] = "isotropic";
+  spec["run"]["max_steps"] = 2000000;
+  job.write_spec(spec);
+  const Outcome o = job.run_worker();
+  ASSERT_EQ(o.exit_code, kExitOk) << o.stderr_text;
+  const auto results = of_type(o, "result");
+  ASSERT_EQ(results.size(), 1u);
+  const json& r = *results.front();
+  EXPECT_EQ(r.at("status"), "done") << r.at("reason");
+  EXPECT_EQ(r.at("kind"), "isotropic");
+  EXPECT_EQ(r.at("stop"), "jammed");
+  EXPECT_EQ(r.at("converged"), true);
+  EXPECT_LT(r.at("steps").get<std::int64_t>(), 2000000);
+  const json& s = r.at("stats");
+  for (auto name : kStatObservables) EXPECT_TRUE(s.contains(std::string(name))) << name;
+  EXPECT_TRUE(s.at("mu").at("mean").is_null());  // no flow: no flow observables
+  const double Z = s.at("Z").at("mean"), phi = s.at("phi").at("mean");
+  // Frictionless, rattlers counted: Z_J a little below 6 as P -> 0, ~6.2 at P = 1e-3 (N = 200
+  // measured 6.22 and 6.30, docs/validation.md); random close packing phi_J ~ 0.64.
+  EXPECT_GT(Z, 5.6);
+  EXPECT_LT(Z, 6.8);
+  EXPECT_GT(phi, 0.61);
+  EXPECT_LT(phi, 0.67);
+  EXPECT_NEAR(s.at("pressure").at("mean").get<double>(), 1e-3, 1e-3 * 1e-4);
+  const json& jam = r.at("jamming");
+  EXPECT_LT(jam.at("ke_ratio").get<double>(), 1e-8);
+  EXPECT_LT(jam.at("rate").get<double>(), 1e-4);
+  // No shear was imposed: the box never tilts.
+  for (const char* tilt : {"xy", "xz", "yz"}) {
+    for (double v : column(job.file("series.csv"), tilt)) ASSERT_EQ(v, 0.0) << tilt;
+  }
+  const std::string log = read_text(job.file("log.lammps"));
+  EXPECT_NE(log.find("nph/sphere x 0.001 0.001 0.2256 y"), std::string::npos);
+  EXPECT_EQ(log.find(" xy "), std::string::npos);
+}
+
+TEST(WorkerEndToEnd, IsotropicRunThatDoesNotJamFailsWithItsReason) {
+  Job job("isotropic_short");
+  json spec = base_spec(job.dir(), 100, 1e-3, 0.0);
+  spec["kind"] = "isotropic";
+  spec["run"]["min_steps"] = 1000;
+  spec["run"]["max_steps"] = 3000;
+  job.write_spec(spec);
+  const Outcome o = job.run_worker();
+  ASSERT_EQ(o.exit_code, kExitOk) << o.stderr_text;
+  const auto results = of_type(o, "result");
+  ASSERT_EQ(results.size(), 1u);
+  const json& r = *results.front();
+  EXPECT_EQ(r.at("status"), "failed");
+  EXPECT_EQ(r.at("stop"), "max_steps");
+  EXPECT_NE(r.at("reason").get<std::string>().find("did not jam in 30 samples"), std::string::npos)
+      << r.at("reason");
+}
+
 TEST(WorkerEndToEnd, SigtermCheckpointsAndResumeCompletesWithoutGapOrDuplicate) {
   Job job("resume");
   json spec = base_spec(job.dir(), 300, 1e-2, 0.2);

@@ -35,11 +35,17 @@ std::vector<std::string> protocol_commands(const JobSpec& spec) {
   c.push_back("neighbor " + number(p.neighbor_skin) + " bin");
   c.push_back("neigh_modify delay 0 every 1 check yes");
   c.push_back("timestep " + number(p.dt));
-  c.push_back(std::string("fix ") + kStressFix + " all nph/sphere x " + P + " " + P + " " + damp +
-              " y " + P + " " + P + " " + damp + " z " + P + " " + P + " " + damp + " xy " + tau +
-              " " + tau + " " + damp + " xz 0 0 " + damp + " yz 0 0 " + damp +
+  const std::string diagonal = " x " + P + " " + P + " " + damp + " y " + P + " " + P + " " + damp +
+                               " z " + P + " " + P + " " + damp;
+  // Shear: the full stress tensor. Isotropic (jamming reference): the three diagonal stresses
+  // only; the tilts are not barostatted, so no shear stress or shear is imposed.
+  const std::string shear =
+      spec.kind == JobKind::isotropic
+          ? std::string()
+          : " xy " + tau + " " + tau + " " + damp + " xz 0 0 " + damp + " yz 0 0 " + damp;
+  c.push_back(std::string("fix ") + kStressFix + " all nph/sphere" + diagonal + shear +
               " couple none drag " + number(p.drag) + " pchain 0 nreset 1 ptemp " +
-              number(p.ptemp) + " flip yes");
+              number(p.ptemp) + (spec.kind == JobKind::isotropic ? "" : " flip yes"));
   c.push_back(std::string("compute ") + kContactCompute + " all contact/atom");
   c.push_back(std::string("compute ") + kContactSumCompute + " all reduce sum c_" +
               kContactCompute);

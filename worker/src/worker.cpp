@@ -17,6 +17,7 @@
 #include <sstream>
 #include <stdexcept>
 
+#include "rheo/jamming.hpp"
 #include "rheo/job_spec.hpp"
 #include "rheo/protocol.hpp"
 #include "rheo/run_analysis.hpp"
@@ -284,6 +285,8 @@ class Run {
   void start_lammps(bool resumed);
   void checkpoint(const std::string& reason);
   json finish(const std::string& status, const std::string& reason, bool converged);
+  json finish_isotropic();
+  bool isotropic() const { return spec_.kind == JobKind::isotropic; }
   double elapsed_s() const {
     return std::chrono::duration<double>(Clock::now() - started_).count();
   }
@@ -296,6 +299,7 @@ class Run {
   std::unique_ptr<Lammps> lammps_;
   std::optional<SeriesWriter> series_;
   std::optional<RunMonitor> monitor_;
+  std::optional<JammingDetector> jamming_;  ///< isotropic jobs
   RunState state_;
   SeriesRow last_row_{};
 };
@@ -330,6 +334,7 @@ void Run::checkpoint(const std::string& reason) {
     state_.series_bytes = series_->bytes();
     state_.restart_file = restart_name;
     state_.monitor = monitor_->to_json();
+    if (jamming_) state_.monitor["jamming"] = jamming_->to_json();
     RunState saved = state_;
     saved.wall_s_before = state_.wall_s_before + elapsed_s();
     write_file_atomically(job_path(kCheckpointStateFile), saved.to_json().dump(1) + "\n");
@@ -339,6 +344,30 @@ void Run::checkpoint(const std::string& reason) {
                                   {"reason", reason},
                                   {"series_rows", series_->rows()}});
   }
+}
+
+/// The result of an isotropic run: the jamming analysis of its series (rheo/jamming.hpp).
+json Run::finish_isotropic() {
+  json result;
+  if (comm_.rank == 0) series_->flush();
+  if (comm_.rank != 0) return result;
+  const fs::path series_file = job_path(kSeriesFile);
+  const JammingAnalysis analysis = analyse_jamming(
+      [&series_file](std::int64_t first_row,
+                     const std::function<void(const SeriesValues&)>& visit) {
+        scan_series(series_file, first_row,
+                    [&visit](std::int64_t, const SeriesRow& row) { visit(row); });
+      },
+      series_->rows(), spec_, state_.packing.mean_diameter, state_.packing.rho_p);
+  result = jamming_result_fields(analysis, spec_, state_.packing.mean_diameter);
+  result["job_id"] = spec_.job_id;
+  result["steps"] = static_cast<std::int64_t>(last_row_[series_column("step")]);
+  result["time"] = last_row_[series_column("time")];
+  result["wall_s"] = state_.wall_s_before + elapsed_s();
+  result["series_file"] = kSeriesFile;
+  write_file_atomically(job_path(kResultFile), result.dump(1) + "\n");
+  emit_(EventType::result, result);
+  return result;
 }
 
 json Run::finish(const std::string& status, const std::string& reason, bool converged) {
@@ -449,6 +478,11 @@ int Run::execute() {
   }
   monitor_.emplace(spec_.run, state_.packing.mean_diameter);
   if (resumed) monitor_->restore(state_.monitor);
+  if (isotropic()) {
+    jamming_.emplace(spec_.run.jamming, spec_.N, spec_.P, state_.packing.mean_diameter,
+                     state_.packing.rho_p);
+    if (resumed && state_.monitor.contains("jamming")) jamming_->restore(state_.monitor["jamming"]);
+  }
 
   const RunParams& run = spec_.run;
   std::int64_t step = lammps_->step();
@@ -483,8 +517,17 @@ int Run::execute() {
     } else {
       last_row_ = make_sample(raw, state_.packing, state_.history);
       if (comm_.rank == 0) series_->append(last_row_);
-      const SampleVerdict verdict = monitor_->observe(last_row_);
-      if (verdict.stop != StopReason::none) {
+      // An isotropic run has no flow to arrest or to converge: it stops once jammed.
+      const SampleVerdict verdict = isotropic() ? SampleVerdict{} : monitor_->observe(last_row_);
+      if (isotropic()) {
+        if (jamming_->observe(last_row_)) {
+          action = static_cast<int>(Action::converged);
+        } else if (step >= run.max_steps) {
+          action = static_cast<int>(Action::max_steps);
+        } else if (g_stop_signal.load() != 0) {
+          action = static_cast<int>(Action::signal);
+        }
+      } else if (verdict.stop != StopReason::none) {
         stop_status = verdict.stop == StopReason::arrested    ? "arrested"
                       : verdict.stop == StopReason::box_guard ? "box_guard"
                                                               : "failed";
@@ -543,7 +586,11 @@ int Run::execute() {
     throw WorkerError(stop_status == "failed" ? "numeric" : "internal",
                       stop_reason.empty() ? "no sample was taken" : stop_reason);
   }
-  finish(stop_status, stop_reason, converged);
+  if (isotropic() && stop_status != "failed") {
+    finish_isotropic();
+  } else {
+    finish(stop_status, stop_reason, converged);
+  }
   g_exit_reporter.armed = false;
   if (stop_status == "failed") {
     emit_(EventType::error, {{"message", stop_reason}, {"kind", "numeric"}});
