@@ -3,11 +3,14 @@
 -- Column lists follow kStatObservables (common/include/rheo/series_format.hpp); store_tests
 -- checks that they agree.
 DROP VIEW IF EXISTS points;
+DROP VIEW IF EXISTS jamming;
 DROP VIEW IF EXISTS runs;
 
 -- One row per simulation (job). `campaign` is the campaign the job currently belongs to (for a
 -- job dropped from every campaign: the last one it belonged to); in_campaign = 0 marks jobs no
 -- longer part of any campaign (e.g. after a protocol change), kept with their results.
+-- kind (last, so that earlier columns keep their places): 'shear' or 'isotropic' (a
+-- jamming-reference job, mu_ext 0; see the `jamming` view).
 CREATE VIEW runs AS
 SELECT
   j.job_id, j.P, j.N, j.mu_ext, j.realization, j.status,
@@ -41,10 +44,12 @@ SELECT
     WHERE cj.job_id = j.job_id ORDER BY cj.in_campaign DESC, cj.campaign_id DESC LIMIT 1)
     AS campaign,
   coalesce((SELECT max(cj.in_campaign) FROM campaign_jobs cj WHERE cj.job_id = j.job_id), 0)
-    AS in_campaign
+    AS in_campaign,
+  j.kind
 FROM jobs j LEFT JOIN results r ON r.job_id = j.job_id;
 
--- One row per (campaign, state, P, N, mu_ext) over the jobs currently in the campaign.
+-- One row per (campaign, state, P, N, mu_ext) over the shear jobs currently in the campaign
+-- (isotropic jobs are the jamming reference: the `jamming` view).
 -- X: mean over the realizations that are done (mean of means); X_spread: sample standard
 -- deviation of those means (NULL with fewer than 2); X_err: the larger of the propagated block
 -- errors sqrt(sum X_err_i^2)/n and X_spread/sqrt(n). usable = 1 only when every realization of
@@ -78,7 +83,7 @@ WITH member AS (
   JOIN campaigns c ON c.campaign_id = cj.campaign_id
   JOIN jobs j ON j.job_id = cj.job_id
   LEFT JOIN results r ON r.job_id = j.job_id AND j.status = 'done'
-  WHERE cj.in_campaign = 1
+  WHERE cj.in_campaign = 1 AND j.kind = 'shear'
 ), centred AS (
   SELECT m.*,
     m."I" - avg(m."I") OVER point AS "I_d",
@@ -228,11 +233,53 @@ SELECT campaign, state_index, P, N, mu_ext, n_realizations, n_done, n_arrested,
   CASE WHEN "trD_g_k" > 0 THEN max(sqrt("trD_g_e2") / "trD_g_k", coalesce("trD_g_spread", 0.0) / sqrt("trD_g_k")) END AS "trD_g_err"
 FROM spread;
 
+-- The jamming reference: one row per (campaign, state, P, N) with isotropic jobs currently in
+-- the campaign. Z_J, phi_J (and the jammed packing's pressure and a_c): means over the jammed
+-- realizations (status done); X_spread: their sample standard deviation (NULL with fewer than
+-- 2); X_err: spread / sqrt(n), NULL with fewer than 2 jammed realizations (one packing says
+-- nothing about the realization-to-realization scatter, which is the whole error here).
+CREATE VIEW jamming AS
+WITH member AS (
+  SELECT c.name AS campaign, cj.state_index, j.P, j.N, j.status AS job_status,
+    r."Z", r."phi", r."pressure", r."a_c", r.steps
+  FROM campaign_jobs cj
+  JOIN campaigns c ON c.campaign_id = cj.campaign_id
+  JOIN jobs j ON j.job_id = cj.job_id
+  LEFT JOIN results r ON r.job_id = j.job_id AND j.status = 'done'
+  WHERE cj.in_campaign = 1 AND j.kind = 'isotropic'
+), centred AS (
+  SELECT m.*,
+    m."Z" - avg(m."Z") OVER state AS "Z_d",
+    m."phi" - avg(m."phi") OVER state AS "phi_d"
+  FROM member m
+  WINDOW state AS (PARTITION BY campaign, state_index, P, N)
+), grouped AS (
+  SELECT campaign, state_index, P, N,
+    count(*) AS n_realizations,
+    sum(job_status = 'done') AS n_jammed,
+    sum(job_status = 'failed') AS n_failed,
+    count("Z") AS k,
+    avg("Z") AS "Z_J", sum("Z_d" * "Z_d") AS "Z_ss",
+    avg("phi") AS "phi_J", sum("phi_d" * "phi_d") AS "phi_ss",
+    avg("pressure") AS "pressure", avg("a_c") AS "a_c", avg(steps) AS steps
+  FROM centred GROUP BY campaign, state_index, P, N
+)
+SELECT campaign, state_index, P, N, n_realizations, n_jammed, n_failed,
+  "Z_J",
+  CASE WHEN k > 1 THEN sqrt("Z_ss" / (k - 1)) END AS "Z_J_spread",
+  CASE WHEN k > 1 THEN sqrt("Z_ss" / (k - 1)) / sqrt(k) END AS "Z_J_err",
+  "phi_J",
+  CASE WHEN k > 1 THEN sqrt("phi_ss" / (k - 1)) END AS "phi_J_spread",
+  CASE WHEN k > 1 THEN sqrt("phi_ss" / (k - 1)) / sqrt(k) END AS "phi_J_err",
+  "pressure", "a_c", steps
+FROM grouped;
+
 -- Fits written by `rheosweep fit` (tables of db/migrations/004_fits.sql; docs/analysis.md).
 -- Recomputed on demand: run `rheosweep fit --db FILE` again after new results.
 DROP VIEW IF EXISTS fits;
 DROP VIEW IF EXISTS fit_agreement;
 DROP VIEW IF EXISTS fluctuation_fits;
+DROP VIEW IF EXISTS zhat_fits;
 CREATE VIEW fits AS
 SELECT campaign, variant, P, N, pooled, members, n_points, n_excluded,
   mu_c, mu_c_err, A_mu, A_mu_err, alpha_mu, alpha_mu_err, alpha_mu_fixed, R2_mu, chi2_mu, ok_mu,
@@ -247,3 +294,8 @@ CREATE VIEW fluctuation_fits AS
 SELECT campaign, property, range, a, b, c, I_lo, I_hi, n_points, d, d_err, e, e_err, log10_K,
   log10_K_err, R2, ok, paper_d, paper_d_err, paper_e, message, I_convention, fitted_at
 FROM analysis_fluctuation_fits;
+-- Z - Z_J(P, N) = A_Z (P^-1/2 I)^alpha_Z per state (db/migrations/006_isotropic.sql).
+CREATE VIEW zhat_fits AS
+SELECT campaign, P, N, Z_J, Z_J_err, n_jamming, n_points, A_Z, A_Z_err, alpha_Z, alpha_Z_err,
+  Z_J_shift_A, Z_J_shift_alpha, R2, chi2, ok, message, I_convention, x_min, x_max, fitted_at
+FROM analysis_zhat_fits;

@@ -1,2 +1,3 @@
 target_sources(rheo_core PRIVATE power_law_fit.cpp fit_rheology.cpp format_fits.cpp
-  fluctuations.cpp analysis_db.cpp report.cpp rheology_plot.cpp reanalyze.cpp)
+  fluctuations.cpp analysis_db.cpp report.cpp rheology_plot.cpp reanalyze.cpp
+  zhat_fit.cpp)

@@ -196,7 +196,8 @@ CampaignAnalysis analyse_campaign(const Store& store, const std::string& campaig
   for (const auto& e : table) select += ", avg(r.\"" + e.property + "_var\")";
   select +=
       " FROM points p JOIN runs r ON r.campaign = p.campaign AND r.P = p.P AND r.N = p.N AND "
-      "r.mu_ext = p.mu_ext AND r.in_campaign = 1 AND r.status = 'done' WHERE p.campaign = " +
+      "r.mu_ext = p.mu_ext AND r.in_campaign = 1 AND r.status = 'done' AND r.kind = 'shear' "
+      "WHERE p.campaign = " +
       sql_quote(campaign) +
       " GROUP BY p.state_index, p.P, p.N, p.mu_ext ORDER BY p.P, p.N, p.mu_ext";
   const auto var_rows = store.query(select);
@@ -214,6 +215,30 @@ CampaignAnalysis analyse_campaign(const Store& store, const std::string& campaig
     for (auto& f : fit_fluctuation(pts, table[k], options.fluctuations))
       a.fluctuation_fits.push_back(std::move(f));
   }
+
+  // The jamming reference and Z - Z_J against P^-1/2 I (I in the analysis convention).
+  for (const auto& r : store
+                           .query("SELECT P, N, n_realizations, n_jammed, n_failed, Z_J, Z_J_err, "
+                                  "phi_J, phi_J_err FROM jamming" +
+                                  where + " ORDER BY P, N")
+                           .rows) {
+    JammingReference j;
+    j.P = num(r[0]);
+    j.N = r[1].is_number() ? r[1].get<long long>() : 0;
+    j.n_realizations = int_of(r[2]);
+    j.n_jammed = int_of(r[3]);
+    j.n_failed = int_of(r[4]);
+    j.Z_J = num(r[5]);
+    j.Z_J_err = num(r[6]);
+    j.phi_J = num(r[7]);
+    j.phi_J_err = num(r[8]);
+    a.jamming.push_back(j);
+  }
+  std::vector<ZhatPoint> zhat_points;
+  for (const auto& p : a.points) {
+    zhat_points.push_back({p.fit.P, p.fit.N, p.fit.I, p.Z, p.Z_err, p.fit.usable});
+  }
+  a.zhat_fits = fit_zhat(zhat_points, a.jamming, options.fit.include_unusable);
   return a;
 }
 
@@ -306,7 +331,38 @@ void store_analysis(Store& store, const CampaignAnalysis& a, const std::string& 
                           to_string(a.options.convention),
                           fitted_at});
   }
-  store.replace_analysis_rows(a.campaign, {fits, agreement, fluct});
+  Store::AnalysisRows zhat{
+      "analysis_zhat_fits",
+      {"campaign",        "P",     "N",        "Z_J",     "Z_J_err",     "n_jamming",
+       "n_points",        "A_Z",   "A_Z_err",  "alpha_Z", "alpha_Z_err", "Z_J_shift_A",
+       "Z_J_shift_alpha", "R2",    "chi2",     "ok",      "message",     "I_convention",
+       "x_min",           "x_max", "fitted_at"},
+      {}};
+  for (const ZhatFit& z : a.zhat_fits) {
+    const PowerLawFit& f = z.fit;
+    zhat.rows.push_back({a.campaign,
+                         z.P,
+                         z.N,
+                         cell(z.Z_J),
+                         cell(z.Z_J_err),
+                         z.n_jamming,
+                         z.n_points,
+                         fit_cells_ok(f, f.A),
+                         fit_cells_ok(f, f.A_err),
+                         fit_cells_ok(f, f.alpha),
+                         fit_cells_ok(f, f.alpha_err),
+                         fit_cells_ok(f, z.shift_A),
+                         fit_cells_ok(f, z.shift_alpha),
+                         fit_cells_ok(f, f.r2),
+                         fit_cells_ok(f, f.chi2_per_dof),
+                         z.ok ? 1 : 0,
+                         z.message,
+                         to_string(a.options.convention),
+                         z.n_points > 0 ? cell(z.x_min) : json(nullptr),
+                         z.n_points > 0 ? cell(z.x_max) : json(nullptr),
+                         fitted_at});
+  }
+  store.replace_analysis_rows(a.campaign, {fits, agreement, fluct, zhat});
 }
 
 }  // namespace rheo

@@ -27,6 +27,8 @@ struct Problem {
   const std::vector<double>& y;
   std::vector<double> w;  // 1/y_err^2, or all 1
   double s;               // +1 or -1
+  bool free_c = true;     // false: c stays at c0 (fit_power_law_no_constant: c0 = 0)
+  double c0 = 0;
 };
 
 struct LinearSolution {
@@ -54,6 +56,21 @@ LinearSolution solve_linear(const Problem& p, double alpha) {
     st += p.w[i] * t[i];
     sy += p.w[i] * p.y[i];
   }
+  LinearSolution sol;
+  if (!p.free_c) {
+    // y - c0 = A t: A = sum w t (y - c0) / sum w t^2.
+    double stt = 0, sty = 0;
+    for (std::size_t i = 0; i < n; ++i) {
+      stt += p.w[i] * t[i] * t[i];
+      sty += p.w[i] * t[i] * (p.y[i] - p.c0);
+    }
+    if (!(stt > 0) || !std::isfinite(stt)) return sol;
+    sol.A = sty / stt;
+    sol.c = p.c0;
+    sol.chi2 = chi2_at(p, sol.c, sol.A, alpha);
+    sol.ok = std::isfinite(sol.chi2);
+    return sol;
+  }
   const double tbar = st / sw, ybar = sy / sw;
   double stt = 0, sty = 0, scale = 0;
   for (std::size_t i = 0; i < n; ++i) {
@@ -62,7 +79,6 @@ LinearSolution solve_linear(const Problem& p, double alpha) {
     sty += p.w[i] * dt * (p.y[i] - ybar);
     scale += p.w[i] * t[i] * t[i];
   }
-  LinearSolution sol;
   if (!(stt > 1e-24 * scale) || !std::isfinite(stt)) return sol;
   sol.A = sty / stt;
   sol.c = ybar - sol.A * tbar;
@@ -107,11 +123,18 @@ struct GslData {
   bool free_alpha;
 };
 
+// Parameter vector: (c, A, alpha), without c when it is fixed and without alpha when fixed.
+std::size_t index_A(const GslData& d) {
+  return d.p->free_c ? 1 : 0;
+}
+
 // Residuals (unweighted; GSL applies the weights): f_i = c + s A x_i^alpha - y_i.
 int gsl_residuals(const gsl_vector* params, void* data, gsl_vector* f) {
   const auto& d = *static_cast<const GslData*>(data);
-  const double c = gsl_vector_get(params, 0), A = gsl_vector_get(params, 1);
-  const double alpha = d.free_alpha ? gsl_vector_get(params, 2) : d.alpha_fixed;
+  const std::size_t ia = index_A(d);
+  const double c = d.p->free_c ? gsl_vector_get(params, 0) : d.p->c0;
+  const double A = gsl_vector_get(params, ia);
+  const double alpha = d.free_alpha ? gsl_vector_get(params, ia + 1) : d.alpha_fixed;
   for (std::size_t i = 0; i < d.p->x.size(); ++i)
     gsl_vector_set(f, i, c + d.p->s * A * std::pow(d.p->x[i], alpha) - d.p->y[i]);
   return GSL_SUCCESS;
@@ -119,13 +142,14 @@ int gsl_residuals(const gsl_vector* params, void* data, gsl_vector* f) {
 
 int gsl_jacobian(const gsl_vector* params, void* data, gsl_matrix* J) {
   const auto& d = *static_cast<const GslData*>(data);
-  const double A = gsl_vector_get(params, 1);
-  const double alpha = d.free_alpha ? gsl_vector_get(params, 2) : d.alpha_fixed;
+  const std::size_t ia = index_A(d);
+  const double A = gsl_vector_get(params, ia);
+  const double alpha = d.free_alpha ? gsl_vector_get(params, ia + 1) : d.alpha_fixed;
   for (std::size_t i = 0; i < d.p->x.size(); ++i) {
     const double xa = std::pow(d.p->x[i], alpha);
-    gsl_matrix_set(J, i, 0, 1.0);
-    gsl_matrix_set(J, i, 1, d.p->s * xa);
-    if (d.free_alpha) gsl_matrix_set(J, i, 2, d.p->s * A * xa * std::log(d.p->x[i]));
+    if (d.p->free_c) gsl_matrix_set(J, i, 0, 1.0);
+    gsl_matrix_set(J, i, ia, d.p->s * xa);
+    if (d.free_alpha) gsl_matrix_set(J, i, ia + 1, d.p->s * A * xa * std::log(d.p->x[i]));
   }
   return GSL_SUCCESS;
 }
@@ -142,8 +166,9 @@ struct GslResult {
 // exponent stays at ALPHA. With iterate false only the covariance at the start is computed.
 GslResult gsl_fit(const Problem& p, double c, double A, double alpha, bool free_alpha,
                   bool iterate = true) {
-  const std::size_t n = p.x.size(), k = free_alpha ? 3 : 2;
+  const std::size_t n = p.x.size(), k = (free_alpha ? 2 : 1) + (p.free_c ? 1 : 0);
   GslData data{&p, alpha, free_alpha};
+  const std::size_t ia = index_A(data);
   gsl_multifit_nlinear_fdf fdf{};
   fdf.f = gsl_residuals;
   fdf.df = gsl_jacobian;
@@ -159,9 +184,9 @@ GslResult gsl_fit(const Problem& p, double c, double A, double alpha, bool free_
   gsl_vector* x0 = gsl_vector_alloc(k);
   gsl_vector* w = gsl_vector_alloc(n);
   gsl_matrix* covar = gsl_matrix_alloc(k, k);
-  gsl_vector_set(x0, 0, c);
-  gsl_vector_set(x0, 1, A);
-  if (free_alpha) gsl_vector_set(x0, 2, alpha);
+  if (p.free_c) gsl_vector_set(x0, 0, c);
+  gsl_vector_set(x0, ia, A);
+  if (free_alpha) gsl_vector_set(x0, ia + 1, alpha);
   for (std::size_t i = 0; i < n; ++i) gsl_vector_set(w, i, p.w[i]);
 
   GslResult out;
@@ -171,17 +196,19 @@ GslResult gsl_fit(const Problem& p, double c, double A, double alpha, bool free_
       iterate ? gsl_multifit_nlinear_driver(200, 1e-12, 1e-12, 0.0, nullptr, nullptr, &info, work)
               : GSL_SUCCESS;
   const gsl_vector* best = gsl_multifit_nlinear_position(work);
-  out.c = gsl_vector_get(best, 0);
-  out.A = gsl_vector_get(best, 1);
-  out.alpha = free_alpha ? gsl_vector_get(best, 2) : alpha;
+  out.c = p.free_c ? gsl_vector_get(best, 0) : p.c0;
+  out.A = gsl_vector_get(best, ia);
+  out.alpha = free_alpha ? gsl_vector_get(best, ia + 1) : alpha;
   out.converged = status == GSL_SUCCESS || status == GSL_EMAXITER;
   // Columns of J with |R_ii| <= 1e-12 |R_11| are dropped (zero rows/columns): singular.
   gsl_multifit_nlinear_covar(gsl_multifit_nlinear_jac(work), 1e-12, covar);
+  // variance[] is in (c, A, alpha) order whatever the layout; fixed parameters have 0.
+  const std::size_t offset = p.free_c ? 0 : 1;
+  out.variance = {0.0, 0.0, 0.0};
   for (std::size_t a = 0; a < k; ++a) {
-    out.variance[a] = gsl_matrix_get(covar, a, a);
-    if (!(out.variance[a] > 0)) out.singular = true;
+    out.variance[a + offset] = gsl_matrix_get(covar, a, a);
+    if (!(out.variance[a + offset] > 0)) out.singular = true;
   }
-  if (!free_alpha) out.variance[2] = 0.0;
   gsl_matrix_free(covar);
   gsl_vector_free(w);
   gsl_vector_free(x0);
@@ -210,16 +237,18 @@ std::size_t count_distinct(std::vector<double> values) {
 
 }  // namespace
 
-PowerLawFit fit_power_law(const std::vector<double>& x, const std::vector<double>& y,
-                          const std::vector<double>& y_err, Sign sign,
-                          std::optional<double> fixed_alpha) {
+namespace {
+
+PowerLawFit fit_power_law_impl(const std::vector<double>& x, const std::vector<double>& y,
+                               const std::vector<double>& y_err, Sign sign,
+                               std::optional<double> fixed_alpha, bool free_c) {
   // GSL's default error handler aborts the process; every GSL status is checked here instead.
   static const bool gsl_handler_off = (gsl_set_error_handler_off(), true);
   (void)gsl_handler_off;
   PowerLawFit fit;
   fit.alpha_fixed = fixed_alpha.has_value();
   fit.n = static_cast<int>(x.size());
-  const std::size_t n_params = fit.alpha_fixed ? 2 : 3;
+  const std::size_t n_params = (fit.alpha_fixed ? 1 : 2) + (free_c ? 1 : 0);
 
   if (y.size() != x.size())
     return failure(fit, "power-law fit: x has " + std::to_string(x.size()) + " values but y has " +
@@ -249,7 +278,7 @@ PowerLawFit fit_power_law(const std::vector<double>& x, const std::vector<double
     return failure(fit, "power-law fit: only " + std::to_string(count_distinct(x)) +
                             " distinct x values, need at least " + std::to_string(n_params));
 
-  Problem p{x, y, std::vector<double>(x.size(), 1.0), sign == Sign::plus ? 1.0 : -1.0};
+  Problem p{x, y, std::vector<double>(x.size(), 1.0), sign == Sign::plus ? 1.0 : -1.0, free_c, 0.0};
   if (!y_err.empty())
     for (std::size_t i = 0; i < x.size(); ++i) p.w[i] = 1 / (y_err[i] * y_err[i]);
 
@@ -305,7 +334,9 @@ PowerLawFit fit_power_law(const std::vector<double>& x, const std::vector<double
     g = gsl_fit(p, c, A, alpha, !fixed_alpha, /*iterate=*/false);  // covariance there
   }
   if (g.singular) {
-    if (fixed_alpha) return failure(fit, "power-law fit: covariance of (c, A) is singular");
+    if (fixed_alpha)
+      return failure(fit, free_c ? "power-law fit: covariance of (c, A) is singular"
+                                 : "power-law fit: covariance of A is singular");
     return failure(fit, "power-law fit: exponent undetermined (fitted amplitude A = " +
                             std::to_string(A) + " is too close to 0)");
   }
@@ -352,6 +383,20 @@ PowerLawFit fit_power_law(const std::vector<double>& x, const std::vector<double
     }
   }
   return fit;
+}
+
+}  // namespace
+
+PowerLawFit fit_power_law(const std::vector<double>& x, const std::vector<double>& y,
+                          const std::vector<double>& y_err, Sign sign,
+                          std::optional<double> fixed_alpha) {
+  return fit_power_law_impl(x, y, y_err, sign, fixed_alpha, /*free_c=*/true);
+}
+
+PowerLawFit fit_power_law_no_constant(const std::vector<double>& x, const std::vector<double>& y,
+                                      const std::vector<double>& y_err,
+                                      std::optional<double> fixed_alpha) {
+  return fit_power_law_impl(x, y, y_err, Sign::plus, fixed_alpha, /*free_c=*/false);
 }
 
 }  // namespace rheo

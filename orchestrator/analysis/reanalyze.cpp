@@ -2,6 +2,7 @@
 
 #include <cmath>
 
+#include "rheo/jamming.hpp"
 #include "rheo/run_analysis.hpp"
 
 namespace rheo {
@@ -63,6 +64,25 @@ ReanalysisSummary reanalyze(Store& store, const std::optional<std::string>& camp
       throw StoreError("job " + r.job_id + ": stored spec: " + e.what());
     }
     const double d = mean_diameter_of(store, r, spec.protocol.rho_p);
+    if (spec.kind == JobKind::isotropic) {
+      // A jamming-reference run: its own analysis (rheo/jamming.hpp), no flow classification.
+      const JammingAnalysis jam = analyse_jamming(
+          [&store, &r](std::int64_t first, const std::function<void(const SeriesValues&)>& visit) {
+            store.scan_samples(r.job_id, first, visit);
+          },
+          static_cast<std::int64_t>(r.series_samples), spec, d, spec.protocol.rho_p);
+      if (jam.status == "failed") {
+        summary.changes.push_back(r.job_id + ": isotropic run no longer counts as jammed (" +
+                                  jam.reason + "); its stored result is kept");
+        continue;
+      }
+      nlohmann::json event = r.event;
+      event.update(jamming_result_fields(jam, spec, d));
+      store.replace_analysis(r.job_id, event);
+      ++summary.results;
+      ++summary.by_status[jam.status];
+      continue;
+    }
     std::vector<CoarseSeries> coarse(kTransientObservables.size());
     std::int64_t rows = 0;
     store.scan_samples(r.job_id, 0, [&](const SeriesValues& row) {

@@ -2,6 +2,7 @@
 
 #include <unistd.h>
 #include <algorithm>
+#include <cmath>
 #include <iostream>
 #include <stdexcept>
 
@@ -39,6 +40,23 @@ void print_agreement(const CampaignAnalysis& a, const std::string& variant) {
   if (!any && a.options.fit.pooled_P_max)
     std::cout << "pooled P < " << *a.options.fit.pooled_P_max
               << ": fewer than 2 states with ok fits, no agreement test\n";
+}
+
+/// The jamming reference and Z - Z_J = A_Z (P^-1/2 I)^alpha_Z per state, when the campaign has
+/// isotropic jobs.
+void print_zhat(const CampaignAnalysis& a) {
+  if (a.jamming.empty()) return;
+  std::cout << "Z - Z_J = A_Z (P^-1/2 I)^alpha_Z (jamming reference from the isotropic jobs):\n";
+  for (const ZhatFit& z : a.zhat_fits) {
+    std::cout << "  P=" << z.P << " N=" << z.N << ": Z_J = " << z.Z_J;
+    if (std::isfinite(z.Z_J_err)) std::cout << " +- " << z.Z_J_err;
+    if (z.ok) {
+      std::cout << ", A_Z = " << z.fit.A << " +- " << z.fit.A_err << ", alpha_Z = " << z.fit.alpha
+                << " +- " << z.fit.alpha_err << " (" << z.n_points << " points)";
+    }
+    if (!z.message.empty()) std::cout << " [" << z.message << "]";
+    std::cout << '\n';
+  }
 }
 
 }  // namespace
@@ -86,7 +104,10 @@ int cmd_fit(const std::filesystem::path& db, const FitCommandOptions& options) {
                 << " convention), fitted over " << analysis.fit.I_min << " < I < "
                 << analysis.fit.I_max << '\n';
     std::cout << format_fits(options.alpha_mu ? a.fixed_fits : a.free_fits, format);
-    if (format == Format::table) print_agreement(a, variant);
+    if (format == Format::table) {
+      print_agreement(a, variant);
+      print_zhat(a);
+    }
   }
   if (store_fits) {
     auto store = Store::open(db, Store::Mode::read_write);
@@ -94,7 +115,7 @@ int cmd_fit(const std::filesystem::path& db, const FitCommandOptions& options) {
     for (const auto& a : results) store_analysis(*store, a, now);
     if (format == Format::table)
       std::cerr << "stored in " << db.string()
-                << " (views fits, fit_agreement, fluctuation_fits)\n";
+                << " (views fits, fit_agreement, fluctuation_fits, zhat_fits)\n";
   }
   return 0;
 }

@@ -16,6 +16,9 @@ rheo_embed_text(rheo_store_sql store_migration_v2
 rheo_embed_text(rheo_store_sql store_migration_v3
                 ${PROJECT_SOURCE_DIR}/db/migrations/003_estimators.sql)
 rheo_embed_text(rheo_store_sql store_migration_v4 ${PROJECT_SOURCE_DIR}/db/migrations/004_fits.sql)
+# 006 runs as the fifth migration on this branch; the lead's 005 goes before it at merge.
+rheo_embed_text(rheo_store_sql store_migration_isotropic
+                ${PROJECT_SOURCE_DIR}/db/migrations/006_isotropic.sql)
 rheo_embed_text(rheo_store_sql store_views ${PROJECT_SOURCE_DIR}/db/views.sql)
 target_sources(rheo_core PRIVATE $<TARGET_OBJECTS:rheo_store_sql>)
 # Hardening (issue 8): safe output files, result validation, read-only opening.

@@ -19,6 +19,7 @@ extern const char* const store_schema_v1;
 extern const char* const store_migration_v2;
 extern const char* const store_migration_v3;
 extern const char* const store_migration_v4;
+extern const char* const store_migration_isotropic;
 extern const char* const store_views;
 }  // namespace rheo::embedded
 
@@ -41,12 +42,15 @@ constexpr std::array<std::pair<JobStatus, std::string_view>, 8> kStatusNames{{
 
 /// Schema scripts by the version they produce: [0] creates version 1 on an empty database,
 /// [k] upgrades version k to k + 1. Append only; never edit a released script.
+// clang-format off
 const char* const* const kMigrations[] = {
     &embedded::store_schema_v1,
     &embedded::store_migration_v2,
     &embedded::store_migration_v3,
     &embedded::store_migration_v4,
+    &embedded::store_migration_isotropic,  // db/migrations/006_isotropic.sql
 };
+// clang-format on
 constexpr int kCurrentVersion = static_cast<int>(std::size(kMigrations));
 
 bool is_result_status(JobStatus status) {
@@ -447,8 +451,8 @@ std::int64_t Store::sync_campaign(const Campaign& campaign,
   unlink.bind(1, campaign_id).run();
 
   Statement insert_job(db_, with_now("INSERT INTO jobs (job_id, N, P, mu_ext, realization, seed, "
-                                     "spec, job_dir, status, cost, created_at) VALUES "
-                                     "(?, ?, ?, ?, ?, ?, ?, ?, 'pending', ?, $NOW) "
+                                     "spec, job_dir, status, cost, created_at, kind) VALUES "
+                                     "(?, ?, ?, ?, ?, ?, ?, ?, 'pending', ?, $NOW, ?) "
                                      "ON CONFLICT (job_id) DO NOTHING"));
   Statement link(db_,
                  "INSERT INTO campaign_jobs (campaign_id, job_id, state_index, in_campaign) "
@@ -468,7 +472,8 @@ std::int64_t Store::sync_campaign(const Campaign& campaign,
         .bind(6, static_cast<std::int64_t>(spec.seed))
         .bind(7, document.dump())
         .bind(8, (jobs_root / planned.job_id).string())
-        .bind(9, planned.cost);
+        .bind(9, planned.cost)
+        .bind(10, to_string(spec.kind));
     insert_job.run();
     link.bind(1, campaign_id)
         .bind(2, planned.job_id)

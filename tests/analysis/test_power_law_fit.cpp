@@ -78,6 +78,68 @@ TEST(PowerLawFit, NoisyDataRecoveredWithinErrorBars) {
   EXPECT_GT(fit.r2, 0.9);
 }
 
+// Z - Z_J = A (P^-1/2 I)^alpha: no constant term (the paper's Z-hat, its hard-sphere limit).
+TEST(PowerLawFitNoConstant, RecoversThePapersHardSphereLimit) {
+  const auto x = log_spaced(0.05, 20.0, 10);
+  const auto y = power_law(x, 0.0, -2.592, 0.2861, Sign::plus);
+  const PowerLawFit fit = fit_power_law_no_constant(x, y, {});
+  ASSERT_TRUE(fit.ok) << fit.message;
+  EXPECT_EQ(fit.c, 0.0);
+  EXPECT_EQ(fit.c_err, 0.0);
+  EXPECT_NEAR(fit.A, -2.592, 1e-9);
+  EXPECT_NEAR(fit.alpha, 0.2861, 1e-9);
+  EXPECT_NEAR(fit.r2, 1.0, 1e-12);
+}
+
+TEST(PowerLawFitNoConstant, NoisyDataWithinErrorsAndTooFewPointsRefused) {
+  std::mt19937_64 rng(20261216);
+  const auto x = log_spaced(0.02, 5.0, 14);
+  auto y = power_law(x, 0.0, -1.5, 0.35, Sign::plus);
+  const double sigma = 0.02;
+  add_noise(y, sigma, rng);
+  const PowerLawFit fit = fit_power_law_no_constant(x, y, std::vector<double>(x.size(), sigma));
+  ASSERT_TRUE(fit.ok) << fit.message;
+  EXPECT_NEAR(fit.A, -1.5, 4 * fit.A_err);
+  EXPECT_NEAR(fit.alpha, 0.35, 4 * fit.alpha_err);
+  EXPECT_GT(fit.A_err, 0);
+  EXPECT_LT(fit.A_err, 0.1);
+  EXPECT_GT(fit.chi2_per_dof, 0.2);
+  EXPECT_LT(fit.chi2_per_dof, 3.0);
+  // alpha fixed: only A, one parameter.
+  const PowerLawFit fixed = fit_power_law_no_constant(x, y, {}, 0.35);
+  ASSERT_TRUE(fixed.ok) << fixed.message;
+  EXPECT_NEAR(fixed.A, -1.5, 0.05);
+  EXPECT_EQ(fixed.alpha_err, 0.0);
+  const PowerLawFit two = fit_power_law_no_constant({1.0, 2.0}, {-1.0, -1.2}, {});
+  EXPECT_FALSE(two.ok);
+  EXPECT_NE(two.message.find("too few points: 2, need at least 3"), std::string::npos)
+      << two.message;
+}
+
+// Per state against its jamming reference; the Z_J error enters the parameter errors.
+TEST(ZhatFit, StatesWithAndWithoutAJammingReference) {
+  const double P = 1e-4, Z_J = 6.02, A = -2.0, alpha = 0.3;
+  std::vector<ZhatPoint> points;
+  for (double I : log_spaced(1e-4, 5e-2, 8))
+    points.push_back({P, 1000, I, Z_J + A * std::pow(I / std::sqrt(P), alpha), 0.01, true});
+  points.push_back({P, 1000, 2e-5, 0.0, 0.01, false});   // unusable: left out
+  points.push_back({1e-3, 300, 1e-2, 6.0, 0.01, true});  // no reference
+  const std::vector<JammingReference> refs{{P, 1000, 3, 3, 0, Z_J, 0.01, 0.64, 1e-3}};
+  const auto fits = fit_zhat(points, refs);
+  ASSERT_EQ(fits.size(), 2u);
+  const ZhatFit& f = fits[0];
+  ASSERT_TRUE(f.ok) << f.message;
+  EXPECT_EQ(f.P, P);
+  EXPECT_EQ(f.n_points, 8);
+  EXPECT_NEAR(f.fit.A, A, 1e-7);
+  EXPECT_NEAR(f.fit.alpha, alpha, 1e-7);
+  EXPECT_GT(f.shift_A, 0);
+  EXPECT_GE(f.fit.A_err, f.shift_A);
+  EXPECT_NEAR(f.x_min, 1e-4 / std::sqrt(P), 1e-12);
+  EXPECT_FALSE(fits[1].ok);
+  EXPECT_NE(fits[1].message.find("no jamming reference"), std::string::npos);
+}
+
 struct Coverage {
   int c = 0, A = 0, alpha = 0, fits = 0;
 };

@@ -15,6 +15,7 @@
 #include <sstream>
 #include <thread>
 
+#include "rheo/campaign.hpp"
 #include "rheo/reanalyze.hpp"
 #include "rheo/series_format.hpp"
 #include "rheo/store.hpp"
@@ -159,7 +160,7 @@ class StoreTest : public ::testing::Test {
 TEST_F(StoreTest, FreshDatabaseIsCurrentWalWithForeignKeys) {
   auto store = open_rw();
   EXPECT_EQ(store->schema_version(), Store::current_schema_version());
-  EXPECT_EQ(Store::current_schema_version(), 4);
+  EXPECT_EQ(Store::current_schema_version(), 5);
   EXPECT_EQ(count(*store, "PRAGMA foreign_keys"), 1);
   sqlite3_stmt* stmt = nullptr;
   sqlite3_prepare_v2(store->handle(), "PRAGMA journal_mode", -1, &stmt, nullptr);
@@ -277,6 +278,53 @@ TEST_F(StoreTest, TablesAndViewsFollowTheSeriesFormat) {
 }
 
 // --- campaigns, sync and plan ------------------------------------------------------------
+
+// Isotropic jobs are the jamming reference: kept out of `points`, averaged in `jamming`.
+TEST_F(StoreTest, IsotropicJobsFeedTheJammingViewAndNeverThePoints) {
+  auto store = open_rw();
+  const Campaign campaign =
+      campaign_from_json(nlohmann::json::parse(R"({"name": "iso", "seed": 5, "realizations": 2,
+        "states": [{"P": 1e-4, "N": 300, "mu_ext": [0.2], "isotropic": 3}]})"),
+                         "iso.json");
+  ASSERT_EQ(campaign.jobs.size(), 5u);
+  store->sync_campaign(campaign, dir_ / "jobs");
+  EXPECT_EQ(count(*store, "SELECT count(*) FROM jobs WHERE kind = 'isotropic' AND mu_ext = 0"), 3);
+  EXPECT_EQ(count(*store, "SELECT count(*) FROM runs WHERE kind = 'shear'"), 2);
+  std::vector<std::string> iso;
+  for (const auto& job : campaign.jobs) {
+    if (job.spec.kind == JobKind::isotropic) {
+      iso.push_back(job.job_id);
+      EXPECT_EQ(store->job(job.job_id)->spec.at("kind"), "isotropic");
+    } else {
+      finish(*store, job.job_id, "done", {{"Z", {5.1, 0.01}}, {"mu", {0.15, 0.01}}});
+    }
+  }
+  finish(*store, iso[0], "done", {{"Z", {6.0, 0.0}}, {"phi", {0.638, 0.0}}});
+  finish(*store, iso[1], "done", {{"Z", {6.1, 0.0}}, {"phi", {0.642, 0.0}}});
+  const auto attempt = store->begin_attempt(iso[2], "local", "host", 42, "");
+  store->end_attempt(attempt, 0, "failed", "did not jam", JobStatus::failed);
+  // One point: the shear one (mu_ext 0.2); the isotropic results do not enter it.
+  store.reset();
+  store = Store::open(db_path_, Store::Mode::read_only);
+  const auto points = store->query("SELECT mu_ext, n_realizations, Z FROM points");
+  ASSERT_EQ(points.rows.size(), 1u);
+  EXPECT_EQ(points.rows[0][0].get<double>(), 0.2);
+  EXPECT_EQ(points.rows[0][1].get<int>(), 2);
+  EXPECT_NEAR(points.rows[0][2].get<double>(), 5.1, 1e-12);
+  const auto jam = store->query(
+      "SELECT P, N, n_realizations, n_jammed, n_failed, Z_J, Z_J_spread, Z_J_err, phi_J FROM "
+      "jamming WHERE campaign = 'iso'");
+  ASSERT_EQ(jam.rows.size(), 1u);
+  const auto& j = jam.rows[0];
+  EXPECT_EQ(j[1].get<int>(), 300);
+  EXPECT_EQ(j[2].get<int>(), 3);
+  EXPECT_EQ(j[3].get<int>(), 2);
+  EXPECT_EQ(j[4].get<int>(), 1);
+  EXPECT_NEAR(j[5].get<double>(), 6.05, 1e-12);
+  EXPECT_NEAR(j[6].get<double>(), std::sqrt(0.005), 1e-12);
+  EXPECT_NEAR(j[7].get<double>(), std::sqrt(0.005) / std::sqrt(2.0), 1e-12);
+  EXPECT_NEAR(j[8].get<double>(), 0.64, 1e-12);
+}
 
 TEST_F(StoreTest, SyncAddsOnlyNewJobsAndMarksDroppedOnes) {
   auto store = open_rw();

@@ -4,6 +4,7 @@
 // `points` view and converts its rows to RheologyPoint).
 //
 // Model (paper, Results): mu(I) = mu_c + A_mu I^alpha_mu,  phi(I) = phi_c - A_phi I^alpha_phi.
+#include <cmath>
 #include <filesystem>
 #include <optional>
 #include <string>
@@ -48,6 +49,13 @@ struct PowerLawFit {
 PowerLawFit fit_power_law(const std::vector<double>& x, const std::vector<double>& y,
                           const std::vector<double>& y_err, Sign sign,
                           std::optional<double> fixed_alpha);
+
+/// Least-squares fit of y = A x^alpha, without a constant term (c = 0 and c_err = 0 in the
+/// result), by the same method as fit_power_law (profile scan of alpha, then GSL's
+/// Levenberg-Marquardt). Needs at least 3 points (2 with alpha fixed) and 2 distinct x values.
+PowerLawFit fit_power_law_no_constant(const std::vector<double>& x, const std::vector<double>& y,
+                                      const std::vector<double>& y_err,
+                                      std::optional<double> fixed_alpha = std::nullopt);
 
 /// One row of the `points` view: realization-averaged observables at applied (P, N, mu_ext).
 struct RheologyPoint {
@@ -208,5 +216,54 @@ std::vector<FluctuationFit> fit_fluctuation(const std::vector<FluctuationPoint>&
 /// x = P^c I and y = N^a P^b Delta of a point (the scaled axes of the paper's figure).
 double scaled_x(const FluctuationPoint& p, const ScalingExponents& e);
 double scaled_y(const FluctuationPoint& p, const ScalingExponents& e);
+
+// --- Jamming reference and Z - Z_J --------------------------------------------------------------
+
+/// A state's jamming reference (a row of the `jamming` view): means over its isotropic
+/// realizations that jammed. Z_J_err and phi_J_err are NaN with fewer than 2 jammed.
+struct JammingReference {
+  double P = 0;
+  long long N = 0;
+  int n_realizations = 0, n_jammed = 0, n_failed = 0;
+  double Z_J = 0, Z_J_err = 0, phi_J = 0, phi_J_err = 0;
+};
+
+/// One shear point for the Z - Z_J fit: its I (in the fit's convention), Z and Z's error.
+struct ZhatPoint {
+  double P = 0;
+  long long N = 0;
+  double I = 0, Z = 0, Z_err = 0;
+  bool usable = true;
+};
+
+/// The paper's pressure-scaled inertial number x = P^-1/2 I.
+inline double zhat_x(double P, double I) {
+  return I / std::sqrt(P);
+}
+
+/// Fit of Z - Z_J(P, N) = A_Z (P^-1/2 I)^alpha_Z for one (P, N) state (the paper's Z-hat,
+/// its eq. for Z(I,P) - Z_J(P,N)). fit.A = A_Z, fit.alpha = alpha_Z; fit.c is 0. The errors of
+/// A_Z and alpha_Z include, in quadrature, half the change of the parameter when Z_J moves by
+/// +-Z_J_err (shift_A, shift_alpha; 0 when Z_J_err is unknown).
+struct ZhatFit {
+  double P = 0;
+  long long N = 0;
+  double Z_J = 0, Z_J_err = 0;
+  int n_jamming = 0;  ///< jammed isotropic realizations behind Z_J
+  int n_points = 0;   ///< shear points fitted
+  double x_min = 0, x_max = 0;
+  double shift_A = 0, shift_alpha = 0;
+  PowerLawFit fit;
+  bool ok = false;
+  std::string message;
+};
+
+/// One ZhatFit per state that has both shear points and a jamming reference (states without
+/// a reference appear with ok = false and a message). Points: usable (unless INCLUDE_UNUSABLE),
+/// finite I > 0 and Z; weighted by 1/Z_err^2 when every fitted point has a finite Z_err > 0,
+/// else unweighted (message says so). Sorted by P then N.
+std::vector<ZhatFit> fit_zhat(const std::vector<ZhatPoint>& points,
+                              const std::vector<JammingReference>& references,
+                              bool include_unusable = false);
 
 }  // namespace rheo

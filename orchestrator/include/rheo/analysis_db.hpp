@@ -1,8 +1,9 @@
 #pragma once
 // The analysis of one campaign read from a database: the points in a chosen inertial-number
 // convention, the per-state and pooled fits (alpha_mu free and fixed), the agreement of the
-// pooled states' parameters, and the fluctuation scaling; and their storage in the analysis_*
-// tables behind the `fits`, `fit_agreement` and `fluctuation_fits` views (docs/analysis.md).
+// pooled states' parameters, the fluctuation scaling and the jamming reference with its
+// Z - Z_J fits; and their storage in the analysis_* tables behind the `fits`, `fit_agreement`,
+// `fluctuation_fits` and `zhat_fits` views (docs/analysis.md).
 #include <map>
 #include <optional>
 #include <string>
@@ -44,6 +45,8 @@ struct CampaignAnalysis {
   std::vector<ParameterAgreement> agreement;
   std::map<std::string, std::vector<FluctuationPoint>> fluctuation_points;  ///< by property
   std::vector<FluctuationFit> fluctuation_fits;
+  std::vector<JammingReference> jamming;  ///< the `jamming` view's rows of the campaign
+  std::vector<ZhatFit> zhat_fits;         ///< Z - Z_J vs P^-1/2 I per state
 };
 
 /// Campaign names in the database, in creation order.
