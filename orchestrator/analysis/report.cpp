@@ -21,6 +21,9 @@ namespace {
 namespace fs = std::filesystem;
 using nlohmann::json;
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+// The paper's hard-sphere limit of Z - Z_J: -2.592 (P^-1/2 I)^0.2861 (its Supplemental).
+constexpr double kPaperZhatHardA = -2.592;
+constexpr double kPaperZhatHardAlpha = 0.2861;
 
 const char* const kColors[] = {"#17becf", "#d62728", "#ff7f0e", "#1f77b4", "#e377c2",
                                "#2ca02c", "#9467bd", "#8c564b", "#7f7f7f", "#bcbd22"};
@@ -201,7 +204,7 @@ std::string figure_script(const Figure& f) {
 // --- the campaign's data --------------------------------------------------------------------
 
 struct RunRow {
-  std::string job_id, status, reason;
+  std::string job_id, status, reason, kind = "shear";
   double P = 0, mu_ext = 0, I = 0;
   long long N = 0;
   int realization = 0;
@@ -391,6 +394,90 @@ Figure observable_figure(const std::string& name, const std::string& title,
   return f;
 }
 
+// Each state's Z_J as a dashed line across the I range of its points (on the Z vs I figure).
+void add_jamming_lines(Figure& f, const CampaignAnalysis& a, const Styles& st) {
+  Panel& p = f.panels.back();
+  for (const auto& [key, rows] : by_state(a.points)) {
+    const auto j = std::find_if(a.jamming.begin(), a.jamming.end(), [&](const auto& r) {
+      return r.N == key.N && analysis_detail::same_pressure(r.P, key.P);
+    });
+    if (j == a.jamming.end() || !std::isfinite(j->Z_J)) continue;
+    double lo = 0, hi = 0;
+    for (const PointRow* r : rows) {
+      if (!(r->fit.I > 0)) continue;
+      lo = lo > 0 ? std::min(lo, r->fit.I) : r->fit.I;
+      hi = std::max(hi, r->fit.I);
+    }
+    if (!(lo > 0)) continue;
+    const int b =
+        f.add_block(dat(lo) + " " + dat(j->Z_J) + "\n" + dat(hi) + " " + dat(j->Z_J) + "\n");
+    p.clauses.push_back(f.at(b) + " using 1:2 with lines lc rgb '" + st.color(key.N) +
+                        "' dt 2 lw 1.2 notitle");
+  }
+  f.caption += " Dashed: each state's jamming reference Z_J (isotropic jobs; the jamming table).";
+}
+
+// Z - Z_J(P, N) against P^-1/2 I with the per-state fits A_Z x^alpha_Z and the paper's
+// hard-sphere limit.
+Figure zhat_figure(const CampaignAnalysis& a, const Styles& st, const std::string& I_label) {
+  Figure f;
+  f.name = "Zhat";
+  f.title = "Z - Z_J vs P^{-1/2} " + I_label;
+  Panel p;
+  p.setup = "set logscale x\nset format x '10^{%T}'\nset xlabel " +
+            gp_quote("P^{-1/2} " + I_label) + "\nset ylabel 'Z - Z_J'\n";
+  double lo = 0, hi = 0;
+  for (const auto& [key, rows] : by_state(a.points)) {
+    const auto z = std::find_if(a.zhat_fits.begin(), a.zhat_fits.end(), [&](const ZhatFit& r) {
+      return r.N == key.N && analysis_detail::same_pressure(r.P, key.P);
+    });
+    if (z == a.zhat_fits.end() || !std::isfinite(z->Z_J)) continue;
+    for (int usable = 1; usable >= 0; --usable) {
+      std::string block;
+      for (const PointRow* r : rows) {
+        if (r->fit.usable != (usable == 1) || !(r->fit.I > 0) || !std::isfinite(r->Z)) continue;
+        const double x = zhat_x(key.P, r->fit.I);
+        lo = lo > 0 ? std::min(lo, x) : x;
+        hi = std::max(hi, x);
+        block += dat(x) + " " + dat(r->Z - z->Z_J) + " " +
+                 dat(std::isfinite(r->Z_err) ? r->Z_err : 0) + "\n";
+      }
+      if (block.empty()) continue;
+      p.clauses.push_back(
+          f.at(f.add_block(block)) + " using 1:2:3 with yerrorbars lc rgb '" + st.color(key.N) +
+          "' pt " + std::to_string(st.point(key.P, usable == 1)) + " ps 0.8 " +
+          (usable ? "title " + gp_quote(state_label(key.P, key.N)) : std::string("notitle")));
+    }
+    if (z->ok) {
+      std::string curve;
+      for (int k = 0; k < 60; ++k) {
+        const double x =
+            std::exp(std::log(z->x_min) + (std::log(z->x_max) - std::log(z->x_min)) * k / 59.0);
+        curve += dat(x) + " " + dat(z->fit.A * std::pow(x, z->fit.alpha)) + "\n";
+      }
+      p.clauses.push_back(f.at(f.add_block(curve)) + " using 1:2 with lines lc rgb '" +
+                          st.color(key.N) + "' lw 1.2 notitle");
+    }
+  }
+  if (hi > 0) {
+    std::string curve;
+    for (int k = 0; k < 60; ++k) {
+      const double x = std::exp(std::log(lo) + (std::log(hi) - std::log(lo)) * k / 59.0);
+      curve += dat(x) + " " + dat(kPaperZhatHardA * std::pow(x, kPaperZhatHardAlpha)) + "\n";
+    }
+    p.clauses.push_back(f.at(f.add_block(curve)) +
+                        " using 1:2 with lines lc rgb 'black' dt 2 lw 1.5 title "
+                        "'paper, P → 0: -2.592 x^{0.2861}'");
+  }
+  f.panels.push_back(p);
+  f.caption =
+      "The distance of Z from each state's jamming reference Z_J(P, N) against the "
+      "pressure-scaled inertial number (the paper's Z-hat). Lines: per-state fits A_Z "
+      "(P<sup>-1/2</sup> I)<sup>alpha_Z</sup>; dashed black: the paper's hard-sphere limit. "
+      "States without isotropic jobs are left out.";
+  return f;
+}
+
 Figure fluctuation_figure(const ScalingExponents& ex, const CampaignAnalysis& a, const Styles& st,
                           const std::string& I_label) {
   Figure f;
@@ -561,7 +648,8 @@ ReportSummary write_report(const ReportOptions& o) {
   const auto job_rows = store->query(
       "SELECT r.job_id, r.P, r.N, r.mu_ext, r.realization, r.status, r.reason, r.converged, r.\"" +
       icol + "\", " + (has_version ? std::string("res.analysis_version") : std::string("NULL")) +
-      " FROM runs r " + (has_version ? "LEFT JOIN results res ON res.job_id = r.job_id " : "") +
+      ", r.kind" + " FROM runs r " +
+      (has_version ? "LEFT JOIN results res ON res.job_id = r.job_id " : "") +
       "WHERE r.campaign = " + qc +
       " AND r.in_campaign = 1 ORDER BY r.P, r.N, r.mu_ext, "
       "r.realization");
@@ -580,6 +668,7 @@ ReportSummary write_report(const ReportOptions& o) {
     run.reason = str(r[6]);
     converged.push_back(!r[7].is_number() || r[7].get<double>() != 0);
     run.I = num(r[8]);
+    if (r[10].is_string()) run.kind = r[10].get<std::string>();
     if (run.status != "pending" && run.status != "running" && run.status != "failed")
       run.analysis_version = has_version ? str(r[9]) : "1";
     if (!run.analysis_version.empty()) ++versions[run.analysis_version];
@@ -609,6 +698,8 @@ ReportSummary write_report(const ReportOptions& o) {
                                       &PointRow::N0_P, &PointRow::N0_P_err, I_label));
   figures.push_back(observable_figure("Z_I", "Z vs " + I_label, "Z", a, st, &PointRow::Z,
                                       &PointRow::Z_err, I_label));
+  add_jamming_lines(figures.back(), a, st);
+  figures.push_back(zhat_figure(a, st, I_label));
   for (const auto& ex : paper_scaling_exponents())
     figures.push_back(fluctuation_figure(ex, a, st, I_label));
   figures.push_back(fit_parameter_figure(a, st));
@@ -697,7 +788,7 @@ ReportSummary write_report(const ReportOptions& o) {
     std::map<std::string, std::string> blocks;
     for (std::size_t k = 0; k < runs.size(); ++k) {
       const RunRow& r = runs[k];
-      if (!analysis_detail::same_pressure(r.P, P)) continue;
+      if (!analysis_detail::same_pressure(r.P, P) || r.kind != "shear") continue;
       const double jitter = 1.0 + 0.06 * (r.realization - 1);
       blocks[status_class(r, converged[k])] +=
           dat(static_cast<double>(r.N) * jitter) + " " + dat(r.mu_ext) + "\n";
@@ -857,6 +948,58 @@ ReportSummary write_report(const ReportOptions& o) {
   }
   {
     Table t;
+    t.name = "jamming";
+    t.title = "Jamming reference Z_J(P, N)";
+    t.caption =
+        "Isotropic jobs of each state (compressed at P without shear until jammed; "
+        "<code>jamming</code> view): Z_J and phi_J are means over the jammed realizations, "
+        "errors their standard deviation over sqrt(n) (none with one realization). Z counts "
+        "every particle, rattlers included, as in the shear runs.";
+    t.columns = {"P",   "N",       "n_realizations", "n_jammed", "n_failed",
+                 "Z_J", "Z_J_err", "phi_J",          "phi_J_err"};
+    for (const auto& j : a.jamming) {
+      t.rows.push_back({g(j.P), std::to_string(j.N), std::to_string(j.n_realizations),
+                        std::to_string(j.n_jammed), std::to_string(j.n_failed), g(j.Z_J),
+                        std::isfinite(j.Z_J_err) ? g(j.Z_J_err) : "", g(j.phi_J),
+                        std::isfinite(j.phi_J_err) ? g(j.phi_J_err) : ""});
+      t.html.push_back({g(j.P, 3), std::to_string(j.N),
+                        std::to_string(j.n_jammed) + "/" + std::to_string(j.n_realizations),
+                        std::to_string(j.n_failed), pm(j.Z_J, j.Z_J_err),
+                        pm(j.phi_J, j.phi_J_err)});
+    }
+    tables.push_back(t);
+  }
+  {
+    Table t;
+    t.name = "zhat_fits";
+    t.title = "Z - Z_J fits per state";
+    t.caption =
+        "The paper's Z(I, P) - Z_J(P, N) = A_Z (P<sup>-1/2</sup> I)<sup>alpha_Z</sup> per state, "
+        "I = " +
+        html_escape(icol) +
+        ", usable points, weighted by 1/Z_err<sup>2</sup>; the errors include the shift of "
+        "each parameter when Z_J moves by its error. The paper's hard-sphere limit: A_Z = "
+        "-2.592, alpha_Z = 0.2861. The same columns as the <code>zhat_fits</code> view.";
+    t.columns = {"P",        "N",    "Z_J",     "Z_J_err", "n_jamming",
+                 "n_points", "A_Z",  "A_Z_err", "alpha_Z", "alpha_Z_err",
+                 "R2",       "chi2", "x_min",   "x_max",   "message"};
+    for (const ZhatFit& z : a.zhat_fits) {
+      auto v = [&z](double x) { return z.ok ? g(x) : std::string(); };
+      t.rows.push_back({g(z.P), std::to_string(z.N), std::isfinite(z.Z_J) ? g(z.Z_J) : "",
+                        std::isfinite(z.Z_J_err) ? g(z.Z_J_err) : "", std::to_string(z.n_jamming),
+                        std::to_string(z.n_points), v(z.fit.A), v(z.fit.A_err), v(z.fit.alpha),
+                        v(z.fit.alpha_err), v(z.fit.r2), v(z.fit.chi2_per_dof),
+                        z.n_points > 0 ? g(z.x_min) : "", z.n_points > 0 ? g(z.x_max) : "",
+                        z.message});
+      t.html.push_back({g(z.P, 3), std::to_string(z.N), pm(z.Z_J, z.Z_J_err),
+                        std::to_string(z.n_points), z.ok ? pm(z.fit.A, z.fit.A_err) : "&ndash;",
+                        z.ok ? pm(z.fit.alpha, z.fit.alpha_err) : "&ndash;",
+                        z.ok ? g(z.fit.r2, 4) : "&ndash;", html_escape(z.message)});
+    }
+    tables.push_back(t);
+  }
+  {
+    Table t;
     t.name = "points";
     t.title = "Points";
     t.caption =
@@ -901,11 +1044,12 @@ ReportSummary write_report(const ReportOptions& o) {
     t.name = "jobs";
     t.title = "Jobs";
     t.caption = "The campaign's current jobs (the <code>runs</code> view).";
-    t.columns = {"job_id",           "P",     "N", "mu_ext", "realization", "status",
-                 "analysis_version", "reason"};
+    t.columns = {"job_id",           "P",      "N",   "mu_ext", "realization", "status",
+                 "analysis_version", "reason", "kind"};
     for (const auto& r : runs)
       t.rows.push_back({r.job_id, g(r.P), std::to_string(r.N), g(r.mu_ext),
-                        std::to_string(r.realization), r.status, r.analysis_version, r.reason});
+                        std::to_string(r.realization), r.status, r.analysis_version, r.reason,
+                        r.kind});
     t.show_html = false;
     tables.push_back(t);
   }
@@ -991,6 +1135,9 @@ ReportSummary write_report(const ReportOptions& o) {
       head = {"property", "range", "a", "b", "c", "points", "d", "e", "paper d", "paper e"};
     if (t.name == "points")
       head = {"P", "N", "mu_ext", "done", "usable", "I", "mu", "phi", "Z", "N1/P", "N0/P"};
+    if (t.name == "jamming") head = {"P", "N", "jammed", "failed", "Z_J", "phi_J"};
+    if (t.name == "zhat_fits")
+      head = {"P", "N", "Z_J", "points", "A_Z", "alpha_Z", "R2", "message"};
     h << "<table class=\"data\" id=\"data-" << t.name << "\">\n<tr>";
     for (const auto& c : head) h << "<th>" << html_escape(c) << "</th>";
     h << "</tr>\n";

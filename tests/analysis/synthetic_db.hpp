@@ -21,6 +21,14 @@ struct SyntheticState {
   double mu_c, A_mu, alpha_mu, phi_c, A_phi, alpha_phi;
 };
 
+/// A state's jamming reference and Z - Z_J = A_Z (P^-1/2 I_paper)^alpha_Z (Z_J = 0: none; the
+/// shear points then have Z = 4 + 10 I). Isotropic realizations: Z_J + (r - 1) dZ_J, phi_J +
+/// (r - 1) dphi_J, r = 0..2, plus one failed isotropic job.
+struct SyntheticJamming {
+  double Z_J = 0, A_Z = 0, alpha_Z = 0, phi_J = 0.64;
+  double dZ_J = 0.02, dphi_J = 0.002;
+};
+
 struct SyntheticCampaign {
   std::string name = "synthetic";
   std::vector<SyntheticState> states;
@@ -29,7 +37,16 @@ struct SyntheticCampaign {
   double K = 0.01;             ///< N^a P^b Delta = K (P^c I_paper)^d, d = the paper's d
   bool unusable_point = true;  ///< per state, one extra point: done + arrested + pending
   int series_samples = 50;     ///< samples imported for every done job
+  std::vector<SyntheticJamming> jamming;  ///< per state (may be shorter than states)
+  double eps_Z = 0.01;                    ///< realization offsets of Z with a jamming reference
 };
+
+/// Z of a shear point (realization R) of state SI at I_paper.
+inline double synthetic_Z(const SyntheticCampaign& c, std::size_t si, double P, double I, int r) {
+  if (si >= c.jamming.size() || c.jamming[si].Z_J == 0) return 4 + 10 * I;
+  const SyntheticJamming& j = c.jamming[si];
+  return j.Z_J + j.A_Z * std::pow(I / std::sqrt(P), j.alpha_Z) + (r - 1) * c.eps_Z;
+}
 
 /// The variance the synthetic database stores for PROPERTY at (P, N, I_paper).
 inline double synthetic_delta(const SyntheticCampaign& c, const ScalingExponents& e, double P,
@@ -63,6 +80,7 @@ inline void build_synthetic_db(const std::filesystem::path& path, const Syntheti
   int job = 0;
   auto add_job = [&](int state, const SyntheticState& s, double I, int r, const char* status,
                      bool with_result) {
+    const double Z = synthetic_Z(c, static_cast<std::size_t>(state), s.P, I, r);
     const std::string id = c.name.substr(0, 3) + "j" + std::to_string(job++);
     const double mu = s.mu_c + s.A_mu * std::pow(I, s.alpha_mu) + (r - 1) * c.eps_mu;
     const double phi = s.phi_c - s.A_phi * std::pow(I, s.alpha_phi) + (r - 1) * c.eps_phi;
@@ -85,7 +103,7 @@ inline void build_synthetic_db(const std::filesystem::path& path, const Syntheti
     std::string vals = "'" + id + "', last_insert_rowid(), '" + status + "', 1, 1000, " +
                        std::to_string(c.series_samples) + ", 'then', '{}', " + q(4 * I) + ", " +
                        q(4e-4 * I) + ", " + q(I) + ", " + q(1e-4 * I) + ", " + q(mu) + ", 1e-4, " +
-                       q(phi) + ", 5e-5, " + q(4 + 10 * I) + ", 0.01, " + q(0.1 * I) + ", 0.001, " +
+                       q(phi) + ", 5e-5, " + q(Z) + ", 0.01, " + q(0.1 * I) + ", 0.001, " +
                        q(-0.2 * I) + ", 0.001";
     for (const auto& e : paper_scaling_exponents()) {
       cols += ", \"" + e.property + "_var\"";
@@ -98,7 +116,7 @@ inline void build_synthetic_db(const std::filesystem::path& path, const Syntheti
                "\"Z\") VALUES ('" +
                    id + "', " + std::to_string(k * 100) + ", " + q(k * 0.5) + ", " +
                    q(4 * I * (1 + 0.1 * std::sin(k))) + ", " + q(I * (1 + 0.1 * std::sin(k))) +
-                   ", " + q(mu + 0.01 * std::cos(k)) + ", " + q(phi) + ", " + q(4 + 10 * I) + ")");
+                   ", " + q(mu + 0.01 * std::cos(k)) + ", " + q(phi) + ", " + q(Z) + ")");
     }
   };
   for (std::size_t si = 0; si < c.states.size(); ++si) {
@@ -109,6 +127,31 @@ inline void build_synthetic_db(const std::filesystem::path& path, const Syntheti
       add_job(static_cast<int>(si), s, 1e-4, 0, "done", true);
       add_job(static_cast<int>(si), s, 1e-4, 1, "arrested", true);
       add_job(static_cast<int>(si), s, 1e-4, 2, "pending", false);
+    }
+    if (si < c.jamming.size() && c.jamming[si].Z_J != 0) {
+      const SyntheticJamming& j = c.jamming[si];
+      for (int r = 0; r < 4; ++r) {
+        const std::string id = c.name.substr(0, 3) + "iso" + std::to_string(job++);
+        const bool jammed = r < 3;
+        exec_sql(db,
+                 "INSERT INTO jobs (job_id, N, P, mu_ext, realization, seed, spec, job_dir, "
+                 "status, created_at, kind) VALUES ('" +
+                     id + "', " + std::to_string(s.N) + ", " + q(s.P) + ", 0, " +
+                     std::to_string(r) + ", 1, '{}', '/tmp/" + id + "', '" +
+                     (jammed ? "done" : "failed") + "', 'then', 'isotropic')");
+        exec_sql(db, "INSERT INTO campaign_jobs (campaign_id, job_id, state_index) VALUES (" + cid +
+                         ", '" + id + "', " + std::to_string(si) + ")");
+        if (!jammed) continue;
+        exec_sql(db, "INSERT INTO attempts (job_id, started_at, executor) VALUES ('" + id +
+                         "', 'then', 'local')");
+        exec_sql(db,
+                 "INSERT INTO results (job_id, attempt_id, status, converged, steps, "
+                 "series_samples, recorded_at, raw, \"Z\", \"Z_err\", phi, phi_err, pressure) "
+                 "VALUES ('" +
+                     id + "', last_insert_rowid(), 'done', 1, 5000, 0, 'then', '{}', " +
+                     q(j.Z_J + (r - 1) * j.dZ_J) + ", 0, " + q(j.phi_J + (r - 1) * j.dphi_J) +
+                     ", 0, " + q(s.P) + ")");
+      }
     }
   }
   exec_sql(db, "COMMIT");

@@ -25,12 +25,18 @@ const test::SyntheticState kA{1e-5, 1000, 0.10, 0.60, 0.35, 0.639, 0.30, 0.50};
 const test::SyntheticState kB{1e-4, 3000, 0.10, 0.60, 0.35, 0.639, 0.30, 0.50};
 const test::SyntheticState kC{1e-2, 1000, 0.08, 0.70, 0.45, 0.620, 0.35, 0.55};
 
+// Z_J, A_Z, alpha_Z, phi_J of states A and C.
+const test::SyntheticJamming kJamA{6.05, -1.2, 0.30, 0.638};
+const test::SyntheticJamming kJamC{6.90, -1.8, 0.40, 0.660};
+
 test::SyntheticCampaign campaign() {
   test::SyntheticCampaign c;
   c.states = {kA, kB, kC};
   c.I_paper = test::log_spaced(7e-3, 5e-2, 7);
   // Points outside the fit window, for the fluctuation fits and the figures.
   for (double I : {5e-4, 1e-3, 2e-3, 1e-1}) c.I_paper.push_back(I);
+  // Jamming references (isotropic jobs) for A and C; B has none.
+  c.jamming = {kJamA, {}, kJamC};
   return c;
 }
 
@@ -199,8 +205,74 @@ TEST_F(ReportTest, TablesCarryTheKnownFitParameters) {
     EXPECT_NEAR(d(row, "mu_err"), 2e-3 / std::sqrt(3.0), 1e-10);  // realization scatter
   }
   const Csv jobs = read_csv(o.out / "jobs.csv");
-  EXPECT_EQ(jobs.rows.size(), 3u * (11u * 3u + 3u));
+  EXPECT_EQ(jobs.rows.size(), 3u * (11u * 3u + 3u) + 2u * 4u);  // + isotropic jobs of A and C
   EXPECT_EQ(jobs.rows[0].at("analysis_version"), "1");
+}
+
+TEST_F(ReportTest, JammingReferenceAndZhatFitsCarryTheKnownValues) {
+  ReportOptions o;
+  o.db = db_;
+  o.out = dir_ / "report";
+  (void)write_report(o);
+  // Z_J: the mean of the three jammed realizations; its error their spread / sqrt(3). The
+  // failed isotropic job is counted, not averaged. The isotropic jobs are no points.
+  const Csv jam = read_csv(o.out / "jamming.csv");
+  ASSERT_EQ(jam.rows.size(), 2u);
+  for (const auto& row : jam.rows) {
+    const auto& truth = d(row, "P") < 1e-3 ? kJamA : kJamC;
+    EXPECT_NEAR(d(row, "Z_J"), truth.Z_J, 1e-12);
+    EXPECT_NEAR(d(row, "Z_J_err"), truth.dZ_J / std::sqrt(3.0), 1e-12);
+    EXPECT_NEAR(d(row, "phi_J"), truth.phi_J, 1e-12);
+    EXPECT_NEAR(d(row, "phi_J_err"), truth.dphi_J / std::sqrt(3.0), 1e-12);
+    EXPECT_EQ(row.at("n_realizations"), "4");
+    EXPECT_EQ(row.at("n_jammed"), "3");
+    EXPECT_EQ(row.at("n_failed"), "1");
+  }
+  EXPECT_EQ(read_csv(o.out / "points.csv").rows.size(), 3u * 12u);
+  // Z - Z_J = A_Z (P^-1/2 I)^alpha_Z is recovered per state with a reference; B has none.
+  const Csv zhat = read_csv(o.out / "zhat_fits.csv");
+  ASSERT_EQ(zhat.rows.size(), 3u);
+  int fitted = 0;
+  for (const auto& row : zhat.rows) {
+    if (std::abs(d(row, "P") - kB.P) < 1e-10) {
+      EXPECT_TRUE(row.at("A_Z").empty());
+      EXPECT_NE(row.at("message").find("no jamming reference"), std::string::npos);
+      continue;
+    }
+    ++fitted;
+    const auto& truth = d(row, "P") < 1e-3 ? kJamA : kJamC;
+    EXPECT_NEAR(d(row, "A_Z"), truth.A_Z, 1e-6);
+    EXPECT_NEAR(d(row, "alpha_Z"), truth.alpha_Z, 1e-6);
+    EXPECT_EQ(row.at("n_points"), "11");
+    EXPECT_GT(d(row, "A_Z_err"), 0);  // includes the shift for Z_J +- Z_J_err
+    EXPECT_GT(d(row, "R2"), 0.999999);
+    const double P = d(row, "P");
+    EXPECT_NEAR(d(row, "x_min"), 5e-4 / std::sqrt(P), 1e-9 / std::sqrt(P));
+  }
+  EXPECT_EQ(fitted, 2);
+  for (const char* name : {"Zhat", "Z_I"}) {
+    EXPECT_TRUE(fs::exists(o.out / (std::string(name) + ".gp"))) << name;
+    EXPECT_GT(fs::file_size(o.out / (std::string(name) + ".dat")), 100u) << name;
+  }
+  std::ifstream html(o.out / "index.html");
+  std::stringstream page;
+  page << html.rdbuf();
+  EXPECT_NE(page.str().find("id=\"data-jamming\""), std::string::npos);
+  EXPECT_NE(page.str().find("id=\"fig-Zhat\""), std::string::npos);
+  // Stored: the zhat_fits view, beside the other fits.
+  {
+    auto ro = Store::open(db_, Store::Mode::read_only);
+    const auto a = analyse_campaign(*ro, "synthetic", AnalysisOptions{});
+    auto rw = Store::open(db_, Store::Mode::read_write);
+    store_analysis(*rw, a, "2026-01-01T00:00:00.000Z");
+  }
+  auto ro = Store::open(db_, Store::Mode::read_only);
+  const auto rows =
+      ro->query("SELECT P, Z_J, A_Z, alpha_Z, ok FROM zhat_fits WHERE ok = 1 ORDER BY P");
+  ASSERT_EQ(rows.rows.size(), 2u);
+  EXPECT_NEAR(rows.rows[0][2].get<double>(), kJamA.A_Z, 1e-6);
+  EXPECT_NEAR(rows.rows[1][3].get<double>(), kJamC.alpha_Z, 1e-6);
+  EXPECT_EQ(ro->query("SELECT count(*) FROM points WHERE mu_ext = 0").rows[0][0].get<int>(), 0);
 }
 
 TEST_F(ReportTest, StandardConventionMovesTheWindowAndA) {

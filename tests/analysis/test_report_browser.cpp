@@ -72,6 +72,7 @@ TEST(ReportBrowser, IndexRendersWithoutErrorsAndEveryLinkResolves) {
   c.states = {{1e-5, 1000, 0.10, 0.6, 0.35, 0.639, 0.3, 0.5},
               {1e-2, 3000, 0.08, 0.7, 0.45, 0.62, 0.35, 0.55}};
   c.I_paper = test::log_spaced(1e-3, 8e-2, 9);
+  c.jamming = {{6.05, -1.2, 0.30, 0.638}, {7.0, -1.8, 0.40, 0.66}};  // Z_J and Z - Z_J figures
   test::build_synthetic_db(dir / "s.db", c);
   ReportOptions o;
   o.db = dir / "s.db";
