@@ -59,9 +59,15 @@ std::vector<ZhatFit> fit_zhat(const std::vector<ZhatPoint>& points,
     }
     if (ref == references.end() || ref->n_jammed < 1 || !std::isfinite(ref->Z_J)) {
       f.Z_J = f.Z_J_err = kNaN;
-      f.message =
-          "no jamming reference: the state has no jammed isotropic job (add "
-          "\"isotropic\": true to it in the campaign)";
+      if (ref == references.end() || ref->n_realizations == 0) {
+        f.message = "no jamming reference: the state has no isotropic job (add "
+                    "\"isotropic\": true to it in the campaign)";
+      } else {
+        f.message = "no jamming reference: none of the state's " +
+                    std::to_string(ref->n_realizations) + " isotropic jobs has jammed (" +
+                    std::to_string(ref->n_failed) +
+                    " failed: did not jam in run.max_steps; the others are still open)";
+      }
       out.push_back(f);
       continue;
     }
