@@ -151,10 +151,12 @@ struct Candidate {
 };
 
 // Isotropic (jamming) jobs asked for by a state's or grid's "isotropic": true means the
-// campaign's realizations, a number that many, false or absent none.
+// campaign's realizations, a number that many, false or absent none; an object says
+// {"realizations"?: n, "run"?: {...}} (run settings for those jobs only).
 int isotropic_count(const json* request, int realizations) {
   if (request == nullptr) return 0;
   if (request->is_boolean()) return request->get<bool>() ? realizations : 0;
+  if (request->is_object()) return request->value("realizations", realizations);
   return request->get<int>();
 }
 
@@ -470,6 +472,17 @@ class Builder {
     try {
       state.protocol = protocol_from_json(protocol, c.where + "/protocol");
       state.run = run_from_json(run, c.where + "/run");
+      state.isotropic_run = state.run;
+      if (c.isotropic != nullptr && c.isotropic->is_object() && c.isotropic->contains("run")) {
+        json iso_run = run;
+        iso_run.merge_patch(c.isotropic->at("run"));
+        for (const char* key :
+             {"sample_interval", "min_steps", "max_steps", "checkpoint_interval"}) {
+          if (iso_run[key].is_number_float())
+            iso_run[key] = static_cast<std::int64_t>(iso_run[key].get<double>());
+        }
+        state.isotropic_run = run_from_json(iso_run, c.where + "/isotropic/run");
+      }
     } catch (const SpecError& e) {
       add(e.pointer(), e.message());
       return std::nullopt;
@@ -580,6 +593,7 @@ std::vector<PlannedJob> expand_jobs(const std::vector<CampaignState>& states,
       job.state_index = s;
       job.realization = r;
       job.spec = state_spec;
+      job.spec.run = state.isotropic_run;
       job.spec.kind = JobKind::isotropic;
       job.spec.mu_ext = 0.0;
       job.spec.seed = seed;

@@ -93,7 +93,11 @@ const BadCase kCases[] = {
      "1000",
      1},
     {"isotropic_zero", "/states/0/isotropic", "must be >= 1, found 0", 1},
-    {"isotropic_string", "/states/1/isotropic", "expected boolean or integer, found string", 1},
+    {"isotropic_string", "/states/1/isotropic", "found string", 1},
+    {"isotropic_run_unknown_key", "/states/0/isotropic/run/max_step", "did you mean \"max_steps\"?",
+     1},
+    {"isotropic_run_steps_backwards", "/states/0/isotropic/run/min_steps",
+     "must be <= max_steps (5000), found 10000", 1},
     {"jamming_ke_ratio_zero", "/run/jamming/ke_ratio", "must be > 0, found 0", 1},
     {"local_timeout_negative", "/backend/local/job_timeout_s", "must be > 0, found -5", 1},
     // Every issue of a file is reported, not only the first.

@@ -235,6 +235,31 @@ TEST(JobIdentity, IsotropicJobsFollowTheirStateAndLeaveShearIdsAlone) {
   EXPECT_EQ(ids(expand(none)), ids(expand(kBase)));
 }
 
+TEST(JobIdentity, IsotropicRunSettingsReachOnlyTheIsotropicJobs) {
+  json with = kBase;
+  with["states"][1]["isotropic"] = {{"realizations", 2}, {"run", {{"max_steps", 2e6}}}};
+  const auto c = expand(with);
+  ASSERT_EQ(c.jobs.size(), 17U);
+  std::set<std::string> shear;
+  int isotropic = 0;
+  for (const auto& job : c.jobs) {
+    if (job.spec.kind == rheo::JobKind::shear) {
+      shear.insert(job.job_id);
+      EXPECT_EQ(job.spec.run.max_steps, 100000);
+    } else {
+      ++isotropic;
+      EXPECT_EQ(job.spec.run.max_steps, 2000000);
+      EXPECT_EQ(job.spec.run.min_steps, 10000);  // the rest from the state's run
+      EXPECT_EQ(job.identity.at("run").at("max_steps"), 2000000);
+    }
+  }
+  EXPECT_EQ(isotropic, 2);
+  EXPECT_EQ(shear, ids(expand(kBase)));
+  json default_count = kBase;
+  default_count["states"][1]["isotropic"] = json::object();  // the campaign's realizations
+  EXPECT_EQ(expand(default_count).jobs.size(), 18U);
+}
+
 TEST(JobIdentity, JammingCriteriaChangeOnlyIsotropicIds) {
   json base = kBase;
   base["states"][0]["isotropic"] = 1;

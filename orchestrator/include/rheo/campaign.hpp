@@ -49,6 +49,7 @@ struct CampaignState {
   int isotropic = 0;           ///< isotropic (jamming reference) jobs at its (P, N)
   ProtocolParams protocol;     ///< effective: defaults < campaign < overrides < grid/state
   RunParams run;               ///< effective, same layering
+  RunParams isotropic_run;     ///< of its isotropic jobs: run, then "isotropic": {"run": ...}
 };
 
 struct Campaign {
