@@ -19,6 +19,8 @@ rheo_embed_text(rheo_store_sql store_migration_v3
 rheo_embed_text(rheo_store_sql store_migration_v4 ${PROJECT_SOURCE_DIR}/db/migrations/004_fits.sql)
 rheo_embed_text(rheo_store_sql store_migration_v5
                 ${PROJECT_SOURCE_DIR}/db/migrations/005_placement.sql)
+rheo_embed_text(rheo_store_sql store_migration_v6
+                ${PROJECT_SOURCE_DIR}/db/migrations/006_isotropic.sql)
 rheo_embed_text(rheo_store_sql store_views ${PROJECT_SOURCE_DIR}/db/views.sql)
 target_sources(rheo_core PRIVATE $<TARGET_OBJECTS:rheo_store_sql>)
 # Hardening (issue 8): safe output files, result validation, read-only opening.

@@ -25,7 +25,7 @@ std::vector<PlacementJobRow> Store::placement_runs(std::int64_t campaign_id) con
                       "LEFT JOIN campaign_jobs cj ON cj.job_id = j.job_id AND cj.campaign_id = ?1 "
                       "LEFT JOIN placement_jobs pj ON pj.job_id = j.job_id AND pj.campaign_id = ?1 "
                       "LEFT JOIN results r ON r.job_id = j.job_id "
-                      "WHERE cj.in_campaign = 1 OR pj.job_id IS NOT NULL "
+                      "WHERE (cj.in_campaign = 1 OR pj.job_id IS NOT NULL) AND j.kind = 'shear' "
                       "ORDER BY j.P, j.N, j.mu_ext, j.realization, j.job_id");
   stmt.bind(1, campaign_id);
   std::vector<PlacementJobRow> rows;

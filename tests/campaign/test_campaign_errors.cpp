@@ -56,10 +56,12 @@ const BadCase kCases[] = {
      "unknown property; did you mean \"max_steps\"? expected one of: arrest_min_phi", 1},
     {"unknown_state_key", "/states/0/pressure",
      "unknown property; expected one of: I_convention, I_target, I_tolerance, N, P, "
-     "arrest_boundary, max_probes, mpi_ranks, mu_ext, protocol, run",
+     "arrest_boundary, isotropic, max_probes, mpi_ranks, mu_ext, protocol, run",
      1},
     {"missing_state_mu_ext", "/states/1",
-     "missing: a state needs \"mu_ext\", \"I_target\" or \"arrest_boundary\"", 1},
+     "missing: a state needs \"mu_ext\", \"I_target\", \"arrest_boundary\" or "
+     "\"isotropic\"",
+     1},
     {"min_steps_above_max_steps", "/run/min_steps",
      "must be <= max_steps (100000, set at /run/max_steps), found 200000", 1},
     {"state_max_steps_below_min_steps", "/states/1/run/max_steps",
@@ -94,6 +96,13 @@ const BadCase kCases[] = {
      "must be <= the largest Slurm size class max_N (500 in /backend/slurm/size_classes), found "
      "1000",
      1},
+    {"isotropic_zero", "/states/0/isotropic", "must be >= 1, found 0", 1},
+    {"isotropic_string", "/states/1/isotropic", "found string", 1},
+    {"isotropic_run_unknown_key", "/states/0/isotropic/run/max_step", "did you mean \"max_steps\"?",
+     1},
+    {"isotropic_run_steps_backwards", "/states/0/isotropic/run/min_steps",
+     "must be <= max_steps (5000), found 10000", 1},
+    {"jamming_ke_ratio_zero", "/run/jamming/ke_ratio", "must be > 0, found 0", 1},
     {"local_timeout_negative", "/backend/local/job_timeout_s", "must be > 0, found -5", 1},
     // Every issue of a file is reported, not only the first.
     {"many_issues", "/states/1/mu_ext", "must have at least 1 element(s)", 5},

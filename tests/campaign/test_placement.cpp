@@ -298,8 +298,8 @@ TEST(PlacementCampaign, RefusesAStateWithNothingToRunAndStrayOptions) {
     FAIL() << "accepted";
   } catch (const CampaignError& e) {
     const std::string text = e.what();
-    EXPECT_NE(text.find("t.json: /states/0: missing: a state needs \"mu_ext\", \"I_target\" or "
-                        "\"arrest_boundary\""),
+    EXPECT_NE(text.find("t.json: /states/0: missing: a state needs \"mu_ext\", \"I_target\", "
+                        "\"arrest_boundary\" or \"isotropic\""),
               std::string::npos)
         << text;
     EXPECT_NE(text.find("/states/0/I_tolerance: applies only with \"I_target\""), std::string::npos)
