@@ -3,6 +3,7 @@
 add_library(rheo_common STATIC
   src/json_schema.cpp
   src/job_spec.cpp
+  src/job_status.cpp
   src/protocol.cpp
   src/observables.cpp
   src/steady_state.cpp

@@ -176,8 +176,9 @@ int main(int argc, char** argv) {
   store.reset();
 
   auto reader = rheo::Store::open(db, rheo::Store::Mode::read_only);
-  std::size_t status_bytes = 0;
-  const Timing status = repeat(21, [&] { status_bytes = reader->status().json.dump().size(); });
+  std::size_t status_failures = 0;
+  const Timing status =
+      repeat(21, [&] { status_failures = reader->status().campaigns.at(0).failures.size(); });
   std::size_t run_rows = 0, point_rows = 0;
   const Timing runs =
       repeat(5, [&] { run_rows = reader->query("SELECT * FROM runs").rows.size(); });
@@ -198,7 +199,7 @@ int main(int argc, char** argv) {
       "results of %d samples in %.2f s)\n",
       samples / import_s, samples / import_cpu_s, kJobsWithResults, kSamplesPerJob, import_s);
   print_timing("status()", status,
-               " (" + std::to_string(status_bytes) + " bytes of JSON; target < 100 ms)");
+               " (" + std::to_string(status_failures) + " failures listed; target < 100 ms)");
   print_timing("SELECT * FROM runs", runs, " (" + std::to_string(run_rows) + " rows)");
   print_timing("SELECT * FROM points", points, " (" + std::to_string(point_rows) + " rows)");
   print_timing("usable points, 7 columns", usable, "");

@@ -16,6 +16,7 @@
 #include "rheo/runner.hpp"
 #include "rheo/store.hpp"
 #include "rheo/version.hpp"
+#include "status_view.hpp"
 #include "table.hpp"
 
 namespace fs = std::filesystem;
@@ -140,61 +141,12 @@ std::unique_ptr<rheo::Store> open_existing(const fs::path& db) {
   return rheo::Store::open(db, rheo::Store::Mode::read_only);
 }
 
-std::int64_t count_of(const json& counts, const char* name) {
-  return counts.contains(name) ? counts[name].get<std::int64_t>() : 0;
-}
-
 int cmd_status(const fs::path& db, bool as_json) {
-  auto store = open_existing(db);
-  const json status = store->status().json;
+  const rheo::StatusSummary summary = open_existing(db)->status();
   if (as_json) {
-    std::cout << status.dump(2) << '\n';
-    return kExitSuccess;
-  }
-  const json campaigns = status.value("campaigns", json::array());
-  if (campaigns.empty()) std::cout << db.string() << ": no campaign has been run\n";
-  static const char* kStatuses[] = {"pending",          "running",   "done",  "arrested",
-                                    "non_simple_shear", "box_guard", "failed"};
-  for (const auto& c : campaigns) {
-    const json& counts = c["counts"];
-    std::cout << "campaign \"" << c.value("name", "") << "\": " << c.value("jobs", 0) << " jobs";
-    for (const char* s : kStatuses) {
-      if (count_of(counts, s)) std::cout << ", " << count_of(counts, s) << ' ' << s;
-    }
-    if (c.value("dropped_jobs", 0) > 0) {
-      std::cout << " (" << c.value("dropped_jobs", 0)
-                << " earlier jobs no longer in the campaign are kept)";
-    }
-    std::cout << '\n';
-    std::vector<std::string> header{"P", "N", "jobs"};
-    for (const char* s : kStatuses) header.emplace_back(s);
-    rheo::cli::Table table(header);
-    for (const auto& s : c.value("states", json::array())) {
-      std::vector<std::string> row{fmt_g(s.value("P", 0.0)),
-                                   std::to_string(s.value("N", std::int64_t{0})),
-                                   std::to_string(s.value("jobs", std::int64_t{0}))};
-      for (const char* name : kStatuses) row.push_back(std::to_string(count_of(s["counts"], name)));
-      table.add(row);
-    }
-    table.print(std::cout);
-    const auto running = c.value("running", json::array());
-    if (!running.empty()) {
-      std::cout << "running:\n";
-      for (const auto& r : running) {
-        std::cout << "  " << r.value("job_id", "") << " P=" << fmt_g(r.value("P", 0.0))
-                  << " N=" << r.value("N", 0) << " mu_ext=" << fmt_g(r.value("mu_ext", 0.0))
-                  << " pid " << r.value("pid", 0) << " since " << r.value("started_at", "") << '\n';
-      }
-    }
-    const auto failures = c.value("failures", json::array());
-    if (!failures.empty()) {
-      std::cout << "failures:\n";
-      for (const auto& f : failures) {
-        std::cout << "  " << f.value("job_id", "") << " P=" << fmt_g(f.value("P", 0.0))
-                  << " N=" << f.value("N", 0) << " mu_ext=" << fmt_g(f.value("mu_ext", 0.0))
-                  << " r=" << f.value("realization", 0) << ": " << f.value("message", "") << '\n';
-      }
-    }
+    std::cout << rheo::cli::status_to_json(summary).dump(2) << '\n';
+  } else {
+    rheo::cli::print_status(summary, db.string(), std::cout);
   }
   return kExitSuccess;
 }

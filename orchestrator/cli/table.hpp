@@ -1,11 +1,19 @@
 #pragma once
 // Plain-text tables for the CLI: columns padded to their widest cell, numbers right-aligned.
 #include <algorithm>
+#include <cstdio>
 #include <ostream>
 #include <string>
 #include <vector>
 
 namespace rheo::cli {
+
+/// printf's %g: the CLI's way of printing P, mu_ext and costs.
+inline std::string format_g(double value) {
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%g", value);
+  return buf;
+}
 
 class Table {
  public:

@@ -22,16 +22,6 @@ namespace {
 using sql::Statement;
 using sql::Transaction;
 
-constexpr std::array<std::pair<JobStatus, std::string_view>, 7> kStatusNames{{
-    {JobStatus::pending, "pending"},
-    {JobStatus::running, "running"},
-    {JobStatus::done, "done"},
-    {JobStatus::arrested, "arrested"},
-    {JobStatus::non_simple_shear, "non_simple_shear"},
-    {JobStatus::box_guard, "box_guard"},
-    {JobStatus::failed, "failed"},
-}};
-
 /// Schema scripts by the version they produce: [0] creates version 1 on an empty database,
 /// [k] upgrades version k to k + 1. Append only; never edit a released script.
 const char* const* const kMigrations[] = {
@@ -39,11 +29,6 @@ const char* const* const kMigrations[] = {
     &embedded::store_migration_v2,
 };
 constexpr int kCurrentVersion = static_cast<int>(std::size(kMigrations));
-
-bool is_result_status(JobStatus status) {
-  return status == JobStatus::done || status == JobStatus::arrested ||
-         status == JobStatus::non_simple_shear || status == JobStatus::box_guard;
-}
 
 constexpr std::string_view kNow = "strftime('%Y-%m-%dT%H:%M:%fZ', 'now')";
 
@@ -227,24 +212,9 @@ std::string statement_head(std::string_view sql) {
 
 // --- statuses ----------------------------------------------------------------------------
 
-std::string to_string(JobStatus status) {
-  for (const auto& [value, name] : kStatusNames) {
-    if (value == status) return std::string(name);
-  }
-  return "unknown";
-}
-
 JobStatus job_status_from_string(const std::string& name) {
-  for (const auto& [value, text] : kStatusNames) {
-    if (text == name) return value;
-  }
-  throw StoreError("unknown job status '" + name +
-                   "' (expected pending, running, done, arrested, non_simple_shear, box_guard "
-                   "or failed)");
-}
-
-bool is_terminal(JobStatus status) {
-  return status != JobStatus::pending && status != JobStatus::running;
+  if (const auto status = parse_job_status(name)) return *status;
+  throw StoreError("unknown job status '" + name + "' (expected " + job_status_names() + ")");
 }
 
 // --- opening and migrations --------------------------------------------------------------
@@ -762,34 +732,26 @@ void Store::record_result(std::int64_t attempt_id, const std::string& job_id,
 
 StatusSummary Store::status() const {
   const sql::ReadSnapshot snapshot(db_);  // counts, running and failures from one state
-  nlohmann::json campaigns = nlohmann::json::array();
-  auto zero_counts = [] {
-    nlohmann::json counts = nlohmann::json::object();
-    for (const auto& [value, name] : kStatusNames) counts[std::string(name)] = 0;
-    return counts;
-  };
-  nlohmann::json totals = zero_counts();
-  std::int64_t total_jobs = 0;
+  StatusSummary summary;
+  summary.schema_version = schema_version();
 
-  std::map<std::int64_t, std::size_t> index_of;
+  std::map<std::int64_t, std::size_t> index_of_campaign;
   Statement list(db_,
                  "SELECT campaign_id, name, file, updated_at, "
                  "(SELECT count(*) FROM campaign_jobs cj WHERE cj.campaign_id = c.campaign_id "
                  "AND cj.in_campaign = 0) FROM campaigns c ORDER BY campaign_id");
   while (list.step()) {
-    index_of[list.int64(0)] = campaigns.size();
-    campaigns.push_back({{"campaign_id", list.int64(0)},
-                         {"name", list.text(1)},
-                         {"file", list.text(2)},
-                         {"updated_at", list.text(3)},
-                         {"jobs", 0},
-                         {"dropped_jobs", list.int64(4)},
-                         {"counts", zero_counts()},
-                         {"left", 0},
-                         {"states", nlohmann::json::array()},
-                         {"running", nlohmann::json::array()},
-                         {"failures", nlohmann::json::array()}});
+    index_of_campaign[list.int64(0)] = summary.campaigns.size();
+    StatusSummary::Campaign& campaign = summary.campaigns.emplace_back();
+    campaign.campaign_id = list.int64(0);
+    campaign.name = list.text(1);
+    campaign.file = list.text(2);
+    campaign.updated_at = list.text(3);
+    campaign.dropped_jobs = list.int64(4);
   }
+  auto campaign_of = [&](std::int64_t id) -> StatusSummary::Campaign& {
+    return summary.campaigns[index_of_campaign.at(id)];
+  };
 
   Statement counts(db_,
                    "SELECT cj.campaign_id, cj.state_index, j.P, j.N, j.status, count(*) "
@@ -798,35 +760,28 @@ StatusSummary Store::status() const {
                    "GROUP BY cj.campaign_id, cj.state_index, j.P, j.N, j.status "
                    "ORDER BY cj.campaign_id, cj.state_index, j.P, j.N");
   while (counts.step()) {
-    auto& campaign = campaigns[index_of.at(counts.int64(0))];
-    auto& states = campaign["states"];
+    auto& campaign = campaign_of(counts.int64(0));
     const std::int64_t state_index = counts.int64(1);
     const double P = counts.real(2);
     const std::int64_t N = counts.int64(3);
-    if (states.empty() || states.back()["state_index"] != state_index || states.back()["P"] != P ||
-        states.back()["N"] != N) {
-      states.push_back({{"state_index", state_index},
-                        {"P", P},
-                        {"N", N},
-                        {"jobs", 0},
-                        {"counts", zero_counts()}});
+    if (campaign.states.empty() || campaign.states.back().state_index != state_index ||
+        campaign.states.back().P != P || campaign.states.back().N != N) {
+      campaign.states.push_back({state_index, P, N, 0, {}});
     }
-    const std::string status = counts.text(4);
+    const JobStatus status = job_status_from_string(counts.text(4));
     const std::int64_t n = counts.int64(5);
-    auto& state = states.back();
-    state["jobs"] = state["jobs"].get<std::int64_t>() + n;
-    state["counts"][status] = state["counts"][status].get<std::int64_t>() + n;
-    campaign["jobs"] = campaign["jobs"].get<std::int64_t>() + n;
-    campaign["counts"][status] = campaign["counts"][status].get<std::int64_t>() + n;
-    if (status == "pending" || status == "running") {
-      campaign["left"] = campaign["left"].get<std::int64_t>() + n;
-    }
+    auto& state = campaign.states.back();
+    state.jobs += n;
+    state.counts[status] += n;
+    campaign.jobs += n;
+    campaign.counts[status] += n;
+    if (!is_terminal(status)) campaign.left += n;
   }
 
   Statement all(db_, "SELECT status, count(*) FROM jobs GROUP BY status");
   while (all.step()) {
-    totals[all.text(0)] = all.int64(1);
-    total_jobs += all.int64(1);
+    summary.total_counts[job_status_from_string(all.text(0))] = all.int64(1);
+    summary.total_jobs += all.int64(1);
   }
 
   Statement running(db_,
@@ -837,14 +792,20 @@ StatusSummary Store::status() const {
                     "JOIN campaign_jobs cj ON cj.job_id = a.job_id AND cj.in_campaign = 1 "
                     "WHERE a.ended_at IS NULL ORDER BY a.attempt_id");
   while (running.step()) {
-    nlohmann::json entry = {{"attempt_id", running.int64(1)}, {"job_id", running.text(2)},
-                            {"started_at", running.text(3)},  {"host", running.text(4)},
-                            {"pid", running.int64(5)},        {"executor", running.text(6)},
-                            {"external_id", running.text(7)}, {"last_checkpoint_step", nullptr},
-                            {"P", running.real(9)},           {"N", running.int64(10)},
-                            {"mu_ext", running.real(11)},     {"realization", running.int64(12)}};
-    if (!running.is_null(8)) entry["last_checkpoint_step"] = running.int64(8);
-    campaigns[index_of.at(running.int64(0))]["running"].push_back(std::move(entry));
+    StatusSummary::Running entry;
+    entry.attempt_id = running.int64(1);
+    entry.job_id = running.text(2);
+    entry.started_at = running.text(3);
+    entry.host = running.text(4);
+    entry.pid = running.int64(5);
+    entry.executor = running.text(6);
+    entry.external_id = running.text(7);
+    if (!running.is_null(8)) entry.last_checkpoint_step = running.int64(8);
+    entry.P = running.real(9);
+    entry.N = running.int64(10);
+    entry.mu_ext = running.real(11);
+    entry.realization = running.int64(12);
+    campaign_of(running.int64(0)).running.push_back(std::move(entry));
   }
 
   Statement failures(db_,
@@ -854,20 +815,11 @@ StatusSummary Store::status() const {
                      "WHERE j.status = 'failed' ORDER BY cj.campaign_id, j.P, j.N, "
                      "j.mu_ext, j.realization");
   while (failures.step()) {
-    campaigns[index_of.at(failures.int64(0))]["failures"].push_back(
-        {{"job_id", failures.text(1)},
-         {"P", failures.real(2)},
-         {"N", failures.int64(3)},
-         {"mu_ext", failures.real(4)},
-         {"realization", failures.int64(5)},
-         {"attempts", failures.int64(6)},
-         {"reason", failures.text(7)}});
+    campaign_of(failures.int64(0))
+        .failures.push_back({failures.text(1), failures.real(2), failures.int64(3),
+                             failures.real(4), failures.int64(5), failures.int64(6),
+                             failures.text(7)});
   }
-
-  StatusSummary summary;
-  summary.json = {{"schema_version", schema_version()},
-                  {"campaigns", std::move(campaigns)},
-                  {"totals", {{"jobs", total_jobs}, {"counts", std::move(totals)}}}};
   return summary;
 }
 

@@ -16,7 +16,7 @@ gtest_discover_tests(local_executor_tests DISCOVERY_TIMEOUT 60)
 
 # `rheosweep` end to end with the fake worker and the real Store: outcomes, busy database,
 # SIGINT/SIGTERM, the SIGKILL fault test, query/export/plan.
-add_executable(run_tests test_run.cpp)
+add_executable(run_tests test_run.cpp test_cli_text.cpp)
 target_link_libraries(run_tests PRIVATE rheo_core GTest::gtest_main rheo_warnings)
 target_compile_definitions(run_tests PRIVATE
   RHEOSWEEP_EXE="$<TARGET_FILE:rheosweep>"

@@ -742,38 +742,39 @@ TEST_F(StoreTest, StatusCountsPerCampaignAndStateWithRunningAndFailures) {
   const std::int64_t running = store->begin_attempt(jobs[4].job_id, "local", "node1", 99, "");
   store->record_checkpoint(running, 5000);
 
-  const nlohmann::json status = store->status().json;
-  EXPECT_EQ(status["schema_version"], 2);
-  ASSERT_EQ(status["campaigns"].size(), 1u);
-  const auto& c = status["campaigns"][0];
-  EXPECT_EQ(c["name"], "paper");
-  EXPECT_EQ(c["jobs"], 6);
-  EXPECT_EQ(c["left"], 3);
-  EXPECT_EQ(c["counts"]["done"], 1);
-  EXPECT_EQ(c["counts"]["non_simple_shear"], 1);
-  EXPECT_EQ(c["counts"]["failed"], 1);
-  EXPECT_EQ(c["counts"]["running"], 1);
-  EXPECT_EQ(c["counts"]["pending"], 2);
-  EXPECT_EQ(c["counts"]["box_guard"], 0);
-  ASSERT_EQ(c["states"].size(), 2u);
-  EXPECT_EQ(c["states"][0]["N"], 300);
-  EXPECT_EQ(c["states"][0]["jobs"], 4);
-  EXPECT_EQ(c["states"][0]["counts"]["pending"], 1);
-  EXPECT_EQ(c["states"][1]["P"], 1e-3);
-  EXPECT_EQ(c["states"][1]["counts"]["running"], 1);
-  ASSERT_EQ(c["running"].size(), 1u);
-  EXPECT_EQ(c["running"][0]["job_id"], jobs[4].job_id);
-  EXPECT_EQ(c["running"][0]["host"], "node1");
-  EXPECT_EQ(c["running"][0]["pid"], 99);
-  EXPECT_EQ(c["running"][0]["last_checkpoint_step"], 5000);
-  ASSERT_EQ(c["failures"].size(), 1u);
-  EXPECT_EQ(c["failures"][0]["job_id"], jobs[2].job_id);
-  EXPECT_EQ(c["failures"][0]["reason"], "ERROR: Lost atoms: original 300 current 299");
-  EXPECT_EQ(status["totals"]["jobs"], 6);
+  const StatusSummary status = store->status();
+  EXPECT_EQ(status.schema_version, 2);
+  ASSERT_EQ(status.campaigns.size(), 1u);
+  const auto& c = status.campaigns[0];
+  EXPECT_EQ(c.name, "paper");
+  EXPECT_EQ(c.jobs, 6);
+  EXPECT_EQ(c.left, 3);
+  EXPECT_EQ(c.counts[JobStatus::done], 1);
+  EXPECT_EQ(c.counts[JobStatus::non_simple_shear], 1);
+  EXPECT_EQ(c.counts[JobStatus::failed], 1);
+  EXPECT_EQ(c.counts[JobStatus::running], 1);
+  EXPECT_EQ(c.counts[JobStatus::pending], 2);
+  EXPECT_EQ(c.counts[JobStatus::box_guard], 0);
+  ASSERT_EQ(c.states.size(), 2u);
+  EXPECT_EQ(c.states[0].N, 300);
+  EXPECT_EQ(c.states[0].jobs, 4);
+  EXPECT_EQ(c.states[0].counts[JobStatus::pending], 1);
+  EXPECT_EQ(c.states[1].P, 1e-3);
+  EXPECT_EQ(c.states[1].counts[JobStatus::running], 1);
+  ASSERT_EQ(c.running.size(), 1u);
+  EXPECT_EQ(c.running[0].job_id, jobs[4].job_id);
+  EXPECT_EQ(c.running[0].host, "node1");
+  EXPECT_EQ(c.running[0].pid, 99);
+  EXPECT_EQ(c.running[0].last_checkpoint_step, 5000);
+  ASSERT_EQ(c.failures.size(), 1u);
+  EXPECT_EQ(c.failures[0].job_id, jobs[2].job_id);
+  EXPECT_EQ(c.failures[0].reason, "ERROR: Lost atoms: original 300 current 299");
+  EXPECT_EQ(status.total_jobs, 6);
+  EXPECT_EQ(status.total_counts[JobStatus::failed], 1);
 
   // The same summary from a read-only store (what `rheosweep status` opens).
   store.reset();
-  EXPECT_EQ(open_ro()->status().json, status);
+  EXPECT_EQ(open_ro()->status(), status);
 }
 
 // --- concurrency and crashes -------------------------------------------------------------
@@ -789,7 +790,7 @@ TEST_F(StoreTest, ReadersAreNotBlockedAndSeeOnlyCommittedState) {
                          nullptr, nullptr, nullptr),
             SQLITE_OK);
   const auto start = std::chrono::steady_clock::now();
-  EXPECT_EQ(ro->status().json["campaigns"][0]["counts"]["pending"], 2);
+  EXPECT_EQ(ro->status().campaigns[0].counts[JobStatus::pending], 2);
   EXPECT_EQ(ro->query("SELECT count(*) FROM runs WHERE status = 'failed'").rows[0][0], 0);
   EXPECT_LT(std::chrono::steady_clock::now() - start, std::chrono::seconds(5));  // no busy wait
   ASSERT_EQ(sqlite3_exec(store->handle(), "ROLLBACK", nullptr, nullptr, nullptr), SQLITE_OK);
@@ -871,16 +872,25 @@ TEST_F(StoreTest, KillDuringResultImportLeavesTheLastCommittedState) {
   EXPECT_EQ(store->integrity_check(), "ok");
 }
 
-TEST(JobStatusNames, RoundTripAndTerminality) {
-  for (auto status : {JobStatus::pending, JobStatus::running, JobStatus::done, JobStatus::arrested,
-                      JobStatus::non_simple_shear, JobStatus::box_guard, JobStatus::failed}) {
+TEST(JobStatusNames, TheStoreReadsEveryNameOfTheVocabulary) {
+  for (const JobStatus status : kJobStatuses) {
     EXPECT_EQ(job_status_from_string(to_string(status)), status);
   }
   EXPECT_THROW(job_status_from_string("steady"), StoreError);
-  EXPECT_FALSE(is_terminal(JobStatus::pending));
-  EXPECT_FALSE(is_terminal(JobStatus::running));
-  EXPECT_TRUE(is_terminal(JobStatus::failed));
-  EXPECT_TRUE(is_terminal(JobStatus::box_guard));
+}
+
+// db/schema.sql repeats the vocabulary in a CHECK constraint (SQL cannot include a header):
+// it must accept exactly the names of rheo/job_status.hpp.
+TEST_F(StoreTest, TheSchemaAcceptsExactlyTheJobStatusVocabulary) {
+  auto store = open_rw();
+  const auto campaign = make_campaign("c", {{1e-4, 300, {0.2}}}, 1);
+  store->sync_campaign(campaign, dir_);
+  auto set_status = [&](const std::string& name) {
+    const std::string sql = "UPDATE jobs SET status = '" + name + "'";
+    return sqlite3_exec(store->handle(), sql.c_str(), nullptr, nullptr, nullptr);
+  };
+  for (const JobStatus status : kJobStatuses) EXPECT_EQ(set_status(to_string(status)), SQLITE_OK);
+  EXPECT_NE(set_status("steady"), SQLITE_OK);
 }
 
 }  // namespace

@@ -2,6 +2,7 @@
 // The Store owns every SQL statement of rheosweep. One writer (the orchestrator); WAL mode;
 // foreign keys on; every state change is one transaction; schema in db/ with
 // PRAGMA user_version migrations. Reference: docs/database.md.
+#include <array>
 #include <cstdint>
 #include <filesystem>
 #include <memory>
@@ -12,6 +13,7 @@
 #include <vector>
 
 #include "rheo/campaign.hpp"
+#include "rheo/job_status.hpp"
 
 struct sqlite3;
 
@@ -22,12 +24,9 @@ class StoreError : public std::runtime_error {
   using std::runtime_error::runtime_error;
 };
 
-/// Job states as stored (the `status` column of `runs`).
-/// pending, running, done, arrested, non_simple_shear, box_guard, failed.
-enum class JobStatus { pending, running, done, arrested, non_simple_shear, box_guard, failed };
-std::string to_string(JobStatus status);
-JobStatus job_status_from_string(const std::string& name);  ///< throws StoreError
-bool is_terminal(JobStatus status);  ///< done, arrested, non_simple_shear, box_guard, failed
+/// parse_job_status (rheo/job_status.hpp) for a name read from the database or an event;
+/// throws StoreError naming the valid statuses for any other text.
+JobStatus job_status_from_string(const std::string& name);
 
 struct JobRow {
   std::string job_id;
@@ -64,8 +63,65 @@ struct PlanEntry {
   JobStatus status = JobStatus::pending;  ///< current status when known
 };
 
+/// Jobs per status (indexed by index_of(JobStatus)).
+struct StatusCounts {
+  std::array<std::int64_t, kJobStatusCount> by_status{};
+  std::int64_t& operator[](JobStatus status) { return by_status[index_of(status)]; }
+  std::int64_t operator[](JobStatus status) const { return by_status[index_of(status)]; }
+  bool operator==(const StatusCounts&) const = default;
+};
+
+/// `Store::status()`: what `rheosweep status` shows, read in one snapshot. The CLI turns it
+/// into text or, for `--json`, into the document of docs/database.md.
 struct StatusSummary {
-  nlohmann::json json;  ///< per-campaign, per-state counts and failures (docs/database.md)
+  struct State {  ///< one (P, N) state of a campaign
+    std::int64_t state_index = 0;
+    double P = 0;
+    std::int64_t N = 0;
+    std::int64_t jobs = 0;
+    StatusCounts counts;
+    bool operator==(const State&) const = default;
+  };
+  struct Running {  ///< an open attempt
+    std::int64_t attempt_id = 0;
+    std::string job_id;
+    double P = 0;
+    std::int64_t N = 0;
+    double mu_ext = 0;
+    std::int64_t realization = 0;
+    std::string started_at, host;
+    std::int64_t pid = 0;
+    std::string executor, external_id;
+    std::optional<std::int64_t> last_checkpoint_step;
+    bool operator==(const Running&) const = default;
+  };
+  struct Failure {  ///< a job whose status is failed, with its last failure reason
+    std::string job_id;
+    double P = 0;
+    std::int64_t N = 0;
+    double mu_ext = 0;
+    std::int64_t realization = 0;
+    std::int64_t attempts = 0;
+    std::string reason;
+    bool operator==(const Failure&) const = default;
+  };
+  struct Campaign {
+    std::int64_t campaign_id = 0;
+    std::string name, file, updated_at;
+    std::int64_t jobs = 0;          ///< jobs currently in the campaign
+    std::int64_t dropped_jobs = 0;  ///< earlier jobs no longer in it (in_campaign = 0)
+    std::int64_t left = 0;          ///< pending + running
+    StatusCounts counts;
+    std::vector<State> states;       ///< in state order
+    std::vector<Running> running;    ///< oldest attempt first
+    std::vector<Failure> failures;   ///< by P, N, mu_ext, realization
+    bool operator==(const Campaign&) const = default;
+  };
+  int schema_version = 0;
+  std::vector<Campaign> campaigns;  ///< by campaign id
+  std::int64_t total_jobs = 0;      ///< every job of the database, in a campaign or not
+  StatusCounts total_counts;
+  bool operator==(const StatusSummary&) const = default;
 };
 
 /// Output formats of Store::export_table and format_rows.
