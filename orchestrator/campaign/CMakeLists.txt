@@ -1,6 +1,7 @@
 # campaign: parsing, validation, expansion into jobs, job identity, plan summary.
 target_sources(rheo_core PRIVATE
   campaign.cpp
+  backend_settings.cpp
   schema_issues.cpp
   identity.cpp
   plan_summary.cpp

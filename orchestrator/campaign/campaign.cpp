@@ -166,7 +166,7 @@ class Builder {
         clean("/run") && clean("/protocol") && clean("/overrides") && clean("/mpi_ranks");
     read_rules();
     const auto candidates = read_candidates();
-    read_size_classes();
+    read_backend_settings();
     std::map<std::pair<double, std::int64_t>, std::string> seen;
     for (const auto& candidate : candidates) {
       const auto key = std::make_pair(candidate.P, candidate.N);
@@ -275,28 +275,19 @@ class Builder {
     return out;
   }
 
-  void read_size_classes() {
-    const json::json_pointer pointer("/backend/slurm/size_classes");
-    if (!clean("/backend") || !doc_.contains(pointer)) return;
-    const json& classes = doc_.at(pointer);
-    double previous = 0;
-    for (std::size_t i = 0; i < classes.size(); ++i) {
-      const std::string where = "/backend/slurm/size_classes/" + std::to_string(i);
-      const json& entry = classes[i];
-      const double max_N = entry.at("max_N").get<double>();
-      if (i > 0 && max_N <= previous) {
-        add(where + "/max_N", "must be > max_N of the previous class (" + number_text(previous) +
-                                  "), found " + describe_value(entry.at("max_N")));
-      }
-      if (entry.contains("cores") && entry.contains("mpi_ranks") &&
-          entry.at("mpi_ranks").get<int>() > entry.at("cores").get<int>()) {
-        add(where + "/mpi_ranks", "must be <= cores (" + entry.at("cores").dump() + "), found " +
-                                      entry.at("mpi_ranks").dump());
-      }
-      previous = std::max(previous, max_N);
-    }
-    largest_size_class_ = previous;
+  // The backend object: its values and the rules between them are backend_settings.cpp's.
+  void read_backend_settings() {
+    if (!clean("/backend")) return;
+    std::vector<SettingIssue> found;
+    settings_ = rheo::read_backend_settings(doc_.value("backend", json()), found);
+    for (auto& issue : found) add(std::move(issue.where), std::move(issue.message));
   }
+
+ public:
+  const BackendSettings& backend_settings() const { return settings_; }
+
+ private:
+
 
   std::vector<double> expand_mu_ext(const Candidate& c) {
     std::vector<double> values;
@@ -388,11 +379,7 @@ class Builder {
     check_order(c, origins, protocol, "protocol/d_min", "protocol/d_max");
     check_order(c, origins, run, "run/min_steps", "run/max_steps");
     check_order(c, origins, run, "run/sample_interval", "run/max_steps");
-    if (largest_size_class_ > 0 && static_cast<double>(c.N) > largest_size_class_) {
-      add(c.N_where, "must be <= the largest Slurm size class max_N (" +
-                         number_text(largest_size_class_) +
-                         " in /backend/slurm/size_classes), found " + std::to_string(c.N));
-    }
+    if (auto issue = size_class_issue(settings_.slurm, c.N)) add(c.N_where, *issue);
     auto mu_ext = expand_mu_ext(c);
     if (issues_.size() != before) return std::nullopt;
 
@@ -443,7 +430,7 @@ class Builder {
   std::vector<CampaignIssue>& issues_;
   std::vector<std::string> schema_issue_pointers_;
   std::vector<Rule> rules_;
-  double largest_size_class_ = 0;
+  BackendSettings settings_;
   bool all_candidates_read_ = true;  ///< no state or grid was skipped for schema issues
 };
 
@@ -593,6 +580,7 @@ Campaign build_campaign(const json& doc, const std::string& source,
   campaign.realizations = doc.value("realizations", 1);
   campaign.document = doc;
   campaign.backend = doc.value("backend", json::object());
+  campaign.settings = builder.backend_settings();
   campaign.states = std::move(states);
   campaign.jobs = expand_jobs(campaign.states, campaign.seed, campaign.realizations, issues);
   if (!issues.empty()) throw CampaignError(source, std::move(issues));

@@ -254,22 +254,23 @@ int main(int argc, char** argv) {
                   "worker executable (default: $RHEOSWEEP_WORKER, rheosweep-worker next to "
                   "rheosweep, then PATH)");
   run->add_option("--max-attempts", run_options.max_attempts,
-                  "attempts per job in this run for transient failures (crash, lost worker)")
-      ->check(CLI::PositiveNumber)
-      ->default_val(3);
+                  "attempts per job in this run for transient failures (crash, lost worker); "
+                  "default: the campaign's backend.local.max_attempts, else 3")
+      ->check(CLI::PositiveNumber);
   run->add_option("--timeout", timeout_s,
-                  "per-job wall-clock limit in seconds (SIGTERM, checkpoint, job failed)")
+                  "per-job wall-clock limit in seconds (SIGTERM, checkpoint, job failed); "
+                  "default: the campaign's backend.local.job_timeout_s, else none")
       ->check(CLI::PositiveNumber);
   run->add_option("--kill-grace", kill_grace_s,
                   "seconds between SIGTERM and SIGKILL when stopping a worker")
       ->check(CLI::NonNegativeNumber)
       ->default_val(30);
 
-  double retry_delay_s = 2;
+  std::optional<double> retry_delay_s;
   run->add_option("--retry-delay", retry_delay_s,
-                  "seconds before the first retry of a transient failure (doubles each time)")
-      ->check(CLI::NonNegativeNumber)
-      ->default_val(2);
+                  "seconds before the first retry of a transient failure (doubles each time); "
+                  "default: the campaign's backend.local.retry_backoff_s, else 2")
+      ->check(CLI::NonNegativeNumber);
 
   auto* status = app.add_subcommand("status", "progress per state and each failure's reason");
   status->add_option("--db", db, "SQLite database")->required();
@@ -346,8 +347,10 @@ int main(int argc, char** argv) {
       if (timeout_s) run_options.timeout = std::chrono::seconds(*timeout_s);
       run_options.kill_grace =
           std::chrono::milliseconds(static_cast<std::int64_t>(kill_grace_s * 1000.0));
-      run_options.backoff_initial =
-          std::chrono::milliseconds(static_cast<std::int64_t>(retry_delay_s * 1000.0));
+      if (retry_delay_s) {
+        run_options.backoff_initial =
+            std::chrono::milliseconds(static_cast<std::int64_t>(*retry_delay_s * 1000.0));
+      }
       return rheo::run_campaign(run_options);
     }
     if (*fit || *plot) {

@@ -409,7 +409,7 @@ Backend make_backend(const RunOptions& options, const Campaign& campaign, int co
   if (options.backend == "local") {
     b.executor = std::make_unique<LocalExecutor>(cores);
   } else if (options.backend == "slurm") {
-    b.settings = slurm_settings_from_json(campaign.backend);
+    b.settings = campaign.settings.slurm;
     if (options.cores > 0) b.settings->max_queued_cores = options.cores;
     auto slurm = make_slurm_executor(*b.settings);
     b.slurm = slurm.get();
@@ -532,6 +532,16 @@ std::vector<std::string> mpi_launcher(const RunOptions& options, int ranks) {
 
 }  // namespace
 
+RunControls run_controls(const RunOptions& options, const LocalSettings& campaign_local) {
+  RunControls controls;
+  if (campaign_local.max_attempts) controls.max_attempts = *campaign_local.max_attempts;
+  if (options.max_attempts) controls.max_attempts = *options.max_attempts;
+  controls.timeout = options.timeout ? options.timeout : campaign_local.job_timeout;
+  if (campaign_local.retry_backoff) controls.backoff_initial = *campaign_local.retry_backoff;
+  if (options.backoff_initial) controls.backoff_initial = *options.backoff_initial;
+  return controls;
+}
+
 fs::path jobs_root_for(const fs::path& db) {
   return fs::path(db.string() + ".jobs");
 }
@@ -637,12 +647,14 @@ int run_campaign(const RunOptions& options) {
                campaign.name, campaign.jobs.size(), finished_before, runnable.size(), capacity,
                capacity == 1 ? "" : "s", options.backend, options.db.string());
 
+  const RunControls controls =
+      run_controls(options, backend.slurm ? LocalSettings{} : campaign.settings.local);
   SchedulerOptions sched;
   sched.worker_command = options.worker_command;
-  sched.max_attempts = options.max_attempts;
-  sched.timeout = options.timeout;
+  sched.max_attempts = controls.max_attempts;
+  sched.timeout = controls.timeout;
   sched.kill_grace = options.kill_grace;
-  sched.backoff_initial = options.backoff_initial;
+  sched.backoff_initial = controls.backoff_initial;
   sched.enforce_timeout = !backend.slurm;  // it would count queue time
   if (backend.slurm && options.timeout) {
     spdlog::warn(

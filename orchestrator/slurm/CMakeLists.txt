@@ -1,6 +1,6 @@
 # slurm executor
 target_sources(rheo_core PRIVATE
   command.cpp
-  slurm_settings.cpp
+  slurm_states.cpp
   slurm_executor.cpp
 )

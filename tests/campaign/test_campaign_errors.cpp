@@ -92,6 +92,8 @@ const BadCase kCases[] = {
      "must be <= the largest Slurm size class max_N (500 in /backend/slurm/size_classes), found "
      "1000",
      1},
+    {"backend_lead_beyond_time_limit", "/backend/slurm/checkpoint_signal_lead_s",
+     "must be shorter than size_classes/0/time_limit (00:05:00), found 600 s", 1},
     {"local_timeout_negative", "/backend/local/job_timeout_s", "must be > 0, found -5", 1},
     // Every issue of a file is reported, not only the first.
     {"many_issues", "/states/1/mu_ext", "must have at least 1 element(s)", 5},

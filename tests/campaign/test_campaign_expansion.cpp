@@ -114,6 +114,10 @@ TEST(CampaignExpansion, LayeredFileExpandsEveryForm) {
   EXPECT_EQ(c.backend.at("slurm").at("partition"), "compute");
   EXPECT_EQ(c.backend.at("slurm").at("size_classes").size(), 2U);
   EXPECT_EQ(c.backend.at("local").at("max_attempts"), 3);
+  // ... and read once into typed settings for the runner and the executors.
+  EXPECT_EQ(c.settings.local.max_attempts, 3);
+  EXPECT_EQ(c.settings.slurm.partition, "compute");
+  ASSERT_EQ(c.settings.slurm.size_classes.size(), 2U);
   EXPECT_EQ(c.document.at("name"), "layered");
 }
 

@@ -67,17 +67,17 @@ TEST(SlurmSettings, EmptyBackendGivesDefaults) {
 
 TEST(SlurmSettings, ErrorsNameTheField) {
   EXPECT_EQ(error_of({{"slurm", {{"partiton", "x"}}}})
-                .rfind("backend/slurm/partiton: unknown setting", 0),
+                .rfind("/backend/slurm/partiton: unknown setting", 0),
             0u);
   EXPECT_NE(error_of({{"slurm", {{"size_classes", {{{"max_N", 10}, {"time_limit", "soon"}}}}}}})
-                .find("backend/slurm/size_classes/0/time_limit: not a Slurm time limit"),
+                .find("/backend/slurm/size_classes/0/time_limit: not a Slurm time limit"),
             std::string::npos);
   EXPECT_NE(
       error_of({{"slurm", {{"size_classes", {{{"max_N", 10}, {"mpi_ranks", 4}, {"cores", 2}}}}}}})
-          .find("size_classes/0/cores: must be >= mpi_ranks (4), found 2"),
+          .find("size_classes/0/mpi_ranks: must be <= cores (2), found 4"),
       std::string::npos);
   EXPECT_NE(error_of({{"slurm", {{"size_classes", {{{"max_N", 100}}, {{"max_N", 50}}}}}}})
-                .find("size_classes/1/max_N: must be larger than the previous class's (100)"),
+                .find("size_classes/1/max_N: must be > max_N of the previous class (100), found 50"),
             std::string::npos);
   EXPECT_NE(error_of({{"slurm",
                        {{"checkpoint_signal_lead_s", 600},
@@ -87,6 +87,41 @@ TEST(SlurmSettings, ErrorsNameTheField) {
   EXPECT_NE(error_of({{"slurm", {{"extra_sbatch", {"qos=x"}}}}})
                 .find("extra_sbatch/0: must be an sbatch option starting with '-'"),
             std::string::npos);
+}
+
+// A campaign hears of every mistake at once, not only of the first.
+TEST(SlurmSettings, EveryIssueIsReported) {
+  try {
+    backend_settings_from_json(
+        {{"local", {{"max_attempts", 0}}},
+         {"slurm", {{"partition", 5}, {"size_classes", {{{"max_N", 100}}, {{"max_N", 50}}}}}}});
+    FAIL() << "no error";
+  } catch (const BackendSettingsError& error) {
+    std::vector<std::string> where;
+    for (const auto& issue : error.issues()) where.push_back(issue.where);
+    EXPECT_EQ(where, (std::vector<std::string>{"/backend/local/max_attempts",
+                                               "/backend/slurm/partition",
+                                               "/backend/slurm/size_classes/1/max_N"}));
+  }
+}
+
+TEST(SlurmSettings, LocalSettingsAreReadToo) {
+  const auto settings = backend_settings_from_json(
+      {{"local", {{"job_timeout_s", 0.5}, {"max_attempts", 1}, {"retry_backoff_s", 30}}}});
+  EXPECT_EQ(settings.local.job_timeout, std::chrono::seconds(1));  // rounded up
+  EXPECT_EQ(settings.local.max_attempts, 1);
+  EXPECT_EQ(settings.local.retry_backoff, std::chrono::milliseconds(30000));
+  EXPECT_EQ(backend_settings_from_json(nlohmann::json::object()).local, LocalSettings{});
+}
+
+TEST(SlurmSettings, EveryStateMustFitASizeClass) {
+  const auto settings = slurm_settings_from_json(
+      {{"slurm", {{"size_classes", {{{"max_N", 3000}, {"time_limit", "01:00:00"}}}}}}});
+  EXPECT_EQ(size_class_issue(settings, 3000), std::nullopt);
+  EXPECT_EQ(size_class_issue(settings, 3001),
+            "must be <= the largest Slurm size class max_N (3000 in "
+            "/backend/slurm/size_classes), found 3001");
+  EXPECT_EQ(size_class_issue(SlurmSettings{}, 1'000'000), std::nullopt);  // no classes
 }
 
 TEST(SlurmStates, RetryPolicyPerState) {

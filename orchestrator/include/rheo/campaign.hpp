@@ -7,6 +7,7 @@
 #include <string>
 #include <vector>
 
+#include "rheo/backend_settings.hpp"
 #include "rheo/job_spec.hpp"
 
 namespace rheo {
@@ -56,7 +57,8 @@ struct Campaign {
   std::uint64_t seed = 0;
   int realizations = 1;
   nlohmann::json document;  ///< the campaign as read (after validation)
-  nlohmann::json backend;   ///< backend settings ({} when absent), docs/campaigns.md
+  nlohmann::json backend;   ///< the `backend` object as written ({} when absent)
+  BackendSettings settings;  ///< the same, read and checked (rheo/backend_settings.hpp)
   std::vector<CampaignState> states;
   std::vector<PlannedJob> jobs;  ///< every simulation, in state / mu_ext / realization order
 };

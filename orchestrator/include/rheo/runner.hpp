@@ -8,6 +8,8 @@
 #include <string>
 #include <vector>
 
+#include "rheo/backend_settings.hpp"
+
 namespace rheo {
 
 /// A runtime failure of `run` (exit code 1): database in use, unusable worker, store error...
@@ -22,16 +24,28 @@ struct RunOptions {
   int cores = 0;                                ///< -j; 0: the number of cores of this machine
   std::string backend = "local";                ///< "local" or "slurm"
   std::vector<std::string> worker_command;      ///< argv prefix of the worker, [0] an absolute path
-  int max_attempts = 3;                         ///< per job and run
-  std::optional<std::chrono::seconds> timeout;  ///< per job
+  // The retry controls: a value given here (the command line) wins over the campaign's
+  // backend.local setting (local backend), which wins over the default (run_controls).
+  std::optional<int> max_attempts;              ///< per job and run; default 3
+  std::optional<std::chrono::seconds> timeout;  ///< per job; default none
   std::chrono::milliseconds kill_grace{30000};
-  std::chrono::milliseconds backoff_initial{2000};
+  std::optional<std::chrono::milliseconds> backoff_initial;  ///< first retry delay; default 2 s
   enum class Progress { automatic, live, plain } progress = Progress::automatic;
   /// Local backend: how a job with mpi_ranks > 1 is started; "{ranks}" is substituted and
   /// argv[0] is looked up on PATH. Open MPI's mpirun (Debian's); --oversubscribe lets a job
   /// wider than the machine run (alone) anyway.
   std::vector<std::string> mpi_launcher = {"mpirun", "--oversubscribe", "-np", "{ranks}"};
 };
+
+/// The retry controls a run uses: OPTIONS' value where given, else the campaign's
+/// backend.local value (CAMPAIGN_LOCAL; the runner passes it for the local backend only), else
+/// the default (3 attempts, no timeout, 2 s first retry delay).
+struct RunControls {
+  int max_attempts = 3;
+  std::optional<std::chrono::seconds> timeout;
+  std::chrono::milliseconds backoff_initial{2000};
+};
+RunControls run_controls(const RunOptions& options, const LocalSettings& campaign_local);
 
 /// Where job directories live for database DB: "<DB>.jobs/" next to it (<DB>.jobs/<job_id>/).
 std::filesystem::path jobs_root_for(const std::filesystem::path& db);
