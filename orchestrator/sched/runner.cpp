@@ -392,6 +392,7 @@ class StoreSink final : public SchedulerSink {
   Store& store_;
   std::string executor_;
   std::map<std::string, JobRow> rows_;
+  bool slurm() const { return settings.has_value(); }
   Progress& progress_;
   std::map<std::string, std::int64_t> attempt_ids_;
   std::set<std::string> warned_garbage_;
@@ -400,36 +401,37 @@ class StoreSink final : public SchedulerSink {
 
 struct Backend {
   std::unique_ptr<Executor> executor;
-  SlurmExecutor* slurm = nullptr;         ///< the executor, when it is Slurm
   std::optional<SlurmSettings> settings;  ///< Slurm only
 };
 
 Backend make_backend(const RunOptions& options, const Campaign& campaign, int cores) {
   Backend b;
-  if (options.backend == "local") {
+  if (options.backend == kLocalExecutorName) {
     b.executor = std::make_unique<LocalExecutor>(cores);
   } else if (options.backend == "slurm") {
     b.settings = campaign.settings.slurm;
     if (options.cores > 0) b.settings->max_queued_cores = options.cores;
-    auto slurm = make_slurm_executor(*b.settings);
-    b.slurm = slurm.get();
-    b.executor = std::move(slurm);
+    b.executor = make_slurm_executor(*b.settings);
   } else {
     throw RunError("unknown backend '" + options.backend + "' (expected local or slurm)");
   }
   return b;
 }
 
-/// Attempts under Slurm are re-attached instead (their workers run on): the result maps their
-/// job ids to the executor's launch id and the attempt id.
+/// Attempts the executor re-attached (their workers run on): the result maps their job ids to
+/// the executor's launch id and the attempt id.
 struct Adopted {
   LaunchId launch = 0;
   std::int64_t attempt_id = 0;
 };
 
-/// Ends the attempts a crashed orchestrator left open. Their workers are killed first; a
-/// result the worker completed meanwhile (result.json) is recorded instead of recomputed.
-std::map<std::string, Adopted> recover(Store& store, SlurmExecutor* slurm) {
+/// Ends the attempts a crashed orchestrator left open. An attempt of this run's executor is
+/// re-attached when the executor can (Executor::reattach). Local workers are killed; a result
+/// such a worker completed meanwhile (result.json) is recorded instead of recomputed. An
+/// attempt of another executor that re-attaches makes the run refuse to start (no job may
+/// run twice).
+std::map<std::string, Adopted> recover(Store& store, Executor& executor,
+                                       const std::string& executor_name) {
   std::map<std::string, Adopted> adopted;
   const auto open = store.open_attempts();
   if (open.empty()) return adopted;
@@ -440,21 +442,24 @@ std::map<std::string, Adopted> recover(Store& store, SlurmExecutor* slurm) {
     auto row = store.job(a.job_id);
     if (!row) continue;
     dirs[a.attempt_id] = row->job_dir;
-    if (a.executor == "slurm") {
-      if (!slurm) {
-        throw RunError("attempt " + std::to_string(a.attempt_id) + " of job " + a.job_id +
-                       " runs under Slurm (job " +
-                       (a.external_id.empty() ? std::string("?") : a.external_id) +
-                       "); run with --backend slurm to re-attach it");
-      }
-      if (auto id = slurm->adopt(a.job_id, a.external_id, row->job_dir, 0)) {
-        adopted[a.job_id] = Adopted{*id, a.attempt_id};
-        spdlog::info("job {}: re-attached to Slurm job {}", a.job_id, slurm->external_id(*id));
+    if (a.executor == executor_name) {
+      const Reattachment r = executor.reattach({a.job_id, row->job_dir, a.external_id, 0});
+      if (r.kind == Reattachment::Kind::attached) {
+        adopted[a.job_id] = Adopted{r.id, a.attempt_id};
+        spdlog::info("job {}: re-attached to {}", a.job_id, r.description);
         continue;
       }
-      store.abandon_attempt(a.attempt_id, "orchestrator stopped before Slurm accepted attempt " +
-                                              std::to_string(a.attempt_id));
-      continue;
+      if (r.kind == Reattachment::Kind::never_started) {
+        store.abandon_attempt(a.attempt_id, "orchestrator stopped before the " + executor_name +
+                                                " executor accepted attempt " +
+                                                std::to_string(a.attempt_id));
+        continue;
+      }
+    } else if (a.executor != kLocalExecutorName) {
+      throw RunError("attempt " + std::to_string(a.attempt_id) + " of job " + a.job_id +
+                     " runs under " + a.executor + " (job " +
+                     (a.external_id.empty() ? std::string("?") : a.external_id) +
+                     "); run with --backend " + a.executor + " to re-attach it");
     }
     local.push_back(a);
     job_files.insert((fs::path(row->job_dir) / "JOB.json").string());
@@ -626,7 +631,7 @@ int run_campaign(const RunOptions& options) {
 
   Backend backend = make_backend(options, campaign, cores);
   SignalGuard signals;
-  const auto adopted = recover(*store, backend.slurm);
+  const auto adopted = recover(*store, *backend.executor, options.backend);
   const std::int64_t campaign_id = store->sync_campaign(campaign, jobs_root);
   const auto runnable = store->runnable_jobs(campaign_id);
 
@@ -648,15 +653,15 @@ int run_campaign(const RunOptions& options) {
                capacity == 1 ? "" : "s", options.backend, options.db.string());
 
   const RunControls controls =
-      run_controls(options, backend.slurm ? LocalSettings{} : campaign.settings.local);
+      run_controls(options, backend.slurm() ? LocalSettings{} : campaign.settings.local);
   SchedulerOptions sched;
   sched.worker_command = options.worker_command;
   sched.max_attempts = controls.max_attempts;
   sched.timeout = controls.timeout;
   sched.kill_grace = options.kill_grace;
   sched.backoff_initial = controls.backoff_initial;
-  sched.enforce_timeout = !backend.slurm;  // it would count queue time
-  if (backend.slurm && options.timeout) {
+  sched.enforce_timeout = !backend.slurm();  // it would count queue time
+  if (backend.slurm() && options.timeout) {
     spdlog::warn(
         "--timeout is not used with --backend slurm: each size class's time_limit "
         "applies (docs/slurm.md)");
@@ -678,8 +683,10 @@ int run_campaign(const RunOptions& options) {
     if (backend.settings && !backend.settings->size_classes.empty()) {
       job_cores = std::max(1, backend.settings->size_class_for(spec.N).cores);
     }
-    ScheduledJob job{r.job_id, dir, job_cores, r.cost, r.has_checkpoint, {}};
-    if (!backend.slurm && spec.mpi_ranks > 1) job.launcher = mpi_launcher(options, spec.mpi_ranks);
+    ScheduledJob job{r.job_id, dir, job_cores, r.cost, r.has_checkpoint, {}, spec.N, spec.mpi_ranks};
+    if (!backend.slurm() && spec.mpi_ranks > 1) {
+      job.launcher = mpi_launcher(options, spec.mpi_ranks);
+    }
     jobs.push_back(std::move(job));
     rows.emplace(r.job_id, r);
   }

@@ -164,6 +164,8 @@ void Scheduler::launch(std::size_t queue_index) {
   request.argv.push_back((run.job.job_dir / "JOB.json").string());
   if (run.resume) request.argv.push_back("--resume");
   request.cores = run.job.cores;
+  request.N = run.job.N;
+  request.ranks = run.job.ranks;
   request.resume = run.resume;
   request.timeout = options_.timeout;
 

@@ -20,7 +20,6 @@
 #include <thread>
 
 #include "command.hpp"
-#include "rheo/job_spec.hpp"
 #include "rheo/protocol.hpp"
 
 namespace rheo {
@@ -978,25 +977,15 @@ LaunchId SlurmExecutor::launch(const LaunchRequest& request) {
     throw std::runtime_error("slurm executor: job " + request.job_id +
                              ": job directory name contains a newline");
   const fs::path job_dir = fs::absolute(request.job_dir);
-  std::int64_t N = 0;
-  int spec_ranks = request.cores;
-  if (fs::exists(job_dir / "JOB.json")) {
-    try {
-      const JobSpec spec = load_job_spec(job_dir / "JOB.json");
-      N = spec.N;
-      spec_ranks = std::max(spec_ranks, spec.mpi_ranks);
-    } catch (const std::exception& error) {
-      throw std::runtime_error("slurm executor: job " + request.job_id + ": " + error.what());
-    }
-  }
+  const int spec_ranks = std::max(1, request.ranks);
   Impl::Launch launch;
   launch.id = impl.next_id++;
   launch.job_id = request.job_id;
   launch.job_dir = job_dir;
   std::size_t class_index = 0;
-  SlurmSizeClass size_class{0, "01:00:00", std::max(1, spec_ranks), std::max(1, spec_ranks)};
+  SlurmSizeClass size_class{0, "01:00:00", std::max(spec_ranks, request.cores), spec_ranks};
   if (!impl.settings.size_classes.empty()) {
-    const auto& chosen = impl.settings.size_class_for(N);
+    const auto& chosen = impl.settings.size_class_for(request.N);
     class_index = static_cast<std::size_t>(&chosen - impl.settings.size_classes.data());
     size_class = chosen;
   }
@@ -1065,6 +1054,20 @@ void SlurmExecutor::terminate(LaunchId id) {
 }
 
 void SlurmExecutor::kill(LaunchId id) {
+Reattachment SlurmExecutor::reattach(const ReattachRequest& request) {
+  Reattachment out;
+  const auto id =
+      adopt(request.job_id, request.external_id, request.job_dir, request.stdout_offset);
+  if (!id) {
+    out.kind = Reattachment::Kind::never_started;
+    return out;
+  }
+  out.kind = Reattachment::Kind::attached;
+  out.id = *id;
+  out.description = "Slurm job " + external_id(*id);
+  return out;
+}
+
   auto& launch = impl_->get(id);
   launch.kill_requested = true;
   if (!launch.submitted) {

@@ -141,6 +141,16 @@ TEST(LocalExecutor, KillReachesTheWholeProcessGroup) {
   EXPECT_FALSE(alive(grandchild));
 }
 
+// Local workers die with (or are killed by the runner after) the orchestrator: the Executor
+// interface's default answers that it cannot re-attach them.
+TEST(LocalExecutor, CannotReattach) {
+  LocalExecutor executor(1);
+  Executor& as_executor = executor;
+  EXPECT_EQ(as_executor.reattach({"job", "/tmp", "", 0}).kind,
+            Reattachment::Kind::not_supported);
+  EXPECT_EQ(executor.active(), 0u);
+}
+
 TEST(LocalExecutor, MissingExecutableThrowsWithContext) {
   TempDir dir;
   LocalExecutor ex(1);

@@ -314,6 +314,12 @@ TEST_F(SlurmExecutorTest, RestartedOrchestratorAdoptsWithoutResubmitting) {
       second.adopt("adopt-never-submitted", "", root_ / "jobs" / "adopt-never-submitted", 0);
   ASSERT_TRUE(running && finished);
   EXPECT_FALSE(never.has_value()) << "no submission recorded: the runner launches it again";
+  // The runner reaches adopt() through the Executor interface.
+  Executor& as_executor = second;
+  EXPECT_EQ(as_executor
+                .reattach({"adopt-never-submitted", root_ / "jobs" / "adopt-never-submitted", "", 0})
+                .kind,
+            Reattachment::Kind::never_started);
   EXPECT_EQ(second.external_id(*finished), finished_id) << "found through slurm.job_id";
   EXPECT_EQ(second.active(), 2u);
   Collected got;
@@ -414,6 +420,8 @@ TEST_F(SlurmExecutorTest, RealWorkerRunsWithTwoMpiRanks) {
   r.job_dir = spec.job_dir;
   r.argv = {worker, "--job", (spec.job_dir / "JOB.json").string()};
   r.cores = 2;
+  r.N = spec.N;
+  r.ranks = spec.mpi_ranks;
   const LaunchId id = executor.launch(r);
   Collected got;
   collect(executor, got, 1, 240s);

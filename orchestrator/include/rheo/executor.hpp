@@ -16,7 +16,9 @@ struct LaunchRequest {
   std::string job_id;
   std::filesystem::path job_dir;  ///< holds JOB.json; the worker writes only here
   std::vector<std::string> argv;  ///< full argument vector, argv[0] = worker executable
-  int cores = 1;                  ///< cores the job occupies (MPI ranks)
+  int cores = 1;                  ///< cores the job occupies
+  std::int64_t N = 0;             ///< particles (JOB.json's N): Slurm picks the size class by it
+  int ranks = 1;                  ///< MPI ranks the job wants (JOB.json's mpi_ranks)
   bool resume = false;            ///< argv already carries --resume when true
   std::optional<std::chrono::seconds> timeout;  ///< wall-clock limit, if any
 };
@@ -43,6 +45,26 @@ struct ExecutorEvent {
   std::string external_id;  ///< e.g. Slurm job id
 };
 
+/// An attempt that an earlier orchestrator started and recorded, to be re-attached.
+struct ReattachRequest {
+  std::string job_id;
+  std::filesystem::path job_dir;
+  std::string external_id;          ///< as recorded for the attempt (may be empty)
+  std::uint64_t stdout_offset = 0;  ///< protocol bytes already seen (0: every line again)
+};
+
+/// What became of a ReattachRequest.
+struct Reattachment {
+  enum class Kind {
+    attached,        ///< watched again under `id`; its events come from later polls
+    never_started,   ///< the executor shows no trace of it: launch the job again
+    not_supported,   ///< this executor cannot re-attach (its workers die with the orchestrator)
+  };
+  Kind kind = Kind::not_supported;
+  LaunchId id = 0;          ///< when attached
+  std::string description;  ///< when attached, for the log: e.g. "Slurm job 1234"
+};
+
 class Executor {
  public:
   virtual ~Executor() = default;
@@ -58,6 +80,14 @@ class Executor {
   virtual void kill(LaunchId id) = 0;
   /// Workers launched and not yet reported exited.
   virtual std::size_t active() const = 0;
+  /// Takes over a worker of an attempt recorded by an earlier orchestrator (recovery after a
+  /// crash or a SIGKILL of `run`). Executors whose workers outlive the orchestrator (Slurm)
+  /// override it; the default cannot re-attach, and the runner then stops the leftover worker
+  /// itself and closes the attempt.
+  virtual Reattachment reattach(const ReattachRequest& request) {
+    (void)request;
+    return {};
+  }
 };
 
 }  // namespace rheo

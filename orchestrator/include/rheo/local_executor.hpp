@@ -14,6 +14,11 @@
 
 namespace rheo {
 
+/// The backend name of the local executor (`run --backend local`, attempts.executor). Its
+/// workers are processes of this machine: the runner finds and stops those an orchestrator
+/// that died left behind, in /proc.
+inline constexpr const char* kLocalExecutorName = "local";
+
 class LocalExecutor final : public Executor {
  public:
   /// CORES: the capacity reported to the scheduler (-j), >= 1.

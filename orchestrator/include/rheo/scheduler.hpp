@@ -63,6 +63,8 @@ struct ScheduledJob {
   bool resume = false;            ///< first launch resumes from the job dir's checkpoint
   /// Prepended to the worker command for this job, e.g. {"/usr/bin/mpirun", "-np", "4"}.
   std::vector<std::string> launcher;
+  std::int64_t N = 0;  ///< particles, passed on in LaunchRequest::N
+  int ranks = 1;       ///< MPI ranks, passed on in LaunchRequest::ranks
 };
 
 /// How one attempt ended (stored as the attempt's outcome, see to_string).
@@ -152,7 +154,7 @@ class Scheduler {
   void add(ScheduledJob job);
 
   /// Takes over a worker launched by an earlier orchestrator and re-attached by the executor
-  /// (e.g. SlurmExecutor::adopt): it counts as running attempt ATTEMPT of JOB under launch ID,
+  /// (Executor::reattach): it counts as running attempt ATTEMPT of JOB under launch ID,
   /// its events come from later polls. Throws std::invalid_argument like add().
   void adopt(ScheduledJob job, LaunchId id, int attempt = 1);
 

@@ -56,7 +56,8 @@ class SlurmExecutor : public Executor {
   /// writes slurm-job.sh). Unpacked jobs are submitted at once (sbatch; throws
   /// std::runtime_error with sbatch's message); packed ones at the next poll(), as one array
   /// per size class (an sbatch failure then arrives as an `exited` event).
-  /// The size class comes from N in JOB.json in the job directory (request.cores if absent).
+  /// The size class comes from request.N; without size classes the job gets request.ranks
+  /// ranks on request.cores cores.
   /// request.timeout is not used (the scheduler enforces its own timeouts).
   LaunchId launch(const LaunchRequest& request) override;
   /// Events: `started` when the worker begins (external_id = Slurm id, host, pid on that
@@ -69,6 +70,8 @@ class SlurmExecutor : public Executor {
   /// scancel: the whole allocation ends now.
   void kill(LaunchId id) override;
   std::size_t active() const override;
+  /// adopt() for the runner's recovery: attached, or never_started when adopt() returns nullopt.
+  Reattachment reattach(const ReattachRequest& request) override;
 
   /// Re-attaches to the Slurm job of an attempt recorded before the orchestrator restarted.
   /// EXTERNAL_ID is the Slurm id recorded for the attempt; when empty, the id written at
@@ -94,9 +97,7 @@ class SlurmExecutor : public Executor {
   std::unique_ptr<Impl> impl_;
 };
 
-/// The factory the `run` CLI uses for `--backend slurm` (a SlurmExecutor, so that the runner
-/// can adopt() the attempts left open by an earlier orchestrator; it converts to
-/// std::unique_ptr<Executor>).
+/// The factory the `run` CLI uses for `--backend slurm`.
 std::unique_ptr<SlurmExecutor> make_slurm_executor(const SlurmSettings& settings);
 
 }  // namespace rheo
