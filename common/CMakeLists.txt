@@ -1,5 +1,6 @@
 # rheo_common: code shared by worker and orchestrator (job spec, protocol codec, observables,
-# steady-state analysis). Depends on nothing of ours.
+# steady-state analysis) and the util/ primitives (atomic file write, PATH lookup, template
+# substitution). Depends on nothing of ours.
 add_library(rheo_common STATIC
   src/json_schema.cpp
   src/job_spec.cpp
@@ -7,6 +8,9 @@ add_library(rheo_common STATIC
   src/protocol.cpp
   src/observables.cpp
   src/steady_state.cpp
+  src/util/atomic_file.cpp
+  src/util/search_path.cpp
+  src/util/substitute.cpp
 )
 rheo_embed_text(rheo_common job_schema ${PROJECT_SOURCE_DIR}/schemas/job.schema.json)
 target_include_directories(rheo_common PUBLIC include)

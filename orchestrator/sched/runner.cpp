@@ -23,6 +23,9 @@
 #include "rheo/scheduler.hpp"
 #include "rheo/slurm_executor.hpp"
 #include "rheo/store.hpp"
+#include "rheo/util/atomic_file.hpp"
+#include "rheo/util/search_path.hpp"
+#include "rheo/util/substitute.hpp"
 
 namespace rheo {
 namespace fs = std::filesystem;
@@ -74,18 +77,6 @@ std::string utc_now() {
   char buf[32];
   std::strftime(buf, sizeof buf, "%Y-%m-%dT%H:%M:%SZ", &tm);
   return buf;
-}
-
-void write_file_atomically(const fs::path& file, const std::string& text) {
-  const fs::path tmp = file.string() + ".tmp";
-  {
-    std::ofstream out(tmp, std::ios::trunc);
-    if (!out) throw RunError(tmp.string() + ": cannot write: " + std::strerror(errno));
-    out << text;
-    out.flush();
-    if (!out) throw RunError(tmp.string() + ": write failed: " + std::strerror(errno));
-  }
-  fs::rename(tmp, file);
 }
 
 void append_line(const fs::path& file, const std::string& line) {
@@ -392,7 +383,6 @@ class StoreSink final : public SchedulerSink {
   Store& store_;
   std::string executor_;
   std::map<std::string, JobRow> rows_;
-  bool slurm() const { return settings.has_value(); }
   Progress& progress_;
   std::map<std::string, std::int64_t> attempt_ids_;
   std::set<std::string> warned_garbage_;
@@ -402,6 +392,7 @@ class StoreSink final : public SchedulerSink {
 struct Backend {
   std::unique_ptr<Executor> executor;
   std::optional<SlurmSettings> settings;  ///< Slurm only
+  bool slurm() const { return settings.has_value(); }
 };
 
 Backend make_backend(const RunOptions& options, const Campaign& campaign, int cores) {
@@ -496,32 +487,12 @@ std::map<std::string, Adopted> recover(Store& store, Executor& executor,
   return adopted;
 }
 
-/// An executable named NAME: itself if it has a '/', else the first on PATH.
-std::optional<fs::path> on_path(const std::string& name) {
-  if (name.find('/') != std::string::npos) return fs::path(name);
-  const char* path = std::getenv("PATH");
-  if (!path) return std::nullopt;
-  std::stringstream ss(path);
-  for (std::string dir; std::getline(ss, dir, ':');) {
-    if (dir.empty()) continue;
-    const fs::path candidate = fs::path(dir) / name;
-    if (::access(candidate.c_str(), X_OK) == 0) return candidate;
-  }
-  return std::nullopt;
-}
-
 /// The launcher prefix for a local MPI job of RANKS ranks.
 std::vector<std::string> mpi_launcher(const RunOptions& options, int ranks) {
-  std::vector<std::string> argv;
-  for (const auto& arg : options.mpi_launcher) {
-    std::string a = arg;
-    if (auto pos = a.find("{ranks}"); pos != std::string::npos) {
-      a.replace(pos, 7, std::to_string(ranks));
-    }
-    argv.push_back(a);
-  }
+  std::vector<std::string> argv =
+      util::substitute_all(options.mpi_launcher, {{"{ranks}", std::to_string(ranks)}});
   if (argv.empty()) return argv;
-  const auto exe = on_path(argv.front());
+  const auto exe = util::find_on_path(argv.front());
   if (!exe) {
     throw RunError("a job wants " + std::to_string(ranks) + " MPI ranks but " + argv.front() +
                    " is not on PATH");
@@ -581,10 +552,7 @@ WriterLock::~WriterLock() {
 }
 
 fs::path find_worker(const std::optional<fs::path>& explicit_path) {
-  auto executable = [](const fs::path& p) {
-    std::error_code ec;
-    return fs::is_regular_file(p, ec) && ::access(p.c_str(), X_OK) == 0;
-  };
+  const auto executable = util::is_executable_file;
   std::vector<std::string> tried;
   if (explicit_path) {
     if (executable(*explicit_path)) return fs::absolute(*explicit_path);
@@ -606,12 +574,7 @@ fs::path find_worker(const std::optional<fs::path>& explicit_path) {
   tried.push_back(RHEO_BUILD_TREE_WORKER);
 #endif
   if (const char* path = std::getenv("PATH")) {
-    std::stringstream ss(path);
-    for (std::string dir; std::getline(ss, dir, ':');) {
-      if (dir.empty()) continue;
-      const fs::path candidate = fs::path(dir) / "rheosweep-worker";
-      if (executable(candidate)) return candidate;
-    }
+    if (auto found = util::find_executable("rheosweep-worker", path)) return *found;
     tried.push_back("PATH");
   }
   std::string list;
@@ -677,7 +640,7 @@ int run_campaign(const RunOptions& options) {
     doc["job_dir"] = dir.string();
     const JobSpec spec = job_spec_from_json(doc);  // refuses a spec the worker would refuse
     if (!adopted.count(r.job_id)) {
-      write_file_atomically(dir / "JOB.json", to_json(spec).dump(2) + "\n");
+      util::write_file_atomically(dir / "JOB.json", to_json(spec).dump(2) + "\n");
     }
     int job_cores = std::max(1, spec.mpi_ranks);
     if (backend.settings && !backend.settings->size_classes.empty()) {

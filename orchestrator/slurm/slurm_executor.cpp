@@ -21,6 +21,8 @@
 
 #include "command.hpp"
 #include "rheo/protocol.hpp"
+#include "rheo/util/atomic_file.hpp"
+#include "rheo/util/substitute.hpp"
 
 namespace rheo {
 namespace fs = std::filesystem;
@@ -104,17 +106,6 @@ bool sbatch_still_submitting(const std::string& name) {
     }
   }
   return false;
-}
-
-void write_file_atomically(const fs::path& file, const std::string& text) {
-  const fs::path temporary = file.string() + ".tmp";
-  {
-    std::ofstream out(temporary, std::ios::binary | std::ios::trunc);
-    if (!out) throw std::runtime_error(temporary.string() + ": cannot write");
-    out << text;
-    if (!out.flush()) throw std::runtime_error(temporary.string() + ": write failed");
-  }
-  fs::rename(temporary, file);
 }
 
 std::string current_user() {
@@ -267,18 +258,10 @@ struct SlurmExecutor::Impl {
   }
 
   std::vector<std::string> launcher_prefix(int ranks, int cores) const {
-    std::vector<std::string> prefix;
-    if (ranks <= 1) return prefix;
-    for (std::string part : settings.mpi_launcher) {
-      for (const auto& [key, value] :
-           {std::pair<std::string, std::string>{"{ranks}", std::to_string(ranks)},
-            {"{cores_per_rank}", std::to_string(std::max(1, cores / ranks))}}) {
-        std::size_t at = 0;
-        while ((at = part.find(key, at)) != std::string::npos) part.replace(at, key.size(), value);
-      }
-      prefix.push_back(part);
-    }
-    return prefix;
+    if (ranks <= 1) return {};
+    return util::substitute_all(settings.mpi_launcher,
+                                {{"{ranks}", std::to_string(ranks)},
+                                 {"{cores_per_rank}", std::to_string(std::max(1, cores / ranks))}});
   }
 
   static void write_wrapper(const Launch& launch, const std::vector<std::string>& command) {
@@ -315,7 +298,7 @@ struct SlurmExecutor::Impl {
            << "printf '%s\\n' \"$rc\" > " << kExitCodeFile << ".tmp && mv -f " << kExitCodeFile
            << ".tmp " << kExitCodeFile << "\n"
            << "exit \"$rc\"\n";
-    write_file_atomically(launch.job_dir / kWrapperFile, script.str());
+    util::write_file_atomically(launch.job_dir / kWrapperFile, script.str());
   }
 
   std::string sbatch_header(const std::string& name, const std::string& time_limit, int ranks,
@@ -356,13 +339,13 @@ struct SlurmExecutor::Impl {
     launch.submitted = true;
     launch.submitted_at = Clock::now();
     by_external_id.emplace(external_id, launch.id);
-    write_file_atomically(launch.job_dir / kJobIdFile, external_id + "\n");
+    util::write_file_atomically(launch.job_dir / kJobIdFile, external_id + "\n");
   }
 
   /// Written before sbatch runs, so that an orchestrator dying between sbatch's acceptance
   /// and the id being written can still find the job (adopt() looks the unique name up).
   static void mark_submitting(const Launch& launch, const std::string& name, long index) {
-    write_file_atomically(launch.job_dir / kJobIdFile, std::string(kSubmittingMark) + " " + name +
+    util::write_file_atomically(launch.job_dir / kJobIdFile, std::string(kSubmittingMark) + " " + name +
                                                            " " + std::to_string(index) + "\n");
   }
 
@@ -370,7 +353,7 @@ struct SlurmExecutor::Impl {
     const std::string name =
         settings.job_name_prefix + launch.job_id + "." + std::to_string(++array_sequence);
     const fs::path script = launch.job_dir / kBatchFile;
-    write_file_atomically(script, sbatch_header(name, launch.time_limit, ranks, cores,
+    util::write_file_atomically(script, sbatch_header(name, launch.time_limit, ranks, cores,
                                                 launch.job_dir / "slurm-%j.log", launch.job_dir) +
                                       "exec /bin/bash " +
                                       shell_quote((launch.job_dir / kWrapperFile).string()) + "\n");
@@ -430,7 +413,7 @@ struct SlurmExecutor::Impl {
       fs::create_directories(dir);
       std::string manifest;
       for (const auto id : ids) manifest += launches.at(id).job_dir.string() + "\n";
-      write_file_atomically(dir / (stem + ".dirs"), manifest);
+      util::write_file_atomically(dir / (stem + ".dirs"), manifest);
       const std::string name = settings.job_name_prefix + "pack." + std::to_string(array_sequence);
       std::string script =
           sbatch_header(name, first.time_limit, 1, 1, dir / (stem + "-%a.log"), dir);
@@ -438,7 +421,7 @@ struct SlurmExecutor::Impl {
       script += "job_dir=$(sed -n \"$((SLURM_ARRAY_TASK_ID + 1))p\" " +
                 shell_quote((dir / (stem + ".dirs")).string()) + ")\n";
       script += "exec /bin/bash \"$job_dir/" + std::string(kWrapperFile) + "\"\n";
-      write_file_atomically(dir / (stem + ".sh"), script);
+      util::write_file_atomically(dir / (stem + ".sh"), script);
       bool transient = false;
       for (std::size_t i = 0; i < ids.size(); ++i)
         mark_submitting(launches.at(ids[i]), name, static_cast<long>(i));
@@ -484,7 +467,7 @@ struct SlurmExecutor::Impl {
       fs::create_directories(dir);
       std::string manifest;
       for (const auto id : ids) manifest += launches.at(id).job_dir.string() + "\n";
-      write_file_atomically(dir / (stem + ".dirs"), manifest);
+      util::write_file_atomically(dir / (stem + ".dirs"), manifest);
       const std::string name = settings.job_name_prefix + "alloc." + std::to_string(array_sequence);
       std::string script = sbatch_header(name, time_limit, static_cast<int>(slots),
                                          static_cast<int>(slots), dir / (stem + ".log"), dir);
@@ -513,7 +496,7 @@ struct SlurmExecutor::Impl {
           "for ((lane = 0; lane < slots; ++lane)); do run_lane \"$lane\" & lanes+=($!); done\n"
           "wait; while [[ -n $(jobs -rp) ]]; do wait; done\n"
           "exit 0\n";
-      write_file_atomically(dir / (stem + ".sh"), script);
+      util::write_file_atomically(dir / (stem + ".sh"), script);
       bool transient = false;
       for (const auto id : ids) mark_submitting(launches.at(id), name, -1);
       try {
@@ -921,7 +904,7 @@ struct SlurmExecutor::Impl {
       std::istringstream marker(*started);
       marker >> resolved;
     }
-    if (!resolved.empty()) write_file_atomically(job_dir / kJobIdFile, resolved + "\n");
+    if (!resolved.empty()) util::write_file_atomically(job_dir / kJobIdFile, resolved + "\n");
     return resolved;
   }
 
@@ -947,7 +930,7 @@ struct SlurmExecutor::Impl {
       launch.dropped_reason = "withdrawn from its packed allocation before it started";
       return;
     }
-    write_file_atomically(launch.job_dir / kCancelFile, signal + "\n");
+    util::write_file_atomically(launch.job_dir / kCancelFile, signal + "\n");
   }
 
   void scancel(const Launch& launch, const std::vector<std::string>& options) {
@@ -1054,20 +1037,6 @@ void SlurmExecutor::terminate(LaunchId id) {
 }
 
 void SlurmExecutor::kill(LaunchId id) {
-Reattachment SlurmExecutor::reattach(const ReattachRequest& request) {
-  Reattachment out;
-  const auto id =
-      adopt(request.job_id, request.external_id, request.job_dir, request.stdout_offset);
-  if (!id) {
-    out.kind = Reattachment::Kind::never_started;
-    return out;
-  }
-  out.kind = Reattachment::Kind::attached;
-  out.id = *id;
-  out.description = "Slurm job " + external_id(*id);
-  return out;
-}
-
   auto& launch = impl_->get(id);
   launch.kill_requested = true;
   if (!launch.submitted) {
@@ -1083,6 +1052,20 @@ Reattachment SlurmExecutor::reattach(const ReattachRequest& request) {
 
 std::size_t SlurmExecutor::active() const {
   return impl_->launches.size();
+}
+
+Reattachment SlurmExecutor::reattach(const ReattachRequest& request) {
+  Reattachment out;
+  const auto id =
+      adopt(request.job_id, request.external_id, request.job_dir, request.stdout_offset);
+  if (!id) {
+    out.kind = Reattachment::Kind::never_started;
+    return out;
+  }
+  out.kind = Reattachment::Kind::attached;
+  out.id = *id;
+  out.description = "Slurm job " + external_id(*id);
+  return out;
 }
 
 std::optional<LaunchId> SlurmExecutor::adopt(const std::string& job_id,

@@ -1,4 +1,4 @@
-add_executable(common_tests test_protocol.cpp test_job_spec.cpp test_job_status.cpp
+add_executable(common_tests test_protocol.cpp test_job_spec.cpp test_job_status.cpp test_util.cpp
   test_observables.cpp
   test_steady_state.cpp)
 target_link_libraries(common_tests PRIVATE rheo_common GTest::gtest_main rheo_warnings)
