@@ -1,5 +1,7 @@
 // Backend settings (rheo/backend_settings.hpp): the one reader of a campaign's `backend`
 // object, and the Slurm time syntax it needs.
+#include "rheo/backend_settings.hpp"
+
 #include <algorithm>
 #include <array>
 #include <charconv>
@@ -9,8 +11,6 @@
 #include <set>
 #include <stdexcept>
 #include <string_view>
-
-#include "rheo/backend_settings.hpp"
 
 namespace rheo {
 namespace {
@@ -124,15 +124,15 @@ class Reader {
                                       std::int64_t max = std::numeric_limits<std::int64_t>::max()) {
     if (!has(key)) return std::nullopt;
     const auto& v = value(key);
-    const bool whole = v.is_number_integer() ||
-                       (v.is_number_float() && std::abs(v.get<double>()) < 9e15 &&
-                        v.get<double>() == std::floor(v.get<double>()));
+    const bool whole =
+        v.is_number_integer() || (v.is_number_float() && std::abs(v.get<double>()) < 9e15 &&
+                                  v.get<double>() == std::floor(v.get<double>()));
     if (!whole) {
       bad(at(key), "must be a whole number, found " + describe(v));
       return std::nullopt;
     }
-    const auto number = v.is_number_integer() ? v.get<std::int64_t>()
-                                              : static_cast<std::int64_t>(v.get<double>());
+    const auto number =
+        v.is_number_integer() ? v.get<std::int64_t>() : static_cast<std::int64_t>(v.get<double>());
     if (number < min || number > max) {
       bad(at(key), number < min ? "must be >= " + std::to_string(min) + ", found " + describe(v)
                                 : "must be <= " + std::to_string(max) + ", found " + describe(v));
@@ -276,7 +276,8 @@ SlurmSettings read_slurm(const nlohmann::json& doc, const std::string& where,
           all_read = false;
           continue;
         }
-        if (!settings.size_classes.empty() && size_class->max_N <= settings.size_classes.back().max_N) {
+        if (!settings.size_classes.empty() &&
+            size_class->max_N <= settings.size_classes.back().max_N) {
           r->bad(at + "/max_N", "must be > max_N of the previous class (" +
                                     std::to_string(settings.size_classes.back().max_N) +
                                     "), found " + describe(classes[i].at("max_N")));

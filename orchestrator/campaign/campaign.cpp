@@ -287,8 +287,6 @@ class Builder {
   const BackendSettings& backend_settings() const { return settings_; }
 
  private:
-
-
   std::vector<double> expand_mu_ext(const Candidate& c) {
     std::vector<double> values;
     const json& spec = *c.mu_ext;

@@ -35,9 +35,8 @@ json status_to_json(const StatusSummary& summary) {
                          {"pid", r.pid},
                          {"executor", r.executor},
                          {"external_id", r.external_id},
-                         {"last_checkpoint_step", r.last_checkpoint_step
-                                                      ? json(*r.last_checkpoint_step)
-                                                      : json(nullptr)},
+                         {"last_checkpoint_step",
+                          r.last_checkpoint_step ? json(*r.last_checkpoint_step) : json(nullptr)},
                          {"P", r.P},
                          {"N", r.N},
                          {"mu_ext", r.mu_ext},
@@ -65,9 +64,10 @@ json status_to_json(const StatusSummary& summary) {
                          {"running", std::move(running)},
                          {"failures", std::move(failures)}});
   }
-  return {{"schema_version", summary.schema_version},
-          {"campaigns", std::move(campaigns)},
-          {"totals", {{"jobs", summary.total_jobs}, {"counts", counts_to_json(summary.total_counts)}}}};
+  return {
+      {"schema_version", summary.schema_version},
+      {"campaigns", std::move(campaigns)},
+      {"totals", {{"jobs", summary.total_jobs}, {"counts", counts_to_json(summary.total_counts)}}}};
 }
 
 void print_status(const StatusSummary& summary, const std::string& db_name, std::ostream& out) {

@@ -646,7 +646,9 @@ int run_campaign(const RunOptions& options) {
     if (backend.settings && !backend.settings->size_classes.empty()) {
       job_cores = std::max(1, backend.settings->size_class_for(spec.N).cores);
     }
-    ScheduledJob job{r.job_id, dir, job_cores, r.cost, r.has_checkpoint, {}, spec.N, spec.mpi_ranks};
+    ScheduledJob job{r.job_id, dir, job_cores, r.cost, r.has_checkpoint, {}};
+    job.N = spec.N;
+    job.ranks = spec.mpi_ranks;
     if (!backend.slurm() && spec.mpi_ranks > 1) {
       job.launcher = mpi_launcher(options, spec.mpi_ranks);
     }

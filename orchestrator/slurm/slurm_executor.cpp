@@ -345,18 +345,20 @@ struct SlurmExecutor::Impl {
   /// Written before sbatch runs, so that an orchestrator dying between sbatch's acceptance
   /// and the id being written can still find the job (adopt() looks the unique name up).
   static void mark_submitting(const Launch& launch, const std::string& name, long index) {
-    util::write_file_atomically(launch.job_dir / kJobIdFile, std::string(kSubmittingMark) + " " + name +
-                                                           " " + std::to_string(index) + "\n");
+    util::write_file_atomically(
+        launch.job_dir / kJobIdFile,
+        std::string(kSubmittingMark) + " " + name + " " + std::to_string(index) + "\n");
   }
 
   void submit_single(Launch& launch, int ranks, int cores) {
     const std::string name =
         settings.job_name_prefix + launch.job_id + "." + std::to_string(++array_sequence);
     const fs::path script = launch.job_dir / kBatchFile;
-    util::write_file_atomically(script, sbatch_header(name, launch.time_limit, ranks, cores,
-                                                launch.job_dir / "slurm-%j.log", launch.job_dir) +
-                                      "exec /bin/bash " +
-                                      shell_quote((launch.job_dir / kWrapperFile).string()) + "\n");
+    util::write_file_atomically(
+        script, sbatch_header(name, launch.time_limit, ranks, cores,
+                              launch.job_dir / "slurm-%j.log", launch.job_dir) +
+                    "exec /bin/bash " + shell_quote((launch.job_dir / kWrapperFile).string()) +
+                    "\n");
     bool transient = false;
     mark_submitting(launch, name, -1);
     try {

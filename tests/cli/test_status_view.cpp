@@ -70,9 +70,13 @@ TEST(StatusView, JsonIsTheDocumentOfTheDatabaseDocs) {
   EXPECT_EQ(c["name"], "paper");
   EXPECT_EQ(c["dropped_jobs"], 2);
   EXPECT_EQ(c["left"], 1);
-  EXPECT_EQ(c["counts"],
-            nlohmann::json({{"pending", 0}, {"running", 1}, {"done", 1}, {"arrested", 0},
-                            {"non_simple_shear", 0}, {"box_guard", 0}, {"failed", 2}}));
+  EXPECT_EQ(c["counts"], nlohmann::json({{"pending", 0},
+                                         {"running", 1},
+                                         {"done", 1},
+                                         {"arrested", 0},
+                                         {"non_simple_shear", 0},
+                                         {"box_guard", 0},
+                                         {"failed", 2}}));
   EXPECT_EQ(c["states"][0]["counts"], c["counts"]);
   EXPECT_EQ(c["running"][0]["last_checkpoint_step"], 20000);
   EXPECT_EQ(c["running"][0]["host"], "node1");
@@ -84,6 +88,6 @@ TEST(StatusView, JsonIsTheDocumentOfTheDatabaseDocs) {
 
   StatusSummary idle = example();
   idle.campaigns[0].running[0].last_checkpoint_step.reset();
-  EXPECT_TRUE(cli::status_to_json(idle)["campaigns"][0]["running"][0]["last_checkpoint_step"]
-                  .is_null());
+  EXPECT_TRUE(
+      cli::status_to_json(idle)["campaigns"][0]["running"][0]["last_checkpoint_step"].is_null());
 }

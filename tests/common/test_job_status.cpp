@@ -31,8 +31,8 @@ TEST(JobStatus, TerminalAndResultStatuses) {
   EXPECT_TRUE(is_terminal(JobStatus::failed));
   EXPECT_FALSE(is_result_status(JobStatus::failed));
   EXPECT_FALSE(is_result_status(JobStatus::running));
-  for (const JobStatus s : {JobStatus::done, JobStatus::arrested, JobStatus::non_simple_shear,
-                            JobStatus::box_guard}) {
+  for (const JobStatus s :
+       {JobStatus::done, JobStatus::arrested, JobStatus::non_simple_shear, JobStatus::box_guard}) {
     EXPECT_TRUE(is_terminal(s));
     EXPECT_TRUE(is_result_status(s));
   }

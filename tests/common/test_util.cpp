@@ -122,6 +122,7 @@ TEST(Substitute, ReplacedTextIsNotScannedAgain) {
 }
 
 TEST(Substitute, AppliesToEachArgument) {
-  EXPECT_EQ(substitute_all({"mpirun", "-np", "{ranks}", "--tag={ranks}-{ranks}"}, {{"{ranks}", "8"}}),
-            (std::vector<std::string>{"mpirun", "-np", "8", "--tag=8-8"}));
+  EXPECT_EQ(
+      substitute_all({"mpirun", "-np", "{ranks}", "--tag={ranks}-{ranks}"}, {{"{ranks}", "8"}}),
+      (std::vector<std::string>{"mpirun", "-np", "8", "--tag=8-8"}));
 }

@@ -146,8 +146,7 @@ TEST(LocalExecutor, KillReachesTheWholeProcessGroup) {
 TEST(LocalExecutor, CannotReattach) {
   LocalExecutor executor(1);
   Executor& as_executor = executor;
-  EXPECT_EQ(as_executor.reattach({"job", "/tmp", "", 0}).kind,
-            Reattachment::Kind::not_supported);
+  EXPECT_EQ(as_executor.reattach({"job", "/tmp", "", 0}).kind, Reattachment::Kind::not_supported);
   EXPECT_EQ(executor.active(), 0u);
 }
 

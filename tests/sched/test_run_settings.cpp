@@ -22,8 +22,8 @@ void write_campaign_with_local(Sweep& s, const std::vector<double>& mu_ext,
 }
 
 std::vector<std::string> run_args(const Sweep& s, std::vector<std::string> extra = {}) {
-  std::vector<std::string> args{"run", s.campaign.string(), "--db", s.db.string(), "--worker",
-                                RHEO_FAKE_WORKER};
+  std::vector<std::string> args{"run",         s.campaign.string(), "--db",
+                                s.db.string(), "--worker",          RHEO_FAKE_WORKER};
   args.insert(args.end(), extra.begin(), extra.end());
   return args;
 }

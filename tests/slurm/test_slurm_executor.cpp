@@ -316,10 +316,11 @@ TEST_F(SlurmExecutorTest, RestartedOrchestratorAdoptsWithoutResubmitting) {
   EXPECT_FALSE(never.has_value()) << "no submission recorded: the runner launches it again";
   // The runner reaches adopt() through the Executor interface.
   Executor& as_executor = second;
-  EXPECT_EQ(as_executor
-                .reattach({"adopt-never-submitted", root_ / "jobs" / "adopt-never-submitted", "", 0})
-                .kind,
-            Reattachment::Kind::never_started);
+  EXPECT_EQ(
+      as_executor
+          .reattach({"adopt-never-submitted", root_ / "jobs" / "adopt-never-submitted", "", 0})
+          .kind,
+      Reattachment::Kind::never_started);
   EXPECT_EQ(second.external_id(*finished), finished_id) << "found through slurm.job_id";
   EXPECT_EQ(second.active(), 2u);
   Collected got;

@@ -76,9 +76,10 @@ TEST(SlurmSettings, ErrorsNameTheField) {
       error_of({{"slurm", {{"size_classes", {{{"max_N", 10}, {"mpi_ranks", 4}, {"cores", 2}}}}}}})
           .find("size_classes/0/mpi_ranks: must be <= cores (2), found 4"),
       std::string::npos);
-  EXPECT_NE(error_of({{"slurm", {{"size_classes", {{{"max_N", 100}}, {{"max_N", 50}}}}}}})
-                .find("size_classes/1/max_N: must be > max_N of the previous class (100), found 50"),
-            std::string::npos);
+  EXPECT_NE(
+      error_of({{"slurm", {{"size_classes", {{{"max_N", 100}}, {{"max_N", 50}}}}}}})
+          .find("size_classes/1/max_N: must be > max_N of the previous class (100), found 50"),
+      std::string::npos);
   EXPECT_NE(error_of({{"slurm",
                        {{"checkpoint_signal_lead_s", 600},
                         {"size_classes", {{{"max_N", 10}, {"time_limit", "00:05:00"}}}}}}})
@@ -99,9 +100,9 @@ TEST(SlurmSettings, EveryIssueIsReported) {
   } catch (const BackendSettingsError& error) {
     std::vector<std::string> where;
     for (const auto& issue : error.issues()) where.push_back(issue.where);
-    EXPECT_EQ(where, (std::vector<std::string>{"/backend/local/max_attempts",
-                                               "/backend/slurm/partition",
-                                               "/backend/slurm/size_classes/1/max_N"}));
+    EXPECT_EQ(where,
+              (std::vector<std::string>{"/backend/local/max_attempts", "/backend/slurm/partition",
+                                        "/backend/slurm/size_classes/1/max_N"}));
   }
 }
 

@@ -17,20 +17,24 @@ enum class JobStatus { pending, running, done, arrested, non_simple_shear, box_g
 
 /// Every status, in display order (the order of columns in `rheosweep status`).
 inline constexpr std::array<JobStatus, 7> kJobStatuses{
-    JobStatus::pending,   JobStatus::running, JobStatus::done,   JobStatus::arrested,
+    JobStatus::pending,          JobStatus::running,   JobStatus::done,  JobStatus::arrested,
     JobStatus::non_simple_shear, JobStatus::box_guard, JobStatus::failed};
 inline constexpr std::size_t kJobStatusCount = kJobStatuses.size();
 
 /// The stored name: "pending", "running", "done", "arrested", "non_simple_shear", "box_guard",
 /// "failed".
 std::string_view job_status_name(JobStatus status);
-inline std::string to_string(JobStatus status) { return std::string(job_status_name(status)); }
+inline std::string to_string(JobStatus status) {
+  return std::string(job_status_name(status));
+}
 /// The status named NAME, or nullopt for any other text.
 std::optional<JobStatus> parse_job_status(std::string_view name);
 /// "pending, running, done, arrested, non_simple_shear, box_guard or failed" (for messages).
 std::string job_status_names();
 /// Position of STATUS in kJobStatuses (for arrays of counts).
-constexpr std::size_t index_of(JobStatus status) { return static_cast<std::size_t>(status); }
+constexpr std::size_t index_of(JobStatus status) {
+  return static_cast<std::size_t>(status);
+}
 
 /// done, arrested, non_simple_shear, box_guard or failed: the job does not run again in this run.
 constexpr bool is_terminal(JobStatus status) {

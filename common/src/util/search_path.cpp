@@ -18,7 +18,8 @@ std::optional<std::filesystem::path> find_executable(std::string_view name,
   while (!search_path.empty()) {
     const auto colon = search_path.find(':');
     const std::string_view dir = search_path.substr(0, colon);
-    search_path = colon == std::string_view::npos ? std::string_view() : search_path.substr(colon + 1);
+    search_path =
+        colon == std::string_view::npos ? std::string_view() : search_path.substr(colon + 1);
     if (dir.empty()) continue;
     std::filesystem::path candidate = std::filesystem::path(dir) / name;
     if (is_executable_file(candidate)) return candidate;

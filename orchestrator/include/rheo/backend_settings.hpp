@@ -21,8 +21,8 @@ namespace rheo {
 /// (--max-attempts, --timeout, --retry-delay) wins over it, and the built-in defaults apply
 /// when neither gives a value (RunOptions, docs/cli.md).
 struct LocalSettings {
-  std::optional<std::chrono::seconds> job_timeout;  ///< job_timeout_s (> 0), rounded up
-  std::optional<int> max_attempts;                  ///< max_attempts (1..100)
+  std::optional<std::chrono::seconds> job_timeout;         ///< job_timeout_s (> 0), rounded up
+  std::optional<int> max_attempts;                         ///< max_attempts (1..100)
   std::optional<std::chrono::milliseconds> retry_backoff;  ///< retry_backoff_s (>= 0)
   bool operator==(const LocalSettings&) const = default;
 };
@@ -83,7 +83,6 @@ struct SlurmSettings {
 std::chrono::seconds parse_slurm_time(const std::string& text);
 /// Formats seconds as Slurm's "[D-]HH:MM:SS" (minutes rounded up: Slurm's granularity).
 std::string format_slurm_time(std::chrono::seconds limit);
-
 
 /// The whole `backend` object.
 struct BackendSettings {

@@ -56,9 +56,9 @@ struct ReattachRequest {
 /// What became of a ReattachRequest.
 struct Reattachment {
   enum class Kind {
-    attached,        ///< watched again under `id`; its events come from later polls
-    never_started,   ///< the executor shows no trace of it: launch the job again
-    not_supported,   ///< this executor cannot re-attach (its workers die with the orchestrator)
+    attached,       ///< watched again under `id`; its events come from later polls
+    never_started,  ///< the executor shows no trace of it: launch the job again
+    not_supported,  ///< this executor cannot re-attach (its workers die with the orchestrator)
   };
   Kind kind = Kind::not_supported;
   LaunchId id = 0;          ///< when attached

@@ -112,9 +112,9 @@ struct StatusSummary {
     std::int64_t dropped_jobs = 0;  ///< earlier jobs no longer in it (in_campaign = 0)
     std::int64_t left = 0;          ///< pending + running
     StatusCounts counts;
-    std::vector<State> states;       ///< in state order
-    std::vector<Running> running;    ///< oldest attempt first
-    std::vector<Failure> failures;   ///< by P, N, mu_ext, realization
+    std::vector<State> states;      ///< in state order
+    std::vector<Running> running;   ///< oldest attempt first
+    std::vector<Failure> failures;  ///< by P, N, mu_ext, realization
     bool operator==(const Campaign&) const = default;
   };
   int schema_version = 0;
