@@ -168,7 +168,7 @@ LocalSettings read_local(const nlohmann::json& doc, const std::string& where,
   }
   if (auto n = r->integer("max_attempts", 1, 100)) local.max_attempts = static_cast<int>(*n);
   if (auto s = r->number("retry_backoff_s", 0)) {
-    local.retry_backoff = std::chrono::milliseconds(static_cast<std::int64_t>(*s * 1000.0 + 0.5));
+    local.retry_backoff = std::chrono::milliseconds(std::llround(*s * 1000.0));
   }
   return local;
 }
@@ -327,8 +327,9 @@ std::chrono::seconds parse_slurm_time(const std::string& text) {
 
 std::string format_slurm_time(std::chrono::seconds limit) {
   std::int64_t minutes = (limit.count() + 59) / 60;
-  const std::int64_t days = minutes / (24 * 60);
-  minutes -= days * 24 * 60;
+  constexpr std::int64_t kMinutesPerDay = std::int64_t{24} * 60;
+  const std::int64_t days = minutes / kMinutesPerDay;
+  minutes -= days * kMinutesPerDay;
   char text[64];
   if (days > 0)
     std::snprintf(text, sizeof text, "%lld-%02lld:%02lld:00", static_cast<long long>(days),

@@ -257,12 +257,12 @@ class Builder {
         }
         const json& pressures = grid->at("P");
         const json& sizes = grid->at("N");
-        for (std::size_t p = 0; p < pressures.size(); ++p) {
+        for (const json& pressure : pressures) {
           for (std::size_t n = 0; n < sizes.size(); ++n) {
             Candidate c;
             c.where = where;
             c.N_where = where + "/N/" + std::to_string(n);
-            c.P = pressures[p].get<double>();
+            c.P = pressure.get<double>();
             c.N = static_cast<std::int64_t>(sizes[n].get<double>());
             c.mu_ext = &grid->at("mu_ext");
             c.mu_where = where + "/mu_ext";

@@ -571,11 +571,11 @@ fs::path find_worker(const std::optional<fs::path>& explicit_path) {
   }
 #ifdef RHEO_BUILD_TREE_WORKER
   if (const fs::path built(RHEO_BUILD_TREE_WORKER); executable(built)) return built;
-  tried.push_back(RHEO_BUILD_TREE_WORKER);
+  tried.emplace_back(RHEO_BUILD_TREE_WORKER);
 #endif
   if (const char* path = std::getenv("PATH")) {
     if (auto found = util::find_executable("rheosweep-worker", path)) return *found;
-    tried.push_back("PATH");
+    tried.emplace_back("PATH");
   }
   std::string list;
   for (const auto& t : tried) list += (list.empty() ? "" : ", ") + t;
