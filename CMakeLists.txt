@@ -12,9 +12,11 @@ endif()
 option(RHEO_BUILD_TESTS "Build the test suite" ON)
 option(RHEO_BUILD_BENCH "Build the benchmarks" ON)
 option(RHEO_WERROR "Treat warnings in our code as errors" OFF)
+option(RHEO_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
 
 include(GNUInstallDirs)
 include(cmake/RheoWarnings.cmake)
+include(cmake/RheoSanitize.cmake)
 include(cmake/RheoEmbed.cmake)
 
 find_package(nlohmann_json 3.10 REQUIRED)
