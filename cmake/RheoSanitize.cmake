@@ -6,5 +6,8 @@ if(RHEO_SANITIZE)
   set(rheo_sanitizers -fsanitize=address,undefined -fno-sanitize-recover=undefined
                       -fno-omit-frame-pointer)
   add_compile_options(${rheo_sanitizers})
+  # GCC 12 with -fsanitize=address warns about std::regex internals (maybe-uninitialized in
+  # <bits/std_function.h>): false positives in system headers, not worth a log full of them.
+  add_compile_options($<$<CXX_COMPILER_ID:GNU>:-Wno-maybe-uninitialized>)
   add_link_options(${rheo_sanitizers})
 endif()
