@@ -2,6 +2,7 @@
 # steady-state analysis) and the util/ primitives (atomic file write, PATH lookup, template
 # substitution). Depends on nothing of ours.
 add_library(rheo_common STATIC
+  src/json_limits.cpp
   src/json_schema.cpp
   src/job_spec.cpp
   src/job_status.cpp
@@ -11,6 +12,8 @@ add_library(rheo_common STATIC
   src/util/atomic_file.cpp
   src/util/search_path.cpp
   src/util/substitute.cpp
+  src/steady_estimator.cpp
+  src/run_analysis.cpp
 )
 rheo_embed_text(rheo_common job_schema ${PROJECT_SOURCE_DIR}/schemas/job.schema.json)
 target_include_directories(rheo_common PUBLIC include)

@@ -4,9 +4,10 @@ namespace rheo {
 namespace {
 
 constexpr std::array<std::string_view, kJobStatusCount> kNames{
-    "pending", "running", "done", "arrested", "non_simple_shear", "box_guard", "failed"};
+    "pending",          "running",   "done",       "arrested",
+    "non_simple_shear", "box_guard", "not_steady", "failed"};
 
-static_assert(index_of(JobStatus::pending) == 0 && index_of(JobStatus::failed) == 6,
+static_assert(index_of(JobStatus::pending) == 0 && index_of(JobStatus::failed) == 7,
               "kNames follows the order of JobStatus");
 
 }  // namespace

@@ -12,7 +12,9 @@
 #include <map>
 
 #include "analysis_commands.hpp"
+#include "rheo/reanalyze.hpp"
 #include "rheo/campaign.hpp"
+#include "rheo/output_file.hpp"
 #include "rheo/runner.hpp"
 #include "rheo/store.hpp"
 #include "rheo/version.hpp"
@@ -30,8 +32,8 @@ constexpr int kExitBadInput = 2;
 
 constexpr const char* kExitCodesHelp =
     "Exit codes: 0 success; 1 runtime failure (database in use or unusable, a job failed, a\n"
-    "query refused); 2 bad input (usage, invalid campaign); 130/143 `run` stopped by\n"
-    "SIGINT/SIGTERM (the sweep resumes with the same command).";
+    "query refused); 2 bad input (usage, invalid campaign); 130/143/129 `run` stopped by\n"
+    "SIGINT/SIGTERM/SIGHUP (the sweep resumes with the same command).";
 
 /// Bad input (exit 2) found by the CLI itself.
 class UsageError : public std::runtime_error {
@@ -134,6 +136,20 @@ int cmd_plan(const fs::path& file, const std::optional<fs::path>& db, bool as_js
   return kExitSuccess;
 }
 
+// --- reanalyze --------------------------------------------------------------------------------
+
+int cmd_reanalyze(const fs::path& db, const std::optional<std::string>& campaign) {
+  if (!fs::exists(db)) throw rheo::StoreError(db.string() + ": no such database");
+  auto store = rheo::Store::open(db, rheo::Store::Mode::read_write);
+  const rheo::ReanalysisSummary summary = rheo::reanalyze(*store, campaign, false);
+  std::cout << "reanalyzed " << summary.results << " result" << (summary.results == 1 ? "" : "s")
+            << " with analysis version " << rheo::kAnalysisVersion;
+  for (const auto& [status, count] : summary.by_status) std::cout << ", " << count << ' ' << status;
+  std::cout << "; " << summary.status_changed << " changed classification\n";
+  for (const auto& line : summary.changes) std::cout << "  " << line << '\n';
+  return kExitSuccess;
+}
+
 // --- status / query / export ------------------------------------------------------------------
 
 std::unique_ptr<rheo::Store> open_existing(const fs::path& db) {
@@ -151,8 +167,19 @@ int cmd_status(const fs::path& db, bool as_json) {
   return kExitSuccess;
 }
 
-int cmd_query(const fs::path& db, const std::string& sql, const std::string& format) {
+/// --max-rows and --timeout of query and export.
+struct ReadBounds {
+  std::int64_t max_rows = 0;
+  double timeout_s = 0;
+  rheo::Store::ReadLimits limits() const {
+    return {max_rows, std::chrono::milliseconds(static_cast<std::int64_t>(timeout_s * 1000.0))};
+  }
+};
+
+int cmd_query(const fs::path& db, const std::string& sql, const std::string& format,
+              const ReadBounds& bounds) {
   auto store = open_existing(db);
+  store->set_read_limits(bounds.limits());
   const auto result = store->query(sql);
   if (format == "csv") {
     std::cout << rheo::format_rows(result, rheo::ExportFormat::csv);
@@ -183,17 +210,14 @@ int cmd_query(const fs::path& db, const std::string& sql, const std::string& for
 }
 
 int cmd_export(const fs::path& db, const std::string& format, const std::optional<fs::path>& out,
-               const std::string& view) {
+               const std::string& view, const ReadBounds& bounds) {
+  if (out) rheo::refuse_database_output(*out, db);  // before anything is opened or written
   auto store = open_existing(db);
+  store->set_read_limits(bounds.limits());
   const std::string text = store->export_table(
       view, format == "csv" ? rheo::ExportFormat::csv : rheo::ExportFormat::json);
   if (out) {
-    std::ofstream file(*out, std::ios::trunc);
-    if (!file) throw rheo::RunError(out->string() + ": cannot write");
-    file << text;
-    if (format == "json") file << '\n';
-    file.close();
-    if (!file) throw rheo::RunError(out->string() + ": write failed");
+    rheo::write_output_file(*out, format == "json" ? text + '\n' : text);
   } else {
     std::cout << text;
     if (format == "json") std::cout << '\n';
@@ -209,8 +233,8 @@ void setup_logging() {
 
 }  // namespace
 
-int main(int argc, char** argv) {
-  setup_logging();
+/// Parses the arguments and runs one command; returns its exit code.
+static int run_command_line(int argc, char** argv) {
   CLI::App app{"rheosweep " + std::string(rheo::rheosweep_version()) +
                ": campaigns of stress-controlled DEM shear simulations (LAMMPS), run and "
                "recorded in SQLite"};
@@ -256,21 +280,21 @@ int main(int argc, char** argv) {
   run->add_option("--max-attempts", run_options.max_attempts,
                   "attempts per job in this run for transient failures (crash, lost worker); "
                   "default: the campaign's backend.local.max_attempts, else 3")
-      ->check(CLI::PositiveNumber);
+      ->check(CLI::Range(1, 1000));
   run->add_option("--timeout", timeout_s,
                   "per-job wall-clock limit in seconds (SIGTERM, checkpoint, job failed); "
                   "default: the campaign's backend.local.job_timeout_s, else none")
-      ->check(CLI::PositiveNumber);
+      ->check(CLI::Range(1, 366 * 86400));
   run->add_option("--kill-grace", kill_grace_s,
                   "seconds between SIGTERM and SIGKILL when stopping a worker")
-      ->check(CLI::NonNegativeNumber)
+      ->check(CLI::Range(0.0, 86400.0))
       ->default_val(30);
 
   std::optional<double> retry_delay_s;
   run->add_option("--retry-delay", retry_delay_s,
                   "seconds before the first retry of a transient failure (doubles each time); "
                   "default: the campaign's backend.local.retry_backoff_s, else 2")
-      ->check(CLI::NonNegativeNumber);
+      ->check(CLI::Range(0.0, 3600.0));
 
   auto* status = app.add_subcommand("status", "progress per state and each failure's reason");
   status->add_option("--db", db, "SQLite database")->required();
@@ -286,6 +310,18 @@ int main(int argc, char** argv) {
       ->check(CLI::IsMember({"table", "csv", "json"}))
       ->default_val("table");
 
+  ReadBounds query_bounds, export_bounds;
+  query
+      ->add_option("--max-rows", query_bounds.max_rows,
+                   "refuse a result of more rows (0: no bound); nothing is printed then")
+      ->check(CLI::NonNegativeNumber)
+      ->default_val(1000000);
+  query
+      ->add_option("--timeout", query_bounds.timeout_s,
+                   "stop a query running longer, in seconds (0: no limit)")
+      ->check(CLI::Range(0.0, 86400.0))
+      ->default_val(600);
+
   std::string export_format, view = "runs";
   std::optional<std::string> out;
   auto* exp = app.add_subcommand("export", "write the runs or points view as CSV or JSON");
@@ -297,32 +333,67 @@ int main(int argc, char** argv) {
   exp->add_option("--view", view, "which view")
       ->check(CLI::IsMember({"runs", "points"}))
       ->default_val("runs");
+  exp->add_option("--max-rows", export_bounds.max_rows,
+                  "refuse an export of more rows (0: no bound, the default)")
+      ->check(CLI::NonNegativeNumber)
+      ->default_val(0);
+  exp->add_option("--timeout", export_bounds.timeout_s,
+                  "stop an export running longer, in seconds (0: no limit)")
+      ->check(CLI::Range(0.0, 86400.0))
+      ->default_val(600);
 
   rheo::cli::FitCommandOptions fit_options;
-  std::optional<double> alpha_mu;
+  std::optional<double> alpha_mu, split_I;
   std::optional<std::string> fit_campaign;
+  std::string i_convention = "paper";
   auto add_fit_options = [&](CLI::App* cmd) {
     cmd->add_option("--db", db, "SQLite database")->required();
-    cmd->add_option("--I-min", fit_options.fit.I_min, "smallest inertial number fitted")
+    cmd->add_option("--I-convention", i_convention,
+                    "paper: fit I_paper = I/4 (the paper's formula and window); standard: I")
+        ->check(CLI::IsMember({"paper", "standard"}))
+        ->default_val("paper");
+    cmd->add_option("--I-min", fit_options.analysis.fit.I_min, "smallest inertial number fitted")
         ->default_val(6e-3);
-    cmd->add_option("--I-max", fit_options.fit.I_max, "largest inertial number fitted")
+    cmd->add_option("--I-max", fit_options.analysis.fit.I_max, "largest inertial number fitted")
         ->default_val(6e-2);
-    cmd->add_option("--alpha-mu", alpha_mu, "fix the mu(I) exponent (DeGiuli et al.: 0.35)");
+    cmd->add_option("--alpha-mu", alpha_mu,
+                    "show the fits with the mu(I) exponent fixed (DeGiuli et al.: 0.35)");
+    cmd->add_option("--split-I", split_I,
+                    "fluctuation scaling: also fit below and above this inertial number");
     cmd->add_option("--campaign", fit_campaign, "only this campaign's points");
-    cmd->add_flag("--include-unusable", fit_options.fit.include_unusable,
+    cmd->add_flag("--include-unusable", fit_options.analysis.fit.include_unusable,
                   "also fit points with an arrested or non-simple-shear realization");
   };
   auto* fit = app.add_subcommand(
-      "fit", "power-law fits mu(I) = mu_c + A I^alpha and phi(I) = phi_c - B I^beta per (P, N)");
+      "fit",
+      "power-law fits mu(I) = mu_c + A I^alpha and phi(I) = phi_c - B I^beta per (P, N), "
+      "pooled fit, fluctuation scaling; stored in the database (views fits, fluctuation_fits)");
   add_fit_options(fit);
   fit->add_option("--format", fit_options.format, "output format")
       ->check(CLI::IsMember({"table", "csv", "json"}))
       ->default_val("table");
+  std::optional<std::string> reanalyze_campaign;
+  auto* reanalyze = app.add_subcommand(
+      "reanalyze",
+      "recompute every finished job's statistics and classification from its stored series with "
+      "the current analysis (no simulation reruns); upgrades an older database");
+  reanalyze->add_option("--db", db, "SQLite database")->required();
+  reanalyze->add_option("--campaign", reanalyze_campaign, "only this campaign's jobs");
+  bool no_store = false;
+  fit->add_flag("--no-store", no_store, "print only; do not write the fits into the database");
   std::string plot_prefix;
   auto* plot = app.add_subcommand(
       "plot", "mu(I) and phi(I) with their fits: PREFIX.gp, PREFIX.dat and PREFIX.png (gnuplot)");
   add_fit_options(plot);
   plot->add_option("--out", plot_prefix, "output prefix, e.g. figures/rheology")->required();
+  rheo::cli::ReportCommandOptions report_options;
+  std::string report_dir;
+  auto* report = app.add_subcommand(
+      "report", "static report folder: index.html, figures (SVG, PNG), tables (CSV); read-only");
+  add_fit_options(report);
+  report->add_option("--out", report_dir, "output folder (created)")->required();
+  report->add_option("--series", report_options.series_jobs,
+                     "job id whose time series to draw (repeatable; default: a few chosen)");
 
   try {
     app.parse(argc, argv);
@@ -353,25 +424,36 @@ int main(int argc, char** argv) {
       }
       return rheo::run_campaign(run_options);
     }
-    if (*fit || *plot) {
-      fit_options.fit.fixed_alpha_mu = alpha_mu;
+    if (*fit || *plot || *report) {
+      fit_options.alpha_mu = alpha_mu;
       fit_options.campaign = fit_campaign;
+      fit_options.store = !no_store;
+      fit_options.analysis.fluctuations.split_I = split_I;
+      fit_options.analysis.fluctuations.include_unusable =
+          fit_options.analysis.fit.include_unusable;
       try {
-        return *fit ? rheo::cli::cmd_fit(db, fit_options)
-                    : rheo::cli::cmd_plot(db, fit_options, plot_prefix);
+        fit_options.analysis.convention = rheo::parse_i_convention(i_convention);
+        if (*fit) return rheo::cli::cmd_fit(db, fit_options);
+        if (*plot) return rheo::cli::cmd_plot(db, fit_options, plot_prefix);
+        report_options.fit = fit_options;
+        return rheo::cli::cmd_report(db, report_dir, report_options);
       } catch (const std::invalid_argument& e) {
         throw UsageError(e.what());
       }
     }
+    if (*reanalyze) return cmd_reanalyze(db, reanalyze_campaign);
     if (*status) return cmd_status(db, as_json);
-    if (*query) return cmd_query(db, sql, query_format);
+    if (*query) return cmd_query(db, sql, query_format, query_bounds);
     if (*exp) {
       std::optional<fs::path> out_path;
       if (out) out_path = *out;
-      return cmd_export(db, export_format, out_path, view);
+      return cmd_export(db, export_format, out_path, view, export_bounds);
     }
   } catch (const rheo::CampaignError& e) {
     std::cerr << e.what() << '\n';
+    return kExitBadInput;
+  } catch (const rheo::OutputRefused& e) {
+    std::cerr << "rheosweep: " << e.what() << '\n';
     return kExitBadInput;
   } catch (const UsageError& e) {
     std::cerr << "rheosweep: " << e.what() << '\n';
@@ -381,4 +463,17 @@ int main(int argc, char** argv) {
     return kExitRuntime;
   }
   return kExitBadInput;
+}
+
+int main(int argc, char** argv) {
+  setup_logging();
+  const int code = run_command_line(argc, argv);
+  // What the command printed must have reached stdout: `export > /dev/full` is a failure.
+  try {
+    rheo::flush_stdout_or_throw();
+  } catch (const rheo::OutputError& e) {
+    spdlog::error("{}", e.what());
+    return code == kExitSuccess ? kExitRuntime : code;
+  }
+  return code;
 }

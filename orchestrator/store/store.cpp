@@ -1,11 +1,15 @@
 #include "rheo/store.hpp"
 
 #include <array>
+#include <chrono>
 #include <cmath>
 #include <map>
 #include <set>
 #include <string_view>
+#include <variant>
+#include <type_traits>
 
+#include "read_only_open.hpp"
 #include "rheo/series_format.hpp"
 #include "series_csv.hpp"
 #include "sqlite.hpp"
@@ -13,6 +17,8 @@
 namespace rheo::embedded {
 extern const char* const store_schema_v1;
 extern const char* const store_migration_v2;
+extern const char* const store_migration_v3;
+extern const char* const store_migration_v4;
 extern const char* const store_views;
 }  // namespace rheo::embedded
 
@@ -27,6 +33,8 @@ using sql::Transaction;
 const char* const* const kMigrations[] = {
     &embedded::store_schema_v1,
     &embedded::store_migration_v2,
+    &embedded::store_migration_v3,
+    &embedded::store_migration_v4,
 };
 constexpr int kCurrentVersion = static_cast<int>(std::size(kMigrations));
 
@@ -152,12 +160,46 @@ nlohmann::json cell(sqlite3_stmt* stmt, int column) {
   }
 }
 
-Store::QueryResult collect(Statement& stmt) {
+/// Progress handler of a bounded read: non-zero (interrupt) once the deadline has passed.
+int past_deadline(void* deadline) {
+  return std::chrono::steady_clock::now() >
+                 *static_cast<const std::chrono::steady_clock::time_point*>(deadline)
+             ? 1
+             : 0;
+}
+
+/// The rows of STMT, at most LIMITS.max_rows (0: any number) within LIMITS.timeout (0: none).
+Store::QueryResult collect(Statement& stmt, const Store::ReadLimits& limits = {}) {
   Store::QueryResult result;
   const int count = sqlite3_column_count(stmt.handle());
   for (int c = 0; c < count; ++c)
     result.columns.emplace_back(sqlite3_column_name(stmt.handle(), c));
-  while (stmt.step()) {
+  sqlite3* db = sqlite3_db_handle(stmt.handle());
+  const auto deadline = std::chrono::steady_clock::now() + limits.timeout;
+  struct HandlerGuard {
+    sqlite3* db;
+    ~HandlerGuard() { sqlite3_progress_handler(db, 0, nullptr, nullptr); }
+  } guard{db};
+  if (limits.timeout.count() > 0) {
+    sqlite3_progress_handler(db, 10000, past_deadline,
+                             const_cast<void*>(static_cast<const void*>(&deadline)));
+  }
+  for (;;) {
+    bool more = false;
+    try {
+      more = stmt.step();
+    } catch (const StoreError&) {
+      if (limits.timeout.count() > 0 && std::chrono::steady_clock::now() > deadline) {
+        throw StoreError("query stopped after " + std::to_string(limits.timeout.count() / 1000) +
+                         " s (--timeout); nothing was printed");
+      }
+      throw;
+    }
+    if (!more) break;
+    if (limits.max_rows > 0 && static_cast<std::int64_t>(result.rows.size()) >= limits.max_rows) {
+      throw StoreError("more than " + std::to_string(limits.max_rows) +
+                       " rows (--max-rows); nothing was printed: add a LIMIT or raise --max-rows");
+    }
     std::vector<nlohmann::json> row;
     row.reserve(static_cast<std::size_t>(count));
     for (int c = 0; c < count; ++c) row.push_back(cell(stmt.handle(), c));
@@ -234,7 +276,10 @@ std::unique_ptr<Store> Store::open(const std::filesystem::path& path, Mode mode)
   sqlite3* db = nullptr;
   const int flags =
       mode == Mode::read_only ? SQLITE_OPEN_READONLY : SQLITE_OPEN_READWRITE | SQLITE_OPEN_CREATE;
-  const int rc = sqlite3_open_v2(name.c_str(), &db, flags | SQLITE_OPEN_NOMUTEX, nullptr);
+  // Read-only: also an archived database in a read-only directory (read_only_open.hpp).
+  const int rc = mode == Mode::read_only
+                     ? ((db = sql::open_read_only_connection(name)), SQLITE_OK)
+                     : sqlite3_open_v2(name.c_str(), &db, flags | SQLITE_OPEN_NOMUTEX, nullptr);
   if (rc != SQLITE_OK) {
     std::string message = db ? sqlite3_errmsg(db) : sqlite3_errstr(rc);
     sqlite3_close_v2(db);
@@ -251,7 +296,10 @@ std::unique_ptr<Store> Store::open(const std::filesystem::path& path, Mode mode)
       if (version != kCurrentVersion) {
         throw StoreError("schema version " + std::to_string(version) + ", this rheosweep reads " +
                          std::to_string(kCurrentVersion) +
-                         (version < kCurrentVersion ? " (`rheosweep run` upgrades it)" : ""));
+                         (version < kCurrentVersion
+                              ? " (`rheosweep reanalyze --db FILE` upgrades it and recomputes "
+                                "its statistics)"
+                              : ""));
       }
       sqlite3_set_authorizer(db, read_only_authorizer, nullptr);
     } else {
@@ -265,7 +313,13 @@ std::unique_ptr<Store> Store::open(const std::filesystem::path& path, Mode mode)
         }
       }
       sql::exec(db, "PRAGMA synchronous = NORMAL");
+      const int before = read_user_version(db);
       store->migrate();
+      // A migration may edit table definitions in place (003): a fresh connection parses them.
+      if (before != kCurrentVersion) {
+        store.reset();
+        return open(path, mode);
+      }
     }
   } catch (const StoreError& e) {
     throw StoreError(name + ": " + e.what());
@@ -545,6 +599,19 @@ void Store::set_attempt_exit_code(std::int64_t attempt_id, int exit_code) {
   tx.commit();
 }
 
+void Store::set_job_dir(const std::string& job_id, const std::filesystem::path& dir) {
+  Transaction tx(db_);
+  Statement open(db_, "SELECT count(*) FROM attempts WHERE job_id = ? AND ended_at IS NULL");
+  open.bind(1, job_id);
+  open.step();
+  if (open.int64(0) > 0) {
+    throw StoreError("job " + job_id + ": its directory cannot move while an attempt is open");
+  }
+  Statement stmt(db_, "UPDATE jobs SET job_dir = ? WHERE job_id = ?");
+  stmt.bind(1, dir.string()).bind(2, job_id).run();
+  tx.commit();
+}
+
 void Store::record_worker_hello(std::int64_t attempt_id, const std::string& worker,
                                 const std::string& lammps_version) {
   Transaction tx(db_);
@@ -593,18 +660,77 @@ std::string optional_text(const nlohmann::json& object, const char* field) {
   return object.at(field).get<std::string>();
 }
 
-std::string results_insert_sql() {
-  std::string columns =
-      "job_id, attempt_id, status, reason, converged, steps, time, strain, transient_steps, "
-      "steady_samples, wall_s, series_samples, raw, recorded_at";
-  std::string values = "?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, " + std::string(kNow);
+/// The analysis columns of `results` (everything a reanalysis replaces) with their values from
+/// a result event: the run summary, the analysis fields and, per kStatObservables X, X, X_var,
+/// X_err, X_n, X_neff.
+struct AnalysisColumn {
+  std::string name;
+  std::variant<std::monostate, std::int64_t, double, std::string> value;
+};
+
+std::vector<AnalysisColumn> analysis_columns(const nlohmann::json& event,
+                                             const std::string& context) {
+  std::vector<AnalysisColumn> out;
+  auto number = [&](const char* field) -> AnalysisColumn {
+    const auto v = optional_number(event, field, context);
+    return {field, v ? decltype(AnalysisColumn::value)(*v) : std::monostate{}};
+  };
+  auto integer = [&](const char* field) -> AnalysisColumn {
+    const auto v = optional_integer(event, field, context);
+    return {field, v ? decltype(AnalysisColumn::value)(*v) : std::monostate{}};
+  };
+  auto flag = [&](const char* field) -> AnalysisColumn {
+    if (!event.contains(field) || !event.at(field).is_boolean()) return {field, std::monostate{}};
+    return {field, static_cast<std::int64_t>(event.at(field).get<bool>() ? 1 : 0)};
+  };
+  out.push_back(number("strain"));
+  out.push_back(integer("transient_steps"));
+  out.push_back(integer("steady_samples"));
+  const auto version = optional_integer(event, "analysis_version", context);
+  out.push_back({"analysis_version", version.value_or(1)});
+  const std::string stop = optional_text(event, "stop");
+  out.push_back(
+      {"stop", stop.empty() ? decltype(AnalysisColumn::value)(std::monostate{}) : stop});
+  out.push_back(integer("blocks"));
+  out.push_back(number("block_samples"));
+  out.push_back(number("tau_int"));
+  out.push_back(flag("decorrelated"));
+  out.push_back(flag("targets_met"));
+  out.push_back(flag("stationary"));
+  out.push_back(number("shear_rate_window"));
+  out.push_back(number("mean_diameter"));
+  const auto& stats = event.at("stats");
   for (std::string_view x : kStatObservables) {
     const std::string name(x);
-    columns += ", \"" + name + "\", \"" + name + "_var\", \"" + name + "_err\", \"" + name +
-               "_n\", \"" + name + "_neff\"";
-    values += ", ?, ?, ?, ?, ?";
+    const nlohmann::json empty = nlohmann::json::object();
+    const nlohmann::json& stat =
+        stats.contains(name) && !stats.at(name).is_null() ? stats.at(name) : empty;
+    const std::string where = context + "/stats/" + name;
+    if (!stat.is_object()) throw StoreError(where + ": expected an object");
+    auto put = [&out](std::string column, auto value) {
+      out.push_back({std::move(column), value ? decltype(AnalysisColumn::value)(*value)
+                                              : std::monostate{}});
+    };
+    put(name, optional_number(stat, "mean", where));
+    put(name + "_var", optional_number(stat, "var", where));
+    put(name + "_err", optional_number(stat, "err", where));
+    put(name + "_n", optional_integer(stat, "n", where));
+    put(name + "_neff", optional_number(stat, "n_eff", where));
   }
-  return "INSERT INTO results (" + columns + ") VALUES (" + values + ")";
+  return out;
+}
+
+void bind_value(Statement& stmt, int index, const AnalysisColumn& column) {
+  std::visit(
+      [&](const auto& v) {
+        using T = std::decay_t<decltype(v)>;
+        if constexpr (std::is_same_v<T, std::monostate>) {
+          stmt.bind_null(index);
+        } else {
+          stmt.bind(index, v);
+        }
+      },
+      column.value);
 }
 
 }  // namespace
@@ -644,7 +770,8 @@ void Store::record_result(std::int64_t attempt_id, const std::string& job_id,
   }
   if (!is_result_status(status)) {
     throw StoreError(context + "/status: '" + to_string(status) +
-                     "' is not a result (expected done, arrested, non_simple_shear or box_guard)");
+                     "' is not a result (expected done, arrested, non_simple_shear, box_guard or "
+                     "not_steady)");
   }
   const auto& converged = required(result_event, "converged", context);
   if (!converged.is_boolean()) throw StoreError(context + "/converged: expected true or false");
@@ -690,7 +817,17 @@ void Store::record_result(std::int64_t attempt_id, const std::string& job_id,
         insert_sample->reset();
       });
 
-  Statement insert(db_, results_insert_sql());
+  const std::vector<AnalysisColumn> analysis = analysis_columns(result_event, context);
+  std::string columns =
+      "job_id, attempt_id, status, reason, converged, steps, time, wall_s, series_samples, raw, "
+      "recorded_at, analyzed_at";
+  std::string values = "?, ?, ?, ?, ?, ?, ?, ?, ?, ?, " + std::string(kNow) + ", " +
+                       std::string(kNow);
+  for (const auto& column : analysis) {
+    columns += ", \"" + column.name + "\"";
+    values += ", ?";
+  }
+  Statement insert(db_, "INSERT INTO results (" + columns + ") VALUES (" + values + ")");
   insert.bind(1, job_id)
       .bind(2, attempt_id)
       .bind(3, to_string(status))
@@ -698,31 +835,103 @@ void Store::record_result(std::int64_t attempt_id, const std::string& job_id,
       .bind(5, converged.get<bool>() ? 1 : 0)
       .bind(6, *steps)
       .bind(7, optional_number(result_event, "time", context))
-      .bind(8, optional_number(result_event, "strain", context))
-      .bind(9, optional_integer(result_event, "transient_steps", context))
-      .bind(10, optional_integer(result_event, "steady_samples", context))
-      .bind(11, optional_number(result_event, "wall_s", context))
-      .bind(12, samples)
-      .bind(13, result_event.dump(-1, ' ', false, nlohmann::json::error_handler_t::replace));
-  int index = 14;
-  for (std::string_view x : kStatObservables) {
-    const std::string name(x);
-    const nlohmann::json empty = nlohmann::json::object();
-    const nlohmann::json& stat =
-        stats.contains(name) && !stats.at(name).is_null() ? stats.at(name) : empty;
-    const std::string where = context + "/stats/" + name;
-    if (!stat.is_object()) throw StoreError(where + ": expected an object");
-    insert.bind(index++, optional_number(stat, "mean", where));
-    insert.bind(index++, optional_number(stat, "var", where));
-    insert.bind(index++, optional_number(stat, "err", where));
-    insert.bind(index++, optional_integer(stat, "n", where));
-    insert.bind(index++, optional_number(stat, "n_eff", where));
-  }
+      .bind(8, optional_number(result_event, "wall_s", context))
+      .bind(9, samples)
+      .bind(10, result_event.dump(-1, ' ', false, nlohmann::json::error_handler_t::replace));
+  int index = 11;
+  for (const auto& column : analysis) bind_value(insert, index++, column);
   insert.run();
 
   Statement end(db_, with_now("UPDATE attempts SET ended_at = $NOW, outcome = 'result', "
                               "message = ? WHERE attempt_id = ?"));
   end.bind(1, reason).bind(2, attempt_id).run();
+  Statement job(db_, "UPDATE jobs SET status = ?, message = ? WHERE job_id = ?");
+  job.bind(1, to_string(status)).bind(2, reason).bind(3, job_id).run();
+  tx.commit();
+}
+
+// --- reanalysis ------------------------------------------------------------------------
+
+std::vector<StoredResult> Store::stored_results(const std::optional<std::string>& campaign) const {
+  std::string sql =
+      "SELECT r.job_id, r.status, r.analysis_version, r.raw, j.spec, r.series_samples "
+      "FROM results r JOIN jobs j ON j.job_id = r.job_id";
+  if (campaign) {
+    sql += " WHERE r.job_id IN (SELECT cj.job_id FROM campaign_jobs cj JOIN campaigns c "
+           "USING (campaign_id) WHERE c.name = ?)";
+  }
+  sql += " ORDER BY r.job_id";
+  Statement stmt(db_, sql);
+  if (campaign) stmt.bind(1, *campaign);
+  std::vector<StoredResult> out;
+  while (stmt.step()) {
+    StoredResult r;
+    r.job_id = stmt.text(0);
+    r.status = job_status_from_string(stmt.text(1));
+    r.analysis_version = static_cast<int>(stmt.int64(2));
+    try {
+      r.event = nlohmann::json::parse(stmt.text(3));
+      r.spec = nlohmann::json::parse(stmt.text(4));
+    } catch (const nlohmann::json::exception& e) {
+      throw StoreError("job " + r.job_id + ": stored result or spec is not JSON: " + e.what());
+    }
+    r.series_samples = stmt.int64(5);
+    out.push_back(std::move(r));
+  }
+  return out;
+}
+
+int Store::stale_result_count(int analysis_version) const {
+  Statement stmt(db_, "SELECT count(*) FROM results WHERE analysis_version < ?");
+  stmt.bind(1, analysis_version);
+  stmt.step();
+  return static_cast<int>(stmt.int64(0));
+}
+
+void Store::scan_samples(const std::string& job_id, std::int64_t first_row,
+                         const std::function<void(const SeriesValues&)>& visit) const {
+  std::string columns;
+  for (std::size_t i = 0; i < kSeriesColumns.size(); ++i) {
+    if (i > 0) columns += ", ";
+    columns += "\"" + std::string(kSeriesColumns[i]) + "\"";
+  }
+  Statement stmt(db_, "SELECT " + columns +
+                          " FROM samples WHERE job_id = ? ORDER BY step LIMIT -1 OFFSET ?");
+  stmt.bind(1, job_id).bind(2, first_row);
+  SeriesValues row{};
+  while (stmt.step()) {
+    for (std::size_t i = 0; i < row.size(); ++i) {
+      const int c = static_cast<int>(i);
+      row[i] = stmt.is_null(c) ? std::nan("") : stmt.real(c);
+    }
+    visit(row);
+  }
+}
+
+void Store::replace_analysis(const std::string& job_id, const nlohmann::json& event) {
+  const std::string context = "reanalysis of job " + job_id;
+  Transaction tx(db_);
+  if (!event.is_object() || !event.contains("stats") || !event.at("status").is_string()) {
+    throw StoreError(context + ": expected a result object with status and stats");
+  }
+  const JobStatus status = job_status_from_string(event.at("status").get<std::string>());
+  if (!is_result_status(status)) {
+    throw StoreError(context + "/status: '" + to_string(status) + "' is not a result");
+  }
+  const std::vector<AnalysisColumn> analysis = analysis_columns(event, context);
+  std::string set = "status = ?, reason = ?, converged = ?, raw = ?, analyzed_at = " +
+                    std::string(kNow);
+  for (const auto& column : analysis) set += ", \"" + column.name + "\" = ?";
+  Statement update(db_, "UPDATE results SET " + set + " WHERE job_id = ?");
+  const std::string reason = optional_text(event, "reason");
+  update.bind(1, to_string(status))
+      .bind(2, reason)
+      .bind(3, event.value("converged", false) ? 1 : 0)
+      .bind(4, event.dump(-1, ' ', false, nlohmann::json::error_handler_t::replace));
+  int index = 5;
+  for (const auto& column : analysis) bind_value(update, index++, column);
+  update.bind(index, job_id).run();
+  if (sql::changes(db_) != 1) throw StoreError(context + ": the job has no result");
   Statement job(db_, "UPDATE jobs SET status = ?, message = ? WHERE job_id = ?");
   job.bind(1, to_string(status)).bind(2, reason).bind(3, job_id).run();
   tx.commit();
@@ -856,7 +1065,7 @@ Store::QueryResult Store::query(const std::string& sql) const {
   }
   if (statements.empty()) throw StoreError("query: no SQL statement given");
   QueryResult result;
-  for (auto& stmt : statements) result = collect(*stmt);
+  for (auto& stmt : statements) result = collect(*stmt, read_limits_);
   return result;
 }
 
@@ -870,7 +1079,7 @@ std::string Store::export_table(const std::string& view, ExportFormat format) co
     throw StoreError("export: unknown view '" + view + "' (expected runs or points)");
   }
   Statement stmt(db_, "SELECT * FROM " + view + " ORDER BY " + order);
-  return format_rows(collect(stmt), format);
+  return format_rows(collect(stmt, read_limits_), format);
 }
 
 }  // namespace rheo

@@ -44,11 +44,11 @@ TEST(StatusView, TextHasCountsTableRunningAndEachFailureWithItsReason) {
             "campaign \"paper\": 4 jobs, 1 running, 1 done, 2 failed (2 earlier jobs no longer in "
             "the campaign are kept)\n"
             "     P    N  jobs  pending  running  done  arrested  non_simple_shear  box_guard  "
-            "failed\n"
+            "not_steady  failed\n"
             "------  ---  ----  -------  -------  ----  --------  ----------------  ---------  "
-            "------\n"
+            "----------  ------\n"
             "0.0001  300     4        0        1     1         0                 0          0  "
-            "     2\n"
+            "         0       2\n"
             "running:\n"
             "  00000000000000aa P=0.0001 N=300 mu_ext=0.2 pid 4242 on node1 since "
             "2026-01-05T10:00:01Z\n"
@@ -76,6 +76,7 @@ TEST(StatusView, JsonIsTheDocumentOfTheDatabaseDocs) {
                                          {"arrested", 0},
                                          {"non_simple_shear", 0},
                                          {"box_guard", 0},
+                                         {"not_steady", 0},
                                          {"failed", 2}}));
   EXPECT_EQ(c["states"][0]["counts"], c["counts"]);
   EXPECT_EQ(c["running"][0]["last_checkpoint_step"], 20000);

@@ -7,7 +7,8 @@ using namespace rheo;
 
 TEST(JobStatus, EveryStatusRoundTripsThroughItsStoredName) {
   const std::array<std::string_view, kJobStatusCount> expected{
-      "pending", "running", "done", "arrested", "non_simple_shear", "box_guard", "failed"};
+      "pending",          "running",   "done",       "arrested",
+      "non_simple_shear", "box_guard", "not_steady", "failed"};
   for (std::size_t i = 0; i < kJobStatusCount; ++i) {
     const JobStatus status = kJobStatuses[i];
     EXPECT_EQ(index_of(status), i);
@@ -22,7 +23,7 @@ TEST(JobStatus, OtherTextIsNoStatus) {
   EXPECT_EQ(parse_job_status("Done"), std::nullopt);
   EXPECT_EQ(parse_job_status("steady"), std::nullopt);
   EXPECT_EQ(job_status_names(),
-            "pending, running, done, arrested, non_simple_shear, box_guard or failed");
+            "pending, running, done, arrested, non_simple_shear, box_guard, not_steady or failed");
 }
 
 TEST(JobStatus, TerminalAndResultStatuses) {
@@ -31,8 +32,8 @@ TEST(JobStatus, TerminalAndResultStatuses) {
   EXPECT_TRUE(is_terminal(JobStatus::failed));
   EXPECT_FALSE(is_result_status(JobStatus::failed));
   EXPECT_FALSE(is_result_status(JobStatus::running));
-  for (const JobStatus s :
-       {JobStatus::done, JobStatus::arrested, JobStatus::non_simple_shear, JobStatus::box_guard}) {
+  for (const JobStatus s : {JobStatus::done, JobStatus::arrested, JobStatus::non_simple_shear,
+                            JobStatus::box_guard, JobStatus::not_steady}) {
     EXPECT_TRUE(is_terminal(s));
     EXPECT_TRUE(is_result_status(s));
   }

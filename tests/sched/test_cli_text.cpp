@@ -71,11 +71,11 @@ TEST(CliText, StatusTableHasOneRowPerStateAndAColumnPerStatus) {
   EXPECT_EQ(out,
             "campaign \"test\": 2 jobs, 2 done\n"
             "     P    N  jobs  pending  running  done  arrested  non_simple_shear  box_guard  "
-            "failed\n"
+            "not_steady  failed\n"
             "------  ---  ----  -------  -------  ----  --------  ----------------  ---------  "
-            "------\n"
+            "----------  ------\n"
             "0.0001  300     2        0        0     2         0                 0          0  "
-            "     0\n");
+            "         0       0\n");
 }
 
 TEST(CliText, PlanPrintsAStateTableAndTheTotals) {

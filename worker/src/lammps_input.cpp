@@ -63,6 +63,10 @@ std::vector<std::string> fresh_start_commands(const JobSpec& spec,
 std::vector<std::string> resume_commands(const JobSpec& spec,
                                          const std::filesystem::path& restart_file) {
   auto c = preamble_commands();
+  // A checkpoint can land between a tilt passing half a box length and the flip that follows
+  // at the next reneighboring; without this read_restart refuses such a box ("Triclinic box
+  // skew is too large"). fix nph's flip restores a small tilt at once.
+  c.push_back("box tilt large");
   c.push_back("read_restart " + lammps_quote(restart_file));
   auto rest = protocol_commands(spec);
   c.insert(c.end(), rest.begin(), rest.end());

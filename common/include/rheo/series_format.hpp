@@ -10,7 +10,7 @@
 namespace rheo {
 
 /// Every column of series.csv, in file order. The first three are the sample's clock; the rest
-/// are observables (docs/physics-notes in ../shared/physics.md give the formulas):
+/// are observables (docs/physics.md gives the formulas):
 ///   shear_rate  engineering shear rate g = sqrt(2 D:D)
 ///   gdot_paper  the paper's strain rate (1/2) sqrt(2 D:D) = g/2
 ///   I           standard inertial number g dbar sqrt(rho_p/P)
@@ -35,9 +35,9 @@ inline constexpr std::array<std::string_view, 38> kSeriesColumns{
 
 /// The observables that get steady-state statistics in the `result` event and in the `runs`
 /// view (mean X, variance X_var, standard error X_err), in this order.
-inline constexpr std::array<std::string_view, 20> kStatObservables{
-    "I",    "I_paper", "shear_rate", "gdot_paper", "mu",  "phi",    "Z",
-    "a_c",  "N1_P",    "N0_P",       "pressure",   "tau", "N1",     "N0",
-    "beta", "ke",      "lx",         "ly",         "lz",  "D_trace"};
+inline constexpr std::array<std::string_view, 21> kStatObservables{
+    "I",    "I_paper", "shear_rate", "gdot_paper", "mu",  "phi",     "Z",
+    "a_c",  "N1_P",    "N0_P",       "pressure",   "tau", "N1",      "N0",
+    "beta", "ke",      "lx",         "ly",         "lz",  "D_trace", "trD_g"};
 
 }  // namespace rheo

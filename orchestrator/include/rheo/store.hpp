@@ -3,8 +3,10 @@
 // foreign keys on; every state change is one transaction; schema in db/ with
 // PRAGMA user_version migrations. Reference: docs/database.md.
 #include <array>
+#include <chrono>
 #include <cstdint>
 #include <filesystem>
+#include <functional>
 #include <memory>
 #include <nlohmann/json.hpp>
 #include <optional>
@@ -14,6 +16,7 @@
 
 #include "rheo/campaign.hpp"
 #include "rheo/job_status.hpp"
+#include "rheo/run_analysis.hpp"
 
 struct sqlite3;
 
@@ -61,6 +64,16 @@ struct PlanEntry {
   std::string job_id;
   enum class Kind { new_job, finished, rerun, resume } kind;
   JobStatus status = JobStatus::pending;  ///< current status when known
+};
+
+/// A recorded result as the reanalysis needs it.
+struct StoredResult {
+  std::string job_id;
+  JobStatus status = JobStatus::done;
+  int analysis_version = 1;
+  nlohmann::json event;  ///< the result event as last recorded (results.raw)
+  nlohmann::json spec;   ///< the job's JOB.json document
+  std::int64_t series_samples = 0;
 };
 
 /// Jobs per status (indexed by index_of(JobStatus)).
@@ -182,6 +195,9 @@ class Store {
   /// Records the exit code of an attempt already ended by record_result (the process exits
   /// after its result event). Throws StoreError if the attempt is unknown.
   void set_attempt_exit_code(std::int64_t attempt_id, int exit_code);
+  /// Points job JOB_ID at directory DIR (the sweep folder was moved: job directories live next
+  /// to the database). Refused (StoreError) while the job has an open attempt.
+  void set_job_dir(const std::string& job_id, const std::filesystem::path& dir);
   /// Provenance from the worker's `hello` event.
   void record_worker_hello(std::int64_t attempt_id, const std::string& worker,
                            const std::string& lammps_version);
@@ -197,6 +213,20 @@ class Store {
   /// "FILE:LINE: ..." and changes nothing. Event fields: docs/database.md "Results".
   void record_result(std::int64_t attempt_id, const std::string& job_id,
                      const nlohmann::json& result_event, const std::filesystem::path& series_csv);
+
+  // --- reanalysis -----------------------------------------------------------------------
+  /// Every recorded result (of CAMPAIGN's jobs when given), by job id.
+  std::vector<StoredResult> stored_results(const std::optional<std::string>& campaign) const;
+  /// Results whose analysis_version is below ANALYSIS_VERSION.
+  int stale_result_count(int analysis_version) const;
+  /// Visits the stored samples of JOB_ID from row FIRST_ROW on, in step order (NULL -> NaN).
+  void scan_samples(const std::string& job_id, std::int64_t first_row,
+                    const std::function<void(const SeriesValues&)>& visit) const;
+  /// Replaces the analysis of JOB_ID's result with EVENT's (status, reason, converged, the
+  /// analysis fields and every statistic; raw becomes EVENT) and sets the job's status, in
+  /// one transaction. Throws StoreError (changing nothing) if the job has no result or EVENT's
+  /// status is not a result classification.
+  void replace_analysis(const std::string& job_id, const nlohmann::json& event);
 
   // --- reading --------------------------------------------------------------------------
   StatusSummary status() const;
@@ -214,6 +244,25 @@ class Store {
   /// Throws StoreError for any other view name.
   std::string export_table(const std::string& view, ExportFormat format) const;
 
+  /// Rows of one derived analysis table (a table named analysis_*, db/migrations/004_fits.sql).
+  struct AnalysisRows {
+    std::string table;
+    std::vector<std::string> columns;
+    std::vector<std::vector<nlohmann::json>> rows;  ///< null, number, boolean or string cells
+  };
+  /// In one transaction: deletes CAMPAIGN's rows (column `campaign`) from each table and
+  /// inserts the given rows (`rheosweep fit`). Needs a read-write store; refuses tables not
+  /// named analysis_*. Throws StoreError; on error nothing changes.
+  void replace_analysis_rows(const std::string& campaign, const std::vector<AnalysisRows>& tables);
+  /// Bounds of query() and export_table(): more than MAX_ROWS rows (0: no bound) throws
+  /// StoreError "more than N rows (--max-rows)..."; a statement still running after TIMEOUT
+  /// (0: none) is interrupted and throws "query stopped after S s (--timeout)...".
+  struct ReadLimits {
+    std::int64_t max_rows = 0;
+    std::chrono::milliseconds timeout{0};
+  };
+  void set_read_limits(const ReadLimits& limits) { read_limits_ = limits; }
+
   sqlite3* handle() const { return db_; }  ///< for tests and benchmarks only
 
  private:
@@ -221,6 +270,7 @@ class Store {
   void migrate();
   sqlite3* db_ = nullptr;
   Mode mode_;
+  ReadLimits read_limits_;
 };
 
 /// Formats rows as CSV (header line, RFC 4180 quoting, reals round-trip exactly, NULL empty)

@@ -1,5 +1,5 @@
 #pragma once
-// The LAMMPS commands of the protocol (../shared/physics.md), as plain strings. The worker
+// The LAMMPS commands of the protocol (docs/physics.md), as plain strings. The worker
 // sends them through lammps_command(); the speed benchmark writes the very same commands into
 // an input script for `lmp`, so the two run identical physics.
 #include <filesystem>
