@@ -9,6 +9,8 @@ target_link_libraries(rheo_core
 add_subdirectory(campaign)
 add_subdirectory(store)
 add_subdirectory(sched)
+add_subdirectory(run)
+add_subdirectory(local)
 add_subdirectory(slurm)
 add_subdirectory(cli)
 add_subdirectory(analysis)

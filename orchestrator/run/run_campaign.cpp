@@ -1,0 +1,222 @@
+// run_campaign (rheo/runner.hpp): `rheosweep run` from campaign file to exit code. The parts it
+// puts together live beside it: signal_guard, progress_line, store_sink, recovery (with
+// leftover_workers), backend, mpi_launcher; the writer lock and the worker lookup are in
+// writer_lock.cpp and find_worker.cpp.
+#include <spdlog/spdlog.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <csignal>
+#include <map>
+#include <string>
+#include <vector>
+
+#include "backend.hpp"
+#include "job_text.hpp"
+#include "mpi_launcher.hpp"
+#include "progress_line.hpp"
+#include "recovery.hpp"
+#include "rheo/campaign.hpp"
+#include "rheo/job_spec.hpp"
+#include "rheo/local_executor.hpp"
+#include "rheo/reanalyze.hpp"
+#include "rheo/runner.hpp"
+#include "rheo/scheduler.hpp"
+#include "rheo/store.hpp"
+#include "rheo/util/atomic_file.hpp"
+#include "signal_guard.hpp"
+#include "store_sink.hpp"
+
+namespace rheo {
+namespace fs = std::filesystem;
+using nlohmann::json;
+using namespace run_detail;
+
+int run_campaign(const RunOptions& options) {
+  const Campaign campaign = load_campaign(options.campaign_file);
+  if (options.worker_command.empty()) throw RunError("no worker command");
+  const int cores = options.cores > 0 ? options.cores : hardware_cores();
+
+  WriterLock lock(options.db);
+  auto store = Store::open(options.db, Store::Mode::read_write);
+  if (const int stale = store->stale_result_count(kAnalysisVersion); stale > 0) {
+    const ReanalysisSummary re = reanalyze(*store, std::nullopt, true);
+    spdlog::info("reanalyzed {} result{} of an older analysis from their stored series ({} "
+                 "changed classification)",
+                 re.results, re.results == 1 ? "" : "s", re.status_changed);
+  }
+  const fs::path jobs_root = fs::absolute(jobs_root_for(options.db));
+  fs::create_directories(jobs_root);
+
+  Backend backend = make_backend(options, campaign, cores);
+  SignalGuard signals;
+  const auto adopted = recover(*store, *backend.executor, options.backend);
+  const std::int64_t campaign_id = store->sync_campaign(campaign, jobs_root);
+  const auto runnable = store->runnable_jobs(campaign_id);
+
+  std::size_t finished_before = 0;
+  for (const auto& entry : store->plan(campaign)) {
+    if (entry.kind == PlanEntry::Kind::finished) ++finished_before;
+  }
+
+  const bool live =
+      options.progress == RunOptions::Progress::live ||
+      (options.progress == RunOptions::Progress::automatic && ::isatty(STDERR_FILENO));
+  double total_cost = 0;
+  for (const auto& r : runnable) total_cost += r.cost;
+  Progress progress(live, runnable.size(), total_cost);
+
+  const int capacity = backend.executor->capacity();
+  spdlog::info("campaign {}: {} jobs, {} finished earlier, {} to run on {} core{} ({}), db {}",
+               campaign.name, campaign.jobs.size(), finished_before, runnable.size(), capacity,
+               capacity == 1 ? "" : "s", options.backend, options.db.string());
+
+  const RunControls controls =
+      run_controls(options, backend.slurm() ? LocalSettings{} : campaign.settings.local);
+  SchedulerOptions sched;
+  sched.worker_command = options.worker_command;
+  sched.max_attempts = controls.max_attempts;
+  sched.timeout = controls.timeout;
+  sched.kill_grace = options.kill_grace;
+  sched.backoff_initial = controls.backoff_initial;
+  sched.enforce_timeout = !backend.slurm();  // it would count queue time
+  if (backend.slurm() && options.timeout) {
+    spdlog::warn(
+        "--timeout is not used with --backend slurm: each size class's time_limit "
+        "applies (docs/slurm.md)");
+  }
+
+  std::map<std::string, JobRow> rows;
+  std::vector<ScheduledJob> jobs;
+  std::size_t setup_failed = 0;
+  std::size_t relocated = 0;
+  for (const auto& r : runnable) {
+    // The recorded job directory while it exists. One that is gone while DB.jobs/<job_id>
+    // beside the database exists means the sweep folder was moved (`mv`): the job continues
+    // there, from the checkpoints found there, instead of from scratch at the old path.
+    fs::path dir = r.job_dir.empty() ? jobs_root / r.job_id : fs::path(r.job_dir);
+    std::error_code exists_ec;
+    if (!adopted.count(r.job_id) && dir != jobs_root / r.job_id && !fs::exists(dir, exists_ec) &&
+        fs::is_directory(jobs_root / r.job_id, exists_ec)) {
+      dir = jobs_root / r.job_id;
+      store->set_job_dir(r.job_id, dir);
+      ++relocated;
+    }
+    if (!adopted.count(r.job_id) && record_kept_result(*store, options.backend, r, dir)) {
+      progress.finished(r.cost);
+      continue;
+    }
+    JobSpec spec;
+    try {
+      fs::create_directories(dir);
+      json doc = r.spec;
+      doc["job_id"] = r.job_id;
+      doc["job_dir"] = dir.string();
+      spec = job_spec_from_json(doc);  // refuses a spec the worker would refuse
+      if (!adopted.count(r.job_id)) {
+        util::write_file_atomically(dir / "JOB.json", to_json(spec).dump(2) + "\n");
+      }
+    } catch (const std::exception& e) {
+      // One job directory that cannot be made or written fails that job, not the run.
+      const std::string message = "job directory " + dir.string() + ": " + e.what();
+      const std::int64_t attempt = store->begin_attempt(r.job_id, options.backend, "", 0, "");
+      store->end_attempt(attempt, std::nullopt, "launch_failed", message, JobStatus::failed);
+      progress.failed(r.cost);
+      ++setup_failed;
+      spdlog::error("job {} ({}) failed: {}", r.job_id, describe(r), message);
+      continue;
+    }
+    int job_cores = std::max(1, spec.mpi_ranks);
+    if (backend.settings && !backend.settings->size_classes.empty()) {
+      job_cores = std::max(1, backend.settings->size_class_for(spec.N).cores);
+    }
+    ScheduledJob job{r.job_id, dir, job_cores, r.cost, r.has_checkpoint, {}};
+    job.N = spec.N;
+    job.ranks = spec.mpi_ranks;
+    if (!backend.slurm() && spec.mpi_ranks > 1) {
+      job.launcher = mpi_launcher(options, spec.mpi_ranks);
+    }
+    jobs.push_back(std::move(job));
+    rows.emplace(r.job_id, r);
+  }
+
+  if (relocated > 0) {
+    spdlog::info(
+        "{} job director{} no longer at the recorded path, continued under {} (the "
+        "sweep folder was moved)",
+        relocated, relocated == 1 ? "y" : "ies", jobs_root.string());
+  }
+  StoreSink sink(*store, options.backend, rows, progress);
+  SteadyClock clock;
+  Scheduler scheduler(*backend.executor, sink, clock, sched);
+  for (auto& j : jobs) {
+    if (auto it = adopted.find(j.job_id); it != adopted.end()) {
+      sink.adopt(j.job_id, it->second.attempt_id);
+      scheduler.adopt(std::move(j), it->second.launch);
+    } else {
+      scheduler.add(std::move(j));
+    }
+  }
+
+  int handled_signals = 0;
+  try {
+    for (;;) {
+      const int signals_now = g_signal_count.load();
+      while (handled_signals < signals_now) {
+        ++handled_signals;
+        progress.clear();
+        if (handled_signals == 1) {
+          spdlog::warn("{}: stopping; workers checkpoint and exit (again to kill them)",
+                       g_signal.load() == SIGINT   ? "SIGINT"
+                       : g_signal.load() == SIGHUP ? "SIGHUP"
+                                                   : "SIGTERM");
+        } else {
+          spdlog::warn("killing the workers");
+        }
+        scheduler.stop();
+      }
+      if (!scheduler.step()) break;
+      progress.set_running(scheduler.counts().running);
+      progress.draw();
+    }
+  } catch (const std::exception& e) {
+    // A broken store (locked past the busy timeout, disk full): stop gracefully. Every worker
+    // gets SIGTERM and --kill-grace to checkpoint and exit; only then does the executor's
+    // destructor kill what remains. Their attempts stay open in the database, and the next
+    // `run` finds them (recovery) and resumes from the checkpoints.
+    progress.clear();
+    spdlog::error("{}", e.what());
+    const std::size_t running = backend.executor->active();
+    if (running > 0) {
+      spdlog::error(
+          "stopping: {} worker{} checkpoint and exit (at most {:.0f} s); run the same "
+          "command again to resume",
+          running, running == 1 ? "" : "s",
+          std::chrono::duration<double>(options.kill_grace).count());
+    }
+    scheduler.stop();
+    const auto deadline = std::chrono::steady_clock::now() + options.kill_grace;
+    while (backend.executor->active() > 0 && std::chrono::steady_clock::now() < deadline) {
+      backend.executor->poll(std::chrono::milliseconds(100));  // events are dropped: no store
+    }
+    throw RunError(std::string("stopped because the database failed: ") + e.what() +
+                   "; nothing finished was lost, run the same command again to resume");
+  }
+  progress.set_running(0);
+  progress.draw(true);
+  progress.finish_line();
+
+  const auto counts = scheduler.counts();
+  const int sig = g_signal.load();
+  if (sig != 0) {
+    spdlog::warn("stopped: {} finished, {} failed, {} left for the next run", counts.finished,
+                 counts.failed, counts.stopped);
+    return 128 + sig;
+  }
+  const std::size_t failed = sink.failed() + setup_failed;
+  spdlog::info("campaign {}: {} finished, {} failed in this run", campaign.name,
+               counts.finished + counts.failed - sink.failed(), failed);
+  return failed > 0 ? 1 : 0;
+}
+
+}  // namespace rheo

@@ -1,0 +1,166 @@
+#include "store_sink.hpp"
+
+#include <spdlog/spdlog.h>
+
+#include <chrono>
+#include <thread>
+
+#include "job_text.hpp"
+#include "rheo/result_check.hpp"
+
+namespace rheo::run_detail {
+namespace fs = std::filesystem;
+
+void StoreSink::on_launching(const ScheduledJob& job, int attempt, bool resume) {
+  std::error_code ec;
+  fs::remove(job.job_dir / "result.json", ec);  // a result.json present later is this attempt's
+  append_line(job.job_dir / "worker.stderr", "--- rheosweep: attempt " + std::to_string(attempt) +
+                                                 (resume ? " (resume)" : "") + " at " + utc_now() +
+                                                 " ---");
+  attempt_ids_[job.job_id] = store_.begin_attempt(job.job_id, executor_, "", 0, "");
+}
+
+void StoreSink::on_started(const ScheduledJob& job, const ExecutorEvent& started) {
+  store_.update_attempt_launch(attempt_ids_.at(job.job_id), started.host, started.pid,
+                               started.external_id);
+}
+
+void StoreSink::on_event(const ScheduledJob& job, const ParsedEvent& event) {
+  const std::int64_t attempt = attempt_ids_.at(job.job_id);
+  switch (event.type) {
+    case EventType::hello:
+      store_.record_worker_hello(attempt, event_text(event.body, "worker", ""),
+                                 event_text(event.body, "lammps_version", ""));
+      break;
+    case EventType::checkpoint:
+      if (event.body["step"].is_number()) {
+        store_.record_checkpoint(attempt, event.body["step"].get<std::int64_t>());
+      }
+      break;
+    case EventType::error:
+      progress_.clear();
+      spdlog::warn("job {} ({}): worker error ({}): {}", job.job_id, describe(row(job)),
+                   event_text(event.body, "kind", "?"), event_text(event.body, "message", ""));
+      break;
+    case EventType::progress:
+    case EventType::result:
+      break;
+  }
+}
+
+void StoreSink::on_garbage(const ScheduledJob& job, const std::string& line,
+                           const std::string& why) {
+  // Bounded: each line at most kMaxGarbageLineBytes, at most kMaxGarbageLogBytes per job and
+  // run; a worker printing without end cannot fill the disk.
+  std::size_t& logged = garbage_bytes_[job.job_id];
+  if (logged < kMaxGarbageLogBytes) {
+    std::string entry = utc_now() + " " + why + ": ";
+    if (line.size() > kMaxGarbageLineBytes) {
+      entry += line.substr(0, kMaxGarbageLineBytes) + "... (" + std::to_string(line.size()) +
+               " bytes, the rest not logged)";
+    } else {
+      entry += line;
+    }
+    logged += entry.size() + 1;
+    if (logged >= kMaxGarbageLogBytes) {
+      entry += "\n" + utc_now() + " rheosweep: " + std::to_string(kMaxGarbageLogBytes) +
+               " bytes logged for this job in this run; further lines that are not events are "
+               "dropped";
+    }
+    append_line(job.job_dir / "protocol-garbage.log", entry);
+  }
+  if (warned_garbage_.insert(job.job_id).second) {
+    progress_.clear();
+    spdlog::warn("job {}: worker printed a line that is not a protocol event ({}); kept in {}",
+                 job.job_id, why, (job.job_dir / "protocol-garbage.log").string());
+  }
+}
+
+void StoreSink::on_attempt_end(const ScheduledJob& job, const AttemptEnd& end) {
+  const std::int64_t attempt = attempt_ids_.at(job.job_id);
+  attempt_ids_.erase(job.job_id);
+  const JobRow& r = row(job);
+  progress_.clear();
+  if (end.disposition == JobDisposition::finished) {
+    if (auto problem = result_problem(*end.result, expectation(job.job_id, job.job_dir, r))) {
+      reject_result(attempt, job.job_id, job.job_dir, end.exit_code, *problem);
+      progress_.failed(r.cost);
+      ++failed_;
+      return;
+    }
+    const std::string status = event_text(*end.result, "status", "");
+    if (status == "failed") {
+      const std::string reason = event_text(*end.result, "reason", "worker reported failure");
+      store_.end_attempt(attempt, end.exit_code, "failed", reason, JobStatus::failed);
+      progress_.failed(r.cost);
+      ++failed_;
+      spdlog::error("job {} ({}) failed: {}", job.job_id, describe(r), reason);
+      return;
+    }
+    try {
+      // A busy or full database may recover: retry with backoff (0.25, 0.5, 1 s) before
+      // giving up on recording (the result stays in result.json either way).
+      for (int retry = 0;; ++retry) {
+        try {
+          store_.record_result(attempt, job.job_id, *end.result,
+                               event_text(*end.result, "series_file", "series.csv"));
+          break;
+        } catch (const StoreError& e) {
+          if (retry == 3) throw;
+          spdlog::warn("job {}: recording its result failed ({}); retrying", job.job_id, e.what());
+          std::this_thread::sleep_for(std::chrono::milliseconds(250) * (1 << retry));
+        }
+      }
+      if (end.exit_code) store_.set_attempt_exit_code(attempt, *end.exit_code);
+    } catch (const StoreError& e) {
+      const std::string message = std::string("result could not be recorded: ") + e.what() +
+                                  "; kept in result.json, the next run records it";
+      store_.end_attempt(attempt, end.exit_code, "failed", message, JobStatus::failed);
+      progress_.failed(r.cost);
+      ++failed_;
+      spdlog::error("job {} ({}): {}", job.job_id, describe(r), message);
+      return;
+    }
+    progress_.finished(r.cost);
+    spdlog::info("job {} ({}) {} after {} steps{}", job.job_id, describe(r), status,
+                 event_text(*end.result, "steps", "?"), progress_.plain_suffix());
+    return;
+  }
+  const std::string outcome = to_string(end.outcome);
+  switch (end.disposition) {
+    case JobDisposition::failed:
+      store_.end_attempt(attempt, end.exit_code, outcome, end.message, JobStatus::failed);
+      progress_.failed(r.cost);
+      ++failed_;
+      spdlog::error("job {} ({}) failed: {}{}", job.job_id, describe(r), end.message,
+                    progress_.plain_suffix());
+      break;
+    case JobDisposition::retry:
+      store_.end_attempt(attempt, end.exit_code, outcome, end.message, JobStatus::pending);
+      spdlog::warn("job {} ({}): {}; retrying in {:.1f} s{}", job.job_id, describe(r), end.message,
+                   static_cast<double>(end.retry_delay.count()) / 1000.0,
+                   end.resume_next ? " from its checkpoint" : "");
+      break;
+    case JobDisposition::stopped:
+      store_.end_attempt(attempt, end.exit_code, outcome, end.message, JobStatus::pending);
+      spdlog::info("job {} ({}): {}", job.job_id, describe(r), end.message);
+      break;
+    case JobDisposition::finished:
+      break;
+  }
+}
+
+void StoreSink::reject_result(std::int64_t attempt, const std::string& job_id,
+                              const fs::path& job_dir, std::optional<int> exit_code,
+                              const std::string& problem) {
+  const std::string message = "invalid result: " + problem;
+  store_.end_attempt(attempt, exit_code, "invalid_result", message, JobStatus::failed);
+  std::error_code ec;
+  if (fs::exists(job_dir / "result.json", ec)) {
+    fs::rename(job_dir / "result.json", job_dir / "result.json.rejected", ec);
+  }
+  spdlog::error("job {}: {}; nothing of it was recorded{}", job_id, message,
+                progress_.plain_suffix());
+}
+
+}  // namespace rheo::run_detail

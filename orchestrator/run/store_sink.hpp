@@ -1,0 +1,66 @@
+#pragma once
+// StoreSink: the Scheduler's sink in `rheosweep run`. Every state change of an attempt goes to
+// the Store (begin, launch details, hello, checkpoints, result or failure); results are checked
+// (result_check.hpp) before anything of them is recorded; lines that are not events go to the
+// job's protocol-garbage.log, bounded.
+#include <cstddef>
+#include <cstdint>
+#include <filesystem>
+#include <map>
+#include <optional>
+#include <set>
+#include <string>
+
+#include "progress_line.hpp"
+#include "rheo/scheduler.hpp"
+#include "rheo/store.hpp"
+
+namespace rheo::run_detail {
+
+/// Bounds of protocol-garbage.log: per logged line, and per job and run.
+constexpr std::size_t kMaxGarbageLineBytes = 4096;
+constexpr std::size_t kMaxGarbageLogBytes = std::size_t{1} << 20;
+
+class StoreSink final : public SchedulerSink {
+ public:
+  StoreSink(Store& store, std::string executor_name, std::map<std::string, JobRow> rows,
+            Progress& progress)
+      : store_(store),
+        executor_(std::move(executor_name)),
+        rows_(std::move(rows)),
+        progress_(progress) {}
+
+  void on_launching(const ScheduledJob& job, int attempt, bool resume) override;
+  void on_started(const ScheduledJob& job, const ExecutorEvent& started) override;
+  void on_event(const ScheduledJob& job, const ParsedEvent& event) override;
+  void on_garbage(const ScheduledJob& job, const std::string& line,
+                  const std::string& why) override;
+  void on_attempt_end(const ScheduledJob& job, const AttemptEnd& end) override;
+
+  /// An attempt recorded by an earlier orchestrator whose worker was re-attached.
+  void adopt(const std::string& job_id, std::int64_t attempt_id) {
+    attempt_ids_[job_id] = attempt_id;
+  }
+
+  std::size_t failed() const { return failed_; }
+
+ private:
+  const JobRow& row(const ScheduledJob& job) const { return rows_.at(job.job_id); }
+
+  /// Ends ATTEMPT as failed because its result is not one (nothing of it is recorded) and
+  /// keeps the worker's result.json as result.json.rejected for inspection.
+  void reject_result(std::int64_t attempt, const std::string& job_id,
+                     const std::filesystem::path& job_dir, std::optional<int> exit_code,
+                     const std::string& problem);
+
+  Store& store_;
+  std::string executor_;
+  std::map<std::string, JobRow> rows_;
+  Progress& progress_;
+  std::map<std::string, std::int64_t> attempt_ids_;
+  std::set<std::string> warned_garbage_;
+  std::map<std::string, std::size_t> garbage_bytes_;  ///< logged per job in this run
+  std::size_t failed_ = 0;
+};
+
+}  // namespace rheo::run_detail
