@@ -11,3 +11,9 @@ target_sources(rheo_core PRIVATE
   slurm_text.cpp
   submission.cpp
 )
+# The batch scripts, as real shell scripts (scripts/*.sh), compiled into rheo_core.
+rheo_embed_header(rheo_core slurm_scripts.hpp
+  kSlurmWorkerWrapper ${CMAKE_CURRENT_SOURCE_DIR}/scripts/worker-wrapper.sh
+  kSlurmBatchSingle ${CMAKE_CURRENT_SOURCE_DIR}/scripts/batch-single.sh
+  kSlurmBatchArray ${CMAKE_CURRENT_SOURCE_DIR}/scripts/batch-array.sh
+  kSlurmBatchAllocation ${CMAKE_CURRENT_SOURCE_DIR}/scripts/batch-allocation.sh)

@@ -1,72 +1,112 @@
-// The scripts a Slurm job runs: the worker wrapper (slurm-job.sh in the job directory) and
-// the #SBATCH options of every batch script.
+// The scripts a Slurm job runs (batch_scripts.hpp), and the executor's use of them.
+#include "batch_scripts.hpp"
+
+#include <algorithm>
 #include <sstream>
+#include <stdexcept>
 
 #include "rheo/util/atomic_file.hpp"
 #include "slurm_impl.hpp"
+#include "slurm_scripts.hpp"
+
+namespace rheo::slurm {
+namespace fs = std::filesystem;
+
+std::string render_script(std::string_view template_text,
+                          const std::vector<util::Substitution>& values) {
+  std::string kept;
+  kept.reserve(template_text.size());
+  for (std::size_t begin = 0; begin < template_text.size();) {
+    const auto end = template_text.find('\n', begin);
+    const auto next = end == std::string_view::npos ? template_text.size() : end + 1;
+    const std::string_view line = template_text.substr(begin, next - begin);
+    if (line.substr(0, 2) != "#%") kept += line;
+    begin = next;
+  }
+  std::string out = util::substitute(kept, values);
+  if (const auto open = out.find("{{"); open != std::string::npos) {
+    const auto close = out.find("}}", open);
+    throw std::logic_error("Slurm script template: placeholder " +
+                           out.substr(open, close == std::string::npos ? 2 : close + 2 - open) +
+                           " has no value");
+  }
+  return out;
+}
+
+std::string worker_wrapper_script(const std::string& job_id, const fs::path& job_dir,
+                                  const std::vector<std::string>& command) {
+  std::string quoted;
+  for (const auto& arg : command) quoted += (quoted.empty() ? "" : " ") + shell_quote(arg);
+  return render_script(embedded::kSlurmWorkerWrapper,
+                       {{"{{JOB_ID}}", job_id},
+                        {"{{JOB_DIR}}", shell_quote(job_dir.string())},
+                        {"{{COMMAND}}", quoted},
+                        {"{{STARTED_FILE}}", kStartedFile},
+                        {"{{STDOUT_FILE}}", kStdoutFile},
+                        {"{{STDERR_FILE}}", kStderrFile},
+                        {"{{SIGNAL_FILE}}", kSignalFile},
+                        {"{{EXIT_CODE_FILE}}", kExitCodeFile},
+                        {"{{CANCEL_FILE}}", kCancelFile}});
+}
+
+std::string sbatch_options(const SlurmSettings& settings, const BatchOptions& options) {
+  std::ostringstream lines;
+  lines << "#SBATCH --job-name=" << options.name << "\n"
+        << "#SBATCH --time=" << options.time_limit << "\n"
+        << "#SBATCH --ntasks=" << options.ranks << "\n"
+        << "#SBATCH --cpus-per-task=" << std::max(1, options.cores / std::max(1, options.ranks))
+        << "\n"
+        << "#SBATCH --signal=B:TERM@" << settings.checkpoint_signal_lead_s << "\n"
+        << "#SBATCH --no-requeue\n"
+        << "#SBATCH --output=" << options.output.string() << "\n"
+        << "#SBATCH --chdir=" << options.chdir.string() << "\n";
+  if (!settings.partition.empty()) lines << "#SBATCH --partition=" << settings.partition << "\n";
+  if (!settings.account.empty()) lines << "#SBATCH --account=" << settings.account << "\n";
+  if (!settings.qos.empty()) lines << "#SBATCH --qos=" << settings.qos << "\n";
+  for (const auto& option : settings.extra_sbatch) lines << "#SBATCH " << option << "\n";
+  return lines.str();
+}
+
+std::string single_batch_script(const std::string& sbatch_lines, const fs::path& wrapper) {
+  return render_script(
+      embedded::kSlurmBatchSingle,
+      {{"{{SBATCH_OPTIONS}}", sbatch_lines}, {"{{WRAPPER}}", shell_quote(wrapper.string())}});
+}
+
+std::string array_batch_script(const std::string& sbatch_lines, std::size_t jobs,
+                               const fs::path& manifest) {
+  return render_script(embedded::kSlurmBatchArray,
+                       {{"{{SBATCH_OPTIONS}}", sbatch_lines},
+                        {"{{LAST_INDEX}}", std::to_string(jobs - 1)},
+                        {"{{MANIFEST}}", shell_quote(manifest.string())},
+                        {"{{WRAPPER_FILE}}", kWrapperFile}});
+}
+
+std::string allocation_batch_script(const std::string& sbatch_lines, std::size_t slots,
+                                    const fs::path& manifest) {
+  return render_script(embedded::kSlurmBatchAllocation,
+                       {{"{{SBATCH_OPTIONS}}", sbatch_lines},
+                        {"{{MANIFEST}}", shell_quote(manifest.string())},
+                        {"{{SLOTS}}", std::to_string(slots)},
+                        {"{{CLAIM_DIR}}", kClaimDir},
+                        {"{{WRAPPER_FILE}}", kWrapperFile}});
+}
+
+}  // namespace rheo::slurm
 
 namespace rheo {
-namespace fs = std::filesystem;
-using namespace slurm;
-using Clock = SlurmExecutor::Impl::Clock;
 
 void SlurmExecutor::Impl::write_wrapper(const Launch& launch,
                                         const std::vector<std::string>& command) {
-  std::string quoted;
-  for (const auto& arg : command) quoted += (quoted.empty() ? "" : " ") + shell_quote(arg);
-  std::ostringstream script;
-  script << "#!/bin/bash\n"
-         << "# rheosweep: runs the worker of job " << launch.job_id << " under Slurm and\n"
-         << "# records its start, stdout, SIGTERM and exit status in this directory.\n"
-         << "cd " << shell_quote(launch.job_dir.string()) << " || exit 97\n"
-         << "if [[ -n ${SLURM_ARRAY_JOB_ID:-} ]]; then "
-            "id=${SLURM_ARRAY_JOB_ID}_${SLURM_ARRAY_TASK_ID}; else id=${SLURM_JOB_ID:-none}; "
-            "fi\n"
-         << "term=0\n"
-         << "worker=\n"
-         << "trap 'term=1; printf \"TERM %s\\n\" \"$(date +%s)\" > " << kSignalFile
-         << "; [[ -n $worker ]] && kill -TERM \"$worker\" 2>/dev/null' TERM\n"
-         << quoted << " > " << kStdoutFile << " 2> " << kStderrFile << " &\n"
-         << "worker=$!\n"
-         << "if [[ -n ${RHEO_SLURM_WATCH_CANCEL:-} ]]; then  # packed allocation: "
-            "slurm.cancel stops this worker\n"
-         << "  ( while kill -0 \"$worker\" 2>/dev/null; do\n"
-         << "      if [[ -s " << kCancelFile << " ]]; then sig=$(<" << kCancelFile << "); rm -f "
-         << kCancelFile << "; kill -\"$sig\" \"$worker\" 2>/dev/null; fi\n"
-         << "      sleep 1\n"
-         << "    done ) &\n"
-         << "fi\n"
-         << "printf '%s %s %s %s\\n' \"$id\" \"$(hostname)\" \"$worker\" \"$(date +%s)\" > "
-         << kStartedFile << ".tmp && mv -f " << kStartedFile << ".tmp " << kStartedFile << "\n"
-         << "wait \"$worker\"; rc=$?\n"
-         << "# A trap interrupts wait (status > 128): wait again for the worker's own status.\n"
-         << "while (( term == 1 && rc > 128 )); do term=2; wait \"$worker\"; s=$?; "
-            "(( s == 127 )) && break; rc=$s; done\n"
-         << "printf '%s\\n' \"$rc\" > " << kExitCodeFile << ".tmp && mv -f " << kExitCodeFile
-         << ".tmp " << kExitCodeFile << "\n"
-         << "exit \"$rc\"\n";
-  util::write_file_atomically(launch.job_dir / kWrapperFile, script.str());
+  util::write_file_atomically(launch.job_dir / slurm::kWrapperFile,
+                              slurm::worker_wrapper_script(launch.job_id, launch.job_dir, command));
 }
 
 std::string SlurmExecutor::Impl::sbatch_header(const std::string& name,
                                                const std::string& time_limit, int ranks, int cores,
-                                               const fs::path& output,
-                                               const fs::path& chdir) const {
-  std::ostringstream header;
-  header << "#!/bin/bash\n"
-         << "#SBATCH --job-name=" << name << "\n"
-         << "#SBATCH --time=" << time_limit << "\n"
-         << "#SBATCH --ntasks=" << ranks << "\n"
-         << "#SBATCH --cpus-per-task=" << std::max(1, cores / std::max(1, ranks)) << "\n"
-         << "#SBATCH --signal=B:TERM@" << settings.checkpoint_signal_lead_s << "\n"
-         << "#SBATCH --no-requeue\n"
-         << "#SBATCH --output=" << output.string() << "\n"
-         << "#SBATCH --chdir=" << chdir.string() << "\n";
-  if (!settings.partition.empty()) header << "#SBATCH --partition=" << settings.partition << "\n";
-  if (!settings.account.empty()) header << "#SBATCH --account=" << settings.account << "\n";
-  if (!settings.qos.empty()) header << "#SBATCH --qos=" << settings.qos << "\n";
-  for (const auto& option : settings.extra_sbatch) header << "#SBATCH " << option << "\n";
-  return header.str();
+                                               const std::filesystem::path& output,
+                                               const std::filesystem::path& chdir) const {
+  return slurm::sbatch_options(settings, {name, time_limit, ranks, cores, output, chdir});
 }
 
 }  // namespace rheo

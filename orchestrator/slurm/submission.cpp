@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <stdexcept>
 
+#include "batch_scripts.hpp"
 #include "rheo/util/atomic_file.hpp"
 #include "rheo/util/substitute.hpp"
 #include "slurm_impl.hpp"
@@ -69,9 +70,9 @@ void SlurmExecutor::Impl::submit_single(Launch& launch, int ranks, int cores) {
       settings.job_name_prefix + launch.job_id + "." + std::to_string(++array_sequence);
   const fs::path script = launch.job_dir / kBatchFile;
   util::write_file_atomically(
-      script, sbatch_header(name, launch.time_limit, ranks, cores, launch.job_dir / "slurm-%j.log",
-                            launch.job_dir) +
-                  "exec /bin/bash " + shell_quote((launch.job_dir / kWrapperFile).string()) + "\n");
+      script, single_batch_script(sbatch_header(name, launch.time_limit, ranks, cores,
+                                                launch.job_dir / "slurm-%j.log", launch.job_dir),
+                                  launch.job_dir / kWrapperFile));
   bool transient = false;
   mark_submitting(launch, name, -1);
   try {
@@ -129,11 +130,9 @@ void SlurmExecutor::Impl::submit_array(std::size_t class_index, const std::vecto
     for (const auto id : ids) manifest += launches.at(id).job_dir.string() + "\n";
     util::write_file_atomically(dir / (stem + ".dirs"), manifest);
     const std::string name = settings.job_name_prefix + "pack." + std::to_string(array_sequence);
-    std::string script = sbatch_header(name, first.time_limit, 1, 1, dir / (stem + "-%a.log"), dir);
-    script += "#SBATCH --array=0-" + std::to_string(ids.size() - 1) + "\n";
-    script += "job_dir=$(sed -n \"$((SLURM_ARRAY_TASK_ID + 1))p\" " +
-              shell_quote((dir / (stem + ".dirs")).string()) + ")\n";
-    script += "exec /bin/bash \"$job_dir/" + std::string(kWrapperFile) + "\"\n";
+    const std::string script = array_batch_script(
+        sbatch_header(name, first.time_limit, 1, 1, dir / (stem + "-%a.log"), dir), ids.size(),
+        dir / (stem + ".dirs"));
     util::write_file_atomically(dir / (stem + ".sh"), script);
     bool transient = false;
     for (std::size_t i = 0; i < ids.size(); ++i)
@@ -175,33 +174,10 @@ void SlurmExecutor::Impl::submit_allocation(const std::vector<LaunchId>& ids) {
     for (const auto id : ids) manifest += launches.at(id).job_dir.string() + "\n";
     util::write_file_atomically(dir / (stem + ".dirs"), manifest);
     const std::string name = settings.job_name_prefix + "alloc." + std::to_string(array_sequence);
-    std::string script = sbatch_header(name, time_limit, static_cast<int>(slots),
-                                       static_cast<int>(slots), dir / (stem + ".log"), dir);
-    script += "mapfile -t dirs < " + shell_quote((dir / (stem + ".dirs")).string()) + "\n";
-    script += "slots=" + std::to_string(slots) + "\n";
-    script +=
-        "run_lane() {\n"
-        "  local lane=$1 i stop=0 wrapper=\n"
-        "  trap 'stop=1; [[ -n $wrapper ]] && kill -TERM \"$wrapper\" 2>/dev/null' TERM\n"
-        "  for ((i = lane; i < ${#dirs[@]}; i += slots)); do\n"
-        "    ((stop)) && break\n"
-        "    mkdir \"${dirs[i]}/" +
-        std::string(kClaimDir) +
-        "\" 2>/dev/null || continue\n"
-        "    RHEO_SLURM_WATCH_CANCEL=1 /bin/bash \"${dirs[i]}/" +
-        std::string(kWrapperFile) +
-        "\" &\n"
-        "    wrapper=$!\n"
-        "    wait \"$wrapper\"; while kill -0 \"$wrapper\" 2>/dev/null; do wait \"$wrapper\"; "
-        "done\n"
-        "    wrapper=\n"
-        "  done\n"
-        "}\n"
-        "lanes=()\n"
-        "trap 'for p in \"${lanes[@]}\"; do kill -TERM \"$p\" 2>/dev/null; done' TERM\n"
-        "for ((lane = 0; lane < slots; ++lane)); do run_lane \"$lane\" & lanes+=($!); done\n"
-        "wait; while [[ -n $(jobs -rp) ]]; do wait; done\n"
-        "exit 0\n";
+    const std::string script =
+        allocation_batch_script(sbatch_header(name, time_limit, static_cast<int>(slots),
+                                              static_cast<int>(slots), dir / (stem + ".log"), dir),
+                                slots, dir / (stem + ".dirs"));
     util::write_file_atomically(dir / (stem + ".sh"), script);
     bool transient = false;
     for (const auto id : ids) mark_submitting(launches.at(id), name, -1);

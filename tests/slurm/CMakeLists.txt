@@ -32,3 +32,9 @@ target_compile_definitions(slurm_run_tests PRIVATE
 add_dependencies(slurm_run_tests rheosweep rheosweep-fake-worker)
 gtest_discover_tests(slurm_run_tests DISCOVERY_TIMEOUT 60 TEST_PREFIX slurm_run.
   PROPERTIES FIXTURES_REQUIRED slurm RESOURCE_LOCK slurm TIMEOUT 180)
+
+# The batch scripts rendered from their templates (no Slurm needed: in the default test run).
+add_executable(batch_script_tests test_batch_scripts.cpp)
+target_include_directories(batch_script_tests PRIVATE ${PROJECT_SOURCE_DIR}/orchestrator/slurm)
+target_link_libraries(batch_script_tests PRIVATE rheo_core GTest::gtest_main rheo_warnings)
+gtest_discover_tests(batch_script_tests DISCOVERY_TIMEOUT 60)
