@@ -160,7 +160,9 @@ int main(int argc, char** argv) {
   for (int k = 0; k < kJobsWithResults; ++k) {
     const std::string& job_id = campaign.jobs[static_cast<std::size_t>(k)].job_id;
     const std::int64_t attempt = store->begin_attempt(job_id, "local", "bench", 1000 + k, "");
-    store->record_result(attempt, job_id, result_event(static_cast<std::size_t>(k)), series);
+    store->record_result(attempt, job_id,
+                         rheo::decode_result_event(result_event(static_cast<std::size_t>(k))),
+                         series);
   }
   const double import_s = ms_since(start) / 1000.0;
   const double import_cpu_s = static_cast<double>(std::clock() - import_cpu_start) / CLOCKS_PER_SEC;

@@ -81,7 +81,11 @@ ReanalysisSummary reanalyze(Store& store, const std::optional<std::string>& camp
     event.update(result_fields(analysis, spec.run.sample_interval));
     event.erase("mean_flow");
     event.erase("mean_abs_beta");
-    store.replace_analysis(r.job_id, event);
+    try {
+      store.replace_analysis(r.job_id, decode_result_event(event));
+    } catch (const ResultEventError& e) {
+      throw StoreError("reanalysis of job " + r.job_id + e.what());
+    }
     ++summary.results;
     ++summary.by_status[analysis.status];
     if (analysis.status != to_string(r.status)) {

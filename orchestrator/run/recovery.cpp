@@ -12,6 +12,7 @@
 #include "rheo/local_executor.hpp"
 #include "rheo/protocol.hpp"
 #include "rheo/result_check.hpp"
+#include "rheo/result_event.hpp"
 #include "rheo/runner.hpp"
 #include "rheo/scheduler.hpp"
 
@@ -101,13 +102,13 @@ std::map<std::string, Adopted> recover(Store& store, Executor& executor,
                             event_text(*result, "reason", "worker reported failure"),
                             JobStatus::failed);
         } else {
-          store.record_result(a.attempt_id, a.job_id, *result,
-                              event_text(*result, "series_file", "series.csv"));
+          const ResultEvent decoded = decode_result_event(*result);
+          store.record_result(a.attempt_id, a.job_id, decoded, decoded.series_file);
         }
         spdlog::info("job {}: recorded the result its worker wrote while no orchestrator ran",
                      a.job_id);
         continue;
-      } catch (const StoreError& e) {
+      } catch (const std::runtime_error& e) {  // StoreError or ResultEventError
         spdlog::warn("job {}: leftover result.json not usable ({}); the job runs again", a.job_id,
                      e.what());
       }
@@ -131,9 +132,9 @@ bool record_kept_result(Store& store, const std::string& executor, const JobRow&
   if (result_problem(*result, expectation(row.job_id, dir, row))) return false;
   const std::int64_t attempt = store.begin_attempt(row.job_id, executor, "", 0, "");
   try {
-    store.record_result(attempt, row.job_id, *result,
-                        event_text(*result, "series_file", "series.csv"));
-  } catch (const StoreError& e) {
+    const ResultEvent decoded = decode_result_event(*result);
+    store.record_result(attempt, row.job_id, decoded, decoded.series_file);
+  } catch (const std::runtime_error& e) {  // StoreError or ResultEventError
     store.end_attempt(attempt, std::nullopt, "crashed",
                       std::string("kept result.json could not be recorded: ") + e.what(),
                       JobStatus::pending);

@@ -7,6 +7,7 @@
 
 #include "job_text.hpp"
 #include "rheo/result_check.hpp"
+#include "rheo/result_event.hpp"
 
 namespace rheo::run_detail {
 namespace fs = std::filesystem;
@@ -97,13 +98,21 @@ void StoreSink::on_attempt_end(const ScheduledJob& job, const AttemptEnd& end) {
       spdlog::error("job {} ({}) failed: {}", job.job_id, describe(r), reason);
       return;
     }
+    ResultEvent result;
+    try {
+      result = decode_result_event(*end.result);
+    } catch (const ResultEventError& e) {
+      reject_result(attempt, job.job_id, job.job_dir, end.exit_code, e.what());
+      progress_.failed(r.cost);
+      ++failed_;
+      return;
+    }
     try {
       // A busy or full database may recover: retry with backoff (0.25, 0.5, 1 s) before
       // giving up on recording (the result stays in result.json either way).
       for (int retry = 0;; ++retry) {
         try {
-          store_.record_result(attempt, job.job_id, *end.result,
-                               event_text(*end.result, "series_file", "series.csv"));
+          store_.record_result(attempt, job.job_id, result, result.series_file);
           break;
         } catch (const StoreError& e) {
           if (retry == 3) throw;

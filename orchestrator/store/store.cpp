@@ -6,8 +6,8 @@
 #include <map>
 #include <set>
 #include <string_view>
-#include <variant>
 #include <type_traits>
+#include <variant>
 
 #include "read_only_open.hpp"
 #include "rheo/series_format.hpp"
@@ -625,41 +625,6 @@ void Store::record_worker_hello(std::int64_t attempt_id, const std::string& work
 
 namespace {
 
-const nlohmann::json& required(const nlohmann::json& event, const char* field,
-                               const std::string& context) {
-  if (!event.contains(field)) throw StoreError(context + ": missing field '" + field + "'");
-  return event.at(field);
-}
-
-std::optional<double> optional_number(const nlohmann::json& object, const char* field,
-                                      const std::string& context) {
-  if (!object.is_object() || !object.contains(field) || object.at(field).is_null()) {
-    return std::nullopt;
-  }
-  const auto& value = object.at(field);
-  if (!value.is_number()) throw StoreError(context + "/" + field + ": expected a number");
-  return value.get<double>();
-}
-
-std::optional<std::int64_t> optional_integer(const nlohmann::json& object, const char* field,
-                                             const std::string& context) {
-  if (!object.is_object() || !object.contains(field) || object.at(field).is_null()) {
-    return std::nullopt;
-  }
-  const auto& value = object.at(field);
-  if (value.is_number_integer()) return value.get<std::int64_t>();
-  if (value.is_number_float()) {
-    const double d = value.get<double>();
-    if (d == std::floor(d) && std::abs(d) < 9.0e18) return static_cast<std::int64_t>(d);
-  }
-  throw StoreError(context + "/" + field + ": expected an integer");
-}
-
-std::string optional_text(const nlohmann::json& object, const char* field) {
-  if (!object.contains(field) || !object.at(field).is_string()) return "";
-  return object.at(field).get<std::string>();
-}
-
 /// The analysis columns of `results` (everything a reanalysis replaces) with their values from
 /// a result event: the run summary, the analysis fields and, per kStatObservables X, X, X_var,
 /// X_err, X_n, X_neff.
@@ -668,56 +633,55 @@ struct AnalysisColumn {
   std::variant<std::monostate, std::int64_t, double, std::string> value;
 };
 
-std::vector<AnalysisColumn> analysis_columns(const nlohmann::json& event,
-                                             const std::string& context) {
+using ColumnValue = decltype(AnalysisColumn::value);
+
+template <typename T>
+ColumnValue column_value(const std::optional<T>& v) {
+  return v ? ColumnValue(*v) : ColumnValue(std::monostate{});
+}
+
+ColumnValue column_value(const std::optional<bool>& v) {
+  return v ? ColumnValue(static_cast<std::int64_t>(*v ? 1 : 0)) : ColumnValue(std::monostate{});
+}
+
+std::vector<AnalysisColumn> analysis_columns(const ResultEvent& event) {
   std::vector<AnalysisColumn> out;
-  auto number = [&](const char* field) -> AnalysisColumn {
-    const auto v = optional_number(event, field, context);
-    return {field, v ? decltype(AnalysisColumn::value)(*v) : std::monostate{}};
-  };
-  auto integer = [&](const char* field) -> AnalysisColumn {
-    const auto v = optional_integer(event, field, context);
-    return {field, v ? decltype(AnalysisColumn::value)(*v) : std::monostate{}};
-  };
-  auto flag = [&](const char* field) -> AnalysisColumn {
-    if (!event.contains(field) || !event.at(field).is_boolean()) return {field, std::monostate{}};
-    return {field, static_cast<std::int64_t>(event.at(field).get<bool>() ? 1 : 0)};
-  };
-  out.push_back(number("strain"));
-  out.push_back(integer("transient_steps"));
-  out.push_back(integer("steady_samples"));
-  const auto version = optional_integer(event, "analysis_version", context);
-  out.push_back({"analysis_version", version.value_or(1)});
-  const std::string stop = optional_text(event, "stop");
-  out.push_back(
-      {"stop", stop.empty() ? decltype(AnalysisColumn::value)(std::monostate{}) : stop});
-  out.push_back(integer("blocks"));
-  out.push_back(number("block_samples"));
-  out.push_back(number("tau_int"));
-  out.push_back(flag("decorrelated"));
-  out.push_back(flag("targets_met"));
-  out.push_back(flag("stationary"));
-  out.push_back(number("shear_rate_window"));
-  out.push_back(number("mean_diameter"));
-  const auto& stats = event.at("stats");
+  out.push_back({"strain", column_value(event.strain)});
+  out.push_back({"transient_steps", column_value(event.transient_steps)});
+  out.push_back({"steady_samples", column_value(event.steady_samples)});
+  out.push_back({"analysis_version", event.analysis_version.value_or(1)});
+  out.push_back({"stop", event.stop.empty() ? ColumnValue(std::monostate{}) : event.stop});
+  out.push_back({"blocks", column_value(event.blocks)});
+  out.push_back({"block_samples", column_value(event.block_samples)});
+  out.push_back({"tau_int", column_value(event.tau_int)});
+  out.push_back({"decorrelated", column_value(event.decorrelated)});
+  out.push_back({"targets_met", column_value(event.targets_met)});
+  out.push_back({"stationary", column_value(event.stationary)});
+  out.push_back({"shear_rate_window", column_value(event.shear_rate_window)});
+  out.push_back({"mean_diameter", column_value(event.mean_diameter)});
   for (std::string_view x : kStatObservables) {
     const std::string name(x);
-    const nlohmann::json empty = nlohmann::json::object();
-    const nlohmann::json& stat =
-        stats.contains(name) && !stats.at(name).is_null() ? stats.at(name) : empty;
-    const std::string where = context + "/stats/" + name;
-    if (!stat.is_object()) throw StoreError(where + ": expected an object");
-    auto put = [&out](std::string column, auto value) {
-      out.push_back({std::move(column), value ? decltype(AnalysisColumn::value)(*value)
-                                              : std::monostate{}});
-    };
-    put(name, optional_number(stat, "mean", where));
-    put(name + "_var", optional_number(stat, "var", where));
-    put(name + "_err", optional_number(stat, "err", where));
-    put(name + "_n", optional_integer(stat, "n", where));
-    put(name + "_neff", optional_number(stat, "n_eff", where));
+    const auto found = event.stats.find(name);
+    const ResultStat stat = found == event.stats.end() ? ResultStat{} : found->second;
+    out.push_back({name, column_value(stat.mean)});
+    out.push_back({name + "_var", column_value(stat.var)});
+    out.push_back({name + "_err", column_value(stat.err)});
+    out.push_back({name + "_n", column_value(stat.n)});
+    out.push_back({name + "_neff", column_value(stat.n_eff)});
   }
   return out;
+}
+
+/// RESULT's classification as a job status; throws StoreError (CONTEXT) for `failed`, which
+/// is no result.
+JobStatus result_status(const ResultEvent& result, const std::string& context) {
+  const JobStatus status = job_status_of(result.status);
+  if (!is_result_status(status)) {
+    throw StoreError(context + "/status: '" + to_string(status) +
+                     "' is not a result (expected done, arrested, non_simple_shear, box_guard or "
+                     "not_steady)");
+  }
+  return status;
 }
 
 void bind_value(Statement& stmt, int index, const AnalysisColumn& column) {
@@ -736,8 +700,7 @@ void bind_value(Statement& stmt, int index, const AnalysisColumn& column) {
 }  // namespace
 
 void Store::record_result(std::int64_t attempt_id, const std::string& job_id,
-                          const nlohmann::json& result_event,
-                          const std::filesystem::path& series_csv) {
+                          const ResultEvent& result, const std::filesystem::path& series_csv) {
   const std::string context = "result of job " + job_id;
   Transaction tx(db_);
   Statement existing(db_, "SELECT attempt_id FROM results WHERE job_id = ?");
@@ -756,32 +719,10 @@ void Store::record_result(std::int64_t attempt_id, const std::string& job_id,
   if (!dir.step()) throw StoreError("job " + job_id + ": no such job");
   const std::filesystem::path job_dir = dir.text(0);
 
-  if (!result_event.is_object()) throw StoreError(context + ": the event is not a JSON object");
-  const auto& status_field = required(result_event, "status", context);
-  if (!status_field.is_string()) throw StoreError(context + "/status: expected a string");
-  if (result_event.contains("job_id") && result_event.at("job_id") != job_id) {
-    throw StoreError(context + "/job_id: the event is for job " + result_event.at("job_id").dump());
+  if (!result.job_id.empty() && result.job_id != job_id) {
+    throw StoreError(context + "/job_id: the event is for job \"" + result.job_id + "\"");
   }
-  JobStatus status = JobStatus::pending;
-  try {
-    status = job_status_from_string(status_field.get<std::string>());
-  } catch (const StoreError& e) {
-    throw StoreError(context + "/status: " + e.what());
-  }
-  if (!is_result_status(status)) {
-    throw StoreError(context + "/status: '" + to_string(status) +
-                     "' is not a result (expected done, arrested, non_simple_shear, box_guard or "
-                     "not_steady)");
-  }
-  const auto& converged = required(result_event, "converged", context);
-  if (!converged.is_boolean()) throw StoreError(context + "/converged: expected true or false");
-  required(result_event, "steps", context);
-  const auto steps = optional_integer(result_event, "steps", context);
-  if (!steps) throw StoreError(context + "/steps: expected an integer");
-  const auto& stats = required(result_event, "stats", context);
-  if (!stats.is_object()) throw StoreError(context + "/stats: expected an object");
-  std::string reason = optional_text(result_event, "reason");
-  if (reason.empty()) reason = optional_text(result_event, "message");
+  const JobStatus status = result_status(result, context);
 
   const std::filesystem::path series_path =
       series_csv.is_relative() ? job_dir / series_csv : series_csv;
@@ -817,12 +758,12 @@ void Store::record_result(std::int64_t attempt_id, const std::string& job_id,
         insert_sample->reset();
       });
 
-  const std::vector<AnalysisColumn> analysis = analysis_columns(result_event, context);
+  const std::vector<AnalysisColumn> analysis = analysis_columns(result);
   std::string columns =
       "job_id, attempt_id, status, reason, converged, steps, time, wall_s, series_samples, raw, "
       "recorded_at, analyzed_at";
-  std::string values = "?, ?, ?, ?, ?, ?, ?, ?, ?, ?, " + std::string(kNow) + ", " +
-                       std::string(kNow);
+  std::string values =
+      "?, ?, ?, ?, ?, ?, ?, ?, ?, ?, " + std::string(kNow) + ", " + std::string(kNow);
   for (const auto& column : analysis) {
     columns += ", \"" + column.name + "\"";
     values += ", ?";
@@ -831,22 +772,22 @@ void Store::record_result(std::int64_t attempt_id, const std::string& job_id,
   insert.bind(1, job_id)
       .bind(2, attempt_id)
       .bind(3, to_string(status))
-      .bind(4, reason)
-      .bind(5, converged.get<bool>() ? 1 : 0)
-      .bind(6, *steps)
-      .bind(7, optional_number(result_event, "time", context))
-      .bind(8, optional_number(result_event, "wall_s", context))
+      .bind(4, result.reason)
+      .bind(5, result.converged ? 1 : 0)
+      .bind(6, result.steps)
+      .bind(7, result.time)
+      .bind(8, result.wall_s)
       .bind(9, samples)
-      .bind(10, result_event.dump(-1, ' ', false, nlohmann::json::error_handler_t::replace));
+      .bind(10, result.raw.dump(-1, ' ', false, nlohmann::json::error_handler_t::replace));
   int index = 11;
   for (const auto& column : analysis) bind_value(insert, index++, column);
   insert.run();
 
   Statement end(db_, with_now("UPDATE attempts SET ended_at = $NOW, outcome = 'result', "
                               "message = ? WHERE attempt_id = ?"));
-  end.bind(1, reason).bind(2, attempt_id).run();
+  end.bind(1, result.reason).bind(2, attempt_id).run();
   Statement job(db_, "UPDATE jobs SET status = ?, message = ? WHERE job_id = ?");
-  job.bind(1, to_string(status)).bind(2, reason).bind(3, job_id).run();
+  job.bind(1, to_string(status)).bind(2, result.reason).bind(3, job_id).run();
   tx.commit();
 }
 
@@ -857,8 +798,9 @@ std::vector<StoredResult> Store::stored_results(const std::optional<std::string>
       "SELECT r.job_id, r.status, r.analysis_version, r.raw, j.spec, r.series_samples "
       "FROM results r JOIN jobs j ON j.job_id = r.job_id";
   if (campaign) {
-    sql += " WHERE r.job_id IN (SELECT cj.job_id FROM campaign_jobs cj JOIN campaigns c "
-           "USING (campaign_id) WHERE c.name = ?)";
+    sql +=
+        " WHERE r.job_id IN (SELECT cj.job_id FROM campaign_jobs cj JOIN campaigns c "
+        "USING (campaign_id) WHERE c.name = ?)";
   }
   sql += " ORDER BY r.job_id";
   Statement stmt(db_, sql);
@@ -895,8 +837,8 @@ void Store::scan_samples(const std::string& job_id, std::int64_t first_row,
     if (i > 0) columns += ", ";
     columns += "\"" + std::string(kSeriesColumns[i]) + "\"";
   }
-  Statement stmt(db_, "SELECT " + columns +
-                          " FROM samples WHERE job_id = ? ORDER BY step LIMIT -1 OFFSET ?");
+  Statement stmt(
+      db_, "SELECT " + columns + " FROM samples WHERE job_id = ? ORDER BY step LIMIT -1 OFFSET ?");
   stmt.bind(1, job_id).bind(2, first_row);
   SeriesValues row{};
   while (stmt.step()) {
@@ -908,32 +850,25 @@ void Store::scan_samples(const std::string& job_id, std::int64_t first_row,
   }
 }
 
-void Store::replace_analysis(const std::string& job_id, const nlohmann::json& event) {
+void Store::replace_analysis(const std::string& job_id, const ResultEvent& event) {
   const std::string context = "reanalysis of job " + job_id;
   Transaction tx(db_);
-  if (!event.is_object() || !event.contains("stats") || !event.at("status").is_string()) {
-    throw StoreError(context + ": expected a result object with status and stats");
-  }
-  const JobStatus status = job_status_from_string(event.at("status").get<std::string>());
-  if (!is_result_status(status)) {
-    throw StoreError(context + "/status: '" + to_string(status) + "' is not a result");
-  }
-  const std::vector<AnalysisColumn> analysis = analysis_columns(event, context);
-  std::string set = "status = ?, reason = ?, converged = ?, raw = ?, analyzed_at = " +
-                    std::string(kNow);
+  const JobStatus status = result_status(event, context);
+  const std::vector<AnalysisColumn> analysis = analysis_columns(event);
+  std::string set =
+      "status = ?, reason = ?, converged = ?, raw = ?, analyzed_at = " + std::string(kNow);
   for (const auto& column : analysis) set += ", \"" + column.name + "\" = ?";
   Statement update(db_, "UPDATE results SET " + set + " WHERE job_id = ?");
-  const std::string reason = optional_text(event, "reason");
   update.bind(1, to_string(status))
-      .bind(2, reason)
-      .bind(3, event.value("converged", false) ? 1 : 0)
-      .bind(4, event.dump(-1, ' ', false, nlohmann::json::error_handler_t::replace));
+      .bind(2, event.reason)
+      .bind(3, event.converged ? 1 : 0)
+      .bind(4, event.raw.dump(-1, ' ', false, nlohmann::json::error_handler_t::replace));
   int index = 5;
   for (const auto& column : analysis) bind_value(update, index++, column);
   update.bind(index, job_id).run();
   if (sql::changes(db_) != 1) throw StoreError(context + ": the job has no result");
   Statement job(db_, "UPDATE jobs SET status = ?, message = ? WHERE job_id = ?");
-  job.bind(1, to_string(status)).bind(2, reason).bind(3, job_id).run();
+  job.bind(1, to_string(status)).bind(2, event.reason).bind(3, job_id).run();
   tx.commit();
 }
 

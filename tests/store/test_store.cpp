@@ -145,7 +145,7 @@ class StoreTest : public ::testing::Test {
                       const std::map<std::string, std::pair<double, double>>& stats = {},
                       int samples = 10) {
     const std::int64_t attempt = store.begin_attempt(job_id, "local", "host", 42, "");
-    store.record_result(attempt, job_id, result_event(status, stats),
+    store.record_result(attempt, job_id, decode_result_event(result_event(status, stats)),
                         write_series("series_" + std::to_string(attempt) + ".csv", samples));
     return attempt;
   }
@@ -430,7 +430,8 @@ TEST_F(StoreTest, RecordResultImportsSamplesAndSetsStatus) {
   // A relative series path is resolved against the job directory.
   fs::create_directories(dir_ / "jobs" / job_id);
   fs::rename(write_series("s.csv", 25, column_value), dir_ / "jobs" / job_id / "series.csv");
-  store->record_result(attempt, job_id, result_event("done", {{"mu", {0.31, 0.004}}}),
+  store->record_result(attempt, job_id,
+                       decode_result_event(result_event("done", {{"mu", {0.31, 0.004}}})),
                        "series.csv");
   store->set_attempt_exit_code(attempt, 0);
 
@@ -463,7 +464,7 @@ TEST_F(StoreTest, SeriesColumnsAreMappedByName) {
   store->sync_campaign(campaign, dir_);
   const std::string job_id = campaign.jobs[0].job_id;
   const std::int64_t attempt = store->begin_attempt(job_id, "local", "h", 5, "");
-  store->record_result(attempt, job_id, result_event("arrested"),
+  store->record_result(attempt, job_id, decode_result_event(result_event("arrested")),
                        write_text("s.csv",
                                   "mu,step,phi\r\n0.5,10,0.6\r\nnan,20,0.61\r\n"
                                   "-nan,30,inf\r\n+1e-3,40,-inf\r\n"));
@@ -498,15 +499,16 @@ TEST_F(StoreTest, SecondResultIsRefusedAndChangesNothing) {
             SQLITE_OK);
   const std::int64_t sneaky = sqlite3_last_insert_rowid(store->handle());
   try {
-    store->record_result(sneaky, job_id, result_event("arrested", {{"mu", {0.9, 0.1}}}),
+    store->record_result(sneaky, job_id,
+                         decode_result_event(result_event("arrested", {{"mu", {0.9, 0.1}}})),
                          write_series("other.csv", 40));
     FAIL() << "a second result was accepted";
   } catch (const StoreError& e) {
     EXPECT_NE(std::string(e.what()).find("already has a result"), std::string::npos) << e.what();
   }
-  EXPECT_THROW(
-      store->record_result(attempt, job_id, result_event("done"), write_series("third.csv", 3)),
-      StoreError);
+  EXPECT_THROW(store->record_result(attempt, job_id, decode_result_event(result_event("done")),
+                                    write_series("third.csv", 3)),
+               StoreError);
   EXPECT_EQ(count(*store, "SELECT count(*) FROM results"), 1);
   EXPECT_EQ(count(*store, "SELECT count(*) FROM samples"), 12);
   EXPECT_EQ(count(*store, "SELECT count(*) FROM results WHERE status = 'done' AND mu = 0.3"), 1);
@@ -535,14 +537,15 @@ TEST_F(StoreTest, MalformedSeriesIsRejectedWithFileAndLineAndChangesNothing) {
   for (std::size_t i = 0; i < cases.size(); ++i) {
     const fs::path file = write_text("bad" + std::to_string(i) + ".csv", cases[i].first);
     try {
-      store->record_result(attempt, job_id, result_event("done"), file);
+      store->record_result(attempt, job_id, decode_result_event(result_event("done")), file);
       ADD_FAILURE() << "accepted: " << cases[i].first;
     } catch (const StoreError& e) {
       EXPECT_NE(std::string(e.what()).find(file.string() + cases[i].second), std::string::npos)
           << e.what();
     }
   }
-  EXPECT_THROW(store->record_result(attempt, job_id, result_event("done"), dir_ / "missing.csv"),
+  EXPECT_THROW(store->record_result(attempt, job_id, decode_result_event(result_event("done")),
+                                    dir_ / "missing.csv"),
                StoreError);
   // Bad events are refused too.
   auto bad_status = result_event("running");
@@ -556,17 +559,24 @@ TEST_F(StoreTest, MalformedSeriesIsRejectedWithFileAndLineAndChangesNothing) {
   null_stat["stats"]["phi"] = {{"mean", nullptr}, {"err", nullptr}, {"n", 0}};
   auto bad_stat = result_event("done");
   bad_stat["stats"]["mu"] = {{"mean", "high"}};
-  for (const auto& event : {bad_status, unknown_status, other_job, no_steps, bad_stat}) {
-    EXPECT_THROW(store->record_result(attempt, job_id, event, write_series("ok.csv", 3)),
-                 StoreError)
-        << event.dump();
+  // Refused by the decoding (ResultEventError) or by the store (another job: StoreError).
+  for (const auto& event : {bad_status, unknown_status, no_steps, bad_stat}) {
+    EXPECT_THROW(decode_result_event(event), ResultEventError) << event.dump();
   }
+  EXPECT_THROW(store->record_result(attempt, job_id, decode_result_event(other_job),
+                                    write_series("ok.csv", 3)),
+               StoreError);
+  auto failed = result_event("failed");
+  EXPECT_THROW(
+      store->record_result(attempt, job_id, decode_result_event(failed), write_series("ok.csv", 3)),
+      StoreError);
   EXPECT_EQ(count(*store, "SELECT count(*) FROM samples"), 0);
   EXPECT_EQ(count(*store, "SELECT count(*) FROM results"), 0);
   EXPECT_EQ(store->job(job_id)->status, JobStatus::running);
   EXPECT_EQ(store->open_attempts().size(), 1u);
   // The same attempt can still record a good result; null statistics are stored as NULL.
-  store->record_result(attempt, job_id, null_stat, write_series("good.csv", 3));
+  store->record_result(attempt, job_id, decode_result_event(null_stat),
+                       write_series("good.csv", 3));
   EXPECT_EQ(count(*store, "SELECT count(*) FROM samples"), 3);
   EXPECT_EQ(count(*store,
                   "SELECT count(*) FROM results WHERE mu IS NULL AND phi IS NULL AND "
@@ -814,7 +824,7 @@ TEST_F(StoreTest, KillDuringResultImportLeavesTheLastCommittedState) {
       auto store = open_rw();
       const std::int64_t attempt = store->begin_attempt(job_id, "local", "h", getpid(), "");
       store->record_checkpoint(attempt, 30000);
-      store->record_result(attempt, job_id, result_event("done"), fifo);
+      store->record_result(attempt, job_id, decode_result_event(result_event("done")), fifo);
     } catch (...) {
       _exit(3);
     }
@@ -868,7 +878,8 @@ TEST_F(StoreTest, KillDuringResultImportLeavesTheLastCommittedState) {
   // The restarted orchestrator abandons the lost attempt and runs the job again.
   store->abandon_attempt(open[0].attempt_id, "orchestrator was killed");
   const std::int64_t again = store->begin_attempt(job_id, "local", "h", 1, "");
-  store->record_result(again, job_id, result_event("done"), write_series("s.csv", 7));
+  store->record_result(again, job_id, decode_result_event(result_event("done")),
+                       write_series("s.csv", 7));
   EXPECT_EQ(count(*store, "SELECT count(*) FROM samples"), 7);
   EXPECT_EQ(store->integrity_check(), "ok");
 }
@@ -928,7 +939,8 @@ TEST_F(StoreTest, ReanalyzeRecomputesAnOlderResultFromItsStoredSeries) {
   store->sync_campaign(campaign, dir_ / "jobs");
   const std::string job_id = campaign.jobs[0].job_id;
   const std::int64_t attempt = store->begin_attempt(job_id, "local", "host", 42, "");
-  store->record_result(attempt, job_id, result_event("done", {{"mu", {0.07, 0.001}}}),
+  store->record_result(attempt, job_id,
+                       decode_result_event(result_event("done", {{"mu", {0.07, 0.001}}})),
                        write_series("old.csv", 2000, sheared_series));
   EXPECT_EQ(count(*store, "SELECT count(*) FROM results WHERE analysis_version = 1"), 1);
   EXPECT_EQ(store->stale_result_count(kAnalysisVersion), 1);
@@ -937,9 +949,10 @@ TEST_F(StoreTest, ReanalyzeRecomputesAnOlderResultFromItsStoredSeries) {
   EXPECT_EQ(summary.results, 1);
   EXPECT_EQ(summary.by_status.at("done"), 1);
   EXPECT_EQ(store->stale_result_count(kAnalysisVersion), 0);
-  const auto rows = count(*store, "SELECT count(*) FROM runs WHERE analysis_version = 2 AND "
-                                  "status = 'done' AND abs(mu - 0.15) < 1e-6 AND "
-                                  "abs(shear_rate - 2e-4) < 1e-9 AND trD_g IS NOT NULL");
+  const auto rows = count(*store,
+                          "SELECT count(*) FROM runs WHERE analysis_version = 2 AND "
+                          "status = 'done' AND abs(mu - 0.15) < 1e-6 AND "
+                          "abs(shear_rate - 2e-4) < 1e-9 AND trD_g IS NOT NULL");
   EXPECT_EQ(rows, 1);
   // The stored series itself is untouched (per-sample mu stays what the worker wrote).
   EXPECT_EQ(count(*store, "SELECT count(*) FROM samples WHERE mu < 0.1"), 2000);
@@ -952,7 +965,7 @@ TEST_F(StoreTest, ReanalyzeRecomputesAnOlderResultFromItsStoredSeries) {
   nlohmann::json event = store->stored_results(std::nullopt)[0].event;
   event["status"] = "not_steady";
   event["reason"] = "test";
-  EXPECT_NO_THROW(store->replace_analysis(job_id, event));
+  EXPECT_NO_THROW(store->replace_analysis(job_id, decode_result_event(event)));
   EXPECT_EQ(count(*store, "SELECT count(*) FROM jobs WHERE status = 'not_steady'"), 1);
 }
 

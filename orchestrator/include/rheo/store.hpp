@@ -16,6 +16,7 @@
 
 #include "rheo/campaign.hpp"
 #include "rheo/job_status.hpp"
+#include "rheo/result_event.hpp"
 #include "rheo/run_analysis.hpp"
 
 struct sqlite3;
@@ -210,9 +211,10 @@ class Store {
   /// "result". A job has at most one result: a second call for the same job throws StoreError
   /// and changes nothing. The attempt must be open and belong to JOB_ID. A relative SERIES_CSV
   /// is resolved against the job's directory. A malformed series file throws StoreError
-  /// "FILE:LINE: ..." and changes nothing. Event fields: docs/database.md "Results".
-  void record_result(std::int64_t attempt_id, const std::string& job_id,
-                     const nlohmann::json& result_event, const std::filesystem::path& series_csv);
+  /// "FILE:LINE: ..." and changes nothing. A RESULT classified `failed`, or naming another
+  /// job, is refused (StoreError). Event fields: docs/database.md "Results".
+  void record_result(std::int64_t attempt_id, const std::string& job_id, const ResultEvent& result,
+                     const std::filesystem::path& series_csv);
 
   // --- reanalysis -----------------------------------------------------------------------
   /// Every recorded result (of CAMPAIGN's jobs when given), by job id.
@@ -223,10 +225,10 @@ class Store {
   void scan_samples(const std::string& job_id, std::int64_t first_row,
                     const std::function<void(const SeriesValues&)>& visit) const;
   /// Replaces the analysis of JOB_ID's result with EVENT's (status, reason, converged, the
-  /// analysis fields and every statistic; raw becomes EVENT) and sets the job's status, in
-  /// one transaction. Throws StoreError (changing nothing) if the job has no result or EVENT's
-  /// status is not a result classification.
-  void replace_analysis(const std::string& job_id, const nlohmann::json& event);
+  /// analysis fields and every statistic; raw becomes EVENT.raw) and sets the job's status, in
+  /// one transaction. Throws StoreError (changing nothing) if the job has no result or EVENT is
+  /// classified `failed`.
+  void replace_analysis(const std::string& job_id, const ResultEvent& event);
 
   // --- reading --------------------------------------------------------------------------
   StatusSummary status() const;

@@ -1,0 +1,66 @@
+#pragma once
+// The `result` event of the worker protocol as a typed value: the one decoding of its fields
+// (docs/worker-protocol.md, "result"), used wherever the orchestrator reads a result (a worker's
+// line, a result.json left in a job directory, a reanalysis) before anything is stored.
+#include <cstdint>
+#include <map>
+#include <nlohmann/json.hpp>
+#include <optional>
+#include <stdexcept>
+#include <string>
+#include <string_view>
+
+#include "rheo/job_status.hpp"
+
+namespace rheo {
+
+/// A worker's verdict on its run: the five result classifications, or `failed` (a numeric
+/// failure the worker detected itself). The names are the job-status names (job_status.hpp).
+enum class Classification { done, arrested, non_simple_shear, box_guard, not_steady, failed };
+
+/// The job status a classification gives the job.
+JobStatus job_status_of(Classification classification);
+/// The classification named NAME ("done", ..., "failed"), or nullopt for any other text.
+std::optional<Classification> parse_classification(std::string_view name);
+std::string_view to_string(Classification classification);
+
+/// One observable's steady-state statistics (`stats.<name>`); absent or null values are nullopt.
+struct ResultStat {
+  std::optional<double> mean, var, err, n_eff, tau_int;
+  std::optional<std::int64_t> n;
+  std::optional<bool> plateau;
+  bool operator==(const ResultStat&) const = default;
+};
+
+/// A decoded `result` event. Optional fields are nullopt when absent or null (older workers
+/// send fewer fields; a NaN is sent as null).
+struct ResultEvent {
+  std::string job_id;  ///< "" when the event names none
+  Classification status = Classification::done;
+  std::string reason;  ///< `reason` (an older worker's `message` when `reason` is empty)
+  bool converged = false;
+  std::int64_t steps = 0;
+  std::optional<double> time, wall_s, strain, block_samples, tau_int, shear_rate_window,
+      mean_diameter;
+  std::optional<std::int64_t> analysis_version, transient_steps, steady_samples, blocks;
+  std::optional<bool> transient_found, decorrelated, targets_met, stationary;
+  std::string stop, stop_reason, precision_unmet, not_stationary;
+  std::string series_file = "series.csv";   ///< relative to the job directory
+  std::map<std::string, ResultStat> stats;  ///< by observable name; a null entry is absent
+  /// The event object as received (kept verbatim in results.raw).
+  nlohmann::json raw;
+};
+
+/// A `result` object that is not one; what() starts with the JSON pointer of the bad field,
+/// e.g. "/stats/mu/mean: expected a number".
+class ResultEventError : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
+/// Decodes a result event (with or without "v" and "event"; the object of result.json is
+/// the same). Required: status (a classification), converged (boolean), steps (integer),
+/// stats (object). Throws ResultEventError for a missing or mistyped field.
+ResultEvent decode_result_event(const nlohmann::json& body);
+
+}  // namespace rheo
