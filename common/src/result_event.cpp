@@ -151,4 +151,49 @@ ResultEvent decode_result_event(const json& body) {
   return r;
 }
 
+namespace {
+
+template <typename T>
+json or_null(const std::optional<T>& v) {
+  return v ? json(*v) : json(nullptr);
+}
+
+}  // namespace
+
+json encode_result_event(const ResultEvent& r) {
+  json stats = json::object();
+  for (const auto& [name, s] : r.stats) {
+    stats[name] = {{"mean", or_null(s.mean)},      {"var", or_null(s.var)},
+                   {"err", or_null(s.err)},        {"n", or_null(s.n)},
+                   {"n_eff", or_null(s.n_eff)},    {"tau_int", or_null(s.tau_int)},
+                   {"plateau", or_null(s.plateau)}};
+  }
+  return {{"job_id", r.job_id},
+          {"status", std::string(to_string(r.status))},
+          {"reason", r.reason},
+          {"converged", r.converged},
+          {"stop", r.stop},
+          {"stop_reason", r.stop_reason},
+          {"analysis_version", or_null(r.analysis_version)},
+          {"steps", r.steps},
+          {"time", or_null(r.time)},
+          {"strain", or_null(r.strain)},
+          {"transient_found", or_null(r.transient_found)},
+          {"transient_steps", or_null(r.transient_steps)},
+          {"steady_samples", or_null(r.steady_samples)},
+          {"blocks", or_null(r.blocks)},
+          {"block_samples", or_null(r.block_samples)},
+          {"tau_int", or_null(r.tau_int)},
+          {"decorrelated", or_null(r.decorrelated)},
+          {"targets_met", or_null(r.targets_met)},
+          {"stationary", or_null(r.stationary)},
+          {"precision_unmet", r.precision_unmet},
+          {"not_stationary", r.not_stationary},
+          {"shear_rate_window", or_null(r.shear_rate_window)},
+          {"mean_diameter", or_null(r.mean_diameter)},
+          {"wall_s", or_null(r.wall_s)},
+          {"series_file", r.series_file},
+          {"stats", stats}};
+}
+
 }  // namespace rheo

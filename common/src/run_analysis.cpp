@@ -4,6 +4,7 @@
 #include <cmath>
 #include <cstdio>
 #include <limits>
+#include <stdexcept>
 
 namespace rheo {
 namespace {
@@ -12,10 +13,6 @@ constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 
 double column(const SeriesValues& row, std::string_view name) {
   return row[series_index(name)];
-}
-
-nlohmann::json finite_or_null(double v) {
-  return std::isfinite(v) ? nlohmann::json(v) : nlohmann::json(nullptr);
 }
 
 /// Engineering strain of the mean flow from row 0: g of the deviatoric sum of (h_k - h_{k-1})
@@ -161,38 +158,44 @@ RunAnalysis analyse_run(StopCause stop, const std::string& stop_reason,
   return a;
 }
 
-nlohmann::json result_fields(const RunAnalysis& a, std::int64_t sample_interval) {
-  nlohmann::json stats = nlohmann::json::object();
+ResultEvent result_of(const RunAnalysis& a, std::int64_t sample_interval) {
+  auto finite = [](double v) { return std::isfinite(v) ? std::optional<double>(v) : std::nullopt; };
+  ResultEvent r;
+  const auto classification = parse_classification(a.status);
+  if (!classification) throw std::logic_error("analyse_run: unknown status '" + a.status + "'");
+  r.status = *classification;
+  r.reason = a.reason;
+  r.converged = a.converged;
+  r.stop = std::string(to_string(a.stop));
+  r.stop_reason = a.stop_reason;
+  r.analysis_version = kAnalysisVersion;
+  r.strain = finite(a.run_strain);
+  r.transient_found = a.transient_found;
+  r.transient_steps = a.first_steady_row * sample_interval;
+  r.steady_samples = a.window.intervals;
+  r.blocks = a.window.blocks;
+  r.block_samples = finite(a.window.block_samples);
+  r.tau_int = finite(a.window.tau_int_max);
+  r.decorrelated = a.window.decorrelated;
+  r.targets_met = a.precision.targets_met;
+  r.stationary = a.precision.stationary;
+  r.precision_unmet = a.precision.unmet;
+  r.not_stationary = a.precision.not_stationary;
+  r.shear_rate_window = finite(a.window.shear_rate_window);
+  r.mean_diameter = finite(a.mean_diameter);
   for (const auto& [name, e] : a.window.estimates) {
-    stats[name] = {{"mean", finite_or_null(e.value)},
-                   {"var", finite_or_null(e.var)},
-                   {"err", finite_or_null(e.err)},
-                   {"n", e.n},
-                   {"n_eff", finite_or_null(e.n_eff)},
-                   {"tau_int", finite_or_null(e.tau_int)},
-                   {"plateau", e.plateau}};
+    r.stats[name] = ResultStat{finite(e.value),   finite(e.var), finite(e.err), finite(e.n_eff),
+                               finite(e.tau_int), e.n,           e.plateau};
   }
-  return {{"status", a.status},
-          {"reason", a.reason},
-          {"converged", a.converged},
-          {"stop", std::string(to_string(a.stop))},
-          {"stop_reason", a.stop_reason},
-          {"analysis_version", kAnalysisVersion},
-          {"strain", finite_or_null(a.run_strain)},
-          {"transient_found", a.transient_found},
-          {"transient_steps", a.first_steady_row * sample_interval},
-          {"steady_samples", a.window.intervals},
-          {"blocks", a.window.blocks},
-          {"block_samples", finite_or_null(a.window.block_samples)},
-          {"tau_int", finite_or_null(a.window.tau_int_max)},
-          {"decorrelated", a.window.decorrelated},
-          {"targets_met", a.precision.targets_met},
-          {"stationary", a.precision.stationary},
-          {"precision_unmet", a.precision.unmet},
-          {"not_stationary", a.precision.not_stationary},
-          {"shear_rate_window", finite_or_null(a.window.shear_rate_window)},
-          {"mean_diameter", finite_or_null(a.mean_diameter)},
-          {"stats", stats}};
+  return r;
+}
+
+nlohmann::json result_fields(const RunAnalysis& a, std::int64_t sample_interval) {
+  nlohmann::json fields = encode_result_event(result_of(a, sample_interval));
+  for (const char* run_field : {"job_id", "steps", "time", "wall_s", "series_file"}) {
+    fields.erase(run_field);
+  }
+  return fields;
 }
 
 }  // namespace rheo

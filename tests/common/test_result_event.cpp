@@ -97,3 +97,17 @@ TEST(ResultEvent, ClassificationsAreJobStatusesByName) {
   EXPECT_TRUE(is_result_status(job_status_of(Classification::not_steady)));
   EXPECT_FALSE(is_result_status(job_status_of(Classification::failed)));
 }
+
+TEST(ResultEvent, EncodingIsByteCompatibleWithTheWireFormat) {
+  // A result as the worker writes it (every field, doubles where it writes doubles): decoding
+  // and encoding it again gives the same bytes.
+  const json wire = json::parse(R"({"job_id":"ab12","status":"not_steady","reason":"r",
+    "converged":false,"stop":"max_steps","stop_reason":"","analysis_version":2,"steps":136700,
+    "time":2734.5,"strain":6.9,"transient_found":false,"transient_steps":0,
+    "steady_samples":812,"blocks":16,"block_samples":50.7,"tau_int":null,"decorrelated":true,
+    "targets_met":false,"stationary":false,"precision_unmet":"mu","not_stationary":"drift",
+    "shear_rate_window":2.0,"mean_diameter":1.0003,"wall_s":75.2,"series_file":"series.csv",
+    "stats":{"mu":{"mean":0.2397,"var":0.0011,"err":null,"n":812,"n_eff":96.5,"tau_int":11.8,
+             "plateau":false}}})");
+  EXPECT_EQ(encode_result_event(decode_result_event(wire)).dump(), wire.dump());
+}

@@ -358,12 +358,13 @@ json Run::finish(const std::string& status, const std::string& reason, bool conv
       },
       spec_.run, state_.packing.mean_diameter, state_.packing.rho_p);
   const std::int64_t step = static_cast<std::int64_t>(last_row_[series_column("step")]);
-  result = result_fields(analysis, spec_.run.sample_interval);
-  result["job_id"] = spec_.job_id;
-  result["steps"] = step;
-  result["time"] = last_row_[series_column("time")];
-  result["wall_s"] = state_.wall_s_before + elapsed_s();
-  result["series_file"] = kSeriesFile;
+  ResultEvent event = result_of(analysis, spec_.run.sample_interval);
+  event.job_id = spec_.job_id;
+  event.steps = step;
+  if (const double time = last_row_[series_column("time")]; std::isfinite(time)) event.time = time;
+  event.wall_s = state_.wall_s_before + elapsed_s();
+  event.series_file = kSeriesFile;
+  result = encode_result_event(event);
   write_file_atomically(job_path(kResultFile), result.dump(1) + "\n");
   emit_(EventType::result, result);
   return result;

@@ -63,4 +63,9 @@ class ResultEventError : public std::runtime_error {
 /// stats (object). Throws ResultEventError for a missing or mistyped field.
 ResultEvent decode_result_event(const nlohmann::json& body);
 
+/// The wire object of RESULT (docs/worker-protocol.md, without "v" and "event", which
+/// encode_event adds): every field, nullopt as null, every stat with all its values. What the
+/// worker prints and writes to result.json.
+nlohmann::json encode_result_event(const ResultEvent& result);
+
 }  // namespace rheo

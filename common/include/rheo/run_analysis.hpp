@@ -12,6 +12,7 @@
 #include <vector>
 
 #include "rheo/job_spec.hpp"
+#include "rheo/result_event.hpp"
 #include "rheo/series_format.hpp"
 #include "rheo/steady_estimator.hpp"
 #include "rheo/steady_state.hpp"
@@ -80,6 +81,11 @@ RunAnalysis analyse_run(StopCause stop, const std::string& stop_reason,
                         std::optional<std::int64_t> transient, std::int64_t rows,
                         const SeriesScan& scan, const RunParams& run, double mean_diameter,
                         double rho_p);
+
+/// ANALYSIS as a result event (rheo/result_event.hpp): classification, reason, converged,
+/// stop, the analysis fields and stats; NaN becomes nullopt. The caller sets the run's own
+/// fields (job_id, steps, time, wall_s, series_file).
+ResultEvent result_of(const RunAnalysis& analysis, std::int64_t sample_interval);
 
 /// The analysis fields of a `result` event (docs/worker-protocol.md): status, reason,
 /// converged, stop, stop_reason, analysis_version, strain, transient_steps, steady_samples, blocks,
