@@ -114,7 +114,7 @@ int run_campaign(const RunOptions& options) {
       doc["job_dir"] = dir.string();
       spec = job_spec_from_json(doc);  // refuses a spec the worker would refuse
       if (!adopted.count(r.job_id)) {
-        util::write_file_atomically(dir / "JOB.json", to_json(spec).dump(2) + "\n");
+        util::update_derived_file(dir / "JOB.json", to_json(spec).dump(2) + "\n");
       }
     } catch (const std::exception& e) {
       // One job directory that cannot be made or written fails that job, not the run.

@@ -3,6 +3,7 @@
 #include <sys/stat.h>
 #include <unistd.h>
 
+#include <chrono>
 #include <fstream>
 #include <sstream>
 #include <system_error>
@@ -56,6 +57,23 @@ TEST(AtomicFile, WritesAndReplacesTheWholeContentWithoutLeavingTheTemporary) {
   EXPECT_EQ(slurp(file), big);
   write_file_atomically(file, "");
   EXPECT_EQ(slurp(file), "");
+  EXPECT_FALSE(fs::exists(dir.path() / "JOB.json.tmp"));
+}
+
+TEST(AtomicFile, ADerivedFileIsWrittenOnlyWhenItsContentChanges) {
+  TempDir dir;
+  const fs::path file = dir.path() / "JOB.json";
+  EXPECT_TRUE(update_derived_file(file, "{\"N\": 300}\n"));
+  EXPECT_EQ(slurp(file), "{\"N\": 300}\n");
+  const auto written = fs::last_write_time(file);
+  fs::last_write_time(file, written - std::chrono::hours(1));  // a write would move it
+  EXPECT_FALSE(update_derived_file(file, "{\"N\": 300}\n"));
+  EXPECT_EQ(fs::last_write_time(file), written - std::chrono::hours(1));
+  EXPECT_TRUE(update_derived_file(file, "{\"N\": 1000}\n"));  // same size, other content
+  EXPECT_EQ(slurp(file), "{\"N\": 1000}\n");
+  std::ofstream(file, std::ios::trunc).flush();  // an empty file left by a power loss
+  EXPECT_TRUE(update_derived_file(file, "{\"N\": 1000}\n"));
+  EXPECT_EQ(slurp(file), "{\"N\": 1000}\n");
   EXPECT_FALSE(fs::exists(dir.path() / "JOB.json.tmp"));
 }
 
