@@ -1,5 +1,8 @@
 #include "rheo/json_schema.hpp"
 
+#include <map>
+#include <memory>
+#include <mutex>
 #include <stdexcept>
 #include <valijson/adapters/nlohmann_json_adapter.hpp>
 #include <valijson/schema.hpp>
@@ -54,22 +57,41 @@ std::string json_type_name(const nlohmann::json& value) {
   return "object";
 }
 
-std::vector<SchemaIssue> validate_against_schema(const nlohmann::json& doc,
-                                                 const std::string& schema_text) {
+namespace {
+
+/// SCHEMA_TEXT parsed, once per distinct text for the life of the process: the job schema is
+/// checked for every job of a run (10^5 parses of it cost seconds).
+const valijson::Schema& parsed_schema(const std::string& schema_text) {
+  static std::mutex mutex;
+  static std::map<std::string, std::unique_ptr<valijson::Schema>> cache;
+  const std::lock_guard<std::mutex> lock(mutex);
+  auto& slot = cache[schema_text];
+  if (slot) return *slot;
   nlohmann::json schema_doc;
   try {
     schema_doc = nlohmann::json::parse(schema_text);
   } catch (const nlohmann::json::parse_error& e) {
+    cache.erase(schema_text);
     throw std::invalid_argument(std::string("schema is not valid JSON: ") + e.what());
   }
-  valijson::Schema schema;
+  auto schema = std::make_unique<valijson::Schema>();
   valijson::SchemaParser parser;
   valijson::adapters::NlohmannJsonAdapter schema_adapter(schema_doc);
   try {
-    parser.populateSchema(schema_adapter, schema);
+    parser.populateSchema(schema_adapter, *schema);
   } catch (const std::exception& e) {
+    cache.erase(schema_text);
     throw std::invalid_argument(std::string("bad schema: ") + e.what());
   }
+  slot = std::move(schema);
+  return *slot;
+}
+
+}  // namespace
+
+std::vector<SchemaIssue> validate_against_schema(const nlohmann::json& doc,
+                                                 const std::string& schema_text) {
+  const valijson::Schema& schema = parsed_schema(schema_text);
   valijson::Validator validator(valijson::Validator::kStrongTypes);
   valijson::ValidationResults results;
   valijson::adapters::NlohmannJsonAdapter doc_adapter(doc);
