@@ -12,9 +12,9 @@
 #include <map>
 
 #include "analysis_commands.hpp"
-#include "rheo/reanalyze.hpp"
 #include "rheo/campaign.hpp"
 #include "rheo/output_file.hpp"
+#include "rheo/reanalyze.hpp"
 #include "rheo/runner.hpp"
 #include "rheo/store.hpp"
 #include "rheo/version.hpp"
