@@ -1,12 +1,18 @@
 # rheo_common: code shared by worker and orchestrator (job spec, protocol codec, observables,
-# steady-state analysis). Depends on nothing of ours.
+# steady-state analysis) and the util/ primitives (atomic file write, PATH lookup, template
+# substitution). Depends on nothing of ours.
 add_library(rheo_common STATIC
   src/json_limits.cpp
   src/json_schema.cpp
   src/job_spec.cpp
+  src/job_status.cpp
   src/protocol.cpp
+  src/result_event.cpp
   src/observables.cpp
   src/steady_state.cpp
+  src/util/atomic_file.cpp
+  src/util/search_path.cpp
+  src/util/substitute.cpp
   src/steady_estimator.cpp
   src/run_analysis.cpp
   src/jamming.cpp

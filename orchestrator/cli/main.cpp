@@ -22,6 +22,7 @@
 #include "rheo/runner.hpp"
 #include "rheo/store.hpp"
 #include "rheo/version.hpp"
+#include "status_view.hpp"
 #include "table.hpp"
 
 namespace fs = std::filesystem;
@@ -278,15 +279,10 @@ std::unique_ptr<rheo::Store> open_existing(const fs::path& db) {
   return rheo::Store::open(db, rheo::Store::Mode::read_only);
 }
 
-std::int64_t count_of(const json& counts, const char* name) {
-  return counts.contains(name) ? counts[name].get<std::int64_t>() : 0;
-}
-
 /// The I targets and arrest boundaries of campaign C (the `targets` view) and the cost model's
 /// estimate of what is left, as {"targets": [...], "remaining": {...}}; null for a campaign
 /// whose stored document this build cannot read (written by another version).
-json placement_and_cost(const rheo::Store& store, const json& c) {
-  const std::int64_t id = c.value("campaign_id", std::int64_t{0});
+json placement_and_cost(const rheo::Store& store, std::int64_t id) {
   const auto source = store.campaign_source(id);
   if (!source) return nullptr;
   std::optional<rheo::Campaign> campaign;
@@ -345,62 +341,25 @@ void print_placement_and_cost(const json& extra) {
 }
 
 int cmd_status(const fs::path& db, bool as_json) {
-  auto store = open_existing(db);
-  json status = store->status().json;
+  const auto store = open_existing(db);
+  const rheo::StatusSummary summary = store->status();
   if (as_json) {
-    for (auto& c : status["campaigns"]) {
-      const json extra = placement_and_cost(*store, c);
+    json doc = rheo::cli::status_to_json(summary);
+    for (std::size_t k = 0; k < summary.campaigns.size() && k < doc["campaigns"].size(); ++k) {
+      const json extra = placement_and_cost(*store, summary.campaigns[k].campaign_id);
       if (extra.is_null()) continue;
-      c["targets"] = extra["targets"];
-      c["remaining"] = extra["remaining"];
+      doc["campaigns"][k]["targets"] = extra["targets"];
+      doc["campaigns"][k]["remaining"] = extra["remaining"];
     }
-    std::cout << status.dump(2) << '\n';
-    return kExitSuccess;
-  }
-  const json campaigns = status.value("campaigns", json::array());
-  if (campaigns.empty()) std::cout << db.string() << ": no campaign has been run\n";
-  static const char* kStatuses[] = {"pending",          "running",   "done",  "arrested",
-                                    "non_simple_shear", "box_guard", "not_steady", "failed"};
-  for (const auto& c : campaigns) {
-    const json& counts = c["counts"];
-    std::cout << "campaign \"" << c.value("name", "") << "\": " << c.value("jobs", 0) << " jobs";
-    for (const char* s : kStatuses) {
-      if (count_of(counts, s)) std::cout << ", " << count_of(counts, s) << ' ' << s;
-    }
-    if (c.value("dropped_jobs", 0) > 0) {
-      std::cout << " (" << c.value("dropped_jobs", 0)
-                << " earlier jobs no longer in the campaign are kept)";
-    }
-    std::cout << '\n';
-    std::vector<std::string> header{"P", "N", "jobs"};
-    for (const char* s : kStatuses) header.emplace_back(s);
-    rheo::cli::Table table(header);
-    for (const auto& s : c.value("states", json::array())) {
-      std::vector<std::string> row{fmt_g(s.value("P", 0.0)),
-                                   std::to_string(s.value("N", std::int64_t{0})),
-                                   std::to_string(s.value("jobs", std::int64_t{0}))};
-      for (const char* name : kStatuses) row.push_back(std::to_string(count_of(s["counts"], name)));
-      table.add(row);
-    }
-    table.print(std::cout);
-    const auto running = c.value("running", json::array());
-    if (!running.empty()) {
-      std::cout << "running:\n";
-      for (const auto& r : running) {
-        std::cout << "  " << r.value("job_id", "") << " P=" << fmt_g(r.value("P", 0.0))
-                  << " N=" << r.value("N", 0) << " mu_ext=" << fmt_g(r.value("mu_ext", 0.0))
-                  << " pid " << r.value("pid", 0) << " since " << r.value("started_at", "") << '\n';
-      }
-    }
-    print_placement_and_cost(placement_and_cost(*store, c));
-    const auto failures = c.value("failures", json::array());
-    if (!failures.empty()) {
-      std::cout << "failures:\n";
-      for (const auto& f : failures) {
-        std::cout << "  " << f.value("job_id", "") << " P=" << fmt_g(f.value("P", 0.0))
-                  << " N=" << f.value("N", 0) << " mu_ext=" << fmt_g(f.value("mu_ext", 0.0))
-                  << " r=" << f.value("realization", 0) << ": " << f.value("reason", "") << '\n';
-      }
+    std::cout << doc.dump(2) << '\n';
+  } else {
+    rheo::cli::print_status(summary, db.string(), std::cout);
+    // Placement and the cost model, per campaign (docs/placement.md).
+    for (const auto& c : summary.campaigns) {
+      const json extra = placement_and_cost(*store, c.campaign_id);
+      if (extra.is_null()) continue;
+      if (summary.campaigns.size() > 1) std::cout << "campaign \"" << c.name << "\":\n";
+      print_placement_and_cost(extra);
     }
   }
   return kExitSuccess;
@@ -517,22 +476,23 @@ static int run_command_line(int argc, char** argv) {
                   "worker executable (default: $RHEOSWEEP_WORKER, rheosweep-worker next to "
                   "rheosweep, then PATH)");
   run->add_option("--max-attempts", run_options.max_attempts,
-                  "attempts per job in this run for transient failures (crash, lost worker)")
-      ->check(CLI::Range(1, 1000))
-      ->default_val(3);
+                  "attempts per job in this run for transient failures (crash, lost worker); "
+                  "default: the campaign's backend.local.max_attempts, else 3")
+      ->check(CLI::Range(1, 1000));
   run->add_option("--timeout", timeout_s,
-                  "per-job wall-clock limit in seconds (SIGTERM, checkpoint, job failed)")
+                  "per-job wall-clock limit in seconds (SIGTERM, checkpoint, job failed); "
+                  "default: the campaign's backend.local.job_timeout_s, else none")
       ->check(CLI::Range(1, 366 * 86400));
   run->add_option("--kill-grace", kill_grace_s,
                   "seconds between SIGTERM and SIGKILL when stopping a worker")
       ->check(CLI::Range(0.0, 86400.0))
       ->default_val(30);
 
-  double retry_delay_s = 2;
+  std::optional<double> retry_delay_s;
   run->add_option("--retry-delay", retry_delay_s,
-                  "seconds before the first retry of a transient failure (doubles each time)")
-      ->check(CLI::Range(0.0, 3600.0))
-      ->default_val(2);
+                  "seconds before the first retry of a transient failure (doubles each time); "
+                  "default: the campaign's backend.local.retry_backoff_s, else 2")
+      ->check(CLI::Range(0.0, 3600.0));
 
   auto* status = app.add_subcommand("status", "progress per state and each failure's reason");
   status->add_option("--db", db, "SQLite database")->required();
@@ -656,8 +616,10 @@ static int run_command_line(int argc, char** argv) {
       if (timeout_s) run_options.timeout = std::chrono::seconds(*timeout_s);
       run_options.kill_grace =
           std::chrono::milliseconds(static_cast<std::int64_t>(kill_grace_s * 1000.0));
-      run_options.backoff_initial =
-          std::chrono::milliseconds(static_cast<std::int64_t>(retry_delay_s * 1000.0));
+      if (retry_delay_s) {
+        run_options.backoff_initial =
+            std::chrono::milliseconds(static_cast<std::int64_t>(*retry_delay_s * 1000.0));
+      }
       return rheo::run_campaign(run_options);
     }
     if (*fit || *plot || *report) {

@@ -5,8 +5,9 @@
 #include <cstdio>
 #include <cstdlib>
 #include <fstream>
-#include <set>
 #include <string_view>
+
+#include "rheo/job_status.hpp"
 
 namespace rheo {
 namespace {
@@ -101,11 +102,12 @@ std::optional<std::string> result_problem(const json& result, const ResultExpect
   if (!job_id->is_string() || job_id->get<std::string>() != expected.job_id) {
     return problem("/job_id", "\"" + expected.job_id + "\"", *job_id);
   }
-  static const std::set<std::string, std::less<>> kStatuses{
-      "done", "arrested", "non_simple_shear", "box_guard", "not_steady", "failed"};
+  // A worker's status: a classification (is_result_status) or failed; never pending/running.
   const auto status = result.find("status");
-  if (status == result.end() || !status->is_string() ||
-      !kStatuses.count(status->get<std::string>())) {
+  const auto parsed = status != result.end() && status->is_string()
+                          ? parse_job_status(status->get<std::string>())
+                          : std::nullopt;
+  if (!parsed || !is_terminal(*parsed)) {
     return problem("/status",
                    "one of done, arrested, non_simple_shear, box_guard, not_steady, failed",
                    status == result.end() ? json("(missing)") : *status);

@@ -16,6 +16,11 @@
 
 namespace rheo {
 
+/// The backend name of the local executor (`run --backend local`, attempts.executor). Its
+/// workers are processes of this machine: the runner finds and stops those an orchestrator
+/// that died left behind, in /proc.
+inline constexpr const char* kLocalExecutorName = "local";
+
 /// Longest stdout line of a worker delivered whole (1 MiB; events are a few kB). A longer line
 /// is delivered as "[line of N bytes truncated] " followed by its first kMaxWorkerLineBytes
 /// bytes, which is not an event.

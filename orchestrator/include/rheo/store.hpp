@@ -2,6 +2,7 @@
 // The Store owns every SQL statement of rheosweep. One writer (the orchestrator); WAL mode;
 // foreign keys on; every state change is one transaction; schema in db/ with
 // PRAGMA user_version migrations. Reference: docs/database.md.
+#include <array>
 #include <chrono>
 #include <cstdint>
 #include <filesystem>
@@ -14,6 +15,8 @@
 #include <vector>
 
 #include "rheo/campaign.hpp"
+#include "rheo/job_status.hpp"
+#include "rheo/result_event.hpp"
 #include "rheo/run_analysis.hpp"
 
 struct sqlite3;
@@ -25,21 +28,9 @@ class StoreError : public std::runtime_error {
   using std::runtime_error::runtime_error;
 };
 
-/// Job states as stored (the `status` column of `runs`).
-/// pending, running, done, arrested, non_simple_shear, box_guard, not_steady, failed.
-enum class JobStatus {
-  pending,
-  running,
-  done,
-  arrested,
-  non_simple_shear,
-  box_guard,
-  not_steady,
-  failed
-};
-std::string to_string(JobStatus status);
-JobStatus job_status_from_string(const std::string& name);  ///< throws StoreError
-bool is_terminal(JobStatus status);  ///< every status but pending and running
+/// parse_job_status (rheo/job_status.hpp) for a name read from the database or an event;
+/// throws StoreError naming the valid statuses for any other text.
+JobStatus job_status_from_string(const std::string& name);
 
 struct JobRow {
   std::string job_id;
@@ -134,8 +125,65 @@ struct PlacementRecord {
   std::string reason;
 };
 
+/// Jobs per status (indexed by index_of(JobStatus)).
+struct StatusCounts {
+  std::array<std::int64_t, kJobStatusCount> by_status{};
+  std::int64_t& operator[](JobStatus status) { return by_status[index_of(status)]; }
+  std::int64_t operator[](JobStatus status) const { return by_status[index_of(status)]; }
+  bool operator==(const StatusCounts&) const = default;
+};
+
+/// `Store::status()`: what `rheosweep status` shows, read in one snapshot. The CLI turns it
+/// into text or, for `--json`, into the document of docs/database.md.
 struct StatusSummary {
-  nlohmann::json json;  ///< per-campaign, per-state counts and failures (docs/database.md)
+  struct State {  ///< one (P, N) state of a campaign
+    std::int64_t state_index = 0;
+    double P = 0;
+    std::int64_t N = 0;
+    std::int64_t jobs = 0;
+    StatusCounts counts;
+    bool operator==(const State&) const = default;
+  };
+  struct Running {  ///< an open attempt
+    std::int64_t attempt_id = 0;
+    std::string job_id;
+    double P = 0;
+    std::int64_t N = 0;
+    double mu_ext = 0;
+    std::int64_t realization = 0;
+    std::string started_at, host;
+    std::int64_t pid = 0;
+    std::string executor, external_id;
+    std::optional<std::int64_t> last_checkpoint_step;
+    bool operator==(const Running&) const = default;
+  };
+  struct Failure {  ///< a job whose status is failed, with its last failure reason
+    std::string job_id;
+    double P = 0;
+    std::int64_t N = 0;
+    double mu_ext = 0;
+    std::int64_t realization = 0;
+    std::int64_t attempts = 0;
+    std::string reason;
+    bool operator==(const Failure&) const = default;
+  };
+  struct Campaign {
+    std::int64_t campaign_id = 0;
+    std::string name, file, updated_at;
+    std::int64_t jobs = 0;          ///< jobs currently in the campaign
+    std::int64_t dropped_jobs = 0;  ///< earlier jobs no longer in it (in_campaign = 0)
+    std::int64_t left = 0;          ///< pending + running
+    StatusCounts counts;
+    std::vector<State> states;      ///< in state order
+    std::vector<Running> running;   ///< oldest attempt first
+    std::vector<Failure> failures;  ///< by P, N, mu_ext, realization
+    bool operator==(const Campaign&) const = default;
+  };
+  int schema_version = 0;
+  std::vector<Campaign> campaigns;  ///< by campaign id
+  std::int64_t total_jobs = 0;      ///< every job of the database, in a campaign or not
+  StatusCounts total_counts;
+  bool operator==(const StatusSummary&) const = default;
 };
 
 /// Output formats of Store::export_table and format_rows.
@@ -230,9 +278,10 @@ class Store {
   /// "result". A job has at most one result: a second call for the same job throws StoreError
   /// and changes nothing. The attempt must be open and belong to JOB_ID. A relative SERIES_CSV
   /// is resolved against the job's directory. A malformed series file throws StoreError
-  /// "FILE:LINE: ..." and changes nothing. Event fields: docs/database.md "Results".
-  void record_result(std::int64_t attempt_id, const std::string& job_id,
-                     const nlohmann::json& result_event, const std::filesystem::path& series_csv);
+  /// "FILE:LINE: ..." and changes nothing. A RESULT classified `failed`, or naming another
+  /// job, is refused (StoreError). Event fields: docs/database.md "Results".
+  void record_result(std::int64_t attempt_id, const std::string& job_id, const ResultEvent& result,
+                     const std::filesystem::path& series_csv);
 
   // --- reanalysis -----------------------------------------------------------------------
   /// Every recorded result (of CAMPAIGN's jobs when given), by job id.
@@ -243,10 +292,10 @@ class Store {
   void scan_samples(const std::string& job_id, std::int64_t first_row,
                     const std::function<void(const SeriesValues&)>& visit) const;
   /// Replaces the analysis of JOB_ID's result with EVENT's (status, reason, converged, the
-  /// analysis fields and every statistic; raw becomes EVENT) and sets the job's status, in
-  /// one transaction. Throws StoreError (changing nothing) if the job has no result or EVENT's
-  /// status is not a result classification.
-  void replace_analysis(const std::string& job_id, const nlohmann::json& event);
+  /// analysis fields and every statistic; raw becomes EVENT.raw) and sets the job's status, in
+  /// one transaction. Throws StoreError (changing nothing) if the job has no result or EVENT is
+  /// classified `failed`.
+  void replace_analysis(const std::string& job_id, const ResultEvent& event);
 
   // --- reading --------------------------------------------------------------------------
   StatusSummary status() const;
