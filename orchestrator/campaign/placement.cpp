@@ -83,9 +83,14 @@ std::map<double, Point> points_of(const std::vector<PlacementRun>& runs) {
         break;
       case JobStatus::non_simple_shear:
       case JobStatus::not_steady:
+        // It flows and its I still places the bracket, but it never reaches a target.
         ++p.flowing;
         ++p.unusable;
         if (p.unusable_reason.empty()) p.unusable_reason = to_string(run.status);
+        if (run.I && std::isfinite(*run.I) && *run.I > 0) {
+          p.I.push_back(*run.I);
+          p.I_err.push_back(run.I_err && std::isfinite(*run.I_err) ? *run.I_err : 0.0);
+        }
         break;
       case JobStatus::failed:
         ++p.unusable;
@@ -141,7 +146,7 @@ PlacementOutcome place_target(const CampaignState& state, int realizations, doub
   // Reached: a point whose probe's I is within tolerance, its error included.
   const Point* best = nullptr;
   for (const auto& [mu, p] : points) {
-    if (!p.has_I() || p.arrested > 0) continue;
+    if (p.first_realization < 0 || p.arrested > 0) continue;  // no done run there
     if (std::abs(p.first_I - target) + p.first_I_err > tolerance) continue;
     if (best == nullptr ||
         std::abs(std::log(p.first_I / target)) < std::abs(std::log(best->first_I / target))) {
@@ -164,8 +169,7 @@ PlacementOutcome place_target(const CampaignState& state, int realizations, doub
       continue;
     }
     probe_jobs.insert(run.job_id);
-    if (run.status == JobStatus::failed || run.status == JobStatus::non_simple_shear ||
-        run.status == JobStatus::not_steady) {
+    if (run.status == JobStatus::failed) {
       unusable = "the probe at mu_ext=" + fmt(run.mu_ext) + " ended " + to_string(run.status) +
                  (run.reason.empty() ? "" : " (" + run.reason + ")");
     }

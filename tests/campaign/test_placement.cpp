@@ -179,6 +179,20 @@ TEST(Placement, AProbeThatFailsEndsItsTargetWithTheReason) {
   EXPECT_EQ(outcomes[0].probes, 1);
 }
 
+TEST(Placement, AProbeThatIsNotSteadyPlacesTheBracketButReachesNothing) {
+  Loop loop;
+  loop.state = target_state({0.02});
+  bool first = true;
+  const auto outcomes = loop.run_to_end([&first](PlacementRun& run) {
+    if (!first) return;
+    first = false;
+    run.status = JobStatus::not_steady;  // keeps its I
+  });
+  ASSERT_EQ(outcomes[0].status, PlacementStatus::reached) << outcomes[0].reason;
+  EXPECT_GE(outcomes[0].probes, 2);
+  EXPECT_NE(*outcomes[0].mu_ext, loop.runs[0].mu_ext);
+}
+
 TEST(Placement, WaitsForARunningProbeInsteadOfStartingAnother) {
   CampaignState state = target_state({0.02});
   StatePlacement first = place_state(state, 3, {});
