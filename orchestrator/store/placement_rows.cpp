@@ -1,5 +1,6 @@
 // Store: the jobs placement creates and the state of each target (db/migrations/005).
 #include "rheo/store.hpp"
+#include "job_insert.hpp"
 #include "sqlite.hpp"
 
 namespace rheo {
@@ -10,7 +11,7 @@ std::optional<double> optional_real(const sql::Statement& stmt, int column) {
   return stmt.real(column);
 }
 
-constexpr std::string_view kNow = "strftime('%Y-%m-%dT%H:%M:%fZ', 'now')";
+using store_detail::kNow;
 
 }  // namespace
 
@@ -54,15 +55,7 @@ void Store::add_placement_jobs(std::int64_t campaign_id, const std::vector<Place
                                const std::filesystem::path& jobs_root) {
   if (mode_ != Mode::read_write) throw StoreError("placing jobs needs a read-write database");
   sql::Transaction tx(db_);
-  sql::Statement insert_job(
-      db_,
-      "INSERT INTO jobs (job_id, N, P, mu_ext, realization, seed, spec, job_dir, status, "
-      "cost, created_at) VALUES (?, ?, ?, ?, ?, ?, ?, ?, 'pending', ?, " +
-          std::string(kNow) + ") ON CONFLICT (job_id) DO NOTHING");
-  sql::Statement link(db_,
-                      "INSERT INTO campaign_jobs (campaign_id, job_id, state_index, in_campaign) "
-                      "VALUES (?, ?, ?, 1) ON CONFLICT (campaign_id, job_id) DO UPDATE SET "
-                      "in_campaign = 1, state_index = excluded.state_index");
+  store_detail::CampaignJobInserter inserter(db_, campaign_id, jobs_root);
   sql::Statement role(db_,
                       "INSERT INTO placement_jobs (campaign_id, job_id, role, target, "
                       "created_at) VALUES (?, ?, ?, ?, " +
@@ -73,24 +66,7 @@ void Store::add_placement_jobs(std::int64_t campaign_id, const std::vector<Place
     if (placed.role != "probe" && placed.role != "realization" && placed.role != "arrest") {
       throw StoreError("placed job " + planned.job_id + ": unknown role '" + placed.role + "'");
     }
-    JobSpec spec = planned.spec;
-    spec.job_id = planned.job_id;
-    nlohmann::json document = to_json(spec);
-    document.erase("job_dir");
-    insert_job.bind(1, planned.job_id)
-        .bind(2, spec.N)
-        .bind(3, spec.P)
-        .bind(4, spec.mu_ext)
-        .bind(5, planned.realization)
-        .bind(6, static_cast<std::int64_t>(spec.seed))
-        .bind(7, document.dump())
-        .bind(8, (jobs_root / planned.job_id).string())
-        .bind(9, planned.cost);
-    insert_job.run();
-    link.bind(1, campaign_id)
-        .bind(2, planned.job_id)
-        .bind(3, static_cast<std::int64_t>(planned.state_index));
-    link.run();
+    inserter.add(planned);
     role.bind(1, campaign_id).bind(2, planned.job_id).bind(3, placed.role).bind(4, placed.target);
     role.run();
   }

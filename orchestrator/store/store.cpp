@@ -12,6 +12,7 @@
 #include "read_only_open.hpp"
 #include "rheo/series_format.hpp"
 #include "series_csv.hpp"
+#include "job_insert.hpp"
 #include "sqlite.hpp"
 
 namespace rheo::embedded {
@@ -44,15 +45,8 @@ const char* const* const kMigrations[] = {
 // clang-format on
 constexpr int kCurrentVersion = static_cast<int>(std::size(kMigrations));
 
-constexpr std::string_view kNow = "strftime('%Y-%m-%dT%H:%M:%fZ', 'now')";
-
-std::string with_now(std::string_view sql) {
-  std::string out(sql);
-  for (std::size_t at = out.find("$NOW"); at != std::string::npos; at = out.find("$NOW")) {
-    out.replace(at, 4, kNow);
-  }
-  return out;
-}
+using store_detail::kNow;
+using store_detail::with_now;
 
 std::string fnv1a_hex(std::string_view text) {
   std::uint64_t hash = 14695981039346656037ull;
@@ -420,35 +414,10 @@ std::int64_t Store::sync_campaign(const Campaign& campaign,
   Statement unlink(db_, "UPDATE campaign_jobs SET in_campaign = 0 WHERE campaign_id = ?");
   unlink.bind(1, campaign_id).run();
 
-  Statement insert_job(db_, with_now("INSERT INTO jobs (job_id, N, P, mu_ext, realization, seed, "
-                                     "spec, job_dir, status, cost, created_at, kind) VALUES "
-                                     "(?, ?, ?, ?, ?, ?, ?, ?, 'pending', ?, $NOW, ?) "
-                                     "ON CONFLICT (job_id) DO NOTHING"));
-  Statement link(db_,
-                 "INSERT INTO campaign_jobs (campaign_id, job_id, state_index, in_campaign) "
-                 "VALUES (?, ?, ?, 1) ON CONFLICT (campaign_id, job_id) DO UPDATE SET "
-                 "in_campaign = 1, state_index = excluded.state_index");
+  store_detail::CampaignJobInserter inserter(db_, campaign_id, jobs_root);
   for (const PlannedJob& planned : campaign.jobs) {
     if (planned.job_id.empty()) throw StoreError("campaign " + campaign.name + ": a job has no id");
-    JobSpec spec = planned.spec;
-    spec.job_id = planned.job_id;
-    nlohmann::json document = to_json(spec);
-    document.erase("job_dir");
-    insert_job.bind(1, planned.job_id)
-        .bind(2, spec.N)
-        .bind(3, spec.P)
-        .bind(4, spec.mu_ext)
-        .bind(5, planned.realization)
-        .bind(6, static_cast<std::int64_t>(spec.seed))
-        .bind(7, document.dump())
-        .bind(8, (jobs_root / planned.job_id).string())
-        .bind(9, planned.cost)
-        .bind(10, to_string(spec.kind));
-    insert_job.run();
-    link.bind(1, campaign_id)
-        .bind(2, planned.job_id)
-        .bind(3, static_cast<std::int64_t>(planned.state_index));
-    link.run();
+    inserter.add(planned);
   }
   Statement rerun(db_,
                   "UPDATE jobs SET status = 'pending' WHERE status = 'failed' AND job_id IN "
@@ -1024,4 +993,50 @@ std::string Store::export_table(const std::string& view, ExportFormat format) co
   return format_rows(collect(stmt, read_limits_), format);
 }
 
+namespace store_detail {
+
+std::string with_now(std::string_view sql) {
+  std::string out(sql);
+  for (std::size_t at = out.find("$NOW"); at != std::string::npos; at = out.find("$NOW")) {
+    out.replace(at, 4, kNow);
+  }
+  return out;
+}
+
+CampaignJobInserter::CampaignJobInserter(sqlite3* db, std::int64_t campaign_id,
+                                         std::filesystem::path jobs_root)
+    : insert_job_(db, with_now("INSERT INTO jobs (job_id, N, P, mu_ext, realization, seed, spec, "
+                               "job_dir, status, cost, created_at, kind) VALUES "
+                               "(?, ?, ?, ?, ?, ?, ?, ?, 'pending', ?, $NOW, ?) "
+                               "ON CONFLICT (job_id) DO NOTHING")),
+      link_(db,
+            "INSERT INTO campaign_jobs (campaign_id, job_id, state_index, in_campaign) "
+            "VALUES (?, ?, ?, 1) ON CONFLICT (campaign_id, job_id) DO UPDATE SET "
+            "in_campaign = 1, state_index = excluded.state_index"),
+      campaign_id_(campaign_id),
+      jobs_root_(std::move(jobs_root)) {}
+
+void CampaignJobInserter::add(const PlannedJob& planned) {
+  JobSpec spec = planned.spec;
+  spec.job_id = planned.job_id;
+  nlohmann::json document = to_json(spec);
+  document.erase("job_dir");
+  insert_job_.bind(1, planned.job_id)
+      .bind(2, spec.N)
+      .bind(3, spec.P)
+      .bind(4, spec.mu_ext)
+      .bind(5, planned.realization)
+      .bind(6, static_cast<std::int64_t>(spec.seed))
+      .bind(7, document.dump())
+      .bind(8, (jobs_root_ / planned.job_id).string())
+      .bind(9, planned.cost)
+      .bind(10, to_string(spec.kind));
+  insert_job_.run();
+  link_.bind(1, campaign_id_)
+      .bind(2, planned.job_id)
+      .bind(3, static_cast<std::int64_t>(planned.state_index));
+  link_.run();
+}
+
+}  // namespace store_detail
 }  // namespace rheo
