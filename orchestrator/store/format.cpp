@@ -36,31 +36,69 @@ void append_csv_cell(std::string& out, const nlohmann::json& cell) {
 }  // namespace
 
 std::string format_rows(const Store::QueryResult& result, ExportFormat format) {
-  if (format == ExportFormat::json) {
-    nlohmann::json rows = nlohmann::json::array();
-    for (const auto& row : result.rows) {
-      nlohmann::json object = nlohmann::json::object();
-      for (std::size_t c = 0; c < result.columns.size() && c < row.size(); ++c) {
-        object[result.columns[c]] = row[c];
-      }
-      rows.push_back(std::move(object));
+  std::string text;
+  RowFormatter formatter(format, [&text](std::string_view piece) { text += piece; });
+  formatter.columns(result.columns);
+  for (const auto& row : result.rows) formatter.row(row);
+  formatter.finish();
+  return text;
+}
+
+namespace {
+constexpr std::size_t kFormatterPiece = 64 * 1024;
+}
+
+RowFormatter::RowFormatter(ExportFormat format, Write write)
+    : format_(format), write_(std::move(write)) {}
+
+void RowFormatter::columns(const std::vector<std::string>& names) {
+  columns_ = names;
+  if (format_ == ExportFormat::json) return;
+  for (std::size_t c = 0; c < columns_.size(); ++c) {
+    if (c) buffer_ += ',';
+    append_csv_field(buffer_, columns_[c]);
+  }
+  buffer_ += '\n';
+}
+
+void RowFormatter::row(const std::vector<nlohmann::json>& cells) {
+  if (format_ == ExportFormat::json) {
+    // The array's elements as nlohmann's dump(1) of the whole array writes them: one more
+    // space of indent on every line of the object's own dump(1).
+    nlohmann::json object = nlohmann::json::object();
+    for (std::size_t c = 0; c < columns_.size() && c < cells.size(); ++c) {
+      object[columns_[c]] = cells[c];
     }
-    return rows.dump(1, ' ', false, nlohmann::json::error_handler_t::replace) + "\n";
-  }
-  std::string out;
-  for (std::size_t c = 0; c < result.columns.size(); ++c) {
-    if (c) out += ',';
-    append_csv_field(out, result.columns[c]);
-  }
-  out += '\n';
-  for (const auto& row : result.rows) {
-    for (std::size_t c = 0; c < row.size(); ++c) {
-      if (c) out += ',';
-      append_csv_cell(out, row[c]);
+    buffer_ += rows_ == 0 ? "[\n " : ",\n ";
+    const std::string text = object.dump(1, ' ', false, nlohmann::json::error_handler_t::replace);
+    for (char ch : text) {
+      buffer_ += ch;
+      if (ch == '\n') buffer_ += ' ';
     }
-    out += '\n';
+  } else {
+    for (std::size_t c = 0; c < cells.size(); ++c) {
+      if (c) buffer_ += ',';
+      append_csv_cell(buffer_, cells[c]);
+    }
+    buffer_ += '\n';
   }
-  return out;
+  ++rows_;
+  flush_if_full();
+}
+
+void RowFormatter::flush_if_full() {
+  if (buffer_.size() >= kFormatterPiece) flush();
+}
+
+void RowFormatter::flush() {
+  if (buffer_.empty()) return;
+  write_(buffer_);
+  buffer_.clear();
+}
+
+void RowFormatter::finish() {
+  if (format_ == ExportFormat::json) buffer_ += rows_ == 0 ? "[]\n" : "\n]\n";
+  flush();
 }
 
 }  // namespace rheo

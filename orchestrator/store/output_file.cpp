@@ -82,57 +82,90 @@ void refuse_database_output(const fs::path& out, const fs::path& db) {
   }
 }
 
-void write_output_file(const fs::path& out, const std::string& text) {
-  const auto write_all = [&](int fd, const std::string& name) {
-    std::size_t done = 0;
-    while (done < text.size()) {
-      const ssize_t n = ::write(fd, text.data() + done, text.size() - done);
-      if (n < 0 && errno == EINTR) continue;
-      if (n <= 0) {
-        const int err = n < 0 ? errno : EIO;
-        ::close(fd);
-        throw OutputError(name + ": write failed: " + std::strerror(err));
-      }
-      done += static_cast<std::size_t>(n);
+namespace {
+
+void write_all(int fd, std::string_view text, const std::string& name) {
+  std::size_t done = 0;
+  while (done < text.size()) {
+    const ssize_t n = ::write(fd, text.data() + done, text.size() - done);
+    if (n < 0 && errno == EINTR) continue;
+    if (n <= 0) {
+      const int err = n < 0 ? errno : EIO;
+      throw OutputError(name + ": write failed: " + std::strerror(err));
     }
-  };
-  const fs::path target = resolve(out);
+    done += static_cast<std::size_t>(n);
+  }
+}
+
+}  // namespace
+
+OutputFile::OutputFile(const fs::path& out) : out_(out), target_(resolve(out)) {
   struct stat st {};
-  const bool exists = ::stat(target.c_str(), &st) == 0;
+  const bool exists = ::stat(target_.c_str(), &st) == 0;
   if (exists && !S_ISREG(st.st_mode)) {
     if (S_ISDIR(st.st_mode)) throw OutputError(out.string() + ": is a directory");
-    const int fd = ::open(target.c_str(), O_WRONLY | O_CLOEXEC);
-    if (fd < 0) throw OutputError(out.string() + ": cannot write: " + std::strerror(errno));
-    write_all(fd, out.string());
-    if (::close(fd) != 0) {
-      throw OutputError(out.string() + ": write failed: " + std::strerror(errno));
-    }
+    fd_ = ::open(target_.c_str(), O_WRONLY | O_CLOEXEC);
+    if (fd_ < 0) throw OutputError(out.string() + ": cannot write: " + std::strerror(errno));
     return;
   }
   const mode_t mode = exists ? (st.st_mode & 07777) : 0666;  // 0666 & ~umask for a new file
-  std::string tmpl = (parent_of(target) / ("." + target.filename().string() + ".XXXXXX")).string();
-  const int fd = ::mkostemp(tmpl.data(), O_CLOEXEC);
-  if (fd < 0) throw OutputError(out.string() + ": cannot write: " + std::strerror(errno));
-  const std::string tmp = tmpl;
-  try {
-    if (exists) {
-      [[maybe_unused]] const int rc = ::fchmod(fd, mode);
-    } else {
-      const mode_t mask = ::umask(0);
-      ::umask(mask);
-      [[maybe_unused]] const int rc = ::fchmod(fd, mode & ~mask);
-    }
-    write_all(fd, out.string());
-    if (::fsync(fd) != 0 || ::close(fd) != 0) {
-      throw OutputError(out.string() + ": write failed: " + std::strerror(errno));
-    }
-    if (::rename(tmp.c_str(), target.c_str()) != 0) {
-      throw OutputError(out.string() + ": cannot replace: " + std::strerror(errno));
-    }
-  } catch (...) {
-    ::unlink(tmp.c_str());
-    throw;
+  std::string tmpl =
+      (parent_of(target_) / ("." + target_.filename().string() + ".XXXXXX")).string();
+  fd_ = ::mkostemp(tmpl.data(), O_CLOEXEC);
+  if (fd_ < 0) throw OutputError(out.string() + ": cannot write: " + std::strerror(errno));
+  temporary_ = tmpl;
+  if (exists) {
+    [[maybe_unused]] const int rc = ::fchmod(fd_, mode);
+  } else {
+    const mode_t mask = ::umask(0);
+    ::umask(mask);
+    [[maybe_unused]] const int rc = ::fchmod(fd_, mode & ~mask);
   }
+}
+
+OutputFile::~OutputFile() {
+  if (fd_ >= 0) ::close(fd_);
+  if (!temporary_.empty()) ::unlink(temporary_.c_str());
+}
+
+void OutputFile::write(std::string_view text) {
+  if (fd_ < 0) throw OutputError(out_.string() + ": write after commit");
+  write_all(fd_, text, out_.string());
+}
+
+void OutputFile::commit() {
+  if (fd_ < 0) return;
+  const int fd = fd_;
+  fd_ = -1;
+  if (temporary_.empty()) {  // written in place (a FIFO, a device)
+    if (::close(fd) != 0) {
+      throw OutputError(out_.string() + ": write failed: " + std::strerror(errno));
+    }
+    return;
+  }
+  if (::fsync(fd) != 0) {
+    const int err = errno;
+    ::close(fd);
+    throw OutputError(out_.string() + ": write failed: " + std::strerror(err));
+  }
+  if (::close(fd) != 0) {
+    throw OutputError(out_.string() + ": write failed: " + std::strerror(errno));
+  }
+  if (::rename(temporary_.c_str(), target_.c_str()) != 0) {
+    throw OutputError(out_.string() + ": cannot replace: " + std::strerror(errno));
+  }
+  temporary_.clear();
+}
+
+void write_output_file(const fs::path& out, const std::string& text) {
+  OutputFile file(out);
+  file.write(text);
+  file.commit();
+}
+
+void write_stdout(std::string_view text) {
+  std::cout.write(text.data(), static_cast<std::streamsize>(text.size()));
+  if (std::cout.fail()) flush_stdout_or_throw();
 }
 
 void flush_stdout_or_throw() {

@@ -9,10 +9,10 @@
 #include <type_traits>
 #include <variant>
 
+#include "job_insert.hpp"
 #include "read_only_open.hpp"
 #include "rheo/series_format.hpp"
 #include "series_csv.hpp"
-#include "job_insert.hpp"
 #include "sqlite.hpp"
 
 namespace rheo::embedded {
@@ -168,12 +168,13 @@ int past_deadline(void* deadline) {
              : 0;
 }
 
-/// The rows of STMT, at most LIMITS.max_rows (0: any number) within LIMITS.timeout (0: none).
-Store::QueryResult collect(Statement& stmt, const Store::ReadLimits& limits = {}) {
-  Store::QueryResult result;
+/// Streams the rows of STMT into SINK, at most LIMITS.max_rows (0: any number) within
+/// LIMITS.timeout (0: none).
+void stream(Statement& stmt, Store::RowSink& sink, const Store::ReadLimits& limits = {}) {
   const int count = sqlite3_column_count(stmt.handle());
-  for (int c = 0; c < count; ++c)
-    result.columns.emplace_back(sqlite3_column_name(stmt.handle(), c));
+  std::vector<std::string> columns;
+  for (int c = 0; c < count; ++c) columns.emplace_back(sqlite3_column_name(stmt.handle(), c));
+  sink.columns(columns);
   sqlite3* db = sqlite3_db_handle(stmt.handle());
   const auto deadline = std::chrono::steady_clock::now() + limits.timeout;
   struct HandlerGuard {
@@ -184,6 +185,8 @@ Store::QueryResult collect(Statement& stmt, const Store::ReadLimits& limits = {}
     sqlite3_progress_handler(db, 10000, past_deadline,
                              const_cast<void*>(static_cast<const void*>(&deadline)));
   }
+  std::int64_t rows = 0;
+  std::vector<nlohmann::json> row;
   for (;;) {
     bool more = false;
     try {
@@ -191,22 +194,40 @@ Store::QueryResult collect(Statement& stmt, const Store::ReadLimits& limits = {}
     } catch (const StoreError&) {
       if (limits.timeout.count() > 0 && std::chrono::steady_clock::now() > deadline) {
         throw StoreError("query stopped after " + std::to_string(limits.timeout.count() / 1000) +
-                         " s (--timeout); nothing was printed");
+                         " s (--timeout)");
       }
       throw;
     }
     if (!more) break;
-    if (limits.max_rows > 0 && static_cast<std::int64_t>(result.rows.size()) >= limits.max_rows) {
+    if (limits.max_rows > 0 && rows >= limits.max_rows) {
       throw StoreError("more than " + std::to_string(limits.max_rows) +
-                       " rows (--max-rows); nothing was printed: add a LIMIT or raise --max-rows");
+                       " rows (--max-rows): add a LIMIT or raise --max-rows");
     }
-    std::vector<nlohmann::json> row;
+    row.clear();
     row.reserve(static_cast<std::size_t>(count));
     for (int c = 0; c < count; ++c) row.push_back(cell(stmt.handle(), c));
-    result.rows.push_back(std::move(row));
+    sink.row(row);
+    ++rows;
   }
-  return result;
 }
+
+/// Keeps every row (query(), export_table()).
+class CollectingSink final : public Store::RowSink {
+ public:
+  explicit CollectingSink(Store::QueryResult& result) : result_(result) {}
+  void columns(const std::vector<std::string>& names) override { result_.columns = names; }
+  void row(const std::vector<nlohmann::json>& cells) override { result_.rows.push_back(cells); }
+
+ private:
+  Store::QueryResult& result_;
+};
+
+/// Drops every row (the statements before the last of a query).
+class DroppingSink final : public Store::RowSink {
+ public:
+  void columns(const std::vector<std::string>&) override {}
+  void row(const std::vector<nlohmann::json>&) override {}
+};
 
 // --- read-only guard ---------------------------------------------------------------------
 
@@ -943,7 +964,7 @@ StatusSummary Store::status() const {
   return summary;
 }
 
-Store::QueryResult Store::query(const std::string& sql) const {
+void Store::query_rows(const std::string& sql, RowSink& sink) const {
   if (mode_ != Mode::read_only) {
     throw StoreError("query needs a database opened read-only");
   }
@@ -975,12 +996,28 @@ Store::QueryResult Store::query(const std::string& sql) const {
     statements.push_back(std::move(stmt));
   }
   if (statements.empty()) throw StoreError("query: no SQL statement given");
+  DroppingSink dropped;
+  for (std::size_t k = 0; k < statements.size(); ++k) {
+    stream(*statements[k], k + 1 == statements.size() ? sink : dropped, read_limits_);
+  }
+}
+
+Store::QueryResult Store::query(const std::string& sql) const {
   QueryResult result;
-  for (auto& stmt : statements) result = collect(*stmt, read_limits_);
+  CollectingSink sink(result);
+  query_rows(sql, sink);
   return result;
 }
 
 std::string Store::export_table(const std::string& view, ExportFormat format) const {
+  std::string text;
+  RowFormatter formatter(format, [&text](std::string_view piece) { text += piece; });
+  export_rows(view, formatter);
+  formatter.finish();
+  return text;
+}
+
+void Store::export_rows(const std::string& view, RowSink& sink) const {
   std::string order;
   if (view == "runs") {
     order = "campaign, P, N, mu_ext, realization, job_id";
@@ -990,7 +1027,7 @@ std::string Store::export_table(const std::string& view, ExportFormat format) co
     throw StoreError("export: unknown view '" + view + "' (expected runs or points)");
   }
   Statement stmt(db_, "SELECT * FROM " + view + " ORDER BY " + order);
-  return format_rows(collect(stmt, read_limits_), format);
+  stream(stmt, sink, read_limits_);
 }
 
 namespace store_detail {

@@ -788,6 +788,79 @@ TEST_F(StoreTest, ExportWritesRunsAndPointsAsCsvAndJson) {
   EXPECT_THROW(store->export_table("runs; DROP TABLE jobs", ExportFormat::csv), StoreError);
 }
 
+TEST(RowFormatter, StreamedPiecesAreExactlyTheWholeTextAndStayBounded) {
+  Store::QueryResult result;
+  result.columns = {"id", "name", "x"};
+  for (int i = 0; i < 5000; ++i) {
+    result.rows.push_back({i, "row \"" + std::to_string(i) + "\", with comma",
+                           i % 7 == 0 ? nlohmann::json() : nlohmann::json(0.1 * i)});
+  }
+  for (const ExportFormat format : {ExportFormat::csv, ExportFormat::json}) {
+    // The reference: nlohmann's dump of the whole array, and CSV as documented.
+    std::string whole;
+    if (format == ExportFormat::json) {
+      nlohmann::json rows = nlohmann::json::array();
+      for (const auto& row : result.rows) {
+        nlohmann::json object = nlohmann::json::object();
+        for (std::size_t c = 0; c < result.columns.size(); ++c) object[result.columns[c]] = row[c];
+        rows.push_back(object);
+      }
+      whole = rows.dump(1) + "\n";
+    }
+    std::vector<std::size_t> pieces;
+    std::string joined;
+    RowFormatter formatter(format, [&](std::string_view piece) {
+      pieces.push_back(piece.size());
+      joined += piece;
+    });
+    formatter.columns(result.columns);
+    for (const auto& row : result.rows) formatter.row(row);
+    formatter.finish();
+    EXPECT_EQ(joined, format_rows(result, format));
+    if (format == ExportFormat::json) {
+      EXPECT_EQ(joined, whole);
+    }
+    EXPECT_GT(pieces.size(), 3u);  // handed over while the rows came, not at the end
+    for (const std::size_t size : pieces) EXPECT_LT(size, 70u * 1024u);
+  }
+  // No rows: the header alone, or an empty array.
+  Store::QueryResult empty;
+  empty.columns = {"a"};
+  EXPECT_EQ(format_rows(empty, ExportFormat::csv), "a\n");
+  EXPECT_EQ(format_rows(empty, ExportFormat::json), "[]\n");
+}
+
+TEST_F(StoreTest, QueryRowsStreamsTheLastStatementAndStopsAtTheRowCap) {
+  auto store = open_rw();
+  store.reset();
+  auto ro = Store::open(db_path_, Store::Mode::read_only);
+  struct Counting : Store::RowSink {
+    std::vector<std::string> names;
+    std::vector<std::int64_t> seen;
+    void columns(const std::vector<std::string>& n) override { names = n; }
+    void row(const std::vector<nlohmann::json>& cells) override {
+      seen.push_back(cells.at(0).get<std::int64_t>());
+    }
+  } sink;
+  ro->query_rows(
+      "SELECT 7 AS a; WITH RECURSIVE c(x) AS (SELECT 1 UNION ALL SELECT x + 1 FROM c "
+      "WHERE x < 10) SELECT x FROM c",
+      sink);
+  EXPECT_EQ(sink.names, std::vector<std::string>{"x"});
+  ASSERT_EQ(sink.seen.size(), 10u);
+  EXPECT_EQ(sink.seen.back(), 10);
+  ro->set_read_limits({3, std::chrono::milliseconds(0)});
+  Counting capped;
+  try {
+    ro->query_rows(
+        "WITH RECURSIVE c(x) AS (SELECT 1 UNION ALL SELECT x + 1 FROM c) SELECT x FROM c", capped);
+    ADD_FAILURE() << "no row cap";
+  } catch (const StoreError& e) {
+    EXPECT_NE(std::string(e.what()).find("more than 3 rows (--max-rows)"), std::string::npos);
+  }
+  EXPECT_EQ(capped.seen, (std::vector<std::int64_t>{1, 2, 3}));  // streamed before the cap
+}
+
 TEST_F(StoreTest, StatusCountsPerCampaignAndStateWithRunningAndFailures) {
   auto store = open_rw();
   const auto campaign = make_campaign("paper", {{1e-4, 300, {0.2, 0.3}}, {1e-3, 1000, {0.2}}}, 2);

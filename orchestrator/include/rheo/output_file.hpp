@@ -5,6 +5,7 @@
 #include <filesystem>
 #include <stdexcept>
 #include <string>
+#include <string_view>
 
 namespace rheo {
 
@@ -31,6 +32,31 @@ void refuse_database_output(const std::filesystem::path& out, const std::filesys
 /// whole new one; anything else (a FIFO, /dev/stdout, /dev/null) is written in place. Throws
 /// OutputError "OUT: write failed: No space left on device" and leaves no temporary file.
 void write_output_file(const std::filesystem::path& out, const std::string& text);
+
+/// write_output_file() in pieces, for output of any size: the constructor opens the temporary
+/// file beside OUT (or OUT itself when it is not a regular file), write() appends, commit()
+/// flushes to disk and renames over OUT. Destroyed without commit() (an error midway), it
+/// removes the temporary file: OUT keeps its old content. Throws OutputError like
+/// write_output_file().
+class OutputFile {
+ public:
+  explicit OutputFile(const std::filesystem::path& out);
+  ~OutputFile();
+  OutputFile(const OutputFile&) = delete;
+  OutputFile& operator=(const OutputFile&) = delete;
+  void write(std::string_view text);
+  void commit();
+
+ private:
+  std::filesystem::path out_;     ///< as given, for messages
+  std::filesystem::path target_;  ///< OUT through its symlinks
+  std::string temporary_;         ///< "" once renamed, or when writing in place
+  int fd_ = -1;
+};
+
+/// Writes TEXT to std::cout; throws OutputError "stdout: write failed: ..." as soon as the
+/// stream has failed (a full disk, a closed pipe), so that a long output stops at once.
+void write_stdout(std::string_view text);
 
 /// Flushes stdout (std::cout and C stdio); throws OutputError "stdout: write failed: ..." when
 /// something written earlier did not get out (a full disk, /dev/full, a closed pipe).

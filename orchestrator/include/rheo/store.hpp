@@ -12,6 +12,7 @@
 #include <optional>
 #include <stdexcept>
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include "rheo/campaign.hpp"
@@ -308,10 +309,25 @@ class Store {
   /// Several statements separated by ';' are all checked before any runs; the result is the
   /// last statement's. Throws StoreError on a read_write store.
   QueryResult query(const std::string& sql) const;
+  /// Receives the rows of a streamed read in order: columns() once, then row() per row, each
+  /// as soon as SQLite produces it (nothing is collected). An exception from the sink stops
+  /// the read and propagates.
+  class RowSink {
+   public:
+    virtual ~RowSink() = default;
+    virtual void columns(const std::vector<std::string>& names) = 0;
+    virtual void row(const std::vector<nlohmann::json>& cells) = 0;  ///< null/int/real/string
+  };
+  /// query() streamed into SINK: the same checks, then the last statement's rows (the
+  /// earlier statements run and their rows are dropped). The read limits hold as for query(),
+  /// but rows before the one over --max-rows, or before the timeout, have reached SINK.
+  void query_rows(const std::string& sql, RowSink& sink) const;
   /// Every row of the public view VIEW ("runs" or "points"), ordered by its key, as CSV
   /// (header line, RFC 4180 quoting, NULL as an empty field) or as a JSON array of objects.
   /// Throws StoreError for any other view name.
   std::string export_table(const std::string& view, ExportFormat format) const;
+  /// export_table() streamed into SINK (limits as for query_rows()).
+  void export_rows(const std::string& view, RowSink& sink) const;
 
   /// Rows of one derived analysis table (a table named analysis_*, db/migrations/004_fits.sql).
   struct AnalysisRows {
@@ -345,5 +361,31 @@ class Store {
 /// Formats rows as CSV (header line, RFC 4180 quoting, reals round-trip exactly, NULL empty)
 /// or as a JSON array of objects keyed by column name.
 std::string format_rows(const Store::QueryResult& result, ExportFormat format);
+
+/// format_rows() as the rows come: hands the text to WRITE in pieces of about 64 KiB (and the
+/// rest at finish()), so that memory stays bounded whatever the number of rows. The pieces
+/// joined are exactly format_rows() of the same rows. WRITE may throw (a full disk): the
+/// exception propagates out of row() or finish().
+class RowFormatter final : public Store::RowSink {
+ public:
+  using Write = std::function<void(std::string_view)>;
+  RowFormatter(ExportFormat format, Write write);
+  void columns(const std::vector<std::string>& names) override;
+  void row(const std::vector<nlohmann::json>& cells) override;
+  /// Ends the text (closes the JSON array) and hands over what is buffered.
+  void finish();
+  /// Hands over what is buffered without ending the text (an output cut short by an error
+  /// shows every row that came before it).
+  void flush();
+  std::int64_t rows() const { return rows_; }
+
+ private:
+  void flush_if_full();
+  ExportFormat format_;
+  Write write_;
+  std::vector<std::string> columns_;
+  std::string buffer_;
+  std::int64_t rows_ = 0;
+};
 
 }  // namespace rheo
