@@ -146,8 +146,8 @@ struct Candidate {
   std::int64_t N = 0;
   const json* mu_ext = nullptr;  ///< null when the state gives none
   std::string mu_where;
-  const json* object = nullptr;  ///< the state or grid object itself
-  std::optional<Layer> own;  ///< the grid's or state's own settings
+  const json* object = nullptr;     ///< the state or grid object itself
+  std::optional<Layer> own;         ///< the grid's or state's own settings
   const json* isotropic = nullptr;  ///< its "isotropic" (jamming reference) request, if any
 };
 
@@ -559,7 +559,8 @@ std::uint32_t point_seed(const CampaignState& state, std::uint64_t campaign_seed
 }
 
 PlannedJob point_job(const CampaignState& state, std::size_t state_index,
-                     const json& state_identity, double mu, int realization, std::uint32_t seed) {
+                     const PointIdentity& identity, double mu, int realization,
+                     std::uint32_t seed) {
   PlannedJob job;
   job.state_index = state_index;
   job.realization = realization;
@@ -570,22 +571,19 @@ PlannedJob point_job(const CampaignState& state, std::size_t state_index,
   job.spec.mpi_ranks = state.mpi_ranks;
   job.spec.protocol = state.protocol;
   job.spec.run = state.run;
-  job.identity = state_identity;
-  job.identity["mu_ext"] = mu;
-  job.identity["seed"] = seed;
-  job.job_id = job_id_from_identity(job.identity);
+  job.job_id = identity.job_id(mu, seed);
   job.spec.job_id = job.job_id;
   job.cost = job_cost(job.spec);
   return job;
 }
 
-json state_identity_of(const CampaignState& state) {
+PointIdentity state_identity_of(const CampaignState& state) {
   JobSpec state_spec;
   state_spec.N = state.N;
   state_spec.P = state.P;
   state_spec.protocol = state.protocol;
   state_spec.run = state.run;
-  return job_identity(state_spec);
+  return PointIdentity(job_identity(state_spec));
 }
 
 std::vector<PlannedJob> expand_jobs(const std::vector<CampaignState>& states,
@@ -603,7 +601,7 @@ std::vector<PlannedJob> expand_jobs(const std::vector<CampaignState>& states,
     const CampaignState& state = states[s];
     // Every job of a state shares protocol and run; only N, P, mu_ext and seed differ
     // (job_identity of each spec gives the same document, which the tests check).
-    const json state_identity = state_identity_of(state);
+    const PointIdentity state_identity = state_identity_of(state);
     for (double mu : state.mu_ext) {
       std::vector<std::uint32_t> point_seeds;
       for (int r = 0; r < realizations; ++r) {
@@ -643,8 +641,7 @@ std::vector<PlannedJob> expand_jobs(const std::vector<CampaignState>& states,
       job.spec.mu_ext = 0.0;
       job.spec.seed = seed;
       job.spec.mpi_ranks = state.mpi_ranks;
-      job.identity = job_identity(job.spec);
-      job.job_id = job_id_from_identity(job.identity);
+      job.job_id = job_id_from_identity(job_identity(job.spec));
       job.spec.job_id = job.job_id;
       job.cost = job_cost(job.spec);
       if (auto [it, inserted] = by_id.emplace(job.job_id, jobs.size()); !inserted) {

@@ -12,6 +12,7 @@
 #include <iostream>
 #include <map>
 #include <set>
+#include <unordered_set>
 
 #include "analysis_commands.hpp"
 #include "rheo/campaign.hpp"
@@ -68,15 +69,11 @@ int cmd_validate(const fs::path& file) {
 }
 
 /// A planned job as the database would hold it before its first run.
-rheo::JobRow job_row_of(const rheo::PlannedJob& job) {
-  rheo::JobRow row;
-  row.job_id = job.job_id;
-  row.N = job.spec.N;
-  row.P = job.spec.P;
-  row.mu_ext = job.spec.mu_ext;
-  row.spec = rheo::to_json(job.spec);
-  row.spec.erase("job_dir");
-  return row;
+std::vector<rheo::RemainingJob> remaining_jobs(const std::vector<rheo::JobRow>& rows) {
+  std::vector<rheo::RemainingJob> jobs;
+  jobs.reserve(rows.size());
+  for (const auto& row : rows) jobs.push_back(rheo::remaining_job(row));
+  return jobs;
 }
 
 /// The cost model's estimate of what is left: remaining jobs, placed runs to come, core time
@@ -84,7 +81,7 @@ rheo::JobRow job_row_of(const rheo::PlannedJob& job) {
 /// STORE may be null (no database: the built-in speed, max_steps for every run).
 json remaining_cost(const rheo::Campaign& campaign, const rheo::Store* store,
                     std::optional<std::int64_t> campaign_id,
-                    const std::vector<rheo::JobRow>& runnable) {
+                    const std::vector<rheo::RemainingJob>& runnable) {
   const bool known = store != nullptr && campaign_id.has_value();
   const rheo::CostModel model(known ? store->cost_samples(*campaign_id)
                                     : std::vector<rheo::CostSample>{});
@@ -143,17 +140,17 @@ int cmd_plan(const fs::path& file, const std::optional<fs::path>& db, bool as_js
       const auto id = store->campaign_id(campaign.name);
       // What run would run: the jobs plan says are new, to re-run or to resume, and the jobs
       // placement made earlier that are not finished.
-      std::vector<rheo::JobRow> to_run;
-      std::set<std::string> listed;
+      std::vector<rheo::RemainingJob> to_run;
+      std::unordered_set<std::string> listed;
       const auto entries = store->plan(campaign);
       for (std::size_t k = 0; k < entries.size(); ++k) {
         if (entries[k].kind == rheo::PlanEntry::Kind::finished) continue;
-        to_run.push_back(job_row_of(campaign.jobs[k]));
+        to_run.push_back(rheo::remaining_job(campaign.jobs[k]));
         listed.insert(campaign.jobs[k].job_id);
       }
       if (id) {
         for (const auto& row : store->runnable_jobs(*id)) {
-          if (listed.insert(row.job_id).second) to_run.push_back(row);
+          if (listed.insert(row.job_id).second) to_run.push_back(rheo::remaining_job(row));
         }
       }
       summary["remaining"] = remaining_cost(campaign, store.get(), id, to_run);
@@ -185,8 +182,9 @@ int cmd_plan(const fs::path& file, const std::optional<fs::path>& db, bool as_js
   }
 
   if (!summary.contains("remaining")) {
-    std::vector<rheo::JobRow> to_run;
-    for (const auto& job : campaign.jobs) to_run.push_back(job_row_of(job));
+    std::vector<rheo::RemainingJob> to_run;
+    to_run.reserve(campaign.jobs.size());
+    for (const auto& job : campaign.jobs) to_run.push_back(rheo::remaining_job(job));
     summary["remaining"] = remaining_cost(campaign, nullptr, std::nullopt, to_run);
   }
 
@@ -310,7 +308,8 @@ json placement_and_cost(const rheo::Store& store, std::int64_t id) {
                        {"reason", p.reason}});
   }
   return {{"targets", targets},
-          {"remaining", remaining_cost(*campaign, &store, id, store.runnable_jobs(id))}};
+          {"remaining",
+           remaining_cost(*campaign, &store, id, remaining_jobs(store.runnable_jobs(id)))}};
 }
 
 void print_placement_and_cost(const json& extra) {
@@ -374,16 +373,36 @@ struct ReadBounds {
   }
 };
 
+/// What a streamed output that stopped midway has printed, for its error message.
+std::string output_stopped_after(std::int64_t rows) {
+  if (rows == 0) return "; nothing was printed";
+  return "; the output stops after row " + std::to_string(rows) + " and is incomplete";
+}
+
 int cmd_query(const fs::path& db, const std::string& sql, const std::string& format,
               const ReadBounds& bounds) {
   auto store = open_existing(db);
   store->set_read_limits(bounds.limits());
-  const auto result = store->query(sql);
-  if (format == "csv") {
-    std::cout << rheo::format_rows(result, rheo::ExportFormat::csv);
-  } else if (format == "json") {
-    std::cout << rheo::format_rows(result, rheo::ExportFormat::json) << '\n';
+  if (format == "csv" || format == "json") {
+    // Streamed: each row is printed as SQLite produces it, whatever the number of rows.
+    rheo::RowFormatter formatter(
+        format == "csv" ? rheo::ExportFormat::csv : rheo::ExportFormat::json, rheo::write_stdout);
+    try {
+      store->query_rows(sql, formatter);
+    } catch (const rheo::StoreError& e) {
+      formatter.flush();
+      throw rheo::StoreError(std::string(e.what()) + output_stopped_after(formatter.rows()));
+    }
+    formatter.finish();
+    if (format == "json") rheo::write_stdout("\n");
   } else {
+    // The table's column widths need every row: collected (at most --max-rows).
+    rheo::Store::QueryResult result;
+    try {
+      result = store->query(sql);
+    } catch (const rheo::StoreError& e) {
+      throw rheo::StoreError(std::string(e.what()) + output_stopped_after(0));
+    }
     rheo::cli::Table table(result.columns);
     for (const auto& row : result.rows) {
       std::vector<std::string> cells;
@@ -412,14 +431,29 @@ int cmd_export(const fs::path& db, const std::string& format, const std::optiona
   if (out) rheo::refuse_database_output(*out, db);  // before anything is opened or written
   auto store = open_existing(db);
   store->set_read_limits(bounds.limits());
-  const std::string text = store->export_table(
-      view, format == "csv" ? rheo::ExportFormat::csv : rheo::ExportFormat::json);
-  if (out) {
-    rheo::write_output_file(*out, format == "json" ? text + '\n' : text);
-  } else {
-    std::cout << text;
-    if (format == "json") std::cout << '\n';
+  const auto export_format = format == "csv" ? rheo::ExportFormat::csv : rheo::ExportFormat::json;
+  // Streamed into OUT's temporary file (renamed over OUT only when complete) or to stdout.
+  std::optional<rheo::OutputFile> file;
+  if (out) file.emplace(*out);
+  const rheo::RowFormatter::Write write = [&file](std::string_view piece) {
+    if (file) {
+      file->write(piece);
+    } else {
+      rheo::write_stdout(piece);
+    }
+  };
+  rheo::RowFormatter formatter(export_format, write);
+  try {
+    store->export_rows(view, formatter);
+  } catch (const rheo::StoreError& e) {
+    if (!file) formatter.flush();
+    throw rheo::StoreError(std::string(e.what()) +
+                           (out ? "; nothing was written to " + out->string()
+                                : output_stopped_after(formatter.rows())));
   }
+  formatter.finish();
+  if (format == "json") write("\n");
+  if (file) file->commit();
   return kExitSuccess;
 }
 
@@ -511,7 +545,8 @@ static int run_command_line(int argc, char** argv) {
   ReadBounds query_bounds, export_bounds;
   query
       ->add_option("--max-rows", query_bounds.max_rows,
-                   "refuse a result of more rows (0: no bound); nothing is printed then")
+                   "stop at a result of more rows, exit 1 (0: no bound); the table format prints "
+                   "nothing then, csv and json (streamed) stop after that many rows")
       ->check(CLI::NonNegativeNumber)
       ->default_val(1000000);
   query
@@ -532,7 +567,8 @@ static int run_command_line(int argc, char** argv) {
       ->check(CLI::IsMember({"runs", "points"}))
       ->default_val("runs");
   exp->add_option("--max-rows", export_bounds.max_rows,
-                  "refuse an export of more rows (0: no bound, the default)")
+                  "stop an export of more rows, exit 1 (0: no bound, the default); --out is then "
+                  "left as it was")
       ->check(CLI::NonNegativeNumber)
       ->default_val(0);
   exp->add_option("--timeout", export_bounds.timeout_s,

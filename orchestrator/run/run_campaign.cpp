@@ -19,20 +19,17 @@
 #include "progress_line.hpp"
 #include "recovery.hpp"
 #include "rheo/campaign.hpp"
-#include "rheo/job_spec.hpp"
 #include "rheo/local_executor.hpp"
 #include "rheo/placement_driver.hpp"
 #include "rheo/reanalyze.hpp"
 #include "rheo/runner.hpp"
 #include "rheo/scheduler.hpp"
 #include "rheo/store.hpp"
-#include "rheo/util/atomic_file.hpp"
 #include "signal_guard.hpp"
 #include "store_sink.hpp"
 
 namespace rheo {
 namespace fs = std::filesystem;
-using nlohmann::json;
 using namespace run_detail;
 
 int run_campaign(const RunOptions& options) {
@@ -94,10 +91,10 @@ int run_campaign(const RunOptions& options) {
 
   std::map<std::string, JobRow> rows;
   std::vector<ScheduledJob> jobs;
-  std::size_t setup_failed = 0;
   std::size_t relocated = 0;
   // The job to schedule for R, or nothing when it needs no run (a result kept on disk was
-  // recorded) or its directory cannot be set up (the job fails, not the run).
+  // recorded). Its directory and JOB.json are made when it launches (StoreSink::on_prepare),
+  // so that a run of 10^5 jobs starts its first worker without writing the others' files.
   auto prepare = [&](const JobRow& r) -> std::optional<ScheduledJob> {
     // The recorded job directory while it exists. One that is gone while DB.jobs/<job_id>
     // beside the database exists means the sweep folder was moved (`mv`): the job continues
@@ -114,36 +111,15 @@ int run_campaign(const RunOptions& options) {
       progress.finished(r.cost);
       return std::nullopt;
     }
-    JobSpec spec;
-    try {
-      fs::create_directories(dir);
-      json doc = r.spec;
-      doc["job_id"] = r.job_id;
-      doc["job_dir"] = dir.string();
-      spec = job_spec_from_json(doc);  // refuses a spec the worker would refuse
-      if (!adopted.count(r.job_id)) {
-        util::update_derived_file(dir / "JOB.json", to_json(spec).dump(2) + "\n");
-      }
-    } catch (const std::exception& e) {
-      // One job directory that cannot be made or written fails that job, not the run.
-      const std::string message = "job directory " + dir.string() + ": " + e.what();
-      const std::int64_t attempt = store->begin_attempt(r.job_id, options.backend, "", 0, "");
-      store->end_attempt(attempt, std::nullopt, "launch_failed", message, JobStatus::failed);
-      progress.failed(r.cost);
-      ++setup_failed;
-      spdlog::error("job {} ({}) failed: {}", r.job_id, describe(r), message);
-      return std::nullopt;
-    }
-    int job_cores = std::max(1, spec.mpi_ranks);
+    const int ranks = std::max(1, r.spec.value("mpi_ranks", 1));
+    int job_cores = ranks;
     if (backend.settings && !backend.settings->size_classes.empty()) {
-      job_cores = std::max(1, backend.settings->size_class_for(spec.N).cores);
+      job_cores = std::max(1, backend.settings->size_class_for(r.N).cores);
     }
     ScheduledJob job{r.job_id, dir, job_cores, r.cost, r.has_checkpoint, {}};
-    job.N = spec.N;
-    job.ranks = spec.mpi_ranks;
-    if (!backend.slurm() && spec.mpi_ranks > 1) {
-      job.launcher = mpi_launcher(options, spec.mpi_ranks);
-    }
+    job.N = r.N;
+    job.ranks = ranks;
+    if (!backend.slurm() && ranks > 1) job.launcher = mpi_launcher(options, ranks);
     rows.emplace(r.job_id, r);
     return job;
   };
@@ -251,7 +227,7 @@ int run_campaign(const RunOptions& options) {
                  counts.failed, counts.stopped);
     return 128 + sig;
   }
-  const std::size_t failed = sink.failed() + setup_failed;
+  const std::size_t failed = sink.failed();
   spdlog::info("campaign {}: {} finished, {} failed in this run", campaign.name,
                counts.finished + counts.failed - sink.failed(), failed);
   return failed > 0 ? 1 : 0;

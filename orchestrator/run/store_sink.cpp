@@ -6,11 +6,27 @@
 #include <thread>
 
 #include "job_text.hpp"
+#include "rheo/job_spec.hpp"
 #include "rheo/result_check.hpp"
 #include "rheo/result_event.hpp"
+#include "rheo/util/atomic_file.hpp"
 
 namespace rheo::run_detail {
 namespace fs = std::filesystem;
+
+std::optional<std::string> StoreSink::on_prepare(const ScheduledJob& job) {
+  try {
+    fs::create_directories(job.job_dir);
+    nlohmann::json doc = row(job).spec;
+    doc["job_id"] = job.job_id;
+    doc["job_dir"] = job.job_dir.string();
+    const JobSpec spec = job_spec_from_json(doc);  // refuses a spec the worker would refuse
+    util::update_derived_file(job.job_dir / "JOB.json", to_json(spec).dump(2) + "\n");
+  } catch (const std::exception& e) {
+    return "job directory " + job.job_dir.string() + ": " + e.what();
+  }
+  return std::nullopt;
+}
 
 void StoreSink::on_launching(const ScheduledJob& job, int attempt, bool resume) {
   std::error_code ec;

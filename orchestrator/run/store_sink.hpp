@@ -33,6 +33,9 @@ class StoreSink final : public SchedulerSink {
   /// A job that joined the run after the sink was made (placement).
   void add_row(const JobRow& row) { rows_.emplace(row.job_id, row); }
 
+  /// Creates the job directory and writes JOB.json from the job's row (validated as the worker
+  /// would validate it), unless it already holds exactly that.
+  std::optional<std::string> on_prepare(const ScheduledJob& job) override;
   void on_launching(const ScheduledJob& job, int attempt, bool resume) override;
   void on_started(const ScheduledJob& job, const ExecutorEvent& started) override;
   void on_event(const ScheduledJob& job, const ParsedEvent& event) override;

@@ -119,8 +119,22 @@ double CostModel::expected_steps(double P, std::int64_t N, double mu_ext, std::i
   return expected_steps_at_I(P, *I, min_steps, max_steps);
 }
 
+RemainingJob remaining_job(const PlannedJob& job) {
+  return {job.spec.P, job.spec.N, job.spec.mu_ext, job.spec.run.min_steps, job.spec.run.max_steps};
+}
+
+RemainingJob remaining_job(const JobRow& row) {
+  const RunParams defaults;
+  RemainingJob job{row.P, row.N, row.mu_ext, defaults.min_steps, defaults.max_steps};
+  if (const auto run = row.spec.find("run"); run != row.spec.end() && run->is_object()) {
+    job.min_steps = run->value("min_steps", defaults.min_steps);
+    job.max_steps = run->value("max_steps", defaults.max_steps);
+  }
+  return job;
+}
+
 CostEstimate estimate_remaining(const Campaign& campaign, const CostModel& model,
-                                const std::vector<JobRow>& runnable,
+                                const std::vector<RemainingJob>& runnable,
                                 const std::vector<PlacementRecord>& placements) {
   CostEstimate estimate;
   const double speed = model.particle_steps_per_core_second();
@@ -130,15 +144,10 @@ CostEstimate estimate_remaining(const Campaign& campaign, const CostModel& model
     estimate.core_seconds += N * steps / speed;
     estimate.upper_bound_core_seconds += N * max_steps / speed;
   };
-  for (const JobRow& row : runnable) {
-    // The stored spec's run bounds (the spec itself was validated when it was made).
-    const nlohmann::json run = row.spec.value("run", nlohmann::json::object());
-    const RunParams defaults;
-    const std::int64_t min_steps = run.value("min_steps", defaults.min_steps);
-    const std::int64_t max_steps = run.value("max_steps", defaults.max_steps);
+  for (const RemainingJob& job : runnable) {
     ++estimate.jobs;
-    add(double(row.N), model.expected_steps(row.P, row.N, row.mu_ext, min_steps, max_steps),
-        double(max_steps));
+    add(double(job.N), model.expected_steps(job.P, job.N, job.mu_ext, job.min_steps, job.max_steps),
+        double(job.max_steps));
   }
   for (const CampaignState& state : campaign.states) {
     auto record_of = [&](const std::string& kind, double target) -> const PlacementRecord* {

@@ -171,6 +171,15 @@ void Scheduler::launch(std::size_t queue_index) {
   request.resume = run.resume;
   request.timeout = options_.timeout;
 
+  if (auto problem = sink_.on_prepare(run.job)) {
+    sink_.on_launching(run.job, run.attempt, run.resume);
+    run.not_prepared = true;
+    AttemptEnd end;
+    end.outcome = AttemptOutcome::launch_failed;
+    end.message = std::move(*problem);
+    finish(run, std::move(end), run.saw_checkpoint);
+    return;
+  }
   sink_.on_launching(run.job, run.attempt, run.resume);
   LaunchId id = 0;
   try {
@@ -195,9 +204,9 @@ milliseconds Scheduler::backoff(int attempts_done) const {
 
 void Scheduler::finish(Running& run, AttemptEnd end, bool saw_checkpoint) {
   end.attempt = run.attempt;
-  const bool transient = end.outcome == AttemptOutcome::crashed ||
-                         end.outcome == AttemptOutcome::lost ||
-                         end.outcome == AttemptOutcome::launch_failed;
+  const bool transient = !run.not_prepared && (end.outcome == AttemptOutcome::crashed ||
+                                               end.outcome == AttemptOutcome::lost ||
+                                               end.outcome == AttemptOutcome::launch_failed);
   const bool resumed_elsewhere = end.outcome == AttemptOutcome::checkpointed && !stopping_;
 
   if (end.outcome == AttemptOutcome::result) {

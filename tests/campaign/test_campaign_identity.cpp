@@ -53,7 +53,7 @@ TEST(JobIdentity, SameCampaignTwiceGivesSameIdsAndSeeds) {
   for (std::size_t i = 0; i < first.jobs.size(); ++i) {
     EXPECT_EQ(first.jobs[i].job_id, second.jobs[i].job_id);
     EXPECT_EQ(first.jobs[i].spec.seed, second.jobs[i].spec.seed);
-    EXPECT_EQ(first.jobs[i].identity, second.jobs[i].identity);
+    EXPECT_EQ(rheo::job_identity(first.jobs[i].spec), rheo::job_identity(second.jobs[i].spec));
   }
 }
 
@@ -62,8 +62,8 @@ TEST(JobIdentity, IdsAreSixteenHexDigitsOfTheIdentity) {
   const std::regex hex("^[0-9a-f]{16}$");
   for (const auto& job : c.jobs) {
     EXPECT_TRUE(std::regex_match(job.job_id, hex)) << job.job_id;
-    EXPECT_EQ(rheo::job_id_from_identity(job.identity), job.job_id);
-    EXPECT_EQ(rheo::job_identity(job.spec), job.identity);
+    // The expansion's fast hash is the hash of the canonical document.
+    EXPECT_EQ(rheo::job_id_from_identity(rheo::job_identity(job.spec)), job.job_id);
   }
 }
 
@@ -207,15 +207,15 @@ TEST(JobIdentity, IsotropicJobsFollowTheirStateAndLeaveShearIdsAlone) {
   for (const auto& job : c.jobs) {
     if (job.spec.kind == rheo::JobKind::shear) {
       shear.insert(job.job_id);
-      EXPECT_FALSE(job.identity.contains("kind"));
-      EXPECT_FALSE(job.identity.at("run").contains("jamming"));
+      EXPECT_FALSE(rheo::job_identity(job.spec).contains("kind"));
+      EXPECT_FALSE(rheo::job_identity(job.spec).at("run").contains("jamming"));
       continue;
     }
     isotropic.insert(job.job_id);
     iso_seeds.insert(job.spec.seed);
     EXPECT_EQ(job.spec.mu_ext, 0.0);
-    EXPECT_EQ(job.identity.at("kind"), "isotropic");
-    EXPECT_EQ(rheo::job_identity(job.spec), job.identity);
+    EXPECT_EQ(rheo::job_identity(job.spec).at("kind"), "isotropic");
+    EXPECT_EQ(rheo::job_id_from_identity(rheo::job_identity(job.spec)), job.job_id);
     EXPECT_EQ(job.spec.P, c.states[job.state_index].P);
     EXPECT_EQ(job.spec.N, c.states[job.state_index].N);
   }
@@ -250,7 +250,7 @@ TEST(JobIdentity, IsotropicRunSettingsReachOnlyTheIsotropicJobs) {
       ++isotropic;
       EXPECT_EQ(job.spec.run.max_steps, 2000000);
       EXPECT_EQ(job.spec.run.min_steps, 10000);  // the rest from the state's run
-      EXPECT_EQ(job.identity.at("run").at("max_steps"), 2000000);
+      EXPECT_EQ(rheo::job_identity(job.spec).at("run").at("max_steps"), 2000000);
     }
   }
   EXPECT_EQ(isotropic, 2);
@@ -317,3 +317,17 @@ TEST(JobSpecKind, ParsedCheckedAndWritten) {
 }
 
 }  // namespace
+
+TEST(JobIdentity, PointIdentityHashesExactlyAsTheCanonicalDocument) {
+  const auto c = expand(kBase);
+  rheo::JobSpec spec = c.jobs.front().spec;
+  const rheo::PointIdentity fast(rheo::job_identity(spec));
+  for (const double mu : {0.0, -0.0, 0.1, 0.1 + 0.2, 1e-300, 0.5, 123456.789, 5e-324}) {
+    for (const std::uint32_t seed : {1U, 12345U, 2147483647U, 4294967295U}) {
+      spec.mu_ext = mu;
+      spec.seed = seed;
+      EXPECT_EQ(fast.job_id(mu, seed), rheo::job_id_from_identity(rheo::job_identity(spec)))
+          << "mu_ext " << mu << " seed " << seed;
+    }
+  }
+}

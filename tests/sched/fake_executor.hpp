@@ -6,6 +6,7 @@
 #include <csignal>
 #include <functional>
 #include <map>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -205,6 +206,11 @@ class FakeExecutor final : public Executor {
 /// Records every sink call.
 class RecordingSink final : public SchedulerSink {
  public:
+  std::optional<std::string> on_prepare(const ScheduledJob& job) override {
+    prepared.push_back(job.job_id);
+    if (auto it = refuse_prepare.find(job.job_id); it != refuse_prepare.end()) return it->second;
+    return std::nullopt;
+  }
   void on_launching(const ScheduledJob& job, int attempt, bool resume) override {
     launching.push_back({job.job_id, attempt, resume});
   }
@@ -226,6 +232,8 @@ class RecordingSink final : public SchedulerSink {
     int attempt;
     bool resume;
   };
+  std::map<std::string, std::string> refuse_prepare;  ///< job id -> on_prepare's message
+  std::vector<std::string> prepared;                  ///< on_prepare calls, in order
   std::vector<Launching> launching;
   std::vector<std::string> started;
   std::vector<std::pair<std::string, std::string>> events, garbage;

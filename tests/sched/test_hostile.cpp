@@ -604,6 +604,71 @@ TEST(Hostile, EndlessQueriesStopAtTheRowCapOrTheTimeout) {
   EXPECT_EQ(s.store()->integrity_check(), "ok");
 }
 
+TEST(Hostile, QueryAndExportStreamRowsAndAnIncompleteExportLeavesOutAsItWas) {
+  FinishedSweep s;
+  const std::string endless =
+      "WITH RECURSIVE c(x) AS (SELECT 1 UNION ALL SELECT x + 1 FROM c) SELECT x FROM c";
+  std::string out, err;
+  // csv and json are streamed: the rows before the cap are out, and the message says so.
+  EXPECT_EQ(s.run({"query", "--db", s.db.string(), endless, "--format", "csv", "--max-rows", "5"},
+                  &out, &err),
+            1);
+  EXPECT_EQ(out, "x\n1\n2\n3\n4\n5\n");
+  EXPECT_TRUE(contains(err, "more than 5 rows (--max-rows)")) << err;
+  EXPECT_TRUE(contains(err, "the output stops after row 5 and is incomplete")) << err;
+  // Without a row cap, an endless query prints rows until its timeout: streamed, not collected.
+  EXPECT_EQ(s.run({"query", "--db", s.db.string(), endless, "--format", "json", "--max-rows", "0",
+                   "--timeout", "1"},
+                  &out, &err),
+            1);
+  EXPECT_TRUE(contains(err, "query stopped after 1 s (--timeout)")) << err;
+  EXPECT_TRUE(contains(err, "the output stops after row")) << err;
+  EXPECT_EQ(out.rfind("[\n {\n  \"x\": 1\n },\n {\n  \"x\": 2\n }", 0), 0u) << out.substr(0, 80);
+  // An export cut by its bound leaves --out as it was, with no temporary file beside it.
+  const fs::path target = s.dir.path() / "points.csv";
+  write_text(target, "old content\n");
+  EXPECT_EQ(s.run({"export", "--db", s.db.string(), "--format", "csv", "--out", target.string(),
+                   "--max-rows", "1"},
+                  &out, &err),
+            1);
+  EXPECT_TRUE(contains(err, "nothing was written to " + target.string())) << err;
+  EXPECT_EQ(read_bytes(target), "old content\n");
+  std::size_t entries = 0;
+  for ([[maybe_unused]] const auto& e : fs::directory_iterator(s.dir.path())) {
+    if (e.path().filename().string().rfind(".points.csv.", 0) == 0) ++entries;
+  }
+  EXPECT_EQ(entries, 0u);
+  // The complete export is the same text whether streamed to a file or to stdout.
+  ASSERT_EQ(s.run({"export", "--db", s.db.string(), "--format", "json", "--out", target.string()},
+                  &out, &err),
+            0)
+      << err;
+  std::string printed;
+  ASSERT_EQ(s.run({"export", "--db", s.db.string(), "--format", "json"}, &printed, &err), 0) << err;
+  EXPECT_EQ(read_bytes(target), printed);
+  EXPECT_TRUE(nlohmann::json::parse(printed).is_array());
+}
+
+// --- 15. lazy job directories ------------------------------------------------------------
+
+TEST(Hostile, AJobDirectoryIsWrittenWhenItsJobLaunchesNotBefore) {
+  Sweep s;
+  s.write_campaign({0.1, 0.2, 0.3});
+  s.env["RHEO_FAKE_SECONDS"] = "30";
+  auto run = s.start_run({"-j", "1"});
+  const auto end = std::chrono::steady_clock::now() + 20s;
+  while (s.poll_scalar("SELECT count(*) FROM attempts") < 1 &&
+         std::chrono::steady_clock::now() < end) {
+    std::this_thread::sleep_for(20ms);
+  }
+  int with_job_file = 0;
+  for (const double mu : {0.1, 0.2, 0.3})
+    with_job_file += fs::exists(s.job_dir_of_mu(mu) / "JOB.json");
+  EXPECT_EQ(with_job_file, 1);  // the running one; the queued ones have none yet
+  run->signal(SIGTERM);
+  EXPECT_EQ(run->wait(30s), 143) << run->err();
+}
+
 // --- 15. campaign size cap -----------------------------------------------------------------
 
 TEST(Hostile, GridsAboveTheCapAreRefusedBeforeExpansion) {

@@ -254,6 +254,27 @@ TEST(Scheduler, LostWorkerAndFailedLaunchAreRetried) {
   EXPECT_EQ(h.scheduler.counts().finished, 2u);
 }
 
+TEST(Scheduler, EachJobIsPreparedAtItsLaunchAndARefusedOneFailsAtOnce) {
+  Harness h(1, [](const LaunchRequest& r, int) { return succeed(r); });
+  h.sink.refuse_prepare["broken"] = "job directory /jobs/broken: Not a directory";
+  h.scheduler.add(job("a", 3));
+  h.scheduler.add(job("broken", 2));
+  h.scheduler.add(job("c", 1));
+  // Nothing is prepared before it launches: one core, so only the costliest so far.
+  h.scheduler.step();
+  EXPECT_EQ(h.sink.prepared, std::vector<std::string>{"a"});
+  h.scheduler.run_to_completion();
+  EXPECT_EQ(h.sink.prepared, (std::vector<std::string>{"a", "broken", "c"}));
+  const auto ends = h.sink.ends_of("broken");
+  ASSERT_EQ(ends.size(), 1u);  // not retried
+  EXPECT_EQ(ends[0].outcome, AttemptOutcome::launch_failed);
+  EXPECT_EQ(ends[0].disposition, JobDisposition::failed);
+  EXPECT_EQ(ends[0].message, "job directory /jobs/broken: Not a directory");
+  EXPECT_EQ(launch_order(h.executor), (std::vector<std::string>{"a", "c"}));
+  EXPECT_EQ(h.scheduler.counts().finished, 2u);
+  EXPECT_EQ(h.scheduler.counts().failed, 1u);
+}
+
 TEST(Scheduler, TimeoutTerminatesThenCountsAsTimeoutWithoutRetry) {
   auto o = options();
   o.timeout = std::chrono::seconds(60);

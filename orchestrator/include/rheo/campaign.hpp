@@ -39,7 +39,6 @@ struct PlannedJob {
   int realization = 0;          ///< 0 .. realizations-1
   JobSpec spec;                 ///< N, P, mu_ext, seed, protocol, run
   double cost = 0;              ///< expected cost in particle-steps (job_cost), for ordering
-  nlohmann::json identity;      ///< the canonical document that was hashed into job_id
 };
 
 /// Relative tolerance on I of a target-I state when the campaign gives none.
@@ -67,12 +66,12 @@ struct CampaignState {
   bool I_target_paper = true;
   int max_probes = kDefaultMaxProbes;  ///< per target
   std::optional<ArrestBoundarySearch> arrest_boundary;
-  std::string where;           ///< JSON pointer of its definition ("/states/2", "/grid/0")
-  int mpi_ranks = 1;           ///< ranks (cores) each of its jobs wants
-  int isotropic = 0;           ///< isotropic (jamming reference) jobs at its (P, N)
-  ProtocolParams protocol;     ///< effective: defaults < campaign < overrides < grid/state
-  RunParams run;               ///< effective, same layering
-  RunParams isotropic_run;     ///< of its isotropic jobs: run, then "isotropic": {"run": ...}
+  std::string where;        ///< JSON pointer of its definition ("/states/2", "/grid/0")
+  int mpi_ranks = 1;        ///< ranks (cores) each of its jobs wants
+  int isotropic = 0;        ///< isotropic (jamming reference) jobs at its (P, N)
+  ProtocolParams protocol;  ///< effective: defaults < campaign < overrides < grid/state
+  RunParams run;            ///< effective, same layering
+  RunParams isotropic_run;  ///< of its isotropic jobs: run, then "isotropic": {"run": ...}
 };
 
 struct Campaign {
@@ -80,8 +79,8 @@ struct Campaign {
   std::filesystem::path file;
   std::uint64_t seed = 0;
   int realizations = 1;
-  nlohmann::json document;  ///< the campaign as read (after validation)
-  nlohmann::json backend;   ///< the `backend` object as written ({} when absent)
+  nlohmann::json document;   ///< the campaign as read (after validation)
+  nlohmann::json backend;    ///< the `backend` object as written ({} when absent)
   BackendSettings settings;  ///< the same, read and checked (rheo/backend_settings.hpp)
   std::vector<CampaignState> states;
   /// every simulation, in state / mu_ext / realization order; a state's isotropic jobs
@@ -120,6 +119,19 @@ nlohmann::json job_identity(const JobSpec& spec);
 /// 16 lowercase hex digits: a 64-bit hash (FNV-1a, then a splitmix64 finaliser) of
 /// IDENTITY.dump(). Deterministic across runs, platforms and builds.
 std::string job_id_from_identity(const nlohmann::json& identity);
+
+/// job_id_from_identity(job_identity(spec)) for the shear jobs of one state that differ only in
+/// mu_ext and seed, without building the document per job: the state's identity is dumped once
+/// around those two values. Equal to the slow path for every mu_ext and seed (tested).
+class PointIdentity {
+ public:
+  /// STATE_IDENTITY: job_identity of a spec of the state (any mu_ext and seed).
+  explicit PointIdentity(const nlohmann::json& state_identity);
+  std::string job_id(double mu_ext, std::uint32_t seed) const;
+
+ private:
+  std::string before_mu_ext_, before_seed_, after_seed_;
+};
 
 /// Seed of realization REALIZATION at (P, N, mu_ext) of a campaign seeded CAMPAIGN_SEED, in
 /// 1 .. 2^31-1. SALT is bumped by expansion only when two realizations of one point collide.

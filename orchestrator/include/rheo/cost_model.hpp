@@ -55,11 +55,23 @@ struct CostEstimate {
   double upper_bound_core_seconds = 0;  ///< the same at max_steps for every run
 };
 
+/// A job still to run, as the cost model sees it.
+struct RemainingJob {
+  double P = 0;
+  std::int64_t N = 0;
+  double mu_ext = 0;
+  std::int64_t min_steps = 0, max_steps = 0;
+};
+/// The job of a campaign (its typed spec).
+RemainingJob remaining_job(const PlannedJob& job);
+/// The job of a database row (the run bounds of its stored spec, validated when it was made).
+RemainingJob remaining_job(const JobRow& row);
+
 /// Remaining cost of CAMPAIGN: RUNNABLE jobs, and for each I target or boundary that is still
 /// searching (PLACEMENTS; none recorded means not started), the runs expected_placement_runs
 /// counts less the probes already made.
 CostEstimate estimate_remaining(const Campaign& campaign, const CostModel& model,
-                                const std::vector<JobRow>& runnable,
+                                const std::vector<RemainingJob>& runnable,
                                 const std::vector<PlacementRecord>& placements);
 
 /// "3.2 core-hours" / "41 core-minutes".

@@ -106,6 +106,14 @@ struct AttemptEnd {
 class SchedulerSink {
  public:
   virtual ~SchedulerSink() = default;
+  /// Before each launch of JOB, ahead of on_launching(): makes its job directory ready
+  /// (JOB.json), so that a run of many jobs writes each one's files only when it starts. A
+  /// returned message means the job cannot run (its directory cannot be made or written, its
+  /// spec is refused): the attempt ends `launch_failed` with that message and the job fails
+  /// at once, without retries. The default has nothing to prepare.
+  virtual std::optional<std::string> on_prepare(const ScheduledJob& /*job*/) {
+    return std::nullopt;
+  }
   /// Just before the executor launches attempt ATTEMPT (1-based, this run) of JOB.
   virtual void on_launching(const ScheduledJob& job, int attempt, bool resume) = 0;
   /// The executor reports the worker running (pid/host/external id).
@@ -183,6 +191,7 @@ class Scheduler {
     bool terminate_for_timeout = false;
     bool terminate_for_stop = false;
     bool killed = false;
+    bool not_prepared = false;  ///< on_prepare() refused the job: final, never retried
     std::optional<nlohmann::json> result;
     std::optional<nlohmann::json> error;
     bool saw_checkpoint = false;
