@@ -129,7 +129,9 @@ bool record_kept_result(Store& store, const std::string& executor, const JobRow&
   if (!fs::exists(dir / "result.json", ec)) return false;
   const auto result = leftover_result(dir, row.job_id);
   if (!result || event_text(*result, "status", "") == "failed") return false;
-  if (result_problem(*result, expectation(row.job_id, dir, row))) return false;
+  // The check needs the job's spec (its sample interval): read it when the row came without.
+  const std::optional<JobRow> full = row.spec.is_null() ? store.job(row.job_id) : std::nullopt;
+  if (result_problem(*result, expectation(row.job_id, dir, full ? *full : row))) return false;
   const std::int64_t attempt = store.begin_attempt(row.job_id, executor, "", 0, "");
   try {
     const ResultEvent decoded = decode_result_event(*result);

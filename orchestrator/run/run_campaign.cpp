@@ -11,6 +11,9 @@
 #include <optional>
 #include <set>
 #include <string>
+#include <string_view>
+#include <unordered_map>
+#include <unordered_set>
 #include <vector>
 
 #include "backend.hpp"
@@ -55,12 +58,15 @@ int run_campaign(const RunOptions& options) {
   const std::int64_t campaign_id = store->sync_campaign(campaign, jobs_root);
   PlacementDriver placement(campaign, *store, campaign_id, jobs_root);
   placement.top_up();
-  const auto runnable = store->runnable_jobs(campaign_id);
+  auto runnable = store->runnable_jobs(campaign_id, /*with_spec=*/false);
 
-  std::size_t finished_before = 0;
-  for (const auto& entry : store->plan(campaign)) {
-    if (entry.kind == PlanEntry::Kind::finished) ++finished_before;
-  }
+  // After the sync every job of the campaign is pending, running or finished (a failed one was
+  // set back to pending): the finished ones are those not runnable.
+  std::unordered_set<std::string_view> grid_ids;
+  grid_ids.reserve(campaign.jobs.size());
+  for (const PlannedJob& job : campaign.jobs) grid_ids.insert(job.job_id);
+  std::size_t finished_before = campaign.jobs.size();
+  for (const auto& r : runnable) finished_before -= grid_ids.count(r.job_id);
 
   const bool live =
       options.progress == RunOptions::Progress::live ||
@@ -89,13 +95,28 @@ int run_campaign(const RunOptions& options) {
         "applies (docs/slurm.md)");
   }
 
-  std::map<std::string, JobRow> rows;
+  std::unordered_map<std::string, JobRow> rows;
+  rows.reserve(runnable.size());
   std::vector<ScheduledJob> jobs;
   std::size_t relocated = 0;
   // The job to schedule for R, or nothing when it needs no run (a result kept on disk was
   // recorded). Its directory and JOB.json are made when it launches (StoreSink::on_prepare),
   // so that a run of 10^5 jobs starts its first worker without writing the others' files.
-  auto prepare = [&](const JobRow& r) -> std::optional<ScheduledJob> {
+  // The job directories under the jobs root, listed once: a job whose directory is not among
+  // them has no result.json to look for (10^5 fresh jobs cost one directory read, not 10^5
+  // stat calls).
+  std::unordered_set<std::string> present;
+  {
+    std::error_code list_ec;
+    for (fs::directory_iterator it(jobs_root, list_ec), end; !list_ec && it != end;
+         it.increment(list_ec)) {
+      present.insert(it->path().filename().string());
+    }
+  }
+  auto may_exist = [&](const fs::path& dir) {
+    return dir.parent_path() != jobs_root || present.count(dir.filename().string()) != 0;
+  };
+  auto prepare = [&](JobRow&& r) -> std::optional<ScheduledJob> {
     // The recorded job directory while it exists. One that is gone while DB.jobs/<job_id>
     // beside the database exists means the sweep folder was moved (`mv`): the job continues
     // there, from the checkpoints found there, instead of from scratch at the old path.
@@ -107,11 +128,12 @@ int run_campaign(const RunOptions& options) {
       store->set_job_dir(r.job_id, dir);
       ++relocated;
     }
-    if (!adopted.count(r.job_id) && record_kept_result(*store, options.backend, r, dir)) {
+    if (!adopted.count(r.job_id) && may_exist(dir) &&
+        record_kept_result(*store, options.backend, r, dir)) {
       progress.finished(r.cost);
       return std::nullopt;
     }
-    const int ranks = std::max(1, r.spec.value("mpi_ranks", 1));
+    const int ranks = std::max(1, r.mpi_ranks);
     int job_cores = ranks;
     if (backend.settings && !backend.settings->size_classes.empty()) {
       job_cores = std::max(1, backend.settings->size_class_for(r.N).cores);
@@ -120,14 +142,15 @@ int run_campaign(const RunOptions& options) {
     job.N = r.N;
     job.ranks = ranks;
     if (!backend.slurm() && ranks > 1) job.launcher = mpi_launcher(options, ranks);
-    rows.emplace(r.job_id, r);
+    rows.emplace(r.job_id, std::move(r));
     return job;
   };
   std::set<std::string> scheduled;
-  for (const auto& r : runnable) {
+  for (auto& r : runnable) {
     scheduled.insert(r.job_id);
-    if (auto job = prepare(r)) jobs.push_back(std::move(*job));
+    if (auto job = prepare(std::move(r))) jobs.push_back(std::move(*job));
   }
+  runnable.clear();
 
   if (relocated > 0) {
     spdlog::info(
@@ -135,7 +158,7 @@ int run_campaign(const RunOptions& options) {
         "sweep folder was moved)",
         relocated, relocated == 1 ? "y" : "ies", jobs_root.string());
   }
-  StoreSink sink(*store, options.backend, rows, progress);
+  StoreSink sink(*store, options.backend, std::move(rows), progress);
   SteadyClock clock;
   Scheduler scheduler(*backend.executor, sink, clock, sched);
   for (auto& j : jobs) {
@@ -155,11 +178,11 @@ int run_campaign(const RunOptions& options) {
     if (scheduler.stopping()) return added;
     for (const std::string& id : placement.top_up()) {
       if (!scheduled.insert(id).second) continue;
-      const auto row = store->job(id);
+      auto row = store->job(id);
       if (!row || is_terminal(row->status)) continue;
       progress.add_job(row->cost);
-      if (auto job = prepare(*row)) {
-        sink.add_row(*row);
+      if (auto job = prepare(JobRow(*row))) {
+        sink.add_row(std::move(*row));
         scheduler.add(std::move(*job));
         ++added;
       }

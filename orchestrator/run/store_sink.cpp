@@ -14,10 +14,18 @@
 namespace rheo::run_detail {
 namespace fs = std::filesystem;
 
+const JobRow& StoreSink::row_with_spec(const ScheduledJob& job) {
+  JobRow& r = rows_.at(job.job_id);
+  if (r.spec.is_null()) {
+    if (auto full = store_.job(job.job_id)) r.spec = std::move(full->spec);
+  }
+  return r;
+}
+
 std::optional<std::string> StoreSink::on_prepare(const ScheduledJob& job) {
   try {
     fs::create_directories(job.job_dir);
-    nlohmann::json doc = row(job).spec;
+    nlohmann::json doc = row_with_spec(job).spec;
     doc["job_id"] = job.job_id;
     doc["job_dir"] = job.job_dir.string();
     const JobSpec spec = job_spec_from_json(doc);  // refuses a spec the worker would refuse
@@ -96,7 +104,7 @@ void StoreSink::on_garbage(const ScheduledJob& job, const std::string& line,
 void StoreSink::on_attempt_end(const ScheduledJob& job, const AttemptEnd& end) {
   const std::int64_t attempt = attempt_ids_.at(job.job_id);
   attempt_ids_.erase(job.job_id);
-  const JobRow& r = row(job);
+  const JobRow& r = end.disposition == JobDisposition::finished ? row_with_spec(job) : row(job);
   progress_.clear();
   if (end.disposition == JobDisposition::finished) {
     if (auto problem = result_problem(*end.result, expectation(job.job_id, job.job_dir, r))) {

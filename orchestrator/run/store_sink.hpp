@@ -10,6 +10,7 @@
 #include <optional>
 #include <set>
 #include <string>
+#include <unordered_map>
 
 #include "progress_line.hpp"
 #include "rheo/scheduler.hpp"
@@ -23,7 +24,7 @@ constexpr std::size_t kMaxGarbageLogBytes = std::size_t{1} << 20;
 
 class StoreSink final : public SchedulerSink {
  public:
-  StoreSink(Store& store, std::string executor_name, std::map<std::string, JobRow> rows,
+  StoreSink(Store& store, std::string executor_name, std::unordered_map<std::string, JobRow> rows,
             Progress& progress)
       : store_(store),
         executor_(std::move(executor_name)),
@@ -31,7 +32,10 @@ class StoreSink final : public SchedulerSink {
         progress_(progress) {}
 
   /// A job that joined the run after the sink was made (placement).
-  void add_row(const JobRow& row) { rows_.emplace(row.job_id, row); }
+  void add_row(JobRow row) {
+    std::string id = row.job_id;
+    rows_.insert_or_assign(std::move(id), std::move(row));
+  }
 
   /// Creates the job directory and writes JOB.json from the job's row (validated as the worker
   /// would validate it), unless it already holds exactly that.
@@ -52,6 +56,9 @@ class StoreSink final : public SchedulerSink {
 
  private:
   const JobRow& row(const ScheduledJob& job) const { return rows_.at(job.job_id); }
+  /// row() with its spec, read from the store the first time it is needed (the runner reads
+  /// its runnable jobs without specs, so that 10^5 of them cost no JSON before a launch).
+  const JobRow& row_with_spec(const ScheduledJob& job);
 
   /// Ends ATTEMPT as failed because its result is not one (nothing of it is recorded) and
   /// keeps the worker's result.json as result.json.rejected for inspection.
@@ -61,7 +68,7 @@ class StoreSink final : public SchedulerSink {
 
   Store& store_;
   std::string executor_;
-  std::map<std::string, JobRow> rows_;
+  std::unordered_map<std::string, JobRow> rows_;
   Progress& progress_;
   std::map<std::string, std::int64_t> attempt_ids_;
   std::set<std::string> warned_garbage_;

@@ -3,8 +3,10 @@
 // Store::sync_campaign and Store::add_placement_jobs, so both write the same columns).
 #include <cstdint>
 #include <filesystem>
+#include <map>
 #include <string>
 #include <string_view>
+#include <utility>
 
 #include "rheo/campaign.hpp"
 #include "sqlite.hpp"
@@ -25,9 +27,19 @@ class CampaignJobInserter {
   void add(const PlannedJob& planned);
 
  private:
+  /// The stored spec document (to_json of the spec without job_dir) of the jobs of one state
+  /// and kind, dumped once around their job_id, mu_ext and seed: within one campaign these are
+  /// all that differs between them (expand_jobs and planned_job give every job of a state the
+  /// state's N, P, mpi_ranks, protocol and run).
+  struct SpecTemplate {
+    std::string before_job_id, before_mu_ext, before_seed, after_seed;
+  };
+  std::string spec_document(const PlannedJob& planned);
+
   sql::Statement insert_job_, link_;
   std::int64_t campaign_id_;
   std::filesystem::path jobs_root_;
+  std::map<std::pair<std::size_t, int>, SpecTemplate> templates_;  ///< by (state, kind)
 };
 
 }  // namespace rheo::store_detail

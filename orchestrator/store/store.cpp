@@ -1,5 +1,6 @@
 #include "rheo/store.hpp"
 
+#include <algorithm>
 #include <array>
 #include <chrono>
 #include <cmath>
@@ -7,6 +8,7 @@
 #include <set>
 #include <string_view>
 #include <type_traits>
+#include <unordered_map>
 #include <variant>
 
 #include "job_insert.hpp"
@@ -71,7 +73,13 @@ int read_user_version(sqlite3* db) {
 
 constexpr std::string_view kJobColumns =
     "j.job_id, j.status, j.N, j.P, j.mu_ext, j.realization, j.seed, j.spec, j.job_dir, "
-    "j.attempts, j.cost, j.message, j.last_checkpoint_step";
+    "j.attempts, j.cost, j.message, j.last_checkpoint_step, "
+    "coalesce(json_extract(j.spec, '$.mpi_ranks'), 1)";
+/// kJobColumns with the spec left out (NULL).
+constexpr std::string_view kJobColumnsWithoutSpec =
+    "j.job_id, j.status, j.N, j.P, j.mu_ext, j.realization, j.seed, NULL, j.job_dir, "
+    "j.attempts, j.cost, j.message, j.last_checkpoint_step, "
+    "coalesce(json_extract(j.spec, '$.mpi_ranks'), 1)";
 
 JobRow read_job(const Statement& stmt) {
   JobRow row;
@@ -82,12 +90,13 @@ JobRow read_job(const Statement& stmt) {
   row.mu_ext = stmt.real(4);
   row.realization = static_cast<int>(stmt.int64(5));
   row.seed = static_cast<std::uint32_t>(stmt.int64(6));
-  row.spec = nlohmann::json::parse(stmt.text(7));
+  if (!stmt.is_null(7)) row.spec = nlohmann::json::parse(stmt.text(7));
   row.job_dir = stmt.text(8);
   row.attempts = static_cast<int>(stmt.int64(9));
   row.cost = stmt.real(10);
   row.message = stmt.text(11);
   row.has_checkpoint = !stmt.is_null(12);
+  row.mpi_ranks = static_cast<int>(stmt.int64(13));
   return row;
 }
 
@@ -334,6 +343,9 @@ std::unique_ptr<Store> Store::open(const std::filesystem::path& path, Mode mode)
         }
       }
       sql::exec(db, "PRAGMA synchronous = NORMAL");
+      // Up to 64 MiB of page cache (the default is 2 MiB): the transaction of a 10^5-job sync
+      // then stays in memory instead of spilling pages to the WAL midway.
+      sql::exec(db, "PRAGMA cache_size = -65536");
       const int before = read_user_version(db);
       store->migrate();
       // A migration may edit table definitions in place (003): a fresh connection parses them.
@@ -432,13 +444,23 @@ std::int64_t Store::sync_campaign(const Campaign& campaign,
   id.step();
   const std::int64_t campaign_id = id.int64(0);
 
-  Statement unlink(db_, "UPDATE campaign_jobs SET in_campaign = 0 WHERE campaign_id = ?");
-  unlink.bind(1, campaign_id).run();
-
-  store_detail::CampaignJobInserter inserter(db_, campaign_id, jobs_root);
-  for (const PlannedJob& planned : campaign.jobs) {
-    if (planned.job_id.empty()) throw StoreError("campaign " + campaign.name + ": a job has no id");
-    inserter.add(planned);
+  if (!links_match(campaign_id, campaign)) {
+    Statement unlink(db_, "UPDATE campaign_jobs SET in_campaign = 0 WHERE campaign_id = ?");
+    unlink.bind(1, campaign_id).run();
+    // In job_id order: the ids are hashes, and inserting them sorted fills the primary-key
+    // indexes of jobs and campaign_jobs page after page instead of at random places.
+    std::vector<const PlannedJob*> by_id;
+    by_id.reserve(campaign.jobs.size());
+    for (const PlannedJob& planned : campaign.jobs) {
+      if (planned.job_id.empty()) {
+        throw StoreError("campaign " + campaign.name + ": a job has no id");
+      }
+      by_id.push_back(&planned);
+    }
+    std::sort(by_id.begin(), by_id.end(),
+              [](const PlannedJob* a, const PlannedJob* b) { return a->job_id < b->job_id; });
+    store_detail::CampaignJobInserter inserter(db_, campaign_id, jobs_root);
+    for (const PlannedJob* planned : by_id) inserter.add(*planned);
   }
   Statement rerun(db_,
                   "UPDATE jobs SET status = 'pending' WHERE status = 'failed' AND job_id IN "
@@ -448,8 +470,30 @@ std::int64_t Store::sync_campaign(const Campaign& campaign,
   return campaign_id;
 }
 
-std::vector<JobRow> Store::runnable_jobs(std::int64_t campaign_id) const {
-  Statement stmt(db_, "SELECT " + std::string(kJobColumns) +
+bool Store::links_match(std::int64_t campaign_id, const Campaign& campaign) const {
+  Statement count(db_,
+                  "SELECT count(*) FROM campaign_jobs WHERE campaign_id = ? AND in_campaign = 1");
+  count.bind(1, campaign_id);
+  count.step();
+  if (count.int64(0) != static_cast<std::int64_t>(campaign.jobs.size())) return false;
+  std::unordered_map<std::string, std::int64_t> linked;
+  linked.reserve(campaign.jobs.size());
+  Statement links(db_,
+                  "SELECT job_id, state_index FROM campaign_jobs WHERE campaign_id = ? AND "
+                  "in_campaign = 1");
+  links.bind(1, campaign_id);
+  while (links.step()) linked.emplace(links.text(0), links.int64(1));
+  for (const PlannedJob& planned : campaign.jobs) {
+    const auto it = linked.find(planned.job_id);
+    if (it == linked.end() || it->second != static_cast<std::int64_t>(planned.state_index)) {
+      return false;
+    }
+  }
+  return true;
+}
+
+std::vector<JobRow> Store::runnable_jobs(std::int64_t campaign_id, bool with_spec) const {
+  Statement stmt(db_, "SELECT " + std::string(with_spec ? kJobColumns : kJobColumnsWithoutSpec) +
                           " FROM campaign_jobs cj JOIN jobs j ON j.job_id = cj.job_id "
                           "WHERE cj.campaign_id = ? AND cj.in_campaign = 1 AND "
                           "j.status IN ('pending', 'running') ORDER BY j.cost DESC, j.job_id");
@@ -1053,18 +1097,53 @@ CampaignJobInserter::CampaignJobInserter(sqlite3* db, std::int64_t campaign_id,
       campaign_id_(campaign_id),
       jobs_root_(std::move(jobs_root)) {}
 
+std::string CampaignJobInserter::spec_document(const PlannedJob& planned) {
+  const JobSpec& spec = planned.spec;
+  const auto key = std::make_pair(planned.state_index, static_cast<int>(spec.kind));
+  auto it = templates_.find(key);
+  if (it == templates_.end()) {
+    // Markers no value of these fields can be; the dump's keys are sorted, so job_id comes
+    // before mu_ext, and mu_ext before seed.
+    nlohmann::json marked = to_json(spec);
+    marked.erase("job_dir");
+    marked["job_id"] = "\x01job_id\x01";
+    marked["mu_ext"] = "\x01mu_ext\x01";
+    marked["seed"] = "\x01seed\x01";
+    const std::string text = marked.dump();
+    std::vector<std::size_t> cuts, ends;
+    for (const char* marker : {"\x01job_id\x01", "\x01mu_ext\x01", "\x01seed\x01"}) {
+      const std::string quoted = nlohmann::json(marker).dump();
+      const std::size_t at = text.find(quoted);
+      if (at == std::string::npos || (!ends.empty() && at < ends.back())) {
+        throw StoreError("job " + planned.job_id + ": spec document without job_id, mu_ext, seed");
+      }
+      cuts.push_back(at);
+      ends.push_back(at + quoted.size());
+    }
+    SpecTemplate t{text.substr(0, cuts[0]), text.substr(ends[0], cuts[1] - ends[0]),
+                   text.substr(ends[1], cuts[2] - ends[1]), text.substr(ends[2])};
+    it = templates_.emplace(key, std::move(t)).first;
+  }
+  const SpecTemplate& t = it->second;
+  std::string document = t.before_job_id;
+  document += nlohmann::json(planned.job_id).dump();
+  document += t.before_mu_ext;
+  document += nlohmann::json(spec.mu_ext).dump();
+  document += t.before_seed;
+  document += nlohmann::json(spec.seed).dump();
+  document += t.after_seed;
+  return document;
+}
+
 void CampaignJobInserter::add(const PlannedJob& planned) {
-  JobSpec spec = planned.spec;
-  spec.job_id = planned.job_id;
-  nlohmann::json document = to_json(spec);
-  document.erase("job_dir");
+  const JobSpec& spec = planned.spec;
   insert_job_.bind(1, planned.job_id)
       .bind(2, spec.N)
       .bind(3, spec.P)
       .bind(4, spec.mu_ext)
       .bind(5, planned.realization)
       .bind(6, static_cast<std::int64_t>(spec.seed))
-      .bind(7, document.dump())
+      .bind(7, spec_document(planned))
       .bind(8, (jobs_root_ / planned.job_id).string())
       .bind(9, planned.cost)
       .bind(10, to_string(spec.kind));

@@ -280,6 +280,46 @@ TEST_F(StoreTest, TablesAndViewsFollowTheSeriesFormat) {
 // --- campaigns, sync and plan ------------------------------------------------------------
 
 // Isotropic jobs are the jamming reference: kept out of `points`, averaged in `jamming`.
+TEST_F(StoreTest, StoredSpecIsTheSpecDocumentOfEveryJobAndAnUnchangedSyncKeepsTheLinks) {
+  auto store = open_rw();
+  const Campaign campaign = campaign_from_json(
+      nlohmann::json::parse(R"({"name": "docs", "seed": 18446744073709551615, "realizations": 3,
+        "states": [{"P": 1e-4, "N": 300, "mu_ext": [0, 0.1, 0.30000000000000004, 2.5],
+                    "isotropic": 2},
+                   {"P": 1e-2, "N": 1000, "mu_ext": [0.2], "mpi_ranks": 2,
+                    "run": {"max_steps": 12345}}]})"),
+      "docs.json");
+  store->sync_campaign(campaign, dir_ / "jobs");
+  for (const auto& job : campaign.jobs) {
+    nlohmann::json expected = to_json(job.spec);
+    expected.erase("job_dir");
+    const auto row = store->job(job.job_id);
+    ASSERT_TRUE(row.has_value());
+    EXPECT_EQ(row->spec.dump(), expected.dump()) << job.job_id;
+    EXPECT_EQ(row->mpi_ranks, job.spec.mpi_ranks);
+  }
+  // The same campaign again changes no link; a changed one re-links as before.
+  const auto links = [&] {
+    return count(*store, "SELECT count(*) FROM campaign_jobs WHERE in_campaign = 1");
+  };
+  EXPECT_EQ(links(), static_cast<std::int64_t>(campaign.jobs.size()));
+  store->sync_campaign(campaign, dir_ / "jobs");
+  EXPECT_EQ(links(), static_cast<std::int64_t>(campaign.jobs.size()));
+  Campaign fewer = campaign;
+  fewer.jobs.pop_back();
+  store->sync_campaign(fewer, dir_ / "jobs");
+  EXPECT_EQ(links(), static_cast<std::int64_t>(fewer.jobs.size()));
+  store->sync_campaign(campaign, dir_ / "jobs");
+  EXPECT_EQ(links(), static_cast<std::int64_t>(campaign.jobs.size()));
+  // Without specs, runnable rows still carry what a launch needs before reading the spec.
+  const auto id = store->campaign_id("docs");
+  ASSERT_TRUE(id.has_value());
+  for (const auto& row : store->runnable_jobs(*id, false)) {
+    EXPECT_TRUE(row.spec.is_null());
+    EXPECT_EQ(row.mpi_ranks, row.N == 1000 ? 2 : 1);
+  }
+}
+
 TEST_F(StoreTest, IsotropicJobsFeedTheJammingViewAndNeverThePoints) {
   auto store = open_rw();
   const Campaign campaign =

@@ -40,7 +40,8 @@ struct JobRow {
   double P = 0, mu_ext = 0;
   int realization = 0;
   std::uint32_t seed = 0;
-  nlohmann::json spec;  ///< JOB.json document (without job_dir)
+  nlohmann::json spec;  ///< JOB.json document (without job_dir); null when read without it
+  int mpi_ranks = 1;    ///< the spec's mpi_ranks
   std::string job_dir;
   int attempts = 0;  ///< attempts started so far
   double cost = 0;
@@ -216,7 +217,8 @@ class Store {
   /// campaign that are no longer in it as `in_campaign = 0` (kept, queryable). Returns the id.
   std::int64_t sync_campaign(const Campaign& campaign, const std::filesystem::path& jobs_root);
   /// Jobs of the campaign that still need work (pending, or running left over), most costly first.
-  std::vector<JobRow> runnable_jobs(std::int64_t campaign_id) const;
+  /// Without WITH_SPEC, JobRow::spec stays null (`run` reads it per job at launch, job()).
+  std::vector<JobRow> runnable_jobs(std::int64_t campaign_id, bool with_spec = true) const;
   std::optional<JobRow> job(const std::string& job_id) const;
   /// The campaign document (JSON text) and file name as last synced.
   std::optional<std::pair<std::string, std::string>> campaign_source(
@@ -353,6 +355,9 @@ class Store {
  private:
   explicit Store(sqlite3* db, Mode mode);
   void migrate();
+  /// Whether the jobs linked to CAMPAIGN_ID (in_campaign = 1) are exactly CAMPAIGN's jobs, each
+  /// at its state index: then sync_campaign has nothing to insert or re-link.
+  bool links_match(std::int64_t campaign_id, const Campaign& campaign) const;
   sqlite3* db_ = nullptr;
   Mode mode_;
   ReadLimits read_limits_;
