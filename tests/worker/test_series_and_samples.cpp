@@ -89,6 +89,78 @@ TEST(SeriesFile, ResumeTruncatesToTheCheckpointedLength) {
   fs::remove(file);
 }
 
+/// The message of the std::runtime_error that F throws ("" when it throws none).
+template <class F>
+std::string error_of(F&& f) {
+  try {
+    f();
+  } catch (const std::runtime_error& e) {
+    return e.what();
+  }
+  return "";
+}
+
+TEST(SeriesFile, ResumeRejectsAByteCountOffALineBoundaryOrDisagreeingWithTheRows) {
+  const auto file = temp_file("resume_check.csv");
+  std::uintmax_t after_two = 0;
+  std::uintmax_t after_three = 0;
+  {
+    SeriesWriter w = SeriesWriter::create(file);
+    w.append(row_with(100, 1));
+    w.append(row_with(200, 2));
+    w.flush();
+    after_two = w.bytes();
+    w.append(row_with(300, 3));
+    w.flush();
+    after_three = w.bytes();
+  }
+  const std::string original = [&] {
+    std::ifstream in(file);
+    std::stringstream text;
+    text << in.rdbuf();
+    return text.str();
+  }();
+  auto restore = [&] { std::ofstream(file, std::ios::binary) << original; };
+
+  // Inside a line: the kept prefix would end with half a row.
+  std::string message = error_of([&] { SeriesWriter::resume(file, after_two - 5, 2); });
+  EXPECT_NE(message.find(file.string()), std::string::npos) << message;
+  EXPECT_NE(message.find("not at a line end"), std::string::npos) << message;
+  EXPECT_EQ(fs::file_size(file), after_three) << "a rejected resume must not truncate";
+
+  // A line boundary with another row count than the checkpoint says.
+  message = error_of([&] { SeriesWriter::resume(file, after_three, 2); });
+  EXPECT_NE(message.find("expected 2 data rows, found 3"), std::string::npos) << message;
+  message = error_of([&] { SeriesWriter::resume(file, after_two, 3); });
+  EXPECT_NE(message.find("expected 3 data rows, found 2"), std::string::npos) << message;
+
+  // Inside the header.
+  message = error_of([&] { SeriesWriter::resume(file, 10, 0); });
+  EXPECT_NE(message.find("not at a line end"), std::string::npos) << message;
+
+  // A last kept row after the checkpoint's step.
+  message = error_of([&] { SeriesWriter::resume(file, after_two, 2, 150); });
+  EXPECT_NE(message.find("step 200"), std::string::npos) << message;
+  EXPECT_NE(message.find("150"), std::string::npos) << message;
+
+  // A damaged header.
+  {
+    std::string damaged = original;
+    damaged[0] = 'X';
+    std::ofstream(file, std::ios::binary) << damaged;
+  }
+  message = error_of([&] { SeriesWriter::resume(file, after_two, 2); });
+  EXPECT_NE(message.find("header"), std::string::npos) << message;
+  restore();
+
+  // The consistent prefix is accepted (and the step bound is inclusive).
+  EXPECT_EQ(error_of([&] { SeriesWriter::resume(file, after_two, 2, 200); }), "");
+  EXPECT_EQ(fs::file_size(file), after_two);
+  restore();
+  EXPECT_EQ(error_of([&] { SeriesWriter::resume(file, series_header().size() + 1, 0, 0); }), "");
+  fs::remove(file);
+}
+
 TEST(SeriesFile, MalformedFilesAreRejectedWithTheLine) {
   const auto file = temp_file("bad.csv");
   {

@@ -6,6 +6,7 @@
 #include <cstdio>
 #include <filesystem>
 #include <functional>
+#include <limits>
 #include <string>
 
 #include "rheo/worker/sample.hpp"
@@ -22,9 +23,13 @@ class SeriesWriter {
  public:
   /// Creates FILE anew (header only). Throws std::runtime_error on I/O failure.
   static SeriesWriter create(const std::filesystem::path& file);
-  /// Truncates FILE to BYTES (which must hold the header and ROWS whole rows) and appends after.
+  /// Truncates FILE to BYTES and appends after. The first BYTES of FILE must be exactly the
+  /// header and ROWS whole data rows (BYTES ends right after a '\n'), the last of them at a step
+  /// <= MAX_STEP; otherwise throws std::runtime_error naming FILE with what was expected and
+  /// found, and leaves FILE as it was (a checkpoint that disagrees with the series is unusable).
   static SeriesWriter resume(const std::filesystem::path& file, std::uintmax_t bytes,
-                             std::int64_t rows);
+                             std::int64_t rows,
+                             std::int64_t max_step = std::numeric_limits<std::int64_t>::max());
   SeriesWriter(SeriesWriter&& other) noexcept;
   SeriesWriter& operator=(SeriesWriter&&) = delete;
   SeriesWriter(const SeriesWriter&) = delete;
@@ -40,6 +45,9 @@ class SeriesWriter {
  private:
   SeriesWriter(std::filesystem::path path, std::FILE* file, std::uintmax_t bytes,
                std::int64_t rows);
+  /// The checks of resume() on the first BYTES of FILE (which holds at least BYTES).
+  static void check_prefix(const std::filesystem::path& file, std::uintmax_t bytes,
+                           std::int64_t rows, std::int64_t max_step);
   std::filesystem::path path_;
   std::FILE* file_ = nullptr;
   std::uintmax_t bytes_ = 0;
