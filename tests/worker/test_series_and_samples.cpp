@@ -1,5 +1,6 @@
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
@@ -159,6 +160,27 @@ TEST(SeriesFile, ResumeRejectsAByteCountOffALineBoundaryOrDisagreeingWithTheRows
   restore();
   EXPECT_EQ(error_of([&] { SeriesWriter::resume(file, series_header().size() + 1, 0, 0); }), "");
   fs::remove(file);
+}
+
+TEST(RestartFile, MagicStringByteOrderAndChecksum) {
+  const auto file = temp_file("probe.restart");
+  const int one = 1;
+  std::string good("LammpS RestartT", 16);  // with its '\0'
+  good.append(reinterpret_cast<const char*>(&one), sizeof one);
+  good += "rest of the file";
+  std::ofstream(file, std::ios::binary) << good;
+  EXPECT_EQ(restart_file_problem(file), "");
+  std::string swapped = good;
+  std::reverse(swapped.begin() + 16, swapped.begin() + 20);
+  std::ofstream(file, std::ios::binary | std::ios::trunc) << swapped;
+  EXPECT_NE(restart_file_problem(file).find("byte order"), std::string::npos);
+  std::ofstream(file, std::ios::binary | std::ios::trunc) << "LammpS Restart";  // too short
+  EXPECT_NE(restart_file_problem(file).find("not a LAMMPS restart file"), std::string::npos);
+  std::ofstream(file, std::ios::binary | std::ios::trunc) << "abc";
+  EXPECT_EQ(file_checksum(file), "e71fa2190541574b");  // FNV-1a 64 of "abc"
+  fs::remove(file);
+  EXPECT_NE(restart_file_problem(file).find("cannot open"), std::string::npos);
+  EXPECT_THROW(file_checksum(file), std::runtime_error);
 }
 
 TEST(SeriesFile, MalformedFilesAreRejectedWithTheLine) {

@@ -5,6 +5,7 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -15,6 +16,8 @@
 #include <sstream>
 #include <string>
 #include <thread>
+#include <tuple>
+#include <utility>
 #include <vector>
 
 #include "rheo/run_analysis.hpp"
@@ -296,6 +299,401 @@ TEST(WorkerEndToEnd, SigtermCheckpointsAndResumeCompletesWithoutGapOrDuplicate) 
   // The strain accumulates across the restart (one run, not two).
   const std::vector<double> strain = column(job.file("series.csv"), "strain");
   for (std::size_t i = 1; i < strain.size(); ++i) EXPECT_GT(strain[i], strain[i - 1]) << i;
+}
+
+// ---- unusable checkpoints (issue 8) -------------------------------------------------------
+
+/// The files a --resume reads, saved so that each scenario starts from the same checkpoint.
+class Snapshot {
+ public:
+  explicit Snapshot(const Job& job) : job_(job) {
+    for (const auto& entry : fs::directory_iterator(job.dir())) {
+      const std::string name = entry.path().filename().string();
+      if (name.starts_with("checkpoint") || name == "series.csv" || name == "log.lammps")
+        files_.emplace_back(name, read_bytes(entry.path()));
+    }
+  }
+  /// Puts back exactly the saved files (and removes checkpoint files written since).
+  void restore() const {
+    for (const auto& entry : fs::directory_iterator(job_.dir())) {
+      const std::string name = entry.path().filename().string();
+      if (name.starts_with("checkpoint") || name == "result.json") fs::remove(entry.path());
+    }
+    for (const auto& [name, bytes] : files_) write_bytes(job_.dir() / name, bytes);
+  }
+  static std::string read_bytes(const fs::path& file) {
+    std::ifstream in(file, std::ios::binary);
+    std::stringstream text;
+    text << in.rdbuf();
+    return text.str();
+  }
+  static void write_bytes(const fs::path& file, const std::string& bytes) {
+    std::ofstream(file, std::ios::binary | std::ios::trunc) << bytes;
+  }
+
+ private:
+  const Job& job_;
+  std::vector<std::pair<std::string, std::string>> files_;
+};
+
+json read_json(const fs::path& file) {
+  return json::parse(read_text(file));
+}
+
+void write_json(const fs::path& file, const json& j) {
+  std::ofstream(file, std::ios::trunc) << j.dump(1) << "\n";
+}
+
+/// Deterministic garbage (a fixed LCG), so that a failure can be reproduced.
+std::string garbage(std::size_t size, std::uint32_t seed) {
+  std::string out(size, '\0');
+  for (auto& c : out) {
+    seed = seed * 1664525u + 1013904223u;
+    c = static_cast<char>(seed >> 24);
+  }
+  return out;
+}
+
+/// Runs the job until SIGTERM after the sample at STEP; returns the checkpoint event's step.
+int run_until_sigterm(Job& job, int step) {
+  bool sent = false;
+  const Outcome o = job.run_worker(false, {}, [&](const json& e, pid_t pid) {
+    if (!sent && e.at("event") == "progress" && e.at("step").get<int>() >= step) {
+      ::kill(pid, SIGTERM);
+      sent = true;
+    }
+  });
+  EXPECT_TRUE(sent);
+  EXPECT_EQ(o.exit_code, kExitCheckpointed) << o.stderr_text;
+  const auto checkpoints = of_type(o, "checkpoint");
+  if (checkpoints.empty()) {
+    ADD_FAILURE() << "no checkpoint event";
+    return -1;
+  }
+  return checkpoints.back()->at("step").get<int>();
+}
+
+/// The single error event of O (kind and message), after checking that O failed cleanly with it.
+std::pair<std::string, std::string> the_error(const Outcome& o) {
+  EXPECT_EQ(o.exit_code, kExitFailed) << "not a clean failure (128 + signal?)\n" << o.stderr_text;
+  const auto errors = of_type(o, "error");
+  if (errors.size() != 1u) {
+    ADD_FAILURE() << errors.size() << " error events\n" << o.stderr_text;
+    return {"", ""};
+  }
+  EXPECT_TRUE(of_type(o, "result").empty());
+  return {errors[0]->at("kind").get<std::string>(), errors[0]->at("message").get<std::string>()};
+}
+
+bool contains(const std::string& text, const std::string& part) {
+  return text.find(part) != std::string::npos;
+}
+
+TEST(WorkerEndToEnd, UnreadableRestartFileIsACheckpointErrorNamingIt) {
+  // One checkpoint generation (written at SIGTERM), no older one to fall back to.
+  Job job("bad_restart");
+  json spec = base_spec(job.dir(), 100, 1e-2, 0.2);
+  spec["run"]["min_steps"] = 3000;
+  spec["run"]["max_steps"] = 3000;
+  job.write_spec(spec);
+  const int step = run_until_sigterm(job, 500);
+  ASSERT_GT(step, 0);
+  const fs::path restart = job.file(("checkpoint-" + std::to_string(step) + ".restart").c_str());
+  ASSERT_TRUE(fs::exists(restart));
+  EXPECT_FALSE(fs::exists(job.file("checkpoint.prev.json")));
+  const Snapshot snapshot(job);
+  const std::string original = Snapshot::read_bytes(restart);
+  ASSERT_GT(original.size(), 64u);
+
+  auto expect_checkpoint_error = [&](const char* scenario, const Outcome& o,
+                                     const std::string& names) {
+    SCOPED_TRACE(scenario);
+    const auto [kind, message] = the_error(o);
+    EXPECT_EQ(kind, "checkpoint") << message;
+    EXPECT_TRUE(contains(message, names)) << message;
+  };
+  // A checkpoint of an older worker records neither the restart file's size nor its checksum:
+  // only LAMMPS (or the magic-string check) can find the damage.
+  auto drop_fingerprint = [&] {
+    json state = read_json(job.file("checkpoint.json"));
+    state.erase("restart_bytes");
+    state.erase("restart_checksum");
+    write_json(job.file("checkpoint.json"), state);
+  };
+
+  // Truncated to half: caught by the recorded size before LAMMPS sees it.
+  Snapshot::write_bytes(restart, original.substr(0, original.size() / 2));
+  Outcome o = job.run_worker(true);
+  expect_checkpoint_error("truncated", o, restart.string());
+  EXPECT_TRUE(contains(the_error(o).second, "truncated")) << the_error(o).second;
+  EXPECT_TRUE(contains(the_error(o).second, "no older checkpoint")) << the_error(o).second;
+
+  // Same size, other bytes: caught by the checksum.
+  snapshot.restore();
+  std::string flipped = original;
+  flipped[flipped.size() / 2] = static_cast<char>(~flipped[flipped.size() / 2]);
+  Snapshot::write_bytes(restart, flipped);
+  o = job.run_worker(true);
+  expect_checkpoint_error("one byte changed", o, restart.string());
+  EXPECT_TRUE(contains(the_error(o).second, "checksum")) << the_error(o).second;
+
+  // Truncated, no fingerprint: LAMMPS's read_restart fails; its error is the checkpoint's.
+  snapshot.restore();
+  drop_fingerprint();
+  Snapshot::write_bytes(restart, original.substr(0, original.size() / 2));
+  o = job.run_worker(true);
+  expect_checkpoint_error("truncated, read by LAMMPS", o, restart.string());
+  EXPECT_TRUE(contains(the_error(o).second, "LAMMPS cannot read the restart file"))
+      << the_error(o).second;
+
+  // Random bytes, no fingerprint: no magic string.
+  snapshot.restore();
+  drop_fingerprint();
+  Snapshot::write_bytes(restart, garbage(original.size(), 7));
+  o = job.run_worker(true);
+  expect_checkpoint_error("random bytes", o, restart.string());
+  EXPECT_TRUE(contains(the_error(o).second, "not a LAMMPS restart file")) << the_error(o).second;
+
+  // The magic string and byte-order flag kept, garbage after them, no fingerprint: whatever
+  // LAMMPS does with it (an error, a huge allocation, a crash) ends as a checkpoint error, exit 1.
+  for (const std::uint32_t seed : {1u, 2u, 3u}) {
+    snapshot.restore();
+    drop_fingerprint();
+    Snapshot::write_bytes(restart, original.substr(0, 20) + garbage(original.size() - 20, seed));
+    o = job.run_worker(true);
+    expect_checkpoint_error(
+        ("garbage after the magic string, seed " + std::to_string(seed)).c_str(), o,
+        restart.string());
+  }
+  // The same after the header's first entries: past the version string and the int sizes.
+  snapshot.restore();
+  drop_fingerprint();
+  Snapshot::write_bytes(restart,
+                        original.substr(0, 96) + std::string(original.size() - 96, '\xff'));
+  o = job.run_worker(true);
+  expect_checkpoint_error("0xff after the header's start", o, restart.string());
+
+  // A missing restart file (the existing contract) still names it.
+  snapshot.restore();
+  fs::remove(restart);
+  o = job.run_worker(true);
+  expect_checkpoint_error("missing", o, restart.string());
+
+  // The undamaged checkpoint still resumes.
+  snapshot.restore();
+  o = job.run_worker(true);
+  ASSERT_EQ(o.exit_code, kExitOk) << o.stderr_text;
+  EXPECT_EQ(o.events.front().at("resumed_from"), "checkpoint.json");
+  EXPECT_FALSE(o.events.front().contains("checkpoint_fallback"));
+}
+
+TEST(WorkerEndToEnd, SigtermEndsAResumeStuckReadingAGarbageRestartFile) {
+  // Garbage past the header can keep read_restart looping (seen with this job: N 50, seed 11,
+  // the interval checkpoint at step 1000, LCG garbage seed 1 from byte 1500). The worker's
+  // SIGTERM handler only sets a flag that is read between samples, so such a resume used to
+  // ignore SIGTERM; during the read it must end the process at once.
+  Job job("stuck_restart");
+  json spec = base_spec(job.dir(), 50, 1e-3, 0.2);
+  spec["run"]["checkpoint_interval"] = 1000;
+  spec["run"]["min_steps"] = 1000;
+  spec["run"]["max_steps"] = 2000;
+  job.write_spec(spec);
+  ASSERT_EQ(job.run_worker().exit_code, kExitOk);
+  const fs::path restart = job.file("checkpoint-1000.restart");
+  ASSERT_TRUE(fs::exists(restart));
+  json state = read_json(job.file("checkpoint.json"));
+  state.erase("restart_bytes");  // an older worker's checkpoint: the bytes reach LAMMPS
+  state.erase("restart_checksum");
+  write_json(job.file("checkpoint.json"), state);
+  const std::string original = Snapshot::read_bytes(restart);
+  ASSERT_GT(original.size(), 1500u);
+  Snapshot::write_bytes(restart, original.substr(0, 1500) + garbage(original.size() - 1500, 1));
+
+  const auto started = std::chrono::steady_clock::now();
+  // timeout: SIGTERM after 3 s (exit 124 once the worker has ended by it), SIGKILL 20 s later
+  // (exit 137: SIGTERM was ignored).
+  const Outcome o = job.run({"/usr/bin/timeout", "-s", "TERM", "-k", "20", "3", RHEO_WORKER_EXE,
+                             "--job", (job.dir() / "JOB.json").string(), "--resume"});
+  const double seconds =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count();
+  if (o.exit_code == kExitFailed) {
+    // This LAMMPS build stopped on the garbage by itself: then it is a checkpoint error.
+    EXPECT_EQ(the_error(o).first, "checkpoint") << the_error(o).second;
+  } else {
+    EXPECT_EQ(o.exit_code, 124) << "SIGTERM did not end the read (" << seconds << " s)\n"
+                                << o.stderr_text;
+    EXPECT_LT(seconds, 10.0);
+    EXPECT_TRUE(o.events.empty()) << o.events.front().dump();  // no hello before the read
+  }
+}
+
+TEST(WorkerEndToEnd, TamperedSeriesCountIsACheckpointErrorNamingSeriesCsv) {
+  Job job("bad_series_count");
+  json spec = base_spec(job.dir(), 100, 1e-2, 0.2);
+  spec["run"]["min_steps"] = 3000;
+  spec["run"]["max_steps"] = 3000;
+  job.write_spec(spec);
+  const int step = run_until_sigterm(job, 500);
+  ASSERT_GT(step, 0);
+  const Snapshot snapshot(job);
+  const json state = read_json(job.file("checkpoint.json"));
+  const std::string series = job.file("series.csv").string();
+
+  // One row more than series.csv holds up to series_bytes: the result would be computed from a
+  // series with a row missing or duplicated.
+  json tampered = state;
+  tampered["series_rows"] = state.at("series_rows").get<int>() + 1;
+  write_json(job.file("checkpoint.json"), tampered);
+  Outcome o = job.run_worker(true);
+  auto [kind, message] = the_error(o);
+  EXPECT_EQ(kind, "checkpoint") << message;
+  EXPECT_TRUE(contains(message, series)) << message;
+  EXPECT_TRUE(contains(message, "expected " + std::to_string(step / 100 + 1) +
+                                    " data rows, found " + std::to_string(step / 100)))
+      << message;
+
+  // A byte count inside a row.
+  snapshot.restore();
+  tampered = state;
+  tampered["series_bytes"] = state.at("series_bytes").get<std::uint64_t>() - 7;
+  write_json(job.file("checkpoint.json"), tampered);
+  o = job.run_worker(true);
+  std::tie(kind, message) = the_error(o);
+  EXPECT_EQ(kind, "checkpoint") << message;
+  EXPECT_TRUE(contains(message, series)) << message;
+  EXPECT_TRUE(contains(message, "not at a line end")) << message;
+
+  // The rejected resumes left series.csv alone: the untampered checkpoint completes the run.
+  write_json(job.file("checkpoint.json"), state);
+  o = job.run_worker(true);
+  ASSERT_EQ(o.exit_code, kExitOk) << o.stderr_text;
+  const std::vector<double> steps = column(job.file("series.csv"), "step");
+  ASSERT_EQ(steps.size(), 30u);
+  for (std::size_t i = 0; i < steps.size(); ++i)
+    EXPECT_EQ(steps[i], 100.0 * static_cast<double>(i + 1)) << i;
+}
+
+TEST(WorkerEndToEnd, ResumeFallsBackToThePreviousCheckpointGeneration) {
+  Job job("fallback");
+  json spec = base_spec(job.dir(), 100, 1e-2, 0.2);
+  spec["run"]["checkpoint_interval"] = 1000;
+  spec["run"]["min_steps"] = 5000;
+  spec["run"]["max_steps"] = 5000;
+  job.write_spec(spec);
+  const int newest_step = run_until_sigterm(job, 2500);
+  ASSERT_GT(newest_step, 2000);
+  ASSERT_LT(newest_step, 5000);
+
+  // Two generations on disk, each with its restart file; the one before them is gone.
+  const json newest = read_json(job.file("checkpoint.json"));
+  const json previous = read_json(job.file("checkpoint.prev.json"));
+  EXPECT_EQ(newest.at("step"), newest_step);
+  const int previous_step = previous.at("step");
+  EXPECT_LT(previous_step, newest_step);
+  EXPECT_EQ(previous_step % 1000, 0);
+  std::vector<std::string> restarts;
+  for (const auto& entry : fs::directory_iterator(job.dir())) {
+    const std::string name = entry.path().filename().string();
+    if (name.ends_with(".restart")) restarts.push_back(name);
+  }
+  std::sort(restarts.begin(), restarts.end());
+  std::vector<std::string> expected{previous.at("restart_file"), newest.at("restart_file")};
+  std::sort(expected.begin(), expected.end());
+  EXPECT_EQ(restarts, expected);
+  const fs::path newest_restart = job.file(newest.at("restart_file").get<std::string>().c_str());
+  const Snapshot snapshot(job);
+
+  auto expect_completed_from_previous = [&](const Outcome& o, const std::string& why) {
+    ASSERT_EQ(o.exit_code, kExitOk)
+        << o.stderr_text << (o.events.empty() ? "" : o.events.back().dump());
+    const json& hello = o.events.front();
+    EXPECT_EQ(hello.at("event"), "hello");
+    EXPECT_EQ(hello.at("resumed"), true);
+    EXPECT_EQ(hello.at("resumed_from"), "checkpoint.prev.json");
+    ASSERT_TRUE(hello.contains("checkpoint_fallback"));
+    const std::string fallback = hello.at("checkpoint_fallback");
+    EXPECT_TRUE(contains(fallback, why)) << fallback;
+    EXPECT_TRUE(contains(o.stderr_text, "resumed from the older checkpoint")) << o.stderr_text;
+    EXPECT_TRUE(contains(read_text(job.file("log.lammps")), "resumed from the older checkpoint"));
+    // The next checkpoint event carries the reason too.
+    const auto checkpoints = of_type(o, "checkpoint");
+    ASSERT_FALSE(checkpoints.empty());
+    EXPECT_EQ(checkpoints.front()->at("step"), previous_step + 1000);
+    EXPECT_EQ(checkpoints.front()->at("checkpoint_fallback"), fallback);
+    ASSERT_EQ(of_type(o, "result").size(), 1u);
+    EXPECT_EQ(of_type(o, "result").front()->at("steps"), 5000);
+    // No gap, no duplicate: the rows after the previous generation were replaced.
+    const std::vector<double> steps = column(job.file("series.csv"), "step");
+    ASSERT_EQ(steps.size(), 50u);
+    for (std::size_t i = 0; i < steps.size(); ++i)
+      EXPECT_EQ(steps[i], 100.0 * static_cast<double>(i + 1)) << i;
+    // The damaged generation is gone after the next checkpoint.
+    EXPECT_FALSE(fs::exists(newest_restart) &&
+                 newest_step % 1000 != 0)  // an interval step is written again
+        << newest_restart;
+  };
+
+  {
+    SCOPED_TRACE("newest restart overwritten with garbage");
+    Snapshot::write_bytes(newest_restart,
+                          garbage(static_cast<std::size_t>(fs::file_size(newest_restart)), 5));
+    expect_completed_from_previous(job.run_worker(true), newest_restart.string());
+  }
+  {
+    SCOPED_TRACE("newest restart truncated");
+    snapshot.restore();
+    const std::string bytes = Snapshot::read_bytes(newest_restart);
+    Snapshot::write_bytes(newest_restart, bytes.substr(0, bytes.size() / 2));
+    expect_completed_from_previous(job.run_worker(true), "truncated");
+  }
+  {
+    SCOPED_TRACE("checkpoint.json unparsable");
+    snapshot.restore();
+    Snapshot::write_bytes(job.file("checkpoint.json"), "{\"format\": \"rheosweep.wor");
+    expect_completed_from_previous(job.run_worker(true), "checkpoint.json: unusable checkpoint");
+  }
+  {
+    SCOPED_TRACE("series_rows of checkpoint.json tampered");
+    snapshot.restore();
+    json tampered = newest;
+    tampered["series_rows"] = newest.at("series_rows").get<int>() - 1;
+    write_json(job.file("checkpoint.json"), tampered);
+    expect_completed_from_previous(job.run_worker(true), "data rows");
+  }
+  {
+    // Consistent with series.csv and the restart file's fingerprint, but not with LAMMPS's step:
+    // found only after read_restart, so LAMMPS is started again for the older generation.
+    SCOPED_TRACE("step of checkpoint.json tampered");
+    snapshot.restore();
+    json tampered = newest;
+    tampered["step"] = newest_step + 50;
+    write_json(job.file("checkpoint.json"), tampered);
+    expect_completed_from_previous(job.run_worker(true),
+                                   "says " + std::to_string(newest_step + 50));
+  }
+  {
+    // Both generations unusable: a checkpoint error listing both.
+    snapshot.restore();
+    fs::remove(newest_restart);
+    fs::remove(job.file(previous.at("restart_file").get<std::string>().c_str()));
+    const auto [kind, message] = the_error(job.run_worker(true));
+    EXPECT_EQ(kind, "checkpoint") << message;
+    EXPECT_TRUE(contains(message, newest.at("restart_file").get<std::string>())) << message;
+    EXPECT_TRUE(contains(message, previous.at("restart_file").get<std::string>())) << message;
+  }
+  {
+    // A fresh start removes both generations.
+    snapshot.restore();
+    spec["run"]["checkpoint_interval"] = 0;
+    spec["run"]["max_steps"] = 200;
+    spec["run"]["min_steps"] = 200;
+    job.write_spec(spec);
+    const Outcome o = job.run_worker(false);
+    ASSERT_EQ(o.exit_code, kExitOk) << o.stderr_text;
+    for (const auto& entry : fs::directory_iterator(job.dir())) {
+      EXPECT_FALSE(entry.path().filename().string().starts_with("checkpoint")) << entry.path();
+    }
+  }
 }
 
 TEST(WorkerEndToEnd, BadSpecExitsTwoAndWritesNothing) {

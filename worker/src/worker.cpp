@@ -5,17 +5,21 @@
 #include <mpi.h>
 #include <unistd.h>
 
+#include <algorithm>
+#include <array>
 #include <atomic>
 #include <chrono>
 #include <cmath>
 #include <csignal>
 #include <cstdio>
 #include <cstdlib>
+#include <cstring>
 #include <fstream>
 #include <iostream>
 #include <optional>
 #include <sstream>
 #include <stdexcept>
+#include <vector>
 
 #include "rheo/jamming.hpp"
 #include "rheo/job_spec.hpp"
@@ -50,8 +54,32 @@ struct ExitReporter {
   bool armed = false;
   bool emits = true;  ///< rank 0
   char log_file[4096] = {0};
+  /// Set while LAMMPS reads this restart file: an error then is the checkpoint's (kind
+  /// "checkpoint", the message names the file), so the orchestrator starts the job afresh.
+  char restart_file[4096] = {0};
 };
 ExitReporter g_exit_reporter;
+
+/// The `error` line written when LAMMPS crashes (SIGSEGV, SIGBUS, SIGFPE, SIGILL, or SIGABRT
+/// from an uncaught std::bad_alloc) while reading a restart file: a restart file that passed the
+/// cheap checks but is garbage inside ends as an unusable checkpoint, not as a crash.
+char g_crash_line[8192];
+std::size_t g_crash_line_size = 0;
+
+void on_crash_reading_restart(int) {
+  if (g_crash_line_size > 0 && ::write(STDOUT_FILENO, g_crash_line, g_crash_line_size) < 0) {
+    // nothing more can be done inside a signal handler
+  }
+  ::_exit(kExitFailed);
+}
+
+/// SIGTERM/SIGINT while LAMMPS reads a restart file: garbage can keep read_restart looping, and
+/// there is nothing to checkpoint yet, so the signal ends the process as by default (the
+/// checkpoint on disk is untouched) instead of waiting for a sample that never comes.
+void on_stop_reading_restart(int signal) {
+  ::signal(signal, SIG_DFL);
+  ::raise(signal);
+}
 
 void emit_line(EventType type, const json& fields) {
   const std::string line = encode_event(type, fields) + "\n";
@@ -64,12 +92,19 @@ void emit_line(EventType type, const json& fields) {
 void report_exit_inside_lammps() {
   if (!g_exit_reporter.armed || !g_exit_reporter.emits) return;
   g_exit_reporter.armed = false;
+  g_crash_line_size = 0;  // an abort() after this report must not add a second error line
   std::string message = lammps_error_from_log(g_exit_reporter.log_file);
   if (message.empty()) {
     message = "LAMMPS ended the process without an ERROR line in " +
               std::string(g_exit_reporter.log_file);
   }
-  emit_line(EventType::error, {{"message", message}, {"kind", "lammps"}});
+  const bool reading_restart = g_exit_reporter.restart_file[0] != '\0';
+  if (reading_restart) {
+    message = std::string(g_exit_reporter.restart_file) +
+              ": unusable checkpoint: LAMMPS cannot read the restart file: " + message;
+  }
+  emit_line(EventType::error,
+            {{"message", message}, {"kind", reading_restart ? "checkpoint" : "lammps"}});
 }
 
 }  // namespace rheo::worker
@@ -115,7 +150,6 @@ json finite_or_null(double v) {
   return std::isfinite(v) ? json(v) : json(nullptr);
 }
 
-
 /// Fails (WorkerError) with a protocol error kind.
 class WorkerError : public std::runtime_error {
  public:
@@ -125,6 +159,49 @@ class WorkerError : public std::runtime_error {
 
  private:
   std::string kind_;
+};
+
+/// While alive, LAMMPS is reading RESTART: its errors and crashes are reported as an unusable
+/// checkpoint naming RESTART (kind "checkpoint"; a crash exits 1 after the `error` line), and
+/// SIGTERM/SIGINT kill the process at once (on_stop_reading_restart).
+class RestartReadGuard {
+ public:
+  RestartReadGuard(const fs::path& restart, bool emits) {
+    std::snprintf(g_exit_reporter.restart_file, sizeof g_exit_reporter.restart_file, "%s",
+                  restart.c_str());
+    const std::string line =
+        emits ? encode_event(EventType::error,
+                             {{"message", restart.string() +
+                                              ": unusable checkpoint: LAMMPS crashed reading the "
+                                              "restart file"},
+                              {"kind", "checkpoint"}}) +
+                    "\n"
+              : std::string();
+    g_crash_line_size = std::min(line.size(), sizeof g_crash_line);
+    std::memcpy(g_crash_line, line.data(), g_crash_line_size);
+    struct sigaction crash {};
+    crash.sa_handler = on_crash_reading_restart;
+    sigemptyset(&crash.sa_mask);
+    struct sigaction stop {};
+    stop.sa_handler = on_stop_reading_restart;
+    sigemptyset(&stop.sa_mask);
+    for (std::size_t i = 0; i < kSignals.size(); ++i) {
+      const bool is_stop = kSignals[i] == SIGTERM || kSignals[i] == SIGINT;
+      ::sigaction(kSignals[i], is_stop ? &stop : &crash, &old_[i]);
+    }
+  }
+  RestartReadGuard(const RestartReadGuard&) = delete;
+  RestartReadGuard& operator=(const RestartReadGuard&) = delete;
+  ~RestartReadGuard() {
+    for (std::size_t i = 0; i < kSignals.size(); ++i) ::sigaction(kSignals[i], &old_[i], nullptr);
+    g_crash_line_size = 0;
+    g_exit_reporter.restart_file[0] = '\0';
+  }
+
+ private:
+  static constexpr std::array<int, 7> kSignals{SIGSEGV, SIGBUS,  SIGFPE, SIGILL,
+                                               SIGABRT, SIGTERM, SIGINT};
+  std::array<struct sigaction, 7> old_{};
 };
 
 bool directory_writable(const fs::path& dir) {
@@ -217,7 +294,9 @@ struct RunState {
   std::int64_t step = 0;
   std::int64_t series_rows = 0;
   std::uintmax_t series_bytes = 0;
-  std::string restart_file;  ///< name inside the job directory
+  std::string restart_file;          ///< name inside the job directory
+  std::uintmax_t restart_bytes = 0;  ///< its size; 0: not recorded (an older worker's checkpoint)
+  std::string restart_checksum;      ///< its file_checksum(); "": not recorded
   SampleHistory history;
   PackingProperties packing;
   double wall_s_before = 0;  ///< wall time of earlier invocations
@@ -229,6 +308,8 @@ struct RunState {
             {"series_rows", series_rows},
             {"series_bytes", series_bytes},
             {"restart_file", restart_file},
+            {"restart_bytes", restart_bytes},
+            {"restart_checksum", restart_checksum},
             {"previous_cell", cell_to_json(history.unwrapped)},
             {"previous_time", history.time},
             {"strain", history.strain},
@@ -249,6 +330,8 @@ struct RunState {
     s.series_rows = j.at("series_rows").get<std::int64_t>();
     s.series_bytes = j.at("series_bytes").get<std::uintmax_t>();
     s.restart_file = j.at("restart_file").get<std::string>();
+    s.restart_bytes = j.value("restart_bytes", std::uintmax_t{0});
+    s.restart_checksum = j.value("restart_checksum", std::string());
     s.history.unwrapped = cell_from_json(j.at("previous_cell"));
     s.history.time = j.at("previous_time").get<double>();
     s.history.strain = j.at("strain").get<double>();
@@ -270,6 +353,24 @@ std::string read_text(const fs::path& file) {
   return buffer.str();
 }
 
+/// The checkpoint in FILE, parsed. Throws WorkerError kind "checkpoint" naming FILE when it cannot
+/// be read or parsed or is not a checkpoint.
+RunState parse_checkpoint(const fs::path& file) {
+  try {
+    return RunState::from_json(json::parse(read_text(file)));
+  } catch (const json::exception& e) {
+    throw WorkerError("checkpoint", file.string() + ": unusable checkpoint: " + e.what());
+  } catch (const WorkerError& e) {
+    throw WorkerError("checkpoint", file.string() + ": unusable checkpoint: " + e.what());
+  }
+}
+
+std::string join(const std::vector<std::string>& parts, const char* separator) {
+  std::string out;
+  for (const auto& p : parts) out += (out.empty() ? "" : separator) + p;
+  return out;
+}
+
 enum class Action : int { next = 0, converged = 1, max_steps = 2, stop_sample = 3, signal = 4 };
 
 /// One run of the job, from setup to result.
@@ -283,6 +384,9 @@ class Run {
  private:
   fs::path job_path(const char* name) const { return spec_.job_dir / name; }
   void start_lammps(bool resumed);
+  void say_hello(bool resumed);
+  RunState usable_generation(const fs::path& state_file);
+  void resume_from_checkpoint();
   void checkpoint(const std::string& reason);
   json finish(const std::string& status, const std::string& reason, bool converged);
   json finish_isotropic();
@@ -302,6 +406,10 @@ class Run {
   std::optional<JammingDetector> jamming_;  ///< isotropic jobs
   RunState state_;
   SeriesRow last_row_{};
+  std::string resumed_from_;  ///< the checkpoint file this invocation resumed from
+  std::string fallback_;      ///< why newer checkpoints were passed over ("": none was)
+  json generation_;           ///< rank 0: the checkpoint in checkpoint.json (null: none yet)
+  json previous_generation_;  ///< rank 0: the one in checkpoint.prev.json (null: none)
 };
 
 void Run::start_lammps(bool resumed) {
@@ -328,21 +436,225 @@ void Run::checkpoint(const std::string& reason) {
     std::error_code ec;
     fs::rename(tmp, restart, ec);
     if (ec) throw WorkerError("io", restart.string() + ": cannot rename: " + ec.message());
-    const std::string previous = state_.restart_file;
     state_.step = step;
     state_.series_rows = series_->rows();
     state_.series_bytes = series_->bytes();
     state_.restart_file = restart_name;
+    state_.restart_bytes = fs::file_size(restart, ec);
+    if (ec) throw WorkerError("io", restart.string() + ": cannot stat: " + ec.message());
+    try {
+      state_.restart_checksum = file_checksum(restart);
+    } catch (const std::runtime_error& e) {
+      throw WorkerError("io", e.what());
+    }
     state_.monitor = monitor_->to_json();
     if (jamming_) state_.monitor["jamming"] = jamming_->to_json();
     RunState saved = state_;
     saved.wall_s_before = state_.wall_s_before + elapsed_s();
-    write_file_atomically(job_path(kCheckpointStateFile), saved.to_json().dump(1) + "\n");
-    if (!previous.empty() && previous != restart_name) fs::remove(job_path(previous.c_str()), ec);
-    emit_(EventType::checkpoint, {{"step", step},
-                                  {"file", restart.string()},
-                                  {"reason", reason},
-                                  {"series_rows", series_->rows()}});
+    const json saved_json = saved.to_json();
+    // Two generations stay on disk, each with its restart file: this one (checkpoint.json) and
+    // the one before (checkpoint.prev.json), for --resume to fall back to. A checkpoint at the
+    // newest one's step replaces it and keeps the one before. Older restart files go.
+    if (!generation_.is_null() && generation_.value("restart_file", "") != restart_name) {
+      write_file_atomically(job_path(kPreviousCheckpointStateFile), generation_.dump(1) + "\n");
+      previous_generation_ = generation_;
+    }
+    write_file_atomically(job_path(kCheckpointStateFile), saved_json.dump(1) + "\n");
+    generation_ = saved_json;
+    const std::string kept_before =
+        previous_generation_.is_null() ? "" : previous_generation_.value("restart_file", "");
+    for (const auto& entry : fs::directory_iterator(spec_.job_dir, ec)) {
+      const std::string name = entry.path().filename().string();
+      if (name.starts_with("checkpoint-") && name.ends_with(".restart") && name != restart_name &&
+          name != kept_before) {
+        fs::remove(entry.path(), ec);
+      }
+    }
+    json event = {{"step", step},
+                  {"file", restart.string()},
+                  {"reason", reason},
+                  {"series_rows", series_->rows()}};
+    if (!fallback_.empty()) event["checkpoint_fallback"] = fallback_;
+    emit_(EventType::checkpoint, event);
+  }
+}
+
+void Run::say_hello(bool resumed) {
+  json hello = {{"protocol", kProtocolVersion},
+                {"worker", std::string("rheosweep-worker ") + kWorkerVersion},
+                {"lammps_version", lammps_->version()},
+                {"packages", lammps_->packages()},
+                {"job_id", spec_.job_id},
+                {"pid", static_cast<std::int64_t>(::getpid())},
+                {"resumed", resumed},
+                {"mpi_ranks", comm_.size}};
+  if (resumed) hello["resumed_from"] = resumed_from_;
+  if (!fallback_.empty()) hello["checkpoint_fallback"] = fallback_;
+  emit_(EventType::hello, hello);
+}
+
+/// Rank 0. The state in STATE_FILE when that checkpoint generation can be resumed from: it
+/// parses and is this job's, its restart file is there, of the recorded size and checksum and a
+/// LAMMPS restart file, and series.csv holds exactly the rows it counts, none after its step.
+/// series.csv is then truncated to those rows and series_ appends after them. Otherwise throws
+/// WorkerError kind "checkpoint" naming the file at fault, with series.csv left as it was.
+RunState Run::usable_generation(const fs::path& state_file) {
+  const std::string name = state_file.filename().string();
+  RunState s = parse_checkpoint(state_file);
+  if (s.packing.atoms != spec_.N) {
+    throw WorkerError("checkpoint", state_file.string() + ": /atoms: checkpoint has " +
+                                        std::to_string(s.packing.atoms) + " atoms, job has " +
+                                        std::to_string(spec_.N));
+  }
+  const fs::path restart = job_path(s.restart_file.c_str());
+  std::error_code ec;
+  const std::uintmax_t size = fs::file_size(restart, ec);
+  if (ec) {
+    throw WorkerError("checkpoint",
+                      restart.string() + ": restart file named by " + name + " is missing");
+  }
+  if (s.restart_bytes != 0 && size != s.restart_bytes) {
+    throw WorkerError("checkpoint", restart.string() + ": " + std::to_string(size) + " bytes, " +
+                                        name + " recorded " + std::to_string(s.restart_bytes) +
+                                        " (truncated or replaced)");
+  }
+  if (const std::string problem = restart_file_problem(restart); !problem.empty()) {
+    throw WorkerError("checkpoint", problem);
+  }
+  if (!s.restart_checksum.empty()) {
+    std::string sum;
+    try {
+      sum = file_checksum(restart);
+    } catch (const std::runtime_error& e) {
+      throw WorkerError("checkpoint", e.what());
+    }
+    if (sum != s.restart_checksum) {
+      throw WorkerError("checkpoint", restart.string() + ": checksum " + sum + ", " + name +
+                                          " recorded " + s.restart_checksum + " (damaged)");
+    }
+  }
+  try {
+    series_.reset();
+    series_.emplace(
+        SeriesWriter::resume(job_path(kSeriesFile), s.series_bytes, s.series_rows, s.step));
+  } catch (const std::runtime_error& e) {
+    throw WorkerError("checkpoint", std::string(e.what()) + " (" + name + ")");
+  }
+  return s;
+}
+
+/// Continues from the newest usable checkpoint generation (checkpoint.json, else
+/// checkpoint.prev.json): LAMMPS reads its restart file and series.csv is truncated to it.
+/// Throws WorkerError kind "checkpoint" with every generation's problem when none is usable.
+void Run::resume_from_checkpoint() {
+  const std::array<fs::path, 2> files{job_path(kCheckpointStateFile),
+                                      job_path(kPreviousCheckpointStateFile)};
+  std::vector<std::string> unusable;  // why newer generations were passed over
+  for (int next = 0;;) {
+    int chosen = -1;
+    if (comm_.rank == 0) {
+      for (int i = next; i < static_cast<int>(files.size()) && chosen < 0; ++i) {
+        const fs::path& file = files[static_cast<std::size_t>(i)];
+        std::error_code ec;
+        if (!fs::exists(file, ec)) {
+          if (i == 0) unusable.push_back(file.string() + ": missing");
+          continue;
+        }
+        try {
+          state_ = usable_generation(file);
+          chosen = i;
+        } catch (const WorkerError& e) {
+          unusable.push_back(e.what());
+        }
+      }
+    }
+    comm_.broadcast(chosen);
+    if (chosen < 0) {
+      std::error_code ec;
+      std::string message = join(unusable, "; ");
+      if (!fs::exists(files[1], ec)) {
+        message += "; no older checkpoint (" + files[1].filename().string() + ") to fall back to";
+      }
+      throw WorkerError("checkpoint", message);
+    }
+    const fs::path& file = files[static_cast<std::size_t>(chosen)];
+    if (comm_.rank != 0) state_ = parse_checkpoint(file);
+    const fs::path restart = job_path(state_.restart_file.c_str());
+    start_lammps(true);
+    std::vector<std::string> commands = resume_commands(spec_, restart);
+    bool at_other_step = false;
+    {
+      RestartReadGuard guard(restart, comm_.rank == 0);
+      // LAMMPS read garbage and may have left its heap damaged: this process is not to be
+      // trusted any more. Report and end at once, still under the guard, without closing that
+      // LAMMPS instance (its destructor can crash) and without trying the older generation.
+      auto abandon = [&](const std::string& why) {
+        static_cast<void>(lammps_.release());
+        emit_(EventType::error, {{"message", restart.string() + ": unusable checkpoint: " + why},
+                                 {"kind", "checkpoint"}});
+        std::_Exit(kExitFailed);
+      };
+      while (!commands.empty()) {
+        const std::string line = commands.front();
+        commands.erase(commands.begin());
+        try {
+          lammps_->command(line);
+        } catch (const std::exception& e) {
+          // LAMMPS has no error exceptions in this build; one escaping it is a std::bad_alloc
+          // or std::length_error from a count read out of the garbage.
+          abandon(std::string("LAMMPS failed reading the restart file: ") + e.what());
+        }
+        if (line.starts_with("read_restart ")) break;
+      }
+      if (lammps_->step() != state_.step) {
+        const std::string why = "at step " + std::to_string(lammps_->step()) + ", " +
+                                file.filename().string() + " says " + std::to_string(state_.step);
+        if (state_.restart_checksum.empty()) {
+          // Without a recorded checksum (an older worker's checkpoint) the file may be garbage.
+          abandon(why +
+                  " (the restart file has no recorded checksum: the older generation is "
+                  "not tried)");
+        }
+        unusable.push_back(restart.string() + ": " + why);
+        at_other_step = true;
+      }
+    }
+    if (at_other_step) {
+      // The restart file is the one the checkpoint recorded (checksum): LAMMPS read it without
+      // harm, so a fresh instance can try the older generation.
+      lammps_.reset();
+      series_.reset();
+      next = chosen + 1;
+      continue;
+    }
+    lammps_->commands(commands);
+    resumed_from_ = file.filename().string();
+    fallback_ = join(unusable, "; ");
+    if (comm_.rank == 0) {
+      generation_ = state_.to_json();
+      std::error_code ec;
+      if (chosen == 0 && fs::exists(files[1], ec)) {
+        try {
+          previous_generation_ = json::parse(read_text(files[1]));
+        } catch (const std::exception&) {
+          previous_generation_ = nullptr;  // replaced by the next checkpoint anyway
+        }
+      }
+    }
+    int fell_back = fallback_.empty() ? 0 : 1;  // rank 0 knows every reason
+    comm_.broadcast(fell_back);
+    if (fell_back != 0) {
+      const std::string note = "rheosweep-worker: resumed from the older checkpoint " +
+                               file.string() + " (step " + std::to_string(state_.step) +
+                               "): " + fallback_;
+      if (comm_.rank == 0) std::cerr << note << "\n";
+      std::string printable = note;  // for LAMMPS's print (into log.lammps): no quotes or variables
+      for (char& c : printable) {
+        if (c == '"' || c == '$') c = '\'';
+      }
+      lammps_->command("print \"" + printable + "\" screen no");
+    }
+    return;
   }
 }
 
@@ -381,7 +693,8 @@ json Run::finish(const std::string& status, const std::string& reason, bool conv
   const fs::path series_file = job_path(kSeriesFile);
   const RunAnalysis analysis = analyse_run(
       stop, reason, monitor_->transient_end(), series_->rows(),
-      [&series_file](std::int64_t first_row, const std::function<void(const SeriesValues&)>& visit) {
+      [&series_file](std::int64_t first_row,
+                     const std::function<void(const SeriesValues&)>& visit) {
         scan_series(series_file, first_row,
                     [&visit](std::int64_t, const SeriesRow& row) { visit(row); });
       },
@@ -400,63 +713,28 @@ json Run::finish(const std::string& status, const std::string& reason, bool conv
 }
 
 int Run::execute() {
-  const fs::path state_file = job_path(kCheckpointStateFile);
   bool resumed = false;
   if (resume_) {
     std::error_code ec;
-    resumed = fs::exists(state_file, ec);
+    resumed = fs::exists(job_path(kCheckpointStateFile), ec) ||
+              fs::exists(job_path(kPreviousCheckpointStateFile), ec);
   }
   if (resumed) {
     // A checkpoint that cannot be used is reported as kind "checkpoint", naming the file: the
     // orchestrator then starts the job afresh instead of failing on it at every run.
-    try {
-      state_ = RunState::from_json(json::parse(read_text(state_file)));
-    } catch (const json::exception& e) {
-      throw WorkerError("checkpoint", state_file.string() + ": unusable checkpoint: " + e.what());
-    } catch (const WorkerError& e) {
-      throw WorkerError("checkpoint", state_file.string() + ": unusable checkpoint: " + e.what());
-    }
-    if (state_.packing.atoms != spec_.N) {
-      throw WorkerError("checkpoint", state_file.string() + ": /atoms: checkpoint has " +
-                                          std::to_string(state_.packing.atoms) +
-                                          " atoms, job has " + std::to_string(spec_.N));
-    }
-  } else if (comm_.rank == 0) {
-    // A fresh run replaces whatever an earlier attempt left.
-    std::error_code ec;
-    for (const auto& entry : fs::directory_iterator(spec_.job_dir, ec)) {
-      const std::string name = entry.path().filename().string();
-      if (name.starts_with("checkpoint") || name == kResultFile) fs::remove(entry.path(), ec);
-    }
-  }
-
-  start_lammps(resumed);
-  emit_(EventType::hello, {{"protocol", kProtocolVersion},
-                           {"worker", std::string("rheosweep-worker ") + kWorkerVersion},
-                           {"lammps_version", lammps_->version()},
-                           {"packages", lammps_->packages()},
-                           {"job_id", spec_.job_id},
-                           {"pid", static_cast<std::int64_t>(::getpid())},
-                           {"resumed", resumed},
-                           {"mpi_ranks", comm_.size}});
-
-  if (resumed) {
-    const fs::path restart = job_path(state_.restart_file.c_str());
-    if (!fs::exists(restart)) {
-      throw WorkerError("checkpoint",
-                        restart.string() + ": restart file named by checkpoint.json is missing");
-    }
-    lammps_->commands(resume_commands(spec_, restart));
-    if (lammps_->step() != state_.step) {
-      throw WorkerError("checkpoint", restart.string() + ": at step " +
-                                          std::to_string(lammps_->step()) +
-                                          ", checkpoint.json says " + std::to_string(state_.step));
-    }
-    if (comm_.rank == 0) {
-      series_.emplace(
-          SeriesWriter::resume(job_path(kSeriesFile), state_.series_bytes, state_.series_rows));
-    }
+    resume_from_checkpoint();
+    say_hello(true);
   } else {
+    if (comm_.rank == 0) {
+      // A fresh run replaces whatever an earlier attempt left (both checkpoint generations).
+      std::error_code ec;
+      for (const auto& entry : fs::directory_iterator(spec_.job_dir, ec)) {
+        const std::string name = entry.path().filename().string();
+        if (name.starts_with("checkpoint") || name == kResultFile) fs::remove(entry.path(), ec);
+      }
+    }
+    start_lammps(false);
+    say_hello(false);
     PlacementRequest request;
     request.count = spec_.N;
     request.d_min = spec_.protocol.d_min;
@@ -649,6 +927,46 @@ void write_file_atomically(const fs::path& file, const std::string& text) {
   std::error_code ec;
   fs::rename(tmp, file, ec);
   if (ec) throw WorkerError("io", file.string() + ": cannot rename into place: " + ec.message());
+}
+
+std::string restart_file_problem(const fs::path& restart) {
+  // write_restart begins with the magic string (with its '\0') and the int 1 in the writer's
+  // byte order (LAMMPS's read_restart.cpp).
+  static constexpr char kMagic[] = "LammpS RestartT";
+  char head[sizeof kMagic + sizeof(int)] = {0};
+  std::ifstream in(restart, std::ios::binary);
+  if (!in) return restart.string() + ": cannot open for reading";
+  in.read(head, sizeof head);
+  if (in.gcount() != static_cast<std::streamsize>(sizeof head) ||
+      std::memcmp(head, kMagic, sizeof kMagic) != 0) {
+    return restart.string() + ": not a LAMMPS restart file (no magic string at its start)";
+  }
+  int endian = 0;
+  std::memcpy(&endian, head + sizeof kMagic, sizeof endian);
+  if (endian != 1) {
+    return restart.string() + ": a LAMMPS restart file of another byte order or damaged (flag " +
+           std::to_string(endian) + ")";
+  }
+  return "";
+}
+
+std::string file_checksum(const fs::path& file) {
+  std::ifstream in(file, std::ios::binary);
+  if (!in) throw std::runtime_error(file.string() + ": cannot open for reading");
+  std::uint64_t hash = 0xcbf29ce484222325ULL;
+  std::vector<char> buffer(1 << 16);
+  while (in) {
+    in.read(buffer.data(), static_cast<std::streamsize>(buffer.size()));
+    const auto got = static_cast<std::size_t>(in.gcount());
+    for (std::size_t i = 0; i < got; ++i) {
+      hash ^= static_cast<unsigned char>(buffer[i]);
+      hash *= 0x100000001b3ULL;
+    }
+  }
+  if (in.bad()) throw std::runtime_error(file.string() + ": read failed");
+  char text[17];
+  std::snprintf(text, sizeof text, "%016llx", static_cast<unsigned long long>(hash));
+  return text;
 }
 
 std::string lammps_error_from_log(const fs::path& log_file) {
