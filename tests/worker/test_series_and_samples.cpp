@@ -1,5 +1,6 @@
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
@@ -87,6 +88,99 @@ TEST(SeriesFile, ResumeTruncatesToTheCheckpointedLength) {
   EXPECT_EQ(values, (std::vector<double>{2, 30}));
   EXPECT_THROW(SeriesWriter::resume(file, fs::file_size(file) + 10, 3), std::runtime_error);
   fs::remove(file);
+}
+
+/// The message of the std::runtime_error that F throws ("" when it throws none).
+template <class F>
+std::string error_of(F&& f) {
+  try {
+    f();
+  } catch (const std::runtime_error& e) {
+    return e.what();
+  }
+  return "";
+}
+
+TEST(SeriesFile, ResumeRejectsAByteCountOffALineBoundaryOrDisagreeingWithTheRows) {
+  const auto file = temp_file("resume_check.csv");
+  std::uintmax_t after_two = 0;
+  std::uintmax_t after_three = 0;
+  {
+    SeriesWriter w = SeriesWriter::create(file);
+    w.append(row_with(100, 1));
+    w.append(row_with(200, 2));
+    w.flush();
+    after_two = w.bytes();
+    w.append(row_with(300, 3));
+    w.flush();
+    after_three = w.bytes();
+  }
+  const std::string original = [&] {
+    std::ifstream in(file);
+    std::stringstream text;
+    text << in.rdbuf();
+    return text.str();
+  }();
+  auto restore = [&] { std::ofstream(file, std::ios::binary) << original; };
+
+  // Inside a line: the kept prefix would end with half a row.
+  std::string message = error_of([&] { SeriesWriter::resume(file, after_two - 5, 2); });
+  EXPECT_NE(message.find(file.string()), std::string::npos) << message;
+  EXPECT_NE(message.find("not at a line end"), std::string::npos) << message;
+  EXPECT_EQ(fs::file_size(file), after_three) << "a rejected resume must not truncate";
+
+  // A line boundary with another row count than the checkpoint says.
+  message = error_of([&] { SeriesWriter::resume(file, after_three, 2); });
+  EXPECT_NE(message.find("expected 2 data rows, found 3"), std::string::npos) << message;
+  message = error_of([&] { SeriesWriter::resume(file, after_two, 3); });
+  EXPECT_NE(message.find("expected 3 data rows, found 2"), std::string::npos) << message;
+
+  // Inside the header.
+  message = error_of([&] { SeriesWriter::resume(file, 10, 0); });
+  EXPECT_NE(message.find("not at a line end"), std::string::npos) << message;
+
+  // A last kept row after the checkpoint's step.
+  message = error_of([&] { SeriesWriter::resume(file, after_two, 2, 150); });
+  EXPECT_NE(message.find("step 200"), std::string::npos) << message;
+  EXPECT_NE(message.find("150"), std::string::npos) << message;
+
+  // A damaged header.
+  {
+    std::string damaged = original;
+    damaged[0] = 'X';
+    std::ofstream(file, std::ios::binary) << damaged;
+  }
+  message = error_of([&] { SeriesWriter::resume(file, after_two, 2); });
+  EXPECT_NE(message.find("header"), std::string::npos) << message;
+  restore();
+
+  // The consistent prefix is accepted (and the step bound is inclusive).
+  EXPECT_EQ(error_of([&] { SeriesWriter::resume(file, after_two, 2, 200); }), "");
+  EXPECT_EQ(fs::file_size(file), after_two);
+  restore();
+  EXPECT_EQ(error_of([&] { SeriesWriter::resume(file, series_header().size() + 1, 0, 0); }), "");
+  fs::remove(file);
+}
+
+TEST(RestartFile, MagicStringByteOrderAndChecksum) {
+  const auto file = temp_file("probe.restart");
+  const int one = 1;
+  std::string good("LammpS RestartT", 16);  // with its '\0'
+  good.append(reinterpret_cast<const char*>(&one), sizeof one);
+  good += "rest of the file";
+  std::ofstream(file, std::ios::binary) << good;
+  EXPECT_EQ(restart_file_problem(file), "");
+  std::string swapped = good;
+  std::reverse(swapped.begin() + 16, swapped.begin() + 20);
+  std::ofstream(file, std::ios::binary | std::ios::trunc) << swapped;
+  EXPECT_NE(restart_file_problem(file).find("byte order"), std::string::npos);
+  std::ofstream(file, std::ios::binary | std::ios::trunc) << "LammpS Restart";  // too short
+  EXPECT_NE(restart_file_problem(file).find("not a LAMMPS restart file"), std::string::npos);
+  std::ofstream(file, std::ios::binary | std::ios::trunc) << "abc";
+  EXPECT_EQ(file_checksum(file), "e71fa2190541574b");  // FNV-1a 64 of "abc"
+  fs::remove(file);
+  EXPECT_NE(restart_file_problem(file).find("cannot open"), std::string::npos);
+  EXPECT_THROW(file_checksum(file), std::runtime_error);
 }
 
 TEST(SeriesFile, MalformedFilesAreRejectedWithTheLine) {
