@@ -53,10 +53,20 @@ void StoreSink::on_started(const ScheduledJob& job, const ExecutorEvent& started
 void StoreSink::on_event(const ScheduledJob& job, const ParsedEvent& event) {
   const std::int64_t attempt = attempt_ids_.at(job.job_id);
   switch (event.type) {
-    case EventType::hello:
+    case EventType::hello: {
+      // A worker that resumed from an older checkpoint says why the newest was unusable.
+      const std::string fallback = event_text(event.body, "checkpoint_fallback", "");
+      std::string note;
+      if (!fallback.empty()) {
+        note = "resumed from " + event_text(event.body, "resumed_from", "an older checkpoint") +
+               " (the newest checkpoint was unusable: " + fallback + ")";
+        progress_.clear();
+        spdlog::warn("job {} ({}): {}", job.job_id, describe(row(job)), note);
+      }
       store_.record_worker_hello(attempt, event_text(event.body, "worker", ""),
-                                 event_text(event.body, "lammps_version", ""));
+                                 event_text(event.body, "lammps_version", ""), note);
       break;
+    }
     case EventType::checkpoint:
       if (event.body["step"].is_number()) {
         store_.record_checkpoint(attempt, event.body["step"].get<std::int64_t>());

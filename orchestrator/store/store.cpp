@@ -71,6 +71,10 @@ int read_user_version(sqlite3* db) {
   return static_cast<int>(stmt.int64(0));
 }
 
+/// The message of an ending attempt: ?3, after the note its hello left (record_worker_hello).
+constexpr std::string_view kKeepNote =
+    "CASE WHEN message = '' THEN ?3 WHEN ?3 = '' THEN message ELSE message || '; ' || ?3 END";
+
 constexpr std::string_view kJobColumns =
     "j.job_id, j.status, j.N, j.P, j.mu_ext, j.realization, j.seed, j.spec, j.job_dir, "
     "j.attempts, j.cost, j.message, j.last_checkpoint_step, "
@@ -606,8 +610,9 @@ void Store::end_attempt(std::int64_t attempt_id, std::optional<int> exit_code,
                        " is set by record_result");
     }
   }
-  Statement end(db_, with_now("UPDATE attempts SET ended_at = $NOW, exit_code = ?, outcome = ?, "
-                              "message = ? WHERE attempt_id = ?"));
+  Statement end(db_, with_now("UPDATE attempts SET ended_at = $NOW, exit_code = ?1, outcome = ?2, "
+                              "message = " +
+                              std::string(kKeepNote) + " WHERE attempt_id = ?4"));
   std::optional<std::int64_t> code;
   if (exit_code) code = *exit_code;
   end.bind(1, code).bind(2, outcome).bind(3, message).bind(4, attempt_id).run();
@@ -654,11 +659,13 @@ void Store::set_job_dir(const std::string& job_id, const std::filesystem::path& 
 }
 
 void Store::record_worker_hello(std::int64_t attempt_id, const std::string& worker,
-                                const std::string& lammps_version) {
+                                const std::string& lammps_version, const std::string& note) {
   Transaction tx(db_);
   find_attempt(db_, attempt_id);
-  Statement stmt(db_, "UPDATE attempts SET worker = ?, lammps_version = ? WHERE attempt_id = ?");
-  stmt.bind(1, worker).bind(2, lammps_version).bind(3, attempt_id).run();
+  Statement stmt(db_,
+                 "UPDATE attempts SET worker = ?1, lammps_version = ?2, message = CASE WHEN ?3 = "
+                 "'' THEN message ELSE ?3 END WHERE attempt_id = ?4");
+  stmt.bind(1, worker).bind(2, lammps_version).bind(3, note).bind(4, attempt_id).run();
   tx.commit();
 }
 
@@ -825,8 +832,9 @@ void Store::record_result(std::int64_t attempt_id, const std::string& job_id,
   insert.run();
 
   Statement end(db_, with_now("UPDATE attempts SET ended_at = $NOW, outcome = 'result', "
-                              "message = ? WHERE attempt_id = ?"));
-  end.bind(1, result.reason).bind(2, attempt_id).run();
+                              "message = " +
+                              std::string(kKeepNote) + " WHERE attempt_id = ?4"));
+  end.bind(3, result.reason).bind(4, attempt_id).run();
   Statement job(db_, "UPDATE jobs SET status = ?, message = ? WHERE job_id = ?");
   job.bind(1, to_string(status)).bind(2, result.reason).bind(3, job_id).run();
   tx.commit();

@@ -30,6 +30,9 @@
 //               appends "mu_ext seed" to $RHEO_FAKE_PROBE_LOG when set.
 //   bad-checkpoint  with --resume: an error event of kind "checkpoint" naming fake.state, exit
 //               1 (a corrupt checkpoint); without --resume: like succeed
+//   older-checkpoint  with --resume: hello says it resumed from checkpoint.prev.json because the
+//               newest checkpoint was unusable (as the real worker's fallback does), then like
+//               succeed
 // SIGTERM/SIGINT (all modes but hang-hard): write fake.state, emit a checkpoint event, exit 75.
 // --resume continues from fake.state. Every completed run appends one line to
 // <job_dir>/completions.log (tests check that no job completes twice).
@@ -334,14 +337,20 @@ int main(int argc, char** argv) {
   std::cerr << "fake worker pid " << ::getpid() << " mode " << job.mode
             << (job.resume ? " (resume)" : "") << '\n';
 
-  emit(rheo::EventType::hello, {{"protocol", rheo::kProtocolVersion},
-                                {"worker", "rheosweep-fake-worker"},
-                                {"lammps_version", "none"},
-                                {"job_id", job.spec.job_id},
-                                {"pid", ::getpid()},
-                                {"resumed", job.resume}});
-
   const std::string& mode = job.mode;
+  nlohmann::json hello = {{"protocol", rheo::kProtocolVersion},
+                          {"worker", "rheosweep-fake-worker"},
+                          {"lammps_version", "none"},
+                          {"job_id", job.spec.job_id},
+                          {"pid", ::getpid()},
+                          {"resumed", job.resume}};
+  if (mode == "older-checkpoint" && job.resume) {
+    hello["resumed_from"] = "checkpoint.prev.json";
+    hello["checkpoint_fallback"] =
+        (job.dir / "checkpoint.json").string() + ": unusable checkpoint: truncated";
+  }
+  emit(rheo::EventType::hello, hello);
+
   if (mode == "bad-checkpoint") {
     if (!job.resume) return run_to_result(job, "done");
     emit(rheo::EventType::error,
@@ -349,7 +358,9 @@ int main(int argc, char** argv) {
           {"kind", "checkpoint"}});
     return rheo::kExitFailed;
   }
-  if (mode == "succeed" || mode == "slow" || mode == "rheology") return run_to_result(job, "done");
+  if (mode == "succeed" || mode == "slow" || mode == "rheology" || mode == "older-checkpoint") {
+    return run_to_result(job, "done");
+  }
   if (mode == "arrest") return run_to_result(job, "arrested");
   if (mode == "garbage") {
     std::cout << "this is not JSON\n{\"v\":1,\"event\":\"nonsense\"}\n[1,2,3]\n" << std::flush;

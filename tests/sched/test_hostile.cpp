@@ -572,6 +572,34 @@ TEST(Hostile, AnUnusableJobDirectoryFailsThatJobOnly) {
   EXPECT_EQ(read_bytes(broken), "not a directory\n");
 }
 
+TEST(Hostile, AResumeFromTheOlderCheckpointIsRecordedInTheAttempt) {
+  Sweep s;
+  s.write_campaign({0.1});
+  s.env["RHEO_FAKE_SECONDS"] = "3";
+  auto first = s.start_run();
+  const auto end = std::chrono::steady_clock::now() + 20s;
+  while (s.poll_scalar("SELECT count(*) FROM jobs WHERE last_checkpoint_step IS NOT NULL") < 1 &&
+         std::chrono::steady_clock::now() < end) {
+    std::this_thread::sleep_for(20ms);
+  }
+  first->signal(SIGTERM);
+  ASSERT_EQ(first->wait(20s), 143) << first->err();
+  s.env["RHEO_FAKE_SECONDS"] = "0";
+  s.env["RHEO_FAKE_MODE"] = "older-checkpoint";
+  auto again = s.start_run();
+  ASSERT_EQ(again->wait(60s), 0) << again->err();
+  const auto attempts = s.rows("SELECT outcome, message FROM attempts ORDER BY attempt_id");
+  ASSERT_EQ(attempts.size(), 2u);
+  EXPECT_EQ(attempts[1][0], "result");
+  const std::string message = attempts[1][1].get<std::string>();
+  EXPECT_TRUE(contains(message,
+                       "resumed from checkpoint.prev.json (the newest checkpoint was "
+                       "unusable: "))
+      << message;
+  EXPECT_TRUE(contains(again->err(), "resumed from checkpoint.prev.json")) << again->err();
+  expect_each_job_done_once(s, 1);
+}
+
 // --- 13. query / export bounds -------------------------------------------------------------
 
 TEST(Hostile, EndlessQueriesStopAtTheRowCapOrTheTimeout) {

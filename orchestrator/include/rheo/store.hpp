@@ -269,9 +269,11 @@ class Store {
   /// Points job JOB_ID at directory DIR (the sweep folder was moved: job directories live next
   /// to the database). Refused (StoreError) while the job has an open attempt.
   void set_job_dir(const std::string& job_id, const std::filesystem::path& dir);
-  /// Provenance from the worker's `hello` event.
+  /// Provenance from the worker's `hello` event. A non-empty NOTE (the worker resumed from an
+  /// older checkpoint because the newest was unusable) becomes the attempt's message while it
+  /// runs, and is kept before whatever message the attempt ends with ("NOTE; MESSAGE").
   void record_worker_hello(std::int64_t attempt_id, const std::string& worker,
-                           const std::string& lammps_version);
+                           const std::string& lammps_version, const std::string& note = "");
   /// Every attempt of JOB_ID, oldest first.
   std::vector<AttemptRow> attempts(const std::string& job_id) const;
 
