@@ -40,3 +40,5 @@ measure "query --format csv, $rows rows" "$rheosweep" query --db "$work/s.db" "$
 measure "query --format json, $rows rows" "$rheosweep" query --db "$work/s.db" "$cte" --format json --max-rows 0
 measure "export --view runs (csv, 10^5 rows) to stdout" "$rheosweep" export --db "$work/s.db" --format csv
 measure "export --view runs (json, 10^5 rows) --out FILE" "$rheosweep" export --db "$work/s.db" --format json --out "$work/runs.json"
+# For comparison, the one format that still collects its rows (column widths need them all).
+measure "query --format table (collected), $rows rows" "$rheosweep" query --db "$work/s.db" "$cte" --max-rows 0
