@@ -157,6 +157,17 @@ struct Sweep {
     return r.empty() ? -1 : r[0][0].get<std::int64_t>();
   }
   /// scalar(), or -1 while the database does not exist or has no schema yet.
+  /// Polls SQL (a count) every 20 ms until it reaches AT_LEAST or LIMIT passes; returns whether
+  /// it did.
+  bool wait_for(const std::string& sql, std::int64_t at_least,
+                std::chrono::milliseconds limit) const {
+    const auto end = std::chrono::steady_clock::now() + limit;
+    while (poll_scalar(sql) < at_least) {
+      if (std::chrono::steady_clock::now() >= end) return false;
+      std::this_thread::sleep_for(std::chrono::milliseconds(20));
+    }
+    return true;
+  }
   std::int64_t poll_scalar(const std::string& sql) const {
     if (!fs::exists(db)) return -1;
     try {

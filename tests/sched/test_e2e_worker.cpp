@@ -71,12 +71,10 @@ TEST(EndToEnd, RealWorkerCheckpointsOnSigintAndResumes) {
                                 "--worker", RHEOSWEEP_WORKER_EXE};
   auto first = s.start(args);
   // Until the worker has said hello (it is running LAMMPS), then SIGINT the orchestrator.
-  const auto end = std::chrono::steady_clock::now() + 60s;
-  while (s.poll_scalar("SELECT count(*) FROM attempts WHERE worker IS NOT NULL AND "
-                       "worker <> ''") < 1 &&
-         std::chrono::steady_clock::now() < end) {
-    std::this_thread::sleep_for(20ms);
-  }
+  s.wait_for(
+      "SELECT count(*) FROM attempts WHERE worker IS NOT NULL AND "
+      "worker <> ''",
+      1, 60s);
   std::this_thread::sleep_for(300ms);
   first->signal(SIGINT);
   auto rc = first->wait(60s);

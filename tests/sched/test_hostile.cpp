@@ -118,6 +118,18 @@ std::string last_attempt_message(const Sweep& s) {
   return r.empty() ? "" : r[0][0].get<std::string>();
 }
 
+/// One job (mu_ext 0.1) run by the fake worker until its first checkpoint, then SIGTERM: the
+/// job is left pending with a checkpoint to resume from.
+void stop_after_the_first_checkpoint(Sweep& s) {
+  s.write_campaign({0.1});
+  s.env["RHEO_FAKE_SECONDS"] = "3";
+  auto first = s.start_run();
+  ASSERT_TRUE(
+      s.wait_for("SELECT count(*) FROM jobs WHERE last_checkpoint_step IS NOT NULL", 1, 20s));
+  first->signal(SIGTERM);
+  ASSERT_EQ(first->wait(20s), 143) << first->err();
+}
+
 }  // namespace
 
 // --- 1. export onto the database ---------------------------------------------------------
@@ -574,16 +586,7 @@ TEST(Hostile, AnUnusableJobDirectoryFailsThatJobOnly) {
 
 TEST(Hostile, AResumeFromTheOlderCheckpointIsRecordedInTheAttempt) {
   Sweep s;
-  s.write_campaign({0.1});
-  s.env["RHEO_FAKE_SECONDS"] = "3";
-  auto first = s.start_run();
-  const auto end = std::chrono::steady_clock::now() + 20s;
-  while (s.poll_scalar("SELECT count(*) FROM jobs WHERE last_checkpoint_step IS NOT NULL") < 1 &&
-         std::chrono::steady_clock::now() < end) {
-    std::this_thread::sleep_for(20ms);
-  }
-  first->signal(SIGTERM);
-  ASSERT_EQ(first->wait(20s), 143) << first->err();
+  ASSERT_NO_FATAL_FAILURE(stop_after_the_first_checkpoint(s));
   s.env["RHEO_FAKE_SECONDS"] = "0";
   s.env["RHEO_FAKE_MODE"] = "older-checkpoint";
   auto again = s.start_run();
@@ -684,11 +687,7 @@ TEST(Hostile, AJobDirectoryIsWrittenWhenItsJobLaunchesNotBefore) {
   s.write_campaign({0.1, 0.2, 0.3});
   s.env["RHEO_FAKE_SECONDS"] = "30";
   auto run = s.start_run({"-j", "1"});
-  const auto end = std::chrono::steady_clock::now() + 20s;
-  while (s.poll_scalar("SELECT count(*) FROM attempts") < 1 &&
-         std::chrono::steady_clock::now() < end) {
-    std::this_thread::sleep_for(20ms);
-  }
+  s.wait_for("SELECT count(*) FROM attempts", 1, 20s);
   int with_job_file = 0;
   for (const double mu : {0.1, 0.2, 0.3})
     with_job_file += fs::exists(s.job_dir_of_mu(mu) / "JOB.json");
@@ -725,16 +724,7 @@ TEST(Hostile, GridsAboveTheCapAreRefusedBeforeExpansion) {
 
 TEST(Hostile, AMovedSweepFolderResumesFromItsCheckpointsAtTheNewPlace) {
   Sweep s;
-  s.write_campaign({0.1});
-  s.env["RHEO_FAKE_SECONDS"] = "3";
-  auto first = s.start_run();
-  const auto end = std::chrono::steady_clock::now() + 20s;
-  while (s.poll_scalar("SELECT count(*) FROM jobs WHERE last_checkpoint_step IS NOT NULL") < 1 &&
-         std::chrono::steady_clock::now() < end) {
-    std::this_thread::sleep_for(20ms);
-  }
-  first->signal(SIGTERM);
-  ASSERT_EQ(first->wait(20s), 143) << first->err();
+  ASSERT_NO_FATAL_FAILURE(stop_after_the_first_checkpoint(s));
   const fs::path old_jobs = s.db.string() + ".jobs";
   const fs::path moved = s.dir.path() / "moved";
   fs::create_directories(moved);
@@ -762,11 +752,7 @@ TEST(Hostile, ADatabaseLockedPastTheBusyTimeoutStopsTheRunGracefully) {
                       RHEO_FAKE_WORKER, "-j", "2", "--retry-delay", "1", "--kill-grace", "10"});
   // Once the crash is recorded, another client takes the write lock and keeps it: the retry's
   // begin_attempt waits the 10 s busy timeout and fails.
-  const auto end = std::chrono::steady_clock::now() + 15s;
-  while (s.poll_scalar("SELECT count(*) FROM attempts WHERE outcome = 'crashed'") < 1 &&
-         std::chrono::steady_clock::now() < end) {
-    std::this_thread::sleep_for(10ms);
-  }
+  s.wait_for("SELECT count(*) FROM attempts WHERE outcome = 'crashed'", 1, 15s);
   ASSERT_EQ(s.scalar("SELECT count(*) FROM attempts WHERE outcome = 'crashed'"), 1) << run->err();
   const auto hang_pid =
       s.rows("SELECT pid FROM attempts WHERE ended_at IS NULL AND pid > 0")[0][0].get<pid_t>();
@@ -794,16 +780,7 @@ TEST(Hostile, ADatabaseLockedPastTheBusyTimeoutStopsTheRunGracefully) {
 
 TEST(Hostile, AnUnusableCheckpointFallsBackToAFreshStartRecordedInTheAttempt) {
   Sweep s;
-  s.write_campaign({0.1});
-  s.env["RHEO_FAKE_SECONDS"] = "3";
-  auto first = s.start_run();
-  const auto end = std::chrono::steady_clock::now() + 20s;
-  while (s.poll_scalar("SELECT count(*) FROM jobs WHERE last_checkpoint_step IS NOT NULL") < 1 &&
-         std::chrono::steady_clock::now() < end) {
-    std::this_thread::sleep_for(20ms);
-  }
-  first->signal(SIGTERM);
-  ASSERT_EQ(first->wait(20s), 143) << first->err();
+  ASSERT_NO_FATAL_FAILURE(stop_after_the_first_checkpoint(s));
   // The worker finds its checkpoint unusable when resuming (kind "checkpoint").
   s.env["RHEO_FAKE_SECONDS"] = "0";
   s.env["RHEO_FAKE_MODE"] = "bad-checkpoint";

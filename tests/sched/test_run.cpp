@@ -127,11 +127,7 @@ TEST(Run, SecondRunOnABusyDatabaseExitsAtOnceAndSigintStopsCleanly) {
       << err;
 
   // Wait until both slots run, then SIGINT: workers checkpoint, exit 130, DB consistent.
-  const auto end = std::chrono::steady_clock::now() + 10s;
-  while (s.poll_scalar("SELECT count(*) FROM attempts WHERE pid > 0 AND ended_at IS NULL") < 2 &&
-         std::chrono::steady_clock::now() < end) {
-    std::this_thread::sleep_for(20ms);
-  }
+  s.wait_for("SELECT count(*) FROM attempts WHERE pid > 0 AND ended_at IS NULL", 2, 10s);
   first->signal(SIGINT);
   auto stopped = first->wait(20s);
   ASSERT_TRUE(stopped);
@@ -151,11 +147,7 @@ TEST(Run, SigtermStopsAndTheSameCommandResumesFromCheckpoints) {
   s.env["RHEO_FAKE_SECONDS"] = "3";
   auto first = s.start_run({"-j", "2"});
   // Until each job wrote its first interval checkpoint (a quarter of 3 s).
-  const auto end = std::chrono::steady_clock::now() + 15s;
-  while (s.poll_scalar("SELECT count(*) FROM jobs WHERE last_checkpoint_step IS NOT NULL") < 2 &&
-         std::chrono::steady_clock::now() < end) {
-    std::this_thread::sleep_for(20ms);
-  }
+  s.wait_for("SELECT count(*) FROM jobs WHERE last_checkpoint_step IS NOT NULL", 2, 15s);
   first->signal(SIGTERM);
   ASSERT_EQ(first->wait(20s), 143) << first->err();
   EXPECT_EQ(s.scalar("SELECT count(*) FROM attempts WHERE ended_at IS NULL"), 0);
