@@ -149,7 +149,7 @@ int cmd_plan(const fs::path& file, const std::optional<fs::path>& db, bool as_js
         listed.insert(campaign.jobs[k].job_id);
       }
       if (id) {
-        for (const auto& row : store->runnable_jobs(*id)) {
+        for (const auto& row : store->runnable_jobs(*id, /*with_spec=*/false)) {
           if (listed.insert(row.job_id).second) to_run.push_back(rheo::remaining_job(row));
         }
       }
@@ -307,9 +307,10 @@ json placement_and_cost(const rheo::Store& store, std::int64_t id) {
                        {"probes", p.probes},
                        {"reason", p.reason}});
   }
-  return {{"targets", targets},
-          {"remaining",
-           remaining_cost(*campaign, &store, id, remaining_jobs(store.runnable_jobs(id)))}};
+  return {
+      {"targets", targets},
+      {"remaining", remaining_cost(*campaign, &store, id,
+                                   remaining_jobs(store.runnable_jobs(id, /*with_spec=*/false)))}};
 }
 
 void print_placement_and_cost(const json& extra) {

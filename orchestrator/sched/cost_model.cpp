@@ -125,12 +125,8 @@ RemainingJob remaining_job(const PlannedJob& job) {
 
 RemainingJob remaining_job(const JobRow& row) {
   const RunParams defaults;
-  RemainingJob job{row.P, row.N, row.mu_ext, defaults.min_steps, defaults.max_steps};
-  if (const auto run = row.spec.find("run"); run != row.spec.end() && run->is_object()) {
-    job.min_steps = run->value("min_steps", defaults.min_steps);
-    job.max_steps = run->value("max_steps", defaults.max_steps);
-  }
-  return job;
+  return {row.P, row.N, row.mu_ext, row.min_steps > 0 ? row.min_steps : defaults.min_steps,
+          row.max_steps > 0 ? row.max_steps : defaults.max_steps};
 }
 
 CostEstimate estimate_remaining(const Campaign& campaign, const CostModel& model,

@@ -78,12 +78,16 @@ constexpr std::string_view kKeepNote =
 constexpr std::string_view kJobColumns =
     "j.job_id, j.status, j.N, j.P, j.mu_ext, j.realization, j.seed, j.spec, j.job_dir, "
     "j.attempts, j.cost, j.message, j.last_checkpoint_step, "
-    "coalesce(json_extract(j.spec, '$.mpi_ranks'), 1)";
+    "coalesce(json_extract(j.spec, '$.mpi_ranks'), 1), "
+    "coalesce(json_extract(j.spec, '$.run.min_steps'), 0), "
+    "coalesce(json_extract(j.spec, '$.run.max_steps'), 0)";
 /// kJobColumns with the spec left out (NULL).
 constexpr std::string_view kJobColumnsWithoutSpec =
     "j.job_id, j.status, j.N, j.P, j.mu_ext, j.realization, j.seed, NULL, j.job_dir, "
     "j.attempts, j.cost, j.message, j.last_checkpoint_step, "
-    "coalesce(json_extract(j.spec, '$.mpi_ranks'), 1)";
+    "coalesce(json_extract(j.spec, '$.mpi_ranks'), 1), "
+    "coalesce(json_extract(j.spec, '$.run.min_steps'), 0), "
+    "coalesce(json_extract(j.spec, '$.run.max_steps'), 0)";
 
 JobRow read_job(const Statement& stmt) {
   JobRow row;
@@ -101,6 +105,8 @@ JobRow read_job(const Statement& stmt) {
   row.message = stmt.text(11);
   row.has_checkpoint = !stmt.is_null(12);
   row.mpi_ranks = static_cast<int>(stmt.int64(13));
+  row.min_steps = stmt.int64(14);
+  row.max_steps = stmt.int64(15);
   return row;
 }
 
@@ -410,13 +416,30 @@ std::string Store::integrity_check() const {
 std::vector<PlanEntry> Store::plan(const Campaign& campaign) const {
   std::vector<PlanEntry> entries;
   entries.reserve(campaign.jobs.size());
+  // The jobs already linked to the campaign in one scan; any other job by its key.
+  std::unordered_map<std::string, std::pair<std::string, std::int64_t>> linked;
+  {
+    Statement scan(db_,
+                   "SELECT j.job_id, j.status, j.attempts FROM campaigns c JOIN campaign_jobs cj "
+                   "ON cj.campaign_id = c.campaign_id JOIN jobs j ON j.job_id = cj.job_id "
+                   "WHERE c.name = ?");
+    scan.bind(1, campaign.name);
+    while (scan.step()) linked.emplace(scan.text(0), std::make_pair(scan.text(1), scan.int64(2)));
+  }
   Statement stmt(db_, "SELECT status, attempts FROM jobs WHERE job_id = ?");
   for (const PlannedJob& planned : campaign.jobs) {
     PlanEntry entry{planned.job_id, PlanEntry::Kind::new_job, JobStatus::pending};
-    stmt.bind(1, planned.job_id);
-    if (stmt.step()) {
-      entry.status = job_status_from_string(stmt.text(0));
-      const std::int64_t attempts = stmt.int64(1);
+    std::optional<std::pair<std::string, std::int64_t>> found;
+    if (const auto it = linked.find(planned.job_id); it != linked.end()) {
+      found = it->second;
+    } else {
+      stmt.bind(1, planned.job_id);
+      if (stmt.step()) found = std::make_pair(stmt.text(0), stmt.int64(1));
+      stmt.reset();
+    }
+    if (found) {
+      entry.status = job_status_from_string(found->first);
+      const std::int64_t attempts = found->second;
       if (entry.status == JobStatus::failed) {
         entry.kind = PlanEntry::Kind::rerun;
       } else if (is_terminal(entry.status)) {
@@ -425,7 +448,6 @@ std::vector<PlanEntry> Store::plan(const Campaign& campaign) const {
         entry.kind = PlanEntry::Kind::resume;
       }
     }
-    stmt.reset();
     entries.push_back(entry);
   }
   return entries;

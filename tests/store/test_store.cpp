@@ -317,6 +317,12 @@ TEST_F(StoreTest, StoredSpecIsTheSpecDocumentOfEveryJobAndAnUnchangedSyncKeepsTh
   for (const auto& row : store->runnable_jobs(*id, false)) {
     EXPECT_TRUE(row.spec.is_null());
     EXPECT_EQ(row.mpi_ranks, row.N == 1000 ? 2 : 1);
+    const auto job = store->job(row.job_id);
+    EXPECT_EQ(row.min_steps, job->spec.at("run").at("min_steps").get<std::int64_t>());
+    EXPECT_EQ(row.max_steps, job->spec.at("run").at("max_steps").get<std::int64_t>());
+    if (row.N == 1000 && row.mu_ext > 0) {
+      EXPECT_EQ(row.max_steps, 12345);
+    }
   }
 }
 

@@ -64,7 +64,8 @@ struct RemainingJob {
 };
 /// The job of a campaign (its typed spec).
 RemainingJob remaining_job(const PlannedJob& job);
-/// The job of a database row (the run bounds of its stored spec, validated when it was made).
+/// The job of a database row (JobRow::min_steps/max_steps, read from its stored spec; the
+/// defaults where the spec has none).
 RemainingJob remaining_job(const JobRow& row);
 
 /// Remaining cost of CAMPAIGN: RUNNABLE jobs, and for each I target or boundary that is still

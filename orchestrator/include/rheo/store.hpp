@@ -42,6 +42,7 @@ struct JobRow {
   std::uint32_t seed = 0;
   nlohmann::json spec;  ///< JOB.json document (without job_dir); null when read without it
   int mpi_ranks = 1;    ///< the spec's mpi_ranks
+  std::int64_t min_steps = 0, max_steps = 0;  ///< the spec's run bounds
   std::string job_dir;
   int attempts = 0;  ///< attempts started so far
   double cost = 0;
