@@ -2,7 +2,8 @@
 # Scale benchmark (issue 8, item 15): a campaign of JOBS jobs (default 100000). Prints the wall
 # time of `rheosweep plan` on a fresh database, and of `rheosweep run` from its start to the
 # start of its first worker (a stub that notes the time and exits 75, "checkpointed"; the run
-# is then stopped with SIGINT). Targets: plan under 2 s, first worker under 5 s.
+# is then stopped with SIGINT), then `plan --db` and `status` against that database. Targets:
+# plan under 2 s, first worker under 5 s.
 #
 # Usage: bench/scale/bench_scale.sh BUILD_DIR [JOBS]
 set -euo pipefail
@@ -63,3 +64,12 @@ done
 t1=$(head -1 "$BENCH_FIRST_WORKER")
 kill -INT "$pid"; wait "$pid" || true
 echo "run to its first worker (same database again): $(echo "$t1 - $t0" | bc) s"
+
+t0=$(now)
+"$rheosweep" plan "$work/campaign.json" --db "$work/run.db" > /dev/null
+t1=$(now)
+echo "plan against that database: $(echo "$t1 - $t0" | bc) s"
+t0=$(now)
+"$rheosweep" status --db "$work/run.db" > /dev/null
+t1=$(now)
+echo "status of that database: $(echo "$t1 - $t0" | bc) s"
