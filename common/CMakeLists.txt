@@ -13,6 +13,7 @@ add_library(rheo_common STATIC
   src/util/atomic_file.cpp
   src/util/search_path.cpp
   src/util/substitute.cpp
+  src/util/json_splice.cpp
   src/steady_estimator.cpp
   src/run_analysis.cpp
   src/jamming.cpp

@@ -1,6 +1,5 @@
 #include <bit>
 #include <cstdio>
-#include <stdexcept>
 #include <string_view>
 
 #include "rheo/campaign.hpp"
@@ -52,51 +51,28 @@ nlohmann::json job_identity(const JobSpec& spec) {
 
 namespace {
 
-std::uint64_t fnv1a(std::uint64_t hash, std::string_view bytes) {
-  for (const unsigned char byte : bytes) {
+std::string id_text(std::string_view dump) {
+  std::uint64_t hash = kFnvOffset;
+  for (const unsigned char byte : dump) {
     hash ^= byte;
     hash *= kFnvPrime;
   }
-  return hash;
-}
-
-std::string id_text(std::uint64_t fnv) {
   char text[17];
-  std::snprintf(text, sizeof text, "%016llx", static_cast<unsigned long long>(splitmix64(fnv)));
+  std::snprintf(text, sizeof text, "%016llx", static_cast<unsigned long long>(splitmix64(hash)));
   return text;
 }
 
 }  // namespace
 
 std::string job_id_from_identity(const nlohmann::json& identity) {
-  return id_text(fnv1a(kFnvOffset, identity.dump()));
+  return id_text(identity.dump());
 }
 
-PointIdentity::PointIdentity(const nlohmann::json& state_identity) {
-  // Markers no number can be: the dump is cut at them. The keys of a dump are sorted, so
-  // "mu_ext" comes before "seed".
-  nlohmann::json marked = state_identity;
-  marked["mu_ext"] = "\x01mu_ext\x01";
-  marked["seed"] = "\x01seed\x01";
-  const std::string text = marked.dump();
-  const std::string mu_marker = nlohmann::json("\x01mu_ext\x01").dump();
-  const std::string seed_marker = nlohmann::json("\x01seed\x01").dump();
-  const std::size_t mu_at = text.find(mu_marker);
-  const std::size_t seed_at = text.find(seed_marker);
-  if (mu_at == std::string::npos || seed_at == std::string::npos || seed_at < mu_at) {
-    throw std::logic_error("PointIdentity: identity without mu_ext before seed");
-  }
-  before_mu_ext_ = text.substr(0, mu_at);
-  before_seed_ = text.substr(mu_at + mu_marker.size(), seed_at - mu_at - mu_marker.size());
-  after_seed_ = text.substr(seed_at + seed_marker.size());
-}
+PointIdentity::PointIdentity(const nlohmann::json& state_identity)
+    : identity_(state_identity, {"mu_ext", "seed"}) {}
 
 std::string PointIdentity::job_id(double mu_ext, std::uint32_t seed) const {
-  std::uint64_t hash = fnv1a(kFnvOffset, before_mu_ext_);
-  hash = fnv1a(hash, nlohmann::json(mu_ext == 0.0 ? 0.0 : mu_ext).dump());
-  hash = fnv1a(hash, before_seed_);
-  hash = fnv1a(hash, nlohmann::json(seed).dump());
-  return id_text(fnv1a(hash, after_seed_));
+  return id_text(identity_.fill({mu_ext == 0.0 ? 0.0 : mu_ext, seed}));
 }
 
 std::uint32_t derive_seed(std::uint64_t campaign_seed, double P, std::int64_t N, double mu_ext,

@@ -9,6 +9,7 @@
 #include <utility>
 
 #include "rheo/campaign.hpp"
+#include "rheo/util/json_splice.hpp"
 #include "sqlite.hpp"
 
 namespace rheo::store_detail {
@@ -27,19 +28,16 @@ class CampaignJobInserter {
   void add(const PlannedJob& planned);
 
  private:
-  /// The stored spec document (to_json of the spec without job_dir) of the jobs of one state
-  /// and kind, dumped once around their job_id, mu_ext and seed: within one campaign these are
-  /// all that differs between them (expand_jobs and planned_job give every job of a state the
-  /// state's N, P, mpi_ranks, protocol and run).
-  struct SpecTemplate {
-    std::string before_job_id, before_mu_ext, before_seed, after_seed;
-  };
+  /// The stored spec document (to_json of the spec without job_dir). Within one campaign the
+  /// jobs of one state and kind differ only in job_id, mu_ext and seed (expand_jobs and
+  /// planned_job give each the state's N, P, mpi_ranks, protocol and run): one dump per state
+  /// and kind, open at those three.
   std::string spec_document(const PlannedJob& planned);
 
   sql::Statement insert_job_, link_;
   std::int64_t campaign_id_;
   std::filesystem::path jobs_root_;
-  std::map<std::pair<std::size_t, int>, SpecTemplate> templates_;  ///< by (state, kind)
+  std::map<std::pair<std::size_t, int>, util::JsonSplice> documents_;  ///< by (state, kind)
 };
 
 }  // namespace rheo::store_detail

@@ -1130,39 +1130,13 @@ CampaignJobInserter::CampaignJobInserter(sqlite3* db, std::int64_t campaign_id,
 std::string CampaignJobInserter::spec_document(const PlannedJob& planned) {
   const JobSpec& spec = planned.spec;
   const auto key = std::make_pair(planned.state_index, static_cast<int>(spec.kind));
-  auto it = templates_.find(key);
-  if (it == templates_.end()) {
-    // Markers no value of these fields can be; the dump's keys are sorted, so job_id comes
-    // before mu_ext, and mu_ext before seed.
-    nlohmann::json marked = to_json(spec);
-    marked.erase("job_dir");
-    marked["job_id"] = "\x01job_id\x01";
-    marked["mu_ext"] = "\x01mu_ext\x01";
-    marked["seed"] = "\x01seed\x01";
-    const std::string text = marked.dump();
-    std::vector<std::size_t> cuts, ends;
-    for (const char* marker : {"\x01job_id\x01", "\x01mu_ext\x01", "\x01seed\x01"}) {
-      const std::string quoted = nlohmann::json(marker).dump();
-      const std::size_t at = text.find(quoted);
-      if (at == std::string::npos || (!ends.empty() && at < ends.back())) {
-        throw StoreError("job " + planned.job_id + ": spec document without job_id, mu_ext, seed");
-      }
-      cuts.push_back(at);
-      ends.push_back(at + quoted.size());
-    }
-    SpecTemplate t{text.substr(0, cuts[0]), text.substr(ends[0], cuts[1] - ends[0]),
-                   text.substr(ends[1], cuts[2] - ends[1]), text.substr(ends[2])};
-    it = templates_.emplace(key, std::move(t)).first;
+  auto it = documents_.find(key);
+  if (it == documents_.end()) {
+    nlohmann::json document = to_json(spec);
+    document.erase("job_dir");
+    it = documents_.emplace(key, util::JsonSplice(document, {"job_id", "mu_ext", "seed"})).first;
   }
-  const SpecTemplate& t = it->second;
-  std::string document = t.before_job_id;
-  document += nlohmann::json(planned.job_id).dump();
-  document += t.before_mu_ext;
-  document += nlohmann::json(spec.mu_ext).dump();
-  document += t.before_seed;
-  document += nlohmann::json(spec.seed).dump();
-  document += t.after_seed;
-  return document;
+  return it->second.fill({planned.job_id, spec.mu_ext, spec.seed});
 }
 
 void CampaignJobInserter::add(const PlannedJob& planned) {

@@ -10,6 +10,7 @@
 
 #include "rheo/backend_settings.hpp"
 #include "rheo/job_spec.hpp"
+#include "rheo/util/json_splice.hpp"
 
 namespace rheo {
 
@@ -130,7 +131,7 @@ class PointIdentity {
   std::string job_id(double mu_ext, std::uint32_t seed) const;
 
  private:
-  std::string before_mu_ext_, before_seed_, after_seed_;
+  util::JsonSplice identity_;  ///< open at mu_ext and seed
 };
 
 /// Seed of realization REALIZATION at (P, N, mu_ext) of a campaign seeded CAMPAIGN_SEED, in
