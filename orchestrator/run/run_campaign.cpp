@@ -99,9 +99,6 @@ int run_campaign(const RunOptions& options) {
   rows.reserve(runnable.size());
   std::vector<ScheduledJob> jobs;
   std::size_t relocated = 0;
-  // The job to schedule for R, or nothing when it needs no run (a result kept on disk was
-  // recorded). Its directory and JOB.json are made when it launches (StoreSink::on_prepare),
-  // so that a run of 10^5 jobs starts its first worker without writing the others' files.
   // The job directories under the jobs root, listed once: a job whose directory is not among
   // them has no result.json to look for (10^5 fresh jobs cost one directory read, not 10^5
   // stat calls).
@@ -116,7 +113,10 @@ int run_campaign(const RunOptions& options) {
   auto may_exist = [&](const fs::path& dir) {
     return dir.parent_path() != jobs_root || present.count(dir.filename().string()) != 0;
   };
-  auto prepare = [&](JobRow&& r) -> std::optional<ScheduledJob> {
+  // The job to schedule for R, or nothing when it needs no run (a result kept on disk was
+  // recorded). Its directory and JOB.json are made when it launches (StoreSink::on_prepare),
+  // so that a run of 10^5 jobs starts its first worker without writing the others' files.
+  auto prepare = [&](const JobRow& r) -> std::optional<ScheduledJob> {
     // The recorded job directory while it exists. One that is gone while DB.jobs/<job_id>
     // beside the database exists means the sweep folder was moved (`mv`): the job continues
     // there, from the checkpoints found there, instead of from scratch at the old path.
@@ -142,13 +142,15 @@ int run_campaign(const RunOptions& options) {
     job.N = r.N;
     job.ranks = ranks;
     if (!backend.slurm() && ranks > 1) job.launcher = mpi_launcher(options, ranks);
-    rows.emplace(r.job_id, std::move(r));
     return job;
   };
   std::set<std::string> scheduled;
   for (auto& r : runnable) {
     scheduled.insert(r.job_id);
-    if (auto job = prepare(std::move(r))) jobs.push_back(std::move(*job));
+    if (auto job = prepare(r)) {
+      jobs.push_back(std::move(*job));
+      rows.emplace(r.job_id, std::move(r));
+    }
   }
   runnable.clear();
 
@@ -181,7 +183,7 @@ int run_campaign(const RunOptions& options) {
       auto row = store->job(id);
       if (!row || is_terminal(row->status)) continue;
       progress.add_job(row->cost);
-      if (auto job = prepare(JobRow(*row))) {
+      if (auto job = prepare(*row)) {
         sink.add_row(std::move(*row));
         scheduler.add(std::move(*job));
         ++added;
