@@ -7,6 +7,7 @@ add_library(rheo_worker_lib STATIC
   src/series_file.cpp
   src/lammps_input.cpp
   src/run_monitor.cpp
+  src/half_step_velocities.cpp
   src/worker.cpp
 )
 target_include_directories(rheo_worker_lib PUBLIC include)

@@ -84,6 +84,14 @@ RunParams run_from_json(const nlohmann::json& doc, const std::string& pointer) {
     throw SpecError(pointer + "/min_steps", "must be <= max_steps (" + std::to_string(r.max_steps) +
                                                 "), found " + std::to_string(r.min_steps));
   }
+  // The worker's checkpoints go through LAMMPS's `restart N` command, whose N is an int.
+  constexpr std::int64_t kMaxCheckpointedSteps = 2147483647;
+  if (r.checkpoint_interval > 0 && r.max_steps > kMaxCheckpointedSteps) {
+    throw SpecError(pointer + "/max_steps",
+                    "must be <= 2147483647 when checkpoint_interval > 0 (LAMMPS counts the "
+                    "steps between restart files in an int), found " +
+                        std::to_string(r.max_steps));
+  }
   if (r.sample_interval > r.max_steps) {
     throw SpecError(pointer + "/sample_interval", "must be <= max_steps (" +
                                                       std::to_string(r.max_steps) + "), found " +
@@ -148,9 +156,9 @@ nlohmann::json to_json(const ProtocolParams& p) {
 }
 
 nlohmann::json to_json(const PrecisionTargets& p) {
-  return {{"mu_rel_err", p.mu_rel_err},         {"phi_err", p.phi_err},
-          {"I_rel_err", p.I_rel_err},           {"stationarity_z", p.stationarity_z},
-          {"min_blocks", p.min_blocks},         {"block_tau", p.block_tau}};
+  return {{"mu_rel_err", p.mu_rel_err}, {"phi_err", p.phi_err},
+          {"I_rel_err", p.I_rel_err},   {"stationarity_z", p.stationarity_z},
+          {"min_blocks", p.min_blocks}, {"block_tau", p.block_tau}};
 }
 
 nlohmann::json to_json(const JammingCriteria& j) {

@@ -73,7 +73,10 @@ std::vector<std::string> resume_commands(const JobSpec& spec,
   // at the next reneighboring; without this read_restart refuses such a box ("Triclinic box
   // skew is too large"). fix nph's flip restores a small tilt at once.
   c.push_back("box tilt large");
-  c.push_back("read_restart " + lammps_quote(restart_file));
+  // The worker's checkpoints are written between neighbor-list rebuilds (worker.cpp,
+  // kCheckpointStepVariable), so an atom may lie just outside the periodic box: `remap` wraps
+  // it back in (with its image flag) instead of losing it.
+  c.push_back("read_restart " + lammps_quote(restart_file) + " remap");
   auto rest = protocol_commands(spec);
   c.insert(c.end(), rest.begin(), rest.end());
   return c;

@@ -26,6 +26,8 @@
 #include "rheo/protocol.hpp"
 #include "rheo/run_analysis.hpp"
 #include "rheo/series_format.hpp"
+#include "rheo/util/atomic_file.hpp"
+#include "rheo/worker/half_step_velocities.hpp"
 #include "rheo/worker/lammps_input.hpp"
 #include "rheo/worker/placement.hpp"
 #include "rheo/worker/run_monitor.hpp"
@@ -229,6 +231,39 @@ class Lammps {
     for (const auto& l : lines) command(l);
   }
   int version() { return lammps_version(handle_); }
+  void* handle() { return handle_; }
+
+  /// The local atoms' IDs and velocities (LAMMPS's own arrays: valid until the next command).
+  int local_atoms() { return lammps_extract_setting(handle_, "nlocal"); }
+  const int* atom_ids() { return static_cast<const int*>(lammps_extract_atom(handle_, "id")); }
+  double** velocities() { return static_cast<double**>(lammps_extract_atom(handle_, "v")); }
+
+  /// The local atoms' velocities by atom ID (3 per atom, zero for atoms of other ranks).
+  std::vector<double> velocities_by_id(std::int64_t atoms) {
+    std::vector<double> out(static_cast<std::size_t>(3 * atoms), 0.0);
+    const int n = local_atoms();
+    const int* id = atom_ids();
+    double** v = velocities();
+    for (int i = 0; i < n; ++i) {
+      const auto k = static_cast<std::size_t>(3 * (id[i] - 1));
+      out[k] = v[i][0];
+      out[k + 1] = v[i][1];
+      out[k + 2] = v[i][2];
+    }
+    return out;
+  }
+  /// Sets the local atoms' velocities from BY_ID (3 per atom ID, as velocities_by_id).
+  void set_velocities_by_id(const std::vector<double>& by_id) {
+    const int n = local_atoms();
+    const int* id = atom_ids();
+    double** v = velocities();
+    for (int i = 0; i < n; ++i) {
+      const auto k = static_cast<std::size_t>(3 * (id[i] - 1));
+      v[i][0] = by_id[k];
+      v[i][1] = by_id[k + 1];
+      v[i][2] = by_id[k + 2];
+    }
+  }
 
   std::int64_t step() {
     return *static_cast<std::int64_t*>(lammps_extract_global(handle_, "ntimestep"));
@@ -287,6 +322,76 @@ struct Comm {
   void barrier() const {
     if (use_mpi) MPI_Barrier(MPI_COMM_WORLD);
   }
+  /// Rank 0 receives the element-wise sum of VALUES over the ranks (exact where only one rank
+  /// holds a non-zero value, as for per-atom arrays filled by each atom's owner).
+  void sum_to_rank0(std::vector<double>& values) const {
+    if (!use_mpi) return;
+    std::vector<double> total(rank == 0 ? values.size() : 0);
+    MPI_Reduce(values.data(), rank == 0 ? total.data() : nullptr, static_cast<int>(values.size()),
+               MPI_DOUBLE, MPI_SUM, 0, MPI_COMM_WORLD);
+    if (rank == 0) values = std::move(total);
+  }
+};
+
+/// Copies the half-step velocities v(n - 1/2) of the local atoms at the force stage of one
+/// chosen step n (rheo/worker/half_step_velocities.hpp says why a resume needs them). LAMMPS's
+/// fix external calls back after the forces of every step; the copy is made only at the step
+/// asked for, the end of each sampling chunk. The fix applies its (zero) forces only on steps
+/// that are multiples of kApplyEvery, and contributes no energy or virial: the trajectory is
+/// bit for bit the one without it.
+class HalfStepCapture {
+ public:
+  static constexpr const char* kFix = "rheo_vhalf";
+  static constexpr std::int64_t kApplyEvery = 2147483647;
+
+  HalfStepCapture(Lammps& lammps, std::int64_t atoms) : lammps_(lammps), atoms_(atoms) {
+    lammps_.command(std::string("fix ") + kFix + " all external pf/callback 1 " +
+                    std::to_string(kApplyEvery));
+    lammps_.command(std::string("fix_modify ") + kFix + " energy no virial no");
+    lammps_set_fix_external_callback(lammps_.handle(), kFix, &HalfStepCapture::on_forces, this);
+  }
+  HalfStepCapture(const HalfStepCapture&) = delete;
+  HalfStepCapture& operator=(const HalfStepCapture&) = delete;
+
+  void capture_at(std::int64_t step) { at_step_ = step; }
+
+  /// Collective: the velocities captured at STEP, complete on rank 0; nullopt (on every rank)
+  /// when the last capture was not at STEP.
+  std::optional<HalfStepVelocities> gathered(std::int64_t step, const Comm& comm) {
+    int ok = captured_step_ == step ? 1 : 0;
+    if (comm.use_mpi) MPI_Allreduce(MPI_IN_PLACE, &ok, 1, MPI_INT, MPI_MIN, MPI_COMM_WORLD);
+    if (ok == 0) return std::nullopt;
+    HalfStepVelocities out;
+    out.step = step;
+    out.by_atom_id = by_id_;
+    comm.sum_to_rank0(out.by_atom_id);
+    return out;
+  }
+
+ private:
+  static void on_forces(void* self, std::int64_t step, int nlocal, int* ids, double** /*x*/,
+                        double** fexternal) {
+    auto* capture = static_cast<HalfStepCapture*>(self);
+    if (step % kApplyEvery == 0) {
+      for (int i = 0; i < nlocal; ++i) fexternal[i][0] = fexternal[i][1] = fexternal[i][2] = 0.0;
+    }
+    if (step != capture->at_step_) return;
+    capture->by_id_.assign(static_cast<std::size_t>(3 * capture->atoms_), 0.0);
+    double** v = capture->lammps_.velocities();
+    for (int i = 0; i < nlocal; ++i) {
+      const auto k = static_cast<std::size_t>(3 * (ids[i] - 1));
+      capture->by_id_[k] = v[i][0];
+      capture->by_id_[k + 1] = v[i][1];
+      capture->by_id_[k + 2] = v[i][2];
+    }
+    capture->captured_step_ = step;
+  }
+
+  Lammps& lammps_;
+  std::int64_t atoms_;
+  std::int64_t at_step_ = -1;
+  std::int64_t captured_step_ = -1;
+  std::vector<double> by_id_;
 };
 
 /// Everything needed to continue a run, written at each checkpoint (checkpoint.json).
@@ -297,6 +402,8 @@ struct RunState {
   std::string restart_file;          ///< name inside the job directory
   std::uintmax_t restart_bytes = 0;  ///< its size; 0: not recorded (an older worker's checkpoint)
   std::string restart_checksum;      ///< its file_checksum(); "": not recorded
+  std::string half_step_file;        ///< v(n - 1/2) of this step; "": none (an older worker's)
+  std::string half_step_checksum;    ///< its file_checksum()
   SampleHistory history;
   PackingProperties packing;
   double wall_s_before = 0;  ///< wall time of earlier invocations
@@ -310,6 +417,8 @@ struct RunState {
             {"restart_file", restart_file},
             {"restart_bytes", restart_bytes},
             {"restart_checksum", restart_checksum},
+            {"half_step_file", half_step_file},
+            {"half_step_checksum", half_step_checksum},
             {"previous_cell", cell_to_json(history.unwrapped)},
             {"previous_time", history.time},
             {"strain", history.strain},
@@ -332,6 +441,8 @@ struct RunState {
     s.restart_file = j.at("restart_file").get<std::string>();
     s.restart_bytes = j.value("restart_bytes", std::uintmax_t{0});
     s.restart_checksum = j.value("restart_checksum", std::string());
+    s.half_step_file = j.value("half_step_file", std::string());
+    s.half_step_checksum = j.value("half_step_checksum", std::string());
     s.history.unwrapped = cell_from_json(j.at("previous_cell"));
     s.history.time = j.at("previous_time").get<double>();
     s.history.strain = j.at("strain").get<double>();
@@ -387,7 +498,10 @@ class Run {
   void say_hello(bool resumed);
   RunState usable_generation(const fs::path& state_file);
   void resume_from_checkpoint();
-  void checkpoint(const std::string& reason);
+  void start_capture_and_checkpoint_schedule();
+  void schedule_checkpoint_at(std::int64_t step);
+  void set_up_from_half_step_velocities();
+  void checkpoint(const std::string& reason, bool written_by_lammps);
   json finish(const std::string& status, const std::string& reason, bool converged);
   json finish_isotropic();
   bool isotropic() const { return spec_.kind == JobKind::isotropic; }
@@ -401,6 +515,8 @@ class Run {
   Emitter emit_;
   Clock::time_point started_ = Clock::now();
   std::unique_ptr<Lammps> lammps_;
+  std::unique_ptr<HalfStepCapture> capture_;
+  std::optional<HalfStepVelocities> resume_half_step_;  ///< of the checkpoint resumed from
   std::optional<SeriesWriter> series_;
   std::optional<RunMonitor> monitor_;
   std::optional<JammingDetector> jamming_;  ///< isotropic jobs
@@ -424,18 +540,65 @@ void Run::start_lammps(bool resumed) {
   if (resumed) lammps_->command("log " + lammps_quote(log) + " append");
 }
 
-void Run::checkpoint(const std::string& reason) {
+/// Interval checkpoints go through LAMMPS's own `restart N FILE` command, N the step of the
+/// chunk end the checkpoint is due at: LAMMPS writes the restart file at the end of that step
+/// and changes nothing. The command is defined after LAMMPS's setup, so LAMMPS does not force a
+/// neighbor-list rebuild on restart steps (it decides that at setup): a checkpoint leaves the
+/// trajectory bit for bit as it was. Atoms may then lie slightly outside the periodic box in
+/// the file; read_restart's `remap` puts them back (lammps_input.cpp). Its next write would be
+/// at 2N; the next checkpoint is due at or before that chunk end and redefines the command
+/// first. (`write_restart` between `run ... pre no` chunks, which the worker used before,
+/// re-creates the ghost atoms without rebuilding the neighbor lists: until the next rebuild,
+/// contacts across the periodic boundary use stale indices; at low pressure that lasts
+/// thousands of steps and ends in a burst of the box. docs/physics.md, "Checkpoints and
+/// resumes".)
+void Run::start_capture_and_checkpoint_schedule() {
+  capture_ = std::make_unique<HalfStepCapture>(*lammps_, spec_.N);
+}
+
+void Run::schedule_checkpoint_at(std::int64_t step) {
+  lammps_->command("restart " + std::to_string(step) + " " +
+                   lammps_quote(job_path("checkpoint-*.restart")));
+}
+
+/// Resume: LAMMPS's setup computes the forces and the virial from the velocities it holds. It
+/// gets the half-step velocities of the checkpoint's step for that (those the uninterrupted run
+/// used for that step's forces), then v(n) back before the first step: the run continues as if
+/// never stopped, to round-off.
+void Run::set_up_from_half_step_velocities() {
+  const std::vector<double> current = lammps_->velocities_by_id(spec_.N);
+  lammps_->set_velocities_by_id(resume_half_step_->by_atom_id);
+  lammps_->command("run 0 pre yes post no");
+  lammps_->set_velocities_by_id(current);
+}
+
+void Run::checkpoint(const std::string& reason, bool written_by_lammps) {
   const std::int64_t step = lammps_->step();
-  const std::string restart_name = "checkpoint-" + std::to_string(step) + ".restart";
+  const std::string stem = "checkpoint-" + std::to_string(step);
+  const std::string restart_name = stem + ".restart";
+  const std::string half_step_name = stem + ".vhalf";
   const fs::path restart = job_path(restart_name.c_str());
   const fs::path tmp = restart.string() + ".tmp";
   if (comm_.rank == 0) series_->flush();
-  lammps_->command("write_restart " + lammps_quote(tmp));
+  if (!written_by_lammps) {
+    // Only before the process ends (a signal): write_restart leaves the neighbor lists stale
+    // for the run that would follow (see kCheckpointStepVariable).
+    lammps_->command("write_restart " + lammps_quote(tmp));
+  }
+  const std::optional<HalfStepVelocities> half_step = capture_->gathered(step, comm_);
   comm_.barrier();
   if (comm_.rank == 0) {
     std::error_code ec;
-    fs::rename(tmp, restart, ec);
-    if (ec) throw WorkerError("io", restart.string() + ": cannot rename: " + ec.message());
+    if (written_by_lammps) {
+      try {
+        util::fsync_file(restart);
+      } catch (const std::exception& e) {
+        throw WorkerError("io", e.what());
+      }
+    } else {
+      fs::rename(tmp, restart, ec);
+      if (ec) throw WorkerError("io", restart.string() + ": cannot rename: " + ec.message());
+    }
     state_.step = step;
     state_.series_rows = series_->rows();
     state_.series_bytes = series_->bytes();
@@ -444,6 +607,18 @@ void Run::checkpoint(const std::string& reason) {
     if (ec) throw WorkerError("io", restart.string() + ": cannot stat: " + ec.message());
     try {
       state_.restart_checksum = file_checksum(restart);
+      state_.half_step_file.clear();
+      state_.half_step_checksum.clear();
+      if (half_step) {
+        const fs::path file = job_path(half_step_name.c_str());
+        write_half_step_file(file, *half_step);
+        state_.half_step_file = half_step_name;
+        state_.half_step_checksum = file_checksum(file);
+      } else {
+        std::cerr << "rheosweep-worker: no half-step velocities of step " << step
+                  << " were captured: a resume from this checkpoint continues statistically, "
+                     "not exactly\n";
+      }
     } catch (const std::runtime_error& e) {
       throw WorkerError("io", e.what());
     }
@@ -452,21 +627,26 @@ void Run::checkpoint(const std::string& reason) {
     RunState saved = state_;
     saved.wall_s_before = state_.wall_s_before + elapsed_s();
     const json saved_json = saved.to_json();
-    // Two generations stay on disk, each with its restart file: this one (checkpoint.json) and
-    // the one before (checkpoint.prev.json), for --resume to fall back to. A checkpoint at the
-    // newest one's step replaces it and keeps the one before. Older restart files go.
+    // Two generations stay on disk, each with its restart and half-step files: this one
+    // (checkpoint.json) and the one before (checkpoint.prev.json), for --resume to fall back
+    // to. A checkpoint at the newest one's step replaces it and keeps the one before. Older
+    // files go.
     if (!generation_.is_null() && generation_.value("restart_file", "") != restart_name) {
       write_file_atomically(job_path(kPreviousCheckpointStateFile), generation_.dump(1) + "\n");
       previous_generation_ = generation_;
     }
     write_file_atomically(job_path(kCheckpointStateFile), saved_json.dump(1) + "\n");
     generation_ = saved_json;
-    const std::string kept_before =
-        previous_generation_.is_null() ? "" : previous_generation_.value("restart_file", "");
+    std::vector<std::string> keep{restart_name, half_step_name};
+    if (!previous_generation_.is_null()) {
+      keep.push_back(previous_generation_.value("restart_file", ""));
+      keep.push_back(previous_generation_.value("half_step_file", ""));
+    }
     for (const auto& entry : fs::directory_iterator(spec_.job_dir, ec)) {
       const std::string name = entry.path().filename().string();
-      if (name.starts_with("checkpoint-") && name.ends_with(".restart") && name != restart_name &&
-          name != kept_before) {
+      if (name.starts_with("checkpoint-") &&
+          (name.ends_with(".restart") || name.ends_with(".vhalf")) &&
+          std::find(keep.begin(), keep.end(), name) == keep.end()) {
         fs::remove(entry.path(), ec);
       }
     }
@@ -533,6 +713,20 @@ RunState Run::usable_generation(const fs::path& state_file) {
                                           " recorded " + s.restart_checksum + " (damaged)");
     }
   }
+  resume_half_step_.reset();
+  if (!s.half_step_file.empty()) {
+    const fs::path file = job_path(s.half_step_file.c_str());
+    try {
+      if (const std::string sum = file_checksum(file);
+          !s.half_step_checksum.empty() && sum != s.half_step_checksum) {
+        throw std::runtime_error(file.string() + ": checksum " + sum + ", " + name + " recorded " +
+                                 s.half_step_checksum + " (damaged)");
+      }
+      resume_half_step_ = read_half_step_file(file, spec_.N, s.step);
+    } catch (const std::runtime_error& e) {
+      throw WorkerError("checkpoint", std::string(e.what()) + " (named by " + name + ")");
+    }
+  }
   try {
     series_.reset();
     series_.emplace(
@@ -578,7 +772,14 @@ void Run::resume_from_checkpoint() {
       throw WorkerError("checkpoint", message);
     }
     const fs::path& file = files[static_cast<std::size_t>(chosen)];
-    if (comm_.rank != 0) state_ = parse_checkpoint(file);
+    if (comm_.rank != 0) {
+      state_ = parse_checkpoint(file);
+      resume_half_step_.reset();
+      if (!state_.half_step_file.empty()) {
+        resume_half_step_ =
+            read_half_step_file(job_path(state_.half_step_file.c_str()), spec_.N, state_.step);
+      }
+    }
     const fs::path restart = job_path(state_.restart_file.c_str());
     start_lammps(true);
     std::vector<std::string> commands = resume_commands(spec_, restart);
@@ -628,6 +829,7 @@ void Run::resume_from_checkpoint() {
       continue;
     }
     lammps_->commands(commands);
+    start_capture_and_checkpoint_schedule();
     resumed_from_ = file.filename().string();
     fallback_ = join(unusable, "; ");
     if (comm_.rank == 0) {
@@ -750,6 +952,7 @@ int Run::execute() {
     state_.history = SampleHistory{
         Cell{packing.box_length, packing.box_length, packing.box_length, 0, 0, 0}, 0.0, 0.0};
     lammps_->commands(fresh_start_commands(spec_, data));
+    start_capture_and_checkpoint_schedule();
     if (comm_.rank == 0) series_.emplace(SeriesWriter::create(job_path(kSeriesFile)));
   }
   if (const char* extra = std::getenv(kExtraCommandEnv); extra != nullptr && *extra != '\0') {
@@ -769,6 +972,15 @@ int Run::execute() {
       run.checkpoint_interval > 0 ? (step / run.checkpoint_interval + 1) * run.checkpoint_interval
                                   : -1;
   bool first_chunk = true;
+  if (resumed && resume_half_step_) {
+    set_up_from_half_step_velocities();
+    first_chunk = false;
+  } else if (resumed && comm_.rank == 0) {
+    std::cerr << "rheosweep-worker: " << resumed_from_
+              << " has no half-step velocities (written by an older worker): the resumed run "
+                 "continues statistically, not exactly\n";
+  }
+  std::int64_t scheduled_checkpoint = -1;  ///< the step LAMMPS writes a restart file at
   bool converged = false;
   std::string stop_status = "done";
   std::string stop_reason;
@@ -777,6 +989,13 @@ int Run::execute() {
   while (true) {
     const std::int64_t chunk = std::min(run.sample_interval, run.max_steps - step);
     if (chunk <= 0) break;
+    const std::int64_t chunk_end = step + chunk;
+    if (next_checkpoint > 0 && chunk_end >= next_checkpoint && chunk_end < run.max_steps &&
+        scheduled_checkpoint != chunk_end) {
+      schedule_checkpoint_at(chunk_end);
+      scheduled_checkpoint = chunk_end;
+    }
+    capture_->capture_at(chunk_end);
     lammps_->command("run " + std::to_string(chunk) + (first_chunk ? " pre yes" : " pre no") +
                      " post no");
     first_chunk = false;
@@ -845,7 +1064,7 @@ int Run::execute() {
 
     const auto what = static_cast<Action>(action);
     if (what == Action::signal) {
-      checkpoint("signal");
+      checkpoint("signal", scheduled_checkpoint == step);
       g_exit_reporter.armed = false;
       return kExitCheckpointed;
     }
@@ -856,11 +1075,20 @@ int Run::execute() {
     if (what == Action::max_steps) break;
     if (what == Action::stop_sample) break;
     if (next_checkpoint > 0 && step >= next_checkpoint) {
-      checkpoint("interval");
+      if (scheduled_checkpoint != step) {
+        throw WorkerError("internal", "interval checkpoint due at step " + std::to_string(step) +
+                                          " was not scheduled with LAMMPS");
+      }
+      checkpoint("interval", true);
       next_checkpoint = (step / run.checkpoint_interval + 1) * run.checkpoint_interval;
     }
   }
 
+  if (comm_.rank == 0 && scheduled_checkpoint == step && state_.step != step) {
+    // The run ended at a step LAMMPS wrote a restart file for: no checkpoint records it.
+    std::error_code ec;
+    fs::remove(job_path(("checkpoint-" + std::to_string(step) + ".restart").c_str()), ec);
+  }
   if (comm_.rank == 0 && series_->rows() == 0) {
     throw WorkerError(stop_status == "failed" ? "numeric" : "internal",
                       stop_reason.empty() ? "no sample was taken" : stop_reason);

@@ -58,6 +58,19 @@ void write_file_atomically(const std::filesystem::path& file, std::string_view t
   }
 }
 
+void fsync_file(const std::filesystem::path& file) {
+  {
+    Fd fd(::open(file.c_str(), O_RDONLY | O_CLOEXEC));
+    if (fd.get() < 0) fail(errno, file, "cannot open");
+    if (::fsync(fd.get()) != 0) fail(errno, file, "fsync failed");
+  }
+  const std::filesystem::path dir = file.has_parent_path() ? file.parent_path() : ".";
+  Fd dir_fd(::open(dir.c_str(), O_RDONLY | O_DIRECTORY | O_CLOEXEC));
+  if (dir_fd.get() >= 0 && ::fsync(dir_fd.get()) != 0 && errno != EINVAL) {
+    fail(errno, dir, "fsync of the directory failed");
+  }
+}
+
 bool update_derived_file(const std::filesystem::path& file, std::string_view text) {
   std::error_code ec;
   if (std::filesystem::file_size(file, ec) == text.size() && !ec) {

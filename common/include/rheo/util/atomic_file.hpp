@@ -19,4 +19,8 @@ void write_file_atomically(const std::filesystem::path& file, std::string_view t
 /// std::system_error like write_file_atomically.
 bool update_derived_file(const std::filesystem::path& file, std::string_view text);
 
+/// Makes FILE, written by someone else (LAMMPS's restart files), durable: fsync of FILE and of
+/// its directory. Throws std::system_error naming the path.
+void fsync_file(const std::filesystem::path& file);
+
 }  // namespace rheo::util
