@@ -15,6 +15,7 @@ add_library(rheo_common STATIC
   src/util/substitute.cpp
   src/util/json_splice.cpp
   src/steady_estimator.cpp
+  src/disturbance.cpp
   src/run_analysis.cpp
   src/jamming.cpp
 )

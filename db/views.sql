@@ -11,7 +11,9 @@ DROP VIEW IF EXISTS targets;
 -- job dropped from every campaign: the last one it belonged to); in_campaign = 0 marks jobs no
 -- longer part of any campaign (e.g. after a protocol change), kept with their results.
 -- kind (last, so that earlier columns keep their places): 'shear' or 'isotropic' (a
--- jamming-reference job, mu_ext 0; see the `jamming` view).
+-- jamming-reference job, mu_ext 0; see the `jamming` view). disturbances (after it): the
+-- number of disturbance events the analysis found in the run (docs/physics.md; their steps
+-- and sizes are in results.raw, '$.disturbances').
 CREATE VIEW runs AS
 SELECT
   j.job_id, j.P, j.N, j.mu_ext, j.realization, j.status,
@@ -50,7 +52,9 @@ SELECT
     ORDER BY pj.campaign_id DESC, pj.target LIMIT 1), 'grid') AS placement,
   (SELECT pj.target FROM placement_jobs pj WHERE pj.job_id = j.job_id AND pj.role <> 'arrest'
     ORDER BY pj.campaign_id DESC, pj.target LIMIT 1) AS I_target,
-  j.kind
+  j.kind,
+  CASE WHEN r.job_id IS NULL THEN NULL
+       ELSE coalesce(json_array_length(r.raw, '$.disturbances'), 0) END AS disturbances
 FROM jobs j LEFT JOIN results r ON r.job_id = j.job_id;
 
 -- One row per (campaign, state, P, N, mu_ext) over the shear jobs currently in the campaign

@@ -39,6 +39,9 @@ int main(int argc, char** argv) {
       script << "thermo_style custom step atoms press vol pxx pyy pzz pxy pxz pyz c_"
              << rheo::worker::kContactSumCompute << " c_" << rheo::worker::kFabricCompute
              << "[*] c_" << rheo::worker::kKineticCompute << " lx ly lz xy xz yz\n";
+      // Round-trip digits: the thermo lines can then be compared with series.csv bit for bit
+      // (bench/validation/compare_lmp.py).
+      script << "thermo_modify format float %.17g\n";
       script << "thermo " << every << "\n";
     }
     script << "run " << steps << "\n";

@@ -147,6 +147,13 @@ ResultEvent decode_result_event(const json& body) {
     s.plateau = flag(stat, "plateau");
     r.stats.emplace(name, s);
   }
+  if (const auto it = body.find("disturbances"); it != body.end() && !it->is_null()) {
+    try {
+      r.disturbances = disturbances_from_json(*it);
+    } catch (const std::runtime_error& e) {
+      throw ResultEventError(e.what());
+    }
+  }
   r.raw = body;
   return r;
 }
@@ -193,6 +200,7 @@ json encode_result_event(const ResultEvent& r) {
           {"mean_diameter", or_null(r.mean_diameter)},
           {"wall_s", or_null(r.wall_s)},
           {"series_file", r.series_file},
+          {"disturbances", to_json(r.disturbances)},
           {"stats", stats}};
 }
 

@@ -110,6 +110,10 @@ RunAnalysis analyse_run(StopCause stop, const std::string& stop_reason,
       estimator_settings(run.precision, mean_diameter, rho_p));
   a.precision = judge_precision(a.window, run.precision);
   a.run_strain = mean_flow_strain(scan);
+  a.disturbances = find_disturbances(scan, mean_diameter);
+  for (const Disturbance& d : a.disturbances) {
+    if (d.row >= a.first_steady_row) ++a.disturbances_in_window;
+  }
 
   char text[400];
   if (stop == StopCause::arrested) {
@@ -136,6 +140,17 @@ RunAnalysis analyse_run(StopCause stop, const std::string& stop_reason,
     a.reason = "the steady window is not stationary: " + a.precision.not_stationary;
     return a;
   }
+  if (a.disturbances_in_window > 0) {
+    std::vector<Disturbance> in_window;
+    for (const Disturbance& d : a.disturbances) {
+      if (d.row >= a.first_steady_row) in_window.push_back(d);
+    }
+    a.status = "not_steady";
+    a.reason =
+        std::to_string(a.disturbances_in_window) +
+        " disturbance(s) in the steady window, which no steady flow shows: " + describe(in_window);
+    return a;
+  }
   const auto beta = a.window.estimates.find("beta");
   const double abs_beta = beta != a.window.estimates.end() ? std::fabs(beta->second.value) : kNaN;
   const double beta_err = beta != a.window.estimates.end() ? beta->second.err : kNaN;
@@ -156,6 +171,16 @@ RunAnalysis analyse_run(StopCause stop, const std::string& stop_reason,
     a.reason = "max_steps reached before the precision targets: " + a.precision.unmet;
   }
   return a;
+}
+
+std::vector<Disturbance> find_disturbances(const SeriesScan& scan, double mean_diameter) {
+  DisturbanceDetector detector(mean_diameter);
+  static constexpr std::size_t kStep = series_index("step"), kKe = series_index("ke"),
+                               kPhi = series_index("phi"), kPressure = series_index("pressure");
+  scan(0, [&](const SeriesValues& row) {
+    detector.observe(static_cast<std::int64_t>(row[kStep]), row[kKe], row[kPhi], row[kPressure]);
+  });
+  return detector.events();
 }
 
 ResultEvent result_of(const RunAnalysis& a, std::int64_t sample_interval) {
@@ -182,6 +207,7 @@ ResultEvent result_of(const RunAnalysis& a, std::int64_t sample_interval) {
   r.precision_unmet = a.precision.unmet;
   r.not_stationary = a.precision.not_stationary;
   r.shear_rate_window = finite(a.window.shear_rate_window);
+  r.disturbances = a.disturbances;
   r.mean_diameter = finite(a.mean_diameter);
   for (const auto& [name, e] : a.window.estimates) {
     r.stats[name] = ResultStat{finite(e.value),   finite(e.var), finite(e.err), finite(e.n_eff),

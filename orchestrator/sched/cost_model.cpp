@@ -88,18 +88,36 @@ std::optional<double> CostModel::expected_I(double P, std::int64_t N, double mu_
 
 double CostModel::expected_steps_at_I(double P, double I, std::int64_t min_steps,
                                       std::int64_t max_steps) const {
-  std::vector<std::pair<double, double>> same_P, all;
+  std::vector<std::pair<double, double>> same_P, all, strains;
+  std::vector<double> steps_per_strain_unit;  // steps x I x sqrt(P) / strain, one per run
   for (const auto& run : finished_) {
     if (run.status != JobStatus::done || !run.I || !(*run.I > 0) || run.steps <= 0) continue;
     const std::pair<double, double> xy{std::log(*run.I), std::log(double(run.steps))};
     all.push_back(xy);
     if (run.P == P) same_P.push_back(xy);
+    if (run.strain && *run.strain > 0 && run.P > 0) {
+      strains.emplace_back(std::log(*run.I), std::log(*run.strain));
+      steps_per_strain_unit.push_back(double(run.steps) * *run.I * std::sqrt(run.P) / *run.strain);
+    }
   }
-  auto fit = log_fit(same_P);
-  if (!fit) fit = log_fit(all);
-  if (fit)
+  if (const auto fit = log_fit(same_P)) {
     return clamp_steps(std::exp(fit->first + fit->second * std::log(I)), min_steps, max_steps);
+  }
+  // Another pressure's runs: the strain a run needs, not its steps, carries over. At fixed I
+  // one unit of strain takes 1 / (I sqrt(P / rho_p) dt / dbar) steps (docs/physics.md), so
+  // steps = strain(I) x K / (I sqrt(P)), K = steps I sqrt(P) / strain of the finished runs
+  // (their median: the protocol's dbar sqrt(rho_p) / dt).
+  if (!steps_per_strain_unit.empty() && (!strains.empty()) && same_P.empty()) {
+    const auto fit = log_fit(strains);
+    const double strain =
+        fit ? std::exp(fit->first + fit->second * std::log(I)) : std::exp(strains[0].second);
+    return clamp_steps(strain * median(steps_per_strain_unit) / (I * std::sqrt(P)), min_steps,
+                       max_steps);
+  }
   if (!same_P.empty()) return clamp_steps(std::exp(same_P[0].second), min_steps, max_steps);
+  if (const auto fit = log_fit(all)) {
+    return clamp_steps(std::exp(fit->first + fit->second * std::log(I)), min_steps, max_steps);
+  }
   if (!all.empty()) return clamp_steps(std::exp(all[0].second), min_steps, max_steps);
   return static_cast<double>(max_steps);
 }

@@ -117,7 +117,7 @@ std::optional<std::pair<std::string, std::string>> Store::campaign_source(
 std::vector<CostSample> Store::cost_samples(std::int64_t campaign_id) const {
   sql::Statement stmt(db_,
                       "SELECT j.P, j.N, j.mu_ext, j.status, r.steps, r.wall_s, "
-                      "coalesce(json_extract(j.spec, '$.mpi_ranks'), 1), r.\"I\" "
+                      "coalesce(json_extract(j.spec, '$.mpi_ranks'), 1), r.\"I\", r.strain "
                       "FROM campaign_jobs cj JOIN jobs j ON j.job_id = cj.job_id "
                       "JOIN results r ON r.job_id = j.job_id "
                       "WHERE cj.campaign_id = ? ORDER BY j.P, j.N, j.mu_ext");
@@ -133,6 +133,7 @@ std::vector<CostSample> Store::cost_samples(std::int64_t campaign_id) const {
     sample.wall_s = stmt.is_null(5) ? 0 : stmt.real(5);
     sample.ranks = static_cast<int>(stmt.int64(6));
     sample.I = optional_real(stmt, 7);
+    sample.strain = optional_real(stmt, 8);
     out.push_back(sample);
   }
   return out;

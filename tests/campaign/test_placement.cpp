@@ -369,3 +369,28 @@ TEST(CostModel, CalibratesSpeedAndStepsFromFinishedRuns) {
   EXPECT_DOUBLE_EQ(empty.expected_steps(1e-3, 1000, 0.3, 100, 77777), 77777);
   EXPECT_DOUBLE_EQ(empty.particle_steps_per_core_second(), kParticleStepsPerCoreSecond);
 }
+
+TEST(CostModel, StrainNotStepsCarriesOverToAnotherPressure) {
+  // Runs at P = 1e-3 that needed a strain of 2 I^-0.2 with the protocol's steps per unit of
+  // strain (dt 0.02, rho_p 1.91, dbar 1): a run at P = 1e-5 needs the same strain at the same I,
+  // and 10x the steps (time scales grow as P^-1/2), not the steps of the 1e-3 runs.
+  const double per_strain = std::sqrt(1.91) / 0.02;  // steps I sqrt(P) per unit of strain
+  std::vector<CostSample> runs;
+  for (double I : {0.01, 0.03, 0.1}) {
+    CostSample run;
+    run.P = 1e-3;
+    run.N = 1000;
+    run.mu_ext = 0.2;
+    run.I = I;
+    run.strain = 2 * std::pow(I, -0.2);
+    run.steps = static_cast<std::int64_t>(*run.strain * per_strain / (I * std::sqrt(run.P)));
+    run.wall_s = 1;
+    runs.push_back(run);
+  }
+  const CostModel model(runs);
+  const double at_1e3 = model.expected_steps_at_I(1e-3, 0.02, 1, 2000000000);
+  const double at_1e5 = model.expected_steps_at_I(1e-5, 0.02, 1, 2000000000);
+  EXPECT_NEAR(at_1e5 / at_1e3, 10.0, 0.05);
+  EXPECT_NEAR(at_1e5, 2 * std::pow(0.02, -0.2) * per_strain / (0.02 * std::sqrt(1e-5)),
+              0.01 * at_1e5);
+}

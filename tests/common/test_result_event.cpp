@@ -107,6 +107,7 @@ TEST(ResultEvent, EncodingIsByteCompatibleWithTheWireFormat) {
     "steady_samples":812,"blocks":16,"block_samples":50.7,"tau_int":null,"decorrelated":true,
     "targets_met":false,"stationary":false,"precision_unmet":"mu","not_stationary":"drift",
     "shear_rate_window":2.0,"mean_diameter":1.0003,"wall_s":75.2,"series_file":"series.csv",
+    "disturbances":[{"step":403500,"row":806,"ke_ratio":74.8,"phi_drop":0.0275}],
     "stats":{"mu":{"mean":0.2397,"var":0.0011,"err":null,"n":812,"n_eff":96.5,"tau_int":11.8,
              "plateau":false}}})");
   EXPECT_EQ(encode_result_event(decode_result_event(wire)).dump(), wire.dump());

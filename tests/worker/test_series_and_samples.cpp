@@ -367,14 +367,84 @@ TEST(RunMonitor, ConvergesOnAStationarySeriesAfterATransient) {
   EXPECT_NEAR(static_cast<double>(*end), 200.0, 40.0);
   const DecisionCheck check = m.check(file, 1.91);
   EXPECT_TRUE(check.converged) << check.why_not;
-  const RunAnalysis a = analyse_run(StopCause::converged, "", end, 4000, file_scan(file), params,
-                                    1.0, 1.91);
+  const RunAnalysis a =
+      analyse_run(StopCause::converged, "", end, 4000, file_scan(file), params, 1.0, 1.91);
   EXPECT_EQ(a.status, "done") << a.reason;
   EXPECT_TRUE(a.converged);
   EXPECT_NEAR(a.window.estimates.at("mu").value, 0.3, 0.002);
   EXPECT_NEAR(a.window.estimates.at("phi").value, 0.6, 1e-3);
   EXPECT_NEAR(std::fabs(a.window.estimates.at("beta").value), 1.0, 1e-9);
   EXPECT_EQ(a.window.intervals, 4000 - *end - 1);
+  fs::remove(file);
+}
+
+/// The stationary series of ConvergesOnAStationarySeriesAfterATransient with a burst of the box
+/// (kinetic energy x100, phi -0.03) at sample BURST.
+fs::path series_with_a_burst(const std::string& name, int burst, RunMonitor& m) {
+  const auto file = temp_file(name);
+  std::uint64_t state = 12345;
+  auto noise = [&state] {
+    state = state * 6364136223846793005ULL + 1442695040888963407ULL;
+    return static_cast<double>(state >> 11) * 0x1.0p-53 - 0.5;
+  };
+  SeriesWriter w = SeriesWriter::create(file);
+  double xy = 0;
+  for (int i = 0; i < 4000; ++i) {
+    SeriesRow r = flowing_row(100 * (i + 1), 2.0 * (i + 1), 1e-3, 0.6);
+    const double ramp = i < 200 ? 1.0 - i / 200.0 : 0.0;
+    xy += 1e-3 * 10 * 2.0;
+    r[series_column("xy")] = std::remainder(xy, 10.0);
+    r[series_column("sigma_xx")] = r[series_column("sigma_yy")] = r[series_column("sigma_zz")] =
+        -1e-3;
+    r[series_column("pressure")] = 1e-3;
+    r[series_column("sigma_xy")] = 3e-4 * (1 + 0.01 * noise());
+    r[series_column("mu")] = 0.3 + ramp + 0.02 * noise();
+    r[series_column("phi")] = 0.6 - 0.1 * ramp + 0.001 * noise();
+    r[series_column("I")] = 0.01 + 0.1 * ramp + 0.001 * noise();
+    r[series_column("beta")] = 1.0;
+    r[series_column("ke")] = 1e-6 * (1 + 0.2 * noise());
+    if (i == burst) r[series_column("ke")] = 1e-4;
+    if (i == burst + 1) r[series_column("phi")] -= 0.03;
+    w.append(r);
+    m.observe(r);
+  }
+  return file;
+}
+
+TEST(RunMonitor, ABurstInTheSteadyWindowIsNeverADoneRun) {
+  RunParams params;
+  params.steady.min_steady_samples = 256;
+  RunMonitor m(params, 1.0);
+  const fs::path file = series_with_a_burst("monitor-burst.csv", 3000, m);
+  const auto end = m.transient_end();
+  ASSERT_TRUE(end.has_value());
+  const DecisionCheck check = m.check(file, 1.91);
+  EXPECT_FALSE(check.converged);
+  EXPECT_NE(check.why_not.find("disturbance(s) in the steady window: step 300100"),
+            std::string::npos)
+      << check.why_not;
+  const RunAnalysis a =
+      analyse_run(StopCause::max_steps, "", end, 4000, file_scan(file), params, 1.0, 1.91);
+  EXPECT_EQ(a.status, "not_steady");
+  EXPECT_NE(a.reason.find("1 disturbance(s) in the steady window"), std::string::npos) << a.reason;
+  ASSERT_EQ(a.disturbances.size(), 1u);
+  EXPECT_EQ(a.disturbances[0].step, 300100);
+  EXPECT_NEAR(a.disturbances[0].ke_ratio, 100, 30);
+  EXPECT_NEAR(a.disturbances[0].phi_drop, 0.03, 0.003);
+  EXPECT_EQ(result_of(a, 100).disturbances, a.disturbances);
+  fs::remove(file);
+}
+
+TEST(RunMonitor, ABurstInTheTransientIsRecordedButLeavesTheRunDone) {
+  RunParams params;
+  params.steady.min_steady_samples = 256;
+  RunMonitor m(params, 1.0);
+  const fs::path file = series_with_a_burst("monitor-early-burst.csv", 150, m);
+  const RunAnalysis a = analyse_run(StopCause::converged, "", m.transient_end(), 4000,
+                                    file_scan(file), params, 1.0, 1.91);
+  EXPECT_EQ(a.status, "done") << a.reason;
+  ASSERT_EQ(a.disturbances.size(), 1u);
+  EXPECT_EQ(a.disturbances_in_window, 0);
   fs::remove(file);
 }
 

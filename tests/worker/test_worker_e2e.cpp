@@ -20,9 +20,9 @@
 #include <utility>
 #include <vector>
 
-#include "rheo/run_analysis.hpp"
 #include "rheo/json_schema.hpp"
 #include "rheo/protocol.hpp"
+#include "rheo/run_analysis.hpp"
 #include "rheo/worker/sample.hpp"
 #include "rheo/worker/series_file.hpp"
 
@@ -663,13 +663,35 @@ TEST(WorkerEndToEnd, ResumeFallsBackToThePreviousCheckpointGeneration) {
   {
     // Consistent with series.csv and the restart file's fingerprint, but not with LAMMPS's step:
     // found only after read_restart, so LAMMPS is started again for the older generation.
+    // (Without its half-step file, as an older worker's checkpoint: that file records the
+    // step too and would give the tampering away before LAMMPS starts, as the next case shows.)
     SCOPED_TRACE("step of checkpoint.json tampered");
+    snapshot.restore();
+    json tampered = newest;
+    tampered["step"] = newest_step + 50;
+    tampered["half_step_file"] = "";
+    tampered["half_step_checksum"] = "";
+    write_json(job.file("checkpoint.json"), tampered);
+    expect_completed_from_previous(job.run_worker(true),
+                                   "says " + std::to_string(newest_step + 50));
+  }
+  {
+    SCOPED_TRACE("step of checkpoint.json tampered, half-step file present");
     snapshot.restore();
     json tampered = newest;
     tampered["step"] = newest_step + 50;
     write_json(job.file("checkpoint.json"), tampered);
     expect_completed_from_previous(job.run_worker(true),
-                                   "says " + std::to_string(newest_step + 50));
+                                   "the checkpoint of step " + std::to_string(newest_step + 50));
+  }
+  {
+    SCOPED_TRACE("half-step file damaged");
+    snapshot.restore();
+    const fs::path half_step = job.file(newest.at("half_step_file").get<std::string>().c_str());
+    std::string bytes = Snapshot::read_bytes(half_step);
+    bytes[bytes.size() / 2] = static_cast<char>(bytes[bytes.size() / 2] ^ 0x55);
+    Snapshot::write_bytes(half_step, bytes);
+    expect_completed_from_previous(job.run_worker(true), "(damaged)");
   }
   {
     // Both generations unusable: a checkpoint error listing both.
@@ -849,10 +871,10 @@ std::vector<SeriesRow> rebinned(const std::vector<SeriesRow>& rows, std::size_t 
                 rows[first][series_column("lz")], rows[first][series_column("xy")],
                 rows[first][series_column("xz")], rows[first][series_column("yz")]};
   for (std::size_t i = first + 1; i < rows.size(); ++i) {
-    const Cell next = unwrap_cell(
-        previous, Cell{rows[i][series_column("lx")], rows[i][series_column("ly")],
-                       rows[i][series_column("lz")], rows[i][series_column("xy")],
-                       rows[i][series_column("xz")], rows[i][series_column("yz")]});
+    const Cell next =
+        unwrap_cell(previous, Cell{rows[i][series_column("lx")], rows[i][series_column("ly")],
+                                   rows[i][series_column("lz")], rows[i][series_column("xy")],
+                                   rows[i][series_column("xz")], rows[i][series_column("yz")]});
     unwrapped[i][series_column("xy")] = next.xy;
     unwrapped[i][series_column("xz")] = next.xz;
     unwrapped[i][series_column("yz")] = next.yz;
@@ -860,7 +882,7 @@ std::vector<SeriesRow> rebinned(const std::vector<SeriesRow>& rows, std::size_t 
   }
   std::vector<SeriesRow> out{rows[first]};
   static constexpr std::array<const char*, 15> kAveraged{
-      "sigma_xx", "sigma_yy",  "sigma_zz",  "sigma_xy",  "sigma_xz",  "sigma_yz",  "phi", "Z",
+      "sigma_xx", "sigma_yy",  "sigma_zz",  "sigma_xy",  "sigma_xz",  "sigma_yz",  "phi",      "Z",
       "ke",       "fabric_xx", "fabric_yy", "fabric_zz", "fabric_xy", "fabric_xz", "fabric_yz"};
   for (std::size_t start = first + 1; start + width <= rows.size(); start += width) {
     SeriesRow bin = unwrapped[start + width - 1];
@@ -920,8 +942,8 @@ TEST(WorkerPhysics, DragIdentityAndRebinningInvarianceOnRealRuns) {
     const double number_density = 300 * inverse_volume / static_cast<double>(n);
     const double P = e.at("pressure").value, g = e.at("shear_rate").value;
     const double mu_xy = std::fabs(fine.window.mean_sigma[0][1]) / P;
-    const double drag_term = 2 * spec.protocol.drag * spec.protocol.ptemp * spec.protocol.Pdamp *
-                             number_density * g / P;
+    const double drag_term =
+        2 * spec.protocol.drag * spec.protocol.ptemp * spec.protocol.Pdamp * number_density * g / P;
     EXPECT_NEAR(mu_xy, mu_ext - drag_term, 5e-4)
         << "mu_ext " << mu_ext << " mu_xy " << mu_xy << " drag term " << drag_term;
     EXPECT_LT(e.at("mu").value, mu_ext);
@@ -945,12 +967,12 @@ TEST(WorkerPhysics, DragIdentityAndRebinningInvarianceOnRealRuns) {
         const auto& b = coarse.window.estimates.at(name);
         EXPECT_LT(std::fabs(a.value - b.value), a.err)
             << name << " in bins of " << width << " samples: " << a.value << " vs " << b.value
-            << " (err " << a.err << "), mu_ext " << mu_ext << " tilt/bin " << tilt_per_bin
-            << " g " << g << " vs " << coarse.window.estimates.at("shear_rate").value
-            << " L_yy " << fine.window.mean_L[1][1] << " vs " << coarse.window.mean_L[1][1]
-            << " L_xy " << fine.window.mean_L[0][1] << " vs " << coarse.window.mean_L[0][1]
-            << " L_xz " << fine.window.mean_L[0][2] << " vs " << coarse.window.mean_L[0][2]
-            << " L_yz " << fine.window.mean_L[1][2] << " vs " << coarse.window.mean_L[1][2];
+            << " (err " << a.err << "), mu_ext " << mu_ext << " tilt/bin " << tilt_per_bin << " g "
+            << g << " vs " << coarse.window.estimates.at("shear_rate").value << " L_yy "
+            << fine.window.mean_L[1][1] << " vs " << coarse.window.mean_L[1][1] << " L_xy "
+            << fine.window.mean_L[0][1] << " vs " << coarse.window.mean_L[0][1] << " L_xz "
+            << fine.window.mean_L[0][2] << " vs " << coarse.window.mean_L[0][2] << " L_yz "
+            << fine.window.mean_L[1][2] << " vs " << coarse.window.mean_L[1][2];
       }
     }
   }

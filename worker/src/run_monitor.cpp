@@ -89,6 +89,23 @@ DecisionCheck RunMonitor::check(const std::filesystem::path& file, double rho_p)
   const PrecisionVerdict verdict = judge_precision(window, params_.precision);
   out.converged = verdict.targets_met && verdict.stationary;
   out.why_not = !verdict.targets_met ? verdict.unmet : verdict.not_stationary;
+  if (out.converged) {
+    // A disturbance in the window is no steady flow, however precise: the run goes on (and
+    // is classified not_steady if it ends with one there).
+    std::vector<Disturbance> in_window;
+    for (const Disturbance& d : find_disturbances(
+             [&file](std::int64_t first, const std::function<void(const SeriesValues&)>&visit) {
+               scan_series(file, first,
+                           [&visit](std::int64_t, const SeriesRow& row) { visit(row); });
+             },
+             mean_diameter_)) {
+      if (d.row >= *end) in_window.push_back(d);
+    }
+    if (!in_window.empty()) {
+      out.converged = false;
+      out.why_not = "disturbance(s) in the steady window: " + describe(in_window);
+    }
+  }
   return out;
 }
 

@@ -10,6 +10,7 @@
 #include <string>
 #include <string_view>
 
+#include "rheo/disturbance.hpp"
 #include "rheo/job_status.hpp"
 
 namespace rheo {
@@ -47,6 +48,7 @@ struct ResultEvent {
   std::string stop, stop_reason, precision_unmet, not_stationary;
   std::string series_file = "series.csv";   ///< relative to the job directory
   std::map<std::string, ResultStat> stats;  ///< by observable name; a null entry is absent
+  std::vector<Disturbance> disturbances;    ///< `disturbances` (absent: none found or older worker)
   /// The event object as received (kept verbatim in results.raw).
   nlohmann::json raw;
 };

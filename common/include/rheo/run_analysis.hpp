@@ -11,6 +11,7 @@
 #include <string_view>
 #include <vector>
 
+#include "rheo/disturbance.hpp"
 #include "rheo/job_spec.hpp"
 #include "rheo/result_event.hpp"
 #include "rheo/series_format.hpp"
@@ -65,6 +66,8 @@ struct RunAnalysis {
   EstimatorResult window;      ///< estimators over the steady window
   PrecisionVerdict precision;  ///< of the window
   double run_strain = 0;       ///< engineering strain of the mean flow over the whole run
+  std::vector<Disturbance> disturbances;  ///< of the whole run (rheo/disturbance.hpp)
+  std::int64_t disturbances_in_window = 0;  ///< of them, in the steady window
   double mean_diameter = 0, rho_p = 0;
 };
 
@@ -73,10 +76,12 @@ struct RunAnalysis {
 /// known. Classification:
 ///   arrested -> arrested; box_guard -> box_guard with the statistics of the steady part before
 ///   the trip (reason says so); otherwise not_steady when no transient end was found or the
-///   window is not stationary; then non_simple_shear when the threshold exceeds |beta| by more
+///   window is not stationary, or a disturbance (rheo/disturbance.hpp) lies in the steady
+///   window (the reason names them); then non_simple_shear when the threshold exceeds |beta| by more
 ///   than beta's standard error; else done. converged: done or non_simple_shear with every
 ///   precision target met (a max_steps run can meet them at its end).
 /// Without a transient end, the second half of the series stands in for the steady window.
+/// Disturbances are found over the whole series and reported in every classification.
 RunAnalysis analyse_run(StopCause stop, const std::string& stop_reason,
                         std::optional<std::int64_t> transient, std::int64_t rows,
                         const SeriesScan& scan, const RunParams& run, double mean_diameter,
@@ -86,6 +91,9 @@ RunAnalysis analyse_run(StopCause stop, const std::string& stop_reason,
 /// stop, the analysis fields and stats; NaN becomes nullopt. The caller sets the run's own
 /// fields (job_id, steps, time, wall_s, series_file).
 ResultEvent result_of(const RunAnalysis& analysis, std::int64_t sample_interval);
+
+/// The disturbances of the series SCAN visits (all rows).
+std::vector<Disturbance> find_disturbances(const SeriesScan& scan, double mean_diameter);
 
 /// The analysis fields of a `result` event (docs/worker-protocol.md): status, reason,
 /// converged, stop, stop_reason, analysis_version, strain, transient_steps, steady_samples, blocks,

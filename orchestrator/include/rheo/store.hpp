@@ -105,6 +105,7 @@ struct CostSample {
   double wall_s = 0;
   int ranks = 1;
   std::optional<double> I;  ///< standard convention
+  std::optional<double> strain;  ///< mean-flow strain of the run
 };
 
 /// A job placement creates (or links to one more target).
