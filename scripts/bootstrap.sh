@@ -1,15 +1,28 @@
 #!/usr/bin/env bash
-# Installs the Debian packages rheosweep needs to build, test and run (idempotent; as root or
-# with sudo). Usage: scripts/bootstrap.sh [--with-slurm]
+# Installs the Debian packages rheosweep needs (idempotent; as root or with sudo).
+# Usage: scripts/bootstrap.sh [--run-only] [--with-slurm]
+#   --run-only    only what building and running the two programs needs (the quick start):
+#                 no test framework, no browser, no `lmp` binary, no GNU parallel
+#   --with-slurm  also slurm-wlm and munge (the Slurm tests)
 set -euo pipefail
-packages=(
-  build-essential cmake ninja-build pkg-config git
-  liblammps-dev lammps openmpi-bin libopenmpi-dev
+run_packages=(
+  build-essential cmake ninja-build pkg-config
+  liblammps-dev openmpi-bin libopenmpi-dev
   libsqlite3-dev sqlite3 nlohmann-json3-dev libvalijson-dev
   libboost-dev libboost-filesystem-dev libspdlog-dev libfmt-dev libcli11-dev
-  libgtest-dev libgmock-dev parallel python3 gnuplot-nox libgsl-dev chromium
+  libgsl-dev gnuplot-nox python3
 )
-if [[ "${1:-}" == "--with-slurm" ]]; then packages+=(slurm-wlm munge); fi
+test_packages=(git lammps libgtest-dev libgmock-dev parallel chromium)
+packages=("${run_packages[@]}")
+with_tests=1
+for arg in "$@"; do
+  case $arg in
+    --run-only) with_tests=0 ;;
+    --with-slurm) packages+=(slurm-wlm munge) ;;
+    *) echo "bootstrap: unknown option $arg (expected --run-only or --with-slurm)" >&2; exit 2 ;;
+  esac
+done
+if ((with_tests)); then packages+=("${test_packages[@]}"); fi
 missing=()
 for p in "${packages[@]}"; do
   dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")

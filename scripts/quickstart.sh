@@ -7,7 +7,7 @@ set -euo pipefail
 root=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
 build=${RHEO_BUILD_DIR:-$root/build}
 db=${1:-quickstart.db}
-"$root/scripts/build.sh"
+"$root/scripts/build.sh" --run-only
 rs="$build/orchestrator/cli/rheosweep"
 "$rs" plan "$root/campaigns/quickstart.json" --db "$db"
 "$rs" run "$root/campaigns/quickstart.json" --db "$db" -j "$(nproc)"
