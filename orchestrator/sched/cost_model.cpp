@@ -1,6 +1,7 @@
 #include "rheo/cost_model.hpp"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <cstdio>
 #include <map>
@@ -37,6 +38,47 @@ std::optional<std::pair<double, double>> log_fit(const std::vector<std::pair<dou
   if (!(std::abs(denominator) > 1e-12)) return std::nullopt;
   const double b = (n * sxy - sx * sy) / denominator;
   return std::make_pair((sy - b * sx) / n, b);
+}
+
+// ln(steps) = a + b ln(I) + c ln(P) by least squares over (ln I, ln P, ln steps); nullopt
+// unless the points span at least two I and two P (and are not degenerate).
+std::optional<std::array<double, 3>> log_fit_in_I_and_P(
+    const std::vector<std::array<double, 3>>& points) {
+  if (points.size() < 3) return std::nullopt;
+  // Normal equations of y = a + b x + c z, solved by Cramer's rule.
+  double n = 0, sx = 0, sz = 0, sy = 0, sxx = 0, szz = 0, sxz = 0, sxy = 0, szy = 0;
+  for (const auto& [x, z, y] : points) {
+    n += 1;
+    sx += x;
+    sz += z;
+    sy += y;
+    sxx += x * x;
+    szz += z * z;
+    sxz += x * z;
+    sxy += x * y;
+    szy += z * y;
+  }
+  const double m[3][3] = {{n, sx, sz}, {sx, sxx, sxz}, {sz, sxz, szz}};
+  const double r[3] = {sy, sxy, szy};
+  auto det = [](const double a[3][3]) {
+    return a[0][0] * (a[1][1] * a[2][2] - a[1][2] * a[2][1]) -
+           a[0][1] * (a[1][0] * a[2][2] - a[1][2] * a[2][0]) +
+           a[0][2] * (a[1][0] * a[2][1] - a[1][1] * a[2][0]);
+  };
+  const double d = det(m);
+  // The spread of ln I and ln P must both be real: d is n^3 var(x) var(z) (1 - corr^2).
+  const double var_x = sxx / n - (sx / n) * (sx / n), var_z = szz / n - (sz / n) * (sz / n);
+  if (!(var_x > 1e-6 && var_z > 1e-6) || !(std::abs(d) > 1e-9 * n * n * n * var_x * var_z)) {
+    return std::nullopt;
+  }
+  std::array<double, 3> out{};
+  for (int k = 0; k < 3; ++k) {
+    double a[3][3];
+    for (int i = 0; i < 3; ++i)
+      for (int j = 0; j < 3; ++j) a[i][j] = j == k ? r[i] : m[i][j];
+    out[static_cast<std::size_t>(k)] = det(a) / d;
+  }
+  return out;
 }
 
 }  // namespace
@@ -89,12 +131,14 @@ std::optional<double> CostModel::expected_I(double P, std::int64_t N, double mu_
 double CostModel::expected_steps_at_I(double P, double I, std::int64_t min_steps,
                                       std::int64_t max_steps) const {
   std::vector<std::pair<double, double>> same_P, all, strains;
+  std::vector<std::array<double, 3>> in_I_and_P;
   std::vector<double> steps_per_strain_unit;  // steps x I x sqrt(P) / strain, one per run
   for (const auto& run : finished_) {
     if (run.status != JobStatus::done || !run.I || !(*run.I > 0) || run.steps <= 0) continue;
     const std::pair<double, double> xy{std::log(*run.I), std::log(double(run.steps))};
     all.push_back(xy);
     if (run.P == P) same_P.push_back(xy);
+    if (run.P > 0) in_I_and_P.push_back({xy.first, std::log(run.P), xy.second});
     if (run.strain && *run.strain > 0 && run.P > 0) {
       strains.emplace_back(std::log(*run.I), std::log(*run.strain));
       steps_per_strain_unit.push_back(double(run.steps) * *run.I * std::sqrt(run.P) / *run.strain);
@@ -102,6 +146,13 @@ double CostModel::expected_steps_at_I(double P, double I, std::int64_t min_steps
   }
   if (const auto fit = log_fit(same_P)) {
     return clamp_steps(std::exp(fit->first + fit->second * std::log(I)), min_steps, max_steps);
+  }
+  // Runs at two pressures or more: how the steps grow as P falls is measured, not assumed
+  // (at I ~ 0.007 the correlation time in steps grew as P^-0.94 from 1e-3 to 1e-5,
+  // docs/benchmarks.md, faster than the P^-1/2 of the time scales).
+  if (const auto fit = log_fit_in_I_and_P(in_I_and_P)) {
+    const auto [a, b, c] = *fit;
+    return clamp_steps(std::exp(a + b * std::log(I) + c * std::log(P)), min_steps, max_steps);
   }
   // Another pressure's runs: the strain a run needs, not its steps, carries over. At fixed I
   // one unit of strain takes 1 / (I sqrt(P / rho_p) dt / dbar) steps (docs/physics.md), so

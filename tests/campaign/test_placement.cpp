@@ -370,6 +370,26 @@ TEST(CostModel, CalibratesSpeedAndStepsFromFinishedRuns) {
   EXPECT_DOUBLE_EQ(empty.particle_steps_per_core_second(), kParticleStepsPerCoreSecond);
 }
 
+TEST(CostModel, RunsAtTwoPressuresMeasureHowStepsGrowAsPFalls) {
+  // steps = 100 I^-0.5 P^-0.9 at P = 1e-3 and 1e-4: a run at 1e-6 is extrapolated along both.
+  std::vector<CostSample> runs;
+  for (double P : {1e-3, 1e-4}) {
+    for (double I : {0.01, 0.05}) {
+      CostSample run;
+      run.P = P;
+      run.N = 1000;
+      run.I = I;
+      run.strain = 1.0;
+      run.steps = static_cast<std::int64_t>(100 * std::pow(I, -0.5) * std::pow(P, -0.9));
+      run.wall_s = 1;
+      runs.push_back(run);
+    }
+  }
+  const CostModel model(runs);
+  EXPECT_NEAR(model.expected_steps_at_I(1e-6, 0.02, 1, 2000000000),
+              100 * std::pow(0.02, -0.5) * std::pow(1e-6, -0.9), 1e-3 * 2.7e7);
+}
+
 TEST(CostModel, StrainNotStepsCarriesOverToAnotherPressure) {
   // Runs at P = 1e-3 that needed a strain of 2 I^-0.2 with the protocol's steps per unit of
   // strain (dt 0.02, rho_p 1.91, dbar 1): a run at P = 1e-5 needs the same strain at the same I,

@@ -9,10 +9,11 @@
 //   interpolated on the finished runs of its state (linear in I^0.45 against mu_ext), or from
 //   the initial guess mu_ext = 0.1 + 0.4 I_paper^0.45 when the state has none; then
 //   ln(steps) is fitted linearly in ln(I) over the done runs at its P. When its P has fewer
-//   than two distinct I, the strain the runs of every P needed is fitted instead (ln(strain)
-//   linear in ln(I)) and turned into steps at its P: steps = strain K / (I sqrt(P)), K the
-//   median of steps I sqrt(P) / strain over the finished runs (time scales grow as P^-1/2, so
-//   steps do not carry over between pressures and strains do). A mu_ext at or below the state's largest arrested mu_ext costs
+//   than two distinct I: ln(steps) linear in ln(I) and ln(P) over the done runs when they
+//   span two pressures or more; else the strain the runs needed is fitted (ln(strain) linear
+//   in ln(I)) and turned into steps at its P: steps = strain K / (I sqrt(P)), K the median of
+//   steps I sqrt(P) / strain over the finished runs (time scales grow as P^-1/2, so steps do
+//   not carry over between pressures and strains do, at the least). A mu_ext at or below the state's largest arrested mu_ext costs
 //   the median steps of the arrested runs. Always within [min_steps, max_steps]; max_steps
 //   when nothing has finished.
 #include <cstdint>
