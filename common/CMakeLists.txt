@@ -14,6 +14,7 @@ add_library(rheo_common STATIC
   src/util/search_path.cpp
   src/util/substitute.cpp
   src/util/json_splice.cpp
+  src/util/encode.cpp
   src/steady_estimator.cpp
   src/run_analysis.cpp
   src/jamming.cpp

@@ -8,6 +8,7 @@
 #include <vector>
 
 #include "rheo/analysis.hpp"
+#include "rheo/util/encode.hpp"
 
 namespace rheo {
 namespace {
@@ -115,16 +116,6 @@ const char* const kColumns[] = {"P",
                                 "ok_phi",
                                 "message"};
 
-std::string csv_quote(const std::string& s) {
-  if (s.find_first_of(",\"\n\r") == std::string::npos) return s;
-  std::string out = "\"";
-  for (char ch : s) {
-    if (ch == '"') out += '"';
-    out += ch;
-  }
-  return out + '"';
-}
-
 std::string format_csv(const std::vector<StateFit>& fits) {
   std::ostringstream out;
   for (std::size_t k = 0; k < std::size(kColumns); ++k) out << (k ? "," : "") << kColumns[k];
@@ -140,7 +131,7 @@ std::string format_csv(const std::vector<StateFit>& fits) {
           << (fit->alpha_fixed ? 1 : 0) << ',' << value(fit->r2) << ',' << value(fit->chi2_per_dof)
           << ',' << (fit->ok ? 1 : 0);
     }
-    out << ',' << csv_quote(state_message(row)) << '\n';
+    out << ',' << util::csv_field(state_message(row)) << '\n';
   }
   return out.str();
 }

@@ -11,7 +11,9 @@
 #include <sstream>
 #include <stdexcept>
 
+#include "rheo/output_file.hpp"
 #include "rheo/store.hpp"
+#include "rheo/util/encode.hpp"
 #include "rheo/version.hpp"
 #include "state_groups.hpp"
 
@@ -46,53 +48,53 @@ std::string dat(double v) {
 }
 
 std::string html_escape(const std::string& s) {
-  std::string out;
-  for (char c : s) {
-    switch (c) {
-      case '&':
-        out += "&amp;";
-        break;
-      case '<':
-        out += "&lt;";
-        break;
-      case '>':
-        out += "&gt;";
-        break;
-      case '"':
-        out += "&quot;";
-        break;
-      default:
-        out += c;
-    }
-  }
-  return out;
+  return util::html_escape(s);
 }
 
 std::string csv_cell(const std::string& s) {
-  if (s.find_first_of(",\"\n") == std::string::npos) return s;
-  std::string out = "\"";
-  for (char c : s) {
-    if (c == '"') out += '"';
-    out += c;
-  }
-  return out + "\"";
+  return util::csv_field(s);
 }
 
+// Titles and labels: control characters replaced (a newline would start a gnuplot command).
 std::string gp_quote(const std::string& s) {
-  std::string out = "'";
-  for (char ch : s) {
-    if (ch == '\'') out += '\'';
-    out += ch;
-  }
-  return out + "'";
+  return util::gnuplot_string(s);
 }
 
-void write_file(const fs::path& path, const std::string& text) {
-  std::ofstream out(path, std::ios::binary | std::ios::trunc);
-  if (!out) throw std::runtime_error(path.string() + ": cannot open for writing");
-  out << text;
-  out.flush();
-  if (!out) throw std::runtime_error(path.string() + ": write failed");
+/// Whether NAME can be a file name in the report folder as it is: 1 to 128 of [A-Za-z0-9._-],
+/// not starting with '.'.
+bool is_plain_file_name(const std::string& name) {
+  if (name.empty() || name.size() > 128 || name.front() == '.') return false;
+  return std::all_of(name.begin(), name.end(), [](char c) {
+    return (c >= 'a' && c <= 'z') || (c >= 'A' && c <= 'Z') || (c >= '0' && c <= '9') || c == '.' ||
+           c == '_' || c == '-';
+  });
+}
+
+/// The marker of a folder `report` wrote: a later report may replace its files.
+constexpr const char* kReportMarker = ".rheosweep-report";
+
+/// Writes one output file of the report: never onto the database (or its companions), and in
+/// one rename, so a symbolic link at the name is replaced, not written through.
+void write_file(const fs::path& path, const std::string& text, const fs::path& db) {
+  refuse_database_output(path, db);
+  replace_output_file(path, text);
+}
+
+/// Refuses OUT unless it is absent, an empty folder or a folder an earlier report wrote: the
+/// report's files (points.csv, index.html, ...) would replace same-named files of the user's.
+void refuse_foreign_folder(const fs::path& out) {
+  std::error_code ec;
+  const auto status = fs::symlink_status(out, ec);
+  if (ec || !fs::exists(status)) return;
+  if (!fs::is_directory(fs::status(out, ec)))
+    throw OutputRefused("--out " + out.string() + ": exists and is not a folder");
+  if (fs::exists(out / kReportMarker, ec)) return;
+  if (fs::directory_iterator(out, ec) == fs::directory_iterator()) return;  // empty
+  throw OutputRefused("--out " + out.string() +
+                      ": is a folder with files that no `rheosweep report` wrote (no " +
+                      kReportMarker +
+                      " in it); expected a new or empty folder, or an earlier report's: its "
+                      "files of the same names would be replaced");
 }
 
 double num(const json& cell) {
@@ -180,23 +182,25 @@ std::string figure_script(const Figure& f) {
   }
   if (f.panels.size() > 1) body << "unset multiplot\n";
   std::ostringstream s;
-  s << "# " << f.title << " (rheosweep report). Run: gnuplot " << f.name
-    << ".gp (writes the .svg and .png next to it)\n"
+  s << "# " << util::gnuplot_comment(f.title) << " (rheosweep report). Run: gnuplot "
+    << util::gnuplot_comment(f.name) << ".gp (writes the .svg and .png next to it)\n"
     << "script_dir = ''\n"
     << "if (exists('ARG0') && strlen(ARG0) > 0) {\n"
     << "  do for [k = strlen(ARG0):1:-1] {\n"
     << "    if (script_dir eq '' && ARG0[k:k] eq '/') { script_dir = ARG0[1:k] }\n"
     << "  }\n}\n"
-    << "data = script_dir." << gp_quote(f.name + ".dat") << "\n"
+    << "data = script_dir." << util::gnuplot_exact_string(f.name + ".dat", "figure file") << "\n"
     << "set terminal svg size " << f.width << "," << f.height
     << " enhanced font 'Sans,11' background rgb 'white'\n"
-    << "set output script_dir." << gp_quote(f.name + ".svg") << "\n"
+    << "set output script_dir." << util::gnuplot_exact_string(f.name + ".svg", "figure file")
+    << "\n"
     << body.str() << "set output\n"
     << "if (strstrt(GPVAL_TERMINALS, 'pngcairo') > 0) {\n"
     << "  set terminal pngcairo size " << f.width << "," << f.height
     << " enhanced font 'Sans,10' background rgb 'white'\n"
     << "} else {\n  set terminal png size " << f.width << "," << f.height << "\n}\n"
-    << "set output script_dir." << gp_quote(f.name + ".png") << "\n"
+    << "set output script_dir." << util::gnuplot_exact_string(f.name + ".png", "figure file")
+    << "\n"
     << body.str() << "set output\n";
   return s.str();
 }
@@ -683,8 +687,23 @@ ReportSummary write_report(const ReportOptions& o) {
   st.sort();
 
   std::error_code ec;
+  refuse_foreign_folder(o.out);
+  {
+    // A database in the folder under a name the report writes (points.csv, index.html, a
+    // figure's file): refused before anything is written, not midway.
+    const std::string ext = o.db.extension().string();
+    const bool report_name = ext == ".csv" || ext == ".gp" || ext == ".dat" || ext == ".svg" ||
+                             ext == ".png" || ext == ".html" || ext == ".log" ||
+                             o.db.filename() == kReportMarker;
+    if (report_name && fs::equivalent(fs::absolute(o.db).parent_path(), o.out, ec))
+      throw OutputRefused("--out " + o.out.string() + ": would replace " + o.db.string() +
+                          ", which is the database; expected a folder without it");
+  }
   fs::create_directories(o.out, ec);
   if (ec) throw std::runtime_error(o.out.string() + ": cannot create directory: " + ec.message());
+  write_file(o.out / kReportMarker,
+             "A report folder written by `rheosweep report`; a later report replaces its files.\n",
+             o.db);
 
   // --- figures ---
   std::vector<Figure> figures;
@@ -736,6 +755,14 @@ ReportSummary write_report(const ReportOptions& o) {
     });
   }
   for (const RunRow* r : series) {
+    // The job id becomes a file name in OUT: one read from a crafted database ("../../x", a
+    // newline) is left out with a warning.
+    if (!is_plain_file_name(r->job_id)) {
+      summary.warnings.push_back("job id " + util::printable(r->job_id) +
+                                 " is not a plain file name (letters, digits, '.', '_', '-'): "
+                                 "its time series is left out");
+      continue;
+    }
     const auto rows =
         store->query("SELECT time, \"" + icol + "\", mu, phi, Z FROM samples WHERE job_id = " +
                      sql_quote(r->job_id) + " ORDER BY step");
@@ -860,11 +887,17 @@ ReportSummary write_report(const ReportOptions& o) {
 
   bool gnuplot_ok = true;
   const fs::path gnuplot_log = fs::absolute(o.out / "gnuplot.log");
+  refuse_database_output(gnuplot_log, o.db);
   fs::remove(gnuplot_log, ec);
   for (const Figure& f : figures) {
-    write_file(o.out / (f.name + ".dat"), f.data.empty() ? "# no data\n" : f.data);
+    write_file(o.out / (f.name + ".dat"), f.data.empty() ? "# no data\n" : f.data, o.db);
+    // gnuplot opens its outputs by name: one left as a symlink would be written through.
+    for (const char* ext : {".svg", ".png"}) {
+      refuse_database_output(o.out / (f.name + ext), o.db);
+      fs::remove(o.out / (f.name + ext), ec);
+    }
     const fs::path script = o.out / (f.name + ".gp");
-    write_file(script, figure_script(f));
+    write_file(script, figure_script(f), o.db);
     if (gnuplot_ok && !analysis_detail::run_gnuplot_script(fs::absolute(script), gnuplot_log)) {
       gnuplot_ok = false;
       summary.warnings.push_back(
@@ -1106,12 +1139,13 @@ ReportSummary write_report(const ReportOptions& o) {
       t.rows.push_back(row);
       const bool boundary = str(r[2]) == "arrest_boundary";
       t.html.push_back(
-          {g(num(r[0]), 3), str(r[1]),
+          {g(num(r[0]), 3), html_escape(str(r[1])),
            boundary ? "arrest boundary" : html_escape(str(r[4])) + " I = " + g(num(r[3]), 3),
-           str(r[6]),
+           html_escape(str(r[6])),
            boundary ? pm(num(r[7]), 0) + " in [" + g(num(r[10]), 4) + ", " + g(num(r[11]), 4) + "]"
                     : pm(num(r[7]), 0),
-           boundary ? "&ndash;" : pm(num(r[8]), num(r[9])), str(r[12]), html_escape(str(r[13]))});
+           boundary ? "&ndash;" : pm(num(r[8]), num(r[9])), html_escape(str(r[12])),
+           html_escape(str(r[13]))});
     }
     tables.push_back(t);
   }
@@ -1129,7 +1163,7 @@ ReportSummary write_report(const ReportOptions& o) {
     t.show_html = false;
     tables.push_back(t);
   }
-  for (const Table& t : tables) write_file(o.out / (t.name + ".csv"), table_csv(t));
+  for (const Table& t : tables) write_file(o.out / (t.name + ".csv"), table_csv(t), o.db);
   summary.tables = static_cast<int>(tables.size());
 
   // --- index.html ---
@@ -1229,7 +1263,7 @@ ReportSummary write_report(const ReportOptions& o) {
   }
   h << "</body>\n</html>\n";
   summary.index = o.out / "index.html";
-  write_file(summary.index, h.str());
+  write_file(summary.index, h.str(), o.db);  // last, in one rename
   return summary;
 }
 

@@ -17,6 +17,8 @@
 #include <vector>
 
 #include "rheo/analysis.hpp"
+#include "rheo/output_file.hpp"
+#include "rheo/util/encode.hpp"
 #include "state_groups.hpp"
 
 extern char** environ;
@@ -46,14 +48,9 @@ std::string short_num(double v) {
   return buf;
 }
 
-// A gnuplot single-quoted string literal: only the quote itself needs escaping, by doubling.
+// Titles and labels: a gnuplot string literal with control characters replaced.
 std::string gp_quote(const std::string& s) {
-  std::string out = "'";
-  for (char ch : s) {
-    if (ch == '\'') out += '\'';
-    out += ch;
-  }
-  return out + "'";
+  return util::gnuplot_string(s);
 }
 
 double finite_or_zero(double v) {
@@ -82,13 +79,23 @@ struct StateSeries {
   bool any_shifted_mu = false, any_shifted_phi = false;
 };
 
+// In one rename: a symbolic link at the name is replaced, not written through.
 void write_file(const fs::path& path, const std::string& text) {
-  std::ofstream out(path, std::ios::binary | std::ios::trunc);
-  if (!out) throw std::runtime_error(path.string() + ": cannot open for writing");
-  out << text;
-  out.flush();
-  if (!out) throw std::runtime_error(path.string() + ": write failed");
+  replace_output_file(path, text);
 }
+
+/// Whether FILE is absent or begins with HEADER (a file an earlier plot wrote).
+bool absent_or_ours(const fs::path& file, std::string_view header) {
+  std::error_code ec;
+  if (!fs::exists(fs::symlink_status(file, ec))) return true;
+  std::ifstream in(file, std::ios::binary);
+  std::string start(header.size(), '\0');
+  in.read(start.data(), static_cast<std::streamsize>(start.size()));
+  return in && start == header;
+}
+
+constexpr std::string_view kScriptHeader = "# rheosweep rheology figure";
+constexpr std::string_view kDataHeader = "# rheosweep rheology plot data";
 
 std::string curve_block(const StateFit& fit, const PowerLawFit& pl, double sign,
                         const std::string& label) {
@@ -153,6 +160,13 @@ PlotFiles write_rheology_plot(const std::vector<RheologyPoint>& points,
     throw std::invalid_argument(out_prefix.string() + ": rheology plot: no points to plot");
   if (out_prefix.filename().empty())
     throw std::invalid_argument(out_prefix.string() + ": rheology plot: prefix has no file name");
+  // The file names go into the script as they are: a control character (a newline would start
+  // a gnuplot line, and `!` at its start runs a shell command) is refused before anything is
+  // written.
+  util::refuse_control_characters(out_prefix.string(), "rheology plot: prefix");
+  const std::string base = out_prefix.filename().string();
+  const std::string dat_literal = util::gnuplot_exact_string(base + ".dat", "rheology plot: data");
+  const std::string png_literal = util::gnuplot_exact_string(base + ".png", "rheology plot: png");
   PlotFiles files;
   const fs::path dir = out_prefix.parent_path();
   if (!dir.empty()) {
@@ -160,10 +174,23 @@ PlotFiles write_rheology_plot(const std::vector<RheologyPoint>& points,
     fs::create_directories(dir, ec);
     if (ec) throw std::runtime_error(dir.string() + ": cannot create directory: " + ec.message());
   }
-  const std::string base = out_prefix.filename().string();
   files.script = fs::path(out_prefix.string() + ".gp");
   files.data = fs::path(out_prefix.string() + ".dat");
   const fs::path png = fs::path(out_prefix.string() + ".png");
+  // Files of these names that an earlier plot did not write are the user's: refused, not
+  // replaced (a PNG counts as ours when the script beside it is).
+  std::error_code exists_ec;
+  const bool script_ours = absent_or_ours(files.script, kScriptHeader);
+  for (const auto& [file, ours] :
+       {std::pair{files.script, script_ours},
+        std::pair{files.data, absent_or_ours(files.data, kDataHeader)},
+        std::pair{png, !fs::exists(fs::symlink_status(png, exists_ec)) ||
+                           (script_ours && fs::exists(files.script, exists_ec))}}) {
+    if (!ours)
+      throw OutputRefused(file.string() +
+                          ": exists and was not written by `rheosweep plot`; choose another "
+                          "--out prefix or remove it");
+  }
 
   const std::vector<StateGroup> groups = analysis_detail::group_by_state(points);
   std::vector<double> distinct_P;
@@ -253,20 +280,21 @@ PlotFiles write_rheology_plot(const std::vector<RheologyPoint>& points,
   // ---- script ----
   std::ostringstream gp;
   gp << "# rheosweep rheology figure: mu(I), phi(I), mu - mu_c, phi_c - phi.\n"
-     << "# Self-contained: reads " << base << ".dat next to this script and writes " << base
-     << ".png there.\n# Run: gnuplot " << base << ".gp\n"
+     << "# Self-contained: reads " << util::gnuplot_comment(base)
+     << ".dat next to this script and writes " << util::gnuplot_comment(base)
+     << ".png there.\n# Run: gnuplot " << util::gnuplot_comment(base) << ".gp\n"
      << "script_dir = ''\n"
      << "if (exists('ARG0') && strlen(ARG0) > 0) {\n"
      << "  do for [k = strlen(ARG0):1:-1] {\n"
      << "    if (script_dir eq '' && ARG0[k:k] eq '/') { script_dir = ARG0[1:k] }\n"
      << "  }\n}\n"
-     << "data = script_dir." << gp_quote(base + ".dat") << "\n"
+     << "data = script_dir." << dat_literal << "\n"
      << "set encoding utf8\n"
      << "if (strstrt(GPVAL_TERMINALS, 'pngcairo') > 0) {\n"
      << "  set terminal pngcairo size 1600,1200 enhanced font ',11'\n"
      << "} else {\n"
      << "  set terminal png size 1600,1200\n}\n"
-     << "set output script_dir." << gp_quote(base + ".png") << "\n"
+     << "set output script_dir." << png_literal << "\n"
      << "set multiplot layout 2,2 margins 0.07,0.84,0.07,0.95 spacing 0.08,0.1\n"
      << "set logscale x\nset format x '10^{%L}'\nset xlabel 'I'\nset grid\n"
      << "set key at screen 0.855,0.95 left top samplen 1.5 spacing 1.0 font ',9' noenhanced\n";

@@ -1,13 +1,16 @@
 #include "analysis_commands.hpp"
 
 #include <unistd.h>
+
 #include <algorithm>
 #include <cmath>
 #include <iostream>
 #include <stdexcept>
 
+#include "rheo/output_file.hpp"
 #include "rheo/report.hpp"
 #include "rheo/store.hpp"
+#include "rheo/util/encode.hpp"
 
 namespace rheo::cli {
 namespace {
@@ -122,6 +125,10 @@ int cmd_fit(const std::filesystem::path& db, const FitCommandOptions& options) {
 
 int cmd_plot(const std::filesystem::path& db, const FitCommandOptions& options,
              const std::filesystem::path& out_prefix) {
+  // The prefix's file name goes into the gnuplot script: refused before anything is opened.
+  util::refuse_control_characters(out_prefix.string(), "--out");
+  for (const char* ext : {".gp", ".dat", ".png"})
+    refuse_database_output(out_prefix.string() + ext, db);
   auto store = open_read_only(db);
   std::vector<RheologyPoint> points;
   std::vector<StateFit> fits;

@@ -22,6 +22,7 @@
 #include "rheo/reanalyze.hpp"
 #include "rheo/runner.hpp"
 #include "rheo/store.hpp"
+#include "rheo/util/encode.hpp"
 #include "rheo/version.hpp"
 #include "status_view.hpp"
 #include "table.hpp"
@@ -458,8 +459,38 @@ int cmd_export(const fs::path& db, const std::string& format, const std::optiona
   return kExitSuccess;
 }
 
+/// A sink that shows the control characters of a message (text from a worker or a database:
+/// an escape sequence, a carriage return) as escapes before the terminal sees them; newlines
+/// and tabs stay.
+class TerminalSafeSink final : public spdlog::sinks::sink {
+ public:
+  explicit TerminalSafeSink(std::shared_ptr<spdlog::sinks::sink> inner)
+      : inner_(std::move(inner)) {}
+  void log(const spdlog::details::log_msg& msg) override {
+    const std::string_view payload(msg.payload.data(), msg.payload.size());
+    bool clean = true;
+    for (char c : payload)
+      clean = clean && (!rheo::util::is_control_character(c) || c == '\n' || c == '\t');
+    if (clean) return inner_->log(msg);
+    const std::string text = rheo::util::terminal_text(payload, /*keep_newlines=*/true);
+    spdlog::details::log_msg copy = msg;
+    copy.payload = spdlog::string_view_t(text.data(), text.size());
+    inner_->log(copy);
+  }
+  void flush() override { inner_->flush(); }
+  void set_pattern(const std::string& pattern) override { inner_->set_pattern(pattern); }
+  void set_formatter(std::unique_ptr<spdlog::formatter> formatter) override {
+    inner_->set_formatter(std::move(formatter));
+  }
+
+ private:
+  std::shared_ptr<spdlog::sinks::sink> inner_;
+};
+
 void setup_logging() {
-  auto logger = spdlog::stderr_color_mt("rheosweep");
+  auto sink =
+      std::make_shared<TerminalSafeSink>(std::make_shared<spdlog::sinks::stderr_color_sink_mt>());
+  auto logger = std::make_shared<spdlog::logger>("rheosweep", sink);
   logger->set_pattern(::isatty(STDERR_FILENO) ? "%^%l%$: %v" : "%Y-%m-%d %H:%M:%S %l: %v");
   spdlog::set_default_logger(logger);
 }

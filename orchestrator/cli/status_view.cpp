@@ -1,5 +1,6 @@
 #include "status_view.hpp"
 
+#include "rheo/util/encode.hpp"
 #include "table.hpp"
 
 namespace rheo::cli {
@@ -73,7 +74,7 @@ json status_to_json(const StatusSummary& summary) {
 void print_status(const StatusSummary& summary, const std::string& db_name, std::ostream& out) {
   if (summary.campaigns.empty()) out << db_name << ": no campaign has been run\n";
   for (const auto& c : summary.campaigns) {
-    out << "campaign \"" << c.name << "\": " << c.jobs << " jobs";
+    out << "campaign \"" << util::terminal_text(c.name) << "\": " << c.jobs << " jobs";
     for (const JobStatus status : kJobStatuses) {
       if (c.counts[status] != 0) out << ", " << c.counts[status] << ' ' << job_status_name(status);
     }
@@ -93,18 +94,18 @@ void print_status(const StatusSummary& summary, const std::string& db_name, std:
     if (!c.running.empty()) {
       out << "running:\n";
       for (const auto& r : c.running) {
-        out << "  " << r.job_id << " P=" << format_g(r.P) << " N=" << r.N
+        out << "  " << util::terminal_text(r.job_id) << " P=" << format_g(r.P) << " N=" << r.N
             << " mu_ext=" << format_g(r.mu_ext) << " pid " << r.pid;
-        if (!r.host.empty()) out << " on " << r.host;
-        out << " since " << r.started_at << '\n';
+        if (!r.host.empty()) out << " on " << util::terminal_text(r.host);
+        out << " since " << util::terminal_text(r.started_at) << '\n';
       }
     }
     if (!c.failures.empty()) {
       out << "failures:\n";
       for (const auto& f : c.failures) {
-        out << "  " << f.job_id << " P=" << format_g(f.P) << " N=" << f.N
+        out << "  " << util::terminal_text(f.job_id) << " P=" << format_g(f.P) << " N=" << f.N
             << " mu_ext=" << format_g(f.mu_ext) << " r=" << f.realization << ": "
-            << (f.reason.empty() ? "(no reason recorded)" : f.reason) << '\n';
+            << (f.reason.empty() ? "(no reason recorded)" : util::terminal_text(f.reason)) << '\n';
       }
     }
   }

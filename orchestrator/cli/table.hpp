@@ -6,6 +6,8 @@
 #include <string>
 #include <vector>
 
+#include "rheo/util/encode.hpp"
+
 namespace rheo::cli {
 
 /// printf's %g: the CLI's way of printing P, mu_ext and costs.
@@ -17,9 +19,14 @@ inline std::string format_g(double value) {
 
 class Table {
  public:
-  explicit Table(std::vector<std::string> header) : header_(std::move(header)) {}
+  explicit Table(std::vector<std::string> header) : header_(std::move(header)) {
+    for (auto& cell : header_) cell = util::terminal_text(cell);
+  }
+  /// Adds ROW; control characters in its cells (from a worker or a database) are shown as
+  /// escapes, so a cell cannot break the layout or send a terminal escape sequence.
   void add(std::vector<std::string> row) {
     row.resize(header_.size());
+    for (auto& cell : row) cell = util::terminal_text(cell);
     rows_.push_back(std::move(row));
   }
   void print(std::ostream& out) const {

@@ -3,26 +3,14 @@
 #include <string>
 
 #include "rheo/store.hpp"
+#include "rheo/util/encode.hpp"
 
 namespace rheo {
 namespace {
 
-void append_csv_field(std::string& out, const std::string& text) {
-  if (text.find_first_of(",\"\r\n") == std::string::npos) {
-    out += text;
-    return;
-  }
-  out += '"';
-  for (char c : text) {
-    if (c == '"') out += '"';
-    out += c;
-  }
-  out += '"';
-}
-
 void append_csv_cell(std::string& out, const nlohmann::json& cell) {
   if (cell.is_null()) return;
-  if (cell.is_string()) return append_csv_field(out, cell.get_ref<const std::string&>());
+  if (cell.is_string()) return util::append_csv_field(out, cell.get_ref<const std::string&>());
   if (cell.is_number_float()) {
     const double value = cell.get<double>();
     char buffer[32];
@@ -56,7 +44,7 @@ void RowFormatter::columns(const std::vector<std::string>& names) {
   if (format_ == ExportFormat::json) return;
   for (std::size_t c = 0; c < columns_.size(); ++c) {
     if (c) buffer_ += ',';
-    append_csv_field(buffer_, columns_[c]);
+    util::append_csv_field(buffer_, columns_[c]);
   }
   buffer_ += '\n';
 }

@@ -187,3 +187,40 @@ void flush_stdout_or_throw() {
 }
 
 }  // namespace rheo
+
+namespace rheo {
+
+void replace_output_file(const fs::path& out, const std::string& text) {
+  struct stat st {};
+  if (::lstat(out.c_str(), &st) == 0 && !S_ISREG(st.st_mode) && !S_ISLNK(st.st_mode))
+    throw OutputError(out.string() + ": exists and is not a regular file; expected a file to "
+                                     "replace");
+  std::string tmpl = (parent_of(out) / ("." + out.filename().string() + ".XXXXXX")).string();
+  const int fd = ::mkostemp(tmpl.data(), O_CLOEXEC);
+  if (fd < 0) throw OutputError(out.string() + ": cannot write: " + std::strerror(errno));
+  const mode_t mask = ::umask(0);
+  ::umask(mask);
+  [[maybe_unused]] const int rc = ::fchmod(fd, 0666 & ~mask);
+  try {
+    write_all(fd, text, out.string());
+    if (::fsync(fd) != 0)
+      throw OutputError(out.string() + ": write failed: " + std::strerror(errno));
+  } catch (...) {
+    ::close(fd);
+    ::unlink(tmpl.c_str());
+    throw;
+  }
+  if (::close(fd) != 0) {
+    const int err = errno;
+    ::unlink(tmpl.c_str());
+    throw OutputError(out.string() + ": write failed: " + std::strerror(err));
+  }
+  // rename() replaces the name: a symbolic link there goes, the file it pointed to stays.
+  if (::rename(tmpl.c_str(), out.c_str()) != 0) {
+    const int err = errno;
+    ::unlink(tmpl.c_str());
+    throw OutputError(out.string() + ": cannot replace: " + std::strerror(err));
+  }
+}
+
+}  // namespace rheo

@@ -91,8 +91,9 @@ TEST_F(RheologyPlot, WritesDataAndSelfContainedScript) {
 
   const std::string script = read(files.script);
   EXPECT_NE(script.find("set logscale x"), std::string::npos);
-  EXPECT_NE(script.find("'it''s a plot.dat'"), std::string::npos);
-  EXPECT_NE(script.find("'it''s a plot.png'"), std::string::npos);
+  // A quote in a file name is its own piece: gnuplot 5.4 splits some runs of doubled quotes.
+  EXPECT_NE(script.find("('it'.\"'\".'s a plot.dat')"), std::string::npos);
+  EXPECT_NE(script.find("('it'.\"'\".'s a plot.png')"), std::string::npos);
   EXPECT_NE(script.find("with xyerrorbars"), std::string::npos);
   EXPECT_NE(script.find("data index 13 using 1:"), std::string::npos);
   EXPECT_NE(script.find("title 'P=0.0001 N=3000'"), std::string::npos);

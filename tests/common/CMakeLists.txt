@@ -1,4 +1,4 @@
-add_executable(common_tests test_protocol.cpp test_job_spec.cpp test_job_status.cpp test_util.cpp
+add_executable(common_tests test_protocol.cpp test_job_spec.cpp test_job_status.cpp test_util.cpp test_encode.cpp
   test_result_event.cpp
   test_observables.cpp
   test_steady_state.cpp test_steady_estimator.cpp)

@@ -5,8 +5,10 @@
 #include <grp.h>
 #include <gtest/gtest.h>
 #include <sqlite3.h>
+#include <sys/resource.h>
 #include <sys/stat.h>
 #include <sys/types.h>
+#include <sys/wait.h>
 
 #include <fstream>
 #include <set>
@@ -796,4 +798,190 @@ TEST(Hostile, AnUnusableCheckpointFallsBackToAFreshStartRecordedInTheAttempt) {
   EXPECT_EQ(attempts[2][0], "result");
   EXPECT_TRUE(contains(slurp(s.job_dir_of_mu(0.1) / "completions.log"), "resume=0"));
   expect_each_job_done_once(s, 1);
+}
+
+// === Issue 17: hardening, second round ===================================================
+
+namespace {
+
+/// Runs SQL on the database directly (as a user with sqlite3 would); fails the test on error.
+void tamper(const fs::path& db, const std::string& sql) {
+  sqlite3* handle = nullptr;
+  ASSERT_EQ(sqlite3_open(db.c_str(), &handle), SQLITE_OK);
+  char* error = nullptr;
+  const int rc = sqlite3_exec(handle, sql.c_str(), nullptr, nullptr, &error);
+  const std::string message = error ? error : "";
+  sqlite3_free(error);
+  sqlite3_close(handle);
+  ASSERT_EQ(rc, SQLITE_OK) << message;
+}
+
+}  // namespace
+
+// --- S1. no code runs from data: gnuplot scripts, HTML ----------------------------------
+
+TEST(Hostile, APlotPrefixWithANewlineRunsNoCommand) {
+  FinishedSweep s;
+  const auto before = s.results();
+  const fs::path pwned = s.dir.path() / "pwned";
+  // The issue's reproduction: `plot --out $'p\n!touch pwned\n#'`, here with absolute paths.
+  const std::string prefix = (s.dir.path() / "p").string() + "\n!touch " + pwned.string() + "\n#";
+  std::string out, err;
+  EXPECT_EQ(s.run({"plot", "--db", s.db.string(), "--out", prefix}, &out, &err), 2) << err;
+  EXPECT_FALSE(fs::exists(pwned));
+  EXPECT_TRUE(contains(err, "--out: contains a newline (\\n) at byte")) << err;
+  EXPECT_TRUE(contains(err, "expected text without control characters")) << err;
+  EXPECT_FALSE(contains(err, "\n!touch")) << "the message prints the newline raw: " << err;
+  for (const auto& entry : fs::directory_iterator(s.dir.path()))
+    EXPECT_FALSE(contains(entry.path().filename().string(), "!touch")) << entry.path();
+  EXPECT_EQ(s.results(), before);
+  // A prefix with quotes and backslashes is a file name like any other.
+  const fs::path odd = s.dir.path() / "it's a \\ plot";
+  EXPECT_EQ(s.run({"plot", "--db", s.db.string(), "--out", odd.string()}, &out, &err), 0) << err;
+  EXPECT_TRUE(fs::exists(odd.string() + ".gp"));
+  EXPECT_TRUE(contains(read_bytes(odd.string() + ".gp"), "('it'.\"'\".'s a \\ plot.dat')"));
+  EXPECT_TRUE(fs::exists(odd.string() + ".png")) << out;
+  EXPECT_FALSE(fs::exists(pwned));
+}
+
+TEST(Hostile, StringsFromACraftedDatabaseRunNothingInTheReport) {
+  FinishedSweep s;
+  const fs::path pwned = s.dir.path() / "pwned";
+  // A job id that would end a gnuplot line and start a shell command, and markup.
+  const std::string evil = "x'\n!touch " + pwned.string() + "\n#<script>";
+  const std::string q = "'" + [&] {
+    std::string t;
+    for (char c : evil) t += c == '\'' ? std::string("''") : std::string(1, c);
+    return t;
+  }() + "'";
+  ASSERT_NO_FATAL_FAILURE(tamper(s.db,
+                                 "PRAGMA foreign_keys = OFF; "
+                                 "UPDATE jobs SET job_id = " +
+                                     q +
+                                     " WHERE abs(mu_ext - 0.2) < 1e-9; "
+                                     "UPDATE campaign_jobs SET job_id = " +
+                                     q +
+                                     " WHERE job_id NOT IN (SELECT job_id FROM jobs); "
+                                     "UPDATE attempts SET job_id = " +
+                                     q +
+                                     " WHERE job_id NOT IN (SELECT job_id FROM jobs); "
+                                     "UPDATE results SET job_id = " +
+                                     q +
+                                     " WHERE job_id NOT IN (SELECT job_id FROM jobs); "
+                                     "UPDATE samples SET job_id = " +
+                                     q + " WHERE job_id NOT IN (SELECT job_id FROM jobs);"));
+  ASSERT_EQ(s.scalar("SELECT count(*) FROM runs WHERE job_id LIKE 'x''%'"), 1);
+  const fs::path report = s.dir.path() / "report";
+  std::string out, err;
+  EXPECT_EQ(s.run({"report", "--db", s.db.string(), "--out", report.string(), "--series", evil},
+                  &out, &err),
+            0)
+      << err;
+  EXPECT_FALSE(fs::exists(pwned));
+  EXPECT_TRUE(contains(err, "is not a plain file name")) << err;
+  for (const auto& entry : fs::recursive_directory_iterator(report)) {
+    const std::string text = read_bytes(entry.path());
+    if (entry.path().extension() == ".csv") {  // RFC 4180: the id is one quoted field
+      if (contains(text, "!touch")) {
+        EXPECT_TRUE(contains(text, "\"x'\n!touch")) << text;
+      }
+      continue;
+    }
+    EXPECT_FALSE(contains(text, "\n!touch")) << entry.path();
+    EXPECT_FALSE(contains(entry.path().filename().string(), "touch")) << entry.path();
+    if (entry.path().extension() == ".html") {
+      EXPECT_FALSE(contains(text, "<script>"));
+    }
+  }
+}
+
+// --- 6. report and plot outputs: no write through a symlink, no foreign file replaced -------
+
+TEST(Hostile, ReportAndPlotReplaceOnlyTheirOwnFilesAndNeverTheDatabase) {
+  FinishedSweep s;
+  const auto before = s.results();
+  const std::string db_bytes = read_bytes(s.db);
+  std::string out, err;
+  // A folder of the user's with a points.csv of their own: refused, untouched.
+  const fs::path mine = s.dir.path() / "mine";
+  fs::create_directories(mine);
+  write_text(mine / "points.csv", "my own points\n");
+  EXPECT_EQ(s.run({"report", "--db", s.db.string(), "--out", mine.string()}, &out, &err), 2) << err;
+  EXPECT_TRUE(contains(err, "no `rheosweep report` wrote")) << err;
+  EXPECT_EQ(read_bytes(mine / "points.csv"), "my own points\n");
+  EXPECT_FALSE(fs::exists(mine / "index.html"));
+
+  // A report folder (written by report) whose index.html became a symlink to a user's file:
+  // the link is replaced, the file it points to is left as it is.
+  const fs::path report = s.dir.path() / "report";
+  ASSERT_EQ(s.run({"report", "--db", s.db.string(), "--out", report.string()}, &out, &err), 0)
+      << err;
+  const fs::path precious = s.dir.path() / "precious.txt";
+  write_text(precious, "my thesis\n");
+  for (const char* name : {"index.html", "points.csv", "mu_I.gp", "mu_I.svg"}) {
+    fs::remove(report / name);
+    fs::create_symlink(precious, report / name);
+  }
+  ASSERT_EQ(s.run({"report", "--db", s.db.string(), "--out", report.string()}, &out, &err), 0)
+      << err;
+  EXPECT_EQ(read_bytes(precious), "my thesis\n");
+  EXPECT_FALSE(fs::is_symlink(report / "index.html"));
+  EXPECT_TRUE(contains(read_bytes(report / "index.html"), "<!DOCTYPE html>"));
+
+  // A database inside a report folder, named like one of its outputs: refused (exit 2).
+  const fs::path inside = report / "points.csv";
+  fs::remove(inside);
+  fs::copy_file(s.db, inside);
+  const std::string inside_bytes = read_bytes(inside);
+  EXPECT_EQ(s.run({"report", "--db", inside.string(), "--out", report.string()}, &out, &err), 2)
+      << err;
+  EXPECT_TRUE(contains(err, "is the database")) << err;
+  EXPECT_EQ(read_bytes(inside), inside_bytes);
+
+  // plot: a prefix whose files are the user's, or the database itself.
+  const fs::path prefix = s.dir.path() / "fig";
+  write_text(prefix.string() + ".dat", "my data\n");
+  EXPECT_EQ(s.run({"plot", "--db", s.db.string(), "--out", prefix.string()}, &out, &err), 2) << err;
+  EXPECT_TRUE(contains(err, "was not written by `rheosweep plot`")) << err;
+  EXPECT_EQ(read_bytes(prefix.string() + ".dat"), "my data\n");
+  const fs::path gp_db = s.dir.path() / "q.gp";
+  fs::copy_file(s.db, gp_db);
+  const std::string gp_bytes = read_bytes(gp_db);
+  EXPECT_EQ(
+      s.run({"plot", "--db", gp_db.string(), "--out", (s.dir.path() / "q").string()}, &out, &err),
+      2)
+      << err;
+  EXPECT_TRUE(contains(err, "is the database")) << err;
+  EXPECT_EQ(read_bytes(gp_db), gp_bytes);
+  // A plot replaces its own files, and through a symlink only the link.
+  const fs::path fig2 = s.dir.path() / "fig2";
+  ASSERT_EQ(s.run({"plot", "--db", s.db.string(), "--out", fig2.string()}, &out, &err), 0) << err;
+  fs::remove(fig2.string() + ".dat");
+  fs::create_symlink(precious, fig2.string() + ".dat");
+  EXPECT_EQ(s.run({"plot", "--db", s.db.string(), "--out", fig2.string()}, &out, &err), 2) << err;
+  EXPECT_EQ(read_bytes(precious), "my thesis\n");
+  EXPECT_EQ(read_bytes(s.db), db_bytes);
+  EXPECT_EQ(s.results(), before);
+}
+
+// --- minor: terminal escapes from a worker ---------------------------------------------------
+
+TEST(Hostile, EscapeSequencesFromAWorkerReachNoTerminal) {
+  Sweep s;
+  s.write_campaign({0.1});
+  const auto worker = scripted_worker(
+      s.dir.path(),
+      R"({"v":1,"event":"error","kind":"numeric","message":"\u001b[2J\u001b]0;pwned\u0007boom\r"})"
+      "\n",
+      "step,mu\n");
+  std::string err, out;
+  EXPECT_EQ(run_scripted(s, worker, &err), 1) << err;
+  EXPECT_TRUE(contains(err, "\\x1b[2J")) << err;
+  EXPECT_FALSE(contains(err, "\x1b[2J")) << err;
+  EXPECT_FALSE(contains(err, "\x07")) << err;
+  EXPECT_EQ(s.run({"status", "--db", s.db.string()}, &out, &err), 0) << err;
+  EXPECT_TRUE(contains(out, "\\x1b[2J")) << out;
+  EXPECT_FALSE(contains(out, "\x1b")) << out;
+  EXPECT_EQ(s.run({"query", "--db", s.db.string(), "SELECT reason FROM runs"}, &out, &err), 0);
+  EXPECT_FALSE(contains(out, "\x1b")) << out;
 }

@@ -33,6 +33,12 @@ void refuse_database_output(const std::filesystem::path& out, const std::filesys
 /// OutputError "OUT: write failed: No space left on device" and leaves no temporary file.
 void write_output_file(const std::filesystem::path& out, const std::string& text);
 
+/// Writes TEXT to a new file renamed over the name OUT itself (flushed to disk first): a
+/// symbolic link at OUT is replaced, never written through, and OUT is its old content or the
+/// whole new one. For the files `report` and `plot` write into a folder. Throws OutputError
+/// (also for an OUT that is a FIFO, a device or a directory) and leaves no temporary file.
+void replace_output_file(const std::filesystem::path& out, const std::string& text);
+
 /// write_output_file() in pieces, for output of any size: the constructor opens the temporary
 /// file beside OUT (or OUT itself when it is not a regular file), write() appends, commit()
 /// flushes to disk and renames over OUT. Destroyed without commit() (an error midway), it
