@@ -12,8 +12,16 @@
 #include <stdexcept>
 #include <string_view>
 
+#include "rheo/util/encode.hpp"
+
 namespace rheo {
 namespace {
+
+// The documented ranges of the backend's numbers (docs/campaigns.md, "backend").
+constexpr double kMaxSeconds = 366.0 * 86400;     // job_timeout_s, pack_max_seconds: a year
+constexpr double kMaxRetryBackoffSeconds = 3600;  // as --retry-delay
+constexpr double kMaxWaitSeconds = 86400;         // pack_wait_s, poll_interval_s, grace
+constexpr std::int64_t kMaxArraySize = 4000001;   // Slurm's own MaxArraySize limit
 
 const SlurmSizeClass& default_size_class() {
   static const SlurmSizeClass fallback{std::numeric_limits<std::int64_t>::max(), "01:00:00", 1, 1};
@@ -90,6 +98,11 @@ class Reader {
       bad(at(key), "must be a non-empty string, found " + describe(v));
       return std::nullopt;
     }
+    // Settings become #SBATCH lines and command words: a line break would end the line.
+    if (auto problem = util::control_character_problem(v.get_ref<const std::string&>())) {
+      bad(at(key), *problem);
+      return std::nullopt;
+    }
     return v.get<std::string>();
   }
   std::optional<std::vector<std::string>> strings(const std::string& key) {
@@ -101,10 +114,19 @@ class Reader {
       bad(at(key), "must be an array of strings, found " + describe(v));
       return std::nullopt;
     }
+    for (std::size_t i = 0; i < v.size(); ++i) {
+      if (auto problem = util::control_character_problem(v[i].get_ref<const std::string&>())) {
+        bad(at(key + "/" + std::to_string(i)), *problem);
+        ok = false;
+      }
+    }
+    if (!ok) return std::nullopt;
     return v.get<std::vector<std::string>>();
   }
-  /// A number >= MIN (> MIN when EXCLUSIVE).
-  std::optional<double> number(const std::string& key, double min, bool exclusive = false) {
+  /// A number in [MIN, MAX] ((MIN, MAX] when EXCLUSIVE): every number has a documented range
+  /// (docs/campaigns.md), so none overflows a clock or a counter further on.
+  std::optional<double> number(const std::string& key, double min, double max,
+                               bool exclusive = false) {
     if (!has(key)) return std::nullopt;
     const auto& v = value(key);
     if (!v.is_number()) {
@@ -115,6 +137,10 @@ class Reader {
     if (exclusive ? !(number > min) : !(number >= min)) {
       bad(at(key), std::string(exclusive ? "must be > " : "must be >= ") + number_text(min) +
                        ", found " + describe(v));
+      return std::nullopt;
+    }
+    if (!(number <= max)) {
+      bad(at(key), "must be <= " + number_text(max) + ", found " + describe(v));
       return std::nullopt;
     }
     return number;
@@ -163,11 +189,11 @@ LocalSettings read_local(const nlohmann::json& doc, const std::string& where,
   auto r = object_reader(doc, where, issues);
   if (!r) return local;
   r->reject_unknown_keys({"job_timeout_s", "max_attempts", "retry_backoff_s"});
-  if (auto s = r->number("job_timeout_s", 0, true)) {
+  if (auto s = r->number("job_timeout_s", 0, kMaxSeconds, true)) {
     local.job_timeout = std::chrono::seconds(static_cast<std::int64_t>(std::ceil(*s)));
   }
   if (auto n = r->integer("max_attempts", 1, 100)) local.max_attempts = static_cast<int>(*n);
-  if (auto s = r->number("retry_backoff_s", 0)) {
+  if (auto s = r->number("retry_backoff_s", 0, kMaxRetryBackoffSeconds)) {
     local.retry_backoff = std::chrono::milliseconds(std::llround(*s * 1000.0));
   }
   return local;
@@ -181,7 +207,7 @@ std::optional<SlurmSizeClass> read_size_class(const nlohmann::json& doc, const s
   r->reject_unknown_keys({"max_N", "time_limit", "cores", "mpi_ranks"});
   SlurmSizeClass size_class;
   if (!r->has("max_N")) r->bad(where, "max_N is required");
-  if (auto n = r->integer("max_N", 1)) size_class.max_N = *n;
+  if (auto n = r->integer("max_N", 1, 1000000000)) size_class.max_N = *n;
   if (r->has("time_limit")) {
     const auto& limit = r->value("time_limit");
     if (limit.is_number_integer() && limit.get<std::int64_t>() > 0) {
@@ -234,7 +260,8 @@ SlurmSettings read_slurm(const nlohmann::json& doc, const std::string& where,
       }
     }
   }
-  if (auto v = r->integer("pack_max_seconds", 0)) settings.pack_max_seconds = *v;
+  if (auto v = r->integer("pack_max_seconds", 0, static_cast<std::int64_t>(kMaxSeconds)))
+    settings.pack_max_seconds = *v;
   if (auto v = r->string("pack_mode")) {
     if (*v == "array" || *v == "allocation") {
       settings.pack_mode = *v;
@@ -243,11 +270,11 @@ SlurmSettings read_slurm(const nlohmann::json& doc, const std::string& where,
     }
   }
   if (auto v = r->integer("pack_slots", 1, 100000)) settings.pack_slots = static_cast<int>(*v);
-  if (auto v = r->number("pack_wait_s", 0)) settings.pack_wait_s = *v;
-  if (auto v = r->integer("max_array_size", 1)) {
+  if (auto v = r->number("pack_wait_s", 0, kMaxWaitSeconds)) settings.pack_wait_s = *v;
+  if (auto v = r->integer("max_array_size", 1, kMaxArraySize)) {
     settings.max_array_size = static_cast<std::size_t>(*v);
   }
-  if (auto v = r->number("poll_interval_s", 0.1)) settings.poll_interval_s = *v;
+  if (auto v = r->number("poll_interval_s", 0.1, kMaxWaitSeconds)) settings.poll_interval_s = *v;
   if (auto v = r->integer("checkpoint_signal_lead_s", 1, 65535)) {
     settings.checkpoint_signal_lead_s = static_cast<int>(*v);
   }
@@ -262,7 +289,7 @@ SlurmSettings read_slurm(const nlohmann::json& doc, const std::string& where,
     settings.max_queued_cores = static_cast<int>(*v);
   }
   if (auto v = r->string("submissions_dir")) settings.submissions_dir = *v;
-  if (auto v = r->number("exit_file_grace_s", 0)) settings.exit_file_grace_s = *v;
+  if (auto v = r->number("exit_file_grace_s", 0, kMaxWaitSeconds)) settings.exit_file_grace_s = *v;
   if (r->has("size_classes")) {
     const auto& classes = r->value("size_classes");
     if (!classes.is_array() || classes.empty()) {

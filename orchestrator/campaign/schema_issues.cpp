@@ -7,6 +7,7 @@
 
 #include "campaign_detail.hpp"
 #include "rheo/json_schema.hpp"
+#include "rheo/util/encode.hpp"
 
 namespace rheo::embedded {
 extern const char* const campaign_schema;
@@ -306,8 +307,10 @@ std::optional<CampaignIssue> rewrite(const SchemaIssue& issue, const json& doc) 
 
 // Replaces each string (value or key) longer than kMaxCampaignString in VALUE by its first
 // kMaxCampaignString characters, recording an issue at its pointer WHERE, and each unsigned
-// integer above 2^63-1 by 2^63-1. Recurses once per
-// nesting level (the text was checked against kMaxJsonDepth before it was parsed).
+// integer above 2^63-1 by 2^63-1; records an issue for each string or key with a control
+// character (a newline in a Slurm setting would become a shell line of the batch script;
+// only /description may have newlines and tabs). Recurses once per nesting level (the text was
+// checked against kMaxJsonDepth before it was parsed).
 void shorten_long_strings(json& value, const std::string& where, std::set<std::string>& pointers,
                           std::vector<CampaignIssue>& issues) {
   auto report = [&](const std::string& pointer, std::size_t size, const char* what) {
@@ -327,6 +330,15 @@ void shorten_long_strings(json& value, const std::string& where, std::set<std::s
       report(where, text.size(), "string");
       text.resize(kMaxCampaignString);
     }
+    std::string checked = text;
+    if (where == "/description")  // free text: line breaks and tabs are its own
+      std::replace_if(
+          checked.begin(), checked.end(),
+          [](char c) { return c == '\n' || c == '\r' || c == '\t'; }, ' ');
+    if (auto problem = util::control_character_problem(checked)) {
+      pointers.insert(where);
+      issues.push_back({where, *problem});
+    }
   } else if (value.is_array()) {
     for (std::size_t i = 0; i < value.size(); ++i) {
       shorten_long_strings(value[i], where + "/" + std::to_string(i), pointers, issues);
@@ -336,6 +348,10 @@ void shorten_long_strings(json& value, const std::string& where, std::set<std::s
     for (auto it = value.begin(); it != value.end(); ++it) {
       if (it.key().size() > kMaxCampaignString) {
         long_keys.push_back(it.key());
+      } else if (auto problem = util::control_character_problem(it.key())) {
+        const std::string pointer = where + "/" + escape_json_pointer_token(it.key());
+        pointers.insert(pointer);
+        issues.push_back({where, "key " + *problem});
       } else {
         shorten_long_strings(it.value(), where + "/" + escape_json_pointer_token(it.key()),
                              pointers, issues);

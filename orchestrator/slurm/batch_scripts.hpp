@@ -32,8 +32,13 @@ struct BatchOptions {
   std::filesystem::path output, chdir;
 };
 /// The "#SBATCH ..." lines (each with its newline) of OPTIONS under SETTINGS (partition,
-/// account, qos, extra_sbatch, checkpoint_signal_lead_s).
+/// account, qos, extra_sbatch, checkpoint_signal_lead_s). Throws std::runtime_error naming the
+/// option if a value has a control character (a newline would make the rest a shell line);
+/// load_campaign refuses such settings first.
 std::string sbatch_options(const SlurmSettings& settings, const BatchOptions& options);
+/// The manifest of a packed submission: one job directory per line. Throws std::runtime_error
+/// for a directory with a control character.
+std::string manifest_text(const std::vector<std::filesystem::path>& job_dirs);
 
 /// slurm-batch.sh: one job, WRAPPER its slurm-job.sh (scripts/batch-single.sh).
 std::string single_batch_script(const std::string& sbatch_lines,

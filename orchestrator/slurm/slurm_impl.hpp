@@ -42,8 +42,6 @@ inline constexpr auto kMinQueueRefresh = std::chrono::seconds(1);
 
 // --- text helpers (slurm_text.cpp) -------------------------------------------------------
 
-/// TEXT in single quotes for bash.
-std::string shell_quote(const std::string& text);
 /// TEXT without leading and trailing blanks and newlines.
 std::string trim(std::string text);
 /// FILE's content, or nullopt if it cannot be opened.

@@ -126,9 +126,9 @@ void SlurmExecutor::Impl::submit_array(std::size_t class_index, const std::vecto
   const std::string stem = "array-" + std::to_string(++array_sequence);
   try {
     fs::create_directories(dir);
-    std::string manifest;
-    for (const auto id : ids) manifest += launches.at(id).job_dir.string() + "\n";
-    util::write_file_atomically(dir / (stem + ".dirs"), manifest);
+    std::vector<fs::path> job_dirs;
+    for (const auto id : ids) job_dirs.push_back(launches.at(id).job_dir);
+    util::write_file_atomically(dir / (stem + ".dirs"), manifest_text(job_dirs));
     const std::string name = settings.job_name_prefix + "pack." + std::to_string(array_sequence);
     const std::string script = array_batch_script(
         sbatch_header(name, first.time_limit, 1, 1, dir / (stem + "-%a.log"), dir), ids.size(),
@@ -170,9 +170,9 @@ void SlurmExecutor::Impl::submit_allocation(const std::vector<LaunchId>& ids) {
   const std::string time_limit = format_slurm_time(limit);
   try {
     fs::create_directories(dir);
-    std::string manifest;
-    for (const auto id : ids) manifest += launches.at(id).job_dir.string() + "\n";
-    util::write_file_atomically(dir / (stem + ".dirs"), manifest);
+    std::vector<fs::path> job_dirs;
+    for (const auto id : ids) job_dirs.push_back(launches.at(id).job_dir);
+    util::write_file_atomically(dir / (stem + ".dirs"), manifest_text(job_dirs));
     const std::string name = settings.job_name_prefix + "alloc." + std::to_string(array_sequence);
     const std::string script =
         allocation_batch_script(sbatch_header(name, time_limit, static_cast<int>(slots),

@@ -895,6 +895,87 @@ TEST(Hostile, StringsFromACraftedDatabaseRunNothingInTheReport) {
   }
 }
 
+// --- S2. Slurm settings with a line break --------------------------------------------------
+
+TEST(Hostile, ACampaignStringWithAControlCharacterFailsValidateAtItsPointer) {
+  Sweep s;
+  s.write_campaign({0.1});
+  const auto base = nlohmann::json::parse(slurp(s.campaign));
+  struct Case {
+    std::string pointer, value;
+  };
+  const std::vector<Case> cases{
+      {"/backend/slurm/partition", "short\necho pwned"},
+      {"/backend/slurm/account", "a\rb"},
+      {"/backend/slurm/qos", "q\x1b[31m"},
+      {"/backend/slurm/extra_sbatch/0", "--exclusive\n#SBATCH --array=0-999"},
+      {"/backend/slurm/submissions_dir", "/tmp/x\ny"},
+  };
+  for (const auto& c : cases) {
+    auto doc = base;
+    if (c.pointer.find("extra_sbatch") != std::string::npos) {
+      doc["backend"]["slurm"]["extra_sbatch"] = {c.value};
+    } else {
+      doc[nlohmann::json::json_pointer(c.pointer)] = c.value;
+    }
+    write_text(s.campaign, doc.dump());
+    for (const char* command : {"validate", "plan"}) {
+      std::string err;
+      EXPECT_EQ(s.run({command, s.campaign.string()}, nullptr, &err), 2) << c.pointer;
+      EXPECT_TRUE(contains(err, s.campaign.string() + ": " + c.pointer + ": contains ")) << err;
+      EXPECT_TRUE(contains(err, "expected text without control characters, found \"")) << err;
+      EXPECT_FALSE(contains(err, "\x1b")) << "an escape sequence reached the terminal";
+    }
+    std::string err;
+    EXPECT_EQ(
+        s.run({"run", s.campaign.string(), "--db", s.db.string(), "--worker", RHEO_FAKE_WORKER},
+              nullptr, &err),
+        2)
+        << err;
+    EXPECT_FALSE(fs::exists(s.db));
+  }
+  // A description is free text: its line breaks are fine.
+  auto doc = base;
+  doc["description"] = "line one\nline two\ttabbed";
+  write_text(s.campaign, doc.dump());
+  std::string err;
+  EXPECT_EQ(s.run({"validate", s.campaign.string()}, nullptr, &err), 0) << err;
+}
+
+// --- 9. every campaign number has a range --------------------------------------------------
+
+TEST(Hostile, CampaignNumbersBeyondTheirDocumentedRangeFailValidate) {
+  Sweep s;
+  s.write_campaign({0.1});
+  const auto base = nlohmann::json::parse(slurp(s.campaign));
+  const std::vector<std::pair<std::string, nlohmann::json>> cases{
+      {"/backend/local/job_timeout_s", 9.3e9},
+      {"/backend/local/retry_backoff_s", 1e300},
+      {"/mpi_ranks", 100000},
+      {"/states/0/mpi_ranks", 5000},
+      {"/backend/slurm/poll_interval_s", 1e300},
+      {"/backend/slurm/pack_wait_s", 1e20},
+      {"/backend/slurm/exit_file_grace_s", 1e300},
+      {"/backend/slurm/max_array_size", std::int64_t{1000000000000000}},
+      {"/backend/slurm/pack_max_seconds", std::int64_t{1000000000000000}},
+  };
+  for (const auto& [pointer, value] : cases) {
+    auto doc = base;
+    doc[nlohmann::json::json_pointer(pointer)] = value;
+    write_text(s.campaign, doc.dump());
+    std::string err;
+    EXPECT_EQ(s.run({"validate", s.campaign.string()}, nullptr, &err), 2) << pointer;
+    EXPECT_TRUE(contains(err, s.campaign.string() + ": " + pointer + ": must be <= ")) << err;
+  }
+  // The largest values of the ranges are accepted.
+  auto doc = base;
+  doc["backend"]["local"] = {{"job_timeout_s", 366 * 86400}, {"retry_backoff_s", 3600}};
+  doc["mpi_ranks"] = 1024;
+  write_text(s.campaign, doc.dump());
+  std::string err;
+  EXPECT_EQ(s.run({"validate", s.campaign.string()}, nullptr, &err), 0) << err;
+}
+
 // --- 6. report and plot outputs: no write through a symlink, no foreign file replaced -------
 
 TEST(Hostile, ReportAndPlotReplaceOnlyTheirOwnFilesAndNeverTheDatabase) {

@@ -8,6 +8,7 @@
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
+#include <functional>
 #include <stdexcept>
 #include <string>
 
@@ -138,4 +139,99 @@ TEST(BatchScripts, TemplateCommentsGoAndAPlaceholderWithoutValueIsRefused) {
   } catch (const std::logic_error& e) {
     EXPECT_NE(std::string(e.what()).find("{{B}}"), std::string::npos) << e.what();
   }
+}
+
+// --- issue 17: no shell line from a campaign or a path -----------------------------------
+
+namespace {
+
+std::string refusal(const std::function<void()>& write) {
+  try {
+    write();
+  } catch (const std::runtime_error& e) {
+    return e.what();
+  }
+  return "";
+}
+
+}  // namespace
+
+TEST(BatchScripts, AnSbatchValueWithAControlCharacterIsRefusedNotWritten) {
+  const BatchOptions plain{"rheo-ab.1", "00:05:00", 1, 1, "/o", "/d"};
+  struct Case {
+    std::function<void(SlurmSettings&, BatchOptions&)> set;
+    std::string option;
+  };
+  const std::vector<Case> cases{
+      {[](SlurmSettings& s, BatchOptions&) { s.partition = "short\necho pwned"; }, "--partition"},
+      {[](SlurmSettings& s, BatchOptions&) { s.account = "acct\r"; }, "--account"},
+      {[](SlurmSettings& s, BatchOptions&) { s.qos = "q\x1b[2J"; }, "--qos"},
+      {[](SlurmSettings& s, BatchOptions&) {
+         s.extra_sbatch = {"--exclusive", "--x\ntouch y"};
+       },
+       "(extra_sbatch)"},
+      {[](SlurmSettings&, BatchOptions& o) { o.output = "/sweep/a\nb/slurm-%j.log"; }, "--output"},
+      {[](SlurmSettings&, BatchOptions& o) { o.chdir = "/sweep/a\nb"; }, "--chdir"},
+      {[](SlurmSettings&, BatchOptions& o) { o.name = "rheo-\tx"; }, "--job-name"},
+  };
+  for (const auto& c : cases) {
+    SlurmSettings settings;
+    BatchOptions options = plain;
+    c.set(settings, options);
+    const std::string message = refusal([&] { sbatch_options(settings, options); });
+    EXPECT_EQ(message.rfind("#SBATCH " + c.option + ": contains ", 0), 0u) << message;
+    EXPECT_NE(message.find("expected text without control characters"), std::string::npos)
+        << message;
+    EXPECT_EQ(message.find('\n'), std::string::npos) << message;
+  }
+  // Quotes, spaces, backslashes and '#' are no line break: written as given.
+  SlurmSettings settings;
+  settings.partition = "a'b\\c #d";
+  EXPECT_NE(sbatch_options(settings, plain).find("#SBATCH --partition=a'b\\c #d\n"),
+            std::string::npos);
+}
+
+TEST(BatchScripts, AManifestLineIsOneJobDirectory) {
+  EXPECT_EQ(manifest_text({"/s/a", "/s/it's b"}), "/s/a\n/s/it's b\n");
+  const std::string message = refusal([] { manifest_text({"/s/a", "/s/b\n/etc"}); });
+  EXPECT_NE(message.find("contains a newline"), std::string::npos) << message;
+}
+
+TEST(BatchScripts, TheWrapperQuotesEveryWordAndItsCommentHoldsNoLineBreak) {
+  const std::string script =
+      worker_wrapper_script("id\ntouch /tmp/pwned-by-job-id", "/s/dir with 'quote'\n$(x)",
+                            {"/usr/bin/w", "--job", "a\nb\\c`d`"});
+  EXPECT_TRUE(bash_accepts(script));
+  EXPECT_EQ(script.find("\ntouch /tmp/pwned-by-job-id"), std::string::npos) << script;
+  EXPECT_NE(script.find("cd '/s/dir with '\\''quote'\\''\n$(x)' || exit 97"), std::string::npos)
+      << script;
+  EXPECT_NE(script.find("'/usr/bin/w' '--job' 'a\nb\\c`d`' >"), std::string::npos) << script;
+}
+
+TEST(BatchScripts, SlurmSettingsWithControlCharactersFailValidationAtTheirPointer) {
+  const auto error_of = [](const nlohmann::json& backend) -> std::string {
+    try {
+      backend_settings_from_json(backend);
+    } catch (const std::invalid_argument& e) {
+      return e.what();
+    }
+    return "";
+  };
+  for (const char* key : {"partition", "account", "qos", "submissions_dir"}) {
+    const std::string message =
+        error_of({{"slurm", {{key, std::string("short\n#SBATCH --array=0-9")}}}});
+    EXPECT_EQ(message.rfind("/backend/slurm/" + std::string(key) +
+                                ": contains a newline (\\n) at byte 5; expected text without "
+                                "control characters, found \"short\\n#SBATCH --array=0-9\"",
+                            0),
+              0u)
+        << message;
+  }
+  EXPECT_NE(error_of({{"slurm", {{"extra_sbatch", {"--exclusive", "--x\ry"}}}}})
+                .find("/backend/slurm/extra_sbatch/1: contains a carriage return (\\r) at byte 3"),
+            std::string::npos);
+  EXPECT_NE(error_of({{"slurm", {{"mpi_launcher", {"srun", "-n\t4"}}}}})
+                .find("/backend/slurm/mpi_launcher/1: contains a tab"),
+            std::string::npos);
+  EXPECT_EQ(error_of({{"slurm", {{"partition", "a'b #c"}}}}), "");
 }
