@@ -136,6 +136,12 @@ bool record_kept_result(Store& store, const std::string& executor, const JobRow&
   try {
     const ResultEvent decoded = decode_result_event(*result);
     store.record_result(attempt, row.job_id, decoded, decoded.series_file);
+  } catch (const SeriesFormatError& e) {
+    // Bad content: set aside (result.json.rejected) instead of failing again every run.
+    store.end_attempt(attempt, std::nullopt, "invalid_result",
+                      std::string("invalid result: /series_file: ") + e.what(), JobStatus::pending);
+    fs::rename(dir / "result.json", dir / "result.json.rejected", ec);
+    return false;
   } catch (const std::runtime_error& e) {  // StoreError or ResultEventError
     store.end_attempt(attempt, std::nullopt, "crashed",
                       std::string("kept result.json could not be recorded: ") + e.what(),

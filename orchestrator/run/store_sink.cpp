@@ -148,6 +148,8 @@ void StoreSink::on_attempt_end(const ScheduledJob& job, const AttemptEnd& end) {
         try {
           store_.record_result(attempt, job.job_id, result, result.series_file);
           break;
+        } catch (const SeriesFormatError& e) {
+          throw;  // bad content: no retry fixes it
         } catch (const StoreError& e) {
           if (retry == 3) throw;
           spdlog::warn("job {}: recording its result failed ({}); retrying", job.job_id, e.what());
@@ -155,6 +157,13 @@ void StoreSink::on_attempt_end(const ScheduledJob& job, const AttemptEnd& end) {
         }
       }
       if (end.exit_code) store_.set_attempt_exit_code(attempt, *end.exit_code);
+    } catch (const SeriesFormatError& e) {
+      // A malformed series.csv row is the worker's output at fault, once: invalid_result.
+      reject_result(attempt, job.job_id, job.job_dir, end.exit_code,
+                    std::string("/series_file: ") + e.what());
+      progress_.failed(r.cost);
+      ++failed_;
+      return;
     } catch (const StoreError& e) {
       const std::string message = std::string("result could not be recorded: ") + e.what() +
                                   "; kept in result.json, the next run records it";

@@ -43,8 +43,8 @@ std::int64_t read(const std::filesystem::path& file,
   std::ifstream in(file, std::ios::binary);
   if (!in) throw StoreError(file.string() + ": cannot open the series file");
   const std::string where = file.string() + ":";
-  auto error = [&](std::size_t line_number, const std::string& what) -> StoreError {
-    return StoreError(where + std::to_string(line_number) + ": " + what);
+  auto error = [&](std::size_t line_number, const std::string& what) -> SeriesFormatError {
+    return SeriesFormatError(where + std::to_string(line_number) + ": " + what);
   };
 
   std::vector<std::size_t> columns;
@@ -119,7 +119,7 @@ std::int64_t read(const std::filesystem::path& file,
     on_row(step, values);
     ++samples;
   }
-  if (line_number == 0) throw StoreError(where + "1: empty file, expected a header line");
+  if (line_number == 0) throw SeriesFormatError(where + "1: empty file, expected a header line");
   return samples;
 }
 

@@ -1,6 +1,7 @@
 #pragma once
 // Reader of a worker's series.csv (format: common/include/rheo/series_format.hpp), private to
-// the Store. Errors throw StoreError "FILE:LINE: what".
+// the Store. Malformed content throws SeriesFormatError "FILE:LINE: what"; a file that cannot
+// be opened, StoreError.
 #include <cstddef>
 #include <cstdint>
 #include <filesystem>

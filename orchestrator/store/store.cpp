@@ -1,9 +1,13 @@
 #include "rheo/store.hpp"
 
+#include <sys/stat.h>
+
 #include <algorithm>
 #include <array>
+#include <cerrno>
 #include <chrono>
 #include <cmath>
+#include <cstring>
 #include <map>
 #include <set>
 #include <string_view>
@@ -69,6 +73,22 @@ int read_user_version(sqlite3* db) {
   Statement stmt(db, "PRAGMA user_version");
   stmt.step();
   return static_cast<int>(stmt.int64(0));
+}
+
+/// Throws unless VERSION is 0 (a new file) or one of the schema versions this build knows
+/// (1 .. kCurrentVersion): a negative one (an edited or damaged header) would index the
+/// migrations out of range, a newer one is another rheosweep's. Called before anything is
+/// written, so the file is left as it was.
+void refuse_unknown_version(int version) {
+  const std::string known = "1 to " + std::to_string(kCurrentVersion);
+  if (version < 0)
+    throw StoreError("schema version " + std::to_string(version) +
+                     " (PRAGMA user_version) is not a rheosweep schema version (" + known +
+                     "): the header was edited or is damaged; the file is left as it is");
+  if (version > kCurrentVersion)
+    throw StoreError("schema version " + std::to_string(version) +
+                     " is newer than this rheosweep (it knows " + known +
+                     "): use the rheosweep that wrote it; the file is left as it is");
 }
 
 /// The message of an ending attempt: ?3, after the note its hello left (record_worker_hello).
@@ -311,8 +331,25 @@ int Store::current_schema_version() {
   return kCurrentVersion;
 }
 
+void refuse_non_regular_database(const std::filesystem::path& path) {
+  struct stat st {};
+  if (::stat(path.c_str(), &st) != 0) {
+    if (errno == ENOENT) return;  // a new database (read_write) or SQLite's own message
+    throw StoreError(path.string() + ": cannot open the database: " + std::strerror(errno));
+  }
+  if (S_ISREG(st.st_mode)) return;
+  const char* kind = S_ISDIR(st.st_mode)    ? "a directory"
+                     : S_ISFIFO(st.st_mode) ? "a FIFO"
+                     : S_ISCHR(st.st_mode)  ? "a character device"
+                     : S_ISBLK(st.st_mode)  ? "a block device"
+                     : S_ISSOCK(st.st_mode) ? "a socket"
+                                            : "not a regular file";
+  throw StoreError(path.string() + ": is " + kind + "; expected a rheosweep database file");
+}
+
 std::unique_ptr<Store> Store::open(const std::filesystem::path& path, Mode mode) {
   const std::string name = path.string();
+  refuse_non_regular_database(path);
   sqlite3* db = nullptr;
   const int flags =
       mode == Mode::read_only ? SQLITE_OPEN_READONLY : SQLITE_OPEN_READWRITE | SQLITE_OPEN_CREATE;
@@ -332,6 +369,7 @@ std::unique_ptr<Store> Store::open(const std::filesystem::path& path, Mode mode)
     if (mode == Mode::read_only) {
       sql::exec(db, "PRAGMA query_only = 1");
       const int version = read_user_version(db);
+      refuse_unknown_version(version);
       if (version == 0) throw StoreError("not a rheosweep database (no schema)");
       if (version != kCurrentVersion) {
         throw StoreError("schema version " + std::to_string(version) + ", this rheosweep reads " +
@@ -343,6 +381,9 @@ std::unique_ptr<Store> Store::open(const std::filesystem::path& path, Mode mode)
       }
       sqlite3_set_authorizer(db, read_only_authorizer, nullptr);
     } else {
+      // Before the first write (journal mode, migrations): a version this build does not know
+      // leaves the file as it was.
+      refuse_unknown_version(read_user_version(db));
       sql::exec(db, "PRAGMA foreign_keys = ON");
       {
         Statement wal(db, "PRAGMA journal_mode = WAL");
@@ -373,10 +414,7 @@ std::unique_ptr<Store> Store::open(const std::filesystem::path& path, Mode mode)
 void Store::migrate() {
   Transaction tx(db_);
   int version = read_user_version(db_);
-  if (version > kCurrentVersion) {
-    throw StoreError("schema version " + std::to_string(version) +
-                     " is newer than this rheosweep (" + std::to_string(kCurrentVersion) + ")");
-  }
+  refuse_unknown_version(version);  // read again inside the transaction
   if (version == 0) {
     Statement tables(db_, "SELECT count(*) FROM sqlite_schema WHERE type = 'table'");
     tables.step();

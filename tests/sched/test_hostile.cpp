@@ -942,6 +942,79 @@ TEST(Hostile, ACampaignStringWithAControlCharacterFailsValidateAtItsPointer) {
   EXPECT_EQ(s.run({"validate", s.campaign.string()}, nullptr, &err), 0) << err;
 }
 
+// --- S3. a schema version this build does not know -----------------------------------------
+
+TEST(Hostile, AnUnknownSchemaVersionIsRefusedAndTheFileLeftAsItIs) {
+  FinishedSweep s;
+  const int newer = Store::current_schema_version() + 1;
+  for (const int version : {-1, -2, -2147483647, newer, 1 << 30}) {
+    SCOPED_TRACE(version);
+    const fs::path db = s.dir.path() / ("v" + std::to_string(version) + ".db");
+    fs::copy_file(s.db, db, fs::copy_options::overwrite_existing);
+    ASSERT_NO_FATAL_FAILURE(tamper(
+        db, "PRAGMA journal_mode = DELETE; PRAGMA user_version = " + std::to_string(version)));
+    const std::string bytes = read_bytes(db);
+    const std::vector<std::vector<std::string>> commands{
+        {"run", s.campaign.string(), "--db", db.string(), "--worker", RHEO_FAKE_WORKER},
+        {"reanalyze", "--db", db.string()},
+        {"fit", "--db", db.string()},
+        {"status", "--db", db.string()},
+        {"query", "--db", db.string(), "SELECT 1"},
+        {"export", "--db", db.string(), "--format", "csv"},
+        {"plan", s.campaign.string(), "--db", db.string()},
+        {"report", "--db", db.string(), "--out", (s.dir.path() / "r").string()},
+    };
+    for (const auto& command : commands) {
+      std::string err;
+      EXPECT_EQ(s.run(command, nullptr, &err), 1) << command[0] << ": " << err;
+      EXPECT_TRUE(contains(err, "schema version " + std::to_string(version))) << err;
+      EXPECT_TRUE(contains(
+          err, version < 0 ? "is not a rheosweep schema version" : "is newer than this rheosweep"))
+          << err;
+      EXPECT_TRUE(contains(err, "the file is left as it is")) << err;
+      EXPECT_EQ(read_bytes(db), bytes) << command[0] << " changed the file";
+      EXPECT_FALSE(fs::exists(db.string() + "-journal")) << command[0];
+    }
+  }
+}
+
+// --- 12. a --db that is not a file ---------------------------------------------------------
+
+TEST(Hostile, ADatabasePathThatIsAFifoADirectoryOrADeviceFailsAtOnce) {
+  Sweep s;
+  s.write_campaign({0.1});
+  const fs::path fifo = s.dir.path() / "fifo.db";
+  ASSERT_EQ(::mkfifo(fifo.c_str(), 0644), 0);
+  const fs::path dir = s.dir.path() / "dir.db";
+  fs::create_directories(dir);
+  const std::vector<std::pair<fs::path, std::string>> cases{
+      {fifo, "is a FIFO; expected a rheosweep database file"},
+      {dir, "is a directory; expected a rheosweep database file"},
+      {"/dev/null", "is a character device; expected a rheosweep database file"},
+  };
+  for (const auto& [db, message] : cases) {
+    for (const auto& command : std::vector<std::vector<std::string>>{
+             {"status", "--db", db.string()},
+             {"query", "--db", db.string(), "SELECT 1"},
+             {"export", "--db", db.string(), "--format", "csv"},
+             {"plan", s.campaign.string(), "--db", db.string()},
+             {"report", "--db", db.string(), "--out", (s.dir.path() / "r").string()},
+             {"fit", "--db", db.string()},
+             {"plot", "--db", db.string(), "--out", (s.dir.path() / "p").string()},
+             {"reanalyze", "--db", db.string()},
+             {"run", s.campaign.string(), "--db", db.string(), "--worker", RHEO_FAKE_WORKER}}) {
+      std::string err;
+      const auto t0 = std::chrono::steady_clock::now();
+      EXPECT_EQ(s.run(command, nullptr, &err, 20s), 1) << command[0] << " " << db;
+      EXPECT_LT(std::chrono::steady_clock::now() - t0, 10s) << command[0];
+      EXPECT_TRUE(contains(err, db.string() + ": " + message)) << command[0] << ": " << err;
+    }
+    EXPECT_FALSE(fs::exists(db.string() + "-journal")) << db;
+    EXPECT_FALSE(fs::exists(db.string() + ".lock")) << db;
+  }
+  EXPECT_FALSE(fs::exists(s.dir.path() / "r"));
+}
+
 // --- 9. every campaign number has a range --------------------------------------------------
 
 TEST(Hostile, CampaignNumbersBeyondTheirDocumentedRangeFailValidate) {
@@ -974,6 +1047,29 @@ TEST(Hostile, CampaignNumbersBeyondTheirDocumentedRangeFailValidate) {
   write_text(s.campaign, doc.dump());
   std::string err;
   EXPECT_EQ(s.run({"validate", s.campaign.string()}, nullptr, &err), 0) << err;
+}
+
+// --- 11. a malformed series row is bad content, not a store failure ------------------------
+
+TEST(Hostile, AMalformedSeriesRowIsAnInvalidResultOnce) {
+  Sweep s;
+  s.write_campaign({0.1});
+  const auto worker =
+      scripted_worker(s.dir.path(), good_result(), "step,mu\n100,0.1\n200,not-a-number\n");
+  std::string err;
+  const auto t0 = std::chrono::steady_clock::now();
+  EXPECT_EQ(run_scripted(s, worker, &err), 1) << err;
+  EXPECT_LT(std::chrono::steady_clock::now() - t0, 20s);  // no retries of the recording
+  EXPECT_FALSE(contains(err, "retrying")) << err;
+  EXPECT_FALSE(contains(err, "the next run records it")) << err;
+  const std::string message = last_attempt_message(s);
+  EXPECT_TRUE(contains(message, "invalid_result: invalid result: /series_file: ")) << message;
+  EXPECT_TRUE(contains(message, "series.csv:3: ")) << message;
+  EXPECT_EQ(s.scalar("SELECT count(*) FROM attempts"), 1);
+  EXPECT_EQ(s.scalar("SELECT count(*) FROM results"), 0);
+  EXPECT_EQ(s.scalar("SELECT count(*) FROM samples"), 0);
+  EXPECT_TRUE(fs::exists(s.job_dir_of_mu(0.1) / "result.json.rejected"));
+  EXPECT_FALSE(fs::exists(s.job_dir_of_mu(0.1) / "result.json"));
 }
 
 // --- 6. report and plot outputs: no write through a symlink, no foreign file replaced -------

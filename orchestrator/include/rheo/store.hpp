@@ -29,6 +29,14 @@ class StoreError : public std::runtime_error {
   using std::runtime_error::runtime_error;
 };
 
+/// A worker's series.csv whose content is malformed (a row that is no row of numbers, a step
+/// that does not increase, a bad header): bad data, not a store failure, so nothing a retry or
+/// the next run fixes (the attempt is `invalid_result`). what(): "FILE:LINE: what".
+class SeriesFormatError : public StoreError {
+ public:
+  using StoreError::StoreError;
+};
+
 /// parse_job_status (rheo/job_status.hpp) for a name read from the database or an event;
 /// throws StoreError naming the valid statuses for any other text.
 JobStatus job_status_from_string(const std::string& name);
@@ -189,6 +197,11 @@ struct StatusSummary {
   bool operator==(const StatusSummary&) const = default;
 };
 
+/// Throws StoreError "PATH: is a FIFO; expected a rheosweep database file" unless PATH does not
+/// exist or is a regular file (through symlinks): SQLite would block on a FIFO, and a
+/// directory or a device is no database (issue 17). Store::open calls it first.
+void refuse_non_regular_database(const std::filesystem::path& path);
+
 /// Output formats of Store::export_table and format_rows.
 enum class ExportFormat { csv, json };
 
@@ -198,7 +211,9 @@ class Store {
 
   /// Opens (creating and migrating in read_write mode) the database at PATH. In read_only mode
   /// the connection is opened with SQLITE_OPEN_READONLY and `PRAGMA query_only`.
-  /// Throws StoreError with the path and SQLite's message.
+  /// Throws StoreError with the path and SQLite's message; for a PATH that is not a regular
+  /// file (refuse_non_regular_database); and, before anything is written, for a schema version
+  /// this build does not know (negative, or newer than current_schema_version()).
   static std::unique_ptr<Store> open(const std::filesystem::path& path, Mode mode);
   ~Store();
   Store(const Store&) = delete;
