@@ -141,6 +141,7 @@ int run_campaign(const RunOptions& options) {
     ScheduledJob job{r.job_id, dir, job_cores, r.cost, r.has_checkpoint, {}};
     job.N = r.N;
     job.ranks = ranks;
+    job.checkpoint_step = r.last_checkpoint_step;
     if (!backend.slurm() && ranks > 1) job.launcher = mpi_launcher(options, ranks);
     return job;
   };

@@ -151,6 +151,8 @@ void Scheduler::launch(std::size_t queue_index) {
   run.failures = q.failures;
   run.resume = q.resume;
   run.saw_checkpoint = q.resume;
+  // A fresh start (no --resume) writes its checkpoints from step 0 again.
+  if (!run.resume) run.job.checkpoint_step.reset();
   run.started_at = clock_.now();
   if (options_.timeout && options_.enforce_timeout) {
     run.deadline = run.started_at + *options_.timeout;
@@ -219,10 +221,12 @@ void Scheduler::finish(Running& run, AttemptEnd end, bool saw_checkpoint) {
     end.disposition = JobDisposition::retry;
     end.resume_next = true;
   } else if ((transient || resumed_elsewhere) && run.failures + 1 < options_.max_attempts) {
+    // A stop from outside without a new checkpoint is no progress: a failed attempt, retried
+    // with backoff like a crash.
     ++run.failures;
     end.disposition = JobDisposition::retry;
     end.resume_next = saw_checkpoint;
-    end.retry_delay = resumed_elsewhere ? milliseconds(0) : backoff(run.failures);
+    end.retry_delay = backoff(run.failures);
   } else {
     end.disposition = JobDisposition::failed;
     if (transient || resumed_elsewhere) {
@@ -266,10 +270,20 @@ void Scheduler::handle_line(Running& run, const std::string& text) {
       }
       run.result = event.body;
       return;  // reported with the attempt's end
-    case EventType::checkpoint:
+    case EventType::checkpoint: {
       run.saw_checkpoint = true;
-      run.checkpointed_now = true;
+      // Progress only past the newest checkpoint known: a worker that writes the same step
+      // again (and exits 75) must not be relaunched at once, forever.
+      const auto step = event.body.find("step");
+      if (step != event.body.end() && step->is_number_integer()) {
+        const auto value = step->get<std::int64_t>();
+        if (!run.job.checkpoint_step || value > *run.job.checkpoint_step) {
+          run.job.checkpoint_step = value;
+          run.checkpointed_now = true;
+        }
+      }
       break;
+    }
     case EventType::error:
       if (!run.error) run.error = event.body;
       break;
@@ -319,6 +333,11 @@ void Scheduler::handle_exit(LaunchId id, Running run, const ExecutorEvent& event
     end.outcome = AttemptOutcome::checkpointed;
     end.message = "worker stopped by a signal from outside after checkpointing (exit 75)";
     if (!event.reason.empty()) end.message += ": " + event.reason;
+    if (!run.checkpointed_now)
+      end.message += run.job.checkpoint_step
+                         ? "; no checkpoint past step " + std::to_string(*run.job.checkpoint_step) +
+                               " (no progress: counts as a failed attempt)"
+                         : "; no checkpoint written (no progress: counts as a failed attempt)";
   } else if (event.exit_code && *event.exit_code == kExitBadSpec) {
     end.outcome = AttemptOutcome::failed;
     end.message = "worker rejected the job specification (exit code 2, see worker.stderr)";

@@ -124,6 +124,7 @@ JobRow read_job(const Statement& stmt) {
   row.cost = stmt.real(10);
   row.message = stmt.text(11);
   row.has_checkpoint = !stmt.is_null(12);
+  if (row.has_checkpoint) row.last_checkpoint_step = stmt.int64(12);
   row.mpi_ranks = static_cast<int>(stmt.int64(13));
   row.min_steps = stmt.int64(14);
   row.max_steps = stmt.int64(15);

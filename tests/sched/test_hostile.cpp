@@ -942,6 +942,47 @@ TEST(Hostile, ACampaignStringWithAControlCharacterFailsValidateAtItsPointer) {
   EXPECT_EQ(s.run({"validate", s.campaign.string()}, nullptr, &err), 0) << err;
 }
 
+// --- S4. a checkpoint that makes no progress is no progress --------------------------------
+
+TEST(Hostile, AWorkerRepeatingTheSameCheckpointIsNotRelaunchedForever) {
+  Sweep s;
+  s.write_campaign({0.1});
+  // Prints hello and the same checkpoint (step 100) every time, and exits 75.
+  const fs::path worker = s.dir.path() / "same-checkpoint.sh";
+  write_text(worker,
+             "#!/bin/sh\n"
+             "job=\"$2\"\n"
+             "id=$(sed -n 's/^ *\"job_id\": *\"\\([^\"]*\\)\".*/\\1/p' \"$job\" | head -n 1)\n"
+             "printf '{\"v\":1,\"event\":\"hello\",\"protocol\":1,\"worker\":\"script\","
+             "\"lammps_version\":\"none\",\"job_id\":\"%s\"}\\n' \"$id\"\n"
+             "printf '{\"v\":1,\"event\":\"checkpoint\",\"step\":100,\"file\":\"x.restart\","
+             "\"reason\":\"signal\",\"series_rows\":1}\\n'\n"
+             "exit 75\n");
+  ::chmod(worker.c_str(), 0755);
+  std::string err;
+  const auto t0 = std::chrono::steady_clock::now();
+  EXPECT_EQ(s.run({"run", s.campaign.string(), "--db", s.db.string(), "--worker", worker.string(),
+                   "--max-attempts", "1", "--retry-delay", "0.05"},
+                  nullptr, &err, 30s),
+            1)
+      << err;
+  EXPECT_LT(std::chrono::steady_clock::now() - t0, 20s);
+  // The first checkpoint is progress (relaunched with --resume); its repeat is a failed
+  // attempt, and --max-attempts 1 ends the job.
+  EXPECT_EQ(s.scalar("SELECT count(*) FROM attempts"), 2);
+  EXPECT_EQ(s.rows("SELECT status FROM runs")[0][0], "failed");
+  EXPECT_TRUE(contains(last_attempt_message(s), "no checkpoint past step 100")) << err;
+  // The next run knows the step from the database: no progress from the first attempt on.
+  EXPECT_EQ(s.run({"run", s.campaign.string(), "--db", s.db.string(), "--worker", worker.string(),
+                   "--retry-delay", "0.05"},
+                  nullptr, &err, 30s),
+            1)
+      << err;
+  EXPECT_EQ(s.scalar("SELECT count(*) FROM attempts"), 2 + 3);  // --max-attempts 3 (default)
+  const auto delays = s.rows("SELECT started_at FROM attempts ORDER BY attempt_id");
+  EXPECT_EQ(delays.size(), 5u);
+}
+
 // --- S3. a schema version this build does not know -----------------------------------------
 
 TEST(Hostile, AnUnknownSchemaVersionIsRefusedAndTheFileLeftAsItIs) {

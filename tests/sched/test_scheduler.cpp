@@ -514,6 +514,55 @@ TEST(Scheduler, Exit75WithoutNewCheckpointCountsAsFailure) {
   EXPECT_EQ(ends[2].disposition, JobDisposition::failed);
 }
 
+TEST(Scheduler, Exit75RepeatingTheSameCheckpointStepIsNoProgress) {
+  // Issue 17: a worker that prints the same checkpoint (same step) and exits 75 was relaunched
+  // at once, forever. The first checkpoint at step 500 is progress; the repeats are failures,
+  // retried with backoff and given up after max_attempts.
+  Harness h(1, [](const LaunchRequest&, int) {
+    Script s;
+    s.lines = {checkpoint_line(500)};
+    s.exit_code = kExitCheckpointed;
+    return s;
+  });
+  h.scheduler.add(job("same-step", 1));
+  h.scheduler.run_to_completion();
+  auto ends = h.sink.ends_of("same-step");
+  ASSERT_EQ(ends.size(), 4u);  // 1 with progress + 3 failed attempts (max_attempts 3)
+  EXPECT_EQ(ends[0].disposition, JobDisposition::retry);
+  EXPECT_EQ(ends[0].retry_delay, 0ms);
+  EXPECT_GT(ends[1].retry_delay, 0ms);
+  EXPECT_GT(ends[2].retry_delay, ends[1].retry_delay);
+  EXPECT_NE(ends[1].message.find("no checkpoint past step 500"), std::string::npos)
+      << ends[1].message;
+  EXPECT_EQ(ends[3].disposition, JobDisposition::failed);
+  EXPECT_NE(ends[3].message.find("gave up after 3 failed attempts"), std::string::npos)
+      << ends[3].message;
+}
+
+TEST(Scheduler, ACheckpointAtOrBeforeTheKnownStepIsNoProgress) {
+  // The database knows a checkpoint at step 800: a worker that checkpoints at 800 (or earlier)
+  // and exits 75 made no progress, under --max-attempts 1 it fails at once.
+  SchedulerOptions o = options();
+  o.max_attempts = 1;
+  Harness h(
+      1,
+      [](const LaunchRequest&, int n) {
+        Script s;
+        s.lines = {checkpoint_line(n == 1 ? 800 : 700)};
+        s.exit_code = kExitCheckpointed;
+        return s;
+      },
+      o);
+  auto j = job("known", 1);
+  j.resume = true;
+  j.checkpoint_step = 800;
+  h.scheduler.add(j);
+  h.scheduler.run_to_completion();
+  auto ends = h.sink.ends_of("known");
+  ASSERT_EQ(ends.size(), 1u);
+  EXPECT_EQ(ends[0].disposition, JobDisposition::failed);
+}
+
 TEST(Scheduler, LauncherIsPrependedToTheWorkerCommand) {
   Harness h(4, [](const LaunchRequest& r, int) { return succeed(r); });
   auto j = job("mpi", 1, 4);

@@ -15,7 +15,10 @@
 //   io, an exit 0 without a result event, an executor that says the worker was lost, a launch
 //   that failed. The retry resumes from the last checkpoint when one was seen.
 // - Exit 75 (checkpointed) while the scheduler did not ask for it: someone else stopped the
-//   worker; it is relaunched with --resume at once (counts as an attempt).
+//   worker; it is relaunched with --resume at once if it wrote a checkpoint past the newest
+//   one known (progress: a Slurm time limit, say). One that repeats an earlier step, or wrote
+//   none, made no progress: it counts as a failed attempt and is retried with backoff, up to
+//   max_attempts, like a crash.
 // - Per-job timeout: SIGTERM at the deadline (the worker checkpoints and exits 75), SIGKILL
 //   after the grace period; the job ends `failed` with outcome "timeout", not retried (the same
 //   job would time out again). Its checkpoint stays in the job directory.
@@ -65,6 +68,9 @@ struct ScheduledJob {
   std::vector<std::string> launcher;
   std::int64_t N = 0;  ///< particles, passed on in LaunchRequest::N
   int ranks = 1;       ///< MPI ranks, passed on in LaunchRequest::ranks
+  /// The step of the newest checkpoint known (the database's, then each attempt's): a
+  /// checkpoint event is progress only past it.
+  std::optional<std::int64_t> checkpoint_step{};
 };
 
 /// How one attempt ended (stored as the attempt's outcome, see to_string).
@@ -195,7 +201,7 @@ class Scheduler {
     std::optional<nlohmann::json> result;
     std::optional<nlohmann::json> error;
     bool saw_checkpoint = false;
-    bool checkpointed_now = false;  ///< a checkpoint event came in this attempt
+    bool checkpointed_now = false;  ///< a checkpoint past job.checkpoint_step came in this attempt
     int failures = 0;               ///< failed attempts of this job before this one
   };
   struct Queued {

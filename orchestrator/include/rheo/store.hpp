@@ -56,6 +56,7 @@ struct JobRow {
   double cost = 0;
   std::string message;          ///< last failure reason, if any
   bool has_checkpoint = false;  ///< a checkpoint event was recorded for this job
+  std::optional<std::int64_t> last_checkpoint_step;  ///< its step, when has_checkpoint
 };
 
 struct AttemptRow {
