@@ -51,6 +51,11 @@ int run_campaign(const RunOptions& options) {
   }
   const fs::path jobs_root = fs::absolute(jobs_root_for(options.db));
   fs::create_directories(jobs_root);
+  // The job trees are locked like the database: by this run's own tree now, and by the tree of
+  // each job directory the database records (a copied database names the original's) before
+  // the job is scheduled, so two databases never run workers in one directory.
+  JobTreeLock trees(options.db);
+  trees.hold(jobs_root);
 
   Backend backend = make_backend(options, campaign, cores);
   SignalGuard signals;
@@ -121,6 +126,7 @@ int run_campaign(const RunOptions& options) {
     // beside the database exists means the sweep folder was moved (`mv`): the job continues
     // there, from the checkpoints found there, instead of from scratch at the old path.
     fs::path dir = r.job_dir.empty() ? jobs_root / r.job_id : fs::path(r.job_dir);
+    if (dir.parent_path() != jobs_root) trees.hold(dir.parent_path());
     std::error_code exists_ec;
     if (!adopted.count(r.job_id) && dir != jobs_root / r.job_id && !fs::exists(dir, exists_ec) &&
         fs::is_directory(jobs_root / r.job_id, exists_ec)) {

@@ -1,6 +1,7 @@
 // WriterLock (rheo/runner.hpp): one `rheosweep run` per database, by file identity.
 #include <fcntl.h>
 #include <sys/file.h>
+#include <sys/stat.h>
 #include <unistd.h>
 
 #include <cerrno>
@@ -8,6 +9,7 @@
 #include <fstream>
 
 #include "rheo/runner.hpp"
+#include "rheo/store.hpp"
 
 namespace rheo {
 namespace fs = std::filesystem;
@@ -22,9 +24,31 @@ std::string lock_holder_pid(const fs::path& path) {
   return pid;
 }
 
+/// Opens the lock file PATH (created 0644 if absent) for reading and writing, never through a
+/// symbolic link (whose target would be truncated and overwritten with a pid) and only if it
+/// is a regular file. Throws RunError naming PATH.
+int open_lock_file(const fs::path& path) {
+  const int fd = ::open(path.c_str(), O_RDWR | O_CREAT | O_CLOEXEC | O_NOFOLLOW | O_NONBLOCK, 0644);
+  if (fd < 0) {
+    if (errno == ELOOP)
+      throw RunError(path.string() +
+                     ": is a symbolic link; expected the lock file rheosweep creates (remove the "
+                     "link; its target is left as it is)");
+    throw RunError(path.string() + ": cannot open the lock file: " + std::strerror(errno));
+  }
+  struct stat st {};
+  if (::fstat(fd, &st) != 0 || !S_ISREG(st.st_mode)) {
+    ::close(fd);
+    throw RunError(path.string() +
+                   ": is not a regular file; expected the lock file rheosweep creates");
+  }
+  return fd;
+}
+
 }  // namespace
 
 WriterLock::WriterLock(const fs::path& db) {
+  refuse_non_regular_database(db);  // a FIFO, a directory or a device is no database
   // 1. By identity: an open-file-description lock on one byte of the database file itself, far
   //    beyond the bytes SQLite locks (0x40000000 + 512). Every path that reaches the file (a
   //    symlink, a hard link, another relative spelling) meets the same lock. The file is
@@ -58,8 +82,13 @@ WriterLock::WriterLock(const fs::path& db) {
   std::error_code ec;
   const fs::path real = fs::weakly_canonical(db, ec);
   const std::string path = (ec ? db : real).string() + ".lock";
-  fd_ = ::open(path.c_str(), O_RDWR | O_CREAT | O_CLOEXEC, 0644);
-  if (fd_ < 0) throw RunError(path + ": cannot open the lock file: " + std::strerror(errno));
+  try {
+    fd_ = open_lock_file(path);
+  } catch (...) {
+    ::close(db_fd_);
+    db_fd_ = -1;
+    throw;
+  }
   if (::flock(fd_, LOCK_EX | LOCK_NB) != 0) {
     const int err = errno;
     char buf[32] = {};
@@ -86,6 +115,66 @@ WriterLock::WriterLock(const fs::path& db) {
 WriterLock::~WriterLock() {
   if (fd_ >= 0) ::close(fd_);        // releases the flock
   if (db_fd_ >= 0) ::close(db_fd_);  // releases the identity lock (the Store is closed by now)
+}
+
+JobTreeLock::JobTreeLock(fs::path db) : db_(fs::absolute(std::move(db))) {}
+
+JobTreeLock::~JobTreeLock() {
+  for (const int fd : fds_) ::close(fd);
+}
+
+void JobTreeLock::hold(const fs::path& tree) {
+  std::error_code ec;
+  if (!fs::is_directory(tree, ec)) return;  // nothing there yet: nothing to share
+  const fs::path path = tree / ".rheosweep-run.lock";
+  const int fd = open_lock_file(path);
+  struct stat st {};
+  if (::fstat(fd, &st) != 0) {
+    const int err = errno;
+    ::close(fd);
+    throw RunError(path.string() + ": " + std::strerror(err));
+  }
+  const std::pair<unsigned long long, unsigned long long> identity{st.st_dev, st.st_ino};
+  for (const auto& held : held_) {
+    if (held == identity) {
+      ::close(fd);
+      return;
+    }
+  }
+  struct flock range {};
+  range.l_type = F_WRLCK;
+  range.l_whence = SEEK_SET;
+  range.l_start = 0;
+  range.l_len = 1;
+  if (::fcntl(fd, F_OFD_SETLK, &range) != 0) {
+    const int err = errno;
+    char buf[4096] = {};
+    const ssize_t n = ::pread(fd, buf, sizeof buf - 1, 0);
+    ::close(fd);
+    if (err != EAGAIN && err != EACCES)
+      throw RunError(path.string() + ": cannot lock: " + std::strerror(err));
+    // "pid N\ndatabase PATH\n", as written below.
+    std::string holder = n > 0 ? std::string(buf, static_cast<std::size_t>(n)) : "";
+    std::string pid, database;
+    if (holder.rfind("pid ", 0) == 0) pid = holder.substr(4, holder.find('\n') - 4);
+    if (const auto at = holder.find("\ndatabase "); at != std::string::npos) {
+      database = holder.substr(at + 10);
+      while (!database.empty() && database.back() == '\n') database.pop_back();
+    }
+    throw RunError(
+        "job directory tree " + tree.string() + " is in use by another `rheosweep run`" +
+        (pid.empty() ? ""
+                     : " (pid " + pid + (database.empty() ? "" : ", database " + database) + ")") +
+        "; two runs must not share job directories (a copy of a database still "
+        "names the original's): wait for it to finish or stop it first");
+  }
+  const std::string owner =
+      "pid " + std::to_string(::getpid()) + "\ndatabase " + db_.string() + "\n";
+  if (::ftruncate(fd, 0) == 0) {
+    [[maybe_unused]] ssize_t w = ::pwrite(fd, owner.data(), owner.size(), 0);
+  }
+  fds_.push_back(fd);
+  held_.push_back(identity);
 }
 
 }  // namespace rheo

@@ -983,6 +983,50 @@ TEST(Hostile, AWorkerRepeatingTheSameCheckpointIsNotRelaunchedForever) {
   EXPECT_EQ(delays.size(), 5u);
 }
 
+// --- S5. two databases, one job tree --------------------------------------------------------
+
+TEST(Hostile, ACopiedDatabaseDoesNotRunInTheJobTreeOfARunningOne) {
+  Sweep s;
+  s.write_campaign({0.1});
+  s.env["RHEO_FAKE_MODE"] = "fail";
+  ASSERT_EQ(s.start_run({"--max-attempts", "1"})->wait(60s), 1);  // job directories recorded
+  const fs::path copy = s.dir.path() / "copy.db";
+  fs::copy_file(s.db, copy);  // at rest: no open attempt, the same (absolute) job directories
+  s.env["RHEO_FAKE_MODE"] = "hang";
+  auto first = s.start({"run", s.campaign.string(), "--db", s.db.string(), "--worker",
+                        RHEO_FAKE_WORKER, "--kill-grace", "5"});
+  ASSERT_TRUE(wait_for_running(s, 1)) << first->err();
+  const auto attempts_before = s.scalar("SELECT count(*) FROM attempts");
+
+  std::string err;
+  const auto t0 = std::chrono::steady_clock::now();
+  EXPECT_EQ(s.run({"run", s.campaign.string(), "--db", copy.string(), "--worker", RHEO_FAKE_WORKER},
+                  nullptr, &err, 20s),
+            1)
+      << err;
+  EXPECT_LT(std::chrono::steady_clock::now() - t0, 10s);
+  EXPECT_TRUE(contains(err, "job directory tree " + (s.db.string() + ".jobs") +
+                                " is in use by another `rheosweep run` (pid " +
+                                std::to_string(first->pid()) + ", database " + s.db.string() + ")"))
+      << err;
+  // The copy started no worker; the original's attempt runs on.
+  Sweep view;
+  view.db = copy;
+  EXPECT_EQ(view.scalar("SELECT count(*) FROM attempts"), attempts_before - 1);
+  EXPECT_EQ(view.scalar("SELECT count(*) FROM attempts WHERE ended_at IS NULL"), 0);
+  EXPECT_EQ(s.scalar("SELECT count(*) FROM attempts WHERE ended_at IS NULL"), 1);
+
+  first->signal(SIGINT);
+  EXPECT_EQ(first->wait(20s), 130) << first->err();
+  // Once the original is done, the copy may run (a database restored from a backup).
+  s.env["RHEO_FAKE_MODE"] = "succeed";
+  EXPECT_EQ(s.run({"run", s.campaign.string(), "--db", copy.string(), "--worker", RHEO_FAKE_WORKER,
+                   "--retry-delay", "0.05"},
+                  nullptr, &err, 60s),
+            0)
+      << err;
+}
+
 // --- S3. a schema version this build does not know -----------------------------------------
 
 TEST(Hostile, AnUnknownSchemaVersionIsRefusedAndTheFileLeftAsItIs) {
@@ -1054,6 +1098,23 @@ TEST(Hostile, ADatabasePathThatIsAFifoADirectoryOrADeviceFailsAtOnce) {
     EXPECT_FALSE(fs::exists(db.string() + ".lock")) << db;
   }
   EXPECT_FALSE(fs::exists(s.dir.path() / "r"));
+}
+
+// --- 7. a symlinked lock file --------------------------------------------------------------
+
+TEST(Hostile, ASymlinkedLockFileIsRefusedAndItsTargetLeftAsItIs) {
+  Sweep s;
+  s.write_campaign({0.1});
+  const fs::path precious = s.dir.path() / "precious.txt";
+  write_text(precious, "my thesis\n");
+  fs::create_symlink(precious, s.db.string() + ".lock");
+  std::string err;
+  EXPECT_EQ(s.run({"run", s.campaign.string(), "--db", s.db.string(), "--worker", RHEO_FAKE_WORKER},
+                  nullptr, &err),
+            1)
+      << err;
+  EXPECT_TRUE(contains(err, s.db.string() + ".lock: is a symbolic link")) << err;
+  EXPECT_EQ(read_bytes(precious), "my thesis\n");
 }
 
 // --- 9. every campaign number has a range --------------------------------------------------

@@ -21,9 +21,9 @@ class RunError : public std::runtime_error {
 struct RunOptions {
   std::filesystem::path campaign_file;
   std::filesystem::path db;
-  int cores = 0;                                ///< -j; 0: the number of cores of this machine
-  std::string backend = "local";                ///< "local" or "slurm"
-  std::vector<std::string> worker_command;      ///< argv prefix of the worker, [0] an absolute path
+  int cores = 0;                            ///< -j; 0: the number of cores of this machine
+  std::string backend = "local";            ///< "local" or "slurm"
+  std::vector<std::string> worker_command;  ///< argv prefix of the worker, [0] an absolute path
   // The retry controls: a value given here (the command line) wins over the campaign's
   // backend.local setting (local backend), which wins over the default (run_controls).
   std::optional<int> max_attempts;              ///< per job and run; default 3
@@ -70,6 +70,32 @@ class WriterLock {
  private:
   int fd_ = -1;     ///< "<DB>.lock" (flock)
   int db_fd_ = -1;  ///< DB itself (OFD lock)
+};
+
+/// The lock of the job trees a run writes into (issue 17): one `rheosweep run` per job tree,
+/// whatever database it comes from. A copy of a database records the original's (absolute)
+/// job directories, so two databases can name one tree; two runs there would start workers in
+/// the same directories. A tree is identified by its lock file "<tree>/.rheosweep-run.lock"
+/// (an open-file-description lock on it, so every path to the tree meets the same lock); the
+/// holder writes its pid and database there for the message. Released with the object or by
+/// the kernel when the process dies.
+class JobTreeLock {
+ public:
+  /// DB names the database of this run in the lock file.
+  explicit JobTreeLock(std::filesystem::path db);
+  ~JobTreeLock();
+  JobTreeLock(const JobTreeLock&) = delete;
+  JobTreeLock& operator=(const JobTreeLock&) = delete;
+
+  /// Holds the job tree TREE (a directory holding job directories) for this run, if it exists
+  /// and is not held already. Throws RunError "job directory tree TREE is in use by another
+  /// `rheosweep run` (pid N, database D)" at once if another run holds it.
+  void hold(const std::filesystem::path& tree);
+
+ private:
+  std::filesystem::path db_;
+  std::vector<int> fds_;
+  std::vector<std::pair<unsigned long long, unsigned long long>> held_;  ///< (dev, inode)
 };
 
 /// Runs the campaign to completion (or until SIGINT/SIGTERM). Returns the exit code: 0 every
