@@ -82,6 +82,10 @@ struct Fd {
 
 }  // namespace
 
+/// Bounds of the lines queued between two polls (all workers together).
+constexpr std::size_t kMaxQueuedLines = 8192;
+constexpr std::size_t kMaxQueuedBytes = std::size_t{16} << 20;
+
 struct LocalExecutor::Impl {
   struct Worker {
     pid_t pid = 0;
@@ -94,6 +98,11 @@ struct LocalExecutor::Impl {
   mutable std::mutex mutex;
   std::condition_variable ready;
   std::deque<ExecutorEvent> events;
+  // Lines queued for poll(), bounded: a worker that prints faster than the orchestrator handles
+  // its lines (millions of non-protocol lines) waits on its pipe instead of growing memory.
+  std::condition_variable space;
+  std::size_t queued_lines = 0, queued_bytes = 0;
+  bool closing = false;  ///< the destructor runs: readers queue without waiting
   std::map<LaunchId, Worker> workers;
   std::vector<std::thread> finished_readers;  ///< joined by poll()
   LaunchId next_id = 1;
@@ -124,7 +133,17 @@ struct LocalExecutor::Impl {
     e.text = dropped == 0 ? std::move(text)
                           : "[line of " + std::to_string(text.size() + dropped) +
                                 " bytes truncated] " + text;
-    push(std::move(e));
+    {
+      std::unique_lock lock(mutex);
+      space.wait(lock, [&] {
+        return closing || queued_lines == 0 ||
+               (queued_lines < kMaxQueuedLines && queued_bytes < kMaxQueuedBytes);
+      });
+      ++queued_lines;
+      queued_bytes += e.text.size();
+      events.push_back(std::move(e));
+    }
+    ready.notify_one();
   }
 
   /// Reader thread: forwards stdout lines until the worker has exited and its output is read,
@@ -235,10 +254,12 @@ LocalExecutor::~LocalExecutor() {
   std::vector<std::thread> readers;
   {
     std::lock_guard lock(impl_->mutex);
+    impl_->closing = true;  // no poll() will make room any more
     for (auto& [id, w] : impl_->workers) {
       if (!w.exited) ::kill(-w.pid, SIGKILL);
     }
   }
+  impl_->space.notify_all();
   // Readers finish once their worker is gone; they move themselves to finished_readers.
   for (;;) {
     std::unique_lock lock(impl_->mutex);
@@ -325,11 +346,14 @@ std::vector<ExecutorEvent> LocalExecutor::poll(std::chrono::milliseconds timeout
     out.assign(std::make_move_iterator(impl_->events.begin()),
                std::make_move_iterator(impl_->events.end()));
     impl_->events.clear();
+    impl_->queued_lines = 0;
+    impl_->queued_bytes = 0;
     for (const auto& e : out) {
       if (e.kind == ExecutorEvent::Kind::exited) --impl_->unreported;
     }
     to_join.swap(impl_->finished_readers);
   }
+  impl_->space.notify_all();
   for (auto& t : to_join) {
     if (t.joinable()) t.join();
   }

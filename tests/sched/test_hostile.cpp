@@ -1151,6 +1151,38 @@ TEST(Hostile, CampaignNumbersBeyondTheirDocumentedRangeFailValidate) {
   EXPECT_EQ(s.run({"validate", s.campaign.string()}, nullptr, &err), 0) << err;
 }
 
+// --- 10. bounded memory for a worker's non-protocol output ---------------------------------
+
+TEST(Hostile, MillionsOfNonProtocolLinesKeepTheOrchestratorsMemoryBounded) {
+  Sweep s;
+  s.write_campaign({0.1});
+  const auto worker = scripted_worker(s.dir.path(), good_result(), good_series(),
+                                      "yes 'not a protocol line' | head -n 2000000");
+  // Run rheosweep as a child of its own and read its peak resident memory (wait4).
+  const pid_t pid = ::fork();
+  if (pid == 0) {
+    const int o = ::open((s.dir.path() / "mem.out").c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+    const int e = ::open((s.dir.path() / "mem.err").c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+    ::dup2(o, 1);
+    ::dup2(e, 2);
+    std::vector<std::string> argv{
+        RHEOSWEEP_EXE, "run",           s.campaign.string(), "--db", s.db.string(),
+        "--worker",    worker.string(), "--max-attempts",    "1"};
+    std::vector<char*> c_args;
+    for (auto& a : argv) c_args.push_back(a.data());
+    c_args.push_back(nullptr);
+    ::execv(c_args[0], c_args.data());
+    ::_exit(127);
+  }
+  int status = 0;
+  rusage usage{};
+  ASSERT_EQ(::wait4(pid, &status, 0, &usage), pid);
+  ASSERT_TRUE(WIFEXITED(status));
+  EXPECT_EQ(WEXITSTATUS(status), 0) << slurp(s.dir.path() / "mem.err");
+  EXPECT_EQ(s.scalar("SELECT count(*) FROM results"), 1);
+  EXPECT_LT(usage.ru_maxrss, 120 * 1024) << "peak resident memory in KiB";
+}
+
 // --- 11. a malformed series row is bad content, not a store failure ------------------------
 
 TEST(Hostile, AMalformedSeriesRowIsAnInvalidResultOnce) {
