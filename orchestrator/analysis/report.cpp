@@ -704,6 +704,14 @@ ReportSummary write_report(const ReportOptions& o) {
   write_file(o.out / kReportMarker,
              "A report folder written by `rheosweep report`; a later report replaces its files.\n",
              o.db);
+  // Until the real index.html replaces it (last, in one rename), the folder says that it is
+  // incomplete: a report killed midway is not taken for a finished one.
+  write_file(o.out / "index.html",
+             "<!DOCTYPE html>\n<html lang=\"en\">\n<head>\n<meta charset=\"utf-8\">\n"
+             "<title>rheosweep report: incomplete</title>\n</head>\n<body>\n<p id=\"incomplete\">"
+             "This report is incomplete: it is being written, or its writing was interrupted. "
+             "Run <code>rheosweep report</code> again.</p>\n</body>\n</html>\n",
+             o.db);
 
   // --- figures ---
   std::vector<Figure> figures;

@@ -6,6 +6,7 @@
 
 #include <CLI/CLI.hpp>
 #include <cmath>
+#include <csignal>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
@@ -732,6 +733,9 @@ static int run_command_line(int argc, char** argv) {
 }
 
 int main(int argc, char** argv) {
+  // Past `ulimit -f` a write fails with EFBIG and its message says so ("File too large"),
+  // instead of SIGXFSZ killing the process without a word (workers get the default back).
+  std::signal(SIGXFSZ, SIG_IGN);
   setup_logging();
   const int code = run_command_line(argc, argv);
   // What the command printed must have reached stdout: `export > /dev/full` is a failure.

@@ -44,8 +44,10 @@ struct ChildSetup : bp::extend::handler {
   int stderr_fd = -1;
   template <class Exec>
   void on_exec_setup(Exec& exec) const {
-    // The orchestrator ignores SIGPIPE and may block signals; a worker starts with defaults.
+    // The orchestrator ignores SIGPIPE and SIGXFSZ and may block signals; a worker starts
+    // with defaults.
     ::signal(SIGPIPE, SIG_DFL);
+    ::signal(SIGXFSZ, SIG_DFL);
     sigset_t none;
     sigemptyset(&none);
     ::sigprocmask(SIG_SETMASK, &none, nullptr);

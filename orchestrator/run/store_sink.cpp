@@ -68,8 +68,13 @@ void StoreSink::on_event(const ScheduledJob& job, const ParsedEvent& event) {
       break;
     }
     case EventType::checkpoint:
-      if (event.body["step"].is_number()) {
-        store_.record_checkpoint(attempt, event.body["step"].get<std::int64_t>());
+      if (const auto step = event_step(event.body)) {
+        store_.record_checkpoint(attempt, *step);
+      } else {
+        spdlog::warn(
+            "job {}: checkpoint event without a step (a non-negative integer below "
+            "2^63), found {}; not recorded",
+            job.job_id, event_text(event.body, "step", "none"));
       }
       break;
     case EventType::error:

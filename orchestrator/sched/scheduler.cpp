@@ -5,6 +5,7 @@
 #include <cmath>
 #include <csignal>
 #include <cstring>
+#include <limits>
 #include <stdexcept>
 
 namespace rheo {
@@ -39,6 +40,17 @@ std::string event_text(const nlohmann::json& body, const char* key, const std::s
   if (it == body.end() || it->is_null()) return fallback;
   if (it->is_string()) return it->get<std::string>();
   return it->dump();
+}
+
+std::optional<std::int64_t> event_step(const nlohmann::json& body) {
+  if (!body.is_object()) return std::nullopt;
+  const auto it = body.find("step");
+  // A non-negative integer that fits: 1e30 or 2^64-1 would convert to INT64_MIN or -1.
+  if (it == body.end() || !it->is_number_unsigned()) return std::nullopt;
+  const auto value = it->get<std::uint64_t>();
+  if (value > static_cast<std::uint64_t>(std::numeric_limits<std::int64_t>::max()))
+    return std::nullopt;
+  return static_cast<std::int64_t>(value);
 }
 
 std::string to_string(AttemptOutcome outcome) {
@@ -274,11 +286,9 @@ void Scheduler::handle_line(Running& run, const std::string& text) {
       run.saw_checkpoint = true;
       // Progress only past the newest checkpoint known: a worker that writes the same step
       // again (and exits 75) must not be relaunched at once, forever.
-      const auto step = event.body.find("step");
-      if (step != event.body.end() && step->is_number_integer()) {
-        const auto value = step->get<std::int64_t>();
-        if (!run.job.checkpoint_step || value > *run.job.checkpoint_step) {
-          run.job.checkpoint_step = value;
+      if (const auto value = event_step(event.body)) {
+        if (!run.job.checkpoint_step || *value > *run.job.checkpoint_step) {
+          run.job.checkpoint_step = *value;
           run.checkpointed_now = true;
         }
       }

@@ -1296,3 +1296,64 @@ TEST(Hostile, EscapeSequencesFromAWorkerReachNoTerminal) {
   EXPECT_EQ(s.run({"query", "--db", s.db.string(), "SELECT reason FROM runs"}, &out, &err), 0);
   EXPECT_FALSE(contains(out, "\x1b")) << out;
 }
+
+// --- minor: checkpoint steps out of range ----------------------------------------------------
+
+TEST(Hostile, ACheckpointStepOutOfRangeIsNotStoredAsInt64Min) {
+  Sweep s;
+  s.write_campaign({0.1});
+  std::string prelude;
+  for (const char* step : {"1e30", "18446744073709551615", "-5", "\"x\""})
+    prelude += std::string("printf '{\"v\":1,\"event\":\"checkpoint\",\"step\":") + step +
+               ",\"file\":\"x.restart\",\"reason\":\"interval\",\"series_rows\":1}\\n'\n";
+  const auto worker = scripted_worker(s.dir.path(), good_result(), good_series(), prelude);
+  std::string err;
+  EXPECT_EQ(run_scripted(s, worker, &err), 0) << err;
+  EXPECT_EQ(s.scalar("SELECT count(*) FROM jobs WHERE last_checkpoint_step IS NOT NULL"), 0);
+  EXPECT_EQ(s.scalar("SELECT count(*) FROM attempts WHERE last_checkpoint_step IS NOT NULL"), 0);
+  EXPECT_TRUE(contains(err, "checkpoint event without a step")) << err;
+  EXPECT_EQ(s.scalar("SELECT count(*) FROM results"), 1);
+}
+
+// --- minor: ulimit -f, a report that stops midway -----------------------------------------
+
+TEST(Hostile, AFileSizeLimitIsAMessageNotASignal) {
+  FinishedSweep s;
+  const fs::path out = s.dir.path() / "big.csv";
+  const pid_t pid = ::fork();
+  if (pid == 0) {
+    const rlimit limit{200, 200};  // bytes: less than the export
+    ::setrlimit(RLIMIT_FSIZE, &limit);
+    const int e = ::open((s.dir.path() / "fsize.err").c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+    ::dup2(e, 2);
+    std::vector<std::string> argv{RHEOSWEEP_EXE, "export", "--db",  s.db.string(),
+                                  "--format",    "csv",    "--out", out.string()};
+    std::vector<char*> c_args;
+    for (auto& a : argv) c_args.push_back(a.data());
+    c_args.push_back(nullptr);
+    ::execv(c_args[0], c_args.data());
+    ::_exit(127);
+  }
+  int status = 0;
+  ASSERT_EQ(::waitpid(pid, &status, 0), pid);
+  const std::string err = slurp(s.dir.path() / "fsize.err");
+  ASSERT_TRUE(WIFEXITED(status)) << "killed by signal " << WTERMSIG(status);
+  EXPECT_EQ(WEXITSTATUS(status), 1) << err;
+  EXPECT_TRUE(contains(err, out.string() + ": write failed: File too large")) << err;
+  EXPECT_FALSE(fs::exists(out));
+}
+
+TEST(Hostile, AReportThatStopsMidwayIsMarkedIncomplete) {
+  FinishedSweep s;
+  const fs::path report = s.dir.path() / "report";
+  std::string out, err;
+  ASSERT_EQ(s.run({"report", "--db", s.db.string(), "--out", report.string()}, &out, &err), 0)
+      << err;
+  // The next report cannot write one of its files: it stops with an error midway.
+  fs::remove(report / "mu_I.dat");
+  fs::create_directories(report / "mu_I.dat");
+  EXPECT_EQ(s.run({"report", "--db", s.db.string(), "--out", report.string()}, &out, &err), 1)
+      << err;
+  EXPECT_TRUE(contains(err, "mu_I.dat: exists and is not a regular file")) << err;
+  EXPECT_TRUE(contains(read_bytes(report / "index.html"), "This report is incomplete")) << out;
+}

@@ -43,6 +43,10 @@ namespace rheo {
 /// FALLBACK when absent or null. Never throws (workers' output is data, not code).
 std::string event_text(const nlohmann::json& body, const char* key, const std::string& fallback);
 
+/// The `step` of a checkpoint (or progress) event: a non-negative integer below 2^63, else
+/// nullopt (a step of 1e30 or 2^64-1 is not one; it must not become INT64_MIN or -1).
+std::optional<std::int64_t> event_step(const nlohmann::json& body);
+
 /// Monotonic time source.
 class Clock {
  public:
