@@ -5,6 +5,7 @@
 #include <unistd.h>
 
 #include <cerrno>
+#include <climits>
 #include <cstring>
 #include <fstream>
 
@@ -15,6 +16,11 @@ namespace rheo {
 namespace fs = std::filesystem;
 
 namespace {
+
+/// Room left in PATH_MAX for "DB.jobs/<16-character job id>/<file>", and in NAME_MAX for
+/// "DB-journal".
+constexpr std::size_t kMaxDatabasePath = PATH_MAX - 100;
+constexpr std::size_t kMaxDatabaseName = NAME_MAX - 8;
 
 /// The pid recorded in lock file PATH, or "" if none can be read.
 std::string lock_holder_pid(const fs::path& path) {
@@ -48,6 +54,20 @@ int open_lock_file(const fs::path& path) {
 }  // namespace
 
 WriterLock::WriterLock(const fs::path& db) {
+  // A path so long that DB.lock, DB-journal or the job directories' files beside it
+  // (DB.jobs/<job id>/checkpoint.prev.json) would pass the system's limits: refused before
+  // anything is created, not after the database file and its lock exist.
+  const std::string absolute = fs::absolute(db).string();
+  if (absolute.size() > kMaxDatabasePath)
+    throw RunError(absolute.substr(0, 60) + "...: a database path of " +
+                   std::to_string(absolute.size()) + " characters; expected at most " +
+                   std::to_string(kMaxDatabasePath) +
+                   " (the job directories beside it must stay below the system's " +
+                   std::to_string(PATH_MAX) + ")");
+  if (const auto name = db.filename().string(); name.size() > kMaxDatabaseName)
+    throw RunError(db.string() + ": a database file name of " + std::to_string(name.size()) +
+                   " characters; expected at most " + std::to_string(kMaxDatabaseName) +
+                   " (SQLite adds -journal, rheosweep .jobs)");
   refuse_non_regular_database(db);  // a FIFO, a directory or a device is no database
   // 1. By identity: an open-file-description lock on one byte of the database file itself, far
   //    beyond the bytes SQLite locks (0x40000000 + 512). Every path that reaches the file (a

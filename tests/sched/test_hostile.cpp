@@ -1357,3 +1357,25 @@ TEST(Hostile, AReportThatStopsMidwayIsMarkedIncomplete) {
   EXPECT_TRUE(contains(err, "mu_I.dat: exists and is not a regular file")) << err;
   EXPECT_TRUE(contains(read_bytes(report / "index.html"), "This report is incomplete")) << out;
 }
+
+// --- minor: a database path too long for its companions -----------------------------------
+
+TEST(Hostile, ADatabasePathTooLongForItsJobDirectoriesIsRefusedBeforeAnythingIsCreated) {
+  Sweep s;
+  s.write_campaign({0.1});
+  fs::path dir = s.dir.path();
+  while (dir.string().size() < 3850) dir /= std::string(98, 'd');
+  fs::create_directories(dir);
+  // 4050 characters: below PATH_MAX, but DB.jobs/<job id>/checkpoint.prev.json is not.
+  const fs::path db = dir / (std::string(4050 - dir.string().size() - 4, 'x') + ".db");
+  ASSERT_EQ(db.string().size(), 4050u);
+  std::string err;
+  EXPECT_EQ(s.run({"run", s.campaign.string(), "--db", db.string(), "--worker", RHEO_FAKE_WORKER},
+                  nullptr, &err),
+            1)
+      << err;
+  EXPECT_TRUE(contains(err, "a database path of " + std::to_string(db.string().size()) +
+                                " characters; expected at most"))
+      << err;
+  EXPECT_TRUE(fs::is_empty(dir)) << "a file was left behind";
+}
