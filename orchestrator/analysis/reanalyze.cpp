@@ -45,6 +45,73 @@ double mean_diameter_of(const Store& store, const StoredResult& r, double rho_p)
   return std::isfinite(d) ? d : 1.0;
 }
 
+/// Reanalyzes the stored result R (one transaction), counting it in SUMMARY. Throws
+/// StoreError when the database fails, other exceptions for bad data of this job.
+void reanalyze_one(Store& store, const StoredResult& r, ReanalysisSummary& summary) {
+  nlohmann::json doc = r.spec;
+  doc["job_dir"] = ".";
+  JobSpec spec;
+  try {
+    spec = job_spec_from_json(doc);
+  } catch (const SpecError& e) {
+    throw std::runtime_error(std::string("stored spec: ") + e.what());
+  }
+  const double d = mean_diameter_of(store, r, spec.protocol.rho_p);
+  if (spec.kind == JobKind::isotropic) {
+    // A jamming-reference run: its own analysis (rheo/jamming.hpp), no flow classification.
+    const JammingAnalysis jam = analyse_jamming(
+        [&store, &r](std::int64_t first, const std::function<void(const SeriesValues&)>& visit) {
+          store.scan_samples(r.job_id, first, visit);
+        },
+        static_cast<std::int64_t>(r.series_samples), spec, d, spec.protocol.rho_p);
+    if (jam.status == "failed") {
+      summary.changes.push_back(r.job_id + ": isotropic run no longer counts as jammed (" +
+                                jam.reason + "); its stored result is kept");
+      return;
+    }
+    nlohmann::json event = r.event;
+    event.update(jamming_result_fields(jam, spec, d));
+    try {
+      store.replace_analysis(r.job_id, decode_result_event(event));
+    } catch (const ResultEventError& e) {
+      throw std::runtime_error(std::string("reanalysed result: ") + e.what());
+    }
+    ++summary.results;
+    ++summary.by_status[jam.status];
+    return;
+  }
+  std::vector<CoarseSeries> coarse(kTransientObservables.size());
+  std::int64_t rows = 0;
+  store.scan_samples(r.job_id, 0, [&](const SeriesValues& row) {
+    for (std::size_t i = 0; i < kTransientObservables.size(); ++i) {
+      coarse[i].add(row[series_index(kTransientObservables[i])]);
+    }
+    ++rows;
+  });
+  const RunAnalysis analysis = analyse_run(
+      stop_cause_of(r), stop_reason_of(r), transient_end(coarse), rows,
+      [&store, &r](std::int64_t first, const std::function<void(const SeriesValues&)>& visit) {
+        store.scan_samples(r.job_id, first, visit);
+      },
+      spec.run, d, spec.protocol.rho_p);
+  nlohmann::json event = r.event;
+  event.update(result_fields(analysis, spec.run.sample_interval));
+  event.erase("mean_flow");
+  event.erase("mean_abs_beta");
+  try {
+    store.replace_analysis(r.job_id, decode_result_event(event));
+  } catch (const ResultEventError& e) {
+    throw std::runtime_error(std::string("reanalysed result: ") + e.what());
+  }
+  ++summary.results;
+  ++summary.by_status[analysis.status];
+  if (analysis.status != to_string(r.status)) {
+    ++summary.status_changed;
+    summary.changes.push_back(r.job_id + ": " + to_string(r.status) + " -> " + analysis.status +
+                              (analysis.reason.empty() ? "" : " (" + analysis.reason + ")"));
+  }
+}
+
 }  // namespace
 
 ReanalysisSummary reanalyze(Store& store, const std::optional<std::string>& campaign,
@@ -55,67 +122,14 @@ ReanalysisSummary reanalyze(Store& store, const std::optional<std::string>& camp
   ReanalysisSummary summary;
   for (const StoredResult& r : store.stored_results(campaign)) {
     if (only_stale && r.analysis_version >= kAnalysisVersion) continue;
-    nlohmann::json doc = r.spec;
-    doc["job_dir"] = ".";
-    JobSpec spec;
     try {
-      spec = job_spec_from_json(doc);
-    } catch (const SpecError& e) {
-      throw StoreError("job " + r.job_id + ": stored spec: " + e.what());
-    }
-    const double d = mean_diameter_of(store, r, spec.protocol.rho_p);
-    if (spec.kind == JobKind::isotropic) {
-      // A jamming-reference run: its own analysis (rheo/jamming.hpp), no flow classification.
-      const JammingAnalysis jam = analyse_jamming(
-          [&store, &r](std::int64_t first, const std::function<void(const SeriesValues&)>& visit) {
-            store.scan_samples(r.job_id, first, visit);
-          },
-          static_cast<std::int64_t>(r.series_samples), spec, d, spec.protocol.rho_p);
-      if (jam.status == "failed") {
-        summary.changes.push_back(r.job_id + ": isotropic run no longer counts as jammed (" +
-                                  jam.reason + "); its stored result is kept");
-        continue;
-      }
-      nlohmann::json event = r.event;
-      event.update(jamming_result_fields(jam, spec, d));
-      try {
-        store.replace_analysis(r.job_id, decode_result_event(event));
-      } catch (const ResultEventError& e) {
-        throw StoreError("reanalysis of job " + r.job_id + e.what());
-      }
-      ++summary.results;
-      ++summary.by_status[jam.status];
-      continue;
-    }
-    std::vector<CoarseSeries> coarse(kTransientObservables.size());
-    std::int64_t rows = 0;
-    store.scan_samples(r.job_id, 0, [&](const SeriesValues& row) {
-      for (std::size_t i = 0; i < kTransientObservables.size(); ++i) {
-        coarse[i].add(row[series_index(kTransientObservables[i])]);
-      }
-      ++rows;
-    });
-    const RunAnalysis analysis = analyse_run(
-        stop_cause_of(r), stop_reason_of(r), transient_end(coarse), rows,
-        [&store, &r](std::int64_t first, const std::function<void(const SeriesValues&)>& visit) {
-          store.scan_samples(r.job_id, first, visit);
-        },
-        spec.run, d, spec.protocol.rho_p);
-    nlohmann::json event = r.event;
-    event.update(result_fields(analysis, spec.run.sample_interval));
-    event.erase("mean_flow");
-    event.erase("mean_abs_beta");
-    try {
-      store.replace_analysis(r.job_id, decode_result_event(event));
-    } catch (const ResultEventError& e) {
-      throw StoreError("reanalysis of job " + r.job_id + e.what());
-    }
-    ++summary.results;
-    ++summary.by_status[analysis.status];
-    if (analysis.status != to_string(r.status)) {
-      ++summary.status_changed;
-      summary.changes.push_back(r.job_id + ": " + to_string(r.status) + " -> " + analysis.status +
-                                (analysis.reason.empty() ? "" : " (" + analysis.reason + ")"));
+      reanalyze_one(store, r, summary);
+    } catch (const StoreError&) {
+      throw;  // the database failed: the run or command stops
+    } catch (const std::exception& e) {
+      // Bad data of one job (a cell length of 0 or inf in its series, a damaged spec): that
+      // job is flagged and keeps its stored result; the others are reanalyzed.
+      summary.not_reanalyzed.push_back(r.job_id + ": " + e.what());
     }
   }
   return summary;

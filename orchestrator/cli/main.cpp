@@ -269,6 +269,14 @@ int cmd_reanalyze(const fs::path& db, const std::optional<std::string>& campaign
   for (const auto& [status, count] : summary.by_status) std::cout << ", " << count << ' ' << status;
   std::cout << "; " << summary.status_changed << " changed classification\n";
   for (const auto& line : summary.changes) std::cout << "  " << line << '\n';
+  if (!summary.not_reanalyzed.empty()) {
+    std::cerr << db.string() << ": " << summary.not_reanalyzed.size() << " job"
+              << (summary.not_reanalyzed.size() == 1 ? "" : "s")
+              << " could not be reanalyzed and keep their stored results:\n";
+    for (const auto& line : summary.not_reanalyzed)
+      std::cerr << "  " << rheo::util::terminal_text(line) << '\n';
+    return kExitRuntime;
+  }
   return kExitSuccess;
 }
 

@@ -48,6 +48,8 @@ int run_campaign(const RunOptions& options) {
         "reanalyzed {} result{} of an older analysis from their stored series ({} "
         "changed classification)",
         re.results, re.results == 1 ? "" : "s", re.status_changed);
+    for (const auto& line : re.not_reanalyzed)
+      spdlog::warn("job {}; its stored result is kept (`rheosweep reanalyze` lists it)", line);
   }
   const fs::path jobs_root = fs::absolute(jobs_root_for(options.db));
   fs::create_directories(jobs_root);

@@ -1379,3 +1379,20 @@ TEST(Hostile, ADatabasePathTooLongForItsJobDirectoriesIsRefusedBeforeAnythingIsC
       << err;
   EXPECT_TRUE(fs::is_empty(dir)) << "a file was left behind";
 }
+
+// --- minor: one job's bad series does not stop reanalyze ----------------------------------
+
+TEST(Hostile, ABadCellLengthInOneJobsSeriesFlagsThatJobAndReanalyzesTheRest) {
+  FinishedSweep s;
+  const std::string bad =
+      s.rows("SELECT job_id FROM jobs ORDER BY job_id")[0][0].get<std::string>();
+  ASSERT_NO_FATAL_FAILURE(tamper(s.db, "UPDATE samples SET lx = 0 WHERE job_id = '" + bad + "'"));
+  std::string out, err;
+  EXPECT_EQ(s.run({"reanalyze", "--db", s.db.string()}, &out, &err), 1) << err;
+  EXPECT_TRUE(contains(out, "reanalyzed 2 results")) << out;
+  EXPECT_TRUE(contains(err, "1 job could not be reanalyzed and keep their stored results")) << err;
+  EXPECT_TRUE(contains(err, "  " + bad + ": ")) << err;
+  EXPECT_TRUE(contains(err, "cell lengths must be > 0")) << err;
+  EXPECT_EQ(s.scalar("SELECT count(*) FROM results"), 3);
+  EXPECT_EQ(s.store()->integrity_check(), "ok");
+}
