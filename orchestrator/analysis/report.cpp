@@ -317,7 +317,8 @@ Figure rheology_figure(const std::string& name, const CampaignAnalysis& a, const
         if (r->fit.usable != (usable == 1)) continue;
         const double v = is_mu ? r->fit.mu : r->fit.phi;
         const double e = is_mu ? r->fit.mu_err : r->fit.phi_err;
-        if (!std::isfinite(r->fit.I) || !std::isfinite(v)) continue;
+        // The I axis is logarithmic: I <= 0 cannot be drawn (write_report says how many).
+        if (!(r->fit.I > 0) || !std::isfinite(r->fit.I) || !std::isfinite(v)) continue;
         double yv = v;
         if (shifted) {
           yv = is_mu ? v - pl->c : pl->c - v;
@@ -794,11 +795,15 @@ ReportSummary write_report(const ReportOptions& o) {
     } else {
       const int b = f.add_block(block);
       const char* labels[] = {"", "μ", "φ", "Z"};
+      // I on a logarithmic axis only when some sample has I > 0 (else gnuplot fails: "all
+      // points y value undefined").
+      bool positive_I = false;
+      for (const auto& sample : rows.rows) positive_I = positive_I || num(sample[1]) > 0;
       for (int k = 0; k < 4; ++k) {
         Panel p;
         p.setup = "unset key\nset xlabel 't'\nset ylabel " +
                   gp_quote(k == 0 ? I_label : std::string(labels[k])) + "\n" +
-                  (k == 0 ? "set logscale y\nset format y '10^{%T}'\n" : "");
+                  (k == 0 && positive_I ? "set logscale y\nset format y '10^{%T}'\n" : "");
         p.clauses.push_back(f.at(b) + " using 1:" + std::to_string(k + 2) + " with lines lc rgb '" +
                             st.color(r->N) + "'");
         f.panels.push_back(p);
@@ -906,13 +911,29 @@ ReportSummary write_report(const ReportOptions& o) {
     }
     const fs::path script = o.out / (f.name + ".gp");
     write_file(script, figure_script(f), o.db);
-    if (gnuplot_ok && !analysis_detail::run_gnuplot_script(fs::absolute(script), gnuplot_log)) {
-      gnuplot_ok = false;
-      summary.warnings.push_back(
-          "gnuplot is not on PATH (Debian: gnuplot-nox): figures were not rendered; run "
-          "`gnuplot NAME.gp` in " +
-          o.out.string() + " later");
+    if (!gnuplot_ok) continue;
+    try {
+      if (!analysis_detail::run_gnuplot_script(fs::absolute(script), gnuplot_log)) {
+        gnuplot_ok = false;
+        summary.warnings.push_back(
+            "gnuplot is not on PATH (Debian: gnuplot-nox): figures were not rendered; run "
+            "`gnuplot NAME.gp` in " +
+            o.out.string() + " later");
+      }
+    } catch (const std::runtime_error& e) {
+      // A figure gnuplot cannot draw costs that figure, not the report.
+      summary.failed_figures.push_back(f.name);
+      summary.warnings.push_back(std::string(e.what()) + ": figure " + f.name + " is not rendered");
     }
+  }
+  {
+    std::size_t unplotted = 0;
+    for (const auto& p : a.points) unplotted += !(p.fit.I > 0);
+    if (unplotted > 0)
+      summary.warnings.push_back(std::to_string(unplotted) + " point" +
+                                 (unplotted == 1 ? "" : "s") +
+                                 " with I <= 0 (or not a number) are left out of the figures' "
+                                 "logarithmic I axes; the points table lists them");
   }
   summary.gnuplot = gnuplot_ok;
   summary.figures = static_cast<int>(figures.size());
@@ -1227,11 +1248,14 @@ ReportSummary write_report(const ReportOptions& o) {
   for (const Figure& f : figures) {
     h << "<figure id=\"fig-" << f.name << "\"" << (f.width > 1000 ? " class=\"wide\"" : "")
       << ">\n";
-    if (gnuplot_ok)
+    const bool rendered =
+        gnuplot_ok && std::find(summary.failed_figures.begin(), summary.failed_figures.end(),
+                                f.name) == summary.failed_figures.end();
+    if (rendered)
       h << "<img src=\"" << f.name << ".svg\" width=\"" << f.width << "\" height=\"" << f.height
         << "\" alt=\"" << html_escape(f.name) << "\">\n";
     h << "<figcaption><b>" << html_escape(f.name) << ".</b> " << f.caption << " [";
-    if (gnuplot_ok)
+    if (rendered)
       h << "<a href=\"" << f.name << ".svg\">SVG</a> <a href=\"" << f.name << ".png\">PNG</a> ";
     h << "<a href=\"" << f.name << ".gp\">gnuplot</a> <a href=\"" << f.name
       << ".dat\">data</a>]</figcaption>\n</figure>\n";

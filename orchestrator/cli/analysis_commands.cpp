@@ -166,7 +166,7 @@ int cmd_report(const std::filesystem::path& db, const std::filesystem::path& out
             << s.tables << " tables";
   if (s.open_jobs > 0) std::cout << " (" << s.open_jobs << " jobs still open)";
   std::cout << "\n" << s.index.string() << '\n';
-  return 0;
+  return s.failed_figures.empty() ? 0 : 1;  // everything else is written
 }
 
 }  // namespace rheo::cli

@@ -1396,3 +1396,26 @@ TEST(Hostile, ABadCellLengthInOneJobsSeriesFlagsThatJobAndReanalyzesTheRest) {
   EXPECT_EQ(s.scalar("SELECT count(*) FROM results"), 3);
   EXPECT_EQ(s.store()->integrity_check(), "ok");
 }
+
+// --- minor: points with I <= 0 --------------------------------------------------------------
+
+TEST(Hostile, PointsWithINotPositiveAreLeftOutOfTheFiguresNotFatal) {
+  FinishedSweep s;
+  const std::string id = s.rows("SELECT job_id FROM jobs ORDER BY job_id")[0][0].get<std::string>();
+  ASSERT_NO_FATAL_FAILURE(
+      tamper(s.db, "UPDATE results SET \"I\" = 0, \"I_paper\" = -1 WHERE job_id = '" + id +
+                       "'; UPDATE samples SET \"I\" = 0, \"I_paper\" = 0 "
+                       "WHERE job_id = '" +
+                       id + "'"));
+  const fs::path report = s.dir.path() / "report";
+  std::string out, err;
+  EXPECT_EQ(s.run({"report", "--db", s.db.string(), "--out", report.string(), "--series", id}, &out,
+                  &err),
+            0)
+      << err;
+  EXPECT_TRUE(contains(err, "1 point with I <= 0 (or not a number) are left out")) << err;
+  const std::string index = read_bytes(report / "index.html");
+  EXPECT_TRUE(contains(index, "<img src=\"mu_I.svg\"")) << index.substr(0, 300);
+  EXPECT_TRUE(contains(index, "<img src=\"series_" + id + ".svg\""));
+  EXPECT_TRUE(fs::exists(report / ("series_" + id + ".svg")));
+}

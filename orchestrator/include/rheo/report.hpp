@@ -28,11 +28,13 @@ struct ReportSummary {
   int tables = 0;               ///< CSV tables written
   std::int64_t open_jobs = 0;   ///< pending or running jobs of the campaign
   bool gnuplot = false;         ///< gnuplot was found and rendered the figures
+  std::vector<std::string> failed_figures;  ///< figures gnuplot failed on (see warnings)
   std::vector<std::string> warnings;
 };
 
 /// Writes the report. Throws StoreError (database), std::invalid_argument (no or ambiguous
-/// campaign, unknown --series job, bad options), std::runtime_error (I/O, gnuplot failed).
+/// campaign, unknown --series job, bad options), std::runtime_error (I/O); a figure gnuplot
+/// fails on is listed in failed_figures (and warnings), the rest of the report is written.
 ReportSummary write_report(const ReportOptions& options);
 
 }  // namespace rheo
