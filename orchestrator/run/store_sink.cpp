@@ -6,10 +6,12 @@
 #include <thread>
 
 #include "job_text.hpp"
+#include "rheo/campaign.hpp"
 #include "rheo/job_spec.hpp"
 #include "rheo/result_check.hpp"
 #include "rheo/result_event.hpp"
 #include "rheo/util/atomic_file.hpp"
+#include "rheo/util/encode.hpp"
 
 namespace rheo::run_detail {
 namespace fs = std::filesystem;
@@ -23,12 +25,25 @@ const JobRow& StoreSink::row_with_spec(const ScheduledJob& job) {
 }
 
 std::optional<std::string> StoreSink::on_prepare(const ScheduledJob& job) {
+  // What the database says about the job is checked against the job's identity before
+  // anything is written: an edited job_dir (or a job id such as "../../x") would write files
+  // elsewhere, an edited spec would run other physics under this job's id.
+  const std::string tree = job.job_dir.parent_path().filename().string();
+  if (job.job_dir.filename() != job.job_id || tree.size() < 5 ||
+      tree.compare(tree.size() - 5, 5, ".jobs") != 0)
+    return "job directory " + util::printable(job.job_dir.string()) + " of job " +
+           util::printable(job.job_id) +
+           " in the database is not <tree>.jobs/<job id> (the database was edited); not run";
   try {
-    fs::create_directories(job.job_dir);
     nlohmann::json doc = row_with_spec(job).spec;
     doc["job_id"] = job.job_id;
     doc["job_dir"] = job.job_dir.string();
     const JobSpec spec = job_spec_from_json(doc);  // refuses a spec the worker would refuse
+    if (const std::string id = job_id_from_identity(job_identity(spec)); id != job.job_id)
+      return "the stored spec of job " + job.job_id +
+             " is not that job's (N=" + std::to_string(spec.N) + ", its identity is " + id +
+             "; the database was edited); not run";
+    fs::create_directories(job.job_dir);
     util::update_derived_file(job.job_dir / "JOB.json", to_json(spec).dump(2) + "\n");
   } catch (const std::exception& e) {
     return "job directory " + job.job_dir.string() + ": " + e.what();

@@ -1419,3 +1419,41 @@ TEST(Hostile, PointsWithINotPositiveAreLeftOutOfTheFiguresNotFatal) {
   EXPECT_TRUE(contains(index, "<img src=\"series_" + id + ".svg\""));
   EXPECT_TRUE(fs::exists(report / ("series_" + id + ".svg")));
 }
+
+// --- 8. what the database says about a job is checked against its identity ----------------
+
+TEST(Hostile, AnEditedSpecOrJobDirectoryInTheDatabaseIsNotRun) {
+  Sweep s;
+  s.write_campaign({0.1, 0.2, 0.3});
+  s.env["RHEO_FAKE_MODE"] = "fail";
+  ASSERT_EQ(s.start_run({"--max-attempts", "1"})->wait(60s), 1);
+  const auto ids = s.rows("SELECT job_id FROM jobs ORDER BY job_id");
+  const std::string a = ids[0][0].get<std::string>(), b = ids[1][0].get<std::string>();
+  // An existing directory of the user's (a missing one would be taken for a moved sweep).
+  const fs::path elsewhere = s.dir.path() / "elsewhere";
+  fs::create_directories(elsewhere / b);
+  write_text(elsewhere / b / "mine.txt", "mine\n");
+  ASSERT_NO_FATAL_FAILURE(
+      tamper(s.db, "UPDATE jobs SET spec = json_set(spec, '$.N', 777777777) WHERE job_id = '" + a +
+                       "'; UPDATE jobs SET job_dir = '" + (elsewhere / b).string() +
+                       "' WHERE job_id = '" + b + "'"));
+  s.env["RHEO_FAKE_MODE"] = "succeed";
+  std::string err;
+  EXPECT_EQ(s.run({"run", s.campaign.string(), "--db", s.db.string(), "--worker", RHEO_FAKE_WORKER,
+                   "--retry-delay", "0.05"},
+                  nullptr, &err),
+            1)
+      << err;
+  const auto reason = [&](const std::string& id) {
+    return s.rows("SELECT reason FROM runs WHERE job_id = '" + id + "'")[0][0].get<std::string>();
+  };
+  EXPECT_TRUE(
+      contains(reason(a), "the stored spec of job " + a + " is not that job's (N=777777777"))
+      << reason(a);
+  EXPECT_TRUE(contains(reason(b), "is not <tree>.jobs/<job id> (the database was edited)"))
+      << reason(b);
+  EXPECT_FALSE(fs::exists(elsewhere / b / "JOB.json"));
+  EXPECT_EQ(read_bytes(elsewhere / b / "mine.txt"), "mine\n");
+  EXPECT_FALSE(contains(slurp(s.job_dir_of_mu(0.1).parent_path() / a / "JOB.json"), "777777777"));
+  EXPECT_EQ(s.scalar("SELECT count(*) FROM results"), 1);  // the third job ran
+}
