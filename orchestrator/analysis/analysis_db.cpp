@@ -195,8 +195,10 @@ CampaignAnalysis analyse_campaign(const Store& store, const std::string& campaig
   std::string select = "SELECT p.P, p.N, p.mu_ext, p.usable, p.\"" + icol + "\"";
   for (const auto& e : table) select += ", avg(r.\"" + e.property + "_var\")";
   select +=
-      " FROM points p JOIN runs r ON r.campaign = p.campaign AND r.P = p.P AND r.N = p.N AND "
-      "r.mu_ext = p.mu_ext AND r.in_campaign = 1 AND r.status = 'done' AND r.kind = 'shear' "
+      " FROM points p JOIN runs r ON r.P = p.P AND r.N = p.N AND r.mu_ext = p.mu_ext AND "
+      "r.status = 'done' AND r.kind = 'shear' AND r.job_id IN (SELECT cj.job_id FROM "
+      "campaign_jobs cj JOIN campaigns c USING (campaign_id) WHERE c.name = p.campaign AND "
+      "cj.in_campaign = 1) "  // not runs.campaign: one campaign per job (the newest)
       "WHERE p.campaign = " +
       sql_quote(campaign) +
       " GROUP BY p.state_index, p.P, p.N, p.mu_ext ORDER BY p.P, p.N, p.mu_ext";

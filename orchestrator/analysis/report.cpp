@@ -655,8 +655,12 @@ ReportSummary write_report(const ReportOptions& o) {
       icol + "\", " + (has_version ? std::string("res.analysis_version") : std::string("NULL")) +
       ", r.kind" + " FROM runs r " +
       (has_version ? "LEFT JOIN results res ON res.job_id = r.job_id " : "") +
-      "WHERE r.campaign = " + qc +
-      " AND r.in_campaign = 1 ORDER BY r.P, r.N, r.mu_ext, "
+      // Membership from campaign_jobs: runs.campaign names one campaign per job (the newest),
+      // so a campaign whose jobs a later one shares would list none.
+      "WHERE r.job_id IN (SELECT cj.job_id FROM campaign_jobs cj JOIN campaigns c USING "
+      "(campaign_id) WHERE c.name = " +
+      qc +
+      " AND cj.in_campaign = 1) ORDER BY r.P, r.N, r.mu_ext, "
       "r.realization");
   std::vector<RunRow> runs;
   std::map<std::string, int> counts;

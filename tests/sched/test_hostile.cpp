@@ -1457,3 +1457,24 @@ TEST(Hostile, AnEditedSpecOrJobDirectoryInTheDatabaseIsNotRun) {
   EXPECT_FALSE(contains(slurp(s.job_dir_of_mu(0.1).parent_path() / a / "JOB.json"), "777777777"));
   EXPECT_EQ(s.scalar("SELECT count(*) FROM results"), 1);  // the third job ran
 }
+
+// --- 13. a campaign whose jobs a later campaign shares -------------------------------------
+
+TEST(Hostile, ACampaignWhoseJobsALaterOneSharesKeepsThemInItsReport) {
+  Sweep s;
+  s.write_campaign({0.1, 0.2}, 1, "first");
+  ASSERT_EQ(s.start_run()->wait(60s), 0);
+  s.write_campaign({0.1, 0.2}, 1, "second");  // the same jobs under another name
+  ASSERT_EQ(s.start_run()->wait(60s), 0);
+  ASSERT_EQ(s.scalar("SELECT count(*) FROM jobs"), 2);
+  const fs::path report = s.dir.path() / "report";
+  std::string out, err;
+  EXPECT_EQ(
+      s.run({"report", "--db", s.db.string(), "--out", report.string(), "--campaign", "first"},
+            &out, &err),
+      0)
+      << err;
+  EXPECT_TRUE(contains(read_bytes(report / "index.html"), "2 jobs: 2 done")) << out;
+  const std::string jobs = read_bytes(report / "jobs.csv");
+  EXPECT_EQ(std::count(jobs.begin(), jobs.end(), '\n'), 3) << jobs;  // header + 2 jobs
+}
