@@ -193,8 +193,9 @@ namespace rheo {
 void replace_output_file(const fs::path& out, const std::string& text) {
   struct stat st {};
   if (::lstat(out.c_str(), &st) == 0 && !S_ISREG(st.st_mode) && !S_ISLNK(st.st_mode))
-    throw OutputError(out.string() + ": exists and is not a regular file; expected a file to "
-                                     "replace");
+    throw OutputError(out.string() +
+                      ": exists and is not a regular file; expected a file to "
+                      "replace");
   std::string tmpl = (parent_of(out) / ("." + out.filename().string() + ".XXXXXX")).string();
   const int fd = ::mkostemp(tmpl.data(), O_CLOEXEC);
   if (fd < 0) throw OutputError(out.string() + ": cannot write: " + std::strerror(errno));

@@ -1,4 +1,4 @@
-// Hostile input (issue 8): the real `rheosweep` executable against tampered campaign files,
+// Hostile input (issues 8 and 17): the real `rheosweep` executable against tampered campaign files,
 // databases and job directories, and workers that misbehave (the fake worker, or a shell
 // script that speaks the protocol). Each case asserts the exit code, the message, and that the
 // database and the finished results are unchanged. docs/cli.md, "Failure behaviour".
