@@ -11,7 +11,9 @@
 #include <sstream>
 #include <stdexcept>
 
+#include "rheo/output_file.hpp"
 #include "rheo/store.hpp"
+#include "rheo/util/encode.hpp"
 #include "rheo/version.hpp"
 #include "state_groups.hpp"
 
@@ -46,53 +48,53 @@ std::string dat(double v) {
 }
 
 std::string html_escape(const std::string& s) {
-  std::string out;
-  for (char c : s) {
-    switch (c) {
-      case '&':
-        out += "&amp;";
-        break;
-      case '<':
-        out += "&lt;";
-        break;
-      case '>':
-        out += "&gt;";
-        break;
-      case '"':
-        out += "&quot;";
-        break;
-      default:
-        out += c;
-    }
-  }
-  return out;
+  return util::html_escape(s);
 }
 
 std::string csv_cell(const std::string& s) {
-  if (s.find_first_of(",\"\n") == std::string::npos) return s;
-  std::string out = "\"";
-  for (char c : s) {
-    if (c == '"') out += '"';
-    out += c;
-  }
-  return out + "\"";
+  return util::csv_field(s);
 }
 
+// Titles and labels: control characters replaced (a newline would start a gnuplot command).
 std::string gp_quote(const std::string& s) {
-  std::string out = "'";
-  for (char ch : s) {
-    if (ch == '\'') out += '\'';
-    out += ch;
-  }
-  return out + "'";
+  return util::gnuplot_string(s);
 }
 
-void write_file(const fs::path& path, const std::string& text) {
-  std::ofstream out(path, std::ios::binary | std::ios::trunc);
-  if (!out) throw std::runtime_error(path.string() + ": cannot open for writing");
-  out << text;
-  out.flush();
-  if (!out) throw std::runtime_error(path.string() + ": write failed");
+/// Whether NAME can be a file name in the report folder as it is: 1 to 128 of [A-Za-z0-9._-],
+/// not starting with '.'.
+bool is_plain_file_name(const std::string& name) {
+  if (name.empty() || name.size() > 128 || name.front() == '.') return false;
+  return std::all_of(name.begin(), name.end(), [](char c) {
+    return (c >= 'a' && c <= 'z') || (c >= 'A' && c <= 'Z') || (c >= '0' && c <= '9') || c == '.' ||
+           c == '_' || c == '-';
+  });
+}
+
+/// The marker of a folder `report` wrote: a later report may replace its files.
+constexpr const char* kReportMarker = ".rheosweep-report";
+
+/// Writes one output file of the report: never onto the database (or its companions), and in
+/// one rename, so a symbolic link at the name is replaced, not written through.
+void write_file(const fs::path& path, const std::string& text, const fs::path& db) {
+  refuse_database_output(path, db);
+  replace_output_file(path, text);
+}
+
+/// Refuses OUT unless it is absent, an empty folder or a folder an earlier report wrote: the
+/// report's files (points.csv, index.html, ...) would replace same-named files of the user's.
+void refuse_foreign_folder(const fs::path& out) {
+  std::error_code ec;
+  const auto status = fs::symlink_status(out, ec);
+  if (ec || !fs::exists(status)) return;
+  if (!fs::is_directory(fs::status(out, ec)))
+    throw OutputRefused("--out " + out.string() + ": exists and is not a folder");
+  if (fs::exists(out / kReportMarker, ec)) return;
+  if (fs::directory_iterator(out, ec) == fs::directory_iterator()) return;  // empty
+  throw OutputRefused("--out " + out.string() +
+                      ": is a folder with files that no `rheosweep report` wrote (no " +
+                      kReportMarker +
+                      " in it); expected a new or empty folder, or an earlier report's: its "
+                      "files of the same names would be replaced");
 }
 
 double num(const json& cell) {
@@ -180,23 +182,25 @@ std::string figure_script(const Figure& f) {
   }
   if (f.panels.size() > 1) body << "unset multiplot\n";
   std::ostringstream s;
-  s << "# " << f.title << " (rheosweep report). Run: gnuplot " << f.name
-    << ".gp (writes the .svg and .png next to it)\n"
+  s << "# " << util::gnuplot_comment(f.title) << " (rheosweep report). Run: gnuplot "
+    << util::gnuplot_comment(f.name) << ".gp (writes the .svg and .png next to it)\n"
     << "script_dir = ''\n"
     << "if (exists('ARG0') && strlen(ARG0) > 0) {\n"
     << "  do for [k = strlen(ARG0):1:-1] {\n"
     << "    if (script_dir eq '' && ARG0[k:k] eq '/') { script_dir = ARG0[1:k] }\n"
     << "  }\n}\n"
-    << "data = script_dir." << gp_quote(f.name + ".dat") << "\n"
+    << "data = script_dir." << util::gnuplot_exact_string(f.name + ".dat", "figure file") << "\n"
     << "set terminal svg size " << f.width << "," << f.height
     << " enhanced font 'Sans,11' background rgb 'white'\n"
-    << "set output script_dir." << gp_quote(f.name + ".svg") << "\n"
+    << "set output script_dir." << util::gnuplot_exact_string(f.name + ".svg", "figure file")
+    << "\n"
     << body.str() << "set output\n"
     << "if (strstrt(GPVAL_TERMINALS, 'pngcairo') > 0) {\n"
     << "  set terminal pngcairo size " << f.width << "," << f.height
     << " enhanced font 'Sans,10' background rgb 'white'\n"
     << "} else {\n  set terminal png size " << f.width << "," << f.height << "\n}\n"
-    << "set output script_dir." << gp_quote(f.name + ".png") << "\n"
+    << "set output script_dir." << util::gnuplot_exact_string(f.name + ".png", "figure file")
+    << "\n"
     << body.str() << "set output\n";
   return s.str();
 }
@@ -313,7 +317,8 @@ Figure rheology_figure(const std::string& name, const CampaignAnalysis& a, const
         if (r->fit.usable != (usable == 1)) continue;
         const double v = is_mu ? r->fit.mu : r->fit.phi;
         const double e = is_mu ? r->fit.mu_err : r->fit.phi_err;
-        if (!std::isfinite(r->fit.I) || !std::isfinite(v)) continue;
+        // The I axis is logarithmic: I <= 0 cannot be drawn (write_report says how many).
+        if (!(r->fit.I > 0) || !std::isfinite(r->fit.I) || !std::isfinite(v)) continue;
         double yv = v;
         if (shifted) {
           yv = is_mu ? v - pl->c : pl->c - v;
@@ -650,8 +655,12 @@ ReportSummary write_report(const ReportOptions& o) {
       icol + "\", " + (has_version ? std::string("res.analysis_version") : std::string("NULL")) +
       ", r.kind" + " FROM runs r " +
       (has_version ? "LEFT JOIN results res ON res.job_id = r.job_id " : "") +
-      "WHERE r.campaign = " + qc +
-      " AND r.in_campaign = 1 ORDER BY r.P, r.N, r.mu_ext, "
+      // Membership from campaign_jobs: runs.campaign names one campaign per job (the newest),
+      // so a campaign whose jobs a later one shares would list none.
+      "WHERE r.job_id IN (SELECT cj.job_id FROM campaign_jobs cj JOIN campaigns c USING "
+      "(campaign_id) WHERE c.name = " +
+      qc +
+      " AND cj.in_campaign = 1) ORDER BY r.P, r.N, r.mu_ext, "
       "r.realization");
   std::vector<RunRow> runs;
   std::map<std::string, int> counts;
@@ -683,8 +692,31 @@ ReportSummary write_report(const ReportOptions& o) {
   st.sort();
 
   std::error_code ec;
+  refuse_foreign_folder(o.out);
+  {
+    // A database in the folder under a name the report writes (points.csv, index.html, a
+    // figure's file): refused before anything is written, not midway.
+    const std::string ext = o.db.extension().string();
+    const bool report_name = ext == ".csv" || ext == ".gp" || ext == ".dat" || ext == ".svg" ||
+                             ext == ".png" || ext == ".html" || ext == ".log" ||
+                             o.db.filename() == kReportMarker;
+    if (report_name && fs::equivalent(fs::absolute(o.db).parent_path(), o.out, ec))
+      throw OutputRefused("--out " + o.out.string() + ": would replace " + o.db.string() +
+                          ", which is the database; expected a folder without it");
+  }
   fs::create_directories(o.out, ec);
   if (ec) throw std::runtime_error(o.out.string() + ": cannot create directory: " + ec.message());
+  write_file(o.out / kReportMarker,
+             "A report folder written by `rheosweep report`; a later report replaces its files.\n",
+             o.db);
+  // Until the real index.html replaces it (last, in one rename), the folder says that it is
+  // incomplete: a report killed midway is not taken for a finished one.
+  write_file(o.out / "index.html",
+             "<!DOCTYPE html>\n<html lang=\"en\">\n<head>\n<meta charset=\"utf-8\">\n"
+             "<title>rheosweep report: incomplete</title>\n</head>\n<body>\n<p id=\"incomplete\">"
+             "This report is incomplete: it is being written, or its writing was interrupted. "
+             "Run <code>rheosweep report</code> again.</p>\n</body>\n</html>\n",
+             o.db);
 
   // --- figures ---
   std::vector<Figure> figures;
@@ -736,6 +768,14 @@ ReportSummary write_report(const ReportOptions& o) {
     });
   }
   for (const RunRow* r : series) {
+    // The job id becomes a file name in OUT: one read from a crafted database ("../../x", a
+    // newline) is left out with a warning.
+    if (!is_plain_file_name(r->job_id)) {
+      summary.warnings.push_back("job id " + util::printable(r->job_id) +
+                                 " is not a plain file name (letters, digits, '.', '_', '-'): "
+                                 "its time series is left out");
+      continue;
+    }
     const auto rows =
         store->query("SELECT time, \"" + icol + "\", mu, phi, Z FROM samples WHERE job_id = " +
                      sql_quote(r->job_id) + " ORDER BY step");
@@ -759,11 +799,15 @@ ReportSummary write_report(const ReportOptions& o) {
     } else {
       const int b = f.add_block(block);
       const char* labels[] = {"", "μ", "φ", "Z"};
+      // I on a logarithmic axis only when some sample has I > 0 (else gnuplot fails: "all
+      // points y value undefined").
+      bool positive_I = false;
+      for (const auto& sample : rows.rows) positive_I = positive_I || num(sample[1]) > 0;
       for (int k = 0; k < 4; ++k) {
         Panel p;
         p.setup = "unset key\nset xlabel 't'\nset ylabel " +
                   gp_quote(k == 0 ? I_label : std::string(labels[k])) + "\n" +
-                  (k == 0 ? "set logscale y\nset format y '10^{%T}'\n" : "");
+                  (k == 0 && positive_I ? "set logscale y\nset format y '10^{%T}'\n" : "");
         p.clauses.push_back(f.at(b) + " using 1:" + std::to_string(k + 2) + " with lines lc rgb '" +
                             st.color(r->N) + "'");
         f.panels.push_back(p);
@@ -860,18 +904,40 @@ ReportSummary write_report(const ReportOptions& o) {
 
   bool gnuplot_ok = true;
   const fs::path gnuplot_log = fs::absolute(o.out / "gnuplot.log");
+  refuse_database_output(gnuplot_log, o.db);
   fs::remove(gnuplot_log, ec);
   for (const Figure& f : figures) {
-    write_file(o.out / (f.name + ".dat"), f.data.empty() ? "# no data\n" : f.data);
-    const fs::path script = o.out / (f.name + ".gp");
-    write_file(script, figure_script(f));
-    if (gnuplot_ok && !analysis_detail::run_gnuplot_script(fs::absolute(script), gnuplot_log)) {
-      gnuplot_ok = false;
-      summary.warnings.push_back(
-          "gnuplot is not on PATH (Debian: gnuplot-nox): figures were not rendered; run "
-          "`gnuplot NAME.gp` in " +
-          o.out.string() + " later");
+    write_file(o.out / (f.name + ".dat"), f.data.empty() ? "# no data\n" : f.data, o.db);
+    // gnuplot opens its outputs by name: one left as a symlink would be written through.
+    for (const char* ext : {".svg", ".png"}) {
+      refuse_database_output(o.out / (f.name + ext), o.db);
+      fs::remove(o.out / (f.name + ext), ec);
     }
+    const fs::path script = o.out / (f.name + ".gp");
+    write_file(script, figure_script(f), o.db);
+    if (!gnuplot_ok) continue;
+    try {
+      if (!analysis_detail::run_gnuplot_script(fs::absolute(script), gnuplot_log)) {
+        gnuplot_ok = false;
+        summary.warnings.push_back(
+            "gnuplot is not on PATH (Debian: gnuplot-nox): figures were not rendered; run "
+            "`gnuplot NAME.gp` in " +
+            o.out.string() + " later");
+      }
+    } catch (const std::runtime_error& e) {
+      // A figure gnuplot cannot draw costs that figure, not the report.
+      summary.failed_figures.push_back(f.name);
+      summary.warnings.push_back(std::string(e.what()) + ": figure " + f.name + " is not rendered");
+    }
+  }
+  {
+    std::size_t unplotted = 0;
+    for (const auto& p : a.points) unplotted += !(p.fit.I > 0);
+    if (unplotted > 0)
+      summary.warnings.push_back(std::to_string(unplotted) + " point" +
+                                 (unplotted == 1 ? "" : "s") +
+                                 " with I <= 0 (or not a number) are left out of the figures' "
+                                 "logarithmic I axes; the points table lists them");
   }
   summary.gnuplot = gnuplot_ok;
   summary.figures = static_cast<int>(figures.size());
@@ -1106,12 +1172,13 @@ ReportSummary write_report(const ReportOptions& o) {
       t.rows.push_back(row);
       const bool boundary = str(r[2]) == "arrest_boundary";
       t.html.push_back(
-          {g(num(r[0]), 3), str(r[1]),
+          {g(num(r[0]), 3), html_escape(str(r[1])),
            boundary ? "arrest boundary" : html_escape(str(r[4])) + " I = " + g(num(r[3]), 3),
-           str(r[6]),
+           html_escape(str(r[6])),
            boundary ? pm(num(r[7]), 0) + " in [" + g(num(r[10]), 4) + ", " + g(num(r[11]), 4) + "]"
                     : pm(num(r[7]), 0),
-           boundary ? "&ndash;" : pm(num(r[8]), num(r[9])), str(r[12]), html_escape(str(r[13]))});
+           boundary ? "&ndash;" : pm(num(r[8]), num(r[9])), html_escape(str(r[12])),
+           html_escape(str(r[13]))});
     }
     tables.push_back(t);
   }
@@ -1129,7 +1196,7 @@ ReportSummary write_report(const ReportOptions& o) {
     t.show_html = false;
     tables.push_back(t);
   }
-  for (const Table& t : tables) write_file(o.out / (t.name + ".csv"), table_csv(t));
+  for (const Table& t : tables) write_file(o.out / (t.name + ".csv"), table_csv(t), o.db);
   summary.tables = static_cast<int>(tables.size());
 
   // --- index.html ---
@@ -1185,11 +1252,14 @@ ReportSummary write_report(const ReportOptions& o) {
   for (const Figure& f : figures) {
     h << "<figure id=\"fig-" << f.name << "\"" << (f.width > 1000 ? " class=\"wide\"" : "")
       << ">\n";
-    if (gnuplot_ok)
+    const bool rendered =
+        gnuplot_ok && std::find(summary.failed_figures.begin(), summary.failed_figures.end(),
+                                f.name) == summary.failed_figures.end();
+    if (rendered)
       h << "<img src=\"" << f.name << ".svg\" width=\"" << f.width << "\" height=\"" << f.height
         << "\" alt=\"" << html_escape(f.name) << "\">\n";
     h << "<figcaption><b>" << html_escape(f.name) << ".</b> " << f.caption << " [";
-    if (gnuplot_ok)
+    if (rendered)
       h << "<a href=\"" << f.name << ".svg\">SVG</a> <a href=\"" << f.name << ".png\">PNG</a> ";
     h << "<a href=\"" << f.name << ".gp\">gnuplot</a> <a href=\"" << f.name
       << ".dat\">data</a>]</figcaption>\n</figure>\n";
@@ -1229,7 +1299,7 @@ ReportSummary write_report(const ReportOptions& o) {
   }
   h << "</body>\n</html>\n";
   summary.index = o.out / "index.html";
-  write_file(summary.index, h.str());
+  write_file(summary.index, h.str(), o.db);  // last, in one rename
   return summary;
 }
 

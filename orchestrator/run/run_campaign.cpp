@@ -48,9 +48,16 @@ int run_campaign(const RunOptions& options) {
         "reanalyzed {} result{} of an older analysis from their stored series ({} "
         "changed classification)",
         re.results, re.results == 1 ? "" : "s", re.status_changed);
+    for (const auto& line : re.not_reanalyzed)
+      spdlog::warn("job {}; its stored result is kept (`rheosweep reanalyze` lists it)", line);
   }
   const fs::path jobs_root = fs::absolute(jobs_root_for(options.db));
   fs::create_directories(jobs_root);
+  // The job trees are locked like the database: by this run's own tree now, and by the tree of
+  // each job directory the database records (a copied database names the original's) before
+  // the job is scheduled, so two databases never run workers in one directory.
+  JobTreeLock trees(options.db);
+  trees.hold(jobs_root);
 
   Backend backend = make_backend(options, campaign, cores);
   SignalGuard signals;
@@ -121,6 +128,7 @@ int run_campaign(const RunOptions& options) {
     // beside the database exists means the sweep folder was moved (`mv`): the job continues
     // there, from the checkpoints found there, instead of from scratch at the old path.
     fs::path dir = r.job_dir.empty() ? jobs_root / r.job_id : fs::path(r.job_dir);
+    if (dir.parent_path() != jobs_root) trees.hold(dir.parent_path());
     std::error_code exists_ec;
     if (!adopted.count(r.job_id) && dir != jobs_root / r.job_id && !fs::exists(dir, exists_ec) &&
         fs::is_directory(jobs_root / r.job_id, exists_ec)) {
@@ -141,6 +149,7 @@ int run_campaign(const RunOptions& options) {
     ScheduledJob job{r.job_id, dir, job_cores, r.cost, r.has_checkpoint, {}};
     job.N = r.N;
     job.ranks = ranks;
+    job.checkpoint_step = r.last_checkpoint_step;
     if (!backend.slurm() && ranks > 1) job.launcher = mpi_launcher(options, ranks);
     return job;
   };

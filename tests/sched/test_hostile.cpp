@@ -1,12 +1,14 @@
-// Hostile input (issue 8): the real `rheosweep` executable against tampered campaign files,
+// Hostile input (issues 8 and 17): the real `rheosweep` executable against tampered campaign files,
 // databases and job directories, and workers that misbehave (the fake worker, or a shell
 // script that speaks the protocol). Each case asserts the exit code, the message, and that the
 // database and the finished results are unchanged. docs/cli.md, "Failure behaviour".
 #include <grp.h>
 #include <gtest/gtest.h>
 #include <sqlite3.h>
+#include <sys/resource.h>
 #include <sys/stat.h>
 #include <sys/types.h>
+#include <sys/wait.h>
 
 #include <fstream>
 #include <set>
@@ -796,4 +798,683 @@ TEST(Hostile, AnUnusableCheckpointFallsBackToAFreshStartRecordedInTheAttempt) {
   EXPECT_EQ(attempts[2][0], "result");
   EXPECT_TRUE(contains(slurp(s.job_dir_of_mu(0.1) / "completions.log"), "resume=0"));
   expect_each_job_done_once(s, 1);
+}
+
+// === Issue 17: hardening, second round ===================================================
+
+namespace {
+
+/// Runs SQL on the database directly (as a user with sqlite3 would); fails the test on error.
+void tamper(const fs::path& db, const std::string& sql) {
+  sqlite3* handle = nullptr;
+  ASSERT_EQ(sqlite3_open(db.c_str(), &handle), SQLITE_OK);
+  char* error = nullptr;
+  const int rc = sqlite3_exec(handle, sql.c_str(), nullptr, nullptr, &error);
+  const std::string message = error ? error : "";
+  sqlite3_free(error);
+  sqlite3_close(handle);
+  ASSERT_EQ(rc, SQLITE_OK) << message;
+}
+
+}  // namespace
+
+// --- S1. no code runs from data: gnuplot scripts, HTML ----------------------------------
+
+TEST(Hostile, APlotPrefixWithANewlineRunsNoCommand) {
+  FinishedSweep s;
+  const auto before = s.results();
+  const fs::path pwned = s.dir.path() / "pwned";
+  // The issue's reproduction: `plot --out $'p\n!touch pwned\n#'`, here with absolute paths.
+  const std::string prefix = (s.dir.path() / "p").string() + "\n!touch " + pwned.string() + "\n#";
+  std::string out, err;
+  EXPECT_EQ(s.run({"plot", "--db", s.db.string(), "--out", prefix}, &out, &err), 2) << err;
+  EXPECT_FALSE(fs::exists(pwned));
+  EXPECT_TRUE(contains(err, "--out: contains a newline (\\n) at byte")) << err;
+  EXPECT_TRUE(contains(err, "expected text without control characters")) << err;
+  EXPECT_FALSE(contains(err, "\n!touch")) << "the message prints the newline raw: " << err;
+  for (const auto& entry : fs::directory_iterator(s.dir.path()))
+    EXPECT_FALSE(contains(entry.path().filename().string(), "!touch")) << entry.path();
+  EXPECT_EQ(s.results(), before);
+  // A prefix with quotes and backslashes is a file name like any other.
+  const fs::path odd = s.dir.path() / "it's a \\ plot";
+  EXPECT_EQ(s.run({"plot", "--db", s.db.string(), "--out", odd.string()}, &out, &err), 0) << err;
+  EXPECT_TRUE(fs::exists(odd.string() + ".gp"));
+  EXPECT_TRUE(contains(read_bytes(odd.string() + ".gp"), "('it'.\"'\".'s a \\ plot.dat')"));
+  EXPECT_TRUE(fs::exists(odd.string() + ".png")) << out;
+  EXPECT_FALSE(fs::exists(pwned));
+}
+
+TEST(Hostile, StringsFromACraftedDatabaseRunNothingInTheReport) {
+  FinishedSweep s;
+  const fs::path pwned = s.dir.path() / "pwned";
+  // A job id that would end a gnuplot line and start a shell command, and markup.
+  const std::string evil = "x'\n!touch " + pwned.string() + "\n#<script>";
+  const std::string q = "'" + [&] {
+    std::string t;
+    for (char c : evil) t += c == '\'' ? std::string("''") : std::string(1, c);
+    return t;
+  }() + "'";
+  ASSERT_NO_FATAL_FAILURE(tamper(s.db,
+                                 "PRAGMA foreign_keys = OFF; "
+                                 "UPDATE jobs SET job_id = " +
+                                     q +
+                                     " WHERE abs(mu_ext - 0.2) < 1e-9; "
+                                     "UPDATE campaign_jobs SET job_id = " +
+                                     q +
+                                     " WHERE job_id NOT IN (SELECT job_id FROM jobs); "
+                                     "UPDATE attempts SET job_id = " +
+                                     q +
+                                     " WHERE job_id NOT IN (SELECT job_id FROM jobs); "
+                                     "UPDATE results SET job_id = " +
+                                     q +
+                                     " WHERE job_id NOT IN (SELECT job_id FROM jobs); "
+                                     "UPDATE samples SET job_id = " +
+                                     q + " WHERE job_id NOT IN (SELECT job_id FROM jobs);"));
+  ASSERT_EQ(s.scalar("SELECT count(*) FROM runs WHERE job_id LIKE 'x''%'"), 1);
+  const fs::path report = s.dir.path() / "report";
+  std::string out, err;
+  EXPECT_EQ(s.run({"report", "--db", s.db.string(), "--out", report.string(), "--series", evil},
+                  &out, &err),
+            0)
+      << err;
+  EXPECT_FALSE(fs::exists(pwned));
+  EXPECT_TRUE(contains(err, "is not a plain file name")) << err;
+  for (const auto& entry : fs::recursive_directory_iterator(report)) {
+    const std::string text = read_bytes(entry.path());
+    if (entry.path().extension() == ".csv") {  // RFC 4180: the id is one quoted field
+      if (contains(text, "!touch")) {
+        EXPECT_TRUE(contains(text, "\"x'\n!touch")) << text;
+      }
+      continue;
+    }
+    EXPECT_FALSE(contains(text, "\n!touch")) << entry.path();
+    EXPECT_FALSE(contains(entry.path().filename().string(), "touch")) << entry.path();
+    if (entry.path().extension() == ".html") {
+      EXPECT_FALSE(contains(text, "<script>"));
+    }
+  }
+}
+
+// --- S2. Slurm settings with a line break --------------------------------------------------
+
+TEST(Hostile, ACampaignStringWithAControlCharacterFailsValidateAtItsPointer) {
+  Sweep s;
+  s.write_campaign({0.1});
+  const auto base = nlohmann::json::parse(slurp(s.campaign));
+  struct Case {
+    std::string pointer, value;
+  };
+  const std::vector<Case> cases{
+      {"/backend/slurm/partition", "short\necho pwned"},
+      {"/backend/slurm/account", "a\rb"},
+      {"/backend/slurm/qos", "q\x1b[31m"},
+      {"/backend/slurm/extra_sbatch/0", "--exclusive\n#SBATCH --array=0-999"},
+      {"/backend/slurm/submissions_dir", "/tmp/x\ny"},
+  };
+  for (const auto& c : cases) {
+    auto doc = base;
+    if (c.pointer.find("extra_sbatch") != std::string::npos) {
+      doc["backend"]["slurm"]["extra_sbatch"] = {c.value};
+    } else {
+      doc[nlohmann::json::json_pointer(c.pointer)] = c.value;
+    }
+    write_text(s.campaign, doc.dump());
+    for (const char* command : {"validate", "plan"}) {
+      std::string err;
+      EXPECT_EQ(s.run({command, s.campaign.string()}, nullptr, &err), 2) << c.pointer;
+      EXPECT_TRUE(contains(err, s.campaign.string() + ": " + c.pointer + ": contains ")) << err;
+      EXPECT_TRUE(contains(err, "expected text without control characters, found \"")) << err;
+      EXPECT_FALSE(contains(err, "\x1b")) << "an escape sequence reached the terminal";
+    }
+    std::string err;
+    EXPECT_EQ(
+        s.run({"run", s.campaign.string(), "--db", s.db.string(), "--worker", RHEO_FAKE_WORKER},
+              nullptr, &err),
+        2)
+        << err;
+    EXPECT_FALSE(fs::exists(s.db));
+  }
+  // A description is free text: its line breaks are fine.
+  auto doc = base;
+  doc["description"] = "line one\nline two\ttabbed";
+  write_text(s.campaign, doc.dump());
+  std::string err;
+  EXPECT_EQ(s.run({"validate", s.campaign.string()}, nullptr, &err), 0) << err;
+}
+
+// --- S4. a checkpoint that makes no progress is no progress --------------------------------
+
+TEST(Hostile, AWorkerRepeatingTheSameCheckpointIsNotRelaunchedForever) {
+  Sweep s;
+  s.write_campaign({0.1});
+  // Prints hello and the same checkpoint (step 100) every time, and exits 75.
+  const fs::path worker = s.dir.path() / "same-checkpoint.sh";
+  write_text(worker,
+             "#!/bin/sh\n"
+             "job=\"$2\"\n"
+             "id=$(sed -n 's/^ *\"job_id\": *\"\\([^\"]*\\)\".*/\\1/p' \"$job\" | head -n 1)\n"
+             "printf '{\"v\":1,\"event\":\"hello\",\"protocol\":1,\"worker\":\"script\","
+             "\"lammps_version\":\"none\",\"job_id\":\"%s\"}\\n' \"$id\"\n"
+             "printf '{\"v\":1,\"event\":\"checkpoint\",\"step\":100,\"file\":\"x.restart\","
+             "\"reason\":\"signal\",\"series_rows\":1}\\n'\n"
+             "exit 75\n");
+  ::chmod(worker.c_str(), 0755);
+  std::string err;
+  const auto t0 = std::chrono::steady_clock::now();
+  EXPECT_EQ(s.run({"run", s.campaign.string(), "--db", s.db.string(), "--worker", worker.string(),
+                   "--max-attempts", "1", "--retry-delay", "0.05"},
+                  nullptr, &err, 30s),
+            1)
+      << err;
+  EXPECT_LT(std::chrono::steady_clock::now() - t0, 20s);
+  // The first checkpoint is progress (relaunched with --resume); its repeat is a failed
+  // attempt, and --max-attempts 1 ends the job.
+  EXPECT_EQ(s.scalar("SELECT count(*) FROM attempts"), 2);
+  EXPECT_EQ(s.rows("SELECT status FROM runs")[0][0], "failed");
+  EXPECT_TRUE(contains(last_attempt_message(s), "no checkpoint past step 100")) << err;
+  // The next run knows the step from the database: no progress from the first attempt on.
+  EXPECT_EQ(s.run({"run", s.campaign.string(), "--db", s.db.string(), "--worker", worker.string(),
+                   "--retry-delay", "0.05"},
+                  nullptr, &err, 30s),
+            1)
+      << err;
+  EXPECT_EQ(s.scalar("SELECT count(*) FROM attempts"), 2 + 3);  // --max-attempts 3 (default)
+  const auto delays = s.rows("SELECT started_at FROM attempts ORDER BY attempt_id");
+  EXPECT_EQ(delays.size(), 5u);
+}
+
+// --- S5. two databases, one job tree --------------------------------------------------------
+
+TEST(Hostile, ACopiedDatabaseDoesNotRunInTheJobTreeOfARunningOne) {
+  Sweep s;
+  s.write_campaign({0.1});
+  s.env["RHEO_FAKE_MODE"] = "fail";
+  ASSERT_EQ(s.start_run({"--max-attempts", "1"})->wait(60s), 1);  // job directories recorded
+  const fs::path copy = s.dir.path() / "copy.db";
+  fs::copy_file(s.db, copy);  // at rest: no open attempt, the same (absolute) job directories
+  s.env["RHEO_FAKE_MODE"] = "hang";
+  auto first = s.start({"run", s.campaign.string(), "--db", s.db.string(), "--worker",
+                        RHEO_FAKE_WORKER, "--kill-grace", "5"});
+  ASSERT_TRUE(wait_for_running(s, 1)) << first->err();
+  const auto attempts_before = s.scalar("SELECT count(*) FROM attempts");
+
+  std::string err;
+  const auto t0 = std::chrono::steady_clock::now();
+  EXPECT_EQ(s.run({"run", s.campaign.string(), "--db", copy.string(), "--worker", RHEO_FAKE_WORKER},
+                  nullptr, &err, 20s),
+            1)
+      << err;
+  EXPECT_LT(std::chrono::steady_clock::now() - t0, 10s);
+  EXPECT_TRUE(contains(err, "job directory tree " + (s.db.string() + ".jobs") +
+                                " is in use by another `rheosweep run` (pid " +
+                                std::to_string(first->pid()) + ", database " + s.db.string() + ")"))
+      << err;
+  // The copy started no worker; the original's attempt runs on.
+  Sweep view;
+  view.db = copy;
+  EXPECT_EQ(view.scalar("SELECT count(*) FROM attempts"), attempts_before - 1);
+  EXPECT_EQ(view.scalar("SELECT count(*) FROM attempts WHERE ended_at IS NULL"), 0);
+  EXPECT_EQ(s.scalar("SELECT count(*) FROM attempts WHERE ended_at IS NULL"), 1);
+
+  first->signal(SIGINT);
+  EXPECT_EQ(first->wait(20s), 130) << first->err();
+  // Once the original is done, the copy may run (a database restored from a backup).
+  s.env["RHEO_FAKE_MODE"] = "succeed";
+  EXPECT_EQ(s.run({"run", s.campaign.string(), "--db", copy.string(), "--worker", RHEO_FAKE_WORKER,
+                   "--retry-delay", "0.05"},
+                  nullptr, &err, 60s),
+            0)
+      << err;
+}
+
+// --- S3. a schema version this build does not know -----------------------------------------
+
+TEST(Hostile, AnUnknownSchemaVersionIsRefusedAndTheFileLeftAsItIs) {
+  FinishedSweep s;
+  const int newer = Store::current_schema_version() + 1;
+  for (const int version : {-1, -2, -2147483647, newer, 1 << 30}) {
+    SCOPED_TRACE(version);
+    const fs::path db = s.dir.path() / ("v" + std::to_string(version) + ".db");
+    fs::copy_file(s.db, db, fs::copy_options::overwrite_existing);
+    ASSERT_NO_FATAL_FAILURE(tamper(
+        db, "PRAGMA journal_mode = DELETE; PRAGMA user_version = " + std::to_string(version)));
+    const std::string bytes = read_bytes(db);
+    const std::vector<std::vector<std::string>> commands{
+        {"run", s.campaign.string(), "--db", db.string(), "--worker", RHEO_FAKE_WORKER},
+        {"reanalyze", "--db", db.string()},
+        {"fit", "--db", db.string()},
+        {"status", "--db", db.string()},
+        {"query", "--db", db.string(), "SELECT 1"},
+        {"export", "--db", db.string(), "--format", "csv"},
+        {"plan", s.campaign.string(), "--db", db.string()},
+        {"report", "--db", db.string(), "--out", (s.dir.path() / "r").string()},
+    };
+    for (const auto& command : commands) {
+      std::string err;
+      EXPECT_EQ(s.run(command, nullptr, &err), 1) << command[0] << ": " << err;
+      EXPECT_TRUE(contains(err, "schema version " + std::to_string(version))) << err;
+      EXPECT_TRUE(contains(
+          err, version < 0 ? "is not a rheosweep schema version" : "is newer than this rheosweep"))
+          << err;
+      EXPECT_TRUE(contains(err, "the file is left as it is")) << err;
+      EXPECT_EQ(read_bytes(db), bytes) << command[0] << " changed the file";
+      EXPECT_FALSE(fs::exists(db.string() + "-journal")) << command[0];
+    }
+  }
+}
+
+// --- 12. a --db that is not a file ---------------------------------------------------------
+
+TEST(Hostile, ADatabasePathThatIsAFifoADirectoryOrADeviceFailsAtOnce) {
+  Sweep s;
+  s.write_campaign({0.1});
+  const fs::path fifo = s.dir.path() / "fifo.db";
+  ASSERT_EQ(::mkfifo(fifo.c_str(), 0644), 0);
+  const fs::path dir = s.dir.path() / "dir.db";
+  fs::create_directories(dir);
+  const std::vector<std::pair<fs::path, std::string>> cases{
+      {fifo, "is a FIFO; expected a rheosweep database file"},
+      {dir, "is a directory; expected a rheosweep database file"},
+      {"/dev/null", "is a character device; expected a rheosweep database file"},
+  };
+  for (const auto& [db, message] : cases) {
+    for (const auto& command : std::vector<std::vector<std::string>>{
+             {"status", "--db", db.string()},
+             {"query", "--db", db.string(), "SELECT 1"},
+             {"export", "--db", db.string(), "--format", "csv"},
+             {"plan", s.campaign.string(), "--db", db.string()},
+             {"report", "--db", db.string(), "--out", (s.dir.path() / "r").string()},
+             {"fit", "--db", db.string()},
+             {"plot", "--db", db.string(), "--out", (s.dir.path() / "p").string()},
+             {"reanalyze", "--db", db.string()},
+             {"run", s.campaign.string(), "--db", db.string(), "--worker", RHEO_FAKE_WORKER}}) {
+      std::string err;
+      const auto t0 = std::chrono::steady_clock::now();
+      EXPECT_EQ(s.run(command, nullptr, &err, 20s), 1) << command[0] << " " << db;
+      EXPECT_LT(std::chrono::steady_clock::now() - t0, 10s) << command[0];
+      EXPECT_TRUE(contains(err, db.string() + ": " + message)) << command[0] << ": " << err;
+    }
+    EXPECT_FALSE(fs::exists(db.string() + "-journal")) << db;
+    EXPECT_FALSE(fs::exists(db.string() + ".lock")) << db;
+  }
+  EXPECT_FALSE(fs::exists(s.dir.path() / "r"));
+}
+
+// --- 7. a symlinked lock file --------------------------------------------------------------
+
+TEST(Hostile, ASymlinkedLockFileIsRefusedAndItsTargetLeftAsItIs) {
+  Sweep s;
+  s.write_campaign({0.1});
+  const fs::path precious = s.dir.path() / "precious.txt";
+  write_text(precious, "my thesis\n");
+  fs::create_symlink(precious, s.db.string() + ".lock");
+  std::string err;
+  EXPECT_EQ(s.run({"run", s.campaign.string(), "--db", s.db.string(), "--worker", RHEO_FAKE_WORKER},
+                  nullptr, &err),
+            1)
+      << err;
+  EXPECT_TRUE(contains(err, s.db.string() + ".lock: is a symbolic link")) << err;
+  EXPECT_EQ(read_bytes(precious), "my thesis\n");
+}
+
+// --- 9. every campaign number has a range --------------------------------------------------
+
+TEST(Hostile, CampaignNumbersBeyondTheirDocumentedRangeFailValidate) {
+  Sweep s;
+  s.write_campaign({0.1});
+  const auto base = nlohmann::json::parse(slurp(s.campaign));
+  const std::vector<std::pair<std::string, nlohmann::json>> cases{
+      {"/backend/local/job_timeout_s", 9.3e9},
+      {"/backend/local/retry_backoff_s", 1e300},
+      {"/mpi_ranks", 100000},
+      {"/states/0/mpi_ranks", 5000},
+      {"/backend/slurm/poll_interval_s", 1e300},
+      {"/backend/slurm/pack_wait_s", 1e20},
+      {"/backend/slurm/exit_file_grace_s", 1e300},
+      {"/backend/slurm/max_array_size", std::int64_t{1000000000000000}},
+      {"/backend/slurm/pack_max_seconds", std::int64_t{1000000000000000}},
+  };
+  for (const auto& [pointer, value] : cases) {
+    auto doc = base;
+    doc[nlohmann::json::json_pointer(pointer)] = value;
+    write_text(s.campaign, doc.dump());
+    std::string err;
+    EXPECT_EQ(s.run({"validate", s.campaign.string()}, nullptr, &err), 2) << pointer;
+    EXPECT_TRUE(contains(err, s.campaign.string() + ": " + pointer + ": must be <= ")) << err;
+  }
+  // The largest values of the ranges are accepted.
+  auto doc = base;
+  doc["backend"]["local"] = {{"job_timeout_s", 366 * 86400}, {"retry_backoff_s", 3600}};
+  doc["mpi_ranks"] = 1024;
+  write_text(s.campaign, doc.dump());
+  std::string err;
+  EXPECT_EQ(s.run({"validate", s.campaign.string()}, nullptr, &err), 0) << err;
+}
+
+// --- 10. bounded memory for a worker's non-protocol output ---------------------------------
+
+TEST(Hostile, MillionsOfNonProtocolLinesKeepTheOrchestratorsMemoryBounded) {
+  Sweep s;
+  s.write_campaign({0.1});
+  const auto worker = scripted_worker(s.dir.path(), good_result(), good_series(),
+                                      "yes 'not a protocol line' | head -n 2000000");
+  // Run rheosweep as a child of its own and read its peak resident memory (wait4).
+  const pid_t pid = ::fork();
+  if (pid == 0) {
+    const int o = ::open((s.dir.path() / "mem.out").c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+    const int e = ::open((s.dir.path() / "mem.err").c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+    ::dup2(o, 1);
+    ::dup2(e, 2);
+    std::vector<std::string> argv{
+        RHEOSWEEP_EXE, "run",           s.campaign.string(), "--db", s.db.string(),
+        "--worker",    worker.string(), "--max-attempts",    "1"};
+    std::vector<char*> c_args;
+    for (auto& a : argv) c_args.push_back(a.data());
+    c_args.push_back(nullptr);
+    ::execv(c_args[0], c_args.data());
+    ::_exit(127);
+  }
+  int status = 0;
+  rusage usage{};
+  ASSERT_EQ(::wait4(pid, &status, 0, &usage), pid);
+  ASSERT_TRUE(WIFEXITED(status));
+  EXPECT_EQ(WEXITSTATUS(status), 0) << slurp(s.dir.path() / "mem.err");
+  EXPECT_EQ(s.scalar("SELECT count(*) FROM results"), 1);
+  EXPECT_LT(usage.ru_maxrss, 120 * 1024) << "peak resident memory in KiB";
+}
+
+// --- 11. a malformed series row is bad content, not a store failure ------------------------
+
+TEST(Hostile, AMalformedSeriesRowIsAnInvalidResultOnce) {
+  Sweep s;
+  s.write_campaign({0.1});
+  const auto worker =
+      scripted_worker(s.dir.path(), good_result(), "step,mu\n100,0.1\n200,not-a-number\n");
+  std::string err;
+  const auto t0 = std::chrono::steady_clock::now();
+  EXPECT_EQ(run_scripted(s, worker, &err), 1) << err;
+  EXPECT_LT(std::chrono::steady_clock::now() - t0, 20s);  // no retries of the recording
+  EXPECT_FALSE(contains(err, "retrying")) << err;
+  EXPECT_FALSE(contains(err, "the next run records it")) << err;
+  const std::string message = last_attempt_message(s);
+  EXPECT_TRUE(contains(message, "invalid_result: invalid result: /series_file: ")) << message;
+  EXPECT_TRUE(contains(message, "series.csv:3: ")) << message;
+  EXPECT_EQ(s.scalar("SELECT count(*) FROM attempts"), 1);
+  EXPECT_EQ(s.scalar("SELECT count(*) FROM results"), 0);
+  EXPECT_EQ(s.scalar("SELECT count(*) FROM samples"), 0);
+  EXPECT_TRUE(fs::exists(s.job_dir_of_mu(0.1) / "result.json.rejected"));
+  EXPECT_FALSE(fs::exists(s.job_dir_of_mu(0.1) / "result.json"));
+}
+
+// --- 6. report and plot outputs: no write through a symlink, no foreign file replaced -------
+
+TEST(Hostile, ReportAndPlotReplaceOnlyTheirOwnFilesAndNeverTheDatabase) {
+  FinishedSweep s;
+  const auto before = s.results();
+  const std::string db_bytes = read_bytes(s.db);
+  std::string out, err;
+  // A folder of the user's with a points.csv of their own: refused, untouched.
+  const fs::path mine = s.dir.path() / "mine";
+  fs::create_directories(mine);
+  write_text(mine / "points.csv", "my own points\n");
+  EXPECT_EQ(s.run({"report", "--db", s.db.string(), "--out", mine.string()}, &out, &err), 2) << err;
+  EXPECT_TRUE(contains(err, "no `rheosweep report` wrote")) << err;
+  EXPECT_EQ(read_bytes(mine / "points.csv"), "my own points\n");
+  EXPECT_FALSE(fs::exists(mine / "index.html"));
+
+  // A report folder (written by report) whose index.html became a symlink to a user's file:
+  // the link is replaced, the file it points to is left as it is.
+  const fs::path report = s.dir.path() / "report";
+  ASSERT_EQ(s.run({"report", "--db", s.db.string(), "--out", report.string()}, &out, &err), 0)
+      << err;
+  const fs::path precious = s.dir.path() / "precious.txt";
+  write_text(precious, "my thesis\n");
+  for (const char* name : {"index.html", "points.csv", "mu_I.gp", "mu_I.svg"}) {
+    fs::remove(report / name);
+    fs::create_symlink(precious, report / name);
+  }
+  ASSERT_EQ(s.run({"report", "--db", s.db.string(), "--out", report.string()}, &out, &err), 0)
+      << err;
+  EXPECT_EQ(read_bytes(precious), "my thesis\n");
+  EXPECT_FALSE(fs::is_symlink(report / "index.html"));
+  EXPECT_TRUE(contains(read_bytes(report / "index.html"), "<!DOCTYPE html>"));
+
+  // A database inside a report folder, named like one of its outputs: refused (exit 2).
+  const fs::path inside = report / "points.csv";
+  fs::remove(inside);
+  fs::copy_file(s.db, inside);
+  const std::string inside_bytes = read_bytes(inside);
+  EXPECT_EQ(s.run({"report", "--db", inside.string(), "--out", report.string()}, &out, &err), 2)
+      << err;
+  EXPECT_TRUE(contains(err, "is the database")) << err;
+  EXPECT_EQ(read_bytes(inside), inside_bytes);
+
+  // plot: a prefix whose files are the user's, or the database itself.
+  const fs::path prefix = s.dir.path() / "fig";
+  write_text(prefix.string() + ".dat", "my data\n");
+  EXPECT_EQ(s.run({"plot", "--db", s.db.string(), "--out", prefix.string()}, &out, &err), 2) << err;
+  EXPECT_TRUE(contains(err, "was not written by `rheosweep plot`")) << err;
+  EXPECT_EQ(read_bytes(prefix.string() + ".dat"), "my data\n");
+  const fs::path gp_db = s.dir.path() / "q.gp";
+  fs::copy_file(s.db, gp_db);
+  const std::string gp_bytes = read_bytes(gp_db);
+  EXPECT_EQ(
+      s.run({"plot", "--db", gp_db.string(), "--out", (s.dir.path() / "q").string()}, &out, &err),
+      2)
+      << err;
+  EXPECT_TRUE(contains(err, "is the database")) << err;
+  EXPECT_EQ(read_bytes(gp_db), gp_bytes);
+  // A plot replaces its own files, and through a symlink only the link.
+  const fs::path fig2 = s.dir.path() / "fig2";
+  ASSERT_EQ(s.run({"plot", "--db", s.db.string(), "--out", fig2.string()}, &out, &err), 0) << err;
+  fs::remove(fig2.string() + ".dat");
+  fs::create_symlink(precious, fig2.string() + ".dat");
+  EXPECT_EQ(s.run({"plot", "--db", s.db.string(), "--out", fig2.string()}, &out, &err), 2) << err;
+  EXPECT_EQ(read_bytes(precious), "my thesis\n");
+  EXPECT_EQ(read_bytes(s.db), db_bytes);
+  EXPECT_EQ(s.results(), before);
+}
+
+// --- minor: terminal escapes from a worker ---------------------------------------------------
+
+TEST(Hostile, EscapeSequencesFromAWorkerReachNoTerminal) {
+  Sweep s;
+  s.write_campaign({0.1});
+  const auto worker = scripted_worker(
+      s.dir.path(),
+      R"({"v":1,"event":"error","kind":"numeric","message":"\u001b[2J\u001b]0;pwned\u0007boom\r"})"
+      "\n",
+      "step,mu\n");
+  std::string err, out;
+  EXPECT_EQ(run_scripted(s, worker, &err), 1) << err;
+  EXPECT_TRUE(contains(err, "\\x1b[2J")) << err;
+  EXPECT_FALSE(contains(err, "\x1b[2J")) << err;
+  EXPECT_FALSE(contains(err, "\x07")) << err;
+  EXPECT_EQ(s.run({"status", "--db", s.db.string()}, &out, &err), 0) << err;
+  EXPECT_TRUE(contains(out, "\\x1b[2J")) << out;
+  EXPECT_FALSE(contains(out, "\x1b")) << out;
+  EXPECT_EQ(s.run({"query", "--db", s.db.string(), "SELECT reason FROM runs"}, &out, &err), 0);
+  EXPECT_FALSE(contains(out, "\x1b")) << out;
+}
+
+// --- minor: checkpoint steps out of range ----------------------------------------------------
+
+TEST(Hostile, ACheckpointStepOutOfRangeIsNotStoredAsInt64Min) {
+  Sweep s;
+  s.write_campaign({0.1});
+  std::string prelude;
+  for (const char* step : {"1e30", "18446744073709551615", "-5", "\"x\""})
+    prelude += std::string("printf '{\"v\":1,\"event\":\"checkpoint\",\"step\":") + step +
+               ",\"file\":\"x.restart\",\"reason\":\"interval\",\"series_rows\":1}\\n'\n";
+  const auto worker = scripted_worker(s.dir.path(), good_result(), good_series(), prelude);
+  std::string err;
+  EXPECT_EQ(run_scripted(s, worker, &err), 0) << err;
+  EXPECT_EQ(s.scalar("SELECT count(*) FROM jobs WHERE last_checkpoint_step IS NOT NULL"), 0);
+  EXPECT_EQ(s.scalar("SELECT count(*) FROM attempts WHERE last_checkpoint_step IS NOT NULL"), 0);
+  EXPECT_TRUE(contains(err, "checkpoint event without a step")) << err;
+  EXPECT_EQ(s.scalar("SELECT count(*) FROM results"), 1);
+}
+
+// --- minor: ulimit -f, a report that stops midway -----------------------------------------
+
+TEST(Hostile, AFileSizeLimitIsAMessageNotASignal) {
+  FinishedSweep s;
+  const fs::path out = s.dir.path() / "big.csv";
+  const pid_t pid = ::fork();
+  if (pid == 0) {
+    const rlimit limit{200, 200};  // bytes: less than the export
+    ::setrlimit(RLIMIT_FSIZE, &limit);
+    const int e = ::open((s.dir.path() / "fsize.err").c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+    ::dup2(e, 2);
+    std::vector<std::string> argv{RHEOSWEEP_EXE, "export", "--db",  s.db.string(),
+                                  "--format",    "csv",    "--out", out.string()};
+    std::vector<char*> c_args;
+    for (auto& a : argv) c_args.push_back(a.data());
+    c_args.push_back(nullptr);
+    ::execv(c_args[0], c_args.data());
+    ::_exit(127);
+  }
+  int status = 0;
+  ASSERT_EQ(::waitpid(pid, &status, 0), pid);
+  const std::string err = slurp(s.dir.path() / "fsize.err");
+  ASSERT_TRUE(WIFEXITED(status)) << "killed by signal " << WTERMSIG(status);
+  EXPECT_EQ(WEXITSTATUS(status), 1) << err;
+  EXPECT_TRUE(contains(err, out.string() + ": write failed: File too large")) << err;
+  EXPECT_FALSE(fs::exists(out));
+}
+
+TEST(Hostile, AReportThatStopsMidwayIsMarkedIncomplete) {
+  FinishedSweep s;
+  const fs::path report = s.dir.path() / "report";
+  std::string out, err;
+  ASSERT_EQ(s.run({"report", "--db", s.db.string(), "--out", report.string()}, &out, &err), 0)
+      << err;
+  // The next report cannot write one of its files: it stops with an error midway.
+  fs::remove(report / "mu_I.dat");
+  fs::create_directories(report / "mu_I.dat");
+  EXPECT_EQ(s.run({"report", "--db", s.db.string(), "--out", report.string()}, &out, &err), 1)
+      << err;
+  EXPECT_TRUE(contains(err, "mu_I.dat: exists and is not a regular file")) << err;
+  EXPECT_TRUE(contains(read_bytes(report / "index.html"), "This report is incomplete")) << out;
+}
+
+// --- minor: a database path too long for its companions -----------------------------------
+
+TEST(Hostile, ADatabasePathTooLongForItsJobDirectoriesIsRefusedBeforeAnythingIsCreated) {
+  Sweep s;
+  s.write_campaign({0.1});
+  fs::path dir = s.dir.path();
+  while (dir.string().size() < 3850) dir /= std::string(98, 'd');
+  fs::create_directories(dir);
+  // 4050 characters: below PATH_MAX, but DB.jobs/<job id>/checkpoint.prev.json is not.
+  const fs::path db = dir / (std::string(4050 - dir.string().size() - 4, 'x') + ".db");
+  ASSERT_EQ(db.string().size(), 4050u);
+  std::string err;
+  EXPECT_EQ(s.run({"run", s.campaign.string(), "--db", db.string(), "--worker", RHEO_FAKE_WORKER},
+                  nullptr, &err),
+            1)
+      << err;
+  EXPECT_TRUE(contains(err, "a database path of " + std::to_string(db.string().size()) +
+                                " characters; expected at most"))
+      << err;
+  EXPECT_TRUE(fs::is_empty(dir)) << "a file was left behind";
+}
+
+// --- minor: one job's bad series does not stop reanalyze ----------------------------------
+
+TEST(Hostile, ABadCellLengthInOneJobsSeriesFlagsThatJobAndReanalyzesTheRest) {
+  FinishedSweep s;
+  const std::string bad =
+      s.rows("SELECT job_id FROM jobs ORDER BY job_id")[0][0].get<std::string>();
+  ASSERT_NO_FATAL_FAILURE(tamper(s.db, "UPDATE samples SET lx = 0 WHERE job_id = '" + bad + "'"));
+  std::string out, err;
+  EXPECT_EQ(s.run({"reanalyze", "--db", s.db.string()}, &out, &err), 1) << err;
+  EXPECT_TRUE(contains(out, "reanalyzed 2 results")) << out;
+  EXPECT_TRUE(contains(err, "1 job could not be reanalyzed and keep their stored results")) << err;
+  EXPECT_TRUE(contains(err, "  " + bad + ": ")) << err;
+  EXPECT_TRUE(contains(err, "cell lengths must be > 0")) << err;
+  EXPECT_EQ(s.scalar("SELECT count(*) FROM results"), 3);
+  EXPECT_EQ(s.store()->integrity_check(), "ok");
+}
+
+// --- minor: points with I <= 0 --------------------------------------------------------------
+
+TEST(Hostile, PointsWithINotPositiveAreLeftOutOfTheFiguresNotFatal) {
+  FinishedSweep s;
+  const std::string id = s.rows("SELECT job_id FROM jobs ORDER BY job_id")[0][0].get<std::string>();
+  ASSERT_NO_FATAL_FAILURE(
+      tamper(s.db, "UPDATE results SET \"I\" = 0, \"I_paper\" = -1 WHERE job_id = '" + id +
+                       "'; UPDATE samples SET \"I\" = 0, \"I_paper\" = 0 "
+                       "WHERE job_id = '" +
+                       id + "'"));
+  const fs::path report = s.dir.path() / "report";
+  std::string out, err;
+  EXPECT_EQ(s.run({"report", "--db", s.db.string(), "--out", report.string(), "--series", id}, &out,
+                  &err),
+            0)
+      << err;
+  EXPECT_TRUE(contains(err, "1 point with I <= 0 (or not a number) are left out")) << err;
+  const std::string index = read_bytes(report / "index.html");
+  EXPECT_TRUE(contains(index, "<img src=\"mu_I.svg\"")) << index.substr(0, 300);
+  EXPECT_TRUE(contains(index, "<img src=\"series_" + id + ".svg\""));
+  EXPECT_TRUE(fs::exists(report / ("series_" + id + ".svg")));
+}
+
+// --- 8. what the database says about a job is checked against its identity ----------------
+
+TEST(Hostile, AnEditedSpecOrJobDirectoryInTheDatabaseIsNotRun) {
+  Sweep s;
+  s.write_campaign({0.1, 0.2, 0.3});
+  s.env["RHEO_FAKE_MODE"] = "fail";
+  ASSERT_EQ(s.start_run({"--max-attempts", "1"})->wait(60s), 1);
+  const auto ids = s.rows("SELECT job_id FROM jobs ORDER BY job_id");
+  const std::string a = ids[0][0].get<std::string>(), b = ids[1][0].get<std::string>();
+  // An existing directory of the user's (a missing one would be taken for a moved sweep).
+  const fs::path elsewhere = s.dir.path() / "elsewhere";
+  fs::create_directories(elsewhere / b);
+  write_text(elsewhere / b / "mine.txt", "mine\n");
+  ASSERT_NO_FATAL_FAILURE(
+      tamper(s.db, "UPDATE jobs SET spec = json_set(spec, '$.N', 777777777) WHERE job_id = '" + a +
+                       "'; UPDATE jobs SET job_dir = '" + (elsewhere / b).string() +
+                       "' WHERE job_id = '" + b + "'"));
+  s.env["RHEO_FAKE_MODE"] = "succeed";
+  std::string err;
+  EXPECT_EQ(s.run({"run", s.campaign.string(), "--db", s.db.string(), "--worker", RHEO_FAKE_WORKER,
+                   "--retry-delay", "0.05"},
+                  nullptr, &err),
+            1)
+      << err;
+  const auto reason = [&](const std::string& id) {
+    return s.rows("SELECT reason FROM runs WHERE job_id = '" + id + "'")[0][0].get<std::string>();
+  };
+  EXPECT_TRUE(
+      contains(reason(a), "the stored spec of job " + a + " is not that job's (N=777777777"))
+      << reason(a);
+  EXPECT_TRUE(contains(reason(b), "is not <tree>.jobs/<job id> (the database was edited)"))
+      << reason(b);
+  EXPECT_FALSE(fs::exists(elsewhere / b / "JOB.json"));
+  EXPECT_EQ(read_bytes(elsewhere / b / "mine.txt"), "mine\n");
+  EXPECT_FALSE(contains(slurp(s.job_dir_of_mu(0.1).parent_path() / a / "JOB.json"), "777777777"));
+  EXPECT_EQ(s.scalar("SELECT count(*) FROM results"), 1);  // the third job ran
+}
+
+// --- 13. a campaign whose jobs a later campaign shares -------------------------------------
+
+TEST(Hostile, ACampaignWhoseJobsALaterOneSharesKeepsThemInItsReport) {
+  Sweep s;
+  s.write_campaign({0.1, 0.2}, 1, "first");
+  ASSERT_EQ(s.start_run()->wait(60s), 0);
+  s.write_campaign({0.1, 0.2}, 1, "second");  // the same jobs under another name
+  ASSERT_EQ(s.start_run()->wait(60s), 0);
+  ASSERT_EQ(s.scalar("SELECT count(*) FROM jobs"), 2);
+  const fs::path report = s.dir.path() / "report";
+  std::string out, err;
+  EXPECT_EQ(
+      s.run({"report", "--db", s.db.string(), "--out", report.string(), "--campaign", "first"},
+            &out, &err),
+      0)
+      << err;
+  EXPECT_TRUE(contains(read_bytes(report / "index.html"), "2 jobs: 2 done")) << out;
+  const std::string jobs = read_bytes(report / "jobs.csv");
+  EXPECT_EQ(std::count(jobs.begin(), jobs.end(), '\n'), 3) << jobs;  // header + 2 jobs
 }
