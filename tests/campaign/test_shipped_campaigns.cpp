@@ -117,13 +117,20 @@ TEST(PaperAdaptiveCampaign, HasThePapersStatesWithTargetsInsteadOfGrids) {
     const auto& p = paper.states[i];
     EXPECT_EQ(a.P, p.P);
     EXPECT_EQ(a.N, p.N);
-    EXPECT_EQ(a.run.max_steps, p.run.max_steps) << a.where;
     EXPECT_EQ(a.mpi_ranks, p.mpi_ranks) << a.where;
     EXPECT_EQ(a.I_target.size(), 6U) << a.where;
     EXPECT_TRUE(a.I_target_paper);
-    // Same protocol, so a placed job at a grid mu_ext would be the grid's job.
-    EXPECT_EQ(rheo::job_identity(rheo::planned_job(adaptive, i, 0.2, 0).spec).dump(),
-              rheo::job_identity(rheo::planned_job(paper, i, 0.2, 0).spec).dump());
+    if (a.P >= 1e-4 || a.P < 1e-6) {
+      // Same protocol and run settings, so a placed job at a grid mu_ext is the grid's job.
+      EXPECT_EQ(a.run.max_steps, p.run.max_steps) << a.where;
+      EXPECT_EQ(rheo::job_identity(rheo::planned_job(adaptive, i, 0.2, 0).spec).dump(),
+                rheo::job_identity(rheo::planned_job(paper, i, 0.2, 0).spec).dump());
+    } else {
+      // P = 1e-5 and 1e-6: run lengths and sample intervals from the measured low-pressure
+      // costs (docs/benchmarks.md, "What low pressure costs"), shorter than the paper's.
+      EXPECT_LT(a.run.max_steps, p.run.max_steps) << a.where;
+      EXPECT_GT(a.run.sample_interval, p.run.sample_interval) << a.where;
+    }
   }
   const auto plan = rheo::plan_summary(adaptive);
   EXPECT_LT(plan.at("expected_placement_runs").get<int>(), 1728 / 1.5);
