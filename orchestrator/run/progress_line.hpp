@@ -1,6 +1,7 @@
 #pragma once
 // Progress: the "done N | running N | failed N | left N | ETA ..." line of `rheosweep run`,
 // redrawn in place on a terminal (live) or appended to each job's log line (plain).
+#include <algorithm>
 #include <chrono>
 #include <cstddef>
 #include <cstdio>
@@ -70,8 +71,10 @@ class Progress {
       eta = "0s";
     }
     char buf[200];
+    // running_ is the scheduler's count before the jobs that just ended are reported: a job
+    // that is running is also left, so never more than `left` are running.
     std::snprintf(buf, sizeof buf, "done %zu | running %zu | failed %zu | left %zu | ETA %s", done_,
-                  running_, failed_, left, eta.c_str());
+                  std::min(running_, left), failed_, left, eta.c_str());
     return buf;
   }
 

@@ -1478,3 +1478,14 @@ TEST(Hostile, ACampaignWhoseJobsALaterOneSharesKeepsThemInItsReport) {
   const std::string jobs = read_bytes(report / "jobs.csv");
   EXPECT_EQ(std::count(jobs.begin(), jobs.end(), '\n'), 3) << jobs;  // header + 2 jobs
 }
+
+// --- minor: progress counters at the end ---------------------------------------------------
+
+TEST(Hostile, TheLastProgressLineCountsNoJobAsRunning) {
+  Sweep s;
+  s.write_campaign({0.1, 0.2, 0.3});
+  auto run = s.start_run({"-j", "1"});
+  ASSERT_EQ(run->wait(60s), 0) << run->err();
+  const std::string err = run->err();
+  EXPECT_TRUE(contains(err, "[done 3 | running 0 | failed 0 | left 0 | ETA 0s]")) << err;
+}
