@@ -89,6 +89,16 @@ void refuse_foreign_folder(const fs::path& out) {
   if (!fs::is_directory(fs::status(out, ec)))
     throw OutputRefused("--out " + out.string() + ": exists and is not a folder");
   if (fs::exists(out / kReportMarker, ec)) return;
+  {
+    // A report of a rheosweep from before the marker: its index.html says what it is.
+    std::ifstream index(out / "index.html", std::ios::binary);
+    std::string head(512, '\0');
+    index.read(head.data(), static_cast<std::streamsize>(head.size()));
+    head.resize(static_cast<std::size_t>(index.gcount()));
+    if (head.rfind("<!DOCTYPE html>", 0) == 0 &&
+        head.find("<title>rheosweep report: ") != std::string::npos)
+      return;
+  }
   if (fs::directory_iterator(out, ec) == fs::directory_iterator()) return;  // empty
   throw OutputRefused("--out " + out.string() +
                       ": is a folder with files that no `rheosweep report` wrote (no " +

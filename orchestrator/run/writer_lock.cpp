@@ -144,6 +144,8 @@ JobTreeLock::~JobTreeLock() {
 }
 
 void JobTreeLock::hold(const fs::path& tree) {
+  // Called for every job of a copied database: one look per distinct path.
+  if (!examined_.insert(tree.string()).second) return;
   std::error_code ec;
   if (!fs::is_directory(tree, ec)) return;  // nothing there yet: nothing to share
   const fs::path path = tree / ".rheosweep-run.lock";

@@ -1489,3 +1489,18 @@ TEST(Hostile, TheLastProgressLineCountsNoJobAsRunning) {
   const std::string err = run->err();
   EXPECT_TRUE(contains(err, "[done 3 | running 0 | failed 0 | left 0 | ETA 0s]")) << err;
 }
+
+TEST(Hostile, AReportFolderOfAnEarlierVersionIsStillReplacedByTheReport) {
+  FinishedSweep s;
+  const fs::path old = s.dir.path() / "old-report";
+  fs::create_directories(old);
+  // What a report wrote before the .rheosweep-report marker existed.
+  write_text(old / "index.html",
+             "<!DOCTYPE html>\n<html lang=\"en\">\n<head>\n<meta charset=\"utf-8\">\n"
+             "<title>rheosweep report: test</title>\n");
+  write_text(old / "points.csv", "P,N\n");
+  std::string out, err;
+  EXPECT_EQ(s.run({"report", "--db", s.db.string(), "--out", old.string()}, &out, &err), 0) << err;
+  EXPECT_TRUE(fs::exists(old / ".rheosweep-report"));
+  EXPECT_TRUE(contains(read_bytes(old / "points.csv"), "mu_ext"));
+}

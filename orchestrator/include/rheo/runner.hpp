@@ -4,6 +4,7 @@
 #include <chrono>
 #include <filesystem>
 #include <optional>
+#include <set>
 #include <stdexcept>
 #include <string>
 #include <vector>
@@ -96,6 +97,7 @@ class JobTreeLock {
   std::filesystem::path db_;
   std::vector<int> fds_;
   std::vector<std::pair<unsigned long long, unsigned long long>> held_;  ///< (dev, inode)
+  std::set<std::string> examined_;  ///< paths hold() has looked at
 };
 
 /// Runs the campaign to completion (or until SIGINT/SIGTERM). Returns the exit code: 0 every
