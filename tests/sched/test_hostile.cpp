@@ -1478,3 +1478,29 @@ TEST(Hostile, ACampaignWhoseJobsALaterOneSharesKeepsThemInItsReport) {
   const std::string jobs = read_bytes(report / "jobs.csv");
   EXPECT_EQ(std::count(jobs.begin(), jobs.end(), '\n'), 3) << jobs;  // header + 2 jobs
 }
+
+// --- minor: progress counters at the end ---------------------------------------------------
+
+TEST(Hostile, TheLastProgressLineCountsNoJobAsRunning) {
+  Sweep s;
+  s.write_campaign({0.1, 0.2, 0.3});
+  auto run = s.start_run({"-j", "1"});
+  ASSERT_EQ(run->wait(60s), 0) << run->err();
+  const std::string err = run->err();
+  EXPECT_TRUE(contains(err, "[done 3 | running 0 | failed 0 | left 0 | ETA 0s]")) << err;
+}
+
+TEST(Hostile, AReportFolderOfAnEarlierVersionIsStillReplacedByTheReport) {
+  FinishedSweep s;
+  const fs::path old = s.dir.path() / "old-report";
+  fs::create_directories(old);
+  // What a report wrote before the .rheosweep-report marker existed.
+  write_text(old / "index.html",
+             "<!DOCTYPE html>\n<html lang=\"en\">\n<head>\n<meta charset=\"utf-8\">\n"
+             "<title>rheosweep report: test</title>\n");
+  write_text(old / "points.csv", "P,N\n");
+  std::string out, err;
+  EXPECT_EQ(s.run({"report", "--db", s.db.string(), "--out", old.string()}, &out, &err), 0) << err;
+  EXPECT_TRUE(fs::exists(old / ".rheosweep-report"));
+  EXPECT_TRUE(contains(read_bytes(old / "points.csv"), "mu_ext"));
+}
