@@ -484,7 +484,7 @@ TEST(LammpsInput, ProtocolCommandsCarryThePhysicsSettings) {
   EXPECT_EQ(fresh.front(), "units lj");
   EXPECT_NE(std::find(fresh.begin(), fresh.end(), "read_data \"/x/initial.data\""), fresh.end());
   const auto resumed = resume_commands(spec, "/x/c.restart");
-  EXPECT_NE(std::find(resumed.begin(), resumed.end(), "read_restart \"/x/c.restart\""),
+  EXPECT_NE(std::find(resumed.begin(), resumed.end(), "read_restart \"/x/c.restart\" remap"),
             resumed.end());
 }
 
