@@ -148,7 +148,7 @@ double CostModel::expected_steps_at_I(double P, double I, std::int64_t min_steps
     return clamp_steps(std::exp(fit->first + fit->second * std::log(I)), min_steps, max_steps);
   }
   // Runs at two pressures or more: how the steps grow as P falls is measured, not assumed
-  // (at I ~ 0.007 the correlation time in steps grew as P^-0.94 from 1e-3 to 1e-5,
+  // (at I ~ 0.007 the correlation time in steps grew about as P^-1 from 1e-3 to 1e-5,
   // docs/benchmarks.md, faster than the P^-1/2 of the time scales).
   if (const auto fit = log_fit_in_I_and_P(in_I_and_P)) {
     const auto [a, b, c] = *fit;
