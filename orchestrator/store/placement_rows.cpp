@@ -1,6 +1,6 @@
 // Store: the jobs placement creates and the state of each target (db/migrations/005).
-#include "rheo/store.hpp"
 #include "job_insert.hpp"
+#include "rheo/store.hpp"
 #include "sqlite.hpp"
 
 namespace rheo {

@@ -66,7 +66,7 @@ struct RunAnalysis {
   EstimatorResult window;      ///< estimators over the steady window
   PrecisionVerdict precision;  ///< of the window
   double run_strain = 0;       ///< engineering strain of the mean flow over the whole run
-  std::vector<Disturbance> disturbances;  ///< of the whole run (rheo/disturbance.hpp)
+  std::vector<Disturbance> disturbances;    ///< of the whole run (rheo/disturbance.hpp)
   std::int64_t disturbances_in_window = 0;  ///< of them, in the steady window
   double mean_diameter = 0, rho_p = 0;
 };
@@ -77,8 +77,8 @@ struct RunAnalysis {
 ///   arrested -> arrested; box_guard -> box_guard with the statistics of the steady part before
 ///   the trip (reason says so); otherwise not_steady when no transient end was found or the
 ///   window is not stationary, or a disturbance (rheo/disturbance.hpp) lies in the steady
-///   window (the reason names them); then non_simple_shear when the threshold exceeds |beta| by more
-///   than beta's standard error; else done. converged: done or non_simple_shear with every
+///   window (the reason names them); then non_simple_shear when the threshold exceeds |beta| by
+///   more than beta's standard error; else done. converged: done or non_simple_shear with every
 ///   precision target met (a max_steps run can meet them at its end).
 /// Without a transient end, the second half of the series stands in for the steady window.
 /// Disturbances are found over the whole series and reported in every classification.

@@ -13,9 +13,9 @@
 //   span two pressures or more; else the strain the runs needed is fitted (ln(strain) linear
 //   in ln(I)) and turned into steps at its P: steps = strain K / (I sqrt(P)), K the median of
 //   steps I sqrt(P) / strain over the finished runs (time scales grow as P^-1/2, so steps do
-//   not carry over between pressures and strains do, at the least). A mu_ext at or below the state's largest arrested mu_ext costs
-//   the median steps of the arrested runs. Always within [min_steps, max_steps]; max_steps
-//   when nothing has finished.
+//   not carry over between pressures and strains do, at the least). A mu_ext at or below the
+//   state's largest arrested mu_ext costs the median steps of the arrested runs. Always within
+//   [min_steps, max_steps]; max_steps when nothing has finished.
 #include <cstdint>
 #include <optional>
 #include <string>

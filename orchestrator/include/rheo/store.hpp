@@ -113,7 +113,7 @@ struct CostSample {
   std::int64_t steps = 0;
   double wall_s = 0;
   int ranks = 1;
-  std::optional<double> I;  ///< standard convention
+  std::optional<double> I;       ///< standard convention
   std::optional<double> strain;  ///< mean-flow strain of the run
 };
 
