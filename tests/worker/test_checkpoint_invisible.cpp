@@ -141,10 +141,9 @@ bool flipped(const std::vector<SeriesRow>& rows, std::size_t i) {
 /// largest cell length), the kinetic energy and the stress (each component against the
 /// measured pressure), over the rows whose step is in (FROM, TO]. With UNTIL_FLIP the rows stop
 /// before the first flip of B's box: LAMMPS flips at the first neighbor-list rebuild after the
-/// tilt passes its limit, and fix nh's deviatoric target meets the flipped cell with the
-/// reference cell of before the flip for one half step; a resumed run rebuilds on its own
-/// schedule, so it gets that kick a few steps earlier or later (docs/physics.md, "Checkpoints
-/// and resumes").
+/// tilt passes its limit, a flip nudges the barostat, and a resumed run rebuilds on its own
+/// schedule, so it flips a few steps earlier or later (docs/physics.md, "Checkpoints and
+/// resumes").
 double largest_difference(const std::vector<SeriesRow>& a, const std::vector<SeriesRow>& b,
                           double from, double to, bool until_flip = false) {
   double worst = 0;
