@@ -210,6 +210,19 @@ bool directory_writable(const fs::path& dir) {
   return ::access(dir.c_str(), W_OK | X_OK) == 0;
 }
 
+/// OUT = the 3-vectors V of the N local atoms with IDS, by atom ID (3 values per ID of the
+/// ATOMS, zero for atoms other ranks own).
+void copy_by_id(int n, const int* ids, double* const* v, std::int64_t atoms,
+                std::vector<double>& out) {
+  out.assign(static_cast<std::size_t>(3 * atoms), 0.0);
+  for (int i = 0; i < n; ++i) {
+    const auto k = static_cast<std::size_t>(3 * (ids[i] - 1));
+    out[k] = v[i][0];
+    out[k + 1] = v[i][1];
+    out[k + 2] = v[i][2];
+  }
+}
+
 /// The LAMMPS instance (RAII) with the few calls the worker needs.
 class Lammps {
  public:
@@ -240,16 +253,8 @@ class Lammps {
 
   /// The local atoms' velocities by atom ID (3 per atom, zero for atoms of other ranks).
   std::vector<double> velocities_by_id(std::int64_t atoms) {
-    std::vector<double> out(static_cast<std::size_t>(3 * atoms), 0.0);
-    const int n = local_atoms();
-    const int* id = atom_ids();
-    double** v = velocities();
-    for (int i = 0; i < n; ++i) {
-      const auto k = static_cast<std::size_t>(3 * (id[i] - 1));
-      out[k] = v[i][0];
-      out[k + 1] = v[i][1];
-      out[k + 2] = v[i][2];
-    }
+    std::vector<double> out;
+    copy_by_id(local_atoms(), atom_ids(), velocities(), atoms, out);
     return out;
   }
   /// Sets the local atoms' velocities from BY_ID (3 per atom ID, as velocities_by_id).
@@ -376,14 +381,7 @@ class HalfStepCapture {
       for (int i = 0; i < nlocal; ++i) fexternal[i][0] = fexternal[i][1] = fexternal[i][2] = 0.0;
     }
     if (step != capture->at_step_) return;
-    capture->by_id_.assign(static_cast<std::size_t>(3 * capture->atoms_), 0.0);
-    double** v = capture->lammps_.velocities();
-    for (int i = 0; i < nlocal; ++i) {
-      const auto k = static_cast<std::size_t>(3 * (ids[i] - 1));
-      capture->by_id_[k] = v[i][0];
-      capture->by_id_[k + 1] = v[i][1];
-      capture->by_id_[k + 2] = v[i][2];
-    }
+    copy_by_id(nlocal, ids, capture->lammps_.velocities(), capture->atoms_, capture->by_id_);
     capture->captured_step_ = step;
   }
 
