@@ -330,57 +330,10 @@ SeriesScan file_scan(const fs::path& file) {
   };
 }
 
-TEST(RunMonitor, ConvergesOnAStationarySeriesAfterATransient) {
-  // A ramp for the first 200 samples, then stationary noise in a box sheared at a constant
-  // rate under a constant stress: the transient end is found near 200 and the precision targets
-  // hold once enough steady samples exist.
-  const auto file = temp_file("monitor.csv");
-  RunParams params;
-  params.steady.min_steady_samples = 256;
-  RunMonitor m(params, 1.0);
-  std::uint64_t state = 12345;
-  auto noise = [&state] {
-    state = state * 6364136223846793005ULL + 1442695040888963407ULL;
-    return static_cast<double>(state >> 11) * 0x1.0p-53 - 0.5;
-  };
-  {
-    SeriesWriter w = SeriesWriter::create(file);
-    double xy = 0;
-    for (int i = 0; i < 4000; ++i) {
-      SeriesRow r = flowing_row(100 * (i + 1), 2.0 * (i + 1), 1e-3, 0.6);
-      const double ramp = i < 200 ? 1.0 - i / 200.0 : 0.0;
-      xy += 1e-3 * 10 * 2.0;
-      r[series_column("xy")] = std::remainder(xy, 10.0);
-      r[series_column("sigma_xx")] = r[series_column("sigma_yy")] = r[series_column("sigma_zz")] =
-          -1e-3;
-      r[series_column("sigma_xy")] = 3e-4 * (1 + 0.01 * noise());
-      r[series_column("mu")] = 0.3 + ramp + 0.02 * noise();
-      r[series_column("phi")] = 0.6 - 0.1 * ramp + 0.001 * noise();
-      r[series_column("I")] = 0.01 + 0.1 * ramp + 0.001 * noise();
-      r[series_column("beta")] = 1.0;
-      w.append(r);
-      m.observe(r);
-    }
-  }
-  const auto end = m.transient_end();
-  ASSERT_TRUE(end.has_value());
-  EXPECT_NEAR(static_cast<double>(*end), 200.0, 40.0);
-  const DecisionCheck check = m.check(file, 1.91);
-  EXPECT_TRUE(check.converged) << check.why_not;
-  const RunAnalysis a =
-      analyse_run(StopCause::converged, "", end, 4000, file_scan(file), params, 1.0, 1.91);
-  EXPECT_EQ(a.status, "done") << a.reason;
-  EXPECT_TRUE(a.converged);
-  EXPECT_NEAR(a.window.estimates.at("mu").value, 0.3, 0.002);
-  EXPECT_NEAR(a.window.estimates.at("phi").value, 0.6, 1e-3);
-  EXPECT_NEAR(std::fabs(a.window.estimates.at("beta").value), 1.0, 1e-9);
-  EXPECT_EQ(a.window.intervals, 4000 - *end - 1);
-  fs::remove(file);
-}
-
-/// The stationary series of ConvergesOnAStationarySeriesAfterATransient with a burst of the box
-/// (kinetic energy x100, phi -0.03) at sample BURST.
-fs::path series_with_a_burst(const std::string& name, int burst, RunMonitor& m) {
+/// 4,000 samples, each fed to M and written to NAME: a ramp for the first 200, then stationary
+/// noise in a box sheared at a constant rate under a constant stress; with BURST >= 0, a burst
+/// of the box (kinetic energy x100, phi -0.03) at sample BURST.
+fs::path stationary_series_after_a_ramp(const std::string& name, RunMonitor& m, int burst = -1) {
   const auto file = temp_file(name);
   std::uint64_t state = 12345;
   auto noise = [&state] {
@@ -411,11 +364,35 @@ fs::path series_with_a_burst(const std::string& name, int burst, RunMonitor& m) 
   return file;
 }
 
+TEST(RunMonitor, ConvergesOnAStationarySeriesAfterATransient) {
+  // A ramp for the first 200 samples, then stationary noise in a box sheared at a constant
+  // rate under a constant stress: the transient end is found near 200 and the precision targets
+  // hold once enough steady samples exist.
+  RunParams params;
+  params.steady.min_steady_samples = 256;
+  RunMonitor m(params, 1.0);
+  const auto file = stationary_series_after_a_ramp("monitor.csv", m);
+  const auto end = m.transient_end();
+  ASSERT_TRUE(end.has_value());
+  EXPECT_NEAR(static_cast<double>(*end), 200.0, 40.0);
+  const DecisionCheck check = m.check(file, 1.91);
+  EXPECT_TRUE(check.converged) << check.why_not;
+  const RunAnalysis a =
+      analyse_run(StopCause::converged, "", end, 4000, file_scan(file), params, 1.0, 1.91);
+  EXPECT_EQ(a.status, "done") << a.reason;
+  EXPECT_TRUE(a.converged);
+  EXPECT_NEAR(a.window.estimates.at("mu").value, 0.3, 0.002);
+  EXPECT_NEAR(a.window.estimates.at("phi").value, 0.6, 1e-3);
+  EXPECT_NEAR(std::fabs(a.window.estimates.at("beta").value), 1.0, 1e-9);
+  EXPECT_EQ(a.window.intervals, 4000 - *end - 1);
+  fs::remove(file);
+}
+
 TEST(RunMonitor, ABurstInTheSteadyWindowIsNeverADoneRun) {
   RunParams params;
   params.steady.min_steady_samples = 256;
   RunMonitor m(params, 1.0);
-  const fs::path file = series_with_a_burst("monitor-burst.csv", 3000, m);
+  const fs::path file = stationary_series_after_a_ramp("monitor-burst.csv", m, 3000);
   const auto end = m.transient_end();
   ASSERT_TRUE(end.has_value());
   const DecisionCheck check = m.check(file, 1.91);
@@ -439,7 +416,7 @@ TEST(RunMonitor, ABurstInTheTransientIsRecordedButLeavesTheRunDone) {
   RunParams params;
   params.steady.min_steady_samples = 256;
   RunMonitor m(params, 1.0);
-  const fs::path file = series_with_a_burst("monitor-early-burst.csv", 150, m);
+  const fs::path file = stationary_series_after_a_ramp("monitor-early-burst.csv", m, 150);
   const RunAnalysis a = analyse_run(StopCause::converged, "", m.transient_end(), 4000,
                                     file_scan(file), params, 1.0, 1.91);
   EXPECT_EQ(a.status, "done") << a.reason;
