@@ -16,6 +16,8 @@ gtest_discover_tests(worker_e2e_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 12
 # Checkpoints and resumes are invisible to the trajectory (issue 16): real LAMMPS, two pressures.
 add_executable(checkpoint_invisible_tests test_checkpoint_invisible.cpp)
 target_link_libraries(checkpoint_invisible_tests PRIVATE rheo_worker_lib GTest::gtest_main rheo_warnings)
-target_compile_definitions(checkpoint_invisible_tests PRIVATE RHEO_WORKER_EXE="$<TARGET_FILE:rheosweep-worker>")
+target_compile_definitions(checkpoint_invisible_tests PRIVATE
+  RHEO_WORKER_EXE="$<TARGET_FILE:rheosweep-worker>"
+  RHEO_EVENT_SCHEMA="${PROJECT_SOURCE_DIR}/schemas/worker-event.schema.json")
 add_dependencies(checkpoint_invisible_tests rheosweep-worker)
 gtest_discover_tests(checkpoint_invisible_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300)

@@ -5,25 +5,22 @@
 // P = 1e-5 the box then compressed and burst a few thousand steps after a checkpoint.
 #include <gtest/gtest.h>
 #include <signal.h>
-#include <sys/wait.h>
 #include <unistd.h>
 
 #include <algorithm>
-#include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
 #include <functional>
 #include <nlohmann/json.hpp>
-#include <sstream>
 #include <string>
-#include <thread>
 #include <vector>
 
 #include "rheo/protocol.hpp"
 #include "rheo/worker/half_step_velocities.hpp"
 #include "rheo/worker/series_file.hpp"
+#include "worker_e2e_harness.hpp"
 
 namespace rheo::worker {
 namespace {
@@ -31,94 +28,39 @@ namespace {
 namespace fs = std::filesystem;
 using nlohmann::json;
 
-std::string read_text(const fs::path& file) {
-  std::ifstream in(file);
-  std::stringstream text;
-  text << in.rdbuf();
-  return text.str();
-}
-
-/// A job directory and the real worker run on it; ON_LINE sees each stdout line while it runs.
-class Job {
+/// A job of these runs (rheo/worker_e2e_harness.hpp) and its outcome as the checks below read it.
+class Job : public e2e::Job {
  public:
-  explicit Job(const std::string& name)
-      : dir_(fs::temp_directory_path() / ("rheo_ckpt_" + std::to_string(::getpid()) + "_" + name)) {
-    fs::remove_all(dir_);
-    fs::create_directories(dir_);
-  }
-  ~Job() {
-    if (!::testing::Test::HasFailure()) fs::remove_all(dir_);
-  }
-  const fs::path& dir() const { return dir_; }
+  using e2e::Job::Job;
 
   void write_spec(std::int64_t N, double P, double mu_ext, std::int64_t steps,
                   std::int64_t checkpoint_interval) {
-    const json spec = {{"schema", "rheosweep.job/1"},
-                       {"job_id", "checkpoint-invisible"},
-                       {"N", N},
-                       {"P", P},
-                       {"mu_ext", mu_ext},
-                       {"seed", 77},
-                       {"job_dir", dir_.string()},
-                       {"run",
-                        {{"sample_interval", 100},
-                         {"min_steps", steps},
-                         {"max_steps", steps},
-                         {"checkpoint_interval", checkpoint_interval},
-                         {"arrest_window_time", 1e9},
-                         {"progress_interval_s", 0.0}}}};
-    std::ofstream(dir_ / "JOB.json") << spec.dump(1) << "\n";
+    json spec = e2e::base_spec(dir(), N, P, mu_ext);
+    spec["job_id"] = "checkpoint-invisible";
+    spec["seed"] = 77;
+    spec["run"] = {{"sample_interval", 100},    {"min_steps", steps},
+                   {"max_steps", steps},        {"checkpoint_interval", checkpoint_interval},
+                   {"arrest_window_time", 1e9}, {"progress_interval_s", 0.0}};
+    e2e::Job::write_spec(spec);
   }
 
-  /// Exit code (128 + signal when killed) and the decoded stdout events.
+  /// Exit code (128 + signal when killed); EVENTS gets the decoded stdout events.
   int run(bool resume, const std::function<void(const json&, pid_t)>& on_event = {},
           std::vector<json>* events = nullptr) {
-    const fs::path out = dir_ / ("stdout" + std::to_string(++runs_) + ".txt");
-    const fs::path err = dir_ / ("stderr" + std::to_string(runs_) + ".txt");
-    const pid_t pid = ::fork();
-    if (pid == 0) {
-      if (std::freopen(out.c_str(), "w", stdout) == nullptr ||
-          std::freopen(err.c_str(), "w", stderr) == nullptr)
-        std::_Exit(127);
-      const std::string job = (dir_ / "JOB.json").string();
-      if (resume) {
-        ::execl(RHEO_WORKER_EXE, RHEO_WORKER_EXE, "--job", job.c_str(), "--resume", nullptr);
-      } else {
-        ::execl(RHEO_WORKER_EXE, RHEO_WORKER_EXE, "--job", job.c_str(), nullptr);
-      }
-      std::_Exit(127);
-    }
-    std::size_t consumed = 0;
-    int status = 0;
-    while (true) {
-      const pid_t done = ::waitpid(pid, &status, WNOHANG);
-      const std::string text = read_text(out);
-      for (auto nl = text.find('\n', consumed); nl != std::string::npos;
-           nl = text.find('\n', consumed)) {
-        const DecodedLine line = decode_event_line(text.substr(consumed, nl - consumed));
-        consumed = nl + 1;
-        if (!line.event) continue;
-        if (events != nullptr) events->push_back(line.event->body);
-        if (on_event && done != pid) on_event(line.event->body, pid);
-      }
-      if (done == pid) break;
-      std::this_thread::sleep_for(std::chrono::milliseconds(5));
-    }
-    last_stderr_ = read_text(err);
-    return WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
+    const e2e::Outcome outcome = run_worker(resume, {}, on_event);
+    last_stderr_ = outcome.stderr_text;
+    if (events != nullptr) *events = outcome.events;
+    return outcome.exit_code;
   }
   const std::string& last_stderr() const { return last_stderr_; }
 
   std::vector<SeriesRow> rows() const {
     std::vector<SeriesRow> out;
-    scan_series(dir_ / "series.csv", 0,
-                [&](std::int64_t, const SeriesRow& r) { out.push_back(r); });
+    scan_series(file("series.csv"), 0, [&](std::int64_t, const SeriesRow& r) { out.push_back(r); });
     return out;
   }
 
  private:
-  fs::path dir_;
-  int runs_ = 0;
   std::string last_stderr_;
 };
 
