@@ -45,6 +45,18 @@ double mean_diameter_of(const Store& store, const StoredResult& r, double rho_p)
   return std::isfinite(d) ? d : 1.0;
 }
 
+/// Replaces the analysis of job JOB_ID by EVENT and counts it in SUMMARY under STATUS.
+void store_reanalysis(Store& store, const std::string& job_id, const nlohmann::json& event,
+                      const std::string& status, ReanalysisSummary& summary) {
+  try {
+    store.replace_analysis(job_id, decode_result_event(event));
+  } catch (const ResultEventError& e) {
+    throw std::runtime_error(std::string("reanalysed result: ") + e.what());
+  }
+  ++summary.results;
+  ++summary.by_status[status];
+}
+
 /// Reanalyzes the stored result R (one transaction), counting it in SUMMARY. Throws
 /// StoreError when the database fails, other exceptions for bad data of this job.
 void reanalyze_one(Store& store, const StoredResult& r, ReanalysisSummary& summary) {
@@ -57,13 +69,14 @@ void reanalyze_one(Store& store, const StoredResult& r, ReanalysisSummary& summa
     throw std::runtime_error(std::string("stored spec: ") + e.what());
   }
   const double d = mean_diameter_of(store, r, spec.protocol.rho_p);
+  const SeriesScan scan = [&store, &r](std::int64_t first,
+                                       const std::function<void(const SeriesValues&)>& visit) {
+    store.scan_samples(r.job_id, first, visit);
+  };
   if (spec.kind == JobKind::isotropic) {
     // A jamming-reference run: its own analysis (rheo/jamming.hpp), no flow classification.
-    const JammingAnalysis jam = analyse_jamming(
-        [&store, &r](std::int64_t first, const std::function<void(const SeriesValues&)>& visit) {
-          store.scan_samples(r.job_id, first, visit);
-        },
-        static_cast<std::int64_t>(r.series_samples), spec, d, spec.protocol.rho_p);
+    const JammingAnalysis jam = analyse_jamming(scan, static_cast<std::int64_t>(r.series_samples),
+                                                spec, d, spec.protocol.rho_p);
     if (jam.status == "failed") {
       summary.changes.push_back(r.job_id + ": isotropic run no longer counts as jammed (" +
                                 jam.reason + "); its stored result is kept");
@@ -71,13 +84,7 @@ void reanalyze_one(Store& store, const StoredResult& r, ReanalysisSummary& summa
     }
     nlohmann::json event = r.event;
     event.update(jamming_result_fields(jam, spec, d));
-    try {
-      store.replace_analysis(r.job_id, decode_result_event(event));
-    } catch (const ResultEventError& e) {
-      throw std::runtime_error(std::string("reanalysed result: ") + e.what());
-    }
-    ++summary.results;
-    ++summary.by_status[jam.status];
+    store_reanalysis(store, r.job_id, event, jam.status, summary);
     return;
   }
   std::vector<CoarseSeries> coarse(kTransientObservables.size());
@@ -88,23 +95,14 @@ void reanalyze_one(Store& store, const StoredResult& r, ReanalysisSummary& summa
     }
     ++rows;
   });
-  const RunAnalysis analysis = analyse_run(
-      stop_cause_of(r), stop_reason_of(r), transient_end(coarse), rows,
-      [&store, &r](std::int64_t first, const std::function<void(const SeriesValues&)>& visit) {
-        store.scan_samples(r.job_id, first, visit);
-      },
-      spec.run, d, spec.protocol.rho_p);
+  const RunAnalysis analysis =
+      analyse_run(stop_cause_of(r), stop_reason_of(r), transient_end(coarse), rows, scan, spec.run,
+                  d, spec.protocol.rho_p);
   nlohmann::json event = r.event;
   event.update(result_fields(analysis, spec.run.sample_interval));
   event.erase("mean_flow");
   event.erase("mean_abs_beta");
-  try {
-    store.replace_analysis(r.job_id, decode_result_event(event));
-  } catch (const ResultEventError& e) {
-    throw std::runtime_error(std::string("reanalysed result: ") + e.what());
-  }
-  ++summary.results;
-  ++summary.by_status[analysis.status];
+  store_reanalysis(store, r.job_id, event, analysis.status, summary);
   if (analysis.status != to_string(r.status)) {
     ++summary.status_changed;
     summary.changes.push_back(r.job_id + ": " + to_string(r.status) + " -> " + analysis.status +
