@@ -2,13 +2,17 @@
 # Scale benchmark (issue 8, item 15): a campaign of JOBS jobs (default 100000). Prints the wall
 # time of `rheosweep plan` on a fresh database, and of `rheosweep run` from its start to the
 # start of its first worker (a stub that notes the time and exits 75, "checkpointed"; the run
-# is then stopped with SIGINT), then `plan --db` and `status` against that database. Targets:
-# plan under 2 s, first worker under 5 s.
+# is then stopped with SIGINT), then `plan --db` and `status` against that database (best of
+# three each). With SAMPLES (e.g. 10000000), SAMPLES / 1000 of the jobs are then marked done,
+# each with a result and 1,000 samples, and `plan --db` and `status` are timed again on that
+# database (a few GB, in the temporary folder). Targets (issue 20): status under 0.1 s and
+# plan --db under 1 s at 10^5 jobs and 10^7 samples, the first worker under 3 s.
 #
-# Usage: bench/scale/bench_scale.sh BUILD_DIR [JOBS]
+# Usage: bench/scale/bench_scale.sh BUILD_DIR [JOBS] [SAMPLES]
 set -euo pipefail
 build=${1:?usage: bench_scale.sh BUILD_DIR [JOBS]}
 jobs=${2:-100000}
+samples=${3:-0}
 rheosweep=$(realpath "$build/orchestrator/cli/rheosweep")
 [[ -x $rheosweep ]] || rheosweep=$(realpath "$build/rheosweep")
 work=$(mktemp -d)
@@ -65,11 +69,51 @@ t1=$(head -1 "$BENCH_FIRST_WORKER")
 kill -INT "$pid"; wait "$pid" || true
 echo "run to its first worker (same database again): $(echo "$t1 - $t0" | bc) s"
 
+# Best of three: the machine is shared.
+best_of_three() {
+  local best="" t0 t1 d
+  for _ in 1 2 3; do
+    t0=$(now)
+    "$@" > /dev/null
+    t1=$(now)
+    d=$(echo "$t1 - $t0" | bc)
+    if [[ -z $best ]] || (( $(echo "$d < $best" | bc) )); then best=$d; fi
+  done
+  echo "$best"
+}
+echo "plan against that database: $(best_of_three "$rheosweep" plan "$work/campaign.json" --db "$work/run.db") s"
+echo "status of that database: $(best_of_three "$rheosweep" status --db "$work/run.db") s"
+
+(( samples > 0 )) || exit 0
 t0=$(now)
-"$rheosweep" plan "$work/campaign.json" --db "$work/run.db" > /dev/null
+python3 - "$work/run.db" "$samples" <<'PY'
+import random, sqlite3, sys
+db, samples = sys.argv[1], int(sys.argv[2])
+per_job = 1000
+con = sqlite3.connect(db)
+con.execute("PRAGMA journal_mode = WAL")
+con.execute("PRAGMA synchronous = OFF")
+columns = [r[1] for r in con.execute("SELECT * FROM pragma_table_info('samples')")][2:]
+jobs = [r[0] for r in con.execute(
+    "SELECT job_id FROM jobs WHERE status = 'pending' ORDER BY job_id LIMIT ?",
+    (samples // per_job,))]
+insert = ("INSERT INTO samples (job_id, step, " + ", ".join(f'"{c}"' for c in columns) +
+          ") VALUES (?, ?" + ", ?" * len(columns) + ")")
+rng = random.Random(1)
+with con:
+    for job in jobs:
+        cur = con.execute("INSERT INTO attempts (job_id, started_at, ended_at, executor, outcome)"
+                          " VALUES (?, 'then', 'then', 'local', 'result')", (job,))
+        con.execute("UPDATE jobs SET status = 'done', attempts = 1 WHERE job_id = ?", (job,))
+        con.execute("INSERT INTO results (job_id, attempt_id, status, converged, steps, wall_s,"
+                    " series_samples, recorded_at, \"I\", strain, raw) VALUES"
+                    " (?, ?, 'done', 1, 200000, 60, ?, 'then', ?, ?, '{}')",
+                    (job, cur.lastrowid, per_job, 10 ** rng.uniform(-3, -1), rng.uniform(1, 5)))
+        row = [rng.random() for _ in columns]
+        con.executemany(insert, ((job, 100 * (k + 1), *row) for k in range(per_job)))
+print(f"{len(jobs)} jobs done with {len(jobs) * per_job} samples")
+PY
 t1=$(now)
-echo "plan against that database: $(echo "$t1 - $t0" | bc) s"
-t0=$(now)
-"$rheosweep" status --db "$work/run.db" > /dev/null
-t1=$(now)
-echo "status of that database: $(echo "$t1 - $t0" | bc) s"
+echo "filled in $(echo "$t1 - $t0" | bc) s; database $(du -h "$work/run.db" | cut -f1)"
+echo "plan against that database: $(best_of_three "$rheosweep" plan "$work/campaign.json" --db "$work/run.db") s"
+echo "status of that database: $(best_of_three "$rheosweep" status --db "$work/run.db") s"

@@ -717,8 +717,10 @@ class DuplicateKeyFinder : public json::json_sax_t {
   std::vector<std::string> duplicates_;
 };
 
+enum class Expansion { jobs, states_only };
+
 Campaign build_campaign(const json& doc, const std::string& source,
-                        std::vector<CampaignIssue> issues) {
+                        std::vector<CampaignIssue> issues, Expansion expansion = Expansion::jobs) {
   for (auto& issue : campaign_detail::schema_issues(doc)) issues.push_back(std::move(issue));
   if (!doc.is_object()) throw CampaignError(source, std::move(issues));
   Builder builder(doc, issues);
@@ -746,6 +748,7 @@ Campaign build_campaign(const json& doc, const std::string& source,
   campaign.backend = doc.value("backend", json::object());
   campaign.settings = builder.backend_settings();
   campaign.states = std::move(states);
+  if (expansion == Expansion::states_only) return campaign;
   campaign.jobs = expand_jobs(campaign.states, campaign.seed, campaign.realizations, issues);
   if (!issues.empty()) throw CampaignError(source, std::move(issues));
   return campaign;
@@ -810,6 +813,10 @@ CampaignError::CampaignError(std::string file, std::vector<CampaignIssue> issues
 
 Campaign campaign_from_json(const nlohmann::json& doc, const std::string& source) {
   return build_campaign(doc, source, {});
+}
+
+Campaign campaign_states_from_json(const nlohmann::json& doc, const std::string& source) {
+  return build_campaign(doc, source, {}, Expansion::states_only);
 }
 
 Campaign campaign_from_text(const std::string& text, const std::string& source) {

@@ -13,7 +13,6 @@
 #include <iostream>
 #include <map>
 #include <set>
-#include <unordered_set>
 
 #include "analysis_commands.hpp"
 #include "rheo/campaign.hpp"
@@ -68,14 +67,6 @@ int cmd_validate(const fs::path& file) {
             << "\": " << campaign.states.size() << " states, " << campaign.jobs.size()
             << " simulations\n";
   return kExitSuccess;
-}
-
-/// A planned job as the database would hold it before its first run.
-std::vector<rheo::RemainingJob> remaining_jobs(const std::vector<rheo::JobRow>& rows) {
-  std::vector<rheo::RemainingJob> jobs;
-  jobs.reserve(rows.size());
-  for (const auto& row : rows) jobs.push_back(rheo::remaining_job(row));
-  return jobs;
 }
 
 /// The cost model's estimate of what is left: remaining jobs, placed runs to come, core time
@@ -140,20 +131,22 @@ int cmd_plan(const fs::path& file, const std::optional<fs::path>& db, bool as_js
     if (fs::exists(*db)) {
       auto store = rheo::Store::open(*db, rheo::Store::Mode::read_only);
       const auto id = store->campaign_id(campaign.name);
-      // What run would run: the jobs plan says are new, to re-run or to resume, and the jobs
-      // placement made earlier that are not finished.
+      // What run would run: the runnable jobs linked to the campaign (those of the file and
+      // those placement made earlier), counted per point, and the jobs of the file that are not
+      // among them (new, to re-run, or linked elsewhere).
       std::vector<rheo::RemainingJob> to_run;
-      std::unordered_set<std::string> listed;
+      if (id) {
+        for (const auto& point : store->runnable_points(*id)) {
+          to_run.push_back(rheo::remaining_job(point));
+        }
+      }
       const auto entries = store->plan(campaign);
       for (std::size_t k = 0; k < entries.size(); ++k) {
-        if (entries[k].kind == rheo::PlanEntry::Kind::finished) continue;
-        to_run.push_back(rheo::remaining_job(campaign.jobs[k]));
-        listed.insert(campaign.jobs[k].job_id);
-      }
-      if (id) {
-        for (const auto& row : store->runnable_jobs(*id, /*with_spec=*/false)) {
-          if (listed.insert(row.job_id).second) to_run.push_back(rheo::remaining_job(row));
-        }
+        const rheo::PlanEntry& e = entries[k];
+        if (e.kind == rheo::PlanEntry::Kind::finished) continue;
+        const bool counted = e.linked && (e.status == rheo::JobStatus::pending ||
+                                          e.status == rheo::JobStatus::running);
+        if (!counted) to_run.push_back(rheo::remaining_job(campaign.jobs[k]));
       }
       summary["remaining"] = remaining_cost(campaign, store.get(), id, to_run);
       for (const auto& e : entries) {
@@ -295,7 +288,7 @@ json placement_and_cost(const rheo::Store& store, std::int64_t id) {
   if (!source) return nullptr;
   std::optional<rheo::Campaign> campaign;
   try {
-    campaign = rheo::campaign_from_json(json::parse(source->first), source->second);
+    campaign = rheo::campaign_states_from_json(json::parse(source->first), source->second);
   } catch (const std::exception&) {
     return nullptr;
   }
@@ -317,10 +310,9 @@ json placement_and_cost(const rheo::Store& store, std::int64_t id) {
                        {"probes", p.probes},
                        {"reason", p.reason}});
   }
-  return {
-      {"targets", targets},
-      {"remaining", remaining_cost(*campaign, &store, id,
-                                   remaining_jobs(store.runnable_jobs(id, /*with_spec=*/false)))}};
+  std::vector<rheo::RemainingJob> runnable;
+  for (const auto& point : store.runnable_points(id)) runnable.push_back(rheo::remaining_job(point));
+  return {{"targets", targets}, {"remaining", remaining_cost(*campaign, &store, id, runnable)}};
 }
 
 void print_placement_and_cost(const json& extra) {

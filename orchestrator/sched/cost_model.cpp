@@ -192,10 +192,14 @@ RemainingJob remaining_job(const PlannedJob& job) {
   return {job.spec.P, job.spec.N, job.spec.mu_ext, job.spec.run.min_steps, job.spec.run.max_steps};
 }
 
-RemainingJob remaining_job(const JobRow& row) {
+RemainingJob remaining_job(const RunnablePoint& point) {
   const RunParams defaults;
-  return {row.P, row.N, row.mu_ext, row.min_steps > 0 ? row.min_steps : defaults.min_steps,
-          row.max_steps > 0 ? row.max_steps : defaults.max_steps};
+  return {point.P,
+          point.N,
+          point.mu_ext,
+          point.min_steps > 0 ? point.min_steps : defaults.min_steps,
+          point.max_steps > 0 ? point.max_steps : defaults.max_steps,
+          point.jobs};
 }
 
 CostEstimate estimate_remaining(const Campaign& campaign, const CostModel& model,
@@ -204,15 +208,15 @@ CostEstimate estimate_remaining(const Campaign& campaign, const CostModel& model
   CostEstimate estimate;
   const double speed = model.particle_steps_per_core_second();
   // Ranks share a run's particle-steps: its core time does not depend on them.
-  auto add = [&](double N, double steps, double max_steps) {
-    estimate.particle_steps += N * steps;
-    estimate.core_seconds += N * steps / speed;
-    estimate.upper_bound_core_seconds += N * max_steps / speed;
+  auto add = [&](double N, double steps, double max_steps, double runs = 1) {
+    estimate.particle_steps += runs * N * steps;
+    estimate.core_seconds += runs * N * steps / speed;
+    estimate.upper_bound_core_seconds += runs * N * max_steps / speed;
   };
   for (const RemainingJob& job : runnable) {
-    ++estimate.jobs;
+    estimate.jobs += static_cast<std::size_t>(job.jobs);
     add(double(job.N), model.expected_steps(job.P, job.N, job.mu_ext, job.min_steps, job.max_steps),
-        double(job.max_steps));
+        double(job.max_steps), double(job.jobs));
   }
   for (const CampaignState& state : campaign.states) {
     auto record_of = [&](const std::string& kind, double target) -> const PlacementRecord* {

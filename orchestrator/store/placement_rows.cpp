@@ -118,9 +118,11 @@ std::vector<CostSample> Store::cost_samples(std::int64_t campaign_id) const {
   sql::Statement stmt(db_,
                       "SELECT j.P, j.N, j.mu_ext, j.status, r.steps, r.wall_s, "
                       "coalesce(json_extract(j.spec, '$.mpi_ranks'), 1), r.\"I\", r.strain "
-                      "FROM campaign_jobs cj JOIN jobs j ON j.job_id = cj.job_id "
-                      "JOIN results r ON r.job_id = j.job_id "
-                      "WHERE cj.campaign_id = ? ORDER BY j.P, j.N, j.mu_ext");
+                      // From the results outward (CROSS JOIN fixes the order): the cost is
+                      // the finished runs', not the campaign's 10^5 jobs'.
+                      "FROM results r CROSS JOIN campaign_jobs cj CROSS JOIN jobs j "
+                      "WHERE cj.campaign_id = ? AND cj.job_id = r.job_id AND j.job_id = r.job_id "
+                      "ORDER BY j.P, j.N, j.mu_ext");
   stmt.bind(1, campaign_id);
   std::vector<CostSample> out;
   while (stmt.step()) {

@@ -28,6 +28,7 @@ extern const char* const store_migration_v3;
 extern const char* const store_migration_v4;
 extern const char* const store_migration_v5;
 extern const char* const store_migration_v6;
+extern const char* const store_migration_v7;
 extern const char* const store_views;
 }  // namespace rheo::embedded
 
@@ -47,6 +48,7 @@ const char* const* const kMigrations[] = {
     &embedded::store_migration_v4,
     &embedded::store_migration_v5,
     &embedded::store_migration_v6,
+    &embedded::store_migration_v7,
 };
 // clang-format on
 constexpr int kCurrentVersion = static_cast<int>(std::size(kMigrations));
@@ -456,29 +458,38 @@ std::vector<PlanEntry> Store::plan(const Campaign& campaign) const {
   std::vector<PlanEntry> entries;
   entries.reserve(campaign.jobs.size());
   // The jobs already linked to the campaign in one scan; any other job by its key.
-  std::unordered_map<std::string, std::pair<std::string, std::int64_t>> linked;
+  struct Linked {
+    std::string status;
+    std::int64_t attempts = 0;
+    bool in_campaign = false;
+  };
+  std::unordered_map<std::string, Linked> linked;
   {
     Statement scan(db_,
-                   "SELECT j.job_id, j.status, j.attempts FROM campaigns c JOIN campaign_jobs cj "
-                   "ON cj.campaign_id = c.campaign_id JOIN jobs j ON j.job_id = cj.job_id "
-                   "WHERE c.name = ?");
+                   "SELECT j.job_id, j.status, j.attempts, cj.in_campaign FROM campaigns c "
+                   "JOIN campaign_jobs cj ON cj.campaign_id = c.campaign_id "
+                   "JOIN jobs j ON j.job_id = cj.job_id WHERE c.name = ?");
     scan.bind(1, campaign.name);
-    while (scan.step()) linked.emplace(scan.text(0), std::make_pair(scan.text(1), scan.int64(2)));
+    linked.reserve(campaign.jobs.size());
+    while (scan.step()) {
+      linked.emplace(scan.text(0), Linked{scan.text(1), scan.int64(2), scan.int64(3) == 1});
+    }
   }
   Statement stmt(db_, "SELECT status, attempts FROM jobs WHERE job_id = ?");
   for (const PlannedJob& planned : campaign.jobs) {
     PlanEntry entry{planned.job_id, PlanEntry::Kind::new_job, JobStatus::pending};
-    std::optional<std::pair<std::string, std::int64_t>> found;
+    std::optional<Linked> found;
     if (const auto it = linked.find(planned.job_id); it != linked.end()) {
       found = it->second;
+      entry.linked = it->second.in_campaign;
     } else {
       stmt.bind(1, planned.job_id);
-      if (stmt.step()) found = std::make_pair(stmt.text(0), stmt.int64(1));
+      if (stmt.step()) found = Linked{stmt.text(0), stmt.int64(1), false};
       stmt.reset();
     }
     if (found) {
-      entry.status = job_status_from_string(found->first);
-      const std::int64_t attempts = found->second;
+      entry.status = job_status_from_string(found->status);
+      const std::int64_t attempts = found->attempts;
       if (entry.status == JobStatus::failed) {
         entry.kind = PlanEntry::Kind::rerun;
       } else if (is_terminal(entry.status)) {
@@ -566,6 +577,20 @@ std::vector<JobRow> Store::runnable_jobs(std::int64_t campaign_id, bool with_spe
   std::vector<JobRow> rows;
   while (stmt.step()) rows.push_back(read_job(stmt));
   return rows;
+}
+
+std::vector<RunnablePoint> Store::runnable_points(std::int64_t campaign_id) const {
+  Statement stmt(db_,
+                 "SELECT P, N, mu_ext, min_steps, max_steps, sum(jobs) FROM job_counts "
+                 "WHERE campaign_id = ? AND in_campaign = 1 AND status IN ('pending', 'running') "
+                 "GROUP BY P, N, mu_ext, min_steps, max_steps ORDER BY P, N, mu_ext");
+  stmt.bind(1, campaign_id);
+  std::vector<RunnablePoint> points;
+  while (stmt.step()) {
+    points.push_back({stmt.real(0), stmt.int64(1), stmt.real(2), stmt.int64(3), stmt.int64(4),
+                      stmt.int64(5)});
+  }
+  return points;
 }
 
 std::optional<JobRow> Store::job(const std::string& job_id) const {
@@ -992,8 +1017,9 @@ StatusSummary Store::status() const {
   std::map<std::int64_t, std::size_t> index_of_campaign;
   Statement list(db_,
                  "SELECT campaign_id, name, file, updated_at, "
-                 "(SELECT count(*) FROM campaign_jobs cj WHERE cj.campaign_id = c.campaign_id "
-                 "AND cj.in_campaign = 0) FROM campaigns c ORDER BY campaign_id");
+                 "(SELECT coalesce(sum(jobs), 0) FROM job_counts k "
+                 "WHERE k.campaign_id = c.campaign_id AND k.in_campaign = 0) "
+                 "FROM campaigns c ORDER BY campaign_id");
   while (list.step()) {
     index_of_campaign[list.int64(0)] = summary.campaigns.size();
     StatusSummary::Campaign& campaign = summary.campaigns.emplace_back();
@@ -1007,12 +1033,11 @@ StatusSummary Store::status() const {
     return summary.campaigns[index_of_campaign.at(id)];
   };
 
+  // The trigger-kept counts (db/migrations/007_job_counts.sql), not a join over every job.
   Statement counts(db_,
-                   "SELECT cj.campaign_id, cj.state_index, j.P, j.N, j.status, count(*) "
-                   "FROM campaign_jobs cj JOIN jobs j ON j.job_id = cj.job_id "
-                   "WHERE cj.in_campaign = 1 "
-                   "GROUP BY cj.campaign_id, cj.state_index, j.P, j.N, j.status "
-                   "ORDER BY cj.campaign_id, cj.state_index, j.P, j.N");
+                   "SELECT campaign_id, state_index, P, N, status, sum(jobs) FROM job_counts "
+                   "WHERE in_campaign = 1 GROUP BY campaign_id, state_index, P, N, status "
+                   "ORDER BY campaign_id, state_index, P, N");
   while (counts.step()) {
     auto& campaign = campaign_of(counts.int64(0));
     const std::int64_t state_index = counts.int64(1);

@@ -414,3 +414,23 @@ TEST(CostModel, StrainNotStepsCarriesOverToAnotherPressure) {
   EXPECT_NEAR(at_1e5, 2 * std::pow(0.02, -0.2) * per_strain / (0.02 * std::sqrt(1e-5)),
               0.01 * at_1e5);
 }
+
+TEST(CostModel, APointOfAlikeJobsCostsItsJobsTimesOne) {
+  Campaign campaign;  // no placement: only the runnable jobs count
+  const CostModel model({});
+  const RemainingJob one{1e-4, 1000, 0.3, 1000, 50000, 1};
+  RemainingJob seven = one;
+  seven.jobs = 7;
+  const CostEstimate single = estimate_remaining(campaign, model, {one}, {});
+  const CostEstimate grouped = estimate_remaining(campaign, model, {seven}, {});
+  const CostEstimate listed = estimate_remaining(campaign, model, std::vector(7, one), {});
+  EXPECT_EQ(grouped.jobs, 7u);
+  EXPECT_GT(single.core_seconds, 0);
+  EXPECT_DOUBLE_EQ(grouped.core_seconds, listed.core_seconds);
+  EXPECT_DOUBLE_EQ(grouped.particle_steps, 7 * single.particle_steps);
+  EXPECT_DOUBLE_EQ(grouped.upper_bound_core_seconds, listed.upper_bound_core_seconds);
+  const RunnablePoint point{1e-4, 1000, 0.3, 0, 0, 4};  // no step range in the spec
+  const RemainingJob from_point = remaining_job(point);
+  EXPECT_EQ(from_point.jobs, 4);
+  EXPECT_EQ(from_point.max_steps, RunParams{}.max_steps);
+}

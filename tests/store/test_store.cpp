@@ -67,6 +67,15 @@ Campaign make_campaign(const std::string& name, const std::vector<StateSpec>& st
   return campaign;
 }
 
+/// Rows of job_counts that a recount from the jobs and their links does not give, both ways.
+constexpr const char* kJobCountsMismatches =
+    "WITH recount AS (SELECT cj.campaign_id, cj.state_index, cj.in_campaign, j.P, j.N, j.mu_ext, "
+    "coalesce(json_extract(j.spec, '$.run.min_steps'), 0), "
+    "coalesce(json_extract(j.spec, '$.run.max_steps'), 0), j.status, count(*) "
+    "FROM campaign_jobs cj JOIN jobs j ON j.job_id = cj.job_id GROUP BY 1, 2, 3, 4, 5, 6, 7, 8, 9) "
+    "SELECT count(*) FROM (SELECT * FROM recount EXCEPT SELECT * FROM job_counts "
+    "UNION ALL SELECT * FROM job_counts EXCEPT SELECT * FROM recount)";
+
 class StoreTest : public ::testing::Test {
  protected:
   void SetUp() override {
@@ -160,7 +169,7 @@ class StoreTest : public ::testing::Test {
 TEST_F(StoreTest, FreshDatabaseIsCurrentWalWithForeignKeys) {
   auto store = open_rw();
   EXPECT_EQ(store->schema_version(), Store::current_schema_version());
-  EXPECT_EQ(Store::current_schema_version(), 6);
+  EXPECT_EQ(Store::current_schema_version(), 7);
   EXPECT_EQ(count(*store, "PRAGMA foreign_keys"), 1);
   sqlite3_stmt* stmt = nullptr;
   sqlite3_prepare_v2(store->handle(), "PRAGMA journal_mode", -1, &stmt, nullptr);
@@ -189,6 +198,10 @@ TEST_F(StoreTest, UpgradesAVersion1DatabaseInPlace) {
                            "'/x/old', 'then');"
                            "INSERT INTO attempts (job_id, started_at, executor) VALUES "
                            "('old', 'then', 'local');"
+                           "INSERT INTO campaigns (name, source, hash, created_at, updated_at) "
+                           "VALUES ('c', '{}', '0', 'then', 'then');"
+                           "INSERT INTO campaign_jobs (campaign_id, job_id, state_index) "
+                           "VALUES (1, 'old', 0);"
                            "PRAGMA user_version = 1;",
                            nullptr, nullptr, nullptr),
               SQLITE_OK)
@@ -205,6 +218,8 @@ TEST_F(StoreTest, UpgradesAVersion1DatabaseInPlace) {
   store->record_worker_hello(attempts[0].attempt_id, "rheosweep-worker 0.1", "2Aug2023");
   EXPECT_EQ(count(*store, "SELECT count(*) FROM attempts WHERE lammps_version = '2Aug2023'"), 1);
   EXPECT_EQ(count(*store, "SELECT count(*) FROM runs"), 1);
+  EXPECT_EQ(count(*store, "SELECT sum(jobs) FROM job_counts"), 1);  // counted by 007
+  EXPECT_EQ(count(*store, kJobCountsMismatches), 0);
   EXPECT_EQ(store->integrity_check(), "ok");
 }
 
@@ -953,6 +968,80 @@ TEST_F(StoreTest, StatusCountsPerCampaignAndStateWithRunningAndFailures) {
   // The same summary from a read-only store (what `rheosweep status` opens).
   store.reset();
   EXPECT_EQ(open_ro()->status(), status);
+}
+
+TEST_F(StoreTest, JobCountsFollowEverySyncAttemptResultAndRelink) {
+  auto store = open_rw();
+  auto first = make_campaign("c", {{1e-4, 300, {0.2, 0.3}}, {1e-3, 1000, {0.2}}}, 3);
+  for (auto& job : first.jobs) job.spec.run.max_steps = 4000 + 1000 * job.realization;
+  const std::int64_t id = store->sync_campaign(first, dir_);
+  EXPECT_EQ(count(*store, kJobCountsMismatches), 0);
+  EXPECT_EQ(count(*store, "SELECT sum(jobs) FROM job_counts"), 9);
+
+  finish(*store, first.jobs[0].job_id, "done");
+  finish(*store, first.jobs[1].job_id, "arrested");
+  const std::int64_t failed = store->begin_attempt(first.jobs[2].job_id, "local", "h", 1, "");
+  store->end_attempt(failed, 1, "failed", "boom", JobStatus::failed);
+  const std::int64_t left = store->begin_attempt(first.jobs[3].job_id, "local", "h", 2, "");
+  EXPECT_EQ(count(*store, kJobCountsMismatches), 0);
+  store->end_attempt(left, 75, "checkpointed", "", JobStatus::pending);
+  EXPECT_EQ(count(*store, kJobCountsMismatches), 0);
+
+  // Runnable points: the 9 jobs less the 3 finished or failed, one row per point and range.
+  std::int64_t runnable = 0;
+  for (const auto& point : store->runnable_points(id)) {
+    EXPECT_GT(point.jobs, 0);
+    EXPECT_GE(point.max_steps, 4000);
+    runnable += point.jobs;
+  }
+  EXPECT_EQ(runnable, 6);
+  EXPECT_EQ(static_cast<std::size_t>(runnable), store->runnable_jobs(id).size());
+
+  // A resync re-queues the failed job; a second campaign shares a job; a protocol change drops
+  // every job of the first campaign (in_campaign 0) and links new ones.
+  store->sync_campaign(first, dir_);
+  const auto other = make_campaign("other", {{1e-4, 300, {0.2}}}, 1);
+  store->sync_campaign(other, dir_);
+  EXPECT_EQ(count(*store, kJobCountsMismatches), 0);
+  const auto changed = make_campaign("c", {{1e-4, 300, {0.2, 0.3}}}, 2, 0.01);
+  store->sync_campaign(changed, dir_);
+  EXPECT_EQ(count(*store, kJobCountsMismatches), 0);
+  EXPECT_EQ(count(*store, "SELECT sum(jobs) FROM job_counts WHERE campaign_id = " +
+                              std::to_string(id) + " AND in_campaign = 0"),
+            9);
+  finish(*store, first.jobs[4].job_id, "done");  // dropped from the campaign, still counted
+  EXPECT_EQ(count(*store, kJobCountsMismatches), 0);
+  EXPECT_EQ(count(*store, "SELECT count(*) FROM job_counts WHERE jobs <= 0"), 0);
+
+  // Deleting a campaign (its links cascade) takes its rows away.
+  sqlite3_exec(store->handle(), "DELETE FROM campaigns WHERE name = 'other'", nullptr, nullptr,
+               nullptr);
+  EXPECT_EQ(count(*store, kJobCountsMismatches), 0);
+
+  // The status summary reads these counts; it agrees with the jobs.
+  const StatusSummary status = store->status();
+  ASSERT_EQ(status.campaigns.size(), 1u);
+  EXPECT_EQ(status.campaigns[0].jobs, 4);
+  EXPECT_EQ(status.campaigns[0].dropped_jobs, 9);
+}
+
+TEST_F(StoreTest, PlanMarksTheJobsLinkedToTheCampaignNow) {
+  auto store = open_rw();
+  const auto first = make_campaign("c", {{1e-4, 300, {0.2, 0.3}}}, 1);
+  store->sync_campaign(first, dir_);
+  const auto other = make_campaign("other", {{1e-4, 300, {0.2, 0.3, 0.4}}}, 1);
+  // Jobs 0 and 1 are linked to "c"; the third of "other" is in the database, not in "c".
+  const auto entries = store->plan(other);
+  ASSERT_EQ(entries.size(), 3u);
+  EXPECT_FALSE(entries[0].linked);  // other's view: none linked to "other" yet
+  store->sync_campaign(other, dir_);
+  for (const auto& e : store->plan(other)) EXPECT_TRUE(e.linked) << e.job_id;
+  const auto shrunk = make_campaign("other", {{1e-4, 300, {0.2}}}, 1);
+  store->sync_campaign(shrunk, dir_);
+  const auto again = store->plan(other);  // 0.3 and 0.4 were dropped from "other"
+  EXPECT_TRUE(again[0].linked);
+  EXPECT_FALSE(again[1].linked);
+  EXPECT_FALSE(again[2].linked);
 }
 
 // --- concurrency and crashes -------------------------------------------------------------

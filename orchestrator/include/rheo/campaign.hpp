@@ -105,6 +105,11 @@ Campaign load_campaign(const std::filesystem::path& file);
 /// Same from an in-memory document; SOURCE names it in errors.
 Campaign campaign_from_json(const nlohmann::json& doc, const std::string& source);
 
+/// Same without expanding the jobs (Campaign::jobs stays empty; the validation of the states
+/// is the same): for readers of a synced campaign that need its states and settings only, such
+/// as `status`, where expanding 10^5 job identities would take most of the time.
+Campaign campaign_states_from_json(const nlohmann::json& doc, const std::string& source);
+
 /// Same from the text of a campaign file (syntax errors are reported as line:column).
 Campaign campaign_from_text(const std::string& text, const std::string& source);
 

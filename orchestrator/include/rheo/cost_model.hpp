@@ -59,18 +59,18 @@ struct CostEstimate {
   double upper_bound_core_seconds = 0;  ///< the same at max_steps for every run
 };
 
-/// A job still to run, as the cost model sees it.
+/// JOBS alike jobs still to run, as the cost model sees them.
 struct RemainingJob {
   double P = 0;
   std::int64_t N = 0;
   double mu_ext = 0;
   std::int64_t min_steps = 0, max_steps = 0;
+  std::int64_t jobs = 1;
 };
 /// The job of a campaign (its typed spec).
 RemainingJob remaining_job(const PlannedJob& job);
-/// The job of a database row (JobRow::min_steps/max_steps, read from its stored spec; the
-/// defaults where the spec has none).
-RemainingJob remaining_job(const JobRow& row);
+/// The jobs of a runnable point (the defaults where the spec has no step range).
+RemainingJob remaining_job(const RunnablePoint& point);
 
 /// Remaining cost of CAMPAIGN: RUNNABLE jobs, and for each I target or boundary that is still
 /// searching (PLACEMENTS; none recorded means not started), the runs expected_placement_runs

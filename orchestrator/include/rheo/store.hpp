@@ -77,6 +77,7 @@ struct PlanEntry {
   std::string job_id;
   enum class Kind { new_job, finished, rerun, resume } kind;
   JobStatus status = JobStatus::pending;  ///< current status when known
+  bool linked = false;  ///< in the database and linked to this campaign now (in_campaign 1)
 };
 
 /// A recorded result as the reanalysis needs it.
@@ -102,6 +103,16 @@ struct PlacementJobRow {
   std::string role = "grid";  ///< grid, probe, realization or arrest (placement_jobs)
   double target = 0;
   bool in_campaign = false;  ///< linked to the campaign now
+};
+
+/// Runnable jobs (pending, or running left over) of one campaign at one point and step range.
+/// min_steps and max_steps are the jobs' spec values, 0 where the spec has none.
+struct RunnablePoint {
+  double P = 0;
+  std::int64_t N = 0;
+  double mu_ext = 0;
+  std::int64_t min_steps = 0, max_steps = 0;
+  std::int64_t jobs = 0;
 };
 
 /// One finished run as the cost model sees it (Store::cost_samples).
@@ -237,6 +248,9 @@ class Store {
   /// Jobs of the campaign that still need work (pending, or running left over), most costly first.
   /// Without WITH_SPEC, JobRow::spec stays null (`run` reads it per job at launch, job()).
   std::vector<JobRow> runnable_jobs(std::int64_t campaign_id, bool with_spec = true) const;
+  /// What runnable_jobs holds, counted per point: its jobs alike for the cost model, read from
+  /// the trigger-kept counts in milliseconds at 10^5 jobs.
+  std::vector<RunnablePoint> runnable_points(std::int64_t campaign_id) const;
   std::optional<JobRow> job(const std::string& job_id) const;
   /// The campaign document (JSON text) and file name as last synced.
   std::optional<std::pair<std::string, std::string>> campaign_source(
