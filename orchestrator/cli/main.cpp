@@ -311,7 +311,8 @@ json placement_and_cost(const rheo::Store& store, std::int64_t id) {
                        {"reason", p.reason}});
   }
   std::vector<rheo::RemainingJob> runnable;
-  for (const auto& point : store.runnable_points(id)) runnable.push_back(rheo::remaining_job(point));
+  for (const auto& point : store.runnable_points(id))
+    runnable.push_back(rheo::remaining_job(point));
   return {{"targets", targets}, {"remaining", remaining_cost(*campaign, &store, id, runnable)}};
 }
 

@@ -587,8 +587,8 @@ std::vector<RunnablePoint> Store::runnable_points(std::int64_t campaign_id) cons
   stmt.bind(1, campaign_id);
   std::vector<RunnablePoint> points;
   while (stmt.step()) {
-    points.push_back({stmt.real(0), stmt.int64(1), stmt.real(2), stmt.int64(3), stmt.int64(4),
-                      stmt.int64(5)});
+    points.push_back(
+        {stmt.real(0), stmt.int64(1), stmt.real(2), stmt.int64(3), stmt.int64(4), stmt.int64(5)});
   }
   return points;
 }
