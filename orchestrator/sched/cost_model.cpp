@@ -93,26 +93,53 @@ CostModel::CostModel(std::vector<CostSample> finished)
     ++calibration_runs_;
   }
   if (calibration_runs_ > 0 && core_seconds > 0) speed_ = particle_steps / core_seconds;
+
+  std::map<double, std::vector<std::pair<double, double>>> same_P;
+  std::vector<std::pair<double, double>> all, strains;
+  std::vector<std::array<double, 3>> in_I_and_P;
+  std::vector<double> steps_per_strain_unit;  // steps x I x sqrt(P) / strain, one per run
+  std::vector<double> arrested_steps;
+  for (const auto& run : finished_) {
+    OfState& state = by_state_[{run.P, run.N}];
+    if (run.status == JobStatus::arrested) {
+      state.largest_arrested = std::max(state.largest_arrested, run.mu_ext);
+      if (run.steps > 0) arrested_steps.push_back(double(run.steps));
+    }
+    if (run.status == JobStatus::done && run.I && *run.I > 0) {
+      state.flowing.emplace_back(run.mu_ext, std::pow(*run.I, kSecantExponent));
+    }
+    if (run.status != JobStatus::done || !run.I || !(*run.I > 0) || run.steps <= 0) continue;
+    const std::pair<double, double> xy{std::log(*run.I), std::log(double(run.steps))};
+    all.push_back(xy);
+    same_P[run.P].push_back(xy);
+    if (run.P > 0) in_I_and_P.push_back({xy.first, std::log(run.P), xy.second});
+    if (run.strain && *run.strain > 0 && run.P > 0) {
+      strains.emplace_back(std::log(*run.I), std::log(*run.strain));
+      steps_per_strain_unit.push_back(double(run.steps) * *run.I * std::sqrt(run.P) / *run.strain);
+    }
+  }
+  for (auto& [P, state] : by_state_) std::sort(state.flowing.begin(), state.flowing.end());
+  for (const auto& [P, xy] : same_P) by_pressure_[P] = {log_fit(xy), xy.front().second};
+  in_I_and_P_fit_ = log_fit_in_I_and_P(in_I_and_P);
+  strain_fit_ = log_fit(strains);
+  if (!strains.empty()) first_ln_strain_ = strains.front().second;
+  if (!steps_per_strain_unit.empty()) median_steps_per_strain_unit_ = median(steps_per_strain_unit);
+  all_fit_ = log_fit(all);
+  if (!all.empty()) first_ln_steps_ = all.front().second;
+  if (!arrested_steps.empty()) median_arrested_steps_ = median(arrested_steps);
 }
 
 std::optional<double> CostModel::expected_I(double P, std::int64_t N, double mu_ext) const {
-  std::vector<std::pair<double, double>> flowing;  // (mu_ext, I^0.45)
-  double largest_arrested = -1;
-  for (const auto& run : finished_) {
-    if (run.P != P || run.N != N) continue;
-    if (run.status == JobStatus::arrested)
-      largest_arrested = std::max(largest_arrested, run.mu_ext);
-    if (run.status == JobStatus::done && run.I && *run.I > 0) {
-      flowing.emplace_back(run.mu_ext, std::pow(*run.I, kSecantExponent));
-    }
-  }
-  if (mu_ext <= largest_arrested) return std::nullopt;
+  static const OfState kNone;
+  const auto found = by_state_.find({P, N});
+  const OfState& state = found == by_state_.end() ? kNone : found->second;
+  const auto& flowing = state.flowing;  // (mu_ext, I^0.45), sorted
+  if (mu_ext <= state.largest_arrested) return std::nullopt;
   if (flowing.empty()) {
     // The initial guess mu_ext = 0.1 + 0.4 I_paper^0.45, inverted; I = 4 I_paper.
     if (mu_ext <= 0.1) return std::nullopt;
     return 4.0 * std::pow((mu_ext - 0.1) / 0.4, 1.0 / kSecantExponent);
   }
-  std::sort(flowing.begin(), flowing.end());
   if (flowing.size() == 1) {
     // Slope of the initial guess: d mu / d I_paper^0.45 = 0.4, d I^0.45 = 4^0.45 d I_paper^0.45.
     const double u =
@@ -130,46 +157,36 @@ std::optional<double> CostModel::expected_I(double P, std::int64_t N, double mu_
 
 double CostModel::expected_steps_at_I(double P, double I, std::int64_t min_steps,
                                       std::int64_t max_steps) const {
-  std::vector<std::pair<double, double>> same_P, all, strains;
-  std::vector<std::array<double, 3>> in_I_and_P;
-  std::vector<double> steps_per_strain_unit;  // steps x I x sqrt(P) / strain, one per run
-  for (const auto& run : finished_) {
-    if (run.status != JobStatus::done || !run.I || !(*run.I > 0) || run.steps <= 0) continue;
-    const std::pair<double, double> xy{std::log(*run.I), std::log(double(run.steps))};
-    all.push_back(xy);
-    if (run.P == P) same_P.push_back(xy);
-    if (run.P > 0) in_I_and_P.push_back({xy.first, std::log(run.P), xy.second});
-    if (run.strain && *run.strain > 0 && run.P > 0) {
-      strains.emplace_back(std::log(*run.I), std::log(*run.strain));
-      steps_per_strain_unit.push_back(double(run.steps) * *run.I * std::sqrt(run.P) / *run.strain);
-    }
-  }
-  if (const auto fit = log_fit(same_P)) {
-    return clamp_steps(std::exp(fit->first + fit->second * std::log(I)), min_steps, max_steps);
+  const auto at_P = by_pressure_.find(P);
+  const bool any_at_P = at_P != by_pressure_.end();
+  if (any_at_P && at_P->second.fit) {
+    const LineFit& fit = *at_P->second.fit;
+    return clamp_steps(std::exp(fit.first + fit.second * std::log(I)), min_steps, max_steps);
   }
   // Runs at two pressures or more: how the steps grow as P falls is measured, not assumed
   // (at I ~ 0.007 the correlation time in steps grew about as P^-1 from 1e-3 to 1e-5,
   // docs/benchmarks.md, faster than the P^-1/2 of the time scales).
-  if (const auto fit = log_fit_in_I_and_P(in_I_and_P)) {
-    const auto [a, b, c] = *fit;
+  if (in_I_and_P_fit_) {
+    const auto [a, b, c] = *in_I_and_P_fit_;
     return clamp_steps(std::exp(a + b * std::log(I) + c * std::log(P)), min_steps, max_steps);
   }
   // Another pressure's runs: the strain a run needs, not its steps, carries over. At fixed I
   // one unit of strain takes 1 / (I sqrt(P / rho_p) dt / dbar) steps (docs/physics.md), so
   // steps = strain(I) x K / (I sqrt(P)), K = steps I sqrt(P) / strain of the finished runs
   // (their median: the protocol's dbar sqrt(rho_p) / dt).
-  if (!steps_per_strain_unit.empty() && (!strains.empty()) && same_P.empty()) {
-    const auto fit = log_fit(strains);
-    const double strain =
-        fit ? std::exp(fit->first + fit->second * std::log(I)) : std::exp(strains[0].second);
-    return clamp_steps(strain * median(steps_per_strain_unit) / (I * std::sqrt(P)), min_steps,
+  if (median_steps_per_strain_unit_ && first_ln_strain_ && !any_at_P) {
+    const double strain = strain_fit_
+                              ? std::exp(strain_fit_->first + strain_fit_->second * std::log(I))
+                              : std::exp(*first_ln_strain_);
+    return clamp_steps(strain * *median_steps_per_strain_unit_ / (I * std::sqrt(P)), min_steps,
                        max_steps);
   }
-  if (!same_P.empty()) return clamp_steps(std::exp(same_P[0].second), min_steps, max_steps);
-  if (const auto fit = log_fit(all)) {
-    return clamp_steps(std::exp(fit->first + fit->second * std::log(I)), min_steps, max_steps);
+  if (any_at_P) return clamp_steps(std::exp(at_P->second.first_ln_steps), min_steps, max_steps);
+  if (all_fit_) {
+    return clamp_steps(std::exp(all_fit_->first + all_fit_->second * std::log(I)), min_steps,
+                       max_steps);
   }
-  if (!all.empty()) return clamp_steps(std::exp(all[0].second), min_steps, max_steps);
+  if (first_ln_steps_) return clamp_steps(std::exp(*first_ln_steps_), min_steps, max_steps);
   return static_cast<double>(max_steps);
 }
 
@@ -178,12 +195,8 @@ double CostModel::expected_steps(double P, std::int64_t N, double mu_ext, std::i
   if (finished_.empty()) return static_cast<double>(max_steps);
   const auto I = expected_I(P, N, mu_ext);
   if (!I) {
-    std::vector<double> arrested;
-    for (const auto& run : finished_) {
-      if (run.status == JobStatus::arrested && run.steps > 0) arrested.push_back(double(run.steps));
-    }
-    return arrested.empty() ? static_cast<double>(min_steps)
-                            : clamp_steps(median(arrested), min_steps, max_steps);
+    return median_arrested_steps_ ? clamp_steps(*median_arrested_steps_, min_steps, max_steps)
+                                  : static_cast<double>(min_steps);
   }
   return expected_steps_at_I(P, *I, min_steps, max_steps);
 }

@@ -16,9 +16,12 @@
 //   not carry over between pressures and strains do, at the least). A mu_ext at or below the
 //   state's largest arrested mu_ext costs the median steps of the arrested runs. Always within
 //   [min_steps, max_steps]; max_steps when nothing has finished.
+#include <array>
 #include <cstdint>
+#include <map>
 #include <optional>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "rheo/campaign.hpp"
@@ -45,9 +48,33 @@ class CostModel {
                              std::int64_t max_steps) const;
 
  private:
+  /// ln(steps) = first + second ln(I).
+  using LineFit = std::pair<double, double>;
+  /// The done runs at one pressure, in ln(I), ln(steps).
+  struct AtPressure {
+    std::optional<LineFit> fit;
+    double first_ln_steps = 0;  ///< of the first such run
+  };
+  /// The finished runs of one (P, N) state, for expected_I.
+  struct OfState {
+    std::vector<std::pair<double, double>> flowing;  ///< (mu_ext, I^0.45), sorted
+    double largest_arrested = -1;
+  };
+
   std::vector<CostSample> finished_;
   double speed_;
   std::size_t calibration_runs_ = 0;
+  // Fitted once from finished_ (a status at 10^4 finished runs and 10^4 points would refit
+  // them 10^4 times): the calls below only evaluate them.
+  std::map<double, AtPressure> by_pressure_;
+  std::map<std::pair<double, std::int64_t>, OfState> by_state_;
+  std::optional<std::array<double, 3>> in_I_and_P_fit_;
+  std::optional<LineFit> strain_fit_;
+  std::optional<double> first_ln_strain_;
+  std::optional<double> median_steps_per_strain_unit_;
+  std::optional<LineFit> all_fit_;
+  std::optional<double> first_ln_steps_;
+  std::optional<double> median_arrested_steps_;
 };
 
 /// What is left of a campaign.
