@@ -16,7 +16,8 @@ samples=${3:-0}
 rheosweep=$(realpath "$build/orchestrator/cli/rheosweep")
 [[ -x $rheosweep ]] || rheosweep=$(realpath "$build/rheosweep")
 work=$(mktemp -d)
-trap 'rm -rf "$work"' EXIT
+# KEEP=1 keeps the databases (the folder is printed).
+if [[ -n ${KEEP:-} ]]; then echo "work folder: $work"; else trap 'rm -rf "$work"' EXIT; fi
 
 # 100 states x 100 mu_ext x (jobs / 10000) realizations.
 realizations=$(( jobs / 10000 ))
