@@ -22,7 +22,7 @@ rheo_embed_text(rheo_store_sql store_migration_v5
 rheo_embed_text(rheo_store_sql store_migration_v6
                 ${PROJECT_SOURCE_DIR}/db/migrations/006_isotropic.sql)
 rheo_embed_text(rheo_store_sql store_migration_v7
-                ${PROJECT_SOURCE_DIR}/db/migrations/007_job_counts.sql)
+                ${PROJECT_SOURCE_DIR}/db/migrations/007_counts.sql)
 rheo_embed_text(rheo_store_sql store_views ${PROJECT_SOURCE_DIR}/db/views.sql)
 target_sources(rheo_core PRIVATE $<TARGET_OBJECTS:rheo_store_sql>)
 # Hardening (issue 8): safe output files, result validation, read-only opening.

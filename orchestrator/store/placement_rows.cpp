@@ -116,13 +116,13 @@ std::optional<std::pair<std::string, std::string>> Store::campaign_source(
 
 std::vector<CostSample> Store::cost_samples(std::int64_t campaign_id) const {
   sql::Statement stmt(db_,
-                      "SELECT j.P, j.N, j.mu_ext, j.status, r.steps, r.wall_s, "
-                      "coalesce(json_extract(j.spec, '$.mpi_ranks'), 1), r.\"I\", r.strain "
-                      // From the results outward (CROSS JOIN fixes the order): the cost is
+                      // The trigger-kept narrow copy of each result (007_counts.sql),
+                      // from the results outward (CROSS JOIN fixes the order): the cost is
                       // the finished runs', not the campaign's 10^5 jobs'.
-                      "FROM results r CROSS JOIN campaign_jobs cj CROSS JOIN jobs j "
-                      "WHERE cj.campaign_id = ? AND cj.job_id = r.job_id AND j.job_id = r.job_id "
-                      "ORDER BY j.P, j.N, j.mu_ext");
+                      "SELECT rc.P, rc.N, rc.mu_ext, rc.status, rc.steps, rc.wall_s, rc.ranks, "
+                      "rc.\"I\", rc.strain FROM run_costs rc CROSS JOIN campaign_jobs cj "
+                      "WHERE cj.campaign_id = ? AND cj.job_id = rc.job_id "
+                      "ORDER BY rc.P, rc.N, rc.mu_ext");
   stmt.bind(1, campaign_id);
   std::vector<CostSample> out;
   while (stmt.step()) {

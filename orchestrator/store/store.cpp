@@ -1033,7 +1033,7 @@ StatusSummary Store::status() const {
     return summary.campaigns[index_of_campaign.at(id)];
   };
 
-  // The trigger-kept counts (db/migrations/007_job_counts.sql), not a join over every job.
+  // The trigger-kept counts (db/migrations/007_counts.sql), not a join over every job.
   Statement counts(db_,
                    "SELECT campaign_id, state_index, P, N, status, sum(jobs) FROM job_counts "
                    "WHERE in_campaign = 1 GROUP BY campaign_id, state_index, P, N, status "

@@ -76,6 +76,14 @@ constexpr const char* kJobCountsMismatches =
     "SELECT count(*) FROM (SELECT * FROM recount EXCEPT SELECT * FROM job_counts "
     "UNION ALL SELECT * FROM job_counts EXCEPT SELECT * FROM recount)";
 
+/// Rows of run_costs that a recount from results and jobs does not give, both ways.
+constexpr const char* kRunCostsMismatches =
+    "WITH recount AS (SELECT r.job_id, j.P, j.N, j.mu_ext, "
+    "coalesce(json_extract(j.spec, '$.mpi_ranks'), 1), r.status, r.steps, r.wall_s, r.\"I\", "
+    "r.strain FROM results r JOIN jobs j ON j.job_id = r.job_id) "
+    "SELECT count(*) FROM (SELECT * FROM recount EXCEPT SELECT * FROM run_costs "
+    "UNION ALL SELECT * FROM run_costs EXCEPT SELECT * FROM recount)";
+
 class StoreTest : public ::testing::Test {
  protected:
   void SetUp() override {
@@ -219,6 +227,7 @@ TEST_F(StoreTest, UpgradesAVersion1DatabaseInPlace) {
   EXPECT_EQ(count(*store, "SELECT count(*) FROM attempts WHERE lammps_version = '2Aug2023'"), 1);
   EXPECT_EQ(count(*store, "SELECT count(*) FROM runs"), 1);
   EXPECT_EQ(count(*store, "SELECT sum(jobs) FROM job_counts"), 1);  // counted by 007
+  EXPECT_EQ(count(*store, kRunCostsMismatches), 0);
   EXPECT_EQ(count(*store, kJobCountsMismatches), 0);
   EXPECT_EQ(store->integrity_check(), "ok");
 }
@@ -1012,6 +1021,23 @@ TEST_F(StoreTest, JobCountsFollowEverySyncAttemptResultAndRelink) {
   finish(*store, first.jobs[4].job_id, "done");  // dropped from the campaign, still counted
   EXPECT_EQ(count(*store, kJobCountsMismatches), 0);
   EXPECT_EQ(count(*store, "SELECT count(*) FROM job_counts WHERE jobs <= 0"), 0);
+
+  // The cost model's rows follow the results, through a reanalysis-like update too.
+  EXPECT_EQ(count(*store, kRunCostsMismatches), 0);
+  EXPECT_EQ(count(*store, "SELECT count(*) FROM run_costs"), 3);
+  const auto costs = store->cost_samples(id);
+  ASSERT_EQ(costs.size(), 3u);
+  for (const auto& c : costs) {
+    EXPECT_EQ(c.steps, 50000);
+    EXPECT_DOUBLE_EQ(c.wall_s, 3.5);
+    EXPECT_EQ(c.ranks, 1);
+    EXPECT_EQ(c.strain, 12.5);
+  }
+  EXPECT_EQ(costs[0].P, 1e-4);  // by P, N, mu_ext
+  sqlite3_exec(store->handle(), "UPDATE results SET status = 'not_steady', steps = 7",
+               nullptr, nullptr, nullptr);
+  EXPECT_EQ(count(*store, kRunCostsMismatches), 0);
+  EXPECT_EQ(count(*store, "SELECT count(*) FROM run_costs WHERE steps = 7"), 3);
 
   // Deleting a campaign (its links cascade) takes its rows away.
   sqlite3_exec(store->handle(), "DELETE FROM campaigns WHERE name = 'other'", nullptr, nullptr,

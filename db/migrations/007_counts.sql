@@ -107,3 +107,53 @@ BEGIN
   ON CONFLICT (campaign_id, state_index, in_campaign, P, N, mu_ext, min_steps, max_steps, status)
   DO UPDATE SET jobs = jobs + 1;
 END;
+
+-- What the cost model reads of each result (Store::cost_samples), one narrow row per result,
+-- kept by triggers on `results` (and on the job's own columns): the estimate in `status` and
+-- `plan --db` reads these instead of looking up each finished job's row and spec (10^4 finished
+-- runs: 73 ms -> a few ms). ranks is the spec's $.mpi_ranks (1 if absent).
+CREATE TABLE run_costs (
+  job_id TEXT PRIMARY KEY,
+  P      REAL NOT NULL,
+  N      INTEGER NOT NULL,
+  mu_ext REAL NOT NULL,
+  ranks  INTEGER NOT NULL,
+  status TEXT NOT NULL,
+  steps  INTEGER,
+  wall_s REAL,
+  "I"    REAL,
+  strain REAL
+) WITHOUT ROWID;
+
+INSERT INTO run_costs
+  SELECT r.job_id, j.P, j.N, j.mu_ext, coalesce(json_extract(j.spec, '$.mpi_ranks'), 1),
+         r.status, r.steps, r.wall_s, r."I", r.strain
+  FROM results r JOIN jobs j ON j.job_id = r.job_id;
+
+CREATE TRIGGER run_costs_insert AFTER INSERT ON results BEGIN
+  INSERT OR REPLACE INTO run_costs
+    SELECT NEW.job_id, j.P, j.N, j.mu_ext, coalesce(json_extract(j.spec, '$.mpi_ranks'), 1),
+           NEW.status, NEW.steps, NEW.wall_s, NEW."I", NEW.strain
+    FROM jobs j WHERE j.job_id = NEW.job_id;
+END;
+
+CREATE TRIGGER run_costs_update AFTER UPDATE ON results BEGIN
+  DELETE FROM run_costs WHERE job_id = OLD.job_id;
+  INSERT OR REPLACE INTO run_costs
+    SELECT NEW.job_id, j.P, j.N, j.mu_ext, coalesce(json_extract(j.spec, '$.mpi_ranks'), 1),
+           NEW.status, NEW.steps, NEW.wall_s, NEW."I", NEW.strain
+    FROM jobs j WHERE j.job_id = NEW.job_id;
+END;
+
+CREATE TRIGGER run_costs_delete AFTER DELETE ON results BEGIN
+  DELETE FROM run_costs WHERE job_id = OLD.job_id;
+END;
+
+CREATE TRIGGER run_costs_job AFTER UPDATE OF P, N, mu_ext, spec ON jobs
+  WHEN OLD.P IS NOT NEW.P OR OLD.N IS NOT NEW.N OR OLD.mu_ext IS NOT NEW.mu_ext
+    OR OLD.spec IS NOT NEW.spec
+BEGIN
+  UPDATE run_costs SET P = NEW.P, N = NEW.N, mu_ext = NEW.mu_ext,
+                       ranks = coalesce(json_extract(NEW.spec, '$.mpi_ranks'), 1)
+  WHERE job_id = NEW.job_id;
+END;
