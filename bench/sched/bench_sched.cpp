@@ -5,10 +5,18 @@
 //     orchestrator (`rheosweep run -j SLOTS --worker rheosweep-fake-worker`), and the same
 //     worker commands under GNU parallel (`parallel -j SLOTS`), in the same run. For each, the
 //     makespan over the ideal (JOBS x SECONDS / SLOTS); the target for rheosweep is <= 1.05.
+//     Then the same makespans over the ideal that counts each worker's own process cost (its
+//     exec, start and exit: the fake worker run alone with 0 s, 20 times, measured first), and
+//     the launcher's own time per job: makespan x SLOTS / JOBS - SECONDS - process cost. Any
+//     launcher pays the process cost; only the last figure is the scheduler's.
 //
 // Usage: bench_sched [--campaign FILE] [--jobs 500] [--seconds 0.2] [--slots 2] [--keep DIR]
+#include <fcntl.h>
+#include <spawn.h>
+#include <sys/wait.h>
 #include <unistd.h>
 
+#include <cerrno>
 #include <chrono>
 #include <cstdio>
 #include <cstdlib>
@@ -17,6 +25,7 @@
 #include <iostream>
 #include <nlohmann/json.hpp>
 #include <string>
+#include <vector>
 
 #include "rheo/campaign.hpp"
 #include "rheo/job_spec.hpp"
@@ -41,6 +50,32 @@ std::string quote(const std::string& s) {
 int shell(const std::string& command) {
   const int rc = std::system(command.c_str());
   return WIFEXITED(rc) ? WEXITSTATUS(rc) : 128 + WTERMSIG(rc);
+}
+
+extern "C" char** environ;
+
+/// Mean wall time of running ARGV to its exit, alone, RUNS times (posix_spawn + waitpid: no
+/// shell in between).
+double mean_process_seconds(const std::vector<std::string>& argv, int runs) {
+  std::vector<char*> args;
+  for (const auto& a : argv) args.push_back(const_cast<char*>(a.c_str()));
+  args.push_back(nullptr);
+  posix_spawn_file_actions_t actions;
+  posix_spawn_file_actions_init(&actions);
+  posix_spawn_file_actions_addopen(&actions, 1, "/dev/null", O_WRONLY, 0);
+  posix_spawn_file_actions_addopen(&actions, 2, "/dev/null", O_WRONLY, 0);
+  double total = 0;
+  for (int k = 0; k < runs; ++k) {
+    const auto t0 = Clock::now();
+    pid_t pid = 0;
+    if (posix_spawn(&pid, args[0], &actions, nullptr, args.data(), environ) != 0) return -1;
+    int status = 0;
+    while (waitpid(pid, &status, 0) < 0 && errno == EINTR) {
+    }
+    total += ms_since(t0) / 1000.0;
+  }
+  posix_spawn_file_actions_destroy(&actions);
+  return total / runs;
 }
 
 }  // namespace
@@ -142,6 +177,7 @@ int main(int argc, char** argv) {
   {
     std::ofstream out(list);
     for (const auto& entry : fs::directory_iterator(db.string() + ".jobs")) {
+      if (!fs::is_regular_file(entry.path() / "JOB.json")) continue;  // the tree's lock file
       const fs::path job_dir = par_root / entry.path().filename();
       fs::create_directories(job_dir);
       json spec = json::parse(std::ifstream(entry.path() / "JOB.json"));
@@ -171,6 +207,13 @@ int main(int argc, char** argv) {
       parallel_job_s += result.at("wall_s").get<double>();
     }
   }
+  // The worker's own process cost, on one of the parallel job directories (0 s of work).
+  const fs::path probe_job = *fs::directory_iterator(par_root);
+  ::setenv("RHEO_FAKE_SECONDS", "0", 1);
+  const double process_s =
+      mean_process_seconds({RHEO_FAKE_WORKER, "--job", (probe_job / "JOB.json").string()}, 20);
+  const double ideal_with_process_s = jobs * (seconds + process_s) / slots;
+
   std::printf("scheduling: %d fake-worker jobs of %.3g s on %d slots, ideal makespan %.2f s\n",
               jobs, seconds, slots, ideal_s);
   std::printf("  rheosweep run (SQLite, JOB.json, series import): %7.2f s  ratio %.3f%s\n",
@@ -183,6 +226,13 @@ int main(int argc, char** argv) {
       " in all; makespan / (measured sum / slots): rheosweep %.3f, parallel %.3f\n",
       rheosweep_job_s, parallel_job_s, rheosweep_s / (rheosweep_job_s / slots),
       parallel_s / (parallel_job_s / slots));
+  std::printf(
+      "  worker process cost (exec to exit, 0 s of work, alone): %.1f ms; ideal makespan with it "
+      "%.2f s; ratio rheosweep %.3f, parallel %.3f; launcher time per job: rheosweep %.1f ms, "
+      "parallel %.1f ms\n",
+      1000 * process_s, ideal_with_process_s, rheosweep_s / ideal_with_process_s,
+      parallel_s / ideal_with_process_s, 1000 * (rheosweep_s * slots / jobs - seconds - process_s),
+      1000 * (parallel_s * slots / jobs - seconds - process_s));
   if (!keep) fs::remove_all(dir);
   return 0;
 }
