@@ -12,7 +12,7 @@ run_packages=(
   libboost-dev libboost-filesystem-dev libspdlog-dev libfmt-dev libcli11-dev
   libgsl-dev gnuplot-nox python3
 )
-test_packages=(git lammps libgtest-dev libgmock-dev parallel chromium)
+test_packages=(git lammps libgtest-dev libgmock-dev parallel chromium clang-format clang-tidy)
 packages=("${run_packages[@]}")
 with_tests=1
 for arg in "$@"; do

@@ -58,6 +58,7 @@ extern "C" char** environ;
 /// shell in between).
 double mean_process_seconds(const std::vector<std::string>& argv, int runs) {
   std::vector<char*> args;
+  args.reserve(argv.size());
   for (const auto& a : argv) args.push_back(const_cast<char*>(a.c_str()));
   args.push_back(nullptr);
   posix_spawn_file_actions_t actions;
@@ -80,7 +81,7 @@ double mean_process_seconds(const std::vector<std::string>& argv, int runs) {
 
 }  // namespace
 
-int main(int argc, char** argv) {
+int main(int argc, char** argv) try {
   fs::path campaign_file = RHEO_SOURCE_DIR "/campaigns/paper.json";
   int jobs = 500, slots = 2;
   double seconds = 0.2;
@@ -235,4 +236,7 @@ int main(int argc, char** argv) {
       1000 * (parallel_s * slots / jobs - seconds - process_s));
   if (!keep) fs::remove_all(dir);
   return 0;
+} catch (const std::exception& e) {
+  std::cerr << "bench_sched: " << e.what() << '\n';
+  return 1;
 }

@@ -12,6 +12,7 @@
 #include <cstdio>
 #include <ctime>
 #include <fstream>
+#include <iostream>
 #include <string>
 #include <vector>
 
@@ -137,7 +138,7 @@ void print_timing(const char* what, const Timing& t, const std::string& note) {
 
 }  // namespace
 
-int main(int argc, char** argv) {
+int main(int argc, char** argv) try {
   const bool keep = argc > 1;
   const fs::path dir = fs::temp_directory_path() / ("rheo_bench_store_" + std::to_string(getpid()));
   fs::create_directories(dir);
@@ -209,4 +210,7 @@ int main(int argc, char** argv) {
   reader.reset();
   if (!keep) fs::remove_all(dir);
   return status.median < 100.0 ? 0 : 1;
+} catch (const std::exception& e) {
+  std::cerr << "bench_store: " << e.what() << '\n';
+  return 1;
 }

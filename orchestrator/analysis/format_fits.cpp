@@ -60,7 +60,7 @@ std::string format_table(const std::vector<StateFit>& fits) {
         line.push_back(with_error(fit->alpha, fit->alpha_err, fit->alpha_fixed));
         line.push_back(number(fit->r2, 5));
       } else {
-        for (int k = 0; k < 4; ++k) line.push_back("-");
+        for (int k = 0; k < 4; ++k) line.emplace_back("-");
       }
     }
     const std::string message = state_message(row);

@@ -60,8 +60,9 @@ std::vector<ZhatFit> fit_zhat(const std::vector<ZhatPoint>& points,
     if (ref == references.end() || ref->n_jammed < 1 || !std::isfinite(ref->Z_J)) {
       f.Z_J = f.Z_J_err = kNaN;
       if (ref == references.end() || ref->n_realizations == 0) {
-        f.message = "no jamming reference: the state has no isotropic job (add "
-                    "\"isotropic\": true to it in the campaign)";
+        f.message =
+            "no jamming reference: the state has no isotropic job (add "
+            "\"isotropic\": true to it in the campaign)";
       } else {
         f.message = "no jamming reference: none of the state's " +
                     std::to_string(ref->n_realizations) + " isotropic jobs has jammed (" +

@@ -10,7 +10,9 @@
 namespace rheo {
 namespace {
 
-std::string fmt(double value) { return placement_number(value); }
+std::string fmt(double value) {
+  return placement_number(value);
+}
 
 double on_grid(double mu) {
   return std::round(mu / kMuExtResolution) * kMuExtResolution;

@@ -38,7 +38,7 @@ void collect_applicable(const json& root, const json& schema, const json* value,
   out.push_back(&schema);
   if (auto ref = schema.find("$ref"); ref != schema.end() && ref->is_string()) {
     const std::string target = ref->get<std::string>();
-    if (target.rfind("#", 0) == 0) {
+    if (target.rfind('#', 0) == 0) {
       const json::json_pointer pointer(target.substr(1));
       if (root.contains(pointer)) collect_applicable(root, root.at(pointer), value, out, depth + 1);
     }

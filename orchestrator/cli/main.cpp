@@ -193,7 +193,7 @@ int cmd_plan(const fs::path& file, const std::optional<fs::path>& db, bool as_js
                                   "ranks", "max_steps", "jobs", "cost"};
   if (any_placement) {
     header.insert(header.begin() + 4, "placement");
-    header.push_back("placed_runs");
+    header.emplace_back("placed_runs");
   }
   rheo::cli::Table table(header);
   for (const auto& s : summary["states"]) {
@@ -733,7 +733,7 @@ static int run_command_line(int argc, char** argv) {
   return kExitBadInput;
 }
 
-int main(int argc, char** argv) {
+int main(int argc, char** argv) try {
   // Past `ulimit -f` a write fails with EFBIG and its message says so ("File too large"),
   // instead of SIGXFSZ killing the process without a word (workers get the default back).
   std::signal(SIGXFSZ, SIG_IGN);
@@ -747,4 +747,10 @@ int main(int argc, char** argv) {
     return code == kExitSuccess ? kExitRuntime : code;
   }
   return code;
+} catch (const std::exception& e) {  // run_command_line reports its own; this is what is left
+  std::fprintf(stderr, "rheosweep: %s\n", e.what());
+  return kExitRuntime;
+} catch (...) {
+  std::fprintf(stderr, "rheosweep: unexpected exception\n");
+  return kExitRuntime;
 }

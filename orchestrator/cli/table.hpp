@@ -51,6 +51,7 @@ class Table {
     };
     line(header_);
     std::vector<std::string> rule;
+    rule.reserve(width.size());
     for (auto w : width) rule.emplace_back(w, '-');
     line(rule);
     for (const auto& row : rows_) line(row);

@@ -23,12 +23,12 @@ fs::path find_worker(const std::optional<fs::path>& explicit_path) {
   std::error_code ec;
   const fs::path self = fs::read_symlink("/proc/self/exe", ec);
   if (!ec) {
-    const fs::path sibling = self.parent_path() / "rheosweep-worker";
+    fs::path sibling = self.parent_path() / "rheosweep-worker";
     if (executable(sibling)) return sibling;
     tried.push_back(sibling.string());
   }
 #ifdef RHEO_BUILD_TREE_WORKER
-  if (const fs::path built(RHEO_BUILD_TREE_WORKER); executable(built)) return built;
+  if (fs::path built(RHEO_BUILD_TREE_WORKER); executable(built)) return built;
   tried.emplace_back(RHEO_BUILD_TREE_WORKER);
 #endif
   if (const char* path = std::getenv("PATH")) {

@@ -1,10 +1,12 @@
 #include "progress_line.hpp"
 
+#include <cmath>
+
 namespace rheo::run_detail {
 
 std::string format_duration(double seconds) {
   if (!(seconds >= 0) || seconds > 1e8) return "?";
-  const auto s = static_cast<long long>(seconds + 0.5);
+  const auto s = std::llround(seconds);
   char buf[64];
   if (s >= 3600) {
     std::snprintf(buf, sizeof buf, "%lldh%02lldm", s / 3600, (s % 3600) / 60);

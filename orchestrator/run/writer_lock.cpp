@@ -137,7 +137,7 @@ WriterLock::~WriterLock() {
   if (db_fd_ >= 0) ::close(db_fd_);  // releases the identity lock (the Store is closed by now)
 }
 
-JobTreeLock::JobTreeLock(fs::path db) : db_(fs::absolute(std::move(db))) {}
+JobTreeLock::JobTreeLock(const fs::path& db) : db_(fs::absolute(db)) {}
 
 JobTreeLock::~JobTreeLock() {
   for (const int fd : fds_) ::close(fd);

@@ -8,7 +8,9 @@
 namespace rheo {
 namespace {
 
-std::string fmt(double value) { return placement_number(value); }
+std::string fmt(double value) {
+  return placement_number(value);
+}
 
 }  // namespace
 

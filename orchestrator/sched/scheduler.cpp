@@ -176,9 +176,9 @@ void Scheduler::launch(std::size_t queue_index) {
   request.argv = run.job.launcher;
   request.argv.insert(request.argv.end(), options_.worker_command.begin(),
                       options_.worker_command.end());
-  request.argv.push_back("--job");
+  request.argv.emplace_back("--job");
   request.argv.push_back((run.job.job_dir / "JOB.json").string());
-  if (run.resume) request.argv.push_back("--resume");
+  if (run.resume) request.argv.emplace_back("--resume");
   request.cores = run.job.cores;
   request.N = run.job.N;
   request.ranks = run.job.ranks;

@@ -43,7 +43,7 @@ inline constexpr auto kMinQueueRefresh = std::chrono::seconds(1);
 // --- text helpers (slurm_text.cpp) -------------------------------------------------------
 
 /// TEXT without leading and trailing blanks and newlines.
-std::string trim(std::string text);
+std::string trim(const std::string& text);
 /// FILE's content, or nullopt if it cannot be opened.
 std::optional<std::string> read_small_file(const std::filesystem::path& file);
 /// The name of the effective user (squeue -u), or its uid.

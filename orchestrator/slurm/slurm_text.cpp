@@ -10,7 +10,7 @@
 namespace rheo::slurm {
 namespace fs = std::filesystem;
 
-std::string trim(std::string text) {
+std::string trim(const std::string& text) {
   const auto begin = text.find_first_not_of(" \t\r\n");
   if (begin == std::string::npos) return "";
   const auto end = text.find_last_not_of(" \t\r\n");

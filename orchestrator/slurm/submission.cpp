@@ -41,7 +41,7 @@ std::string SlurmExecutor::Impl::sbatch(const fs::path& script, bool& transient)
   const std::vector<std::string> argv{settings.sbatch, "--parsable", script.string()};
   const auto result = run_command(argv);
   ++submission_count;
-  const std::string id = first_line(result.out.substr(0, result.out.find(';')));
+  std::string id = first_line(result.out.substr(0, result.out.find(';')));
   if (!result.ok() || id.empty()) {
     const std::string message = command_error(argv, result);
     transient = is_transient_sbatch_error(message);
@@ -127,6 +127,7 @@ void SlurmExecutor::Impl::submit_array(std::size_t class_index, const std::vecto
   try {
     fs::create_directories(dir);
     std::vector<fs::path> job_dirs;
+    job_dirs.reserve(ids.size());
     for (const auto id : ids) job_dirs.push_back(launches.at(id).job_dir);
     util::write_file_atomically(dir / (stem + ".dirs"), manifest_text(job_dirs));
     const std::string name = settings.job_name_prefix + "pack." + std::to_string(array_sequence);
@@ -171,6 +172,7 @@ void SlurmExecutor::Impl::submit_allocation(const std::vector<LaunchId>& ids) {
   try {
     fs::create_directories(dir);
     std::vector<fs::path> job_dirs;
+    job_dirs.reserve(ids.size());
     for (const auto id : ids) job_dirs.push_back(launches.at(id).job_dir);
     util::write_file_atomically(dir / (stem + ".dirs"), manifest_text(job_dirs));
     const std::string name = settings.job_name_prefix + "alloc." + std::to_string(array_sequence);

@@ -33,7 +33,7 @@ std::string format_rows(const Store::QueryResult& result, ExportFormat format) {
 }
 
 namespace {
-constexpr std::size_t kFormatterPiece = 64 * 1024;
+constexpr std::size_t kFormatterPiece = std::size_t{64} * 1024;
 }
 
 RowFormatter::RowFormatter(ExportFormat format, Write write)

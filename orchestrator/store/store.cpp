@@ -215,6 +215,7 @@ int past_deadline(void* deadline) {
 void stream(Statement& stmt, Store::RowSink& sink, const Store::ReadLimits& limits = {}) {
   const int count = sqlite3_column_count(stmt.handle());
   std::vector<std::string> columns;
+  columns.reserve(count);
   for (int c = 0; c < count; ++c) columns.emplace_back(sqlite3_column_name(stmt.handle(), c));
   sink.columns(columns);
   sqlite3* db = sqlite3_db_handle(stmt.handle());

@@ -20,6 +20,7 @@ inline std::vector<double> power_law(const std::vector<double>& x, double c, dou
                                      Sign sign) {
   std::vector<double> y;
   const double s = sign == Sign::plus ? 1.0 : -1.0;
+  y.reserve(x.size());
   for (double xi : x) y.push_back(c + s * A * std::pow(xi, alpha));
   return y;
 }

@@ -34,9 +34,9 @@ struct SyntheticCampaign {
   std::vector<SyntheticState> states;
   std::vector<double> I_paper;  ///< the paper's I of each (P, N, mu_ext) point
   double eps_mu = 2e-3, eps_phi = 1e-3;
-  double K = 0.01;             ///< N^a P^b Delta = K (P^c I_paper)^d, d = the paper's d
-  bool unusable_point = true;  ///< per state, one extra point: done + arrested + pending
-  int series_samples = 50;     ///< samples imported for every done job
+  double K = 0.01;                        ///< N^a P^b Delta = K (P^c I_paper)^d, d = the paper's d
+  bool unusable_point = true;             ///< per state, one extra point: done + arrested + pending
+  int series_samples = 50;                ///< samples imported for every done job
   std::vector<SyntheticJamming> jamming;  ///< per state (may be shorter than states)
   double eps_Z = 0.01;                    ///< realization offsets of Z with a jamming reference
 };

@@ -31,7 +31,7 @@ struct Loop {
   int rounds = 0;
   /// Decides; runs every request (the run's outcome from the rule); repeats until placement
   /// asks for nothing. Returns the last outcomes.
-  std::vector<PlacementOutcome> run_to_end(std::function<void(PlacementRun&)> tamper = {}) {
+  std::vector<PlacementOutcome> run_to_end(const std::function<void(PlacementRun&)>& tamper = {}) {
     for (rounds = 0; rounds < 200; ++rounds) {
       const StatePlacement placement = place_state(state, realizations, runs);
       bool created = false;

@@ -42,6 +42,7 @@ std::vector<Disturbance> detect(const std::vector<Sample>& samples) {
 TEST(Disturbance, SteadyNoiseDiluteStartAndCreepAreNoDisturbance) {
   EXPECT_TRUE(detect(steady(5000, 1)).empty());
   std::vector<Sample> dilute;  // compaction from phi 0.05: ke jumps by orders of magnitude
+  dilute.reserve(200);
   for (int i = 0; i < 200; ++i) {
     dilute.push_back({(i % 7 == 0 ? 1e-3 : 1e-7), 0.05 + 0.002 * i, 1e-5});
   }

@@ -162,7 +162,7 @@ TEST(BlockAverager, LevelsAreExactBlockMeans) {
   for (int i = 1; i <= 8; ++i) b.add(i);
   const auto levels = b.levels();
   ASSERT_EQ(levels.size(), 3u);
-  auto expected_error = [](std::vector<double> m) {
+  auto expected_error = [](const std::vector<double>& m) {
     double mean = 0;
     for (double v : m) mean += v / static_cast<double>(m.size());
     double c0 = 0;

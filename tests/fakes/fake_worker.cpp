@@ -285,7 +285,7 @@ int run_to_result(const Job& job, std::string status) {
 
 }  // namespace
 
-int main(int argc, char** argv) {
+int main(int argc, char** argv) try {
   Job job;
   fs::path job_file;
   for (int i = 1; i < argc; ++i) {
@@ -393,4 +393,7 @@ int main(int argc, char** argv) {
   }
   std::cerr << "rheosweep-fake-worker: unknown mode " << mode << '\n';
   return rheo::kExitBadSpec;
+} catch (const std::exception& e) {
+  std::cerr << "rheosweep-fake-worker: " << e.what() << '\n';
+  return rheo::kExitFailed;
 }

@@ -61,6 +61,7 @@ class Child {
       ::dup2(o, 1);
       ::dup2(e, 2);
       std::vector<char*> args;
+      args.reserve(argv.size());
       for (const auto& a : argv) args.push_back(const_cast<char*>(a.c_str()));
       args.push_back(nullptr);
       ::execv(args[0], args.data());

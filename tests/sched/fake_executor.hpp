@@ -86,11 +86,11 @@ class FakeExecutor final : public Executor {
     ExecutorEvent started = make_event(ExecutorEvent::Kind::started, id);
     started.pid = static_cast<std::int64_t>(1000 + id);
     started.host = "fakehost";
-    proc.pending.push_back({t, started});
+    proc.pending.emplace_back(t, started);
     for (const auto& line : script.lines) {
       ExecutorEvent e = make_event(ExecutorEvent::Kind::line, id);
       e.text = line;
-      proc.pending.push_back({t, e});
+      proc.pending.emplace_back(t, e);
     }
     if (!script.hang) schedule_exit(proc, id, t + script.duration, script);
     proc.script = script;
@@ -142,10 +142,10 @@ class FakeExecutor final : public Executor {
     ExecutorEvent line = make_event(ExecutorEvent::Kind::line, id);
     line.text = checkpoint_line(500);
     const auto t = clock_.now() + std::chrono::milliseconds(10);
-    p.pending.push_back({t, line});
+    p.pending.emplace_back(t, line);
     ExecutorEvent exited = make_event(ExecutorEvent::Kind::exited, id);
     exited.exit_code = kExitCheckpointed;
-    p.pending.push_back({t, exited});
+    p.pending.emplace_back(t, exited);
   }
 
   void kill(LaunchId id) override {
@@ -156,7 +156,7 @@ class FakeExecutor final : public Executor {
     ExecutorEvent exited = make_event(ExecutorEvent::Kind::exited, id);
     exited.signal = SIGKILL;
     exited.reason = "killed";
-    it->second.pending.push_back({clock_.now(), exited});
+    it->second.pending.emplace_back(clock_.now(), exited);
   }
 
   std::size_t active() const override { return procs_.size(); }
@@ -192,7 +192,7 @@ class FakeExecutor final : public Executor {
     exited.signal = s.signal;
     exited.transient = s.transient;
     exited.reason = s.reason;
-    p.pending.push_back({t, exited});
+    p.pending.emplace_back(t, exited);
   }
 
   ManualClock& clock_;
@@ -218,13 +218,13 @@ class RecordingSink final : public SchedulerSink {
     started.push_back(job.job_id);
   }
   void on_event(const ScheduledJob& job, const ParsedEvent& event) override {
-    events.push_back({job.job_id, std::string(to_string(event.type))});
+    events.emplace_back(job.job_id, std::string(to_string(event.type)));
   }
   void on_garbage(const ScheduledJob& job, const std::string& line, const std::string&) override {
-    garbage.push_back({job.job_id, line});
+    garbage.emplace_back(job.job_id, line);
   }
   void on_attempt_end(const ScheduledJob& job, const AttemptEnd& end) override {
-    ends.push_back({job.job_id, end});
+    ends.emplace_back(job.job_id, end);
   }
 
   struct Launching {

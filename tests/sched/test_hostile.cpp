@@ -75,7 +75,7 @@ fs::path scripted_worker(const fs::path& dir, const std::string& result_template
                          const std::string& series, const std::string& prelude = "") {
   write_text(dir / "result.tmpl", result_template);
   write_text(dir / "series.tmpl", series);
-  const fs::path script = dir / "worker.sh";
+  fs::path script = dir / "worker.sh";
   write_text(script,
              "#!/bin/sh\n"
              "job=\"$2\"; dir=$(dirname \"$job\")\n"
@@ -622,6 +622,7 @@ TEST(Hostile, EndlessQueriesStopAtTheRowCapOrTheTimeout) {
   EXPECT_LT(std::chrono::steady_clock::now() - t0, 60s);
   // An aggregate over an endless CTE returns no row until it ends: the timeout stops it.
   t0 = std::chrono::steady_clock::now();
+  // NOLINTNEXTLINE(bugprone-suspicious-missing-comma): the query is one literal on two lines
   EXPECT_EQ(s.run({"query", "--db", s.db.string(),
                    "WITH RECURSIVE c(x) AS (SELECT 1 UNION ALL SELECT x + 1 FROM c) "
                    "SELECT count(*) FROM c",

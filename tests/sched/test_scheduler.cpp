@@ -120,7 +120,7 @@ TEST(Scheduler, RetriesCrashWithExponentialBackoffAndResumesFromCheckpoint) {
   Harness h(1, [](const LaunchRequest& r, int n) {
     Script s;
     if (n < 3) {
-      s.lines = {checkpoint_line(100 * n)};
+      s.lines = {checkpoint_line(std::int64_t{100} * n)};
       s.signal = SIGSEGV;
       s.duration = 100ms;
     } else {
@@ -482,7 +482,7 @@ TEST(Scheduler, CheckpointedTimeSlicesAreProgressNotFailures) {
   Harness h(1, [](const LaunchRequest& r, int n) {
     if (n <= 5) {
       Script s;
-      s.lines = {checkpoint_line(1000 * n)};
+      s.lines = {checkpoint_line(std::int64_t{1000} * n)};
       s.exit_code = kExitCheckpointed;
       s.reason = "Slurm time limit 00:10:00 near: SIGTERM, worker checkpointed (exit 75): resume";
       return s;

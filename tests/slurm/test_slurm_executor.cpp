@@ -158,6 +158,7 @@ TEST_F(SlurmExecutorTest, PackedJobsShareOneArrayEachWithItsOwnFiles) {
   settings_.pack_max_seconds = 3600;
   SlurmExecutor executor(settings_);
   std::vector<LaunchId> ids;
+  ids.reserve(3);
   for (int i = 0; i < 3; ++i)
     ids.push_back(executor.launch(request("packed" + std::to_string(i), {"ok"})));
   ids.push_back(executor.launch(request("packed-fails", {"fail"})));

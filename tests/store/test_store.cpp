@@ -112,7 +112,7 @@ class StoreTest : public ::testing::Test {
   /// Writes a series.csv with every column; column c of sample k holds VALUE(c, k).
   fs::path write_series(const std::string& name, int samples,
                         double (*value)(std::size_t, int) = nullptr) {
-    const fs::path file = dir_ / name;
+    fs::path file = dir_ / name;
     std::ofstream out(file);
     for (std::size_t c = 0; c < kSeriesColumns.size(); ++c) {
       out << (c ? "," : "") << kSeriesColumns[c];
@@ -130,7 +130,7 @@ class StoreTest : public ::testing::Test {
   }
 
   fs::path write_text(const std::string& name, const std::string& text) {
-    const fs::path file = dir_ / name;
+    fs::path file = dir_ / name;
     std::ofstream(file) << text;
     return file;
   }
@@ -772,6 +772,7 @@ TEST_F(StoreTest, QueryRefusesWritesAndChangesNothing) {
   const fs::path attached = dir_ / "attached.db";
   auto ro = open_ro();
   const std::vector<std::string> writes{
+      // NOLINTNEXTLINE(bugprone-suspicious-missing-comma): one statement on two lines
       "INSERT INTO jobs (job_id, N, P, mu_ext, realization, seed, spec, job_dir, created_at) "
       "VALUES ('x', 1, 1, 1, 0, 1, '{}', '', '')",
       "UPDATE jobs SET status = 'failed'",
@@ -1034,8 +1035,8 @@ TEST_F(StoreTest, JobCountsFollowEverySyncAttemptResultAndRelink) {
     EXPECT_EQ(c.strain, 12.5);
   }
   EXPECT_EQ(costs[0].P, 1e-4);  // by P, N, mu_ext
-  sqlite3_exec(store->handle(), "UPDATE results SET status = 'not_steady', steps = 7",
-               nullptr, nullptr, nullptr);
+  sqlite3_exec(store->handle(), "UPDATE results SET status = 'not_steady', steps = 7", nullptr,
+               nullptr, nullptr);
   EXPECT_EQ(count(*store, kRunCostsMismatches), 0);
   EXPECT_EQ(count(*store, "SELECT count(*) FROM run_costs WHERE steps = 7"), 3);
 

@@ -165,7 +165,7 @@ TEST(SeriesFile, ResumeRejectsAByteCountOffALineBoundaryOrDisagreeingWithTheRows
 TEST(RestartFile, MagicStringByteOrderAndChecksum) {
   const auto file = temp_file("probe.restart");
   const int one = 1;
-  std::string good("LammpS RestartT", 16);  // with its '\0'
+  std::string good("LammpS RestartT", 16);  // NOLINT(bugprone-string-constructor): its '\0' too
   good.append(reinterpret_cast<const char*>(&one), sizeof one);
   good += "rest of the file";
   std::ofstream(file, std::ios::binary) << good;
@@ -209,7 +209,7 @@ TEST(Sample, SimpleShearCellSequenceThroughFlips) {
     unwrapped_xy += g * length * dt_sample;
     double xy = unwrapped_xy - length * std::nearbyint(unwrapped_xy / length);
     RawState raw;
-    raw.step = i * 100;
+    raw.step = std::int64_t{i} * 100;
     raw.time = i * dt_sample;
     raw.cell = Cell{length, length, length, xy, 0, 0};
     // tension-positive sigma: P = 1e-3, sigma_xy = 0.3 P -> LAMMPS pxy = -3e-4
@@ -334,7 +334,7 @@ SeriesScan file_scan(const fs::path& file) {
 /// noise in a box sheared at a constant rate under a constant stress; with BURST >= 0, a burst
 /// of the box (kinetic energy x100, phi -0.03) at sample BURST.
 fs::path stationary_series_after_a_ramp(const std::string& name, RunMonitor& m, int burst = -1) {
-  const auto file = temp_file(name);
+  auto file = temp_file(name);
   std::uint64_t state = 12345;
   auto noise = [&state] {
     state = state * 6364136223846793005ULL + 1442695040888963407ULL;
@@ -343,7 +343,7 @@ fs::path stationary_series_after_a_ramp(const std::string& name, RunMonitor& m, 
   SeriesWriter w = SeriesWriter::create(file);
   double xy = 0;
   for (int i = 0; i < 4000; ++i) {
-    SeriesRow r = flowing_row(100 * (i + 1), 2.0 * (i + 1), 1e-3, 0.6);
+    SeriesRow r = flowing_row(std::int64_t{100} * (i + 1), 2.0 * (i + 1), 1e-3, 0.6);
     const double ramp = i < 200 ? 1.0 - i / 200.0 : 0.0;
     xy += 1e-3 * 10 * 2.0;
     r[series_column("xy")] = std::remainder(xy, 10.0);
@@ -432,7 +432,7 @@ TEST(RunMonitor, AShortSteadyPartDoesNotConverge) {
   {
     SeriesWriter w = SeriesWriter::create(file);
     for (int i = 0; i < 100; ++i) {
-      SeriesRow r = flowing_row(100 * (i + 1), 2.0 * (i + 1), 1e-3, 0.6 - 0.001 * i);
+      SeriesRow r = flowing_row(std::int64_t{100} * (i + 1), 2.0 * (i + 1), 1e-3, 0.6 - 0.001 * i);
       r[series_column("mu")] = 0.3 - 0.001 * i;
       r[series_column("I")] = 0.01;
       w.append(r);

@@ -77,6 +77,7 @@ class Job {
       if (o == nullptr || e == nullptr) std::_Exit(127);
       for (const auto& kv : env) ::putenv(const_cast<char*>(kv.c_str()));
       std::vector<char*> args;
+      args.reserve(argv.size());
       for (const auto& a : argv) args.push_back(const_cast<char*>(a.c_str()));
       args.push_back(nullptr);
       ::execv(args[0], args.data());
@@ -119,7 +120,7 @@ class Job {
   Outcome run_worker(bool resume = false, const std::vector<std::string>& env = {},
                      const std::function<void(const json&, pid_t)>& on_event = {}) {
     std::vector<std::string> argv{RHEO_WORKER_EXE, "--job", (dir_ / "JOB.json").string()};
-    if (resume) argv.push_back("--resume");
+    if (resume) argv.emplace_back("--resume");
     return run(argv, env, on_event);
   }
 

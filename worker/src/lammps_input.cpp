@@ -31,9 +31,9 @@ std::vector<std::string> protocol_commands(const JobSpec& spec) {
   // Frictionless Hookean spring-dashpot: kt = 0, gamma_t = 0, xmu = 0.
   c.push_back("pair_style gran/hooke " + number(p.k_n) + " 0.0 " + number(p.gamma_n) +
               " 0.0 0.0 0");
-  c.push_back("pair_coeff * *");
+  c.emplace_back("pair_coeff * *");
   c.push_back("neighbor " + number(p.neighbor_skin) + " bin");
-  c.push_back("neigh_modify delay 0 every 1 check yes");
+  c.emplace_back("neigh_modify delay 0 every 1 check yes");
   c.push_back("timestep " + number(p.dt));
   const std::string diagonal = " x " + P + " " + P + " " + damp + " y " + P + " " + P + " " + damp +
                                " z " + P + " " + P + " " + damp;
@@ -51,9 +51,9 @@ std::vector<std::string> protocol_commands(const JobSpec& spec) {
               kContactCompute);
   c.push_back(std::string("compute ") + kFabricCompute + " all fabric radius contact");
   c.push_back(std::string("compute ") + kKineticCompute + " all ke");
-  c.push_back("thermo_style custom step atoms press vol");
-  c.push_back("thermo_modify norm no lost error");
-  c.push_back("thermo 0");
+  c.emplace_back("thermo_style custom step atoms press vol");
+  c.emplace_back("thermo_modify norm no lost error");
+  c.emplace_back("thermo 0");
   return c;
 }
 
@@ -72,7 +72,7 @@ std::vector<std::string> resume_commands(const JobSpec& spec,
   // A checkpoint can land between a tilt passing half a box length and the flip that follows
   // at the next reneighboring; without this read_restart refuses such a box ("Triclinic box
   // skew is too large"). fix nph's flip restores a small tilt at once.
-  c.push_back("box tilt large");
+  c.emplace_back("box tilt large");
   // The worker's checkpoints are written between neighbor-list rebuilds (worker.cpp,
   // kCheckpointStepVariable), so an atom may lie just outside the periodic box: `remap` wraps
   // it back in (with its image flag) instead of losing it.

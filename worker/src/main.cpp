@@ -9,7 +9,7 @@
 #include "rheo/protocol.hpp"
 #include "rheo/worker/worker.hpp"
 
-int main(int argc, char** argv) {
+int main(int argc, char** argv) try {
   CLI::App app{
       "rheosweep-worker: one stress-controlled shear simulation through the LAMMPS library",
       "rheosweep-worker"};
@@ -42,4 +42,10 @@ int main(int argc, char** argv) {
     MPI_Finalize();
   }
   return code;
+} catch (const std::exception& e) {  // run_worker reports its own; this is what is left
+  std::cerr << "rheosweep-worker: " << e.what() << '\n';
+  return rheo::kExitFailed;
+} catch (...) {
+  std::cerr << "rheosweep-worker: unexpected exception\n";
+  return rheo::kExitFailed;
 }

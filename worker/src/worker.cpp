@@ -216,7 +216,7 @@ void copy_by_id(int n, const int* ids, double* const* v, std::int64_t atoms,
                 std::vector<double>& out) {
   out.assign(static_cast<std::size_t>(3 * atoms), 0.0);
   for (int i = 0; i < n; ++i) {
-    const auto k = static_cast<std::size_t>(3 * (ids[i] - 1));
+    const auto k = 3 * static_cast<std::size_t>(ids[i] - 1);
     out[k] = v[i][0];
     out[k + 1] = v[i][1];
     out[k + 2] = v[i][2];
@@ -263,7 +263,7 @@ class Lammps {
     const int* id = atom_ids();
     double** v = velocities();
     for (int i = 0; i < n; ++i) {
-      const auto k = static_cast<std::size_t>(3 * (id[i] - 1));
+      const auto k = 3 * static_cast<std::size_t>(id[i] - 1);
       v[i][0] = by_id[k];
       v[i][1] = by_id[k + 1];
       v[i][2] = by_id[k + 2];
@@ -393,7 +393,7 @@ class HalfStepCapture {
 };
 
 /// Everything needed to continue a run, written at each checkpoint (checkpoint.json).
-struct RunState {
+struct RunState {  // NOLINT(bugprone-exception-escape): implicit members only move and free
   std::int64_t step = 0;
   std::int64_t series_rows = 0;
   std::uintmax_t series_bytes = 0;
@@ -756,7 +756,7 @@ void Run::resume_from_checkpoint() {
           state_ = usable_generation(file);
           chosen = i;
         } catch (const WorkerError& e) {
-          unusable.push_back(e.what());
+          unusable.emplace_back(e.what());
         }
       }
     }

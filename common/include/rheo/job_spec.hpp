@@ -86,7 +86,7 @@ std::string to_string(JobKind kind);
 JobKind job_kind_from_string(const std::string& name, const std::string& pointer);
 
 struct JobSpec {
-  std::string job_id;      ///< identity hash (hex), set by the orchestrator
+  std::string job_id;  ///< identity hash (hex), set by the orchestrator
   JobKind kind = JobKind::shear;
   std::int64_t N = 0;      ///< number of particles, >= 2
   double P = 0.0;          ///< applied pressure, > 0
@@ -102,7 +102,7 @@ struct JobSpec {
 /// `pointer` is the JSON pointer of the offending field ("" = the whole document).
 class SpecError : public std::runtime_error {
  public:
-  SpecError(std::string pointer, std::string message, std::string source = "")
+  SpecError(std::string pointer, std::string message, const std::string& source = "")
       : std::runtime_error(format(source, pointer, message)),
         pointer_(std::move(pointer)),
         message_(std::move(message)) {}

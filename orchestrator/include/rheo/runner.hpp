@@ -83,7 +83,7 @@ class WriterLock {
 class JobTreeLock {
  public:
   /// DB names the database of this run in the lock file.
-  explicit JobTreeLock(std::filesystem::path db);
+  explicit JobTreeLock(const std::filesystem::path& db);
   ~JobTreeLock();
   JobTreeLock(const JobTreeLock&) = delete;
   JobTreeLock& operator=(const JobTreeLock&) = delete;

@@ -41,7 +41,7 @@ class SeriesFormatError : public StoreError {
 /// throws StoreError naming the valid statuses for any other text.
 JobStatus job_status_from_string(const std::string& name);
 
-struct JobRow {
+struct JobRow {  // NOLINT(bugprone-exception-escape): implicit members only move and free
   std::string job_id;
   JobStatus status = JobStatus::pending;
   std::int64_t N = 0;
@@ -81,7 +81,7 @@ struct PlanEntry {
 };
 
 /// A recorded result as the reanalysis needs it.
-struct StoredResult {
+struct StoredResult {  // NOLINT(bugprone-exception-escape): implicit members only move and free
   std::string job_id;
   JobStatus status = JobStatus::done;
   int analysis_version = 1;
