@@ -268,6 +268,7 @@ struct StateKey {
 std::vector<std::pair<StateKey, std::vector<const PointRow*>>> by_state(
     const std::vector<PointRow>& points) {
   std::vector<RheologyPoint> fit_points;
+  fit_points.reserve(points.size());
   for (const auto& p : points) fit_points.push_back(p.fit);
   std::vector<std::pair<StateKey, std::vector<const PointRow*>>> out;
   for (const auto& grp : analysis_detail::group_by_state(fit_points)) {
@@ -413,8 +414,9 @@ Figure observable_figure(const std::string& name, const std::string& title,
 void add_jamming_lines(Figure& f, const CampaignAnalysis& a, const Styles& st) {
   Panel& p = f.panels.back();
   for (const auto& [key, rows] : by_state(a.points)) {
-    const auto j = std::find_if(a.jamming.begin(), a.jamming.end(), [&](const auto& r) {
-      return r.N == key.N && analysis_detail::same_pressure(r.P, key.P);
+    // An init-capture, not the binding itself: clang 14 (clang-tidy) cannot capture bindings.
+    const auto j = std::find_if(a.jamming.begin(), a.jamming.end(), [&state = key](const auto& r) {
+      return r.N == state.N && analysis_detail::same_pressure(r.P, state.P);
     });
     if (j == a.jamming.end() || !std::isfinite(j->Z_J)) continue;
     double lo = 0, hi = 0;
@@ -443,9 +445,10 @@ Figure zhat_figure(const CampaignAnalysis& a, const Styles& st, const std::strin
             gp_quote("P^{-1/2} " + I_label) + "\nset ylabel 'Z - Z_J'\n";
   double lo = 0, hi = 0;
   for (const auto& [key, rows] : by_state(a.points)) {
-    const auto z = std::find_if(a.zhat_fits.begin(), a.zhat_fits.end(), [&](const ZhatFit& r) {
-      return r.N == key.N && analysis_detail::same_pressure(r.P, key.P);
-    });
+    const auto z =
+        std::find_if(a.zhat_fits.begin(), a.zhat_fits.end(), [&state = key](const ZhatFit& r) {
+          return r.N == state.N && analysis_detail::same_pressure(r.P, state.P);
+        });
     if (z == a.zhat_fits.end() || !std::isfinite(z->Z_J)) continue;
     for (int usable = 1; usable >= 0; --usable) {
       std::string block;
@@ -767,6 +770,7 @@ ReportSummary write_report(const ReportOptions& o) {
       if (!b || std::abs(std::log(r.I / target)) < std::abs(std::log(b->I / target))) b = &r;
     }
     std::vector<const RunRow*> cands;
+    cands.reserve(best.size());
     for (const auto& [k, r] : best) cands.push_back(r);
     std::sort(cands.begin(), cands.end(), [&](const RunRow* x, const RunRow* y) {
       return std::abs(std::log(x->I / target)) < std::abs(std::log(y->I / target));
@@ -1178,6 +1182,7 @@ ReportSummary write_report(const ReportOptions& o) {
                  "mu_ext", "I", "I_err", "lo",     "hi",           "probes",    "reason"};
     for (const auto& r : target_rows.rows) {
       std::vector<std::string> row;
+      row.reserve(r.size());
       for (const auto& cell : r) row.push_back(cell.is_number() ? g(num(cell)) : str(cell));
       t.rows.push_back(row);
       const bool boundary = str(r[2]) == "arrest_boundary";

@@ -273,6 +273,7 @@ int run_with_permissions(const std::vector<std::string>& args, std::string* out,
     std::vector<std::string> argv{RHEOSWEEP_EXE};
     argv.insert(argv.end(), args.begin(), args.end());
     std::vector<char*> c_args;
+    c_args.reserve(argv.size());
     for (auto& a : argv) c_args.push_back(a.data());
     c_args.push_back(nullptr);
     ::execv(c_args[0], c_args.data());
@@ -1170,6 +1171,7 @@ TEST(Hostile, MillionsOfNonProtocolLinesKeepTheOrchestratorsMemoryBounded) {
         RHEOSWEEP_EXE, "run",           s.campaign.string(), "--db", s.db.string(),
         "--worker",    worker.string(), "--max-attempts",    "1"};
     std::vector<char*> c_args;
+    c_args.reserve(argv.size());
     for (auto& a : argv) c_args.push_back(a.data());
     c_args.push_back(nullptr);
     ::execv(c_args[0], c_args.data());
@@ -1330,6 +1332,7 @@ TEST(Hostile, AFileSizeLimitIsAMessageNotASignal) {
     std::vector<std::string> argv{RHEOSWEEP_EXE, "export", "--db",  s.db.string(),
                                   "--format",    "csv",    "--out", out.string()};
     std::vector<char*> c_args;
+    c_args.reserve(argv.size());
     for (auto& a : argv) c_args.push_back(a.data());
     c_args.push_back(nullptr);
     ::execv(c_args[0], c_args.data());
