@@ -221,11 +221,10 @@ struct LocalExecutor::Impl {
     e.host = host;
     if (r == pid && WIFEXITED(status)) {
       e.exit_code = WEXITSTATUS(status);
-      e.reason = "exited";
     } else if (r == pid && WIFSIGNALED(status)) {
       e.signal = WTERMSIG(status);
-      e.reason = "killed by signal";
     } else {
+      e.cause = ExitCause::lost;
       e.reason = std::string("lost: waitpid failed: ") + std::strerror(errno);
       e.transient = true;
     }

@@ -14,12 +14,6 @@ namespace {
 using std::chrono::duration_cast;
 using std::chrono::milliseconds;
 
-bool contains_ci(const std::string& text, std::string_view needle) {
-  auto it = std::search(text.begin(), text.end(), needle.begin(), needle.end(),
-                        [](char a, char b) { return std::tolower(a) == std::tolower(b); });
-  return it != text.end();
-}
-
 std::string signal_name(int sig) {
   const char* abbrev = sigabbrev_np(sig);
   return abbrev ? std::string("SIG") + abbrev : "signal " + std::to_string(sig);
@@ -314,7 +308,7 @@ void Scheduler::handle_exit(LaunchId id, Running run, const ExecutorEvent& event
                           : event.exit_code ? "exit code " + std::to_string(*event.exit_code)
                                             : (event.reason.empty() ? "exited" : event.reason);
   const bool exit75 = event.exit_code && *event.exit_code == kExitCheckpointed;
-  const bool executor_timeout = contains_ci(event.reason, "timeout");
+  const bool executor_timeout = event.cause == ExitCause::time_limit;
 
   if (run.result) {
     end.outcome = AttemptOutcome::result;
@@ -360,9 +354,8 @@ void Scheduler::handle_exit(LaunchId id, Running run, const ExecutorEvent& event
     end.message = "worker exited 0 without a result event";
   } else {
     end.outcome = AttemptOutcome::crashed;
-    const bool plain_reason = event.reason.empty() || event.reason == "exited" ||
-                              event.reason == "killed by signal" || event.reason == "killed";
-    end.message = "worker crashed: " + how + (plain_reason ? "" : " (" + event.reason + ")");
+    const bool said_how = event.reason.empty() || how == event.reason;
+    end.message = "worker crashed: " + how + (said_how ? "" : " (" + event.reason + ")");
   }
   // Reported after the freed cores are refilled (step()), so that recording a result is not
   // on the path from one job's exit to the next job's start.

@@ -25,10 +25,11 @@ std::optional<ExecutorEvent> SlurmExecutor::Impl::check_exit(Launch& launch,
                                                              std::vector<ExecutorEvent>& events) {
   const auto now = Clock::now();
   if (launch.dropped)
-    return exited(launch, std::nullopt, SIGTERM, launch.dropped_reason + job_suffix(launch), true);
+    return exited(launch, ExitCause::stopped, std::nullopt, SIGTERM,
+                  launch.dropped_reason + job_suffix(launch), true);
   if (launch.submit_error)
-    return exited(launch, std::nullopt, std::nullopt, "sbatch failed: " + *launch.submit_error,
-                  launch.submit_error_transient);
+    return exited(launch, ExitCause::lost, std::nullopt, std::nullopt,
+                  "sbatch failed: " + *launch.submit_error, launch.submit_error_transient);
   if (!launch.submitted) return std::nullopt;
 
   const auto exit_code = read_exit_code(launch);
@@ -78,7 +79,8 @@ ExecutorEvent SlurmExecutor::Impl::exited_with_status(const Launch& launch, int 
     signal = status - 128;
   }
   if (status == 0)
-    return exited(launch, 0, std::nullopt, "worker finished" + job_suffix(launch), false);
+    return exited(launch, ExitCause::worker, 0, std::nullopt,
+                  "worker finished" + job_suffix(launch), false);
   if (status == kExitCheckpointed) {
     std::string why;
     if (state == "CANCELLED" || state == "PREEMPTED")
@@ -90,19 +92,20 @@ ExecutorEvent SlurmExecutor::Impl::exited_with_status(const Launch& launch, int 
       why = "Slurm time limit " + launch.time_limit + " near: SIGTERM";
     else
       why = "worker stopped";
-    return exited(launch, code, std::nullopt,
+    return exited(launch, ExitCause::worker, code, std::nullopt,
                   why + ", worker checkpointed (exit 75): resume" + job_suffix(launch), true);
   }
   if (killed_by_slurm) {
     const auto outcome = outcome_for_slurm_state(state, launch.time_limit);
-    return exited(launch, code, signal,
+    return exited(launch, state == "TIMEOUT" ? ExitCause::time_limit : ExitCause::stopped, code,
+                  signal,
                   outcome.reason + ", worker " +
                       (signal ? "killed by signal " + std::to_string(*signal)
                               : "exit status " + std::to_string(status)) +
                       job_suffix(launch),
                   outcome.transient);
   }
-  return exited(launch, code, signal,
+  return exited(launch, ExitCause::worker, code, signal,
                 (signal ? "worker killed by signal " + std::to_string(*signal)
                         : "worker exited with status " + std::to_string(status)) +
                     " (see " + (launch.job_dir / kStderrFile).string() + ")" + job_suffix(launch),
@@ -114,7 +117,7 @@ ExecutorEvent SlurmExecutor::Impl::exited_by_slurm(const Launch& launch) {
   std::string reason = outcome.reason;
   if (!launch.started && launch.in_allocation) {
     return exited(
-        launch, std::nullopt, std::nullopt,
+        launch, ExitCause::lost, std::nullopt, std::nullopt,
         "not started: its packed allocation ended first (" + reason + ")" + job_suffix(launch),
         true);
   }
@@ -123,15 +126,20 @@ ExecutorEvent SlurmExecutor::Impl::exited_by_slurm(const Launch& launch) {
     reason += " (see the batch log slurm-*.log)";
   // Transient: no status at all (the scheduler's "lost", retried). Final: killed by Slurm.
   const std::optional<int> signal = outcome.transient ? std::nullopt : std::optional<int>(SIGKILL);
-  return exited(launch, std::nullopt, signal, reason + job_suffix(launch), outcome.transient);
+  const ExitCause cause = launch.slurm_state == "TIMEOUT" ? ExitCause::time_limit
+                          : outcome.transient             ? ExitCause::lost
+                                                          : ExitCause::stopped;
+  return exited(launch, cause, std::nullopt, signal, reason + job_suffix(launch),
+                outcome.transient);
 }
 
-ExecutorEvent SlurmExecutor::Impl::exited(const Launch& launch, std::optional<int> code,
-                                          std::optional<int> signal, std::string reason,
-                                          bool transient) {
+ExecutorEvent SlurmExecutor::Impl::exited(const Launch& launch, ExitCause cause,
+                                          std::optional<int> code, std::optional<int> signal,
+                                          std::string reason, bool transient) {
   ExecutorEvent event;
   event.kind = ExecutorEvent::Kind::exited;
   event.id = launch.id;
+  event.cause = cause;
   event.exit_code = code;
   event.signal = signal;
   event.reason = std::move(reason);

@@ -178,7 +178,7 @@ struct SlurmExecutor::Impl {
   std::string job_suffix(const Launch& launch) const;
   ExecutorEvent exited_with_status(const Launch& launch, int status);
   ExecutorEvent exited_by_slurm(const Launch& launch);
-  static ExecutorEvent exited(const Launch& launch, std::optional<int> code,
+  static ExecutorEvent exited(const Launch& launch, ExitCause cause, std::optional<int> code,
                               std::optional<int> signal, std::string reason, bool transient);
 
   // --- re-attaching after an orchestrator crash (crash_recovery.cpp)

@@ -35,6 +35,7 @@ struct Script {
   bool hang = false;               ///< never exits by itself
   bool checkpoint_on_term = true;  ///< SIGTERM: emits a checkpoint and exits 75 after 10 ms
   bool transient = false;          ///< executor flags the exit transient (e.g. lost node)
+  ExitCause cause = ExitCause::worker;
   std::string reason;
 };
 
@@ -155,7 +156,6 @@ class FakeExecutor final : public Executor {
     drop_exit(it->second);
     ExecutorEvent exited = make_event(ExecutorEvent::Kind::exited, id);
     exited.signal = SIGKILL;
-    exited.reason = "killed";
     it->second.pending.emplace_back(clock_.now(), exited);
   }
 
@@ -191,6 +191,7 @@ class FakeExecutor final : public Executor {
     exited.exit_code = s.signal ? std::nullopt : s.exit_code;
     exited.signal = s.signal;
     exited.transient = s.transient;
+    exited.cause = s.cause;
     exited.reason = s.reason;
     p.pending.emplace_back(t, exited);
   }

@@ -238,6 +238,7 @@ TEST(Scheduler, LostWorkerAndFailedLaunchAreRetried) {
       Script s;
       s.exit_code = std::nullopt;
       s.transient = true;
+      s.cause = ExitCause::lost;
       s.reason = "NODE_FAIL";
       return s;
     }
@@ -463,6 +464,7 @@ TEST(Scheduler, TimeoutLeftToTheExecutorIsPassedOnNotEnforced) {
           s.duration = 5000ms;
           s.exit_code = std::nullopt;
           s.signal = SIGTERM;
+          s.cause = ExitCause::time_limit;
           s.reason = "Slurm TIMEOUT (time limit 00:00:05)";
         }
         return s;
@@ -474,6 +476,38 @@ TEST(Scheduler, TimeoutLeftToTheExecutorIsPassedOnNotEnforced) {
   ASSERT_EQ(h.sink.ends.size(), 1u);
   EXPECT_EQ(h.sink.ends[0].second.outcome, AttemptOutcome::timeout);
   EXPECT_EQ(h.sink.ends[0].second.disposition, JobDisposition::failed);
+}
+
+TEST(Scheduler, TheExitCauseDecidesATimeoutNotTheWordsOfTheReason) {
+  // The wording is for people: a reason that mentions a timeout is not one, and a time limit
+  // with no words at all is.
+  Harness h(1, [](const LaunchRequest& r, int n) {
+    Script s;
+    if (r.job_id == "worded" && n == 1) {
+      s.exit_code = std::nullopt;
+      s.signal = SIGKILL;
+      s.cause = ExitCause::stopped;
+      s.reason = "Slurm NODE_FAIL (network timeout talking to the node)";
+      return s;
+    }
+    if (r.job_id == "silent" && n == 1) {
+      s.exit_code = std::nullopt;
+      s.signal = SIGTERM;
+      s.cause = ExitCause::time_limit;
+      return s;
+    }
+    return succeed(r);
+  });
+  h.scheduler.add(job("worded", 1));
+  h.scheduler.add(job("silent", 1));
+  h.scheduler.run_to_completion();
+  const auto worded = h.sink.ends_of("worded");
+  ASSERT_GE(worded.size(), 1u);
+  EXPECT_EQ(worded[0].outcome, AttemptOutcome::crashed) << worded[0].message;
+  EXPECT_NE(worded[0].message.find("NODE_FAIL"), std::string::npos) << worded[0].message;
+  const auto silent = h.sink.ends_of("silent");
+  ASSERT_EQ(silent.size(), 1u);
+  EXPECT_EQ(silent[0].outcome, AttemptOutcome::timeout) << silent[0].message;
 }
 
 TEST(Scheduler, CheckpointedTimeSlicesAreProgressNotFailures) {

@@ -27,18 +27,33 @@ struct LaunchRequest {
 using LaunchId = std::uint64_t;
 
 /// Something that happened to a launched worker.
+/// Why a worker is gone (ExecutorEvent::Kind::exited). The scheduler decides on this, on
+/// `exit_code`, `signal` and `transient`; `reason` is words for people, never searched.
+enum class ExitCause {
+  worker,      ///< the worker process ended (`exit_code`), or a signal not sent by the executor
+               ///< for one of the causes below killed it (`signal`)
+  time_limit,  ///< the executor ended it at its own time limit (Slurm TIMEOUT)
+  stopped,     ///< the executor or the cluster ended it otherwise (cancelled, preempted, node
+               ///< failure, out of memory, dropped)
+  lost,        ///< gone without an exit status (waitpid failed, no trace in Slurm, sbatch
+               ///< failed); `transient` says whether a retry may succeed
+};
+
 struct ExecutorEvent {
   enum class Kind {
     started,  ///< running; `pid`/`external_id`/`host` set
     line,     ///< one protocol line from the worker's stdout (`text`)
-    exited,   ///< the worker is gone: `exit_code` or `signal` set, `reason` says how
+    exited,   ///< the worker is gone: `cause`, and `exit_code` or `signal` when known
   };
   Kind kind;
   LaunchId id = 0;
   std::string text;
   std::optional<int> exit_code;
   std::optional<int> signal;
-  std::string reason;      ///< e.g. "timeout", "TIMEOUT (Slurm)", "NODE_FAIL", "killed"
+  ExitCause cause = ExitCause::worker;  ///< on exit
+  /// On exit, what the executor knows beyond the cause and the status, for the attempt's
+  /// message ("Slurm NODE_FAIL ...", "lost: waitpid failed: ..."); empty when nothing.
+  std::string reason;
   bool transient = false;  ///< on exit: the executor believes a retry may succeed
   std::int64_t pid = 0;
   std::string host;
