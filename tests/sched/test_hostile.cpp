@@ -1183,7 +1183,11 @@ TEST(Hostile, MillionsOfNonProtocolLinesKeepTheOrchestratorsMemoryBounded) {
   ASSERT_TRUE(WIFEXITED(status));
   EXPECT_EQ(WEXITSTATUS(status), 0) << slurp(s.dir.path() / "mem.err");
   EXPECT_EQ(s.scalar("SELECT count(*) FROM results"), 1);
+#if !defined(__SANITIZE_ADDRESS__)
+  // Not under AddressSanitizer (scripts/test-sanitized.sh), whose shadow memory and quarantine
+  // put the same run at about 740 MiB: the bound is checked by the normal build.
   EXPECT_LT(usage.ru_maxrss, 120 * 1024) << "peak resident memory in KiB";
+#endif
 }
 
 // --- 11. a malformed series row is bad content, not a store failure ------------------------
