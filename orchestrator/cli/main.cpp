@@ -69,6 +69,13 @@ int cmd_validate(const fs::path& file) {
   return kExitSuccess;
 }
 
+/// The campaign's runnable jobs in the database, counted per point.
+std::vector<rheo::RemainingJob> runnable_in_store(const rheo::Store& store, std::int64_t id) {
+  std::vector<rheo::RemainingJob> jobs;
+  for (const auto& point : store.runnable_points(id)) jobs.push_back(rheo::remaining_job(point));
+  return jobs;
+}
+
 /// The cost model's estimate of what is left: remaining jobs, placed runs to come, core time
 /// and an ETA on this machine's cores (docs/placement.md, "Cost model").
 /// STORE may be null (no database: the built-in speed, max_steps for every run).
@@ -135,11 +142,7 @@ int cmd_plan(const fs::path& file, const std::optional<fs::path>& db, bool as_js
       // those placement made earlier), counted per point, and the jobs of the file that are not
       // among them (new, to re-run, or linked elsewhere).
       std::vector<rheo::RemainingJob> to_run;
-      if (id) {
-        for (const auto& point : store->runnable_points(*id)) {
-          to_run.push_back(rheo::remaining_job(point));
-        }
-      }
+      if (id) to_run = runnable_in_store(*store, *id);
       const auto entries = store->plan(campaign);
       for (std::size_t k = 0; k < entries.size(); ++k) {
         const rheo::PlanEntry& e = entries[k];
@@ -310,10 +313,8 @@ json placement_and_cost(const rheo::Store& store, std::int64_t id) {
                        {"probes", p.probes},
                        {"reason", p.reason}});
   }
-  std::vector<rheo::RemainingJob> runnable;
-  for (const auto& point : store.runnable_points(id))
-    runnable.push_back(rheo::remaining_job(point));
-  return {{"targets", targets}, {"remaining", remaining_cost(*campaign, &store, id, runnable)}};
+  return {{"targets", targets},
+          {"remaining", remaining_cost(*campaign, &store, id, runnable_in_store(store, id))}};
 }
 
 void print_placement_and_cost(const json& extra) {
