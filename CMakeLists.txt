@@ -28,6 +28,9 @@ find_package(Boost 1.74 REQUIRED COMPONENTS filesystem)
 find_package(LAMMPS REQUIRED)
 find_package(Threads REQUIRED)
 find_package(GSL REQUIRED)  # nonlinear least squares of the analysis (Debian libgsl-dev)
+find_package(PkgConfig REQUIRED)
+# zstd compresses the stored time series (docs/database.md, "Time series"; Debian libzstd-dev).
+pkg_check_modules(ZSTD REQUIRED IMPORTED_TARGET libzstd)
 
 add_subdirectory(common)
 add_subdirectory(worker)

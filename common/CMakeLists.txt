@@ -19,8 +19,11 @@ add_library(rheo_common STATIC
   src/disturbance.cpp
   src/run_analysis.cpp
   src/jamming.cpp
+  src/series_derive.cpp
+  src/series_codec.cpp
 )
 rheo_embed_text(rheo_common job_schema ${PROJECT_SOURCE_DIR}/schemas/job.schema.json)
 target_include_directories(rheo_common PUBLIC include)
-target_link_libraries(rheo_common PUBLIC nlohmann_json::nlohmann_json PRIVATE valijson rheo_warnings)
+target_link_libraries(rheo_common PUBLIC nlohmann_json::nlohmann_json PRIVATE valijson rheo_warnings
+                      PkgConfig::ZSTD)
 set_target_properties(rheo_common PROPERTIES POSITION_INDEPENDENT_CODE ON)

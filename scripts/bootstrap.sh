@@ -8,7 +8,7 @@ set -euo pipefail
 run_packages=(
   build-essential cmake ninja-build pkg-config
   liblammps-dev openmpi-bin libopenmpi-dev
-  libsqlite3-dev sqlite3 nlohmann-json3-dev libvalijson-dev
+  libsqlite3-dev sqlite3 nlohmann-json3-dev libvalijson-dev libzstd-dev
   libboost-dev libboost-filesystem-dev libspdlog-dev libfmt-dev libcli11-dev
   libgsl-dev gnuplot-nox python3
 )

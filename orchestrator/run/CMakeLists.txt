@@ -8,6 +8,7 @@ target_sources(rheo_core PRIVATE
   leftover_workers.cpp
   mpi_launcher.cpp
   progress_line.cpp
+  recorded_series.cpp
   recovery.cpp
   run_campaign.cpp
   run_controls.cpp

@@ -8,6 +8,7 @@
 
 #include "job_text.hpp"
 #include "leftover_workers.hpp"
+#include "recorded_series.hpp"
 #include "rheo/json_limits.hpp"
 #include "rheo/local_executor.hpp"
 #include "rheo/protocol.hpp"
@@ -104,6 +105,7 @@ std::map<std::string, Adopted> recover(Store& store, Executor& executor,
         } else {
           const ResultEvent decoded = decode_result_event(*result);
           store.record_result(a.attempt_id, a.job_id, decoded, decoded.series_file);
+          retire_recorded_series(dir, decoded.series_file);
         }
         spdlog::info("job {}: recorded the result its worker wrote while no orchestrator ran",
                      a.job_id);
@@ -136,6 +138,7 @@ bool record_kept_result(Store& store, const std::string& executor, const JobRow&
   try {
     const ResultEvent decoded = decode_result_event(*result);
     store.record_result(attempt, row.job_id, decoded, decoded.series_file);
+    retire_recorded_series(dir, decoded.series_file);
   } catch (const SeriesFormatError& e) {
     // Bad content: set aside (result.json.rejected) instead of failing again every run.
     store.end_attempt(attempt, std::nullopt, "invalid_result",

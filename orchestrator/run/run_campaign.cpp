@@ -20,6 +20,7 @@
 #include "job_text.hpp"
 #include "mpi_launcher.hpp"
 #include "progress_line.hpp"
+#include "recorded_series.hpp"
 #include "recovery.hpp"
 #include "rheo/campaign.hpp"
 #include "rheo/local_executor.hpp"
@@ -63,6 +64,10 @@ int run_campaign(const RunOptions& options) {
   SignalGuard signals;
   const auto adopted = recover(*store, *backend.executor, options.backend);
   const std::int64_t campaign_id = store->sync_campaign(campaign, jobs_root);
+  if (const int tidied = retire_leftover_series(*store, campaign_id); tidied > 0) {
+    spdlog::info("removed the series file of {} finished jobs whose series the database holds",
+                 tidied);
+  }
   PlacementDriver placement(campaign, *store, campaign_id, jobs_root);
   placement.top_up();
   auto runnable = store->runnable_jobs(campaign_id, /*with_spec=*/false);

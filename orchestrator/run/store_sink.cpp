@@ -6,6 +6,7 @@
 #include <thread>
 
 #include "job_text.hpp"
+#include "recorded_series.hpp"
 #include "rheo/campaign.hpp"
 #include "rheo/job_spec.hpp"
 #include "rheo/result_check.hpp"
@@ -167,6 +168,7 @@ void StoreSink::on_attempt_end(const ScheduledJob& job, const AttemptEnd& end) {
       for (int retry = 0;; ++retry) {
         try {
           store_.record_result(attempt, job.job_id, result, result.series_file);
+          retire_recorded_series(job.job_dir, result.series_file);
           break;
         } catch (const SeriesFormatError& e) {
           throw;  // bad content: no retry fixes it

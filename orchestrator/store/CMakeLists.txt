@@ -4,6 +4,9 @@ target_sources(rheo_core PRIVATE
   ${CMAKE_CURRENT_SOURCE_DIR}/store.cpp
   ${CMAKE_CURRENT_SOURCE_DIR}/sqlite.cpp
   ${CMAKE_CURRENT_SOURCE_DIR}/series_csv.cpp
+  ${CMAKE_CURRENT_SOURCE_DIR}/series_rows.cpp
+  ${CMAKE_CURRENT_SOURCE_DIR}/series_reader.cpp
+  ${CMAKE_CURRENT_SOURCE_DIR}/samples_vtab.cpp
   ${CMAKE_CURRENT_SOURCE_DIR}/format.cpp
   ${CMAKE_CURRENT_SOURCE_DIR}/analysis_rows.cpp
   ${CMAKE_CURRENT_SOURCE_DIR}/placement_rows.cpp)
@@ -23,6 +26,8 @@ rheo_embed_text(rheo_store_sql store_migration_v6
                 ${PROJECT_SOURCE_DIR}/db/migrations/006_isotropic.sql)
 rheo_embed_text(rheo_store_sql store_migration_v7
                 ${PROJECT_SOURCE_DIR}/db/migrations/007_counts.sql)
+rheo_embed_text(rheo_store_sql store_migration_v8
+                ${PROJECT_SOURCE_DIR}/db/migrations/008_series.sql)
 rheo_embed_text(rheo_store_sql store_views ${PROJECT_SOURCE_DIR}/db/views.sql)
 target_sources(rheo_core PRIVATE $<TARGET_OBJECTS:rheo_store_sql>)
 # Hardening (issue 8): safe output files, result validation, read-only opening.
@@ -30,3 +35,14 @@ target_sources(rheo_core PRIVATE
   ${CMAKE_CURRENT_SOURCE_DIR}/output_file.cpp
   ${CMAKE_CURRENT_SOURCE_DIR}/result_check.cpp
   ${CMAKE_CURRENT_SOURCE_DIR}/read_only_open.cpp)
+# The `samples` virtual table for other SQLite clients (sqlite3's .load, Python's
+# load_extension): build/lib/rheosweep_series.so, installed to lib/rheosweep/.
+add_library(rheosweep_series MODULE
+  ${CMAKE_CURRENT_SOURCE_DIR}/series_extension.cpp
+  ${CMAKE_CURRENT_SOURCE_DIR}/series_reader.cpp
+  ${CMAKE_CURRENT_SOURCE_DIR}/samples_vtab.cpp)
+target_compile_definitions(rheosweep_series PRIVATE RHEO_SQLITE_EXTENSION)
+target_link_libraries(rheosweep_series PRIVATE rheo_common rheo_warnings)
+set_target_properties(rheosweep_series PROPERTIES PREFIX "" LIBRARY_OUTPUT_DIRECTORY
+                                                  ${PROJECT_BINARY_DIR}/lib)
+install(TARGETS rheosweep_series LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR}/rheosweep)

@@ -32,6 +32,7 @@ class Statement {
   Statement& bind(int index, std::string_view value);
   Statement& bind(int index, const char* value) { return bind(index, std::string_view(value)); }
   Statement& bind_null(int index);
+  Statement& bind_blob(int index, std::string_view bytes);
   template <class T>
   Statement& bind(int index, const std::optional<T>& value) {
     return value ? bind(index, *value) : bind_null(index);
@@ -47,6 +48,8 @@ class Statement {
   std::int64_t int64(int column) const;
   double real(int column) const;
   std::string text(int column) const;
+  /// The column's bytes as a blob, valid until the next step, reset or destruction.
+  std::string_view blob(int column) const;
   std::optional<std::int64_t> optional_int64(int column) const;
   sqlite3_stmt* handle() const { return stmt_; }
 

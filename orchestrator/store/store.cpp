@@ -18,7 +18,8 @@
 #include "job_insert.hpp"
 #include "read_only_open.hpp"
 #include "rheo/series_format.hpp"
-#include "series_csv.hpp"
+#include "samples_vtab.hpp"
+#include "series_rows.hpp"
 #include "sqlite.hpp"
 
 namespace rheo::embedded {
@@ -29,6 +30,7 @@ extern const char* const store_migration_v4;
 extern const char* const store_migration_v5;
 extern const char* const store_migration_v6;
 extern const char* const store_migration_v7;
+extern const char* const store_migration_v8;
 extern const char* const store_views;
 }  // namespace rheo::embedded
 
@@ -49,6 +51,7 @@ const char* const* const kMigrations[] = {
     &embedded::store_migration_v5,
     &embedded::store_migration_v6,
     &embedded::store_migration_v7,
+    &embedded::store_migration_v8,
 };
 // clang-format on
 constexpr int kCurrentVersion = static_cast<int>(std::size(kMigrations));
@@ -299,6 +302,9 @@ int read_only_authorizer(void*, int action, const char* arg1, const char* arg2, 
     case SQLITE_PRAGMA:
       if (arg2 == nullptr || is_reporting_pragma(arg1 ? arg1 : "")) return SQLITE_OK;
       return SQLITE_DENY;
+    case SQLITE_UPDATE:
+      // sqlite3_declare_vtab's own check while the samples table connects.
+      return series::samples_table_being_declared() ? SQLITE_OK : SQLITE_DENY;
     default:
       return SQLITE_DENY;
   }
@@ -368,6 +374,9 @@ std::unique_ptr<Store> Store::open(const std::filesystem::path& path, Mode mode)
   }
   std::unique_ptr<Store> store(new Store(db, mode));
   try {
+    if (series::register_samples_module(db) != SQLITE_OK) {
+      throw StoreError(std::string("cannot register the samples table: ") + sqlite3_errmsg(db));
+    }
     sqlite3_busy_timeout(db, 10000);
     sqlite3_extended_result_codes(db, 1);
     if (mode == Mode::read_only) {
@@ -382,6 +391,16 @@ std::unique_ptr<Store> Store::open(const std::filesystem::path& path, Mode mode)
                               ? " (`rheosweep reanalyze --db FILE` upgrades it and recomputes "
                                 "its statistics)"
                               : ""));
+      }
+      {
+        Statement pending(
+            db, "SELECT 1 FROM sqlite_schema WHERE type = 'table' AND name = 'samples_v7'");
+        if (pending.step()) {
+          throw StoreError(
+              "its time series are still being moved to the compact form of schema 8 (an "
+              "interrupted upgrade); open it once for writing to finish, e.g. `rheosweep "
+              "reanalyze --db FILE`");
+        }
       }
       sqlite3_set_authorizer(db, read_only_authorizer, nullptr);
     } else {
@@ -408,6 +427,7 @@ std::unique_ptr<Store> Store::open(const std::filesystem::path& path, Mode mode)
         store.reset();
         return open(path, mode);
       }
+      store->finish_series_migration();
     }
   } catch (const StoreError& e) {
     throw StoreError(name + ": " + e.what());
@@ -849,10 +869,11 @@ void Store::record_result(std::int64_t attempt_id, const std::string& job_id,
     throw StoreError("attempt " + std::to_string(attempt_id) + " belongs to job " + attempt.job_id +
                      ", not " + job_id);
   }
-  Statement dir(db_, "SELECT job_dir FROM jobs WHERE job_id = ?");
+  Statement dir(db_, "SELECT job_dir, spec FROM jobs WHERE job_id = ?");
   dir.bind(1, job_id);
   if (!dir.step()) throw StoreError("job " + job_id + ": no such job");
   const std::filesystem::path job_dir = dir.text(0);
+  const nlohmann::json spec = nlohmann::json::parse(dir.text(1), nullptr, false);
 
   if (!result.job_id.empty() && result.job_id != job_id) {
     throw StoreError(context + "/job_id: the event is for job \"" + result.job_id + "\"");
@@ -861,37 +882,8 @@ void Store::record_result(std::int64_t attempt_id, const std::string& job_id,
 
   const std::filesystem::path series_path =
       series_csv.is_relative() ? job_dir / series_csv : series_csv;
-  std::unique_ptr<Statement> insert_sample;
-  std::vector<int> bind_index;  // per file field: its bind parameter
-  std::size_t step_field = 0;
-  const std::int64_t samples = series::read(
-      series_path,
-      [&](const std::vector<std::size_t>& columns) {
-        std::string names = "job_id";
-        std::string params = "?";
-        for (std::size_t f = 0; f < columns.size(); ++f) {
-          names += ", \"" + std::string(kSeriesColumns[columns[f]]) + "\"";
-          params += ", ?";
-          if (columns[f] == 0) step_field = f;
-          bind_index.push_back(static_cast<int>(f) + 2);
-        }
-        insert_sample = std::make_unique<Statement>(
-            db_, "INSERT INTO samples (" + names + ") VALUES (" + params + ")");
-        insert_sample->bind(1, job_id);
-      },
-      [&](std::int64_t step, const std::vector<double>& values) {
-        for (std::size_t f = 0; f < values.size(); ++f) {
-          if (f == step_field) {
-            insert_sample->bind(bind_index[f], step);
-          } else if (std::isnan(values[f])) {
-            insert_sample->bind_null(bind_index[f]);
-          } else {
-            insert_sample->bind(bind_index[f], values[f]);
-          }
-        }
-        insert_sample->step();
-        insert_sample->reset();
-      });
+  const std::int64_t samples = series::import_series_file(
+      db_, job_id, series_path, series::series_constants(spec, result.mean_diameter));
 
   const std::vector<AnalysisColumn> analysis = analysis_columns(result);
   std::string columns =
@@ -964,26 +956,6 @@ int Store::stale_result_count(int analysis_version) const {
   stmt.bind(1, analysis_version);
   stmt.step();
   return static_cast<int>(stmt.int64(0));
-}
-
-void Store::scan_samples(const std::string& job_id, std::int64_t first_row,
-                         const std::function<void(const SeriesValues&)>& visit) const {
-  std::string columns;
-  for (std::size_t i = 0; i < kSeriesColumns.size(); ++i) {
-    if (i > 0) columns += ", ";
-    columns += "\"" + std::string(kSeriesColumns[i]) + "\"";
-  }
-  Statement stmt(
-      db_, "SELECT " + columns + " FROM samples WHERE job_id = ? ORDER BY step LIMIT -1 OFFSET ?");
-  stmt.bind(1, job_id).bind(2, first_row);
-  SeriesValues row{};
-  while (stmt.step()) {
-    for (std::size_t i = 0; i < row.size(); ++i) {
-      const int c = static_cast<int>(i);
-      row[i] = stmt.is_null(c) ? std::nan("") : stmt.real(c);
-    }
-    visit(row);
-  }
 }
 
 void Store::replace_analysis(const std::string& job_id, const ResultEvent& event) {
@@ -1118,7 +1090,8 @@ void Store::query_rows(const std::string& sql, RowSink& sink) const {
     const std::string text(start, static_cast<std::size_t>(tail - start));
     if (rc != SQLITE_OK) {
       std::string message = sqlite3_errmsg(db_);
-      if ((rc & 0xff) == SQLITE_AUTH) {
+      // A write to the samples virtual table is refused by the table itself.
+      if ((rc & 0xff) == SQLITE_AUTH || message.find("may not be modified") != std::string::npos) {
         throw StoreError("query is read-only: `" + statement_head(text) + "` is refused (" +
                          message + ")");
       }

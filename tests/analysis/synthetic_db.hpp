@@ -11,6 +11,7 @@
 #include <vector>
 
 #include "rheo/analysis.hpp"
+#include "rheo/series_derive.hpp"
 #include "rheo/store.hpp"
 
 namespace rheo::test {
@@ -70,6 +71,50 @@ inline std::string q(double v) {
   return buf;
 }
 
+/// The sample at STEP, TIME of a simple shear at pressure P with the paper's inertial number
+/// I_PAPER and friction MU (dbar = 1, rho_p = 1.91, a 10^3 box), after PREVIOUS (nullptr: the
+/// first sample): the measured columns, and the derived ones as the Store recomputes them.
+inline SeriesValues simple_shear_sample(const SeriesValues* previous, double step, double time,
+                                        double P, double I_paper, double mu, double phi, double Z) {
+  const double nan = std::nan("");
+  SeriesValues row;
+  row.fill(nan);
+  auto set = [&row](std::string_view name, double v) { row[series_index(name)] = v; };
+  const double L = 10, rho_p = 1.91;
+  const double g = 4 * I_paper / std::sqrt(rho_p / P);
+  const double xy = previous == nullptr ? 0.0
+                                        : (*previous)[series_index("xy")] +
+                                              g * L * (time - (*previous)[series_index("time")]);
+  set("step", step);
+  set("time", time);
+  for (const char* n : {"lx", "ly", "lz"}) set(n, L);
+  set("xy", xy);
+  set("xz", 0);
+  set("yz", 0);
+  for (const char* n : {"sigma_xx", "sigma_yy", "sigma_zz"}) set(n, -P);
+  set("sigma_xy", mu * P);
+  set("sigma_xz", 0);
+  set("sigma_yz", 0);
+  set("phi", phi);
+  set("Z", Z);
+  for (const char* n :
+       {"fabric_xx", "fabric_yy", "fabric_zz", "fabric_xy", "fabric_xz", "fabric_yz", "ke"}) {
+    set(n, 0);
+  }
+  if (previous == nullptr) {
+    set("strain", 0);
+    set("I", 4 * I_paper);
+    set("I_paper", I_paper);
+    set("mu", mu);
+    set("pressure", P);
+  } else {
+    SampleHistory history{Cell{L, L, L, (*previous)[series_index("xy")], 0, 0},
+                          (*previous)[series_index("time")], (*previous)[series_index("strain")]};
+    derive_series_columns(row, 1.0, rho_p, history);
+  }
+  return row;
+}
+
 inline void build_synthetic_db(const std::filesystem::path& path, const SyntheticCampaign& c) {
   auto store = Store::open(path, Store::Mode::read_write);
   sqlite3* db = store->handle();
@@ -78,6 +123,7 @@ inline void build_synthetic_db(const std::filesystem::path& path, const Syntheti
                    c.name + "', '{}', '0', 'then', 'then')");
   const std::string cid = "(SELECT campaign_id FROM campaigns WHERE name = '" + c.name + "')";
   int job = 0;
+  std::vector<std::pair<std::string, std::vector<SeriesValues>>> series;
   auto add_job = [&](int state, const SyntheticState& s, double I, int r, const char* status,
                      bool with_result) {
     const double Z = synthetic_Z(c, static_cast<std::size_t>(state), s.P, I, r);
@@ -110,14 +156,13 @@ inline void build_synthetic_db(const std::filesystem::path& path, const Syntheti
       vals += ", " + q(synthetic_delta(c, e, s.P, s.N, I));
     }
     exec_sql(db, "INSERT INTO results (" + cols + ") VALUES (" + vals + ")");
+    std::vector<SeriesValues> rows;
     for (int k = 0; k < c.series_samples; ++k) {
-      exec_sql(db,
-               "INSERT INTO samples (job_id, step, time, \"I\", \"I_paper\", mu, phi, "
-               "\"Z\") VALUES ('" +
-                   id + "', " + std::to_string(k * 100) + ", " + q(k * 0.5) + ", " +
-                   q(4 * I * (1 + 0.1 * std::sin(k))) + ", " + q(I * (1 + 0.1 * std::sin(k))) +
-                   ", " + q(mu + 0.01 * std::cos(k)) + ", " + q(phi) + ", " + q(Z) + ")");
+      rows.push_back(simple_shear_sample(rows.empty() ? nullptr : &rows.back(), k * 100, k * 0.5,
+                                         s.P, I * (1 + 0.1 * std::sin(k)), mu + 0.01 * std::cos(k),
+                                         phi, Z));
     }
+    series.emplace_back(id, std::move(rows));
   };
   for (std::size_t si = 0; si < c.states.size(); ++si) {
     const auto& s = c.states[si];
@@ -155,6 +200,7 @@ inline void build_synthetic_db(const std::filesystem::path& path, const Syntheti
     }
   }
   exec_sql(db, "COMMIT");
+  for (const auto& [id, rows] : series) store->store_series(id, rows, 1.0);
 }
 
 }  // namespace rheo::test

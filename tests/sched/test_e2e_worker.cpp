@@ -38,8 +38,11 @@ TEST(EndToEnd, TinyCampaignWithTheRealWorker) {
   for (const auto& row : s.rows("SELECT job_dir FROM jobs")) {
     const fs::path dir = row[0].get<std::string>();
     EXPECT_TRUE(fs::exists(dir / "result.json")) << dir;
-    EXPECT_TRUE(fs::exists(dir / "series.csv")) << dir;
-    EXPECT_TRUE(fs::exists(dir / "log.lammps")) << dir;
+    // One copy: the series is in the database, the job directory keeps no second one, and
+    // LAMMPS's log is compressed.
+    EXPECT_FALSE(fs::exists(dir / "series.csv")) << dir;
+    EXPECT_FALSE(fs::exists(dir / "log.lammps")) << dir;
+    EXPECT_EQ(slurp(dir / "log.lammps.zst").substr(0, 4), std::string("\x28\xb5\x2f\xfd")) << dir;
     EXPECT_TRUE(fs::exists(dir / "worker.stderr")) << dir;
     EXPECT_FALSE(fs::exists(dir / "protocol-garbage.log")) << slurp(dir / "protocol-garbage.log");
   }

@@ -818,6 +818,27 @@ void tamper(const fs::path& db, const std::string& sql) {
   ASSERT_EQ(rc, SQLITE_OK) << message;
 }
 
+/// Rewrites job JOB_ID's stored series row by row with EDIT (through the Store: the blocks are
+/// compressed).
+void rewrite_series(const fs::path& db, const std::string& job_id,
+                    const std::function<void(SeriesValues&)>& edit) {
+  auto store = Store::open(db, Store::Mode::read_write);
+  std::vector<SeriesValues> rows;
+  store->scan_samples(job_id, 0, [&](const SeriesValues& row) { rows.push_back(row); });
+  ASSERT_FALSE(rows.empty()) << job_id;
+  for (SeriesValues& row : rows) edit(row);
+  sqlite3_stmt* stmt = nullptr;
+  ASSERT_EQ(
+      sqlite3_prepare_v2(store->handle(), "SELECT mean_diameter FROM series_jobs WHERE job_id = ?",
+                         -1, &stmt, nullptr),
+      SQLITE_OK);
+  sqlite3_bind_text(stmt, 1, job_id.c_str(), -1, SQLITE_TRANSIENT);
+  ASSERT_EQ(sqlite3_step(stmt), SQLITE_ROW);
+  const double mean_diameter = sqlite3_column_double(stmt, 0);
+  sqlite3_finalize(stmt);
+  store->store_series(job_id, rows, mean_diameter);
+}
+
 }  // namespace
 
 // --- S1. no code runs from data: gnuplot scripts, HTML ----------------------------------
@@ -870,7 +891,10 @@ TEST(Hostile, StringsFromACraftedDatabaseRunNothingInTheReport) {
                                      "UPDATE results SET job_id = " +
                                      q +
                                      " WHERE job_id NOT IN (SELECT job_id FROM jobs); "
-                                     "UPDATE samples SET job_id = " +
+                                     "UPDATE series_jobs SET job_id = " +
+                                     q +
+                                     " WHERE job_id NOT IN (SELECT job_id FROM jobs); "
+                                     "UPDATE series_blocks SET job_id = " +
                                      q + " WHERE job_id NOT IN (SELECT job_id FROM jobs);"));
   ASSERT_EQ(s.scalar("SELECT count(*) FROM runs WHERE job_id LIKE 'x''%'"), 1);
   const fs::path report = s.dir.path() / "report";
@@ -1394,7 +1418,7 @@ TEST(Hostile, ABadCellLengthInOneJobsSeriesFlagsThatJobAndReanalyzesTheRest) {
   FinishedSweep s;
   const std::string bad =
       s.rows("SELECT job_id FROM jobs ORDER BY job_id")[0][0].get<std::string>();
-  ASSERT_NO_FATAL_FAILURE(tamper(s.db, "UPDATE samples SET lx = 0 WHERE job_id = '" + bad + "'"));
+  rewrite_series(s.db, bad, [](SeriesValues& row) { row[series_index("lx")] = 0; });
   std::string out, err;
   EXPECT_EQ(s.run({"reanalyze", "--db", s.db.string()}, &out, &err), 1) << err;
   EXPECT_TRUE(contains(out, "reanalyzed 2 results")) << out;
@@ -1411,10 +1435,11 @@ TEST(Hostile, PointsWithINotPositiveAreLeftOutOfTheFiguresNotFatal) {
   FinishedSweep s;
   const std::string id = s.rows("SELECT job_id FROM jobs ORDER BY job_id")[0][0].get<std::string>();
   ASSERT_NO_FATAL_FAILURE(
-      tamper(s.db, "UPDATE results SET \"I\" = 0, \"I_paper\" = -1 WHERE job_id = '" + id +
-                       "'; UPDATE samples SET \"I\" = 0, \"I_paper\" = 0 "
-                       "WHERE job_id = '" +
-                       id + "'"));
+      tamper(s.db, "UPDATE results SET \"I\" = 0, \"I_paper\" = -1 WHERE job_id = '" + id + "'"));
+  // A box that does not move: I = 0 in every sample after the first.
+  rewrite_series(s.db, id, [](SeriesValues& row) {
+    for (const char* tilt : {"xy", "xz", "yz"}) row[series_index(tilt)] = 0;
+  });
   const fs::path report = s.dir.path() / "report";
   std::string out, err;
   EXPECT_EQ(s.run({"report", "--db", s.db.string(), "--out", report.string(), "--series", id}, &out,

@@ -17,6 +17,7 @@
 
 #include "rheo/campaign.hpp"
 #include "rheo/reanalyze.hpp"
+#include "rheo/series_derive.hpp"
 #include "rheo/series_format.hpp"
 #include "rheo/store.hpp"
 
@@ -177,7 +178,7 @@ class StoreTest : public ::testing::Test {
 TEST_F(StoreTest, FreshDatabaseIsCurrentWalWithForeignKeys) {
   auto store = open_rw();
   EXPECT_EQ(store->schema_version(), Store::current_schema_version());
-  EXPECT_EQ(Store::current_schema_version(), 7);
+  EXPECT_EQ(Store::current_schema_version(), 8);
   EXPECT_EQ(count(*store, "PRAGMA foreign_keys"), 1);
   sqlite3_stmt* stmt = nullptr;
   sqlite3_prepare_v2(store->handle(), "PRAGMA journal_mode", -1, &stmt, nullptr);
@@ -557,11 +558,33 @@ TEST_F(StoreTest, RecordResultImportsSamplesAndSetsStatus) {
   EXPECT_EQ(count(*store, "SELECT count(*) FROM samples WHERE job_id = '" + job_id + "'"), 25);
   EXPECT_EQ(count(*store, "SELECT min(step) FROM samples"), 100);
   EXPECT_EQ(count(*store, "SELECT max(step) FROM samples"), 2500);
-  // Column `mu` is index 7 of kSeriesColumns: 7 * 1.5 + 0.25 * 4 at the fifth sample.
-  EXPECT_EQ(count(*store, "SELECT count(*) FROM samples WHERE step = 500 AND mu = 11.5"), 1);
-  EXPECT_EQ(count(*store, "SELECT count(*) FROM samples WHERE step = 500 AND D_trace = " +
-                              std::to_string(37 * 1.5 + 1.0)),
-            1);
+  // Measured columns come back as written: `phi` is index 14 of kSeriesColumns, 14 * 1.5 +
+  // 0.25 * 4 at the fifth sample.
+  EXPECT_EQ(count(*store, "SELECT count(*) FROM samples WHERE step = 500 AND phi = 22"), 1);
+  // Derived columns (mu, D_trace, ...) are recomputed from the measured ones, never stored.
+  std::vector<SeriesValues> rows(25);
+  for (int k = 0; k < 25; ++k) {
+    rows[k][0] = (k + 1) * 100.0;
+    for (std::size_t c = 1; c < kSeriesColumns.size(); ++c) rows[k][c] = column_value(c, k);
+  }
+  SampleHistory history = history_after_first_sample(rows[0]);
+  for (int k = 1; k < 25; ++k) {
+    derive_series_columns(rows[k], 1.0, ProtocolParams{}.rho_p, history);
+  }
+  std::vector<SeriesValues> read;
+  store->scan_samples(job_id, 0, [&](const SeriesValues& row) { read.push_back(row); });
+  ASSERT_EQ(read.size(), 25u);
+  for (int k = 0; k < 25; ++k) {
+    for (std::size_t c = 0; c < kSeriesColumns.size(); ++c) {
+      if (std::isnan(rows[k][c])) {
+        EXPECT_TRUE(std::isnan(read[k][c])) << kSeriesColumns[c] << " of sample " << k;
+      } else {
+        EXPECT_EQ(read[k][c], rows[k][c]) << kSeriesColumns[c] << " of sample " << k;
+      }
+    }
+  }
+  // The first sample (no box before it) keeps every column as written: mu = 7 * 1.5.
+  EXPECT_EQ(count(*store, "SELECT count(*) FROM samples WHERE step = 100 AND mu = 10.5"), 1);
   const auto attempts = store->attempts(job_id);
   ASSERT_EQ(attempts.size(), 1u);
   EXPECT_EQ(attempts[0].outcome, "result");
@@ -586,17 +609,21 @@ TEST_F(StoreTest, SeriesColumnsAreMappedByName) {
                        write_text("s.csv",
                                   "mu,step,phi\r\n0.5,10,0.6\r\nnan,20,0.61\r\n"
                                   "-nan,30,inf\r\n+1e-3,40,-inf\r\n"));
+  // mu is derived: the first sample keeps it; later ones, without a box, have none.
   EXPECT_EQ(count(*store,
                   "SELECT count(*) FROM samples WHERE step = 10 AND mu = 0.5 AND "
                   "phi = 0.6 AND strain IS NULL"),
             1);
-  EXPECT_EQ(count(*store, "SELECT count(*) FROM samples WHERE step = 20 AND mu IS NULL"), 1);
+  EXPECT_EQ(count(*store,
+                  "SELECT count(*) FROM samples WHERE step = 20 AND mu IS NULL AND "
+                  "phi = 0.61"),
+            1);
   EXPECT_EQ(count(*store,
                   "SELECT count(*) FROM samples WHERE step = 30 AND mu IS NULL AND "
                   "phi > 1e308"),
             1);
   EXPECT_EQ(count(*store,
-                  "SELECT count(*) FROM samples WHERE step = 40 AND mu = 0.001 AND "
+                  "SELECT count(*) FROM samples WHERE step = 40 AND mu IS NULL AND "
                   "phi < -1e308"),
             1);
   EXPECT_EQ(store->job(job_id)->status, JobStatus::arrested);
@@ -1237,8 +1264,12 @@ TEST_F(StoreTest, ReanalyzeRecomputesAnOlderResultFromItsStoredSeries) {
                           "status = 'done' AND abs(mu - 0.15) < 1e-6 AND "
                           "abs(shear_rate - 2e-4) < 1e-9 AND trD_g IS NOT NULL");
   EXPECT_EQ(rows, 1);
-  // The stored series itself is untouched (per-sample mu stays what the worker wrote).
-  EXPECT_EQ(count(*store, "SELECT count(*) FROM samples WHERE mu < 0.1"), 2000);
+  // The measured columns are as the worker wrote them; the per-sample mu is recomputed from the
+  // box and the stress (0.15, not the biased 0.07 of the file), except the first sample's,
+  // which has no box before it and keeps the file's value.
+  EXPECT_EQ(count(*store, "SELECT count(*) FROM samples WHERE phi > 0.598 AND phi < 0.602"), 2000);
+  EXPECT_EQ(count(*store, "SELECT count(*) FROM samples WHERE abs(mu - 0.15) < 1e-6"), 1999);
+  EXPECT_EQ(count(*store, "SELECT count(*) FROM samples WHERE step = 100 AND mu = 0.07"), 1);
   // Nothing stale is left: a second pass does nothing; a full pass recomputes the same values.
   EXPECT_EQ(reanalyze(*store, std::nullopt, true).results, 0);
   EXPECT_EQ(reanalyze(*store, std::nullopt, false).results, 1);

@@ -6,6 +6,7 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <bit>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -23,6 +24,7 @@
 #include "rheo/json_schema.hpp"
 #include "rheo/protocol.hpp"
 #include "rheo/run_analysis.hpp"
+#include "rheo/series_codec.hpp"
 #include "rheo/worker/sample.hpp"
 #include "rheo/worker/series_file.hpp"
 #include "worker_e2e_harness.hpp"
@@ -34,6 +36,33 @@ namespace fs = std::filesystem;
 using nlohmann::json;
 
 using namespace e2e;
+
+/// What the database keeps of FILE (the worker's series.csv) gives every row back bit for bit:
+/// the measured columns through the block codec, the derived ones recomputed from them
+/// (series_derive.hpp) after the first row, which the Store keeps whole.
+void expect_series_recomputes_bit_for_bit(const fs::path& file, double mean_diameter) {
+  std::vector<SeriesRow> rows;
+  scan_series(file, 0, [&](std::int64_t, const SeriesRow& row) { rows.push_back(row); });
+  ASSERT_GT(rows.size(), 2u);
+  SeriesBlock block;
+  for (const SeriesRow& row : rows) block.push_back(static_cast<std::int64_t>(row[0]), row);
+  const EncodedSeriesBlock encoded = encode_series_block(block, 300);
+  SeriesBlock decoded;
+  decode_series_block(encoded.bytes, decoded);
+  SampleHistory history = history_after_first_sample(rows[0]);
+  for (std::size_t i = 1; i < rows.size(); ++i) {
+    SeriesRow row;
+    row.fill(std::nan(""));
+    decoded.fill_row(i, row);
+    derive_series_columns(row, mean_diameter, 1.91, history);
+    for (std::size_t c = 0; c < row.size(); ++c) {
+      ASSERT_EQ(std::bit_cast<std::uint64_t>(row[c]), std::bit_cast<std::uint64_t>(rows[i][c]))
+          << kSeriesColumns[c] << " of row " << i << ": " << row[c] << " vs " << rows[i][c];
+    }
+  }
+  // Far below the 778 bytes a sample takes in series.csv.
+  EXPECT_LT(encoded.bytes.size(), 200 * rows.size());
+}
 
 TEST(WorkerEndToEnd, ShortDenseRunIsPhysical) {
   Job job("physical");
@@ -71,6 +100,7 @@ TEST(WorkerEndToEnd, ShortDenseRunIsPhysical) {
   EXPECT_EQ(r.at("converged"), false);
   EXPECT_NEAR(s.at("pressure").at("mean").get<double>(), 1e-2, 1e-3);
   EXPECT_EQ(column(job.file("series.csv"), "step").size(), 120u);
+  expect_series_recomputes_bit_for_bit(job.file("series.csv"), r.at("mean_diameter").get<double>());
   const std::string log = read_text(job.file("log.lammps"));
   EXPECT_NE(log.find("nph/sphere"), std::string::npos);
 }
@@ -172,6 +202,9 @@ TEST(WorkerEndToEnd, SigtermCheckpointsAndResumeCompletesWithoutGapOrDuplicate) 
   // The strain accumulates across the restart (one run, not two).
   const std::vector<double> strain = column(job.file("series.csv"), "strain");
   for (std::size_t i = 1; i < strain.size(); ++i) EXPECT_GT(strain[i], strain[i - 1]) << i;
+  // Across the resume too, the database's recomputation gives the worker's rows.
+  expect_series_recomputes_bit_for_bit(
+      job.file("series.csv"), of_type(second, "result").front()->at("mean_diameter").get<double>());
 }
 
 // ---- unusable checkpoints (issue 8) -------------------------------------------------------

@@ -30,34 +30,21 @@ bool raw_state_finite(const RawState& raw) {
 
 SeriesRow make_sample(const RawState& raw, const PackingProperties& packing,
                       SampleHistory& history) {
-  const Cell unwrapped = unwrap_cell(history.unwrapped, raw.cell);
   const double interval = raw.time - history.time;
   if (!(interval > 0)) {
     throw std::invalid_argument("make_sample: sample time " + std::to_string(raw.time) +
                                 " not after previous " + std::to_string(history.time));
   }
-  const Mat3 L = velocity_gradient(history.unwrapped, unwrapped, interval);
-  const RateDecomposition rates = decompose(L);
+  (void)unwrap_cell(history.unwrapped, raw.cell);  // throws for a box length that is not > 0
   const Mat3 sigma = cauchy_stress(raw.pressure);
-  const FlowObservables flow = flow_observables(sigma, rates, packing.mean_diameter, packing.rho_p);
-  const Mat3 fabric{{{raw.fabric[0], raw.fabric[3], raw.fabric[4]},
-                     {raw.fabric[3], raw.fabric[1], raw.fabric[5]},
-                     {raw.fabric[4], raw.fabric[5], raw.fabric[2]}}};
   const double atoms = static_cast<double>(packing.atoms);
-
-  history.strain += rates.g * interval;
-  history.unwrapped = unwrapped;
-  history.time = raw.time;
 
   SeriesRow row{};
   auto set = [&row](std::string_view name, double value) { row[series_column(name)] = value; };
   set("step", static_cast<double>(raw.step));
   set("time", raw.time);
-  set("strain", history.strain);
-  visit_flow_values(rates, flow, set);
   set("phi", volume_fraction(packing.sum_d3, cell_volume(raw.cell)));
   set("Z", raw.contact_sum / atoms);
-  set("a_c", fabric_anisotropy(fabric));
   set("fabric_xx", raw.fabric[0]);
   set("fabric_yy", raw.fabric[1]);
   set("fabric_zz", raw.fabric[2]);
@@ -77,7 +64,7 @@ SeriesRow make_sample(const RawState& raw, const PackingProperties& packing,
   set("sigma_xy", sigma[0][1]);
   set("sigma_xz", sigma[0][2]);
   set("sigma_yz", sigma[1][2]);
-  set("D_trace", trace(rates.D));
+  derive_series_columns(row, packing.mean_diameter, packing.rho_p, history);
   return row;
 }
 

@@ -218,6 +218,13 @@ void refuse_non_regular_database(const std::filesystem::path& path);
 /// Output formats of Store::export_table and format_rows.
 enum class ExportFormat { csv, json };
 
+/// A job whose time series is stored (Store::recorded_series).
+struct RecordedSeries {
+  std::string job_id;
+  std::filesystem::path job_dir;
+  std::filesystem::path series_file;
+};
+
 class Store {
  public:
   enum class Mode { read_write, read_only };
@@ -326,6 +333,16 @@ class Store {
   /// Results whose analysis_version is below ANALYSIS_VERSION.
   int stale_result_count(int analysis_version) const;
   /// Visits the stored samples of JOB_ID from row FIRST_ROW on, in step order (NULL -> NaN).
+  /// The jobs linked to CAMPAIGN_ID whose series the database holds: their directory and the
+  /// series file their result names (results.raw's series_file, series.csv by default).
+  std::vector<RecordedSeries> recorded_series(std::int64_t campaign_id) const;
+  /// Stores ROWS (every column of kSeriesColumns, step first, in increasing step) as JOB_ID's
+  /// time series, replacing any, in one transaction: what record_result does with a worker's
+  /// file, for importers of series written elsewhere, benchmarks and tests. The derived columns
+  /// of ROWS (all but kStoredSeriesColumns) are not kept: reading back recomputes them from the
+  /// measured ones, with MEAN_DIAMETER (the packing's) and the spec's rho_p.
+  void store_series(const std::string& job_id, const std::vector<SeriesValues>& rows,
+                    double mean_diameter);
   void scan_samples(const std::string& job_id, std::int64_t first_row,
                     const std::function<void(const SeriesValues&)>& visit) const;
   /// Replaces the analysis of JOB_ID's result with EVENT's (status, reason, converged, the
@@ -389,6 +406,10 @@ class Store {
  private:
   explicit Store(sqlite3* db, Mode mode);
   void migrate();
+  /// Moves the rows left in samples_v7 (a database from before schema 8) to the compact form,
+  /// one job per transaction, then drops samples_v7 (series_rows.cpp). Reports progress on
+  /// stderr for large ones.
+  void finish_series_migration();
   /// Whether the jobs linked to CAMPAIGN_ID (in_campaign = 1) are exactly CAMPAIGN's jobs, each
   /// at its state index: then sync_campaign has nothing to insert or re-link.
   bool links_match(std::int64_t campaign_id, const Campaign& campaign) const;

@@ -5,11 +5,12 @@
 #include <cstdint>
 
 #include "rheo/observables.hpp"
+#include "rheo/series_derive.hpp"
 #include "rheo/series_format.hpp"
 
 namespace rheo::worker {
 
-using SeriesRow = std::array<double, kSeriesColumns.size()>;
+using SeriesRow = SeriesValues;
 
 /// Column index of NAME in kSeriesColumns; throws std::out_of_range for an unknown name.
 std::size_t series_column(std::string_view name);
@@ -32,13 +33,6 @@ struct PackingProperties {
   double sum_d3 = 0;  ///< sum of d_i^3
   double mean_diameter = 0;
   double rho_p = 0;
-};
-
-/// Carried from one sample to the next.
-struct SampleHistory {
-  Cell unwrapped;     ///< previous cell with flips undone
-  double time = 0;    ///< time of the previous sample
-  double strain = 0;  ///< accumulated engineering strain: sum of g * interval
 };
 
 /// Derives the series row from RAW; HISTORY is advanced to this sample. The velocity gradient is

@@ -1,0 +1,78 @@
+#include "recorded_series.hpp"
+
+#include <spdlog/spdlog.h>
+#include <zstd.h>
+
+#include <fstream>
+#include <iterator>
+#include <string>
+#include <system_error>
+
+#include "rheo/store.hpp"
+#include "rheo/util/atomic_file.hpp"
+
+namespace rheo {
+namespace fs = std::filesystem;
+
+namespace {
+
+constexpr const char* kLammpsLog = "log.lammps";
+
+void compress_log(const fs::path& job_dir) {
+  const fs::path log = job_dir / kLammpsLog;
+  std::error_code ec;
+  if (!fs::is_regular_file(log, ec)) return;
+  std::ifstream in(log, std::ios::binary);
+  const std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  if (!in.good() && !in.eof()) {
+    spdlog::warn("{}: cannot read it to compress it; left as it is", log.string());
+    return;
+  }
+  std::string packed(ZSTD_compressBound(text.size()), '\0');
+  const std::size_t size = ZSTD_compress(packed.data(), packed.size(), text.data(), text.size(), 9);
+  if (ZSTD_isError(size)) {
+    spdlog::warn("{}: zstd: {}; left as it is", log.string(), ZSTD_getErrorName(size));
+    return;
+  }
+  packed.resize(size);
+  try {
+    util::write_file_atomically(job_dir / (std::string(kLammpsLog) + ".zst"), packed);
+  } catch (const std::system_error& e) {
+    spdlog::warn("{}: not compressed: {}", log.string(), e.what());
+    return;
+  }
+  fs::remove(log, ec);
+}
+
+}  // namespace
+
+void retire_recorded_series(const fs::path& job_dir, const fs::path& series_file) {
+  // Only a file of the job directory itself: a result naming another path removes nothing.
+  const std::string name = series_file.string();
+  if (name.empty() || name == "." || name == ".." || name.find('/') != std::string::npos) {
+    spdlog::warn("{}: series file {:?} is not a file name in it; nothing removed", job_dir.string(),
+                 name);
+    return;
+  }
+  const fs::path series = job_dir / series_file;
+  std::error_code ec;
+  fs::remove(series, ec);
+  if (ec)
+    spdlog::warn("{}: stored in the database but not removed: {}", series.string(), ec.message());
+  compress_log(job_dir);
+}
+
+int retire_leftover_series(const Store& store, std::int64_t campaign_id) {
+  int tidied = 0;
+  for (const RecordedSeries& r : store.recorded_series(campaign_id)) {
+    const fs::path dir = r.job_dir;
+    const fs::path series = dir / r.series_file;
+    std::error_code ec;
+    if (!fs::exists(series, ec)) continue;
+    retire_recorded_series(dir, r.series_file);
+    ++tidied;
+  }
+  return tidied;
+}
+
+}  // namespace rheo
