@@ -178,21 +178,22 @@ void SeriesBlock::clear() {
   for (auto& c : columns) c.clear();
 }
 
+/// Index in kSeriesColumns of each stored column.
+constexpr auto kStoredIndex = [] {
+  std::array<std::size_t, kStoredSeriesColumns.size()> index{};
+  for (std::size_t c = 0; c < kStoredSeriesColumns.size(); ++c) {
+    index[c] = series_index(kStoredSeriesColumns[c]);
+  }
+  return index;
+}();
+
 void SeriesBlock::push_back(std::int64_t step, const SeriesValues& row) {
   steps.push_back(step);
-  for (std::size_t c = 0; c < kValueColumns; ++c) {
-    columns[c].push_back(row[series_index(kStoredSeriesColumns[c + 1])]);
-  }
+  for (std::size_t c = 0; c < kValueColumns; ++c) columns[c].push_back(row[kStoredIndex[c + 1]]);
 }
 
 void SeriesBlock::fill_row(std::size_t i, SeriesValues& out) const {
-  static constexpr auto kIndex = [] {
-    std::array<std::size_t, kStoredSeriesColumns.size()> index{};
-    for (std::size_t c = 0; c < kStoredSeriesColumns.size(); ++c) {
-      index[c] = series_index(kStoredSeriesColumns[c]);
-    }
-    return index;
-  }();
+  const auto& kIndex = kStoredIndex;
   out[kIndex[0]] = static_cast<double>(steps[i]);
   for (std::size_t c = 0; c < kValueColumns; ++c) out[kIndex[c + 1]] = columns[c][i];
 }

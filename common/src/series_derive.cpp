@@ -7,24 +7,37 @@
 namespace rheo {
 namespace {
 
-constexpr std::size_t at(std::string_view name) {
-  return series_index(name);
-}
+// Column indexes, computed at compile time (series_index compares strings).
+constexpr std::size_t kTime = series_index("time"), kStrain = series_index("strain"),
+                      kLx = series_index("lx"), kLy = series_index("ly"), kLz = series_index("lz"),
+                      kXy = series_index("xy"), kXz = series_index("xz"), kYz = series_index("yz"),
+                      kSxx = series_index("sigma_xx"), kSyy = series_index("sigma_yy"),
+                      kSzz = series_index("sigma_zz"), kSxy = series_index("sigma_xy"),
+                      kSxz = series_index("sigma_xz"), kSyz = series_index("sigma_yz"),
+                      kFxx = series_index("fabric_xx"), kFyy = series_index("fabric_yy"),
+                      kFzz = series_index("fabric_zz"), kFxy = series_index("fabric_xy"),
+                      kFxz = series_index("fabric_xz"), kFyz = series_index("fabric_yz"),
+                      kAc = series_index("a_c"), kShearRate = series_index("shear_rate"),
+                      kGdot = series_index("gdot_paper"), kI = series_index("I"),
+                      kIPaper = series_index("I_paper"), kMu = series_index("mu"),
+                      kN1P = series_index("N1_P"), kN0P = series_index("N0_P"),
+                      kPressure = series_index("pressure"), kTau = series_index("tau"),
+                      kN1 = series_index("N1"), kN0 = series_index("N0"),
+                      kBeta = series_index("beta"), kDTrace = series_index("D_trace");
 
 Cell cell_of(const SeriesValues& row) {
-  return Cell{row[at("lx")], row[at("ly")], row[at("lz")],
-              row[at("xy")], row[at("xz")], row[at("yz")]};
+  return Cell{row[kLx], row[kLy], row[kLz], row[kXy], row[kXz], row[kYz]};
 }
 
 Mat3 stress_of(const SeriesValues& row) {
-  const double xx = row[at("sigma_xx")], yy = row[at("sigma_yy")], zz = row[at("sigma_zz")];
-  const double xy = row[at("sigma_xy")], xz = row[at("sigma_xz")], yz = row[at("sigma_yz")];
+  const double xx = row[kSxx], yy = row[kSyy], zz = row[kSzz];
+  const double xy = row[kSxy], xz = row[kSxz], yz = row[kSyz];
   return Mat3{{{xx, xy, xz}, {xy, yy, yz}, {xz, yz, zz}}};
 }
 
 Mat3 fabric_of(const SeriesValues& row) {
-  const double xx = row[at("fabric_xx")], yy = row[at("fabric_yy")], zz = row[at("fabric_zz")];
-  const double xy = row[at("fabric_xy")], xz = row[at("fabric_xz")], yz = row[at("fabric_yz")];
+  const double xx = row[kFxx], yy = row[kFyy], zz = row[kFzz];
+  const double xy = row[kFxy], xz = row[kFxz], yz = row[kFyz];
   return Mat3{{{xx, xy, xz}, {xy, yy, yz}, {xz, yz, zz}}};
 }
 
@@ -35,15 +48,14 @@ bool positive_finite(double v) {
 }  // namespace
 
 SampleHistory history_after_first_sample(const SeriesValues& row) {
-  return SampleHistory{cell_of(row), row[at("time")], row[at("strain")]};
+  return SampleHistory{cell_of(row), row[kTime], row[kStrain]};
 }
 
 void derive_series_columns(SeriesValues& row, double mean_diameter, double rho_p,
                            SampleHistory& history) {
-  auto set = [&row](std::string_view name, double value) { row[series_index(name)] = value; };
-  set("a_c", fabric_anisotropy(fabric_of(row)));
+  row[kAc] = fabric_anisotropy(fabric_of(row));
   const Cell cell = cell_of(row);
-  const double interval = row[at("time")] - history.time;
+  const double interval = row[kTime] - history.time;
   RateDecomposition rates;
   Cell unwrapped;
   bool rates_ok = positive_finite(cell.lx) && positive_finite(cell.ly) && interval > 0;
@@ -57,18 +69,30 @@ void derive_series_columns(SeriesValues& row, double mean_diameter, double rho_p
   }
   if (!rates_ok) {
     constexpr double nan = std::numeric_limits<double>::quiet_NaN();
-    for (std::string_view name : kSeriesColumns) {
-      if (is_derived_series_column(name) && name != "a_c") set(name, nan);
+    for (std::size_t i = 0; i < kSeriesColumns.size(); ++i) {
+      if (is_derived_series_column(kSeriesColumns[i]) && i != kAc) row[i] = nan;
     }
     return;
   }
   const FlowObservables flow = flow_observables(stress_of(row), rates, mean_diameter, rho_p);
   history.strain += rates.g * interval;
   history.unwrapped = unwrapped;
-  history.time = row[at("time")];
-  set("strain", history.strain);
-  visit_flow_values(rates, flow, set);
-  set("D_trace", trace(rates.D));
+  history.time = row[kTime];
+  row[kStrain] = history.strain;
+  // As visit_flow_values names them (observables.hpp), by index.
+  row[kShearRate] = rates.g;
+  row[kGdot] = rates.gdot;
+  row[kI] = flow.I;
+  row[kIPaper] = flow.I_paper;
+  row[kMu] = flow.mu;
+  row[kN1P] = flow.N1_P;
+  row[kN0P] = flow.N0_P;
+  row[kPressure] = flow.pressure;
+  row[kTau] = flow.mu * flow.pressure;
+  row[kN1] = flow.N1_P * flow.pressure;
+  row[kN0] = flow.N0_P * flow.pressure;
+  row[kBeta] = flow.beta;
+  row[kDTrace] = trace(rates.D);
 }
 
 }  // namespace rheo

@@ -432,7 +432,8 @@ int cmd_query(const fs::path& db, const std::string& sql, const std::string& for
 }
 
 int cmd_export(const fs::path& db, const std::string& format, const std::optional<fs::path>& out,
-               const std::string& view, const ReadBounds& bounds) {
+               const std::string& view, const rheo::Store::ExportFilter& filter,
+               const ReadBounds& bounds) {
   if (out) rheo::refuse_database_output(*out, db);  // before anything is opened or written
   auto store = open_existing(db);
   store->set_read_limits(bounds.limits());
@@ -449,7 +450,7 @@ int cmd_export(const fs::path& db, const std::string& format, const std::optiona
   };
   rheo::RowFormatter formatter(export_format, write);
   try {
-    store->export_rows(view, formatter);
+    store->export_rows(view, formatter, filter);
   } catch (const rheo::StoreError& e) {
     if (!file) formatter.flush();
     throw rheo::StoreError(std::string(e.what()) +
@@ -592,15 +593,20 @@ static int run_command_line(int argc, char** argv) {
 
   std::string export_format, view = "runs";
   std::optional<std::string> out;
-  auto* exp = app.add_subcommand("export", "write the runs or points view as CSV or JSON");
+  rheo::Store::ExportFilter export_filter;
+  auto* exp = app.add_subcommand(
+      "export", "write the runs or points view, or the time series (samples), as CSV or JSON");
   exp->add_option("--db", db, "SQLite database")->required();
   exp->add_option("--format", export_format, "csv or json")
       ->check(CLI::IsMember({"csv", "json"}))
       ->required();
   exp->add_option("--out", out, "output file (default: stdout)");
   exp->add_option("--view", view, "which view")
-      ->check(CLI::IsMember({"runs", "points"}))
+      ->check(CLI::IsMember({"runs", "points", "samples"}))
       ->default_val("runs");
+  exp->add_option("--job", export_filter.job_id, "only this job's rows (runs, samples)");
+  exp->add_option("--campaign", export_filter.campaign,
+                  "only the rows of the jobs linked to this campaign");
   exp->add_option("--max-rows", export_bounds.max_rows,
                   "stop an export of more rows, exit 1 (0: no bound, the default); --out is then "
                   "left as it was")
@@ -716,7 +722,7 @@ static int run_command_line(int argc, char** argv) {
     if (*exp) {
       std::optional<fs::path> out_path;
       if (out) out_path = *out;
-      return cmd_export(db, export_format, out_path, view, export_bounds);
+      return cmd_export(db, export_format, out_path, view, export_filter, export_bounds);
     }
   } catch (const rheo::CampaignError& e) {
     std::cerr << e.what() << '\n';

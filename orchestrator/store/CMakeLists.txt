@@ -46,3 +46,8 @@ target_link_libraries(rheosweep_series PRIVATE rheo_common rheo_warnings)
 set_target_properties(rheosweep_series PROPERTIES PREFIX "" LIBRARY_OUTPUT_DIRECTORY
                                                   ${PROJECT_BINARY_DIR}/lib)
 install(TARGETS rheosweep_series LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR}/rheosweep)
+# Its Python helper beside it (python/rheosweep_samples.py: enable() registers the extension).
+configure_file(${PROJECT_SOURCE_DIR}/python/rheosweep_samples.py
+               ${PROJECT_BINARY_DIR}/lib/rheosweep_samples.py COPYONLY)
+install(FILES ${PROJECT_SOURCE_DIR}/python/rheosweep_samples.py
+        DESTINATION ${CMAKE_INSTALL_LIBDIR}/rheosweep)

@@ -1129,16 +1129,38 @@ std::string Store::export_table(const std::string& view, ExportFormat format) co
   return text;
 }
 
-void Store::export_rows(const std::string& view, RowSink& sink) const {
-  std::string order;
-  if (view == "runs") {
-    order = "campaign, P, N, mu_ext, realization, job_id";
-  } else if (view == "points") {
-    order = "campaign, state_index, P, N, mu_ext";
-  } else {
-    throw StoreError("export: unknown view '" + view + "' (expected runs or points)");
+void Store::export_rows(const std::string& view, RowSink& sink, const ExportFilter& filter) const {
+  if (filter.campaign) {
+    Statement exists(db_, "SELECT 1 FROM campaigns WHERE name = ?");
+    exists.bind(1, *filter.campaign);
+    if (!exists.step()) throw StoreError("export: no campaign named '" + *filter.campaign + "'");
   }
-  Statement stmt(db_, "SELECT * FROM " + view + " ORDER BY " + order);
+  std::string sql;
+  if (view == "runs" || view == "points") {
+    sql = "SELECT * FROM " + view + " WHERE (?1 IS NULL OR campaign = ?1)";
+    if (view == "runs") sql += " AND (?2 IS NULL OR job_id = ?2)";
+    sql += view == "runs" ? " ORDER BY campaign, P, N, mu_ext, realization, job_id"
+                          : " ORDER BY campaign, state_index, P, N, mu_ext";
+    if (view == "points" && filter.job_id) {
+      throw StoreError("export: --job selects runs or samples; the points view has no job");
+    }
+  } else if (view == "samples") {
+    if (filter.job_id) {
+      sql = "SELECT * FROM samples WHERE job_id = ?2 ORDER BY step";
+    } else if (filter.campaign) {
+      sql =
+          "SELECT s.* FROM campaign_jobs cj JOIN campaigns c USING (campaign_id) "
+          "CROSS JOIN samples s ON s.job_id = cj.job_id WHERE c.name = ?1 AND cj.in_campaign = 1 "
+          "ORDER BY cj.job_id, s.step";
+    } else {
+      sql = "SELECT * FROM samples ORDER BY job_id, step";
+    }
+  } else {
+    throw StoreError("export: unknown view '" + view + "' (expected runs, points or samples)");
+  }
+  Statement stmt(db_, sql);
+  if (filter.campaign && sql.find("?1") != std::string::npos) stmt.bind(1, *filter.campaign);
+  if (filter.job_id && sql.find("?2") != std::string::npos) stmt.bind(2, *filter.job_id);
   stream(stmt, sink, read_limits_);
 }
 

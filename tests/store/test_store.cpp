@@ -8,9 +8,11 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <bit>
 #include <chrono>
 #include <cmath>
 #include <fstream>
+#include <map>
 #include <set>
 #include <sstream>
 #include <thread>
@@ -230,6 +232,140 @@ TEST_F(StoreTest, UpgradesAVersion1DatabaseInPlace) {
   EXPECT_EQ(count(*store, "SELECT sum(jobs) FROM job_counts"), 1);  // counted by 007
   EXPECT_EQ(count(*store, kRunCostsMismatches), 0);
   EXPECT_EQ(count(*store, kJobCountsMismatches), 0);
+  EXPECT_EQ(store->integrity_check(), "ok");
+}
+
+/// Rows of a sheared series with every column, the derived ones as the worker computes them.
+std::vector<SeriesValues> legacy_rows(int samples, double tilt_rate) {
+  std::vector<SeriesValues> rows(static_cast<std::size_t>(samples));
+  SampleHistory history;
+  for (int k = 0; k < samples; ++k) {
+    SeriesValues& row = rows[static_cast<std::size_t>(k)];
+    row.fill(0.0);
+    auto set = [&row](std::string_view name, double v) { row[series_index(name)] = v; };
+    set("step", 100.0 * (k + 1));
+    set("time", 2.0 * (k + 1));
+    for (const char* n : {"lx", "ly", "lz"}) set(n, 10 + 1e-3 * std::sin(0.3 * k));
+    set("xy", std::remainder(tilt_rate * 2.0 * (k + 1), 10.0));
+    set("xz", 1e-4 * std::cos(k));
+    for (const char* n : {"sigma_xx", "sigma_yy", "sigma_zz"})
+      set(n, -1e-3 * (1 + 0.1 * std::sin(k)));
+    set("sigma_xy", 2e-4 * (1 + 0.2 * std::cos(1.7 * k)));
+    set("phi", 0.6 + 1e-3 * std::sin(0.7 * k));
+    set("Z", (5400.0 + k % 17) / 1000.0);
+    set("fabric_xx", 0.1 * std::sin(k));
+    set("fabric_yy", 0.05 * std::cos(k));
+    set("fabric_zz", -(0.1 * std::sin(k) + 0.05 * std::cos(k)));
+    set("ke", 1e-9 * (2 + std::sin(k)));
+    if (k == 0) {
+      set("mu", 0.2);  // a first sample's rates need the box before it: kept as written
+      history = history_after_first_sample(row);
+    } else {
+      derive_series_columns(row, 1.0, ProtocolParams{}.rho_p, history);
+    }
+  }
+  return rows;
+}
+
+TEST_F(StoreTest, MovesTheSamplesOfAnOlderDatabaseToTheCompactFormLosingNothing) {
+  std::ifstream in(fs::path(RHEO_SOURCE_DIR) / "db" / "schema.sql");
+  std::stringstream v1;
+  v1 << in.rdbuf();
+  const std::map<std::string, std::vector<SeriesValues>> jobs{{"a", legacy_rows(5000, 2e-3)},
+                                                              {"b", legacy_rows(300, 1e-2)}};
+  auto insert_rows = [](sqlite3* db, const std::string& table, const std::string& id,
+                        const std::vector<SeriesValues>& rows) {
+    std::string names = "job_id", params = "?";
+    for (auto c : kSeriesColumns) {
+      names += ", \"" + std::string(c) + "\"";
+      params += ", ?";
+    }
+    sqlite3_stmt* stmt = nullptr;
+    ASSERT_EQ(sqlite3_prepare_v2(
+                  db, ("INSERT INTO " + table + " (" + names + ") VALUES (" + params + ")").c_str(),
+                  -1, &stmt, nullptr),
+              SQLITE_OK)
+        << sqlite3_errmsg(db);
+    for (const SeriesValues& row : rows) {
+      sqlite3_bind_text(stmt, 1, id.c_str(), -1, SQLITE_TRANSIENT);
+      sqlite3_bind_int64(stmt, 2, static_cast<sqlite3_int64>(row[0]));
+      for (std::size_t c = 1; c < row.size(); ++c) {
+        sqlite3_bind_double(stmt, static_cast<int>(c) + 2, row[c]);
+      }
+      ASSERT_EQ(sqlite3_step(stmt), SQLITE_DONE) << sqlite3_errmsg(db);
+      sqlite3_reset(stmt);
+    }
+    sqlite3_finalize(stmt);
+  };
+  {
+    sqlite3* db = nullptr;
+    ASSERT_EQ(sqlite3_open(db_path_.c_str(), &db), SQLITE_OK);
+    ASSERT_EQ(sqlite3_exec(db, v1.str().c_str(), nullptr, nullptr, nullptr), SQLITE_OK);
+    for (const auto& [id, rows] : jobs) {
+      ASSERT_EQ(
+          sqlite3_exec(db,
+                       ("INSERT INTO jobs (job_id, N, P, mu_ext, realization, seed, spec, "
+                        "job_dir, created_at) VALUES ('" +
+                        id + "', 1000, 1e-3, 0.2, 0, 7, '{\"N\": 1000}', '/x/" + id + "', 'then')")
+                           .c_str(),
+                       nullptr, nullptr, nullptr),
+          SQLITE_OK);
+    }
+    sqlite3_exec(db, "BEGIN", nullptr, nullptr, nullptr);
+    insert_rows(db, "samples", "a", jobs.at("a"));
+    sqlite3_exec(db, "COMMIT; PRAGMA user_version = 1", nullptr, nullptr, nullptr);
+    sqlite3_close(db);
+  }
+  auto expect_identical = [&](Store& store, const std::string& id) {
+    const std::vector<SeriesValues>& old = jobs.at(id);
+    std::size_t k = 0;
+    store.scan_samples(id, 0, [&](const SeriesValues& row) {
+      ASSERT_LT(k, old.size());
+      for (std::size_t c = 0; c < row.size(); ++c) {
+        ASSERT_EQ(std::bit_cast<std::uint64_t>(row[c]), std::bit_cast<std::uint64_t>(old[k][c]))
+            << id << ": " << kSeriesColumns[c] << " of sample " << k;
+      }
+      ++k;
+    });
+    EXPECT_EQ(k, old.size()) << id;
+  };
+  {
+    auto store = open_rw();
+    EXPECT_EQ(store->schema_version(), 8);
+    expect_identical(*store, "a");
+    EXPECT_EQ(count(*store, "SELECT count(*) FROM sqlite_schema WHERE name = 'samples_v7'"), 0);
+    EXPECT_EQ(count(*store, "SELECT sum(samples) FROM series_blocks"), 5000);
+    EXPECT_EQ(count(*store, "SELECT count(*) FROM series_blocks"), 2);  // 4096 + 904
+  }
+  // An upgrade stopped midway (job b's rows still in samples_v7): a reader refuses the file,
+  // the next writer finishes the move.
+  {
+    sqlite3* db = nullptr;
+    ASSERT_EQ(sqlite3_open(db_path_.c_str(), &db), SQLITE_OK);
+    std::string create = "CREATE TABLE samples_v7 (job_id TEXT NOT NULL, \"step\" INTEGER NOT NULL";
+    for (std::size_t c = 1; c < kSeriesColumns.size(); ++c) {
+      create += ", \"" + std::string(kSeriesColumns[c]) + "\" REAL";
+    }
+    create += ", PRIMARY KEY (job_id, step)) WITHOUT ROWID";
+    ASSERT_EQ(sqlite3_exec(db, create.c_str(), nullptr, nullptr, nullptr), SQLITE_OK);
+    sqlite3_exec(db, "BEGIN", nullptr, nullptr, nullptr);
+    insert_rows(db, "samples_v7", "b", jobs.at("b"));
+    sqlite3_exec(db, "COMMIT", nullptr, nullptr, nullptr);
+    sqlite3_close(db);
+  }
+  try {
+    open_ro();
+    ADD_FAILURE() << "a half-moved database was opened for reading";
+  } catch (const StoreError& e) {
+    EXPECT_NE(std::string(e.what()).find("open it once for writing"), std::string::npos)
+        << e.what();
+  }
+  auto store = open_rw();
+  expect_identical(*store, "a");
+  expect_identical(*store, "b");
+  EXPECT_EQ(count(*store, "SELECT count(*) FROM sqlite_schema WHERE name = 'samples_v7'"), 0);
+  EXPECT_EQ(count(*store, "SELECT count(*) FROM samples"), 5300);
+  EXPECT_EQ(count(*store, "SELECT count(*) FROM samples WHERE job_id = 'b' AND step > 29000"), 10);
   EXPECT_EQ(store->integrity_check(), "ok");
 }
 

@@ -379,8 +379,15 @@ class Store {
   /// (header line, RFC 4180 quoting, NULL as an empty field) or as a JSON array of objects.
   /// Throws StoreError for any other view name.
   std::string export_table(const std::string& view, ExportFormat format) const;
-  /// export_table() streamed into SINK (limits as for query_rows()).
-  void export_rows(const std::string& view, RowSink& sink) const;
+  /// Which rows an export keeps: those of one job, or of the jobs linked to one campaign.
+  struct ExportFilter {
+    std::optional<std::string> job_id;
+    std::optional<std::string> campaign;
+  };
+  /// export_table() streamed into SINK (limits as for query_rows()). VIEW may also be "samples"
+  /// (the time series, ordered by job and step). FILTER narrows any of the three; a campaign
+  /// that does not exist is a StoreError.
+  void export_rows(const std::string& view, RowSink& sink, const ExportFilter& filter = {}) const;
 
   /// Rows of one derived analysis table (a table named analysis_*, db/migrations/004_fits.sql).
   struct AnalysisRows {
