@@ -16,6 +16,7 @@
 
 #include "rheo/series_codec.hpp"
 #include "rheo/store.hpp"
+#include "series_csv.hpp"
 #include "series_reader.hpp"
 #include "series_rows.hpp"
 
@@ -126,7 +127,34 @@ int main(int argc, char** argv) {
   std::printf("import (series.csv -> committed blocks): %.0f samples/s (%.2f s)\n",
               static_cast<double>(stored) / import_s, import_s);
 
-  // Read back: the first job's series repeatedly, then every job once.
+  // The two halves of an import: reading series.csv, and encoding and writing parsed rows.
+  {
+    std::vector<rheo::SeriesValues> rows;
+    std::vector<std::size_t> columns;
+    const auto t = Clock::now();
+    rheo::series::read(
+        files.front(), [&](const std::vector<std::size_t>& header) { columns = header; },
+        [&](std::int64_t, const std::vector<double>& values) {
+          rheo::SeriesValues row{};
+          for (std::size_t f = 0; f < values.size(); ++f) row[columns[f]] = values[f];
+          rows.push_back(row);
+        },
+        true);
+    const double parse_s = seconds_since(t);
+    exec(db,
+         "INSERT INTO jobs (job_id, N, P, mu_ext, realization, seed, spec, job_dir, created_at) "
+         "VALUES ('parsed', 1000, 1, 1, 0, 1, '{\"N\": 1000}', '/tmp/parsed', 'now')");
+    const auto t2 = Clock::now();
+    store->store_series("parsed", rows, 1.0);
+    const double store_s = seconds_since(t2);
+    std::printf(
+        "  of which reading series.csv: %.0f samples/s; encoding and committing parsed "
+        "rows: %.0f samples/s (%zu samples)\n",
+        static_cast<double>(rows.size()) / parse_s, static_cast<double>(rows.size()) / store_s,
+        rows.size());
+  }
+
+  // Read back: every job once.
   auto rate = [&](const char* what, bool derive) {
     rheo::series::JobSeriesReader reader(db, "main");
     rheo::SeriesValues row{};

@@ -118,7 +118,8 @@ std::int64_t import_series_file(sqlite3* db, const std::string& job_id,
         for (std::size_t f = 0; f < values.size(); ++f) row[columns[f]] = values[f];
         row[0] = static_cast<double>(step);
         writer.add(row);
-      });
+      },
+      /*derived_in_first_row_only=*/true);
   return writer.finish();
 }
 

@@ -17,6 +17,7 @@
 #include <sstream>
 #include <thread>
 
+#include "../../orchestrator/store/series_csv.hpp"
 #include "rheo/campaign.hpp"
 #include "rheo/reanalyze.hpp"
 #include "rheo/series_derive.hpp"
@@ -733,6 +734,18 @@ TEST_F(StoreTest, RecordResultImportsSamplesAndSetsStatus) {
             1);
   // A finished job never runs again.
   EXPECT_THROW(store->begin_attempt(job_id, "local", "h", 6, ""), StoreError);
+}
+
+TEST(SeriesText, TheNumberCheckAcceptsWhatTheConversionReads) {
+  for (const char* text :
+       {"0", "1", "-1", "+1", "1.", ".5", "-.5", "1e5", "1E-5", "1.5e+300", "nan", "-nan", "NaN",
+        "inf", "-inf", "Infinity", "nan(123)", "0.084883586815631878", "2.4167918801981169e-08"}) {
+    EXPECT_TRUE(series::is_number_text(text)) << text;
+  }
+  for (const char* text : {"", "+", "-", ".", "e5", "1e", "1e+", "abc", "1,2", "1 ", " 1", "0x10",
+                           "1.2.3", "--1", "nanx", "nan(", "in", "1e5.0", "++1"}) {
+    EXPECT_FALSE(series::is_number_text(text)) << text;
+  }
 }
 
 TEST_F(StoreTest, SeriesColumnsAreMappedByName) {
