@@ -87,19 +87,16 @@ echo "status of that database: $(best_of_three "$rheosweep" status --db "$work/r
 
 (( samples > 0 )) || exit 0
 t0=$(now)
-python3 - "$work/run.db" "$samples" <<'PY'
+python3 - "$work/run.db" "$samples" "$work/series.csv" <<'PY'
 import random, sqlite3, sys
-db, samples = sys.argv[1], int(sys.argv[2])
+db, samples, series = sys.argv[1], int(sys.argv[2]), sys.argv[3]
 per_job = 1000
 con = sqlite3.connect(db)
 con.execute("PRAGMA journal_mode = WAL")
 con.execute("PRAGMA synchronous = OFF")
-columns = [r[1] for r in con.execute("SELECT * FROM pragma_table_info('samples')")][2:]
 jobs = [r[0] for r in con.execute(
     "SELECT job_id FROM jobs WHERE status = 'pending' ORDER BY job_id LIMIT ?",
     (samples // per_job,))]
-insert = ("INSERT INTO samples (job_id, step, " + ", ".join(f'"{c}"' for c in columns) +
-          ") VALUES (?, ?" + ", ?" * len(columns) + ")")
 rng = random.Random(1)
 with con:
     for job in jobs:
@@ -110,10 +107,19 @@ with con:
                     " series_samples, recorded_at, \"I\", strain, raw) VALUES"
                     " (?, ?, 'done', 1, 200000, 60, ?, 'then', ?, ?, '{}')",
                     (job, cur.lastrowid, per_job, 10 ** rng.uniform(-3, -1), rng.uniform(1, 5)))
-        row = [rng.random() for _ in columns]
-        con.executemany(insert, ((job, 100 * (k + 1), *row) for k in range(per_job)))
-print(f"{len(jobs)} jobs done with {len(jobs) * per_job} samples")
+# One series of per_job samples whose measured columns are random (as incompressible as the
+# mantissas of real ones); bench_series --fill stores it as the series of every job above.
+columns = ["step", "time", "phi", "Z", "fabric_xx", "fabric_yy", "fabric_zz", "fabric_xy",
+           "fabric_xz", "fabric_yz", "ke", "lx", "ly", "lz", "xy", "xz", "yz", "sigma_xx",
+           "sigma_yy", "sigma_zz", "sigma_xy", "sigma_xz", "sigma_yz"]
+with open(series, "w") as f:
+    f.write(",".join(columns) + "\n")
+    for k in range(per_job):
+        values = [100 * (k + 1), 0.5 * (k + 1)] + [rng.uniform(0.5, 1.5) for _ in columns[2:]]
+        f.write(",".join(repr(v) for v in values) + "\n")
+print(f"{len(jobs)} jobs done")
 PY
+"$build/bench/series/bench_series" --fill "$work/run.db" "$work/series.csv"
 t1=$(now)
 echo "filled in $(echo "$t1 - $t0" | bc) s; database $(du -h "$work/run.db" | cut -f1)"
 echo "plan against that database: $(best_of_three "$rheosweep" plan "$work/campaign.json" --db "$work/run.db") s"

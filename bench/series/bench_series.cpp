@@ -1,5 +1,7 @@
 // bench_series: what a stored sample costs and how fast series go in and out.
 // Usage: bench_series DB TOTAL_SAMPLES SERIES.csv [SERIES.csv ...]
+//        bench_series --fill DB SERIES.csv   (bench/scale: gives every job of DB that has a result
+//                                             but no series SERIES.csv's rows as its series)
 // Imports the given worker series files (each as many times as needed, as distinct jobs) into
 // a fresh database DB until it holds TOTAL_SAMPLES samples, then prints: bytes per sample of
 // each column group (encoded blocks), of the database file, the import rate (series.csv to
@@ -8,6 +10,7 @@
 #include <sqlite3.h>
 
 #include <chrono>
+#include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <map>
@@ -50,7 +53,40 @@ std::string group_of(std::string_view column) {
 
 }  // namespace
 
+/// --fill: the rows of FILE as the series of every job with a result and no series.
+int fill(const fs::path& db_path, const fs::path& file) {
+  std::vector<rheo::SeriesValues> rows;
+  std::vector<std::size_t> columns;
+  rheo::series::read(
+      file, [&](const std::vector<std::size_t>& header) { columns = header; },
+      [&](std::int64_t, const std::vector<double>& values) {
+        rheo::SeriesValues row;
+        row.fill(std::nan(""));
+        for (std::size_t f = 0; f < values.size(); ++f) row[columns[f]] = values[f];
+        rows.push_back(row);
+      });
+  auto store = rheo::Store::open(db_path, rheo::Store::Mode::read_write);
+  std::vector<std::string> jobs;
+  {
+    sqlite3_stmt* stmt = nullptr;
+    sqlite3_prepare_v2(store->handle(),
+                       "SELECT job_id FROM results WHERE job_id NOT IN "
+                       "(SELECT job_id FROM series_jobs) ORDER BY job_id",
+                       -1, &stmt, nullptr);
+    while (sqlite3_step(stmt) == SQLITE_ROW) {
+      jobs.emplace_back(reinterpret_cast<const char*>(sqlite3_column_text(stmt, 0)));
+    }
+    sqlite3_finalize(stmt);
+  }
+  const auto t = Clock::now();
+  for (const std::string& job : jobs) store->store_series(job, rows, 1.0);
+  std::printf("%zu jobs given %zu samples each in %.1f s\n", jobs.size(), rows.size(),
+              seconds_since(t));
+  return 0;
+}
+
 int main(int argc, char** argv) {
+  if (argc == 4 && std::string(argv[1]) == "--fill") return fill(argv[2], argv[3]);
   if (argc < 4) {
     std::fprintf(stderr, "usage: bench_series DB TOTAL_SAMPLES SERIES.csv [SERIES.csv ...]\n");
     return 2;
@@ -162,7 +198,10 @@ int main(int argc, char** argv) {
     double check = 0;
     const auto t = Clock::now();
     for (long long j = 0; j < jobs; ++j) {
-      reader.start("job" + std::to_string(j), derive);
+      reader.start("job" + std::to_string(j),
+                   derive
+                       ? rheo::series::JobSeriesReader::kEveryColumn
+                       : (std::uint64_t{1} << 0) | (std::uint64_t{1} << rheo::series_index("phi")));
       while (reader.next(row)) {
         ++rows;
         check += row[derive ? rheo::series_index("mu") : rheo::series_index("phi")];
@@ -172,7 +211,7 @@ int main(int argc, char** argv) {
     std::printf("read %-38s %.0f samples/s (%lld samples in %.2f s; checksum %.6g)\n", what,
                 static_cast<double>(rows) / s, rows, s, check);
   };
-  rate("(measured columns):", false);
+  rate("(step and phi):", false);
   rate("(every column, derived recomputed):", true);
   store.reset();
   {

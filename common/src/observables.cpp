@@ -187,7 +187,7 @@ double vorticity_parameter(const RateDecomposition& rates) {
 }  // namespace
 
 FlowObservables flow_observables(const Mat3& sigma, const RateDecomposition& rates,
-                                 double mean_diameter, double rho_p) {
+                                 double mean_diameter, double rho_p, bool with_beta) {
   FlowObservables o;
   const double P = -trace(sigma) / 3;
   o.pressure = P;
@@ -210,7 +210,7 @@ FlowObservables flow_observables(const Mat3& sigma, const RateDecomposition& rat
   o.N0_P = -3 / (2 * gdot * gdot * P) * contract(sigma, D2_dev);
   const Mat3 commutator = subtract(matmul(rates.D, rates.W), matmul(rates.W, rates.D));
   o.N1_P = contract(sigma, commutator) / (2 * gdot * gdot * P);
-  o.beta = vorticity_parameter(rates);
+  o.beta = with_beta ? vorticity_parameter(rates) : kNaN;
   return o;
 }
 

@@ -5,6 +5,7 @@
 #include <bit>
 #include <cmath>
 #include <cstring>
+#include <limits>
 #include <memory>
 
 namespace rheo {
@@ -195,7 +196,10 @@ void SeriesBlock::push_back(std::int64_t step, const SeriesValues& row) {
 void SeriesBlock::fill_row(std::size_t i, SeriesValues& out) const {
   const auto& kIndex = kStoredIndex;
   out[kIndex[0]] = static_cast<double>(steps[i]);
-  for (std::size_t c = 0; c < kValueColumns; ++c) out[kIndex[c + 1]] = columns[c][i];
+  for (std::size_t c = 0; c < kValueColumns; ++c) {
+    out[kIndex[c + 1]] =
+        columns[c].empty() ? std::numeric_limits<double>::quiet_NaN() : columns[c][i];
+  }
 }
 
 EncodedSeriesBlock encode_series_block(const SeriesBlock& block, std::int64_t atoms, int level) {
@@ -251,8 +255,12 @@ std::size_t series_block_samples(std::string_view bytes) {
   return n;
 }
 
-void decode_series_block(std::string_view bytes, SeriesBlock& out) {
+void decode_series_block(std::string_view bytes, SeriesBlock& out, StoredColumnMask wanted) {
   const std::size_t n = series_block_samples(bytes);
+  auto bit = [](std::size_t value_column) { return StoredColumnMask{1} << (value_column + 1); };
+  wanted |= 1;  // step
+  if ((wanted & bit(kPhi)) != 0) wanted |= bit(kLx) | bit(kLy) | bit(kLz);
+  if ((wanted & bit(kFabricZz)) != 0) wanted |= bit(kFabricXx) | bit(kFabricYy);
   const std::size_t columns = kStoredSeriesColumns.size();
   std::size_t at = kMagic.size() + 5;
   const std::size_t headers_end = at + columns * kColumnHeader;
@@ -273,6 +281,8 @@ void decode_series_block(std::string_view bytes, SeriesBlock& out) {
     }
     const std::string_view frame = bytes.substr(payload, size);
     payload += size;
+    transforms[s] = transform;
+    if ((wanted & (StoredColumnMask{1} << s)) == 0) continue;
     const unsigned long long content = ZSTD_getFrameContentSize(frame.data(), frame.size());
     if (content != n * 8) {
       throw SeriesCodecError(column_name(s) + ": zstd frame of " +
@@ -289,7 +299,6 @@ void decode_series_block(std::string_view bytes, SeriesBlock& out) {
                              (ZSTD_isError(got) ? ZSTD_getErrorName(got) : "short frame"));
     }
     unshuffle(plain, words);
-    transforms[s] = transform;
     const bool allowed =
         s == 0 ? transform == Transform::step_delta
                : (transform == Transform::xor_previous ||
@@ -334,13 +343,13 @@ void decode_series_block(std::string_view bytes, SeriesBlock& out) {
     throw SeriesCodecError("series block: " + std::to_string(bytes.size() - payload) +
                            " bytes after the last column");
   }
-  if (transforms[kFabricZz + 1] == Transform::xor_trace_free) {
+  if (transforms[kFabricZz + 1] == Transform::xor_trace_free && !out.columns[kFabricZz].empty()) {
     auto& zz = out.columns[kFabricZz];
     for (std::size_t i = 0; i < n; ++i) {
       zz[i] = from_bits(bits(zz[i]) ^ bits(trace_free_prediction(out, i)));
     }
   }
-  if (transforms[kPhi + 1] == Transform::xor_phi_volume) {
+  if (transforms[kPhi + 1] == Transform::xor_phi_volume && !out.columns[kPhi].empty()) {
     auto& phi = out.columns[kPhi];
     for (std::size_t i = 1; i < n; ++i) {
       phi[i] = from_bits(bits(phi[i]) ^ bits(phi_prediction(out, i)));

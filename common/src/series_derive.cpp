@@ -52,7 +52,7 @@ SampleHistory history_after_first_sample(const SeriesValues& row) {
 }
 
 void derive_series_columns(SeriesValues& row, double mean_diameter, double rho_p,
-                           SampleHistory& history) {
+                           SampleHistory& history, bool with_beta) {
   row[kAc] = fabric_anisotropy(fabric_of(row));
   const Cell cell = cell_of(row);
   const double interval = row[kTime] - history.time;
@@ -74,7 +74,8 @@ void derive_series_columns(SeriesValues& row, double mean_diameter, double rho_p
     }
     return;
   }
-  const FlowObservables flow = flow_observables(stress_of(row), rates, mean_diameter, rho_p);
+  const FlowObservables flow =
+      flow_observables(stress_of(row), rates, mean_diameter, rho_p, with_beta);
   history.strain += rates.g * interval;
   history.unwrapped = unwrapped;
   history.time = row[kTime];

@@ -3,10 +3,13 @@
 #include <spdlog/spdlog.h>
 #include <zstd.h>
 
+#include <algorithm>
 #include <fstream>
 #include <iterator>
+#include <nlohmann/json.hpp>
 #include <string>
 #include <system_error>
+#include <vector>
 
 #include "rheo/store.hpp"
 #include "rheo/util/atomic_file.hpp"
@@ -44,6 +47,44 @@ void compress_log(const fs::path& job_dir) {
   fs::remove(log, ec);
 }
 
+bool plain_file_name(const std::string& name) {
+  return !name.empty() && name != "." && name != ".." && name.find('/') == std::string::npos;
+}
+
+/// The restart and half-step files a checkpoint JSON names (plain names only), or none when it
+/// cannot be read.
+std::vector<std::string> checkpoint_files(const fs::path& file) {
+  std::error_code ec;
+  const auto size = fs::file_size(file, ec);
+  if (ec || size > (std::uintmax_t{64} << 20)) return {};
+  std::ifstream in(file, std::ios::binary);
+  const nlohmann::json doc = nlohmann::json::parse(in, nullptr, false);
+  std::vector<std::string> names;
+  if (!doc.is_object()) return names;
+  for (const char* key : {"restart_file", "half_step_file"}) {
+    if (auto it = doc.find(key); it != doc.end() && it->is_string()) {
+      const std::string name = it->get<std::string>();
+      if (plain_file_name(name)) names.push_back(name);
+    }
+  }
+  return names;
+}
+
+/// A finished job never resumes: the older checkpoint generation (checkpoint.prev.json and the
+/// files only it names), kept as a fallback for a resume, goes. The newest stays: the run's last
+/// state, for whoever wants to start from it.
+void remove_fallback_checkpoint(const fs::path& job_dir) {
+  const fs::path previous = job_dir / "checkpoint.prev.json";
+  std::error_code ec;
+  if (!fs::is_regular_file(previous, ec)) return;
+  const std::vector<std::string> keep = checkpoint_files(job_dir / "checkpoint.json");
+  if (keep.empty()) return;  // without a readable newest generation, keep the fallback
+  for (const std::string& name : checkpoint_files(previous)) {
+    if (std::find(keep.begin(), keep.end(), name) == keep.end()) fs::remove(job_dir / name, ec);
+  }
+  fs::remove(previous, ec);
+}
+
 }  // namespace
 
 void retire_recorded_series(const fs::path& job_dir, const fs::path& series_file) {
@@ -60,6 +101,7 @@ void retire_recorded_series(const fs::path& job_dir, const fs::path& series_file
   if (ec)
     spdlog::warn("{}: stored in the database but not removed: {}", series.string(), ec.message());
   compress_log(job_dir);
+  remove_fallback_checkpoint(job_dir);
 }
 
 int retire_leftover_series(const Store& store, std::int64_t campaign_id) {

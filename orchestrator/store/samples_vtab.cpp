@@ -1,6 +1,7 @@
 #include "samples_vtab.hpp"
 
 #include <cmath>
+#include <cstdlib>
 #include <exception>
 #include <limits>
 #include <memory>
@@ -21,7 +22,6 @@ enum IndexBits : int {
   kStepEq = 2,
   kStepLower = 4,
   kStepUpper = 8,
-  kDerive = 16,
 };
 
 struct SamplesTable {
@@ -36,7 +36,7 @@ struct SamplesCursor {
   std::unique_ptr<JobSeriesReader> reader;
   sqlite3_stmt* jobs = nullptr;  ///< every job with a series, in job_id order (a full scan)
   std::string job_id;
-  bool derive = false;
+  JobSeriesReader::ColumnSet columns = JobSeriesReader::kEveryColumn;
   std::int64_t min_step = std::numeric_limits<std::int64_t>::min();
   std::int64_t max_step = std::numeric_limits<std::int64_t>::max();
   SeriesValues row{};
@@ -83,14 +83,6 @@ int disconnect(sqlite3_vtab* vtab) {
   return SQLITE_OK;
 }
 
-std::uint64_t derived_columns_mask() {
-  std::uint64_t mask = 0;
-  for (std::size_t i = 0; i < kSeriesColumns.size(); ++i) {
-    if (is_derived_series_column(kSeriesColumns[i])) mask |= std::uint64_t{1} << (1 + i);
-  }
-  return mask;
-}
-
 int best_index(sqlite3_vtab*, sqlite3_index_info* info) {
   int job = -1, eq = -1, lower = -1, upper = -1;
   for (int i = 0; i < info->nConstraint; ++i) {
@@ -119,7 +111,11 @@ int best_index(sqlite3_vtab*, sqlite3_index_info* info) {
   if (job >= 0) cost = 1e4;
   if (eq >= 0) cost /= 10;
   if (lower >= 0 || upper >= 0) cost /= 2;
-  if ((info->colUsed & derived_columns_mask()) != 0) bits |= kDerive;
+  // The columns the statement uses (colUsed bit 1 + i: kSeriesColumns[i]), for the cursor.
+  const auto used =
+      static_cast<JobSeriesReader::ColumnSet>(info->colUsed >> 1) & JobSeriesReader::kEveryColumn;
+  info->idxStr = sqlite3_mprintf("%llx", static_cast<unsigned long long>(used));
+  info->needToFreeIdxStr = 1;
   // Rows come in (job_id, step) order: ORDER BY job_id [, step], or step alone for one job.
   bool ordered = info->nOrderBy > 0;
   for (int i = 0; i < info->nOrderBy && ordered; ++i) {
@@ -176,7 +172,7 @@ void advance(SamplesCursor& c) {
     if (rc != SQLITE_ROW) throw std::runtime_error(sqlite3_errmsg(c.table->db));
     const auto* text = reinterpret_cast<const char*>(sqlite3_column_text(c.jobs, 0));
     c.job_id = text == nullptr ? "" : text;
-    if (!c.reader->start(c.job_id, c.derive, c.min_step, c.max_step)) c.job_id.clear();
+    if (!c.reader->start(c.job_id, c.columns, c.min_step, c.max_step)) c.job_id.clear();
   }
 }
 
@@ -192,7 +188,7 @@ std::optional<std::int64_t> bound(sqlite3_value* v, bool lower) {
   return static_cast<std::int64_t>(r);
 }
 
-int filter(sqlite3_vtab_cursor* base, int bits, const char*, int argc, sqlite3_value** argv) {
+int filter(sqlite3_vtab_cursor* base, int bits, const char* used, int argc, sqlite3_value** argv) {
   auto* cursor = reinterpret_cast<SamplesCursor*>(base);
   SamplesCursor& c = *cursor;
   try {
@@ -201,7 +197,9 @@ int filter(sqlite3_vtab_cursor* base, int bits, const char*, int argc, sqlite3_v
     c.job_id.clear();
     c.eof = false;
     c.rowid = 0;
-    c.derive = (bits & kDerive) != 0;
+    c.columns = used == nullptr
+                    ? JobSeriesReader::kEveryColumn
+                    : static_cast<JobSeriesReader::ColumnSet>(std::strtoull(used, nullptr, 16));
     c.min_step = std::numeric_limits<std::int64_t>::min();
     c.max_step = std::numeric_limits<std::int64_t>::max();
     int next_argument = 0;
@@ -227,7 +225,7 @@ int filter(sqlite3_vtab_cursor* base, int bits, const char*, int argc, sqlite3_v
       }
       const auto* text = reinterpret_cast<const char*>(sqlite3_value_text(job));
       const std::string id = text == nullptr ? "" : text;
-      if (!c.reader->start(id, c.derive, c.min_step, c.max_step)) {
+      if (!c.reader->start(id, c.columns, c.min_step, c.max_step)) {
         c.eof = true;
         return SQLITE_OK;
       }

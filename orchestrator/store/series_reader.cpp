@@ -84,8 +84,39 @@ JobSeriesReader::~JobSeriesReader() {
   sqlite3_finalize(blocks_);
 }
 
-bool JobSeriesReader::start(std::string_view job_id, bool derive, std::int64_t min_step,
+namespace {
+
+/// The stored columns READ needs: those it asks for, and what its derived ones follow from.
+StoredColumnMask stored_columns_for(JobSeriesReader::ColumnSet columns, bool derive) {
+  StoredColumnMask mask = 1;  // step
+  auto add = [&mask](std::string_view name) {
+    for (std::size_t c = 0; c < kStoredSeriesColumns.size(); ++c) {
+      if (kStoredSeriesColumns[c] == name) mask |= StoredColumnMask{1} << c;
+    }
+  };
+  for (std::size_t i = 0; i < kSeriesColumns.size(); ++i) {
+    if ((columns >> i & 1) != 0) add(kSeriesColumns[i]);
+  }
+  if (derive) {
+    for (const char* name : {"time", "lx", "ly", "lz", "xy", "xz", "yz", "sigma_xx", "sigma_yy",
+                             "sigma_zz", "sigma_xy", "sigma_xz", "sigma_yz", "fabric_xx",
+                             "fabric_yy", "fabric_zz", "fabric_xy", "fabric_xz", "fabric_yz"}) {
+      add(name);
+    }
+  }
+  return mask;
+}
+
+}  // namespace
+
+bool JobSeriesReader::start(std::string_view job_id, ColumnSet columns, std::int64_t min_step,
                             std::int64_t max_step) {
+  bool derive = false;
+  for (std::size_t i = 0; i < kSeriesColumns.size(); ++i) {
+    if ((columns >> i & 1) != 0 && is_derived_series_column(kSeriesColumns[i])) derive = true;
+  }
+  with_beta_ = (columns >> series_index("beta") & 1) != 0;
+  stored_ = stored_columns_for(columns, derive);
   done_ = true;
   block_.clear();
   in_block_ = 0;
@@ -116,7 +147,7 @@ bool JobSeriesReader::load_next_block() {
   const int rc = sqlite3_step(blocks_);
   if (rc == SQLITE_DONE) return false;
   if (rc != SQLITE_ROW) sqlite_failure(db_, "reading series_blocks");
-  decode_series_block(blob_of(blocks_, 0), block_);
+  decode_series_block(blob_of(blocks_, 0), block_, stored_);
   in_block_ = 0;
   return true;
 }
@@ -141,7 +172,7 @@ bool JobSeriesReader::next(SeriesValues& row) {
       history_ = history_after_first_sample(row);
     } else if (derive_) {
       block_.fill_row(in_block_, row);
-      derive_series_columns(row, head_row_.mean_diameter, head_row_.rho_p, history_);
+      derive_series_columns(row, head_row_.mean_diameter, head_row_.rho_p, history_, with_beta_);
     } else {
       row.fill(nan);
       block_.fill_row(in_block_, row);

@@ -35,11 +35,15 @@ class JobSeriesReader {
   JobSeriesReader(const JobSeriesReader&) = delete;
   JobSeriesReader& operator=(const JobSeriesReader&) = delete;
 
-  /// Starts on JOB_ID's samples with step in [min_step, max_step]. Without DERIVE the derived
-  /// columns of the rows it returns are left NaN (and blocks before MIN_STEP are skipped).
-  /// Returns false when the job has no stored series. Throws std::runtime_error for an SQLite
-  /// error, SeriesCodecError for a block that does not decode.
-  bool start(std::string_view job_id, bool derive,
+  /// Bit i: column kSeriesColumns[i].
+  using ColumnSet = std::uint64_t;
+  static constexpr ColumnSet kEveryColumn = (ColumnSet{1} << kSeriesColumns.size()) - 1;
+
+  /// Starts on JOB_ID's samples with step in [min_step, max_step]. Only the columns of COLUMNS
+  /// are sure to be filled (the others may be NaN); without a derived column among them, blocks
+  /// before MIN_STEP are skipped. Returns false when the job has no stored series. Throws
+  /// std::runtime_error for an SQLite error, SeriesCodecError for a block that does not decode.
+  bool start(std::string_view job_id, ColumnSet columns = kEveryColumn,
              std::int64_t min_step = std::numeric_limits<std::int64_t>::min(),
              std::int64_t max_step = std::numeric_limits<std::int64_t>::max());
   /// The next row, or false at the end. Throws as start().
@@ -52,6 +56,8 @@ class JobSeriesReader {
   sqlite3_stmt* head_ = nullptr;
   sqlite3_stmt* blocks_ = nullptr;
   bool derive_ = false;
+  bool with_beta_ = true;
+  StoredColumnMask stored_ = kAllStoredColumns;
   std::int64_t min_step_ = 0, max_step_ = 0;
   SeriesHead head_row_;
   SampleHistory history_;

@@ -167,7 +167,7 @@ void Store::scan_samples(const std::string& job_id, std::int64_t first_row,
                          const std::function<void(const SeriesValues&)>& visit) const {
   series::JobSeriesReader reader(db_, "main");
   try {
-    if (!reader.start(job_id, true)) return;
+    if (!reader.start(job_id)) return;
     SeriesValues row{};
     std::int64_t index = 0;
     while (reader.next(row)) {

@@ -13,6 +13,7 @@
 #include <fstream>
 #include <set>
 
+#include "../../orchestrator/run/recorded_series.hpp"
 #include "cli_harness.hpp"
 
 using namespace rheo;
@@ -1536,4 +1537,34 @@ TEST(Hostile, AReportFolderOfAnEarlierVersionIsStillReplacedByTheReport) {
   EXPECT_EQ(s.run({"report", "--db", s.db.string(), "--out", old.string()}, &out, &err), 0) << err;
   EXPECT_TRUE(fs::exists(old / ".rheosweep-report"));
   EXPECT_TRUE(contains(read_bytes(old / "points.csv"), "mu_ext"));
+}
+
+// --- issue 19: retiring a recorded job's files removes only its own -------------------------
+
+TEST(Hostile, RetiringARecordedJobRemovesOnlyFilesOfItsOwnDirectory) {
+  TempDir tmp;
+  const fs::path job = tmp.path() / "job";
+  const fs::path outside = tmp.path() / "precious";
+  fs::create_directories(job);
+  std::ofstream(outside) << "keep";
+  std::ofstream(job / "series.csv") << "step\n1\n";
+  std::ofstream(job / "log.lammps") << std::string(100000, 'x');
+  std::ofstream(job / "checkpoint.json") << R"({"restart_file": "c-2.restart"})";
+  std::ofstream(job / "c-2.restart") << "new";
+  std::ofstream(job / "c-1.restart") << "old";
+  std::ofstream(job / "checkpoint.prev.json")
+      << R"({"restart_file": "c-1.restart", "half_step_file": "../precious"})";
+  // A result naming a path outside its directory as its series removes nothing of it.
+  rheo::retire_recorded_series(job, "../precious");
+  EXPECT_TRUE(fs::exists(outside));
+  EXPECT_TRUE(fs::exists(job / "series.csv"));
+  rheo::retire_recorded_series(job, "series.csv");
+  EXPECT_FALSE(fs::exists(job / "series.csv"));
+  EXPECT_FALSE(fs::exists(job / "log.lammps"));
+  EXPECT_TRUE(fs::exists(job / "log.lammps.zst"));
+  EXPECT_LT(fs::file_size(job / "log.lammps.zst"), 1000u);
+  EXPECT_TRUE(fs::exists(job / "c-2.restart"));
+  EXPECT_FALSE(fs::exists(job / "c-1.restart"));
+  EXPECT_FALSE(fs::exists(job / "checkpoint.prev.json"));
+  EXPECT_TRUE(fs::exists(outside)) << "a checkpoint file name outside the directory was removed";
 }

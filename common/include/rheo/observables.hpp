@@ -60,9 +60,10 @@ struct FlowObservables {
 /// beta's sign: the eigenvectors' signs are arbitrary, so G is oriented such that its xy
 /// component is positive (falling back to yz, then zx, when that component vanishes). Then
 /// simple shear dv_x/dy = g > 0 (L[0][1] > 0) gives beta = +1, dv_x/dy < 0 gives -1, pure
-/// planar extension gives 0. Classify with |beta|.
+/// planar extension gives 0. Classify with |beta|. Without WITH_BETA beta is NaN (it needs an
+/// eigen-decomposition, most of the cost).
 FlowObservables flow_observables(const Mat3& sigma, const RateDecomposition& rates,
-                                 double mean_diameter, double rho_p);
+                                 double mean_diameter, double rho_p, bool with_beta = true);
 
 /// Calls SET(name, value) for the rate and stress observables that per-sample series rows and
 /// steady-state headline values share, under their series.csv / database names: shear_rate,

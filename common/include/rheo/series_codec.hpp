@@ -30,7 +30,8 @@ struct SeriesBlock {
   void clear();
   /// Appends the stored columns of ROW (a full series row; its derived columns are ignored).
   void push_back(std::int64_t step, const SeriesValues& row);
-  /// Writes sample I's stored columns into OUT (its derived columns are left as they are).
+  /// Writes sample I's stored columns into OUT (its derived columns are left as they are; a
+  /// column the decoding left out is NaN).
   void fill_row(std::size_t i, SeriesValues& out) const;
 };
 
@@ -51,8 +52,15 @@ struct EncodedSeriesBlock {
 /// contact counts. LEVEL is zstd's. Throws std::invalid_argument for an empty or oversized block.
 EncodedSeriesBlock encode_series_block(const SeriesBlock& block, std::int64_t atoms, int level = 3);
 
-/// Decodes BYTES into OUT (replacing its content). Throws SeriesCodecError.
-void decode_series_block(std::string_view bytes, SeriesBlock& out);
+/// A set of stored columns: bit c is kStoredSeriesColumns[c].
+using StoredColumnMask = std::uint32_t;
+inline constexpr StoredColumnMask kAllStoredColumns = (StoredColumnMask{1} << 23) - 1;
+
+/// Decodes BYTES into OUT (replacing its content): the columns of COLUMNS and those they are
+/// predicted from (step always; phi needs the box lengths, fabric_zz fabric_xx and fabric_yy);
+/// the others are left empty. Throws SeriesCodecError.
+void decode_series_block(std::string_view bytes, SeriesBlock& out,
+                         StoredColumnMask columns = kAllStoredColumns);
 
 /// The number of samples BYTES holds (from its header). Throws SeriesCodecError.
 std::size_t series_block_samples(std::string_view bytes);

@@ -43,8 +43,9 @@ SampleHistory history_after_first_sample(const SeriesValues& row);
 /// Fills the derived columns of ROW from its stored columns and HISTORY (the sample before), and
 /// advances HISTORY to ROW. mean_diameter and rho_p are the packing's. A row whose interval is
 /// not > 0 or whose box lengths are not > 0 gets NaN in every rate column and leaves HISTORY as
-/// it was. Never throws.
+/// it was. Never throws. Without WITH_BETA, beta is left NaN (its eigen-decomposition is most
+/// of the cost; a reader that does not return beta skips it).
 void derive_series_columns(SeriesValues& row, double mean_diameter, double rho_p,
-                           SampleHistory& history);
+                           SampleHistory& history, bool with_beta = true);
 
 }  // namespace rheo
