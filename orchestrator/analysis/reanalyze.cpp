@@ -77,7 +77,7 @@ void reanalyze_one(Store& store, const StoredResult& r, ReanalysisSummary& summa
     // A jamming-reference run: its own analysis (rheo/jamming.hpp), no flow classification.
     const JammingAnalysis jam = analyse_jamming(scan, static_cast<std::int64_t>(r.series_samples),
                                                 spec, d, spec.protocol.rho_p);
-    if (jam.status == "failed") {
+    if (!jam.jammed) {
       summary.changes.push_back(r.job_id + ": isotropic run no longer counts as jammed (" +
                                 jam.reason + "); its stored result is kept");
       return;

@@ -218,7 +218,9 @@ std::string figure_script(const Figure& f) {
 // --- the campaign's data --------------------------------------------------------------------
 
 struct RunRow {
-  std::string job_id, status, reason, kind = "shear";
+  std::string job_id, status, reason, kind = "shear";  ///< status, kind: as the database has them
+  std::optional<JobStatus> job_status;                 ///< status, when it is one
+  bool shear = true;                                   ///< kind is JobKind::shear
   double P = 0, mu_ext = 0, I = 0;
   long long N = 0;
   int realization = 0;
@@ -616,20 +618,29 @@ Figure fit_parameter_figure(const CampaignAnalysis& a, const Styles& st) {
   return f;
 }
 
-const char* status_color(const std::string& s) {
-  if (s == "done") return "#2ca02c";
-  if (s == "arrested") return "#1f77b4";
-  if (s == "non_simple_shear") return "#ff7f0e";
-  if (s == "not_steady") return "#9467bd";
-  if (s == "box_guard") return "#8c564b";
-  if (s == "failed") return "#d62728";
-  return "#7f7f7f";
+const char* status_color(JobStatus s) {
+  switch (s) {
+    case JobStatus::done:
+      return "#2ca02c";
+    case JobStatus::arrested:
+      return "#1f77b4";
+    case JobStatus::non_simple_shear:
+      return "#ff7f0e";
+    case JobStatus::not_steady:
+      return "#9467bd";
+    case JobStatus::box_guard:
+      return "#8c564b";
+    case JobStatus::failed:
+      return "#d62728";
+    default:
+      return "#7f7f7f";
+  }
 }
 
 // done runs that did not converge (stopped at max_steps) are shown as not_steady.
-std::string status_class(const RunRow& r, bool converged) {
-  if (r.status == "done" && !converged) return "not_steady";
-  return r.status;
+std::optional<JobStatus> status_class(const RunRow& r, bool converged) {
+  if (r.job_status == JobStatus::done && !converged) return JobStatus::not_steady;
+  return r.job_status;
 }
 
 }  // namespace
@@ -687,15 +698,20 @@ ReportSummary write_report(const ReportOptions& o) {
     run.mu_ext = num(r[3]);
     run.realization = r[4].is_number() ? r[4].get<int>() : 0;
     run.status = str(r[5]);
+    run.job_status = parse_job_status(run.status);
     run.reason = str(r[6]);
     converged.push_back(!r[7].is_number() || r[7].get<double>() != 0);
     run.I = num(r[8]);
     if (r[10].is_string()) run.kind = r[10].get<std::string>();
-    if (run.status != "pending" && run.status != "running" && run.status != "failed")
+    run.shear = run.kind == to_string(JobKind::shear);
+    const bool open_job =
+        run.job_status == JobStatus::pending || run.job_status == JobStatus::running;
+    if (!open_job && run.job_status != JobStatus::failed) {
       run.analysis_version = has_version ? str(r[9]) : "1";
+    }
     if (!run.analysis_version.empty()) ++versions[run.analysis_version];
     ++counts[run.status];
-    if (run.status == "pending" || run.status == "running") ++summary.open_jobs;
+    if (open_job) ++summary.open_jobs;
     runs.push_back(run);
   }
 
@@ -765,7 +781,7 @@ ReportSummary write_report(const ReportOptions& o) {
     const double target = o.analysis.convention == IConvention::paper ? 5e-3 : 2e-2;
     std::map<std::pair<double, long long>, const RunRow*> best;
     for (const auto& r : runs) {
-      if (r.status != "done" || !(r.I > 0)) continue;
+      if (r.job_status != JobStatus::done || !(r.I > 0)) continue;
       auto& b = best[{r.P, r.N}];
       if (!b || std::abs(std::log(r.I / target)) < std::abs(std::log(b->I / target))) b = &r;
     }
@@ -843,20 +859,24 @@ ReportSummary write_report(const ReportOptions& o) {
     p.setup =
         "set logscale x\nset xlabel 'N'\nset ylabel 'μ_{ext}'\n"
         "set offsets graph 0.08, graph 0.08, graph 0.08, graph 0.08\n";
-    std::map<std::string, std::string> blocks;
+    std::map<JobStatus, std::string> blocks;
     for (std::size_t k = 0; k < runs.size(); ++k) {
       const RunRow& r = runs[k];
-      if (!analysis_detail::same_pressure(r.P, P) || r.kind != "shear") continue;
+      if (!analysis_detail::same_pressure(r.P, P) || !r.shear) continue;
+      const std::optional<JobStatus> shown = status_class(r, converged[k]);
+      if (!shown) continue;  // a status that is none (a crafted database): not plotted
       const double jitter = 1.0 + 0.06 * (r.realization - 1);
-      blocks[status_class(r, converged[k])] +=
-          dat(static_cast<double>(r.N) * jitter) + " " + dat(r.mu_ext) + "\n";
+      blocks[*shown] += dat(static_cast<double>(r.N) * jitter) + " " + dat(r.mu_ext) + "\n";
     }
-    for (const char* s : {"done", "arrested", "non_simple_shear", "not_steady", "box_guard",
-                          "failed", "pending", "running"}) {
+    for (JobStatus s :
+         {JobStatus::done, JobStatus::arrested, JobStatus::non_simple_shear, JobStatus::not_steady,
+          JobStatus::box_guard, JobStatus::failed, JobStatus::pending, JobStatus::running}) {
       const auto it = blocks.find(s);
       if (it == blocks.end()) continue;
+      const std::string name(to_string(s));
       p.clauses.push_back(f.at(f.add_block(it->second)) + " using 1:2 with points lc rgb '" +
-                          status_color(s) + "' pt 7 ps 1.1 title " + gp_quote(s) + " noenhanced");
+                          status_color(s) + "' pt 7 ps 1.1 title " + gp_quote(name) +
+                          " noenhanced");
     }
     f.panels.push_back(p);
     f.caption =
@@ -866,10 +886,13 @@ ReportSummary write_report(const ReportOptions& o) {
   }
 
   // Placement (docs/placement.md): the I targets and arrest boundaries of the campaign.
-  const auto target_rows = store->query(
-      "SELECT P, N, kind, target, I_convention, tolerance, status, mu_ext, \"I\", \"I_err\", "
-      "lo, hi, probes, reason FROM targets WHERE campaign = " +
-      qc + " ORDER BY kind, P, N, target");
+  // The targets view's rows, typed (Store::placements), in (kind, P, N, target) order.
+  std::vector<PlacementRecord> targets;
+  if (const auto id = store->campaign_id(campaign)) targets = store->placements(*id);
+  std::stable_sort(
+      targets.begin(), targets.end(), [](const PlacementRecord& x, const PlacementRecord& y) {
+        return std::tie(x.kind, x.P, x.N, x.target) < std::tie(y.kind, y.P, y.N, y.target);
+      });
   {
     // mu_c,arrest(N) per pressure beside Peyneau and Roux's fit 0.091 + 2.87 N^-1/2.
     Figure f;
@@ -883,11 +906,11 @@ ReportSummary write_report(const ReportOptions& o) {
         "set offsets graph 0.08, graph 0.08, graph 0.1, graph 0.1\n";
     std::map<double, std::string> by_P;
     double N_min = 0, N_max = 0;
-    for (const auto& r : target_rows.rows) {
-      if (str(r[2]) != "arrest_boundary" || str(r[6]) != "reached") continue;
-      const double N = num(r[1]);
-      by_P[num(r[0])] +=
-          dat(N) + " " + dat(num(r[7])) + " " + dat(num(r[10])) + " " + dat(num(r[11])) + "\n";
+    for (const PlacementRecord& r : targets) {
+      if (r.kind != kArrestBoundaryKind || r.status != PlacementStatus::reached) continue;
+      const auto N = static_cast<double>(r.N);
+      by_P[r.P] += dat(N) + " " + dat(r.mu_ext.value_or(kNaN)) + " " + dat(r.lo.value_or(kNaN)) +
+                   " " + dat(r.hi.value_or(kNaN)) + "\n";
       N_min = N_min == 0 ? N : std::min(N_min, N);
       N_max = std::max(N_max, N);
     }
@@ -1170,7 +1193,7 @@ ReportSummary write_report(const ReportOptions& o) {
     t.show_html = a.points.size() <= 1000;
     tables.push_back(t);
   }
-  if (!target_rows.rows.empty()) {
+  if (!targets.empty()) {
     Table t;
     t.name = "targets";
     t.title = "I targets and arrest boundaries";
@@ -1180,20 +1203,23 @@ ReportSummary write_report(const ReportOptions& o) {
         "bracket [lo, hi].";
     t.columns = {"P",      "N", "kind",  "target", "I_convention", "tolerance", "status",
                  "mu_ext", "I", "I_err", "lo",     "hi",           "probes",    "reason"};
-    for (const auto& r : target_rows.rows) {
-      std::vector<std::string> row;
-      row.reserve(r.size());
-      for (const auto& cell : r) row.push_back(cell.is_number() ? g(num(cell)) : str(cell));
-      t.rows.push_back(row);
-      const bool boundary = str(r[2]) == "arrest_boundary";
+    auto opt = [](const std::optional<double>& v) { return v ? g(*v) : std::string(); };
+    for (const PlacementRecord& r : targets) {
+      const std::string status = to_string(r.status);
+      t.rows.push_back({g(r.P), std::to_string(r.N), r.kind, g(r.target), r.I_convention,
+                        g(r.tolerance), status, opt(r.mu_ext), opt(r.I), opt(r.I_err), opt(r.lo),
+                        opt(r.hi), std::to_string(r.probes), r.reason});
+      const bool boundary = r.kind == kArrestBoundaryKind;
+      const double mu_ext = r.mu_ext.value_or(kNaN);
       t.html.push_back(
-          {g(num(r[0]), 3), html_escape(str(r[1])),
-           boundary ? "arrest boundary" : html_escape(str(r[4])) + " I = " + g(num(r[3]), 3),
-           html_escape(str(r[6])),
-           boundary ? pm(num(r[7]), 0) + " in [" + g(num(r[10]), 4) + ", " + g(num(r[11]), 4) + "]"
-                    : pm(num(r[7]), 0),
-           boundary ? "&ndash;" : pm(num(r[8]), num(r[9])), html_escape(str(r[12])),
-           html_escape(str(r[13]))});
+          {g(r.P, 3), html_escape(std::to_string(r.N)),
+           boundary ? "arrest boundary" : html_escape(r.I_convention) + " I = " + g(r.target, 3),
+           html_escape(status),
+           boundary ? pm(mu_ext, 0) + " in [" + g(r.lo.value_or(kNaN), 4) + ", " +
+                          g(r.hi.value_or(kNaN), 4) + "]"
+                    : pm(mu_ext, 0),
+           boundary ? "&ndash;" : pm(r.I.value_or(kNaN), r.I_err.value_or(kNaN)),
+           html_escape(std::to_string(r.probes)), html_escape(r.reason)});
     }
     tables.push_back(t);
   }

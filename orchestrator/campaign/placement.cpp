@@ -437,6 +437,14 @@ std::string to_string(PlacementStatus status) {
   return "searching";
 }
 
+PlacementStatus placement_status_from_string(const std::string& text) {
+  for (auto status :
+       {PlacementStatus::searching, PlacementStatus::reached, PlacementStatus::unreachable}) {
+    if (to_string(status) == text) return status;
+  }
+  throw std::invalid_argument("unknown placement status '" + text + "'");
+}
+
 std::string placement_number(double value) {
   char text[32];
   std::snprintf(text, sizeof text, "%.4g", value);

@@ -304,7 +304,7 @@ json placement_and_cost(const rheo::Store& store, std::int64_t id) {
                        {"target", p.target},
                        {"I_convention", p.I_convention},
                        {"tolerance", p.tolerance},
-                       {"status", p.status},
+                       {"status", to_string(p.status)},
                        {"mu_ext", opt(p.mu_ext)},
                        {"I", opt(p.I)},
                        {"I_err", opt(p.I_err)},

@@ -96,9 +96,9 @@ std::map<std::string, Adopted> recover(Store& store, Executor& executor,
       }
     }
     if (result) {
-      const std::string status = event_text(*result, "status", "");
+      const auto status = parse_classification(event_text(*result, "status", ""));
       try {
-        if (status == "failed") {
+        if (status == Classification::failed) {
           store.end_attempt(a.attempt_id, std::nullopt, "failed",
                             event_text(*result, "reason", "worker reported failure"),
                             JobStatus::failed);
@@ -130,7 +130,10 @@ bool record_kept_result(Store& store, const std::string& executor, const JobRow&
   std::error_code ec;
   if (!fs::exists(dir / "result.json", ec)) return false;
   const auto result = leftover_result(dir, row.job_id);
-  if (!result || event_text(*result, "status", "") == "failed") return false;
+  if (!result ||
+      parse_classification(event_text(*result, "status", "")) == Classification::failed) {
+    return false;
+  }
   // The check needs the job's spec (its sample interval): read it when the row came without.
   const std::optional<JobRow> full = row.spec.is_null() ? store.job(row.job_id) : std::nullopt;
   if (result_problem(*result, expectation(row.job_id, dir, full ? *full : row))) return false;

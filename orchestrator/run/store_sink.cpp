@@ -144,8 +144,8 @@ void StoreSink::on_attempt_end(const ScheduledJob& job, const AttemptEnd& end) {
       ++failed_;
       return;
     }
-    const std::string status = event_text(*end.result, "status", "");
-    if (status == "failed") {
+    const auto status = parse_classification(event_text(*end.result, "status", ""));
+    if (status == Classification::failed) {
       const std::string reason = event_text(*end.result, "reason", "worker reported failure");
       store_.end_attempt(attempt, end.exit_code, "failed", reason, JobStatus::failed);
       progress_.failed(r.cost);
@@ -196,7 +196,8 @@ void StoreSink::on_attempt_end(const ScheduledJob& job, const AttemptEnd& end) {
       return;
     }
     progress_.finished(r.cost);
-    spdlog::info("job {} ({}) {} after {} steps{}", job.job_id, describe(r), status,
+    spdlog::info("job {} ({}) {} after {} steps{}", job.job_id, describe(r),
+                 status ? std::string(to_string(*status)) : std::string("?"),
                  event_text(*end.result, "steps", "?"), progress_.plain_suffix());
     return;
   }

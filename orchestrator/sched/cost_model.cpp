@@ -240,8 +240,8 @@ CostEstimate estimate_remaining(const Campaign& campaign, const CostModel& model
     };
     const double R = campaign.realizations;
     for (double target : state.I_target) {
-      const PlacementRecord* record = record_of("I_target", target);
-      if (record && record->status != "searching") continue;
+      const PlacementRecord* record = record_of(kITargetKind, target);
+      if (record && record->status != PlacementStatus::searching) continue;
       const double probes = std::max(1.0, 3.0 - (record ? record->probes : 0));
       const double runs = probes + (R - 1);
       const double I = state.I_target_paper ? 4 * target : target;
@@ -253,8 +253,8 @@ CostEstimate estimate_remaining(const Campaign& campaign, const CostModel& model
       }
     }
     if (state.arrest_boundary) {
-      const PlacementRecord* record = record_of("arrest_boundary", 0);
-      if (record && record->status != "searching") continue;
+      const PlacementRecord* record = record_of(kArrestBoundaryKind, 0);
+      if (record && record->status != PlacementStatus::searching) continue;
       CampaignState boundary_only = state;
       boundary_only.I_target.clear();
       const double runs =

@@ -37,7 +37,7 @@ std::vector<std::string> PlacementDriver::top_up() {
     if (it == state_of.end()) continue;
     const std::size_t s = it->second;
     const CampaignState& state = campaign_.states[s];
-    if (row.role != "grid") {
+    if (row.role != PlacementRole::grid) {
       // A job placement made earlier counts only while its physics is still the campaign's
       // (a changed protocol makes a different job id; the search then starts over).
       const PlannedJob expected = planned_job(campaign_, s, row.mu_ext, row.realization);
@@ -55,7 +55,7 @@ std::vector<std::string> PlacementDriver::top_up() {
     run.I = state.I_target_paper ? row.I_paper : row.I;
     run.I_err = state.I_target_paper ? row.I_paper_err : row.I_err;
     run.reason = row.reason;
-    run.role = placement_role_from_string(row.role);
+    run.role = row.role;
     run.target = row.target;
     runs_of[s].push_back(std::move(run));
   }
@@ -72,18 +72,18 @@ std::vector<std::string> PlacementDriver::top_up() {
     for (const PlacementRequest& request : placement.requests) {
       PlannedJob job = planned_job(campaign_, s, request.mu_ext, request.realization);
       if (!existing.count(job.job_id)) fresh.push_back(job.job_id);
-      created.push_back({std::move(job), to_string(request.role), request.target});
+      created.push_back({std::move(job), request.role, request.target});
     }
     for (const PlacementOutcome& outcome : placement.outcomes) {
       PlacementRecord record;
       record.P = state.P;
       record.N = state.N;
-      record.kind = outcome.arrest_boundary ? "arrest_boundary" : "I_target";
+      record.kind = outcome.arrest_boundary ? kArrestBoundaryKind : kITargetKind;
       record.target = outcome.target;
       record.I_convention = state.I_target_paper ? "paper" : "standard";
       record.tolerance =
           outcome.arrest_boundary ? state.arrest_boundary->tolerance : state.I_tolerance;
-      record.status = to_string(outcome.status);
+      record.status = outcome.status;
       record.mu_ext = outcome.mu_ext;
       record.I = outcome.I;
       record.I_err = outcome.I_err;
@@ -96,7 +96,7 @@ std::vector<std::string> PlacementDriver::top_up() {
       const std::string what =
           "P=" + fmt(state.P) + " N=" + std::to_string(state.N) + " " +
           (outcome.arrest_boundary ? "arrest boundary" : "I target " + fmt(outcome.target));
-      std::string line = record.status;
+      std::string line = to_string(record.status);
       if (outcome.status == PlacementStatus::reached && outcome.mu_ext) {
         line += " at mu_ext=" + fmt(*outcome.mu_ext);
         if (outcome.I) line += " (I=" + fmt(*outcome.I) + ")";

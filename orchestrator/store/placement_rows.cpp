@@ -43,7 +43,11 @@ std::vector<PlacementJobRow> Store::placement_runs(std::int64_t campaign_id) con
     row.I_paper = optional_real(stmt, 8);
     row.I_paper_err = optional_real(stmt, 9);
     row.reason = stmt.text(10);
-    row.role = stmt.text(11);
+    try {
+      row.role = placement_role_from_string(stmt.text(11));
+    } catch (const std::invalid_argument& e) {
+      throw StoreError("placement_jobs of job " + row.job_id + ": " + e.what());
+    }
     row.target = stmt.real(12);
     row.in_campaign = stmt.int64(13) != 0;
     rows.push_back(std::move(row));
@@ -63,11 +67,14 @@ void Store::add_placement_jobs(std::int64_t campaign_id, const std::vector<Place
   for (const PlacedJob& placed : jobs) {
     const PlannedJob& planned = placed.job;
     if (planned.job_id.empty()) throw StoreError("a placed job has no id");
-    if (placed.role != "probe" && placed.role != "realization" && placed.role != "arrest") {
-      throw StoreError("placed job " + planned.job_id + ": unknown role '" + placed.role + "'");
+    if (placed.role == PlacementRole::grid) {
+      throw StoreError("placed job " + planned.job_id + ": role grid is not placed");
     }
     inserter.add(planned);
-    role.bind(1, campaign_id).bind(2, planned.job_id).bind(3, placed.role).bind(4, placed.target);
+    role.bind(1, campaign_id)
+        .bind(2, planned.job_id)
+        .bind(3, to_string(placed.role))
+        .bind(4, placed.target);
     role.run();
   }
   tx.commit();
@@ -93,7 +100,7 @@ void Store::record_placements(std::int64_t campaign_id,
         .bind(5, r.target)
         .bind(6, r.I_convention)
         .bind(7, r.tolerance)
-        .bind(8, r.status)
+        .bind(8, to_string(r.status))
         .bind(9, r.mu_ext)
         .bind(10, r.I)
         .bind(11, r.I_err)
@@ -156,7 +163,11 @@ std::vector<PlacementRecord> Store::placements(std::int64_t campaign_id) const {
     r.target = stmt.real(3);
     r.I_convention = stmt.text(4);
     r.tolerance = stmt.real(5);
-    r.status = stmt.text(6);
+    try {
+      r.status = placement_status_from_string(stmt.text(6));
+    } catch (const std::invalid_argument& e) {
+      throw StoreError("placements: " + std::string(e.what()));
+    }
     r.mu_ext = optional_real(stmt, 7);
     r.I = optional_real(stmt, 8);
     r.I_err = optional_real(stmt, 9);

@@ -112,7 +112,7 @@ std::optional<std::string> result_problem(const json& result, const ResultExpect
                    "one of done, arrested, non_simple_shear, box_guard, not_steady, failed",
                    status == result.end() ? json("(missing)") : *status);
   }
-  const bool failed = status->get<std::string>() == "failed";
+  const bool failed = *parsed == JobStatus::failed;
   const auto steps_it = result.find("steps");
   if (steps_it == result.end() || !non_negative_integer(*steps_it)) {
     if (failed && steps_it == result.end()) return std::nullopt;

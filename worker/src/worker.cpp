@@ -500,7 +500,7 @@ class Run {
   void schedule_checkpoint_at(std::int64_t step);
   void set_up_from_half_step_velocities();
   void checkpoint(const std::string& reason, bool written_by_lammps);
-  json finish(const std::string& status, const std::string& reason, bool converged);
+  json finish(Classification status, const std::string& reason, bool converged);
   json finish_isotropic();
   bool isotropic() const { return spec_.kind == JobKind::isotropic; }
   double elapsed_s() const {
@@ -882,14 +882,14 @@ json Run::finish_isotropic() {
   return result;
 }
 
-json Run::finish(const std::string& status, const std::string& reason, bool converged) {
+json Run::finish(Classification status, const std::string& reason, bool converged) {
   json result;
   if (comm_.rank == 0) series_->flush();
   if (comm_.rank != 0) return result;
-  const StopCause stop = status == "arrested"    ? StopCause::arrested
-                         : status == "box_guard" ? StopCause::box_guard
-                         : converged             ? StopCause::converged
-                                                 : StopCause::max_steps;
+  const StopCause stop = status == Classification::arrested    ? StopCause::arrested
+                         : status == Classification::box_guard ? StopCause::box_guard
+                         : converged                           ? StopCause::converged
+                                                               : StopCause::max_steps;
   const fs::path series_file = job_path(kSeriesFile);
   const RunAnalysis analysis = analyse_run(
       stop, reason, monitor_->transient_end(), series_->rows(),
@@ -980,7 +980,7 @@ int Run::execute() {
   }
   std::int64_t scheduled_checkpoint = -1;  ///< the step LAMMPS writes a restart file at
   bool converged = false;
-  std::string stop_status = "done";
+  Classification stop_status = Classification::done;
   std::string stop_reason;
   Clock::time_point last_progress = Clock::now() - std::chrono::hours(1);
 
@@ -1002,11 +1002,11 @@ int Run::execute() {
 
     int action = static_cast<int>(Action::next);
     if (!raw_state_finite(raw)) {
-      stop_status = "failed";
+      stop_status = Classification::failed;
       stop_reason = "non-finite box, stress or kinetic energy at step " + std::to_string(step);
       action = static_cast<int>(Action::stop_sample);
     } else if (std::llround(raw.atoms) != spec_.N) {
-      stop_status = "failed";
+      stop_status = Classification::failed;
       stop_reason = "lost atoms: " + std::to_string(std::llround(raw.atoms)) + " of " +
                     std::to_string(spec_.N) + " left at step " + std::to_string(step);
       action = static_cast<int>(Action::stop_sample);
@@ -1024,9 +1024,9 @@ int Run::execute() {
           action = static_cast<int>(Action::signal);
         }
       } else if (verdict.stop != StopReason::none) {
-        stop_status = verdict.stop == StopReason::arrested    ? "arrested"
-                      : verdict.stop == StopReason::box_guard ? "box_guard"
-                                                              : "failed";
+        stop_status = verdict.stop == StopReason::arrested    ? Classification::arrested
+                      : verdict.stop == StopReason::box_guard ? Classification::box_guard
+                                                              : Classification::failed;
         stop_reason = verdict.reason;
         action = static_cast<int>(Action::stop_sample);
       } else if (comm_.rank == 0) {
@@ -1088,16 +1088,16 @@ int Run::execute() {
     fs::remove(job_path(("checkpoint-" + std::to_string(step) + ".restart").c_str()), ec);
   }
   if (comm_.rank == 0 && series_->rows() == 0) {
-    throw WorkerError(stop_status == "failed" ? "numeric" : "internal",
+    throw WorkerError(stop_status == Classification::failed ? "numeric" : "internal",
                       stop_reason.empty() ? "no sample was taken" : stop_reason);
   }
-  if (isotropic() && stop_status != "failed") {
+  if (isotropic() && stop_status != Classification::failed) {
     finish_isotropic();
   } else {
     finish(stop_status, stop_reason, converged);
   }
   g_exit_reporter.armed = false;
-  if (stop_status == "failed") {
+  if (stop_status == Classification::failed) {
     emit_(EventType::error, {{"message", stop_reason}, {"kind", "numeric"}});
     return kExitFailed;
   }

@@ -10,19 +10,10 @@
 #include <vector>
 
 #include "rheo/campaign.hpp"
-#include "rheo/store.hpp"
+#include "rheo/job_status.hpp"
+#include "rheo/placement_role.hpp"
 
 namespace rheo {
-
-/// Why a job of a state exists.
-enum class PlacementRole {
-  grid,         ///< from the state's mu_ext list
-  probe,        ///< a probe of one I target (realization 0)
-  realization,  ///< a further realization at the mu_ext found for a target
-  arrest,       ///< an arrest-boundary probe (every realization of one mu_ext)
-};
-std::string to_string(PlacementRole role);
-PlacementRole placement_role_from_string(const std::string& text);  ///< throws invalid_argument
 
 /// One run of a state as placement sees it.
 struct PlacementRun {
@@ -35,9 +26,6 @@ struct PlacementRun {
   PlacementRole role = PlacementRole::grid;
   double target = 0;  ///< the I target it was made for (probe, realization); 0 otherwise
 };
-
-enum class PlacementStatus { searching, reached, unreachable };
-std::string to_string(PlacementStatus status);
 
 /// How one target (or the arrest boundary) of a state stands.
 struct PlacementOutcome {

@@ -17,6 +17,7 @@
 
 #include "rheo/campaign.hpp"
 #include "rheo/job_status.hpp"
+#include "rheo/placement_role.hpp"
 #include "rheo/result_event.hpp"
 #include "rheo/run_analysis.hpp"
 
@@ -100,7 +101,7 @@ struct PlacementJobRow {
   JobStatus status = JobStatus::pending;
   std::optional<double> I, I_err, I_paper, I_paper_err;  ///< of its result
   std::string reason;
-  std::string role = "grid";  ///< grid, probe, realization or arrest (placement_jobs)
+  PlacementRole role = PlacementRole::grid;  ///< placement_jobs.role
   double target = 0;
   bool in_campaign = false;  ///< linked to the campaign now
 };
@@ -131,7 +132,7 @@ struct CostSample {
 /// A job placement creates (or links to one more target).
 struct PlacedJob {
   PlannedJob job;
-  std::string role;  ///< probe, realization or arrest
+  PlacementRole role = PlacementRole::probe;  ///< probe, realization or arrest
   double target = 0;
 };
 
@@ -143,7 +144,7 @@ struct PlacementRecord {
   double target = 0;
   std::string I_convention;  ///< paper or standard
   double tolerance = 0;
-  std::string status;  ///< searching, reached, unreachable
+  PlacementStatus status = PlacementStatus::searching;
   std::optional<double> mu_ext, I, I_err, lo, hi;
   int probes = 0;
   std::string reason;
