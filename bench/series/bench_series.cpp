@@ -85,7 +85,7 @@ int fill(const fs::path& db_path, const fs::path& file) {
   return 0;
 }
 
-int main(int argc, char** argv) {
+int run(int argc, char** argv) {
   if (argc == 4 && std::string(argv[1]) == "--fill") return fill(argv[2], argv[3]);
   if (argc < 4) {
     std::fprintf(stderr, "usage: bench_series DB TOTAL_SAMPLES SERIES.csv [SERIES.csv ...]\n");
@@ -229,4 +229,13 @@ int main(int argc, char** argv) {
     (void)r2;
   }
   return 0;
+}
+
+int main(int argc, char** argv) {
+  try {
+    return run(argc, argv);
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "bench_series: %s\n", e.what());
+    return 1;
+  }
 }

@@ -325,7 +325,7 @@ void print_placement_and_cost(const json& extra) {
       return v.is_null() ? std::string("-") : fmt_g(v.get<double>());
     };
     for (const auto& p : extra["targets"]) {
-      const bool boundary = p["kind"] == "arrest_boundary";
+      const bool boundary = p["kind"] == rheo::kArrestBoundaryKind;
       std::string mu = num(p["mu_ext"]);
       if (boundary && !p["lo"].is_null() && !p["hi"].is_null()) {
         mu += " [" + num(p["lo"]) + ", " + num(p["hi"]) + "]";

@@ -65,7 +65,7 @@ SeriesValues decode_head_row(std::string_view bytes) {
   return row;
 }
 
-JobSeriesReader::JobSeriesReader(sqlite3* db, std::string schema) : db_(db) {
+JobSeriesReader::JobSeriesReader(sqlite3* db, const std::string& schema) : db_(db) {
   const std::string s = sql_identifier(schema);
   head_ = prepare(db, "SELECT samples, mean_diameter, rho_p, head FROM " + s +
                           ".series_jobs WHERE job_id = ?1");

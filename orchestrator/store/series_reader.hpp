@@ -30,7 +30,7 @@ SeriesValues decode_head_row(std::string_view bytes);
 /// statements it prepares live as long as it does.
 class JobSeriesReader {
  public:
-  JobSeriesReader(sqlite3* db, std::string schema);
+  JobSeriesReader(sqlite3* db, const std::string& schema);
   ~JobSeriesReader();
   JobSeriesReader(const JobSeriesReader&) = delete;
   JobSeriesReader& operator=(const JobSeriesReader&) = delete;
