@@ -4,6 +4,7 @@
 // tests. Realizations are offset by -eps, 0, +eps so the realization mean is exact.
 #include <sqlite3.h>
 
+#include <algorithm>
 #include <cmath>
 #include <filesystem>
 #include <stdexcept>
@@ -157,6 +158,7 @@ inline void build_synthetic_db(const std::filesystem::path& path, const Syntheti
     }
     exec_sql(db, "INSERT INTO results (" + cols + ") VALUES (" + vals + ")");
     std::vector<SeriesValues> rows;
+    rows.reserve(static_cast<std::size_t>(std::max(c.series_samples, 0)));
     for (int k = 0; k < c.series_samples; ++k) {
       rows.push_back(simple_shear_sample(rows.empty() ? nullptr : &rows.back(), k * 100, k * 0.5,
                                          s.P, I * (1 + 0.1 * std::sin(k)), mu + 0.01 * std::cos(k),
