@@ -231,9 +231,8 @@ int filter(sqlite3_vtab_cursor* base, int bits, const char* used, int argc, sqli
       }
       c.job_id = id;
     } else {
-      std::string sql = "SELECT job_id FROM \"";
-      for (char ch : c.table->schema) sql += ch == '"' ? std::string("\"\"") : std::string(1, ch);
-      sql += "\".series_jobs ORDER BY job_id";
+      const std::string sql =
+          "SELECT job_id FROM " + sql_identifier(c.table->schema) + ".series_jobs ORDER BY job_id";
       if (sqlite3_prepare_v2(c.table->db, sql.c_str(), -1, &c.jobs, nullptr) != SQLITE_OK) {
         return fail(base->pVtab, sqlite3_errmsg(c.table->db));
       }
@@ -284,6 +283,15 @@ int rowid(sqlite3_vtab_cursor* base, sqlite3_int64* out) {
   return SQLITE_OK;
 }
 
+/// The table is read-only: a write is refused here, after the authorizer of a read-only
+/// connection has refused it by its own rule (SQLITE_AUTH).
+int update(sqlite3_vtab* vtab, int, sqlite3_value**, sqlite3_int64*) {
+  sqlite3_free(vtab->zErrMsg);
+  vtab->zErrMsg = sqlite3_mprintf(
+      "samples is read-only: a job's series is written with its result (Store::record_result)");
+  return SQLITE_READONLY;
+}
+
 sqlite3_module make_module() {
   sqlite3_module m{};
   m.iVersion = 0;
@@ -299,6 +307,7 @@ sqlite3_module make_module() {
   m.xEof = eof;
   m.xColumn = column;
   m.xRowid = rowid;
+  m.xUpdate = update;
   return m;
 }
 

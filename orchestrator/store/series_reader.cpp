@@ -8,15 +8,6 @@
 namespace rheo::series {
 namespace {
 
-std::string sql_identifier(const std::string& name) {
-  std::string out = "\"";
-  for (char c : name) {
-    out += c;
-    if (c == '"') out += '"';
-  }
-  return out + "\"";
-}
-
 [[noreturn]] void sqlite_failure(sqlite3* db, const std::string& what) {
   throw std::runtime_error(what + ": " + sqlite3_errmsg(db));
 }
@@ -38,6 +29,15 @@ std::string_view blob_of(sqlite3_stmt* stmt, int column) {
 }
 
 }  // namespace
+
+std::string sql_identifier(const std::string& name) {
+  std::string out = "\"";
+  for (char c : name) {
+    out += c;
+    if (c == '"') out += '"';
+  }
+  return out + "\"";
+}
 
 std::string encode_head_row(const SeriesValues& row) {
   std::string out;

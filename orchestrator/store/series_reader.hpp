@@ -21,6 +21,9 @@ struct SeriesHead {
   SeriesValues first_row{};  ///< the first sample, every column as the worker wrote it
 };
 
+/// NAME as an SQL identifier ("...", '"' doubled): the schema a statement of the reader names.
+std::string sql_identifier(const std::string& name);
+
 /// The first row's bytes in series_jobs.head: kSeriesColumns.size() doubles, little-endian.
 std::string encode_head_row(const SeriesValues& row);
 /// Throws SeriesCodecError for a blob of another size.

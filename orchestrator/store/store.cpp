@@ -1090,8 +1090,7 @@ void Store::query_rows(const std::string& sql, RowSink& sink) const {
     const std::string text(start, static_cast<std::size_t>(tail - start));
     if (rc != SQLITE_OK) {
       std::string message = sqlite3_errmsg(db_);
-      // A write to the samples virtual table is refused by the table itself.
-      if ((rc & 0xff) == SQLITE_AUTH || message.find("may not be modified") != std::string::npos) {
+      if ((rc & 0xff) == SQLITE_AUTH) {
         throw StoreError("query is read-only: `" + statement_head(text) + "` is refused (" +
                          message + ")");
       }
