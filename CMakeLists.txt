@@ -25,10 +25,19 @@ find_package(spdlog REQUIRED)
 find_package(CLI11 REQUIRED)
 find_package(SQLite3 REQUIRED)
 find_package(Boost 1.74 REQUIRED COMPONENTS filesystem)
-find_package(LAMMPS REQUIRED)
 find_package(Threads REQUIRED)
 find_package(GSL REQUIRED)  # nonlinear least squares of the analysis (Debian libgsl-dev)
 find_package(PkgConfig REQUIRED)
+# LAMMPS as a library. Debian's liblammps-dev ships a CMake package whose targets file refers to
+# /usr/bin/lmp, which only the `lammps` package installs (53 MB with its data): find_package fails
+# on a machine with the library alone. Its pkg-config file needs nothing else, so it comes first;
+# a LAMMPS built from source without one is found through its CMake package.
+pkg_check_modules(LAMMPS_PC QUIET IMPORTED_TARGET GLOBAL liblammps)
+if(LAMMPS_PC_FOUND)
+  add_library(LAMMPS::lammps ALIAS PkgConfig::LAMMPS_PC)
+else()
+  find_package(LAMMPS REQUIRED)
+endif()
 # zstd compresses the stored time series (docs/database.md, "Time series"; Debian libzstd-dev).
 pkg_check_modules(ZSTD REQUIRED IMPORTED_TARGET libzstd)
 
