@@ -1,7 +1,13 @@
 # store: the SQLite Store (docs/database.md). Schema scripts are compiled in, so the
 # executables never look for db/ at run time.
 target_sources(rheo_core PRIVATE
-  ${CMAKE_CURRENT_SOURCE_DIR}/store.cpp
+  ${CMAKE_CURRENT_SOURCE_DIR}/store_open.cpp
+  ${CMAKE_CURRENT_SOURCE_DIR}/job_rows.cpp
+  ${CMAKE_CURRENT_SOURCE_DIR}/job_insert.cpp
+  ${CMAKE_CURRENT_SOURCE_DIR}/attempt_rows.cpp
+  ${CMAKE_CURRENT_SOURCE_DIR}/result_rows.cpp
+  ${CMAKE_CURRENT_SOURCE_DIR}/status_rows.cpp
+  ${CMAKE_CURRENT_SOURCE_DIR}/sql_console.cpp
   ${CMAKE_CURRENT_SOURCE_DIR}/sqlite.cpp
   ${CMAKE_CURRENT_SOURCE_DIR}/series_csv.cpp
   ${CMAKE_CURRENT_SOURCE_DIR}/series_rows.cpp

@@ -82,6 +82,16 @@ void Statement::reset() {
   sqlite3_reset(stmt_);
 }
 
+int Statement::column_index(std::string_view name) const {
+  const int count = sqlite3_column_count(stmt_);
+  for (int c = 0; c < count; ++c) {
+    const char* column = sqlite3_column_name(stmt_, c);
+    if (column != nullptr && name == column) return c;
+  }
+  const char* sql = sqlite3_sql(stmt_);
+  throw StoreError("no result column '" + std::string(name) + "' in `" + (sql ? sql : "") + "`");
+}
+
 bool Statement::is_null(int column) const {
   return sqlite3_column_type(stmt_, column) == SQLITE_NULL;
 }

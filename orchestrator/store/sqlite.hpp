@@ -51,6 +51,9 @@ class Statement {
   /// The column's bytes as a blob, valid until the next step, reset or destruction.
   std::string_view blob(int column) const;
   std::optional<std::int64_t> optional_int64(int column) const;
+  /// The 0-based index of the result column named NAME (its AS name); StoreError naming the
+  /// column and the statement when it has none. Resolve once per statement, read per row.
+  int column_index(std::string_view name) const;
   sqlite3_stmt* handle() const { return stmt_; }
 
  private:

@@ -18,6 +18,7 @@
 #include <thread>
 
 #include "../../orchestrator/store/series_csv.hpp"
+#include "../../orchestrator/store/sqlite.hpp"
 #include "rheo/campaign.hpp"
 #include "rheo/reanalyze.hpp"
 #include "rheo/series_derive.hpp"
@@ -937,6 +938,21 @@ TEST_F(StoreTest, RunsAndPointsAverageRealizationsAndFlagUnusablePoints) {
 }
 
 // --- query, export, status ---------------------------------------------------------------
+
+TEST_F(StoreTest, RowsAreReadByColumnNameAndAMissingNameSaysWhichAndWhere) {
+  auto store = open_rw();
+  sql::Statement stmt(store->handle(), "SELECT 7 AS seven, 'x' AS letter");
+  EXPECT_EQ(stmt.column_index("letter"), 1);
+  EXPECT_EQ(stmt.column_index("seven"), 0);
+  try {
+    (void)stmt.column_index("eight");
+    ADD_FAILURE() << "no error for a missing column";
+  } catch (const StoreError& e) {
+    EXPECT_NE(std::string(e.what()).find("no result column 'eight'"), std::string::npos)
+        << e.what();
+    EXPECT_NE(std::string(e.what()).find("SELECT 7 AS seven"), std::string::npos) << e.what();
+  }
+}
 
 TEST_F(StoreTest, QueryRefusesWritesAndChangesNothing) {
   {
