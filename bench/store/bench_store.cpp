@@ -174,7 +174,8 @@ int main(int argc, char** argv) try {
     const std::string& job_id = campaign.jobs[static_cast<std::size_t>(k)].job_id;
     const std::int64_t attempt = store->begin_attempt(job_id, "local", "bench", k, "");
     if (k % 2)
-      store->end_attempt(attempt, 1, "failed", "ERROR: Lost atoms", rheo::JobStatus::failed);
+      store->end_attempt(attempt, 1, rheo::AttemptOutcome::failed, "ERROR: Lost atoms",
+                         rheo::JobStatus::failed);
   }
   store.reset();
 

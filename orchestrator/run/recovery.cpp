@@ -99,7 +99,7 @@ std::map<std::string, Adopted> recover(Store& store, Executor& executor,
       const auto status = parse_classification(event_text(*result, "status", ""));
       try {
         if (status == Classification::failed) {
-          store.end_attempt(a.attempt_id, std::nullopt, "failed",
+          store.end_attempt(a.attempt_id, std::nullopt, AttemptOutcome::failed,
                             event_text(*result, "reason", "worker reported failure"),
                             JobStatus::failed);
         } else {
@@ -144,12 +144,12 @@ bool record_kept_result(Store& store, const std::string& executor, const JobRow&
     retire_recorded_series(dir, decoded.series_file);
   } catch (const SeriesFormatError& e) {
     // Bad content: set aside (result.json.rejected) instead of failing again every run.
-    store.end_attempt(attempt, std::nullopt, "invalid_result",
+    store.end_attempt(attempt, std::nullopt, AttemptOutcome::invalid_result,
                       std::string("invalid result: /series_file: ") + e.what(), JobStatus::pending);
     fs::rename(dir / "result.json", dir / "result.json.rejected", ec);
     return false;
   } catch (const std::runtime_error& e) {  // StoreError or ResultEventError
-    store.end_attempt(attempt, std::nullopt, "crashed",
+    store.end_attempt(attempt, std::nullopt, AttemptOutcome::crashed,
                       std::string("kept result.json could not be recorded: ") + e.what(),
                       JobStatus::pending);
     return false;

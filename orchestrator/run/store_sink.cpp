@@ -147,7 +147,7 @@ void StoreSink::on_attempt_end(const ScheduledJob& job, const AttemptEnd& end) {
     const auto status = parse_classification(event_text(*end.result, "status", ""));
     if (status == Classification::failed) {
       const std::string reason = event_text(*end.result, "reason", "worker reported failure");
-      store_.end_attempt(attempt, end.exit_code, "failed", reason, JobStatus::failed);
+      store_.end_attempt(attempt, end.exit_code, AttemptOutcome::failed, reason, JobStatus::failed);
       progress_.failed(r.cost);
       ++failed_;
       spdlog::error("job {} ({}) failed: {}", job.job_id, describe(r), reason);
@@ -189,7 +189,8 @@ void StoreSink::on_attempt_end(const ScheduledJob& job, const AttemptEnd& end) {
     } catch (const StoreError& e) {
       const std::string message = std::string("result could not be recorded: ") + e.what() +
                                   "; kept in result.json, the next run records it";
-      store_.end_attempt(attempt, end.exit_code, "failed", message, JobStatus::failed);
+      store_.end_attempt(attempt, end.exit_code, AttemptOutcome::failed, message,
+                         JobStatus::failed);
       progress_.failed(r.cost);
       ++failed_;
       spdlog::error("job {} ({}): {}", job.job_id, describe(r), message);
@@ -201,7 +202,7 @@ void StoreSink::on_attempt_end(const ScheduledJob& job, const AttemptEnd& end) {
                  event_text(*end.result, "steps", "?"), progress_.plain_suffix());
     return;
   }
-  const std::string outcome = to_string(end.outcome);
+  const AttemptOutcome outcome = end.outcome;
   switch (end.disposition) {
     case JobDisposition::failed:
       store_.end_attempt(attempt, end.exit_code, outcome, end.message, JobStatus::failed);
@@ -229,7 +230,8 @@ void StoreSink::reject_result(std::int64_t attempt, const std::string& job_id,
                               const fs::path& job_dir, std::optional<int> exit_code,
                               const std::string& problem) {
   const std::string message = "invalid result: " + problem;
-  store_.end_attempt(attempt, exit_code, "invalid_result", message, JobStatus::failed);
+  store_.end_attempt(attempt, exit_code, AttemptOutcome::invalid_result, message,
+                     JobStatus::failed);
   std::error_code ec;
   if (fs::exists(job_dir / "result.json", ec)) {
     fs::rename(job_dir / "result.json", job_dir / "result.json.rejected", ec);

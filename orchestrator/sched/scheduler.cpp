@@ -47,28 +47,6 @@ std::optional<std::int64_t> event_step(const nlohmann::json& body) {
   return static_cast<std::int64_t>(value);
 }
 
-std::string to_string(AttemptOutcome outcome) {
-  switch (outcome) {
-    case AttemptOutcome::result:
-      return "result";
-    case AttemptOutcome::failed:
-      return "failed";
-    case AttemptOutcome::crashed:
-      return "crashed";
-    case AttemptOutcome::lost:
-      return "lost";
-    case AttemptOutcome::launch_failed:
-      return "launch_failed";
-    case AttemptOutcome::timeout:
-      return "timeout";
-    case AttemptOutcome::checkpointed:
-      return "checkpointed";
-    case AttemptOutcome::interrupted:
-      return "interrupted";
-  }
-  return "unknown";
-}
-
 Scheduler::Scheduler(Executor& executor, SchedulerSink& sink, const Clock& clock,
                      SchedulerOptions options)
     : executor_(executor), sink_(sink), clock_(clock), options_(std::move(options)) {

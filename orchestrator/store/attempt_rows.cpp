@@ -50,7 +50,14 @@ AttemptRow read_attempt(const Statement& stmt, const AttemptColumnIndex& c) {
   row.executor = stmt.text(c.executor);
   row.external_id = stmt.text(c.external_id);
   if (!stmt.is_null(c.exit_code)) row.exit_code = static_cast<int>(stmt.int64(c.exit_code));
-  row.outcome = stmt.text(c.outcome);
+  if (!stmt.is_null(c.outcome) && !stmt.text(c.outcome).empty()) {
+    row.outcome = parse_attempt_outcome(stmt.text(c.outcome));
+    if (!row.outcome) {
+      throw StoreError("attempt " + std::to_string(row.attempt_id) + " of job " + row.job_id +
+                       ": unknown outcome '" + stmt.text(c.outcome) + "' (expected " +
+                       attempt_outcome_names() + ")");
+    }
+  }
   row.message = stmt.text(c.message);
   return row;
 }
@@ -150,8 +157,7 @@ std::vector<AttemptRow> Store::attempts(const std::string& job_id) const {
 }
 
 void Store::end_attempt(std::int64_t attempt_id, std::optional<int> exit_code,
-                        const std::string& outcome, const std::string& message,
-                        JobStatus new_status) {
+                        AttemptOutcome outcome, const std::string& message, JobStatus new_status) {
   Transaction tx(db_);
   const OpenAttempt attempt = find_open_attempt(db_, attempt_id);
   if (new_status == JobStatus::running) {
@@ -171,7 +177,7 @@ void Store::end_attempt(std::int64_t attempt_id, std::optional<int> exit_code,
                               std::string(kKeepNote) + " WHERE attempt_id = ?4"));
   std::optional<std::int64_t> code;
   if (exit_code) code = *exit_code;
-  end.bind(1, code).bind(2, outcome).bind(3, message).bind(4, attempt_id).run();
+  end.bind(1, code).bind(2, to_string(outcome)).bind(3, message).bind(4, attempt_id).run();
   Statement job(db_,
                 "UPDATE jobs SET status = ?, message = CASE WHEN ? = '' THEN message ELSE ? "
                 "END WHERE job_id = ?");
@@ -183,9 +189,9 @@ void Store::end_attempt(std::int64_t attempt_id, std::optional<int> exit_code,
 void Store::abandon_attempt(std::int64_t attempt_id, const std::string& reason) {
   Transaction tx(db_);
   const OpenAttempt attempt = find_open_attempt(db_, attempt_id);
-  Statement end(db_, with_now("UPDATE attempts SET ended_at = $NOW, outcome = 'lost', message = ? "
+  Statement end(db_, with_now("UPDATE attempts SET ended_at = $NOW, outcome = ?, message = ? "
                               "WHERE attempt_id = ?"));
-  end.bind(1, reason).bind(2, attempt_id).run();
+  end.bind(1, to_string(AttemptOutcome::lost)).bind(2, reason).bind(3, attempt_id).run();
   Statement job(db_,
                 "UPDATE jobs SET status = 'pending', message = ? "
                 "WHERE job_id = ? AND status = 'running'");

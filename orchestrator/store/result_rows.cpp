@@ -152,10 +152,9 @@ void Store::record_result(std::int64_t attempt_id, const std::string& job_id,
   for (const auto& column : analysis) bind_value(insert, index++, column);
   insert.run();
 
-  Statement end(db_, with_now("UPDATE attempts SET ended_at = $NOW, outcome = 'result', "
-                              "message = " +
+  Statement end(db_, with_now("UPDATE attempts SET ended_at = $NOW, outcome = ?1, message = " +
                               std::string(kKeepNote) + " WHERE attempt_id = ?4"));
-  end.bind(3, result.reason).bind(4, attempt_id).run();
+  end.bind(1, to_string(AttemptOutcome::result)).bind(3, result.reason).bind(4, attempt_id).run();
   Statement job(db_, "UPDATE jobs SET status = ?, message = ? WHERE job_id = ?");
   job.bind(1, to_string(status)).bind(2, result.reason).bind(3, job_id).run();
   tx.commit();

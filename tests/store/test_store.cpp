@@ -511,7 +511,7 @@ TEST_F(StoreTest, IsotropicJobsFeedTheJammingViewAndNeverThePoints) {
   finish(*store, iso[0], "done", {{"Z", {6.0, 0.0}}, {"phi", {0.638, 0.0}}});
   finish(*store, iso[1], "done", {{"Z", {6.1, 0.0}}, {"phi", {0.642, 0.0}}});
   const auto attempt = store->begin_attempt(iso[2], "local", "host", 42, "");
-  store->end_attempt(attempt, 0, "failed", "did not jam", JobStatus::failed);
+  store->end_attempt(attempt, 0, AttemptOutcome::failed, "did not jam", JobStatus::failed);
   // One point: the shear one (mu_ext 0.2); the isotropic results do not enter it.
   store.reset();
   store = Store::open(db_path_, Store::Mode::read_only);
@@ -580,7 +580,7 @@ TEST_F(StoreTest, PlanSaysNewFinishedRerunAndResumeWithoutSideEffects) {
   const auto& jobs = campaign.jobs;
   finish(*store, jobs[0].job_id, "arrested");
   const std::int64_t failed = store->begin_attempt(jobs[1].job_id, "local", "h", 1, "");
-  store->end_attempt(failed, 1, "crashed", "LAMMPS: Lost atoms", JobStatus::failed);
+  store->end_attempt(failed, 1, AttemptOutcome::crashed, "LAMMPS: Lost atoms", JobStatus::failed);
   const std::int64_t left = store->begin_attempt(jobs[2].job_id, "local", "h", 2, "");
   store->record_checkpoint(left, 20000);
 
@@ -636,8 +636,9 @@ TEST_F(StoreTest, AttemptLifecycle) {
   EXPECT_TRUE(open[0].ended_at.empty());
 
   // A crash, retried later: the job goes back to pending.
-  store->end_attempt(first, -9, "crashed", "killed by signal 9", JobStatus::pending);
-  EXPECT_THROW(store->end_attempt(first, 0, "x", "", JobStatus::pending), StoreError);
+  store->end_attempt(first, -9, AttemptOutcome::crashed, "killed by signal 9", JobStatus::pending);
+  EXPECT_THROW(store->end_attempt(first, 0, AttemptOutcome::crashed, "", JobStatus::pending),
+               StoreError);
   EXPECT_EQ(store->job(job_id)->status, JobStatus::pending);
   EXPECT_EQ(store->job(job_id)->message, "killed by signal 9");
   EXPECT_TRUE(store->open_attempts().empty());
@@ -650,26 +651,45 @@ TEST_F(StoreTest, AttemptLifecycle) {
 
   // Statuses that only a result sets, and `running`, are refused and change nothing.
   const std::int64_t third = store->begin_attempt(job_id, "local", "h", 78, "");
-  EXPECT_THROW(store->end_attempt(third, 0, "exited", "", JobStatus::done), StoreError);
-  EXPECT_THROW(store->end_attempt(third, 0, "exited", "", JobStatus::running), StoreError);
+  EXPECT_THROW(store->end_attempt(third, 0, AttemptOutcome::crashed, "", JobStatus::done),
+               StoreError);
+  EXPECT_THROW(store->end_attempt(third, 0, AttemptOutcome::crashed, "", JobStatus::running),
+               StoreError);
   EXPECT_EQ(store->open_attempts().size(), 1u);
   EXPECT_EQ(store->job(job_id)->status, JobStatus::running);
-  store->end_attempt(third, std::nullopt, "timeout", "timed out after 3600 s", JobStatus::failed);
+  store->end_attempt(third, std::nullopt, AttemptOutcome::timeout, "timed out after 3600 s",
+                     JobStatus::failed);
 
   const auto all = store->attempts(job_id);
   ASSERT_EQ(all.size(), 3u);
-  EXPECT_EQ(all[0].outcome, "crashed");
+  EXPECT_EQ(all[0].outcome, AttemptOutcome::crashed);
   EXPECT_EQ(all[0].exit_code, -9);
-  EXPECT_EQ(all[1].outcome, "lost");
+  EXPECT_EQ(all[1].outcome, AttemptOutcome::lost);
   EXPECT_EQ(all[1].message, "orchestrator restarted; worker 77 gone");
   EXPECT_FALSE(all[1].exit_code);
-  EXPECT_EQ(all[2].outcome, "timeout");
+  EXPECT_EQ(all[2].outcome, AttemptOutcome::timeout);
   EXPECT_FALSE(all[2].ended_at.empty());
   EXPECT_EQ(store->job(job_id)->attempts, 3);
   EXPECT_EQ(store->job(job_id)->status, JobStatus::failed);
   EXPECT_EQ(count(*store, "SELECT last_checkpoint_step FROM attempts WHERE attempt_id = " +
                               std::to_string(first)),
             10000);
+  // Every outcome is stored as its word and read back as itself; a word that is none of them
+  // (another writer's) is an error naming the attempt, not a silent default.
+  for (int k = 0; k <= static_cast<int>(AttemptOutcome::invalid_result); ++k) {
+    const auto outcome = static_cast<AttemptOutcome>(k);
+    EXPECT_EQ(parse_attempt_outcome(to_string(outcome)), outcome) << to_string(outcome);
+  }
+  EXPECT_FALSE(parse_attempt_outcome("exited").has_value());
+  sqlite3_exec(store->handle(), "UPDATE attempts SET outcome = 'exited' WHERE outcome = 'lost'",
+               nullptr, nullptr, nullptr);
+  try {
+    (void)store->attempts(job_id);
+    ADD_FAILURE() << "no error for an unknown outcome";
+  } catch (const StoreError& e) {
+    EXPECT_NE(std::string(e.what()).find("unknown outcome 'exited'"), std::string::npos)
+        << e.what();
+  }
 }
 
 // --- results -----------------------------------------------------------------------------
@@ -725,7 +745,7 @@ TEST_F(StoreTest, RecordResultImportsSamplesAndSetsStatus) {
   EXPECT_EQ(count(*store, "SELECT count(*) FROM samples WHERE step = 100 AND mu = 10.5"), 1);
   const auto attempts = store->attempts(job_id);
   ASSERT_EQ(attempts.size(), 1u);
-  EXPECT_EQ(attempts[0].outcome, "result");
+  EXPECT_EQ(attempts[0].outcome, AttemptOutcome::result);
   EXPECT_EQ(attempts[0].exit_code, 0);
   EXPECT_TRUE(store->open_attempts().empty());
   EXPECT_EQ(count(*store, "SELECT series_samples FROM results"), 25);
@@ -1132,8 +1152,8 @@ TEST_F(StoreTest, StatusCountsPerCampaignAndStateWithRunningAndFailures) {
   finish(*store, jobs[0].job_id, "done");
   finish(*store, jobs[1].job_id, "non_simple_shear");
   const std::int64_t failed = store->begin_attempt(jobs[2].job_id, "local", "h", 1, "");
-  store->end_attempt(failed, 1, "failed", "ERROR: Lost atoms: original 300 current 299",
-                     JobStatus::failed);
+  store->end_attempt(failed, 1, AttemptOutcome::failed,
+                     "ERROR: Lost atoms: original 300 current 299", JobStatus::failed);
   const std::int64_t running = store->begin_attempt(jobs[4].job_id, "local", "node1", 99, "");
   store->record_checkpoint(running, 5000);
 
@@ -1183,10 +1203,10 @@ TEST_F(StoreTest, JobCountsFollowEverySyncAttemptResultAndRelink) {
   finish(*store, first.jobs[0].job_id, "done");
   finish(*store, first.jobs[1].job_id, "arrested");
   const std::int64_t failed = store->begin_attempt(first.jobs[2].job_id, "local", "h", 1, "");
-  store->end_attempt(failed, 1, "failed", "boom", JobStatus::failed);
+  store->end_attempt(failed, 1, AttemptOutcome::failed, "boom", JobStatus::failed);
   const std::int64_t left = store->begin_attempt(first.jobs[3].job_id, "local", "h", 2, "");
   EXPECT_EQ(count(*store, kJobCountsMismatches), 0);
-  store->end_attempt(left, 75, "checkpointed", "", JobStatus::pending);
+  store->end_attempt(left, 75, AttemptOutcome::checkpointed, "", JobStatus::pending);
   EXPECT_EQ(count(*store, kJobCountsMismatches), 0);
 
   // Runnable points: the 9 jobs less the 3 finished or failed, one row per point and range.

@@ -34,6 +34,7 @@
 #include <string>
 #include <vector>
 
+#include "rheo/attempt_outcome.hpp"
 #include "rheo/executor.hpp"
 #include "rheo/protocol.hpp"
 
@@ -76,19 +77,6 @@ struct ScheduledJob {
   /// checkpoint event is progress only past it.
   std::optional<std::int64_t> checkpoint_step{};
 };
-
-/// How one attempt ended (stored as the attempt's outcome, see to_string).
-enum class AttemptOutcome {
-  result,         ///< the worker reported a result (the job is finished, whatever its class)
-  failed,         ///< deterministic failure: error event, bad spec
-  crashed,        ///< transient: signal, exit without error event, exit 0 without result, io
-  lost,           ///< transient: the executor lost the worker (node failure, ...)
-  launch_failed,  ///< transient: the executor could not start it
-  timeout,        ///< exceeded the per-job timeout and was stopped
-  checkpointed,   ///< stopped on request after writing a checkpoint (exit 75)
-  interrupted,    ///< stopped on request without a checkpoint
-};
-std::string to_string(AttemptOutcome outcome);
 
 /// What becomes of the job after an attempt.
 enum class JobDisposition {

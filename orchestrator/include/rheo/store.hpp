@@ -15,6 +15,7 @@
 #include <string_view>
 #include <vector>
 
+#include "rheo/attempt_outcome.hpp"
 #include "rheo/campaign.hpp"
 #include "rheo/job_status.hpp"
 #include "rheo/placement_role.hpp"
@@ -69,7 +70,7 @@ struct AttemptRow {
   std::string executor;     ///< "local" or "slurm"
   std::string external_id;  ///< Slurm job id, ...
   std::optional<int> exit_code;
-  std::string outcome;  ///< "", "result", "checkpointed", "crashed", "timeout", "lost", ...
+  std::optional<AttemptOutcome> outcome;  ///< nullopt while the attempt runs
   std::string message;
 };
 
@@ -297,8 +298,8 @@ class Store {
   /// Throws StoreError (and changes nothing) if the attempt is unknown or already ended, if
   /// NEW_STATUS is running, or if NEW_STATUS is a result classification (done, arrested,
   /// non_simple_shear, box_guard) but the job has no result (record_result sets those).
-  void end_attempt(std::int64_t attempt_id, std::optional<int> exit_code,
-                   const std::string& outcome, const std::string& message, JobStatus new_status);
+  void end_attempt(std::int64_t attempt_id, std::optional<int> exit_code, AttemptOutcome outcome,
+                   const std::string& message, JobStatus new_status);
   /// Ends an attempt left open by a crashed orchestrator (its worker is known to be gone):
   /// outcome "lost", message REASON; a job still `running` goes back to `pending` so that it is
   /// runnable again (resuming from its last checkpoint). Throws StoreError if not open.
