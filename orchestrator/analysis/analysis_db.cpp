@@ -7,6 +7,9 @@
 #include <ctime>
 #include <limits>
 
+#include "cell_text.hpp"
+#include "fit_columns.hpp"
+
 namespace rheo {
 namespace {
 
@@ -29,52 +32,44 @@ json fit_cells_ok(const PowerLawFit& f, double v) {
   return f.ok ? cell(v) : json(nullptr);
 }
 
+/// The analysis_fits columns: the state, its fit columns (fit_columns.hpp) and how it was fitted.
+std::vector<std::string> fit_table_columns() {
+  std::vector<std::string> columns{"campaign", "variant", "P",        "N",
+                                   "pooled",   "members", "n_points", "n_excluded"};
+  for (const analysis_detail::FitQuantity& q : analysis_detail::kFitQuantities)
+    for (const analysis_detail::FitColumn& column : analysis_detail::kFitColumns)
+      columns.push_back(analysis_detail::fit_column_name(column, q.name));
+  for (const char* column : {"message", "I_convention", "I_min", "I_max", "fitted_at"})
+    columns.emplace_back(column);
+  return columns;
+}
+
 void add_state_rows(Store::AnalysisRows& t, const std::string& campaign, const std::string& variant,
                     const std::vector<StateFit>& fits, const AnalysisOptions& o,
                     const std::string& fitted_at) {
   for (const StateFit& f : fits) {
-    std::string members, message;
-    for (const auto& [P, N] : f.members) {
-      char buf[64];
-      std::snprintf(buf, sizeof buf, "%s%g:%lld", members.empty() ? "" : " ", P, N);
-      members += buf;
+    std::string members;
+    for (const auto& [P, N] : f.members)
+      members +=
+          (members.empty() ? "" : " ") + analysis_detail::format_g(P, 6) + ":" + std::to_string(N);
+    std::vector<json> row{
+        campaign,         variant, cell(f.P),  f.pooled ? json(nullptr) : json(f.N),
+        f.pooled ? 1 : 0, members, f.n_points, f.n_excluded};
+    for (const analysis_detail::FitQuantity& q : analysis_detail::kFitQuantities) {
+      const PowerLawFit& pl = f.*q.fit;
+      for (const analysis_detail::FitColumn& column : analysis_detail::kFitColumns) {
+        if (analysis_detail::is_fit_flag(column.field))
+          row.emplace_back(analysis_detail::fit_flag(pl, column.field) ? 1 : 0);
+        else
+          row.push_back(fit_cells_ok(pl, analysis_detail::fit_number(pl, column.field)));
+      }
     }
-    if (!f.mu.message.empty()) message += "mu: " + f.mu.message;
-    if (!f.phi.message.empty())
-      message += (message.empty() ? "" : "; ") + ("phi: " + f.phi.message);
-    t.rows.push_back({campaign,
-                      variant,
-                      cell(f.P),
-                      f.pooled ? json(nullptr) : json(f.N),
-                      f.pooled ? 1 : 0,
-                      members,
-                      f.n_points,
-                      f.n_excluded,
-                      fit_cells_ok(f.mu, f.mu.c),
-                      fit_cells_ok(f.mu, f.mu.c_err),
-                      fit_cells_ok(f.mu, f.mu.A),
-                      fit_cells_ok(f.mu, f.mu.A_err),
-                      fit_cells_ok(f.mu, f.mu.alpha),
-                      fit_cells_ok(f.mu, f.mu.alpha_err),
-                      f.mu.alpha_fixed ? 1 : 0,
-                      fit_cells_ok(f.mu, f.mu.r2),
-                      fit_cells_ok(f.mu, f.mu.chi2_per_dof),
-                      f.mu.ok ? 1 : 0,
-                      fit_cells_ok(f.phi, f.phi.c),
-                      fit_cells_ok(f.phi, f.phi.c_err),
-                      fit_cells_ok(f.phi, f.phi.A),
-                      fit_cells_ok(f.phi, f.phi.A_err),
-                      fit_cells_ok(f.phi, f.phi.alpha),
-                      fit_cells_ok(f.phi, f.phi.alpha_err),
-                      f.phi.alpha_fixed ? 1 : 0,
-                      fit_cells_ok(f.phi, f.phi.r2),
-                      fit_cells_ok(f.phi, f.phi.chi2_per_dof),
-                      f.phi.ok ? 1 : 0,
-                      message,
-                      to_string(o.convention),
-                      o.fit.I_min,
-                      o.fit.I_max,
-                      fitted_at});
+    row.emplace_back(analysis_detail::fit_message(f));
+    row.emplace_back(to_string(o.convention));
+    row.emplace_back(o.fit.I_min);
+    row.emplace_back(o.fit.I_max);
+    row.emplace_back(fitted_at);
+    t.rows.push_back(std::move(row));
   }
 }
 
@@ -245,41 +240,7 @@ CampaignAnalysis analyse_campaign(const Store& store, const std::string& campaig
 }
 
 void store_analysis(Store& store, const CampaignAnalysis& a, const std::string& fitted_at) {
-  Store::AnalysisRows fits{"analysis_fits",
-                           {"campaign",
-                            "variant",
-                            "P",
-                            "N",
-                            "pooled",
-                            "members",
-                            "n_points",
-                            "n_excluded",
-                            "mu_c",
-                            "mu_c_err",
-                            "A_mu",
-                            "A_mu_err",
-                            "alpha_mu",
-                            "alpha_mu_err",
-                            "alpha_mu_fixed",
-                            "R2_mu",
-                            "chi2_mu",
-                            "ok_mu",
-                            "phi_c",
-                            "phi_c_err",
-                            "A_phi",
-                            "A_phi_err",
-                            "alpha_phi",
-                            "alpha_phi_err",
-                            "alpha_phi_fixed",
-                            "R2_phi",
-                            "chi2_phi",
-                            "ok_phi",
-                            "message",
-                            "I_convention",
-                            "I_min",
-                            "I_max",
-                            "fitted_at"},
-                           {}};
+  Store::AnalysisRows fits{"analysis_fits", fit_table_columns(), {}};
   add_state_rows(fits, a.campaign, "free", a.free_fits, a.options, fitted_at);
   add_state_rows(fits, a.campaign, "fixed", a.fixed_fits, a.options, fitted_at);
 

@@ -1,72 +1,71 @@
-// format_fits: table, csv and json renderings of fit_rheology's rows.
-#include <cmath>
-#include <cstdio>
+// format_fits: table, csv and json renderings of fit_rheology's rows; their fit columns are
+// fit_columns.hpp's.
+#include <algorithm>
 #include <nlohmann/json.hpp>
 #include <sstream>
 #include <stdexcept>
 #include <string>
 #include <vector>
 
+#include "cell_text.hpp"
+#include "fit_columns.hpp"
 #include "rheo/analysis.hpp"
-#include "rheo/util/encode.hpp"
 
 namespace rheo {
 namespace {
 
-std::string number(double v, int digits) {
-  char buf[64];
-  std::snprintf(buf, sizeof buf, "%.*g", digits, v);
-  return buf;
-}
-
-std::string state_message(const StateFit& row) {
-  std::string message;
-  auto add = [&](const char* what, const PowerLawFit& fit) {
-    if (fit.message.empty()) return;
-    if (!message.empty()) message += "; ";
-    message += std::string(what) + ": " + fit.message;
-  };
-  add("mu", row.mu);
-  add("phi", row.phi);
-  return message;
-}
+using analysis_detail::fit_column_name;
+using analysis_detail::fit_message;
+using analysis_detail::fit_number;
+using analysis_detail::FitColumn;
+using analysis_detail::FitField;
+using analysis_detail::FitQuantity;
+using analysis_detail::format_g;
+using analysis_detail::is_fit_flag;
+using analysis_detail::kFitColumns;
+using analysis_detail::kFitQuantities;
 
 std::string pooled_label(const StateFit& row) {
-  return "P<=" + number(row.P, 6);
+  return "P<=" + format_g(row.P, 6);
 }
 
 // ---- table ----
 
 std::string with_error(double value, double error, bool fixed) {
-  if (fixed) return number(value, 6) + " (fixed)";
-  return number(value, 6) + " +- " + number(error, 2);
+  if (fixed) return format_g(value, 6) + " (fixed)";
+  return format_g(value, 6) + " +- " + format_g(error, 2);
 }
 
 std::string format_table(const std::vector<StateFit>& fits) {
-  const std::vector<std::string> header{"P",     "N",         "n_points", "mu_c",
-                                        "A_mu",  "alpha_mu",  "R2_mu",    "phi_c",
-                                        "A_phi", "alpha_phi", "R2_phi"};
+  std::vector<std::string> header{"P", "N", "n_points"};
+  for (const FitQuantity& q : kFitQuantities)
+    for (const FitColumn& column : kFitColumns)
+      if (column.summary) header.push_back(fit_column_name(column, q.name));
   std::vector<std::vector<std::string>> cells;
   std::vector<std::string> notes;
   for (const StateFit& row : fits) {
     std::vector<std::string> line;
-    line.push_back(row.pooled ? pooled_label(row) : number(row.P, 6));
+    line.push_back(row.pooled ? pooled_label(row) : format_g(row.P, 6));
     line.push_back(row.pooled ? "pooled" : std::to_string(row.N));
     line.push_back(std::to_string(row.n_points));
-    for (const PowerLawFit* fit : {&row.mu, &row.phi}) {
-      if (fit->ok) {
-        line.push_back(with_error(fit->c, fit->c_err, false));
-        line.push_back(with_error(fit->A, fit->A_err, false));
-        line.push_back(with_error(fit->alpha, fit->alpha_err, fit->alpha_fixed));
-        line.push_back(number(fit->r2, 5));
-      } else {
-        for (int k = 0; k < 4; ++k) line.emplace_back("-");
+    for (const FitQuantity& q : kFitQuantities) {
+      const PowerLawFit& fit = row.*q.fit;
+      for (const FitColumn& column : kFitColumns) {
+        if (!column.summary) continue;
+        const double value = fit_number(fit, column.field);
+        if (!fit.ok)
+          line.emplace_back("-");
+        else if (column.error == column.field)
+          line.push_back(format_g(value, 5));
+        else
+          line.push_back(with_error(value, fit_number(fit, column.error),
+                                    column.field == FitField::alpha && fit.alpha_fixed));
       }
     }
-    const std::string message = state_message(row);
+    const std::string message = fit_message(row);
     if (!message.empty())
       notes.push_back((row.pooled ? pooled_label(row) + " pooled"
-                                  : "P=" + number(row.P, 6) + " N=" + std::to_string(row.N)) +
+                                  : "P=" + format_g(row.P, 6) + " N=" + std::to_string(row.N)) +
                       ": " + message);
     cells.push_back(std::move(line));
   }
@@ -90,57 +89,35 @@ std::string format_table(const std::vector<StateFit>& fits) {
 
 // ---- csv ----
 
-const char* const kColumns[] = {"P",
-                                "N",
-                                "pooled",
-                                "n_points",
-                                "mu_c",
-                                "mu_c_err",
-                                "A_mu",
-                                "A_mu_err",
-                                "alpha_mu",
-                                "alpha_mu_err",
-                                "alpha_mu_fixed",
-                                "R2_mu",
-                                "chi2_mu",
-                                "ok_mu",
-                                "phi_c",
-                                "phi_c_err",
-                                "A_phi",
-                                "A_phi_err",
-                                "alpha_phi",
-                                "alpha_phi_err",
-                                "alpha_phi_fixed",
-                                "R2_phi",
-                                "chi2_phi",
-                                "ok_phi",
-                                "message"};
-
 std::string format_csv(const std::vector<StateFit>& fits) {
-  std::ostringstream out;
-  for (std::size_t k = 0; k < std::size(kColumns); ++k) out << (k ? "," : "") << kColumns[k];
-  out << '\n';
+  std::vector<std::string> header{"P", "N", "pooled", "n_points"};
+  for (const FitQuantity& q : kFitQuantities)
+    for (const FitColumn& column : kFitColumns) header.push_back(fit_column_name(column, q.name));
+  header.emplace_back("message");
+  std::string out = analysis_detail::csv_line(header);
   for (const StateFit& row : fits) {
-    out << number(row.P, 12) << ',' << (row.pooled ? "" : std::to_string(row.N)) << ','
-        << (row.pooled ? 1 : 0) << ',' << row.n_points;
-    for (const PowerLawFit* fit : {&row.mu, &row.phi}) {
-      auto value = [&](double v) { return fit->ok ? number(v, 12) : std::string(); };
-      out << ',' << value(fit->c) << ',' << value(fit->c_err) << ',' << value(fit->A) << ','
-          << value(fit->A_err) << ',' << value(fit->alpha) << ','
-          << (fit->alpha_fixed ? std::string(fit->ok ? "0" : "") : value(fit->alpha_err)) << ','
-          << (fit->alpha_fixed ? 1 : 0) << ',' << value(fit->r2) << ',' << value(fit->chi2_per_dof)
-          << ',' << (fit->ok ? 1 : 0);
+    std::vector<std::string> line{format_g(row.P, 12), row.pooled ? "" : std::to_string(row.N),
+                                  row.pooled ? "1" : "0", std::to_string(row.n_points)};
+    for (const FitQuantity& q : kFitQuantities) {
+      const PowerLawFit& fit = row.*q.fit;
+      for (const FitColumn& column : kFitColumns) {
+        if (is_fit_flag(column.field))
+          line.emplace_back(analysis_detail::fit_flag(fit, column.field) ? "1" : "0");
+        else if (!fit.ok)
+          line.emplace_back();
+        else if (column.field == FitField::alpha_err && fit.alpha_fixed)
+          line.emplace_back("0");  // a fixed exponent: no error
+        else
+          line.push_back(format_g(fit_number(fit, column.field), 12));
+      }
     }
-    out << ',' << util::csv_field(state_message(row)) << '\n';
+    line.push_back(fit_message(row));
+    out += analysis_detail::csv_line(line);
   }
-  return out.str();
+  return out;
 }
 
 // ---- json ----
-
-nlohmann::json json_number(const PowerLawFit& fit, double v) {
-  return fit.ok ? nlohmann::json(v) : nlohmann::json(nullptr);
-}
 
 std::string format_json(const std::vector<StateFit>& fits) {
   nlohmann::json rows = nlohmann::json::array();
@@ -159,21 +136,17 @@ std::string format_json(const std::vector<StateFit>& fits) {
     j["n_excluded"] = row.n_excluded;
     j["I_min"] = row.I_min;
     j["I_max"] = row.I_max;
-    auto put = [&](const PowerLawFit& fit, const std::string& c_name, const std::string& suffix) {
-      j[c_name] = json_number(fit, fit.c);
-      j[c_name + "_err"] = json_number(fit, fit.c_err);
-      j["A_" + suffix] = json_number(fit, fit.A);
-      j["A_" + suffix + "_err"] = json_number(fit, fit.A_err);
-      j["alpha_" + suffix] = json_number(fit, fit.alpha);
-      j["alpha_" + suffix + "_err"] = json_number(fit, fit.alpha_err);
-      j["alpha_" + suffix + "_fixed"] = fit.alpha_fixed;
-      j["R2_" + suffix] = json_number(fit, fit.r2);
-      j["chi2_" + suffix] = json_number(fit, fit.chi2_per_dof);
-      j["ok_" + suffix] = fit.ok;
-    };
-    put(row.mu, "mu_c", "mu");
-    put(row.phi, "phi_c", "phi");
-    j["message"] = state_message(row);
+    for (const FitQuantity& q : kFitQuantities) {
+      const PowerLawFit& fit = row.*q.fit;
+      for (const FitColumn& column : kFitColumns) {
+        const std::string key = fit_column_name(column, q.name);
+        if (is_fit_flag(column.field))
+          j[key] = analysis_detail::fit_flag(fit, column.field);
+        else
+          j[key] = fit.ok ? nlohmann::json(fit_number(fit, column.field)) : nlohmann::json(nullptr);
+      }
+    }
+    j["message"] = fit_message(row);
     rows.push_back(std::move(j));
   }
   return rows.dump(2) + "\n";
