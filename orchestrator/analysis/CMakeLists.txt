@@ -1,3 +1,3 @@
 target_sources(rheo_core PRIVATE power_law_fit.cpp fit_rheology.cpp fit_columns.cpp cell_text.cpp
-  format_fits.cpp fluctuations.cpp analysis_db.cpp report.cpp rheology_plot.cpp reanalyze.cpp
-  zhat_fit.cpp)
+  format_fits.cpp fluctuations.cpp analysis_db.cpp gnuplot_script.cpp rheology_plot.cpp
+  report.cpp reanalyze.cpp zhat_fit.cpp)

@@ -1,4 +1,5 @@
-// fit_rheology: per-(P, N) fits of mu(I) and phi(I), plus the pooled low-pressure fit.
+// fit_rheology: per-(P, N) fits of mu(I) and phi(I), plus the pooled low-pressure fit; the
+// grouping of points by state (state_groups.hpp).
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
@@ -40,6 +41,12 @@ std::vector<StateGroup> group_by_state(const std::vector<RheologyPoint>& points)
   }
   for (auto& g : groups) std::sort(g.indices.begin(), g.indices.end());
   return groups;
+}
+
+const StateFit* find_state_fit(const std::vector<StateFit>& fits, double P, long long N) {
+  for (const StateFit& f : fits)
+    if (!f.pooled && f.N == N && same_pressure(f.P, P)) return &f;
+  return nullptr;
 }
 
 }  // namespace analysis_detail

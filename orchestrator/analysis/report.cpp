@@ -11,6 +11,7 @@
 #include <sstream>
 #include <stdexcept>
 
+#include "gnuplot_script.hpp"
 #include "rheo/output_file.hpp"
 #include "rheo/store.hpp"
 #include "rheo/util/encode.hpp"

@@ -1,66 +1,43 @@
-// write_rheology_plot: gnuplot data + script for mu(I), phi(I) and their shifted forms, and
-// running gnuplot (posix_spawnp, argument vector) when it is on PATH.
-#include <fcntl.h>
-#include <spawn.h>
-#include <sys/wait.h>
-#include <unistd.h>
-
+// write_rheology_plot: gnuplot data + script for mu(I), phi(I) and their shifted forms, run
+// through gnuplot when it is on PATH.
 #include <algorithm>
-#include <cerrno>
 #include <cmath>
-#include <cstdio>
-#include <cstring>
 #include <fstream>
 #include <sstream>
 #include <stdexcept>
 #include <string>
 #include <vector>
 
+#include "cell_text.hpp"
+#include "gnuplot_script.hpp"
 #include "rheo/analysis.hpp"
 #include "rheo/output_file.hpp"
 #include "rheo/util/encode.hpp"
 #include "state_groups.hpp"
 
-extern char** environ;
-
 namespace rheo {
 namespace {
 
 namespace fs = std::filesystem;
+using analysis_detail::format_g;
 using analysis_detail::StateGroup;
 
 constexpr int kCurveSamples = 100;
 const char* const kColors[] = {"#1f77b4", "#d62728", "#2ca02c", "#ff7f0e", "#9467bd",
                                "#8c564b", "#e377c2", "#17becf", "#7f7f7f", "#bcbd22"};
-// Filled point types (circle, square, diamond, triangle, inverted triangle, pentagon); the
-// open variant of each is one less.
-const int kFilledPointTypes[] = {7, 5, 13, 9, 11, 15};
 
+/// V for the data file and the script's coordinates: every digit of the double.
 std::string num(double v) {
-  char buf[64];
-  std::snprintf(buf, sizeof buf, "%.17g", v);
-  return buf;
+  return format_g(v, 17);
 }
 
+/// V in legends: six significant digits.
 std::string short_num(double v) {
-  char buf[64];
-  std::snprintf(buf, sizeof buf, "%g", v);
-  return buf;
-}
-
-// Titles and labels: a gnuplot string literal with control characters replaced.
-std::string gp_quote(const std::string& s) {
-  return util::gnuplot_string(s);
+  return format_g(v, 6);
 }
 
 double finite_or_zero(double v) {
   return std::isfinite(v) ? v : 0.0;
-}
-
-const StateFit* find_fit(const std::vector<StateFit>& fits, const StateGroup& g) {
-  for (const StateFit& f : fits)
-    if (!f.pooled && f.N == g.N && analysis_detail::same_pressure(f.P, g.P)) return &f;
-  return nullptr;
 }
 
 struct Curve {
@@ -112,46 +89,7 @@ std::string curve_block(const StateFit& fit, const PowerLawFit& pl, double sign,
   return out.str();
 }
 
-// Runs gnuplot on SCRIPT. Returns false if gnuplot is not on PATH; throws if it fails.
-bool run_gnuplot(const fs::path& script, const fs::path& stderr_log = {}) {
-  const std::string program = "gnuplot";
-  const std::string script_arg = script.string();
-  std::vector<char*> argv{const_cast<char*>(program.c_str()), const_cast<char*>(script_arg.c_str()),
-                          nullptr};
-  posix_spawn_file_actions_t actions;
-  posix_spawn_file_actions_init(&actions);
-  posix_spawn_file_actions_addopen(&actions, STDIN_FILENO, "/dev/null", O_RDONLY, 0);
-  const std::string log = stderr_log.string();
-  if (!log.empty())
-    posix_spawn_file_actions_addopen(&actions, STDERR_FILENO, log.c_str(),
-                                     O_WRONLY | O_CREAT | O_APPEND, 0644);
-  pid_t pid = 0;
-  const int rc = posix_spawnp(&pid, program.c_str(), &actions, nullptr, argv.data(), environ);
-  posix_spawn_file_actions_destroy(&actions);
-  if (rc == ENOENT) return false;
-  if (rc != 0)
-    throw std::runtime_error(script_arg + ": cannot start gnuplot: " + std::strerror(rc));
-  int status = 0;
-  while (waitpid(pid, &status, 0) < 0) {
-    if (errno != EINTR)
-      throw std::runtime_error(script_arg + ": waiting for gnuplot: " + std::strerror(errno));
-  }
-  if (WIFEXITED(status) && WEXITSTATUS(status) == 127) return false;  // exec failed in child
-  if (!WIFEXITED(status) || WEXITSTATUS(status) != 0)
-    throw std::runtime_error(script_arg + ": gnuplot failed (" +
-                             (WIFEXITED(status)
-                                  ? "exit status " + std::to_string(WEXITSTATUS(status))
-                                  : "signal " + std::to_string(WTERMSIG(status))) +
-                             ")" + (log.empty() ? std::string() : "; its messages: " + log));
-  return true;
-}
-
 }  // namespace
-
-bool analysis_detail::run_gnuplot_script(const std::filesystem::path& script,
-                                         const std::filesystem::path& stderr_log) {
-  return run_gnuplot(script, stderr_log);
-}
 
 PlotFiles write_rheology_plot(const std::vector<RheologyPoint>& points,
                               const std::vector<StateFit>& fits,
@@ -165,8 +103,10 @@ PlotFiles write_rheology_plot(const std::vector<RheologyPoint>& points,
   // written.
   util::refuse_control_characters(out_prefix.string(), "rheology plot: prefix");
   const std::string base = out_prefix.filename().string();
-  const std::string dat_literal = util::gnuplot_exact_string(base + ".dat", "rheology plot: data");
-  const std::string png_literal = util::gnuplot_exact_string(base + ".png", "rheology plot: png");
+  const std::string dat_file =
+      analysis_detail::script_relative_file(base + ".dat", "rheology plot: data");
+  const std::string png_file =
+      analysis_detail::script_relative_file(base + ".png", "rheology plot: png");
   PlotFiles files;
   const fs::path dir = out_prefix.parent_path();
   if (!dir.empty()) {
@@ -227,11 +167,13 @@ PlotFiles write_rheology_plot(const std::vector<RheologyPoint>& points,
     return block++;
   };
   for (const StateGroup& g : groups) {
-    const StateFit* fit = find_fit(fits, g);
+    const StateFit* fit = analysis_detail::find_state_fit(fits, g.P, g.N);
     StateSeries s;
     s.index = next_block();
     s.color = kColors[n_index(g.N) % std::size(kColors)];
-    s.point_type = kFilledPointTypes[p_index(g.P) % std::size(kFilledPointTypes)];
+    s.point_type =
+        analysis_detail::kFilledPointTypes[p_index(g.P) %
+                                           std::size(analysis_detail::kFilledPointTypes)];
     s.title = "P=" + short_num(g.P) + " N=" + std::to_string(g.N);
     data << "# state P=" << num(g.P) << " N=" << g.N << '\n';
     for (std::size_t idx : g.indices) {
@@ -283,18 +225,10 @@ PlotFiles write_rheology_plot(const std::vector<RheologyPoint>& points,
      << "# Self-contained: reads " << util::gnuplot_comment(base)
      << ".dat next to this script and writes " << util::gnuplot_comment(base)
      << ".png there.\n# Run: gnuplot " << util::gnuplot_comment(base) << ".gp\n"
-     << "script_dir = ''\n"
-     << "if (exists('ARG0') && strlen(ARG0) > 0) {\n"
-     << "  do for [k = strlen(ARG0):1:-1] {\n"
-     << "    if (script_dir eq '' && ARG0[k:k] eq '/') { script_dir = ARG0[1:k] }\n"
-     << "  }\n}\n"
-     << "data = script_dir." << dat_literal << "\n"
+     << analysis_detail::script_dir_prelude() << "data = " << dat_file << "\n"
      << "set encoding utf8\n"
-     << "if (strstrt(GPVAL_TERMINALS, 'pngcairo') > 0) {\n"
-     << "  set terminal pngcairo size 1600,1200 enhanced font ',11'\n"
-     << "} else {\n"
-     << "  set terminal png size 1600,1200\n}\n"
-     << "set output script_dir." << png_literal << "\n"
+     << analysis_detail::png_terminal(1600, 1200, "enhanced font ',11'") << "set output "
+     << png_file << "\n"
      << "set multiplot layout 2,2 margins 0.07,0.84,0.07,0.95 spacing 0.08,0.1\n"
      << "set logscale x\nset format x '10^{%L}'\nset xlabel 'I'\nset grid\n"
      << "set key at screen 0.855,0.95 left top samplen 1.5 spacing 1.0 font ',9' noenhanced\n";
@@ -315,7 +249,7 @@ PlotFiles write_rheology_plot(const std::vector<RheologyPoint>& points,
                            std::to_string(usable ? s.point_type : s.point_type - 1) +
                            " ps 1.2 lc rgb '" + s.color + "'";
         if (with_titles && !titled) {
-          item += " title " + gp_quote(s.title);
+          item += " title " + util::gnuplot_string(s.title);
           titled = true;
         } else {
           item += " notitle";
@@ -333,7 +267,8 @@ PlotFiles write_rheology_plot(const std::vector<RheologyPoint>& points,
       std::string item = "data index " + std::to_string(c.index) +
                          " using 1:" + std::to_string(column) + " with lines lw 1.5 lc rgb '" +
                          c.color + "'" + (c.dashed ? " dt 2" : "");
-      item += (with_titles && !c.title.empty()) ? " title " + gp_quote(c.title) : " notitle";
+      item += (with_titles && !c.title.empty()) ? " title " + util::gnuplot_string(c.title)
+                                                : " notitle";
       items.push_back(item);
     }
     return items;
@@ -346,9 +281,7 @@ PlotFiles write_rheology_plot(const std::vector<RheologyPoint>& points,
          << "plot [1e-3:1e-1] [0.1:1] 0.01 notitle\nunset label 1\n";
       return;
     }
-    gp << "plot ";
-    for (std::size_t k = 0; k < items.size(); ++k) gp << (k ? ", \\\n     " : "") << items[k];
-    gp << "\n";
+    gp << analysis_detail::plot_command(items);
   };
 
   // Dotted verticals at the fitted I range (of the first fit; fit_rheology uses one range).
@@ -378,7 +311,7 @@ PlotFiles write_rheology_plot(const std::vector<RheologyPoint>& points,
   std::error_code ec;
   fs::remove(png, ec);
   const fs::path script_abs = fs::absolute(files.script);
-  if (!run_gnuplot(script_abs)) {
+  if (!analysis_detail::run_gnuplot_script(script_abs)) {
     files.message =
         "gnuplot not found on PATH; to make the figure run: gnuplot " + files.script.string();
     return files;

@@ -1,7 +1,6 @@
 #pragma once
 // Internal to the analysis sources: grouping of points by (P, N) state.
 #include <cstddef>
-#include <filesystem>
 #include <vector>
 
 #include "rheo/analysis.hpp"
@@ -17,12 +16,10 @@ struct StateGroup {
   std::vector<std::size_t> indices;  ///< into the points, in input order
 };
 
-/// Runs gnuplot on SCRIPT (argument vector, stdin /dev/null; stderr appended to STDERR_LOG
-/// when given). False if gnuplot is not on PATH; throws std::runtime_error if it fails.
-bool run_gnuplot_script(const std::filesystem::path& script,
-                        const std::filesystem::path& stderr_log = {});
-
 /// Groups POINTS by (P, N); groups sorted by P, then N.
 std::vector<StateGroup> group_by_state(const std::vector<RheologyPoint>& points);
+
+/// The fit of state (P, N) in FITS (not the pooled row), or nullptr.
+const StateFit* find_state_fit(const std::vector<StateFit>& fits, double P, long long N);
 
 }  // namespace rheo::analysis_detail
