@@ -1,6 +1,7 @@
 add_executable(analysis_tests test_power_law_fit.cpp test_fit_rheology.cpp test_format_fits.cpp
   test_fit_columns.cpp test_cell_text.cpp test_gnuplot_script.cpp test_rheology_plot.cpp
-  test_fluctuations.cpp test_report.cpp test_analysis_cli.cpp)
+  test_fluctuations.cpp test_report.cpp test_report_data.cpp test_report_folder.cpp
+  test_report_figure.cpp test_report_tables.cpp test_report_page.cpp test_analysis_cli.cpp)
 # The unit tests of the analysis' internal headers (orchestrator/analysis/*.hpp).
 target_include_directories(analysis_tests PRIVATE ${PROJECT_SOURCE_DIR}/orchestrator/analysis)
 target_link_libraries(analysis_tests PRIVATE rheo_core SQLite::SQLite3 GTest::gtest_main
