@@ -1,6 +1,13 @@
-# campaign: parsing, validation, expansion into jobs, job identity, plan summary.
+# campaign: reading, validation (diagnostics, states, layering, mu_ext), expansion into jobs,
+# job identity, plan summary.
 target_sources(rheo_core PRIVATE
   campaign.cpp
+  campaign_reading.cpp
+  campaign_diagnostics.cpp
+  campaign_states.cpp
+  campaign_layers.cpp
+  campaign_mu_ext.cpp
+  campaign_expansion.cpp
   backend_settings.cpp
   schema_issues.cpp
   identity.cpp

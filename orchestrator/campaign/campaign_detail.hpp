@@ -24,4 +24,14 @@ std::vector<CampaignIssue> schema_issues(const nlohmann::json& doc);
 /// abbreviated.
 std::string describe_value(const nlohmann::json& value);
 
+/// Whether campaign_from_document expands the states into jobs.
+enum class Expansion { jobs, states_only };
+
+/// The Campaign of DOC read from SOURCE (named in errors): ISSUES (found in the text before,
+/// such as duplicate keys) and the schema's and the states' issues are thrown together as one
+/// CampaignError, sorted top-down without repeats; so are the expansion's after them.
+/// With Expansion::states_only, Campaign::jobs stays empty.
+Campaign campaign_from_document(const nlohmann::json& doc, const std::string& source,
+                                std::vector<CampaignIssue> issues, Expansion expansion);
+
 }  // namespace rheo::campaign_detail
