@@ -3,23 +3,32 @@
 
 namespace rheo {
 
-nlohmann::json plan_summary(const Campaign& campaign) {
-  std::vector<std::size_t> jobs_per_state(campaign.states.size(), 0);
-  std::vector<double> cost_per_state(campaign.states.size(), 0.0);
-  double total_cost = 0;
+PlanSummary summarize_plan(const Campaign& campaign) {
+  PlanSummary summary;
+  summary.states.resize(campaign.states.size());
   for (const auto& job : campaign.jobs) {
-    ++jobs_per_state.at(job.state_index);
-    cost_per_state.at(job.state_index) += job.cost;
-    total_cost += job.cost;
+    PlanSummary::State& state = summary.states.at(job.state_index);
+    ++state.jobs;
+    state.cost += job.cost;
+    summary.total_cost += job.cost;
   }
-  nlohmann::json states = nlohmann::json::array();
-  int total_placed = 0;
-  double placed_cost = 0;
   for (std::size_t i = 0; i < campaign.states.size(); ++i) {
     const CampaignState& state = campaign.states[i];
     const int placed = expected_placement_runs(state, campaign.realizations);
-    total_placed += placed;
-    placed_cost += placed * static_cast<double>(state.N) * static_cast<double>(state.run.max_steps);
+    summary.states[i].expected_placement_runs = placed;
+    summary.expected_placement_runs += placed;
+    summary.placement_cost +=
+        placed * static_cast<double>(state.N) * static_cast<double>(state.run.max_steps);
+  }
+  summary.core_hours_upper_bound =
+      (summary.total_cost + summary.placement_cost) / kParticleStepsPerCoreSecond / 3600.0;
+  return summary;
+}
+
+nlohmann::json plan_summary_to_json(const Campaign& campaign, const PlanSummary& summary) {
+  nlohmann::json states = nlohmann::json::array();
+  for (std::size_t i = 0; i < campaign.states.size(); ++i) {
+    const CampaignState& state = campaign.states[i];
     nlohmann::json boundary = nullptr;
     if (state.arrest_boundary) {
       boundary = {{"tolerance", state.arrest_boundary->tolerance},
@@ -32,7 +41,7 @@ nlohmann::json plan_summary(const Campaign& campaign) {
                       {"I_convention", state.I_target_paper ? "paper" : "standard"},
                       {"max_probes", state.max_probes},
                       {"arrest_boundary", boundary},
-                      {"expected_placement_runs", placed},
+                      {"expected_placement_runs", summary.states.at(i).expected_placement_runs},
                       {"where", state.where},
                       {"P", state.P},
                       {"N", state.N},
@@ -42,22 +51,25 @@ nlohmann::json plan_summary(const Campaign& campaign) {
                       {"min_steps", state.run.min_steps},
                       {"max_steps", state.run.max_steps},
                       {"sample_interval", state.run.sample_interval},
-                      {"jobs", jobs_per_state[i]},
-                      {"cost", cost_per_state[i]}});
+                      {"jobs", summary.states.at(i).jobs},
+                      {"cost", summary.states.at(i).cost}});
   }
-  return {
-      {"campaign", campaign.name},
-      {"file", campaign.file.string()},
-      {"seed", campaign.seed},
-      {"realizations", campaign.realizations},
-      {"total_states", campaign.states.size()},
-      {"total_jobs", campaign.jobs.size()},
-      {"total_cost", total_cost},
-      {"expected_placement_runs", total_placed},
-      {"placement_cost", placed_cost},
-      {"cost_unit", "particle-steps (N x max_steps per job, an upper bound)"},
-      {"core_hours_upper_bound", (total_cost + placed_cost) / kParticleStepsPerCoreSecond / 3600.0},
-      {"states", states}};
+  return {{"campaign", campaign.name},
+          {"file", campaign.file.string()},
+          {"seed", campaign.seed},
+          {"realizations", campaign.realizations},
+          {"total_states", campaign.states.size()},
+          {"total_jobs", campaign.jobs.size()},
+          {"total_cost", summary.total_cost},
+          {"expected_placement_runs", summary.expected_placement_runs},
+          {"placement_cost", summary.placement_cost},
+          {"cost_unit", "particle-steps (N x max_steps per job, an upper bound)"},
+          {"core_hours_upper_bound", summary.core_hours_upper_bound},
+          {"states", states}};
+}
+
+nlohmann::json plan_summary(const Campaign& campaign) {
+  return plan_summary_to_json(campaign, summarize_plan(campaign));
 }
 
 }  // namespace rheo

@@ -162,8 +162,28 @@ double job_cost(const JobSpec& spec);
 /// costs into core-hours in plan_summary.
 inline constexpr double kParticleStepsPerCoreSecond = 8e6;
 
-/// What `plan` prints without a database: per state (P, N, mu_ext, jobs, cost, run bounds)
-/// and totals (states, jobs, cost, core-hour upper bound). Pure; see docs/campaigns.md.
+/// What `plan` adds to a campaign without a database: per state its jobs, their cost and the
+/// runs placement is expected to make, and the totals. Pure; see docs/campaigns.md.
+struct PlanSummary {
+  struct State {                      ///< of Campaign::states[i]
+    std::size_t jobs = 0;             ///< its jobs in Campaign::jobs
+    double cost = 0;                  ///< their job_cost
+    int expected_placement_runs = 0;  ///< expected_placement_runs (rheo/placement.hpp)
+  };
+  std::vector<State> states;          ///< one per Campaign::states, in order
+  double total_cost = 0;              ///< of Campaign::jobs
+  int expected_placement_runs = 0;    ///< of every state
+  double placement_cost = 0;          ///< of those runs at N x max_steps each
+  double core_hours_upper_bound = 0;  ///< (total_cost + placement_cost) at the built-in speed
+};
+
+PlanSummary summarize_plan(const Campaign& campaign);
+
+/// The `plan --json` document of CAMPAIGN and its SUMMARY: per state (P, N, mu_ext, jobs, cost,
+/// run bounds, placement) and totals (states, jobs, cost, core-hour upper bound).
+nlohmann::json plan_summary_to_json(const Campaign& campaign, const PlanSummary& summary);
+
+/// plan_summary_to_json(campaign, summarize_plan(campaign)).
 nlohmann::json plan_summary(const Campaign& campaign);
 
 }  // namespace rheo
