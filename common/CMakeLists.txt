@@ -7,6 +7,7 @@ add_library(rheo_common STATIC
   src/job_spec.cpp
   src/job_status.cpp
   src/protocol.cpp
+  src/start_gate.cpp
   src/result_event.cpp
   src/observables.cpp
   src/steady_state.cpp

@@ -2,7 +2,11 @@
 // (rheo/protocol.hpp), reads the real JOB.json, writes series.csv / result.json like the real
 // worker, and behaves as told, so the orchestrator can be tested without LAMMPS.
 //
-// Usage: rheosweep-fake-worker --job <job_dir>/JOB.json [--resume]
+// Usage: rheosweep-fake-worker --job <job_dir>/JOB.json [--resume] [--start-gate FD]
+//
+// --start-gate FD: as the real worker (docs/worker-protocol.md): reads JOB.json and its mode,
+// then waits for one byte on FD; end of file: exit 76, nothing written or printed. Its run time
+// and wall_s count from the gate's opening.
 //
 // What it does (first match wins):
 //   <job_dir>/fake.json   {"mode": "...", "seconds": S}
@@ -17,6 +21,8 @@
 //   garbage     prints lines that are not protocol events, then succeeds
 //   crash       hello, then abort() (SIGABRT)
 //   crash-once  crash on the first attempt of this job dir, succeed afterwards
+//   crash-at-gate  with --start-gate: abort() before waiting at the gate (a worker that dies
+//               while loading); without: like succeed
 //   fail        error event (kind "lammps") and exit 1
 //   exit0       exits 0 without a result (protocol violation)
 //   badspec     exit 2 with a message on stderr
@@ -48,6 +54,7 @@
 #include <filesystem>
 #include <fstream>
 #include <iostream>
+#include <optional>
 #include <sstream>
 #include <string>
 #include <thread>
@@ -57,6 +64,7 @@
 #include "rheo/protocol.hpp"
 #include "rheo/run_analysis.hpp"
 #include "rheo/series_format.hpp"
+#include "rheo/start_gate.hpp"
 
 namespace fs = std::filesystem;
 using nlohmann::json;
@@ -64,9 +72,9 @@ using nlohmann::json;
 namespace {
 
 std::atomic<bool> g_stop{false};
-/// A job's run time counts from here, so that "a job of S seconds" lives S seconds whatever
-/// parsing JOB.json costs.
-const auto g_main_entered = std::chrono::steady_clock::now();
+/// A job's run time counts from here (main(), or the opening of its start gate), so that "a job
+/// of S seconds" lives S seconds whatever starting and parsing JOB.json cost.
+auto g_started = std::chrono::steady_clock::now();
 
 void on_signal(int) {
   g_stop = true;
@@ -207,7 +215,7 @@ int run_to_result(const Job& job, std::string status) {
     }
     out << '\n';
   }
-  const auto started = g_main_entered;
+  const auto started = g_started;
   const auto budget =
       std::chrono::duration<double>(job.seconds * double(kSteps - step) / double(kSteps));
   std::ofstream out(series, std::ios::app);
@@ -264,7 +272,7 @@ int run_to_result(const Job& job, std::string status) {
       {"transient_steps", 500},
       {"steady_samples", 15},
       {"wall_s",
-       std::chrono::duration<double>(std::chrono::steady_clock::now() - g_main_entered).count()},
+       std::chrono::duration<double>(std::chrono::steady_clock::now() - g_started).count()},
       {"series_file", "series.csv"},
       {"analysis_version", rheo::kAnalysisVersion},
       {"stop", status == "done"       ? "converged"
@@ -288,12 +296,20 @@ int run_to_result(const Job& job, std::string status) {
 int main(int argc, char** argv) try {
   Job job;
   fs::path job_file;
+  std::optional<int> gate;
   for (int i = 1; i < argc; ++i) {
     const std::string arg = argv[i];
     if (arg == "--job" && i + 1 < argc) {
       job_file = argv[++i];
     } else if (arg == "--resume") {
       job.resume = true;
+    } else if (arg == "--start-gate" && i + 1 < argc) {
+      gate = rheo::parse_start_gate(argv[++i]);
+      if (!gate) {
+        std::cerr << "rheosweep-fake-worker: --start-gate needs a descriptor, found " << argv[i]
+                  << '\n';
+        return rheo::kExitBadSpec;
+      }
     } else {
       std::cerr << "rheosweep-fake-worker: unknown argument " << arg << '\n';
       return rheo::kExitBadSpec;
@@ -303,10 +319,16 @@ int main(int argc, char** argv) try {
     std::cerr << "usage: rheosweep-fake-worker --job JOB.json [--resume]\n";
     return rheo::kExitBadSpec;
   }
+  std::string spec_problem;
   try {
     job.spec = rheo::load_job_spec(job_file);
   } catch (const std::exception& e) {
-    std::cerr << "rheosweep-fake-worker: " << e.what() << '\n';
+    spec_problem = e.what();
+  }
+  if (!spec_problem.empty()) {
+    // Reported once started, like every other outcome.
+    if (gate && !rheo::wait_for_start_gate(*gate)) return rheo::kExitNotStarted;
+    std::cerr << "rheosweep-fake-worker: " << spec_problem << '\n';
     return rheo::kExitBadSpec;
   }
   job.dir = job.spec.job_dir.empty() ? job_file.parent_path() : job.spec.job_dir;
@@ -327,6 +349,11 @@ int main(int argc, char** argv) try {
     }
   }
   if (job.mode == "slow" && job.seconds == 0) job.seconds = 2;
+  if (gate) {
+    if (job.mode == "crash-at-gate") std::abort();
+    if (!rheo::wait_for_start_gate(*gate)) return rheo::kExitNotStarted;
+    g_started = std::chrono::steady_clock::now();
+  }
 
   if (job.mode != "hang-hard") {
     std::signal(SIGTERM, on_signal);
@@ -343,7 +370,8 @@ int main(int argc, char** argv) try {
                           {"lammps_version", "none"},
                           {"job_id", job.spec.job_id},
                           {"pid", ::getpid()},
-                          {"resumed", job.resume}};
+                          {"resumed", job.resume},
+                          {"start_gate", true}};
   if (mode == "older-checkpoint" && job.resume) {
     hello["resumed_from"] = "checkpoint.prev.json";
     hello["checkpoint_fallback"] =
@@ -358,7 +386,8 @@ int main(int argc, char** argv) try {
           {"kind", "checkpoint"}});
     return rheo::kExitFailed;
   }
-  if (mode == "succeed" || mode == "slow" || mode == "rheology" || mode == "older-checkpoint") {
+  if (mode == "succeed" || mode == "slow" || mode == "rheology" || mode == "older-checkpoint" ||
+      mode == "crash-at-gate") {
     return run_to_result(job, "done");
   }
   if (mode == "arrest") return run_to_result(job, "arrested");

@@ -26,6 +26,7 @@
 #include "rheo/protocol.hpp"
 #include "rheo/run_analysis.hpp"
 #include "rheo/series_format.hpp"
+#include "rheo/start_gate.hpp"
 #include "rheo/util/atomic_file.hpp"
 #include "rheo/worker/half_step_velocities.hpp"
 #include "rheo/worker/lammps_input.hpp"
@@ -665,7 +666,8 @@ void Run::say_hello(bool resumed) {
                 {"job_id", spec_.job_id},
                 {"pid", static_cast<std::int64_t>(::getpid())},
                 {"resumed", resumed},
-                {"mpi_ranks", comm_.size}};
+                {"mpi_ranks", comm_.size},
+                {"start_gate", true}};
   if (resumed) hello["resumed_from"] = resumed_from_;
   if (!fallback_.empty()) hello["checkpoint_fallback"] = fallback_;
   emit_(EventType::hello, hello);
@@ -1219,12 +1221,24 @@ int run_worker(const WorkerOptions& options, bool use_mpi) {
     MPI_Comm_size(MPI_COMM_WORLD, &comm.size);
   }
   const Emitter emit(comm.rank == 0);
+  if (options.start_gate && use_mpi) {
+    const std::string message = "usage: --start-gate is for a worker started alone, not under MPI";
+    if (comm.rank == 0) std::cerr << "rheosweep-worker: " << message << "\n";
+    emit(EventType::error, {{"message", message}, {"kind", "spec"}});
+    return kExitBadSpec;
+  }
   JobSpec spec;
+  std::string spec_problem;
   try {
     spec = load_spec(options);
   } catch (const SpecError& e) {
-    if (comm.rank == 0) std::cerr << "rheosweep-worker: " << e.what() << "\n";
-    emit(EventType::error, {{"message", e.what()}, {"kind", "spec"}});
+    spec_problem = e.what();
+  }
+  // Everything above writes nothing into an existing job directory; a closed gate leaves it so.
+  if (options.start_gate && !wait_for_start_gate(*options.start_gate)) return kExitNotStarted;
+  if (!spec_problem.empty()) {
+    if (comm.rank == 0) std::cerr << "rheosweep-worker: " << spec_problem << "\n";
+    emit(EventType::error, {{"message", spec_problem}, {"kind", "spec"}});
     return kExitBadSpec;
   }
 

@@ -16,6 +16,8 @@ enum WorkerExit : int {
   kExitFailed = 1,         ///< the run failed; an `error` event says why (LAMMPS error, NaN, ...)
   kExitBadSpec = 2,        ///< bad job specification or usage; nothing was written
   kExitCheckpointed = 75,  ///< stopped by SIGTERM/SIGINT after writing a checkpoint; resumable
+  kExitNotStarted = 76,    ///< its start gate (--start-gate) closed without opening: nothing was
+                           ///< written, no event printed; the job was never started
 };
 
 enum class EventType { hello, progress, checkpoint, result, error };

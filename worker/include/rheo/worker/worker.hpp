@@ -2,6 +2,7 @@
 // rheosweep-worker: one stress-controlled shear simulation through the LAMMPS C library
 // interface, sampled, analysed and classified. Protocol: docs/worker-protocol.md.
 #include <filesystem>
+#include <optional>
 #include <string>
 
 namespace rheo::worker {
@@ -25,6 +26,9 @@ inline constexpr const char* kExtraCommandEnv = "RHEO_WORKER_EXTRA_COMMAND";
 struct WorkerOptions {
   std::filesystem::path job_file;
   bool resume = false;
+  /// --start-gate FD: read and check the job, then wait for one byte on FD before anything is
+  /// written or printed; its end of file exits kExitNotStarted (rheo/start_gate.hpp).
+  std::optional<int> start_gate;
 };
 
 /// Whether the environment says this process was started by an MPI launcher with more than one
