@@ -197,7 +197,8 @@ int main(int argc, char** argv) try {
     return 1;
   }
 
-  // Measured job times: each worker's own wall time (from its main() to its result).
+  // Measured job times: each worker's own wall time (from its main(), or from the opening of
+  // its start gate when rheosweep prestarted it, to its result).
   double rheosweep_job_s = 0, parallel_job_s = 0;
   {
     auto store = rheo::Store::open(db, rheo::Store::Mode::read_only);
@@ -223,7 +224,7 @@ int main(int argc, char** argv) try {
   std::printf("  GNU parallel -j %d (same worker commands)      : %7.2f s  ratio %.3f\n", slots,
               parallel_s, parallel_s / ideal_s);
   std::printf(
-      "  measured job times (worker main() to result): rheosweep %.2f s, parallel %.2f s"
+      "  measured job times (worker start or gate to result): rheosweep %.2f s, parallel %.2f s"
       " in all; makespan / (measured sum / slots): rheosweep %.3f, parallel %.3f\n",
       rheosweep_job_s, parallel_job_s, rheosweep_s / (rheosweep_job_s / slots),
       parallel_s / (parallel_job_s / slots));

@@ -10,6 +10,7 @@
 #include <fcntl.h>
 #include <poll.h>
 #include <signal.h>
+#include <sys/socket.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -32,16 +33,20 @@
 #include <system_error>
 #include <thread>
 
+#include "rheo/start_gate.hpp"
+
 namespace rheo {
 namespace {
 
 namespace bp = boost::process;
 
 /// Runs in the child between vfork and exec: new process group, stdout to the pipe, stderr to
-/// the job's worker.stderr. Only system calls (the child shares the parent's memory).
+/// the job's worker.stderr, a gated launch's gate as kStartGateFd. Only system calls (the child
+/// shares the parent's memory).
 struct ChildSetup : bp::extend::handler {
   int stdout_fd = -1;
   int stderr_fd = -1;
+  int gate_fd = -1;  ///< the child's end of the gate, or -1
   template <class Exec>
   void on_exec_setup(Exec& exec) const {
     // The orchestrator ignores SIGPIPE and SIGXFSZ and may block signals; a worker starts
@@ -54,6 +59,13 @@ struct ChildSetup : bp::extend::handler {
     if (::setpgid(0, 0) != 0 || ::dup2(stdout_fd, STDOUT_FILENO) < 0 ||
         ::dup2(stderr_fd, STDERR_FILENO) < 0) {
       exec.set_error(std::error_code(errno, std::system_category()), "child setup");
+      return;
+    }
+    // After stdout and stderr: their descriptors may be the one kStartGateFd replaces. dup2
+    // clears close-on-exec on the copy; a descriptor that already is kStartGateFd keeps it.
+    if (gate_fd >= 0 && (gate_fd == kStartGateFd ? ::fcntl(gate_fd, F_SETFD, 0)
+                                                 : ::dup2(gate_fd, kStartGateFd)) < 0) {
+      exec.set_error(std::error_code(errno, std::system_category()), "child setup: start gate");
     }
   }
 };
@@ -93,6 +105,7 @@ struct LocalExecutor::Impl {
     pid_t pid = 0;
     bool exited = false;  ///< the process is a zombie or reaped: never signal its pid again
     std::thread reader;
+    Fd gate;  ///< the orchestrator's end of a gate not yet opened or cancelled
   };
 
   int cores = 1;
@@ -232,7 +245,7 @@ struct LocalExecutor::Impl {
       std::lock_guard lock(mutex);
       auto it = workers.find(id);
       finished_readers.push_back(std::move(it->second.reader));
-      workers.erase(it);
+      workers.erase(it);  // closes a gate still held
       events.push_back(std::move(e));
     }
     ready.notify_one();
@@ -297,10 +310,23 @@ LaunchId LocalExecutor::launch(const LaunchRequest& request) {
     throw std::runtime_error(context + "pipe: " + std::strerror(errno));
   }
   Fd read_end(pipe_fds[0]), write_end(pipe_fds[1]);
+  // The gate is a socket pair, not a pipe: release() sends with MSG_NOSIGNAL, so a worker that
+  // died at its gate costs an EPIPE instead of a SIGPIPE. Both ends are close-on-exec: no other
+  // worker inherits the orchestrator's end, so the gate closes when the orchestrator dies.
+  Fd gate_ours, gate_theirs;
+  if (request.gated) {
+    int gate_fds[2];
+    if (::socketpair(AF_UNIX, SOCK_STREAM | SOCK_CLOEXEC, 0, gate_fds) != 0) {
+      throw std::runtime_error(context + "start gate: " + std::strerror(errno));
+    }
+    gate_ours = Fd(gate_fds[0]);
+    gate_theirs = Fd(gate_fds[1]);
+  }
 
   ChildSetup setup;
   setup.stdout_fd = write_end.fd;
   setup.stderr_fd = err.fd;
+  setup.gate_fd = gate_theirs.fd;
   std::vector<std::string> args(request.argv.begin() + 1, request.argv.end());
 
   LaunchId id = 0;
@@ -323,6 +349,8 @@ LaunchId LocalExecutor::launch(const LaunchRequest& request) {
     ++impl_->unreported;
     auto& w = impl_->workers[id];
     w.pid = pid;
+    w.gate = std::move(gate_ours);
+    gate_theirs.reset();  // the child holds its end alone: its gate closes when ours does
     ExecutorEvent started;
     started.kind = ExecutorEvent::Kind::started;
     started.id = id;
@@ -367,6 +395,29 @@ void LocalExecutor::terminate(LaunchId id) {
 
 void LocalExecutor::kill(LaunchId id) {
   impl_->signal_group(id, SIGKILL);
+}
+
+bool LocalExecutor::supports_gated_launch() const {
+  return true;
+}
+
+bool LocalExecutor::release(LaunchId id) {
+  std::lock_guard lock(impl_->mutex);
+  auto it = impl_->workers.find(id);
+  if (it == impl_->workers.end() || it->second.gate.fd < 0) return false;
+  const char go = 'g';
+  ssize_t sent = 0;
+  do {
+    sent = ::send(it->second.gate.fd, &go, 1, MSG_NOSIGNAL);
+  } while (sent < 0 && errno == EINTR);
+  it->second.gate.reset();
+  return sent == 1;
+}
+
+void LocalExecutor::cancel(LaunchId id) {
+  std::lock_guard lock(impl_->mutex);
+  auto it = impl_->workers.find(id);
+  if (it != impl_->workers.end()) it->second.gate.reset();
 }
 
 std::size_t LocalExecutor::active() const {

@@ -52,13 +52,25 @@ std::optional<std::string> StoreSink::on_prepare(const ScheduledJob& job) {
   return std::nullopt;
 }
 
-void StoreSink::on_launching(const ScheduledJob& job, int attempt, bool resume) {
+void StoreSink::begin(const ScheduledJob& job, int attempt, bool resume,
+                      const ExecutorEvent* started) {
   std::error_code ec;
   fs::remove(job.job_dir / "result.json", ec);  // a result.json present later is this attempt's
   append_line(job.job_dir / "worker.stderr", "--- rheosweep: attempt " + std::to_string(attempt) +
                                                  (resume ? " (resume)" : "") + " at " + utc_now() +
                                                  " ---");
-  attempt_ids_[job.job_id] = store_.begin_attempt(job.job_id, executor_, "", 0, "");
+  attempt_ids_[job.job_id] = started ? store_.begin_attempt(job.job_id, executor_, started->host,
+                                                            started->pid, started->external_id)
+                                     : store_.begin_attempt(job.job_id, executor_, "", 0, "");
+}
+
+void StoreSink::on_launching(const ScheduledJob& job, int attempt, bool resume) {
+  begin(job, attempt, resume, nullptr);
+}
+
+void StoreSink::on_launching_started(const ScheduledJob& job, int attempt, bool resume,
+                                     const ExecutorEvent& started) {
+  begin(job, attempt, resume, &started);
 }
 
 void StoreSink::on_started(const ScheduledJob& job, const ExecutorEvent& started) {

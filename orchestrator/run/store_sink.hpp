@@ -42,6 +42,9 @@ class StoreSink final : public SchedulerSink {
   std::optional<std::string> on_prepare(const ScheduledJob& job) override;
   void on_launching(const ScheduledJob& job, int attempt, bool resume) override;
   void on_started(const ScheduledJob& job, const ExecutorEvent& started) override;
+  /// One transaction: the attempt row with its host and pid (a prestarted worker's release).
+  void on_launching_started(const ScheduledJob& job, int attempt, bool resume,
+                            const ExecutorEvent& started) override;
   void on_event(const ScheduledJob& job, const ParsedEvent& event) override;
   void on_garbage(const ScheduledJob& job, const std::string& line,
                   const std::string& why) override;
@@ -59,6 +62,9 @@ class StoreSink final : public SchedulerSink {
   /// row() with its spec, read from the store the first time it is needed (the runner reads
   /// its runnable jobs without specs, so that 10^5 of them cost no JSON before a launch).
   const JobRow& row_with_spec(const ScheduledJob& job);
+  /// Opens attempt ATTEMPT of JOB: result.json removed, a header in worker.stderr, the
+  /// attempt row (with STARTED's host, pid and external id when given).
+  void begin(const ScheduledJob& job, int attempt, bool resume, const ExecutorEvent* started);
 
   /// Ends ATTEMPT as failed because its result is not one (nothing of it is recorded) and
   /// keeps the worker's result.json as result.json.rejected for inspection.

@@ -8,6 +8,8 @@
 #include <limits>
 #include <stdexcept>
 
+#include "rheo/start_gate.hpp"
+
 namespace rheo {
 namespace {
 
@@ -111,8 +113,8 @@ void Scheduler::adopt(ScheduledJob job, LaunchId id, int attempt) {
 }
 
 void Scheduler::requeue(ScheduledJob job, int attempts_done, int failures, bool resume,
-                        Clock::time_point ready_at) {
-  Queued q{std::move(job), attempts_done, failures, resume, ready_at};
+                        Clock::time_point ready_at, bool no_prestart) {
+  Queued q{std::move(job), attempts_done, failures, resume, ready_at, no_prestart};
   // Stable: among equal costs, the earlier-added job stays first.
   auto pos =
       std::upper_bound(queue_.begin(), queue_.end(), q.job.cost,
@@ -122,7 +124,8 @@ void Scheduler::requeue(ScheduledJob job, int attempts_done, int failures, bool 
 
 SchedulerCounts Scheduler::counts() const {
   SchedulerCounts c;
-  c.queued = queue_.size();
+  c.queued = queue_.size() + prestarted_.size();
+  c.prestarted = prestarted_.size();
   c.running = running_.size();
   c.finished = finished_;
   c.failed = failed_;
@@ -134,6 +137,7 @@ SchedulerCounts Scheduler::counts() const {
 void Scheduler::launch_ready() {
   if (stopping_) return;
   const int capacity = std::max(1, executor_.capacity());
+  release_prestarted(capacity - cores_busy_, {});
   const auto now = clock_.now();
   for (std::size_t i = 0; i < queue_.size();) {
     const Queued& q = queue_[i];
@@ -142,15 +146,110 @@ void Scheduler::launch_ready() {
       continue;
     }
     const int need = std::min(q.job.cores, capacity);  // an oversized job runs alone
-    if (cores_busy_ + need > capacity) return;         // no backfill past the costliest ready job
-    launch(i);                                         // removes queue_[i]
+    if (cores_busy_ + need > capacity) {               // no backfill past the costliest ready job
+      prestart_from(i);
+      return;
+    }
+    launch(i);  // removes queue_[i]
   }
 }
 
-void Scheduler::launch(std::size_t queue_index) {
-  Queued q = std::move(queue_[queue_index]);
-  queue_.erase(queue_.begin() + static_cast<std::ptrdiff_t>(queue_index));
+void Scheduler::prestart_from(std::size_t queue_index) {
+  if (!worker_takes_gate_ || !executor_.supports_gated_launch()) return;
+  const auto capacity = static_cast<std::size_t>(std::max(1, executor_.capacity()));
+  const auto now = clock_.now();
+  for (std::size_t i = queue_index; i < queue_.size();) {
+    if (prestarted_.size() >= std::min(capacity, running_.size())) return;
+    const Queued& q = queue_[i];
+    if (q.ready_at > now) {
+      ++i;
+      continue;
+    }
+    // The next ready job in order, or none: nothing behind a job that cannot be prestarted
+    // overtakes it.
+    if (q.job.cores != 1 || !q.job.launcher.empty() || q.no_prestart) return;
+    Queued taken = std::move(queue_[i]);
+    queue_.erase(queue_.begin() + static_cast<std::ptrdiff_t>(i));
+    if (auto problem = sink_.on_prepare(taken.job)) {
+      refuse_unprepared(start_attempt(std::move(taken)), std::move(*problem));  // as launch()
+      continue;
+    }
+    LaunchRequest request = request_for(start_attempt(taken));
+    request.gated = true;
+    request.argv.emplace_back("--start-gate");
+    request.argv.push_back(std::to_string(kStartGateFd));
+    LaunchId id = 0;
+    try {
+      id = executor_.launch(request);
+    } catch (const std::exception&) {
+      // Nothing was started: the job keeps its place and launches ungated, where a failure to
+      // launch is recorded.
+      taken.no_prestart = true;
+      queue_.insert(queue_.begin() + static_cast<std::ptrdiff_t>(i), std::move(taken));
+      return;
+    }
+    prestarted_.push_back(Prestarted{id, std::move(taken), std::nullopt, false, false});
+  }
+}
 
+void Scheduler::release_prestarted(int free_cores, const std::vector<ExecutorEvent>& batch) {
+  if (stopping_) return;
+  const auto exits_in_batch = [&](LaunchId id) {
+    return std::any_of(batch.begin(), batch.end(), [id](const ExecutorEvent& e) {
+      return e.id == id && e.kind == ExecutorEvent::Kind::exited;
+    });
+  };
+  for (auto it = prestarted_.begin(); it != prestarted_.end() && free_cores > 0;) {
+    // One that is known gone is not released: its exit (handle_prestarted) requeues its job.
+    if (it->cancelled || exits_in_batch(it->id)) {
+      ++it;
+      continue;
+    }
+    Running run = start_attempt(it->queued);  // its time (and timeout) counts from now
+    // The attempt is recorded before the gate opens: nothing the worker writes is without one.
+    if (it->started) {
+      sink_.on_launching_started(run.job, run.attempt, run.resume, *it->started);
+    } else {
+      sink_.on_launching(run.job, run.attempt, run.resume);  // on_started() follows the event
+    }
+    // A worker found gone here ends as a crashed attempt: its exit comes from a later poll.
+    run.gate_failed = !executor_.release(it->id);
+    cores_busy_ += 1;
+    --free_cores;
+    running_.emplace(it->id, std::move(run));
+    it = prestarted_.erase(it);
+  }
+}
+
+void Scheduler::handle_prestarted(const ExecutorEvent& event) {
+  auto it = std::find_if(prestarted_.begin(), prestarted_.end(),
+                         [&](const Prestarted& p) { return p.id == event.id; });
+  if (it == prestarted_.end()) return;  // not ours: ignore
+  switch (event.kind) {
+    case ExecutorEvent::Kind::started:
+      it->started = event;
+      return;
+    case ExecutorEvent::Kind::line:
+      // A worker prints nothing before its gate opens; such a line belongs to no attempt.
+      sink_.on_garbage(it->queued.job, event.text, "printed before its start gate opened");
+      return;
+    case ExecutorEvent::Kind::exited:
+      break;
+  }
+  Prestarted gone = std::move(*it);
+  prestarted_.erase(it);
+  if (gone.cancelled || stopping_) {
+    ++stopped_;  // never started: stays pending
+    return;
+  }
+  // Died at its gate (a crash while loading, a killed process): no attempt was made. The job
+  // goes back to the queue and runs ungated, where a second failure is an attempt's.
+  Queued& q = gone.queued;
+  requeue(std::move(q.job), q.attempts_done, q.failures, q.resume, clock_.now(),
+          /*no_prestart=*/true);
+}
+
+Scheduler::Running Scheduler::start_attempt(Queued q) const {
   Running run;
   run.job = std::move(q.job);
   run.attempt = q.attempts_done + 1;
@@ -163,7 +262,10 @@ void Scheduler::launch(std::size_t queue_index) {
   if (options_.timeout && options_.enforce_timeout) {
     run.deadline = run.started_at + *options_.timeout;
   }
+  return run;
+}
 
+LaunchRequest Scheduler::request_for(const Running& run) const {
   LaunchRequest request;
   request.job_id = run.job.job_id;
   request.job_dir = run.job.job_dir;
@@ -178,14 +280,17 @@ void Scheduler::launch(std::size_t queue_index) {
   request.ranks = run.job.ranks;
   request.resume = run.resume;
   request.timeout = options_.timeout;
+  return request;
+}
+
+void Scheduler::launch(std::size_t queue_index) {
+  Queued q = std::move(queue_[queue_index]);
+  queue_.erase(queue_.begin() + static_cast<std::ptrdiff_t>(queue_index));
+  Running run = start_attempt(std::move(q));
+  const LaunchRequest request = request_for(run);
 
   if (auto problem = sink_.on_prepare(run.job)) {
-    sink_.on_launching(run.job, run.attempt, run.resume);
-    run.not_prepared = true;
-    AttemptEnd end;
-    end.outcome = AttemptOutcome::launch_failed;
-    end.message = std::move(*problem);
-    finish(run, std::move(end), run.saw_checkpoint);
+    refuse_unprepared(std::move(run), std::move(*problem));
     return;
   }
   sink_.on_launching(run.job, run.attempt, run.resume);
@@ -201,6 +306,15 @@ void Scheduler::launch(std::size_t queue_index) {
   }
   cores_busy_ += std::min(run.job.cores, std::max(1, executor_.capacity()));
   running_.emplace(id, std::move(run));
+}
+
+void Scheduler::refuse_unprepared(Running run, std::string problem) {
+  sink_.on_launching(run.job, run.attempt, run.resume);
+  run.not_prepared = true;
+  AttemptEnd end;
+  end.outcome = AttemptOutcome::launch_failed;
+  end.message = std::move(problem);
+  finish(run, std::move(end), run.saw_checkpoint);
 }
 
 milliseconds Scheduler::backoff(int attempts_done) const {
@@ -291,7 +405,13 @@ void Scheduler::handle_line(Running& run, const std::string& text) {
     case EventType::error:
       if (!run.error) run.error = event.body;
       break;
-    case EventType::hello:
+    case EventType::hello: {
+      const auto gate = event.body.find("start_gate");
+      if (gate != event.body.end() && gate->is_boolean() && gate->get<bool>()) {
+        worker_takes_gate_ = true;
+      }
+      break;
+    }
     case EventType::progress:
       break;
   }
@@ -357,6 +477,9 @@ void Scheduler::handle_exit(LaunchId id, Running run, const ExecutorEvent& event
     const bool said_how = event.reason.empty() || how == event.reason;
     end.message = "worker crashed: " + how + (said_how ? "" : " (" + event.reason + ")");
   }
+  if (run.gate_failed && !run.result) {
+    end.message += " (prestarted: its start gate could not be opened, the worker was gone)";
+  }
   // Reported after the freed cores are refilled (step()), so that recording a result is not
   // on the path from one job's exit to the next job's start.
   ended_.push_back(Ended{std::move(run), std::move(end)});
@@ -373,7 +496,10 @@ void Scheduler::flush_ended() {
 
 void Scheduler::handle(const ExecutorEvent& event) {
   auto it = running_.find(event.id);
-  if (it == running_.end()) return;  // not ours (or already reported): ignore
+  if (it == running_.end()) {
+    handle_prestarted(event);  // or not ours (or already reported): ignored
+    return;
+  }
   switch (event.kind) {
     case ExecutorEvent::Kind::started:
       sink_.on_started(it->second.job, event);
@@ -428,7 +554,7 @@ milliseconds Scheduler::wait_budget() const {
 bool Scheduler::step() {
   check_timers();
   launch_ready();
-  if (running_.empty()) {
+  if (running_.empty() && prestarted_.empty()) {
     if (stopping_) {
       stopped_ += queue_.size();  // never launched: they stay pending
       queue_.clear();
@@ -436,17 +562,39 @@ bool Scheduler::step() {
     if (queue_.empty()) return false;
   }
   auto events = executor_.poll(wait_budget());
+  if (!prestarted_.empty()) {
+    // The cores this batch's exits free go to the prestarted workers before any event is
+    // handled (handling writes to the sink); handle_exit() gives the cores back.
+    const int capacity = std::max(1, executor_.capacity());
+    int freed = 0;
+    for (const auto& event : events) {
+      if (event.kind != ExecutorEvent::Kind::exited) continue;
+      if (auto it = running_.find(event.id); it != running_.end()) {
+        freed += std::min(it->second.job.cores, capacity);
+      }
+    }
+    if (freed > 0) release_prestarted(capacity - cores_busy_ + freed, events);
+  }
   for (const auto& event : events) handle(event);
   check_timers();
   launch_ready();
   flush_ended();
-  return !(queue_.empty() && running_.empty());
+  return !(queue_.empty() && running_.empty() && prestarted_.empty());
 }
 
 void Scheduler::stop() {
   ++stop_requests_;
   const auto now = clock_.now();
   stopping_ = true;
+  for (auto& p : prestarted_) {
+    if (!p.cancelled) {
+      p.cancelled = true;
+      executor_.cancel(p.id);  // the worker exits 76: never started
+    } else if (stop_requests_ > 1 && !p.killed) {
+      p.killed = true;
+      executor_.kill(p.id);
+    }
+  }
   for (auto& [id, run] : running_) {
     if (stop_requests_ == 1) {
       if (!run.terminate_for_timeout) {

@@ -2,7 +2,7 @@
 add_subdirectory(${PROJECT_SOURCE_DIR}/tests/fakes ${CMAKE_BINARY_DIR}/tests/fakes)
 
 # Scheduler unit tests: simulated executor, no processes, no sleeps.
-add_executable(sched_tests test_scheduler.cpp test_run_controls.cpp)
+add_executable(sched_tests test_scheduler.cpp test_prestart.cpp test_run_controls.cpp)
 target_link_libraries(sched_tests PRIVATE rheo_core GTest::gtest_main rheo_warnings)
 gtest_discover_tests(sched_tests DISCOVERY_TIMEOUT 60)
 
@@ -16,7 +16,8 @@ gtest_discover_tests(local_executor_tests DISCOVERY_TIMEOUT 60)
 
 # `rheosweep` end to end with the fake worker and the real Store: outcomes, busy database,
 # SIGINT/SIGTERM, the SIGKILL fault test, query/export/plan.
-add_executable(run_tests test_run.cpp test_cli_text.cpp test_run_settings.cpp test_placement_run.cpp)
+add_executable(run_tests test_run.cpp test_cli_text.cpp test_run_settings.cpp test_placement_run.cpp
+  test_prestart_run.cpp)
 target_link_libraries(run_tests PRIVATE rheo_core GTest::gtest_main rheo_warnings)
 target_compile_definitions(run_tests PRIVATE
   RHEOSWEEP_EXE="$<TARGET_FILE:rheosweep>"

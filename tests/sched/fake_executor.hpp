@@ -47,6 +47,16 @@ inline std::string result_line(const std::string& job_id, const std::string& sta
                                           {"stats", nlohmann::json::object()},
                                           {"series_file", "series.csv"}});
 }
+/// A worker's hello; START_GATE: it says it takes --start-gate (the scheduler may prestart).
+inline std::string hello_line(bool start_gate = true) {
+  return encode_event(EventType::hello, {{"protocol", kProtocolVersion},
+                                         {"worker", "fake"},
+                                         {"lammps_version", "none"},
+                                         {"job_id", "x"},
+                                         {"pid", 1},
+                                         {"resumed", false},
+                                         {"start_gate", start_gate}});
+}
 inline std::string error_line(const std::string& kind, const std::string& message) {
   return encode_event(EventType::error, {{"kind", kind}, {"message", message}});
 }
@@ -74,6 +84,7 @@ class FakeExecutor final : public Executor {
     if (fail_launch_for.count(request.job_id) && fail_launch_for[request.job_id]-- > 0) {
       throw std::runtime_error("fake launch failure");
     }
+    if (request.gated && !gated_launches) throw std::logic_error("gated launch not supported");
     const int index = ++launch_counts[request.job_id];
     Script script = behaviour_(request, index);
     const LaunchId id = next_id_++;
@@ -81,22 +92,51 @@ class FakeExecutor final : public Executor {
     Proc proc;
     proc.request = request;
     proc.cores = request.cores;
-    in_use_ += request.cores;
-    max_in_use = std::max(max_in_use, in_use_);
+    proc.script = script;
     const auto t = clock_.now();
     ExecutorEvent started = make_event(ExecutorEvent::Kind::started, id);
     started.pid = static_cast<std::int64_t>(1000 + id);
     started.host = "fakehost";
     proc.pending.emplace_back(t, started);
-    for (const auto& line : script.lines) {
-      ExecutorEvent e = make_event(ExecutorEvent::Kind::line, id);
-      e.text = line;
-      proc.pending.emplace_back(t, e);
+    if (request.gated) {
+      proc.gated = true;
+      if (die_at_gate.count(request.job_id) && die_at_gate[request.job_id]-- > 0) {
+        ExecutorEvent exited = make_event(ExecutorEvent::Kind::exited, id);
+        exited.signal = SIGABRT;
+        proc.pending.emplace_back(t + std::chrono::milliseconds(5), exited);
+      }
+    } else {
+      run(proc, id);
     }
-    if (!script.hang) schedule_exit(proc, id, t + script.duration, script);
-    proc.script = script;
     procs_.emplace(id, std::move(proc));
     return id;
+  }
+
+  bool supports_gated_launch() const override { return gated_launches; }
+
+  bool release(LaunchId id) override {
+    released.push_back(id);
+    auto it = procs_.find(id);
+    if (it == procs_.end() || !it->second.gated || it->second.gate_closed) return false;
+    const std::string& job_id = it->second.request.job_id;
+    if (fail_release_for.count(job_id) && fail_release_for[job_id]-- > 0) {
+      cancel(id);
+      return false;
+    }
+    it->second.gated = false;
+    run(it->second, id);
+    return true;
+  }
+
+  void cancel(LaunchId id) override {
+    cancelled.push_back(id);
+    auto it = procs_.find(id);
+    if (it == procs_.end() || !it->second.gated || it->second.gate_closed) return;
+    it->second.gate_closed = true;
+    drop_exit(it->second);
+    ExecutorEvent exited = make_event(ExecutorEvent::Kind::exited, id);
+    exited.exit_code = kExitNotStarted;
+    it->second.pending.emplace_back(clock_.now(), exited);
   }
 
   std::vector<ExecutorEvent> poll(std::chrono::milliseconds timeout) override {
@@ -124,7 +164,7 @@ class FakeExecutor final : public Executor {
         if (exited) break;
       }
       if (exited) {
-        in_use_ -= it->second.cores;
+        if (it->second.counted) in_use_ -= it->second.cores;
         it = procs_.erase(it);
       } else {
         ++it;
@@ -138,6 +178,13 @@ class FakeExecutor final : public Executor {
     auto it = procs_.find(id);
     if (it == procs_.end()) return;
     Proc& p = it->second;
+    if (p.gated) {  // held at its gate: SIGTERM's default action
+      drop_exit(p);
+      ExecutorEvent exited = make_event(ExecutorEvent::Kind::exited, id);
+      exited.signal = SIGTERM;
+      p.pending.emplace_back(clock_.now(), exited);
+      return;
+    }
     if (!p.script.checkpoint_on_term) return;
     drop_exit(p);
     ExecutorEvent line = make_event(ExecutorEvent::Kind::line, id);
@@ -153,6 +200,8 @@ class FakeExecutor final : public Executor {
     killed.push_back(id);
     auto it = procs_.find(id);
     if (it == procs_.end()) return;
+    // What it would have printed later (after a SIGTERM, say) never comes.
+    std::erase_if(it->second.pending, [&](const auto& te) { return te.first > clock_.now(); });
     drop_exit(it->second);
     ExecutorEvent exited = make_event(ExecutorEvent::Kind::exited, id);
     exited.signal = SIGKILL;
@@ -169,7 +218,11 @@ class FakeExecutor final : public Executor {
   std::vector<Launch> launches;
   std::vector<LaunchId> terminated, killed;
   std::map<std::string, int> launch_counts;
-  std::map<std::string, int> fail_launch_for;  ///< job id -> launches that throw
+  std::map<std::string, int> fail_launch_for;   ///< job id -> launches that throw
+  bool gated_launches = false;                  ///< supports_gated_launch()
+  std::map<std::string, int> die_at_gate;       ///< job id -> gated launches that abort at the gate
+  std::map<std::string, int> fail_release_for;  ///< job id -> releases that find it gone (76)
+  std::vector<LaunchId> released, cancelled;    ///< release() and cancel() calls
   int max_in_use = 0;
   int polls = 0;
   std::chrono::milliseconds total_wait{0};
@@ -180,7 +233,24 @@ class FakeExecutor final : public Executor {
     int cores = 1;
     Script script;
     std::vector<std::pair<Clock::time_point, ExecutorEvent>> pending;
+    bool gated = false;        ///< held at its gate (not running its script yet)
+    bool gate_closed = false;  ///< cancel()led
+    bool counted = false;      ///< its cores are in in_use_
   };
+
+  /// Starts P's script now: its cores are in use, its lines and exit are scheduled.
+  void run(Proc& p, LaunchId id) {
+    p.counted = true;
+    in_use_ += p.cores;
+    max_in_use = std::max(max_in_use, in_use_);
+    const auto t = clock_.now();
+    for (const auto& line : p.script.lines) {
+      ExecutorEvent e = make_event(ExecutorEvent::Kind::line, id);
+      e.text = line;
+      p.pending.emplace_back(t, e);
+    }
+    if (!p.script.hang) schedule_exit(p, id, t + p.script.duration, p.script);
+  }
 
   static void drop_exit(Proc& p) {
     std::erase_if(p.pending,
@@ -214,6 +284,7 @@ class RecordingSink final : public SchedulerSink {
   }
   void on_launching(const ScheduledJob& job, int attempt, bool resume) override {
     launching.push_back({job.job_id, attempt, resume});
+    log.push_back("launching " + job.job_id);
   }
   void on_started(const ScheduledJob& job, const ExecutorEvent&) override {
     started.push_back(job.job_id);
@@ -226,6 +297,7 @@ class RecordingSink final : public SchedulerSink {
   }
   void on_attempt_end(const ScheduledJob& job, const AttemptEnd& end) override {
     ends.emplace_back(job.job_id, end);
+    log.push_back("end " + job.job_id);
   }
 
   struct Launching {
@@ -239,6 +311,7 @@ class RecordingSink final : public SchedulerSink {
   std::vector<std::string> started;
   std::vector<std::pair<std::string, std::string>> events, garbage;
   std::vector<std::pair<std::string, AttemptEnd>> ends;
+  std::vector<std::string> log;  ///< "launching ID" and "end ID", in call order
 
   std::vector<AttemptEnd> ends_of(const std::string& job_id) const {
     std::vector<AttemptEnd> out;

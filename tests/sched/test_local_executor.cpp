@@ -3,13 +3,16 @@
 #include <signal.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <filesystem>
 #include <fstream>
 #include <sstream>
+#include <thread>
 
 #include "rheo/job_spec.hpp"
 #include "rheo/local_executor.hpp"
 #include "rheo/scheduler.hpp"
+#include "rheo/start_gate.hpp"
 
 using namespace rheo;
 using namespace std::chrono_literals;
@@ -309,4 +312,209 @@ TEST(SchedulerWithFakeWorker, StopCheckpointsAndResumeFinishes) {
   }
   EXPECT_EQ(rows, 20);
   EXPECT_EQ(last, 2000);
+}
+
+// --- Start gates (LaunchRequest::gated) ---------------------------------------------------
+
+namespace {
+
+/// A worker in sh that waits at its gate: prints "released" once it opens, exits 76 at EOF.
+LaunchRequest gated_sh(const fs::path& dir, const std::string& after = "echo released") {
+  LaunchRequest r = sh(dir, "b=$(head -c 1 <&3); [ -n \"$b\" ] || exit 76; " + after);
+  r.gated = true;
+  return r;
+}
+
+/// The events of ID that come within LIMIT (no exit expected).
+Collected collect_for(LocalExecutor& ex, LaunchId id, std::chrono::milliseconds limit) {
+  Collected c;
+  const auto end = std::chrono::steady_clock::now() + limit;
+  while (std::chrono::steady_clock::now() < end) {
+    for (auto& e : ex.poll(20ms)) {
+      if (e.id != id) continue;
+      if (e.kind == ExecutorEvent::Kind::started) c.started = e;
+      if (e.kind == ExecutorEvent::Kind::line) c.lines.push_back(e.text);
+      if (e.kind == ExecutorEvent::Kind::exited) c.exited = e;
+    }
+  }
+  return c;
+}
+
+}  // namespace
+
+TEST(LocalExecutor, AGatedWorkerWaitsUntilReleased) {
+  TempDir dir;
+  LocalExecutor ex(1);
+  ASSERT_TRUE(ex.supports_gated_launch());
+  const LaunchId id = ex.launch(gated_sh(dir.path()));
+  const Collected before = collect_for(ex, id, 300ms);
+  ASSERT_TRUE(before.started);
+  EXPECT_TRUE(before.lines.empty());
+  EXPECT_FALSE(before.exited);
+  EXPECT_TRUE(alive(static_cast<pid_t>(before.started->pid)));
+  EXPECT_EQ(ex.active(), 1u);
+  EXPECT_TRUE(ex.release(id));
+  EXPECT_FALSE(ex.release(id));  // once
+  const Collected after = run_until_exit(ex, id);
+  EXPECT_EQ(after.lines, (std::vector<std::string>{"released"}));
+  ASSERT_TRUE(after.exited);
+  EXPECT_EQ(after.exited->exit_code, 0);
+}
+
+TEST(LocalExecutor, CancelledGateExits76) {
+  TempDir dir;
+  LocalExecutor ex(1);
+  const LaunchId id = ex.launch(gated_sh(dir.path()));
+  ex.cancel(id);
+  const Collected c = run_until_exit(ex, id, 10s);
+  EXPECT_TRUE(c.lines.empty());
+  ASSERT_TRUE(c.exited);
+  EXPECT_EQ(c.exited->exit_code, kExitNotStarted);
+  EXPECT_FALSE(ex.release(id));
+}
+
+TEST(LocalExecutor, KillReachesAGatedWorker) {
+  TempDir dir;
+  LocalExecutor ex(1);
+  const LaunchId id = ex.launch(gated_sh(dir.path()));
+  ASSERT_TRUE(collect_for(ex, id, 100ms).started);
+  ex.kill(id);
+  const Collected c = run_until_exit(ex, id, 10s);
+  ASSERT_TRUE(c.exited);
+  EXPECT_EQ(c.exited->signal, SIGKILL);
+}
+
+TEST(LocalExecutor, NoOtherWorkerHoldsAGateOpen) {
+  // A worker launched after a gated one must not inherit the orchestrator's end of its gate:
+  // cancelling (or the orchestrator dying) must reach the gated worker while the other runs.
+  TempDir dir;
+  LocalExecutor ex(2);
+  const LaunchId gated = ex.launch(gated_sh(dir.path()));
+  LaunchRequest other = sh(dir.path(), "exec sleep 30");
+  other.job_id = "other";
+  const LaunchId sleeper = ex.launch(other);
+  ex.cancel(gated);
+  const Collected c = run_until_exit(ex, gated, 10s);
+  ASSERT_TRUE(c.exited);
+  EXPECT_EQ(c.exited->exit_code, kExitNotStarted);
+  ex.kill(sleeper);
+}
+
+TEST(LocalExecutor, ReleasingAWorkerThatClosedItsGateFailsWithoutSigpipe) {
+  TempDir dir;
+  LocalExecutor ex(1);
+  LaunchRequest r = sh(dir.path(), "exec 3<&-; sleep 1; exit 5");
+  r.gated = true;
+  const LaunchId id = ex.launch(r);
+  collect_for(ex, id, 200ms);
+  EXPECT_FALSE(ex.release(id));  // EPIPE; a SIGPIPE would end this test program
+  const Collected c = run_until_exit(ex, id, 10s);
+  ASSERT_TRUE(c.exited);
+  EXPECT_EQ(c.exited->exit_code, 5);
+}
+
+TEST(LocalExecutor, FakeWorkerAtItsGateWritesNothingAndExits76WhenCancelled) {
+  TempDir dir;
+  const fs::path job_dir = dir.path() / "j";
+  fs::create_directories(job_dir);
+  JobSpec spec;
+  spec.job_id = "j";
+  spec.N = 100;
+  spec.P = 1e-4;
+  spec.mu_ext = 0.2;
+  spec.job_dir = job_dir;
+  std::ofstream(job_dir / "JOB.json") << to_json(spec).dump(2);
+  auto listing = [&] {
+    std::vector<std::string> names;
+    for (const auto& e : fs::directory_iterator(job_dir)) names.push_back(e.path().filename());
+    std::sort(names.begin(), names.end());
+    return names;
+  };
+  LocalExecutor ex(1);
+  LaunchRequest r;
+  r.job_id = "j";
+  r.job_dir = job_dir;
+  r.argv = {RHEO_FAKE_WORKER, "--job", (job_dir / "JOB.json").string(), "--start-gate",
+            std::to_string(kStartGateFd)};
+  r.gated = true;
+  // Cancelled: nothing printed, nothing written (worker.stderr is the executor's, empty).
+  LaunchId id = ex.launch(r);
+  EXPECT_FALSE(collect_for(ex, id, 300ms).exited);
+  ex.cancel(id);
+  Collected c = run_until_exit(ex, id, 10s);
+  ASSERT_TRUE(c.exited);
+  EXPECT_EQ(c.exited->exit_code, kExitNotStarted);
+  EXPECT_TRUE(c.lines.empty());
+  EXPECT_EQ(listing(), (std::vector<std::string>{"JOB.json", "worker.stderr"}));
+  EXPECT_EQ(slurp(job_dir / "worker.stderr"), "");
+  // Released: the job runs, its time counts from the release.
+  ::setenv("RHEO_FAKE_SECONDS", "0.1", 1);
+  id = ex.launch(r);
+  std::this_thread::sleep_for(300ms);
+  ASSERT_TRUE(ex.release(id));
+  c = run_until_exit(ex, id, 10s);
+  ::unsetenv("RHEO_FAKE_SECONDS");
+  ASSERT_TRUE(c.exited);
+  EXPECT_EQ(c.exited->exit_code, 0);
+  ASSERT_FALSE(c.lines.empty());
+  const auto hello = nlohmann::json::parse(c.lines.front());
+  EXPECT_EQ(hello["event"], "hello");
+  EXPECT_EQ(hello["start_gate"], true);
+  const auto result = nlohmann::json::parse(c.lines.back());
+  EXPECT_EQ(result["event"], "result");
+  EXPECT_LT(result["wall_s"].get<double>(), 0.25);  // not the 0.3 s spent at the gate
+  EXPECT_GE(result["wall_s"].get<double>(), 0.1);
+}
+
+TEST(SchedulerWithFakeWorker, PrestartedWorkersRunEveryJobOnce) {
+  TempDir dir;
+  LocalExecutor ex(2);
+  CollectingSink sink;
+  SteadyClock clock;
+  SchedulerOptions o;
+  o.worker_command = {RHEO_FAKE_WORKER};
+  o.backoff_initial = 10ms;
+  Scheduler s(ex, sink, clock, o);
+  for (int i = 0; i < 12; ++i) {
+    const std::string id = "j" + std::to_string(i);
+    s.add(fake_job(dir.path(), id, i == 5 ? "crash-at-gate" : "succeed", 0.05));
+  }
+  std::size_t most_prestarted = 0;
+  while (s.step()) most_prestarted = std::max(most_prestarted, s.counts().prestarted);
+  EXPECT_GT(most_prestarted, 0u);
+  EXPECT_LE(most_prestarted, 2u);
+  EXPECT_EQ(s.counts().finished, 12u);
+  for (int i = 0; i < 12; ++i) {
+    const std::string id = "j" + std::to_string(i);
+    ASSERT_EQ(sink.ends[id].size(), 1u) << id;  // the crash at the gate is no attempt
+    EXPECT_EQ(sink.ends[id][0].outcome, AttemptOutcome::result) << id;
+    std::ifstream log(dir.path() / id / "completions.log");
+    std::string line;
+    int completions = 0;
+    while (std::getline(log, line)) ++completions;
+    EXPECT_EQ(completions, 1) << id;
+  }
+  EXPECT_EQ(ex.active(), 0u);
+}
+
+TEST(SchedulerWithFakeWorker, StopCancelsPrestartedWorkers) {
+  TempDir dir;
+  LocalExecutor ex(1);
+  CollectingSink sink;
+  SteadyClock clock;
+  SchedulerOptions o;
+  o.worker_command = {RHEO_FAKE_WORKER};
+  Scheduler s(ex, sink, clock, o);
+  s.add(fake_job(dir.path(), "a", "slow", 5.0));
+  s.add(fake_job(dir.path(), "b", "succeed", 0.0));
+  const auto end = std::chrono::steady_clock::now() + 10s;
+  while (s.counts().prestarted == 0 && std::chrono::steady_clock::now() < end) s.step();
+  ASSERT_EQ(s.counts().prestarted, 1u);
+  s.stop();
+  s.run_to_completion();
+  EXPECT_EQ(s.counts().stopped, 2u);
+  EXPECT_TRUE(sink.ends["b"].empty());
+  EXPECT_FALSE(fs::exists(dir.path() / "b" / "series.csv"));
+  EXPECT_FALSE(fs::exists(dir.path() / "b" / "completions.log"));
+  EXPECT_EQ(ex.active(), 0u);
 }

@@ -21,6 +21,10 @@ struct LaunchRequest {
   int ranks = 1;                  ///< MPI ranks the job wants (JOB.json's mpi_ranks)
   bool resume = false;            ///< argv already carries --resume when true
   std::optional<std::chrono::seconds> timeout;  ///< wall-clock limit, if any
+  /// Start the worker held at its start gate (rheo/start_gate.hpp): the executor gives it the
+  /// gate as descriptor kStartGateFd (argv already carries `--start-gate 3`) and keeps it
+  /// closed until release() or cancel(). Only when supports_gated_launch().
+  bool gated = false;
 };
 
 /// Opaque handle of a launched worker, unique within one executor.
@@ -41,7 +45,7 @@ enum class ExitCause {
 
 struct ExecutorEvent {
   enum class Kind {
-    started,  ///< running; `pid`/`external_id`/`host` set
+    started,  ///< running (a gated launch: held at its gate); `pid`/`external_id`/`host` set
     line,     ///< one protocol line from the worker's stdout (`text`)
     exited,   ///< the worker is gone: `cause`, and `exit_code` or `signal` when known
   };
@@ -93,8 +97,21 @@ class Executor {
   virtual void terminate(LaunchId id) = 0;
   /// Kills a worker and its process group/allocation at once.
   virtual void kill(LaunchId id) = 0;
-  /// Workers launched and not yet reported exited.
+  /// Workers launched and not yet reported exited (gated ones included).
   virtual std::size_t active() const = 0;
+  /// Whether launch() takes LaunchRequest::gated. The default cannot: the scheduler then never
+  /// asks for it.
+  virtual bool supports_gated_launch() const { return false; }
+  /// Opens the gate of a gated worker: it starts its job. False when it could not be opened
+  /// (the worker is gone or was not gated, or its gate was opened or cancelled before); the
+  /// worker's exit is reported by poll() as always.
+  virtual bool release(LaunchId id) {
+    (void)id;
+    return false;
+  }
+  /// Closes the gate of a gated worker without opening it: the worker exits kExitNotStarted
+  /// (76) having written nothing. No effect on a worker whose gate was opened.
+  virtual void cancel(LaunchId id) { (void)id; }
   /// Takes over a worker of an attempt recorded by an earlier orchestrator (recovery after a
   /// crash or a SIGKILL of `run`). Executors whose workers outlive the orchestrator (Slurm)
   /// override it; the default cannot re-attach, and the runner then stops the leftover worker

@@ -7,7 +7,11 @@
 // - stdout is read line by line by one reader thread per worker and delivered by poll(); the
 //   worker's exit ends the reading (a descendant that keeps the pipe open does not hold it);
 // - stderr is appended to <job_dir>/worker.stderr;
-// - the exit is reported with the exit code, or the signal that ended the worker.
+// - the exit is reported with the exit code, or the signal that ended the worker;
+// - a gated launch (LaunchRequest::gated) gets one end of a socket pair as descriptor
+//   kStartGateFd; release() sends it one byte, cancel() closes it, and the orchestrator's end
+//   closes with the orchestrator (close-on-exec, held by no other process), so a gated worker
+//   of an orchestrator that died exits kExitNotStarted.
 // LaunchRequest::timeout is not enforced here: the Scheduler enforces timeouts.
 #include <cstddef>
 #include <memory>
@@ -43,6 +47,9 @@ class LocalExecutor final : public Executor {
   void terminate(LaunchId id) override;
   void kill(LaunchId id) override;
   std::size_t active() const override;
+  bool supports_gated_launch() const override;
+  bool release(LaunchId id) override;
+  void cancel(LaunchId id) override;
 
  private:
   struct Impl;

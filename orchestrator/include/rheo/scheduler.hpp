@@ -25,6 +25,19 @@
 // - Stop (SIGINT/SIGTERM of the orchestrator): nothing new starts, running workers get
 //   SIGTERM (SIGKILL after the grace period, or at once on a second stop), and each attempt
 //   ends as "checkpointed" or "interrupted" with the job back to pending.
+// - Prestart (executors that support gated launches, Executor::supports_gated_launch, once a
+//   worker's `hello` has said `"start_gate": true`, i.e. the worker command takes
+//   --start-gate; a worker that does not say so is never launched with it): when every core
+//   is busy and the next ready job in the order above needs one core and no
+//   launcher (no mpirun), its JOB.json is written and its worker launched now, held at its
+//   start gate, at most one per running job and never more than the cores. When a core frees,
+//   the prestarted workers are released first, in the order they were prestarted, before
+//   anything else of that step (a finished job's result is recorded after). A prestarted
+//   worker is not an attempt until released: its attempt is recorded (on_launching_started)
+//   just before its gate opens, its timeout counts from then. A stop cancels the gates (the
+//   workers exit 76, their jobs stay pending, no attempt). A prestarted worker that exits
+//   before its release (it crashed while loading) leaves no attempt either; its job goes back
+//   to the queue and is launched without a gate next time, where a failure counts.
 #include <chrono>
 #include <cstdint>
 #include <filesystem>
@@ -128,6 +141,15 @@ class SchedulerSink {
   virtual void on_launching(const ScheduledJob& job, int attempt, bool resume) = 0;
   /// The executor reports the worker running (pid/host/external id).
   virtual void on_started(const ScheduledJob& job, const ExecutorEvent& started) = 0;
+  /// A prestarted worker (see the policy above), already running as STARTED says, is about to
+  /// be released as attempt ATTEMPT of JOB: on_launching() and on_started() in one, called
+  /// before its gate opens, so that the attempt is recorded before the worker can write
+  /// anything. The default calls the two.
+  virtual void on_launching_started(const ScheduledJob& job, int attempt, bool resume,
+                                    const ExecutorEvent& started) {
+    on_launching(job, attempt, resume);
+    on_started(job, started);
+  }
   /// A valid protocol event other than `result` (hello, progress, checkpoint, error).
   virtual void on_event(const ScheduledJob& job, const ParsedEvent& event) = 0;
   /// A stdout line that is not a valid protocol event (logged, never fatal).
@@ -156,7 +178,8 @@ struct SchedulerOptions {
 };
 
 struct SchedulerCounts {
-  std::size_t queued = 0;  ///< waiting to start (including those in backoff)
+  std::size_t queued = 0;      ///< waiting to start (including those in backoff, and prestarted)
+  std::size_t prestarted = 0;  ///< of the queued: launched, held at their start gate
   std::size_t running = 0;
   std::size_t finished = 0;  ///< with a result
   std::size_t failed = 0;
@@ -202,6 +225,7 @@ class Scheduler {
     bool terminate_for_stop = false;
     bool killed = false;
     bool not_prepared = false;  ///< on_prepare() refused the job: final, never retried
+    bool gate_failed = false;   ///< released from prestart, but its gate could not be opened
     std::optional<nlohmann::json> result;
     std::optional<nlohmann::json> error;
     bool saw_checkpoint = false;
@@ -214,6 +238,15 @@ class Scheduler {
     int failures = 0;       ///< of which failed (see SchedulerOptions::max_attempts)
     bool resume = false;
     Clock::time_point ready_at;
+    bool no_prestart = false;  ///< its prestarted worker died at its gate: launch it ungated
+  };
+  /// A job whose worker was launched held at its start gate; still queued, not an attempt.
+  struct Prestarted {
+    LaunchId id = 0;
+    Queued queued;
+    std::optional<ExecutorEvent> started;  ///< the executor's `started` event, once seen
+    bool cancelled = false;                ///< its gate was closed by stop()
+    bool killed = false;                   ///< and then killed by a second stop()
   };
 
   struct Ended {
@@ -224,6 +257,13 @@ class Scheduler {
   void flush_ended();
   void launch_ready();
   void launch(std::size_t queue_index);
+  void prestart_from(std::size_t queue_index);
+  void release_prestarted(int free_cores, const std::vector<ExecutorEvent>& batch);
+  void handle_prestarted(const ExecutorEvent& event);
+  Running start_attempt(Queued q) const;
+  /// Ends attempt RUN, whose job on_prepare() refused with PROBLEM: launch_failed, final.
+  void refuse_unprepared(Running run, std::string problem);
+  LaunchRequest request_for(const Running& run) const;
   void handle(const ExecutorEvent& event);
   void handle_line(Running& run, const std::string& text);
   void handle_exit(LaunchId id, Running run, const ExecutorEvent& event);
@@ -232,7 +272,7 @@ class Scheduler {
   std::chrono::milliseconds wait_budget() const;
   std::chrono::milliseconds backoff(int attempts_done) const;
   void requeue(ScheduledJob job, int attempts_done, int failures, bool resume,
-               Clock::time_point ready_at);
+               Clock::time_point ready_at, bool no_prestart = false);
 
   Executor& executor_;
   SchedulerSink& sink_;
@@ -240,11 +280,13 @@ class Scheduler {
   SchedulerOptions options_;
   std::vector<Queued> queue_;  ///< sorted by cost, most costly first
   std::map<LaunchId, Running> running_;
-  std::vector<Ended> ended_;           ///< exited in this step, reported at its end
-  std::map<std::string, bool> known_;  ///< every job id ever added
+  std::vector<Prestarted> prestarted_;  ///< in the order they were prestarted
+  std::vector<Ended> ended_;            ///< exited in this step, reported at its end
+  std::map<std::string, bool> known_;   ///< every job id ever added
   int cores_busy_ = 0;
   bool stopping_ = false;
   int stop_requests_ = 0;
+  bool worker_takes_gate_ = false;  ///< a hello said "start_gate": true
   std::size_t finished_ = 0, failed_ = 0, stopped_ = 0;
 };
 
