@@ -147,7 +147,9 @@ void Scheduler::launch_ready() {
     }
     const int need = std::min(q.job.cores, capacity);  // an oversized job runs alone
     if (cores_busy_ + need > capacity) {               // no backfill past the costliest ready job
-      prestart_from(i);
+      // Not in the step that released one: the next worker's exec and loading would compete
+      // for a core with the released worker's start. It is prestarted at the next event.
+      if (!released_in_step_) prestart_from(i);
       return;
     }
     launch(i);  // removes queue_[i]
@@ -216,6 +218,7 @@ void Scheduler::release_prestarted(int free_cores, const std::vector<ExecutorEve
     run.gate_failed = !executor_.release(it->id);
     cores_busy_ += 1;
     --free_cores;
+    released_in_step_ = true;
     running_.emplace(it->id, std::move(run));
     it = prestarted_.erase(it);
   }
@@ -552,6 +555,7 @@ milliseconds Scheduler::wait_budget() const {
 }
 
 bool Scheduler::step() {
+  released_in_step_ = false;
   check_timers();
   launch_ready();
   if (running_.empty() && prestarted_.empty()) {

@@ -287,3 +287,20 @@ TEST(Prestart, MixedJobsNeverExceedTheCoresAndEachFinishesOnce) {
   EXPECT_GT(gated_launches(h.executor), 0u);
   EXPECT_EQ(h.sink.ends.size(), 35u);
 }
+
+TEST(Prestart, NotInTheStepThatReleasedOne) {
+  Harness h(1, [](const LaunchRequest& r, int) { return gate_worker(r); });
+  h.scheduler.add(job("a", 3));
+  h.scheduler.add(job("b", 2));
+  h.scheduler.add(job("c", 1));
+  h.start();
+  ASSERT_EQ(h.executor.launches.size(), 2u);  // a runs, b waits at its gate
+  while (h.executor.released.empty()) h.scheduler.step();
+  // c's exec and loading would compete with b's start: not now, at b's first event.
+  EXPECT_EQ(h.executor.launches.size(), 2u);
+  h.scheduler.step();
+  ASSERT_EQ(h.executor.launches.size(), 3u);
+  EXPECT_TRUE(gated(h.executor.launches[2]));
+  h.scheduler.run_to_completion();
+  EXPECT_EQ(h.scheduler.counts().finished, 3u);
+}

@@ -30,7 +30,9 @@
 //   --start-gate; a worker that does not say so is never launched with it): when every core
 //   is busy and the next ready job in the order above needs one core and no
 //   launcher (no mpirun), its JOB.json is written and its worker launched now, held at its
-//   start gate, at most one per running job and never more than the cores. When a core frees,
+//   start gate, at most one per running job and never more than the cores, and not in a step
+//   that released one (its loading would compete with the released worker's start). When a
+//   core frees,
 //   the prestarted workers are released first, in the order they were prestarted, before
 //   anything else of that step (a finished job's result is recorded after). A prestarted
 //   worker is not an attempt until released: its attempt is recorded (on_launching_started)
@@ -287,6 +289,7 @@ class Scheduler {
   bool stopping_ = false;
   int stop_requests_ = 0;
   bool worker_takes_gate_ = false;  ///< a hello said "start_gate": true
+  bool released_in_step_ = false;   ///< this step() released a prestarted worker
   std::size_t finished_ = 0, failed_ = 0, stopped_ = 0;
 };
 
