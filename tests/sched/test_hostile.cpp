@@ -696,7 +696,10 @@ TEST(Hostile, AJobDirectoryIsWrittenWhenItsJobLaunchesNotBefore) {
   int with_job_file = 0;
   for (const double mu : {0.1, 0.2, 0.3})
     with_job_file += fs::exists(s.job_dir_of_mu(mu) / "JOB.json");
-  EXPECT_EQ(with_job_file, 1);  // the running one; the queued ones have none yet
+  // The running one, and the next one once it is prestarted (launched at its start gate);
+  // the last one has none yet.
+  EXPECT_GE(with_job_file, 1);
+  EXPECT_LE(with_job_file, 2);
   run->signal(SIGTERM);
   EXPECT_EQ(run->wait(30s), 143) << run->err();
 }
