@@ -45,7 +45,7 @@ struct Origin {
 };
 
 /// The effective settings of a stack of layers.
-struct LayeredSettings {
+struct LayeredSettings {  // NOLINT(bugprone-exception-escape): implicit members only move and free
   nlohmann::json protocol;  ///< to_json(ProtocolParams{}) merge-patched by every layer
   nlohmann::json run;       ///< to_json(RunParams{}) the same, step counts integral
   int mpi_ranks = 1;
