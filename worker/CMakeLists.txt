@@ -2,7 +2,7 @@
 find_package(MPI REQUIRED COMPONENTS CXX)
 
 add_library(rheo_worker_lib STATIC
-  src/placement.cpp
+  src/particle_packing.cpp
   src/sample.cpp
   src/series_file.cpp
   src/lammps_input.cpp

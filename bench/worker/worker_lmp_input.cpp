@@ -10,7 +10,7 @@
 
 #include "rheo/job_spec.hpp"
 #include "rheo/worker/lammps_input.hpp"
-#include "rheo/worker/placement.hpp"
+#include "rheo/worker/particle_packing.hpp"
 
 int main(int argc, char** argv) {
   if (argc < 4) {
@@ -23,13 +23,13 @@ int main(int argc, char** argv) {
     const long steps = std::atol(argv[3]);
     const long every = argc > 4 ? std::atol(argv[4]) : 0;
     std::filesystem::create_directories(out);
-    rheo::worker::PlacementRequest request;
+    rheo::worker::PackingRequest request;
     request.count = spec.N;
     request.d_min = spec.protocol.d_min;
     request.d_max = spec.protocol.d_max;
     request.volume_fraction = spec.protocol.phi_0;
     request.seed = spec.seed;
-    const auto packing = rheo::worker::place_spheres(request);
+    const auto packing = rheo::worker::pack_spheres(request);
     rheo::worker::write_lammps_data(out / "initial.data", packing, spec.protocol.rho_p);
     std::ofstream script(out / "in.lammps");
     for (const auto& c : rheo::worker::fresh_start_commands(spec, out / "initial.data")) {

@@ -1,5 +1,5 @@
 # Worker tests: pure logic (fast) and end-to-end runs of the real rheosweep-worker with LAMMPS.
-add_executable(worker_unit_tests test_placement.cpp test_series_and_samples.cpp)
+add_executable(worker_unit_tests test_particle_packing.cpp test_series_and_samples.cpp)
 target_link_libraries(worker_unit_tests PRIVATE rheo_worker_lib GTest::gtest_main rheo_warnings)
 gtest_discover_tests(worker_unit_tests DISCOVERY_TIMEOUT 60)
 

@@ -30,7 +30,7 @@
 #include "rheo/util/atomic_file.hpp"
 #include "rheo/worker/half_step_velocities.hpp"
 #include "rheo/worker/lammps_input.hpp"
-#include "rheo/worker/placement.hpp"
+#include "rheo/worker/particle_packing.hpp"
 #include "rheo/worker/run_monitor.hpp"
 #include "rheo/worker/series_file.hpp"
 
@@ -937,13 +937,13 @@ int Run::execute() {
     }
     start_lammps(false);
     say_hello(false);
-    PlacementRequest request;
+    PackingRequest request;
     request.count = spec_.N;
     request.d_min = spec_.protocol.d_min;
     request.d_max = spec_.protocol.d_max;
     request.volume_fraction = spec_.protocol.phi_0;
     request.seed = spec_.seed;
-    const Packing packing = place_spheres(request);
+    const Packing packing = pack_spheres(request);
     const fs::path data = job_path(kInitialDataFile);
     if (comm_.rank == 0) write_lammps_data(data, packing, spec_.protocol.rho_p);
     comm_.barrier();

@@ -6,22 +6,22 @@
 #include <numbers>
 #include <string>
 
-#include "rheo/worker/placement.hpp"
+#include "rheo/worker/particle_packing.hpp"
 
 namespace rheo::worker {
 namespace {
 
-PlacementRequest request(std::int64_t count, double phi, std::uint64_t seed) {
-  PlacementRequest r;
+PackingRequest request(std::int64_t count, double phi, std::uint64_t seed) {
+  PackingRequest r;
   r.count = count;
   r.volume_fraction = phi;
   r.seed = seed;
   return r;
 }
 
-TEST(Placement, NoOverlapsAndRequestedVolumeFraction) {
+TEST(ParticlePacking, NoOverlapsAndRequestedVolumeFraction) {
   for (double phi : {0.05, 0.2}) {
-    const Packing p = place_spheres(request(500, phi, 42));
+    const Packing p = pack_spheres(request(500, phi, 42));
     ASSERT_EQ(p.spheres.size(), 500u);
     EXPECT_GE(smallest_gap(p), 0.0) << "phi " << phi;
     const double volume = p.box_length * p.box_length * p.box_length;
@@ -35,8 +35,8 @@ TEST(Placement, NoOverlapsAndRequestedVolumeFraction) {
   }
 }
 
-TEST(Placement, DiametersSpanTheUniformRange) {
-  const Packing p = place_spheres(request(2000, 0.05, 1));
+TEST(ParticlePacking, DiametersSpanTheUniformRange) {
+  const Packing p = pack_spheres(request(2000, 0.05, 1));
   EXPECT_NEAR(p.mean_diameter(), 1.0, 0.01);
   double lo = 2, hi = 0;
   for (const auto& s : p.spheres) {
@@ -47,10 +47,10 @@ TEST(Placement, DiametersSpanTheUniformRange) {
   EXPECT_GT(hi, 1.09);
 }
 
-TEST(Placement, ReproducibleBySeed) {
-  const Packing a = place_spheres(request(300, 0.05, 7));
-  const Packing b = place_spheres(request(300, 0.05, 7));
-  const Packing c = place_spheres(request(300, 0.05, 8));
+TEST(ParticlePacking, ReproducibleBySeed) {
+  const Packing a = pack_spheres(request(300, 0.05, 7));
+  const Packing b = pack_spheres(request(300, 0.05, 7));
+  const Packing c = pack_spheres(request(300, 0.05, 8));
   ASSERT_EQ(a.spheres.size(), b.spheres.size());
   EXPECT_EQ(a.box_length, b.box_length);
   for (std::size_t i = 0; i < a.spheres.size(); ++i) {
@@ -60,20 +60,20 @@ TEST(Placement, ReproducibleBySeed) {
   EXPECT_NE(a.spheres[0].x, c.spheres[0].x);
 }
 
-TEST(Placement, TinySystemsAndBadRequests) {
-  const Packing two = place_spheres(request(2, 0.05, 3));
+TEST(ParticlePacking, TinySystemsAndBadRequests) {
+  const Packing two = pack_spheres(request(2, 0.05, 3));
   EXPECT_EQ(two.spheres.size(), 2u);
   EXPECT_GE(smallest_gap(two), 0.0);
-  EXPECT_THROW(place_spheres(request(0, 0.05, 1)), std::invalid_argument);
-  EXPECT_THROW(place_spheres(request(10, 0.5, 1)), std::invalid_argument);
-  PlacementRequest impossible = request(50, 0.3, 1);
+  EXPECT_THROW(pack_spheres(request(0, 0.05, 1)), std::invalid_argument);
+  EXPECT_THROW(pack_spheres(request(10, 0.5, 1)), std::invalid_argument);
+  PackingRequest impossible = request(50, 0.3, 1);
   impossible.max_attempts_per_sphere = 1;
-  EXPECT_THROW(place_spheres(impossible), std::runtime_error);
+  EXPECT_THROW(pack_spheres(impossible), std::runtime_error);
 }
 
-TEST(Placement, DataFileListsEveryAtomWithDensity) {
-  const Packing p = place_spheres(request(20, 0.05, 5));
-  const auto file = std::filesystem::temp_directory_path() / "rheo_placement_test.data";
+TEST(ParticlePacking, DataFileListsEveryAtomWithDensity) {
+  const Packing p = pack_spheres(request(20, 0.05, 5));
+  const auto file = std::filesystem::temp_directory_path() / "rheo_particle_packing_test.data";
   write_lammps_data(file, p, 1.91);
   std::ifstream in(file);
   std::string line;

@@ -1,4 +1,4 @@
-#include "rheo/worker/placement.hpp"
+#include "rheo/worker/particle_packing.hpp"
 
 #include <algorithm>
 #include <cmath>
@@ -12,7 +12,7 @@
 namespace rheo::worker {
 namespace {
 
-/// splitmix64-seeded xoshiro256**: fully specified, so placements are portable.
+/// splitmix64-seeded xoshiro256**: fully specified, so packings are portable.
 class Rng {
  public:
   explicit Rng(std::uint64_t seed) {
@@ -98,13 +98,13 @@ double Packing::mean_diameter() const {
   return sum / static_cast<double>(spheres.size());
 }
 
-Packing place_spheres(const PlacementRequest& request) {
-  if (request.count < 1) throw std::invalid_argument("placement: count must be >= 1");
+Packing pack_spheres(const PackingRequest& request) {
+  if (request.count < 1) throw std::invalid_argument("particle packing: count must be >= 1");
   if (!(request.d_min > 0) || !(request.d_max >= request.d_min)) {
-    throw std::invalid_argument("placement: need 0 < d_min <= d_max");
+    throw std::invalid_argument("particle packing: need 0 < d_min <= d_max");
   }
   if (!(request.volume_fraction > 0) || request.volume_fraction > 0.3) {
-    throw std::invalid_argument("placement: volume fraction must be in (0, 0.3]");
+    throw std::invalid_argument("particle packing: volume fraction must be in (0, 0.3]");
   }
   Rng rng(request.seed);
   Packing packing;
@@ -156,7 +156,7 @@ Packing place_spheres(const PlacementRequest& request) {
       }
     }
     if (!placed) {
-      throw std::runtime_error("placement: could not place sphere " + std::to_string(i + 1) +
+      throw std::runtime_error("particle packing: could not place sphere " + std::to_string(i + 1) +
                                " of " + std::to_string(n) + " after " +
                                std::to_string(request.max_attempts_per_sphere) + " attempts");
     }

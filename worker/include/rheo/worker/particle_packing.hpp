@@ -20,7 +20,7 @@ struct Packing {
   double mean_diameter() const;
 };
 
-struct PlacementRequest {
+struct PackingRequest {
   std::int64_t count = 0;  ///< number of spheres, >= 1
   double d_min = 0.9;      ///< diameters uniform in [d_min, d_max]
   double d_max = 1.1;
@@ -34,7 +34,7 @@ struct PlacementRequest {
 /// convention. Same request -> same packing, bit for bit.
 /// Throws std::invalid_argument for a bad request and std::runtime_error when a sphere cannot
 /// be placed within max_attempts_per_sphere.
-Packing place_spheres(const PlacementRequest& request);
+Packing pack_spheres(const PackingRequest& request);
 
 /// Smallest surface gap (centre distance - (d_i + d_j)/2) over all pairs under minimum image;
 /// O(N^2), for tests and sanity checks of small packings.
