@@ -8,6 +8,12 @@ add_library(rheo_worker_lib STATIC
   src/lammps_input.cpp
   src/run_monitor.cpp
   src/half_step_velocities.cpp
+  src/exit_report.cpp
+  src/lammps_session.cpp
+  src/checkpoint_store.cpp
+  src/run_loop.cpp
+  src/run_checkpoint.cpp
+  src/result_builder.cpp
   src/worker.cpp
 )
 target_include_directories(rheo_worker_lib PUBLIC include)

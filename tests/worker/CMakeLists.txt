@@ -1,6 +1,14 @@
 # Worker tests: pure logic (fast) and end-to-end runs of the real rheosweep-worker with LAMMPS.
-add_executable(worker_unit_tests test_particle_packing.cpp test_series_and_samples.cpp)
+# The worker's internal units (worker/src/*.hpp) are tested beside the public ones.
+add_executable(worker_unit_tests
+  test_particle_packing.cpp
+  test_series_and_samples.cpp
+  test_checkpoint_store.cpp
+  test_exit_report.cpp
+  test_lammps_session.cpp
+  test_result_builder.cpp)
 target_link_libraries(worker_unit_tests PRIVATE rheo_worker_lib GTest::gtest_main rheo_warnings)
+target_include_directories(worker_unit_tests PRIVATE ${PROJECT_SOURCE_DIR}/worker/src)
 gtest_discover_tests(worker_unit_tests DISCOVERY_TIMEOUT 60)
 
 find_program(RHEO_MPIRUN NAMES mpirun mpiexec)

@@ -11,7 +11,6 @@
 #include "rheo/worker/run_monitor.hpp"
 #include "rheo/worker/sample.hpp"
 #include "rheo/worker/series_file.hpp"
-#include "rheo/worker/worker.hpp"
 
 namespace rheo::worker {
 namespace {
@@ -160,27 +159,6 @@ TEST(SeriesFile, ResumeRejectsAByteCountOffALineBoundaryOrDisagreeingWithTheRows
   restore();
   EXPECT_EQ(error_of([&] { SeriesWriter::resume(file, series_header().size() + 1, 0, 0); }), "");
   fs::remove(file);
-}
-
-TEST(RestartFile, MagicStringByteOrderAndChecksum) {
-  const auto file = temp_file("probe.restart");
-  const int one = 1;
-  std::string good("LammpS RestartT", 16);  // NOLINT(bugprone-string-constructor): its '\0' too
-  good.append(reinterpret_cast<const char*>(&one), sizeof one);
-  good += "rest of the file";
-  std::ofstream(file, std::ios::binary) << good;
-  EXPECT_EQ(restart_file_problem(file), "");
-  std::string swapped = good;
-  std::reverse(swapped.begin() + 16, swapped.begin() + 20);
-  std::ofstream(file, std::ios::binary | std::ios::trunc) << swapped;
-  EXPECT_NE(restart_file_problem(file).find("byte order"), std::string::npos);
-  std::ofstream(file, std::ios::binary | std::ios::trunc) << "LammpS Restart";  // too short
-  EXPECT_NE(restart_file_problem(file).find("not a LAMMPS restart file"), std::string::npos);
-  std::ofstream(file, std::ios::binary | std::ios::trunc) << "abc";
-  EXPECT_EQ(file_checksum(file), "e71fa2190541574b");  // FNV-1a 64 of "abc"
-  fs::remove(file);
-  EXPECT_NE(restart_file_problem(file).find("cannot open"), std::string::npos);
-  EXPECT_THROW(file_checksum(file), std::runtime_error);
 }
 
 TEST(SeriesFile, MalformedFilesAreRejectedWithTheLine) {
@@ -463,37 +441,6 @@ TEST(LammpsInput, ProtocolCommandsCarryThePhysicsSettings) {
   const auto resumed = resume_commands(spec, "/x/c.restart");
   EXPECT_NE(std::find(resumed.begin(), resumed.end(), "read_restart \"/x/c.restart\" remap"),
             resumed.end());
-}
-
-TEST(LammpsLog, ErrorLineAndLastCommandAreExtracted) {
-  const auto file = temp_file("log.lammps");
-  {
-    std::ofstream out(file);
-    out << "LAMMPS (29 Sep 2021)\nrun 100\nERROR: Lost atoms: original 300 current 299 "
-           "(src/thermo.cpp:487)\nLast command: run 100 pre no post no\n";
-  }
-  EXPECT_EQ(lammps_error_from_log(file),
-            "ERROR: Lost atoms: original 300 current 299 (src/thermo.cpp:487) | Last command: run "
-            "100 pre no post no");
-  {
-    std::ofstream out(file);
-    out << "all fine\n";
-  }
-  EXPECT_EQ(lammps_error_from_log(file), "");
-  EXPECT_EQ(lammps_error_from_log(temp_file("missing")), "");
-  fs::remove(file);
-}
-
-TEST(AtomicWrite, ReplacesTheFileWholeAndLeavesNoTemporary) {
-  const auto file = temp_file("atomic.json");
-  write_file_atomically(file, "{\"a\":1}\n");
-  write_file_atomically(file, "{\"a\":2}\n");
-  std::ifstream in(file);
-  std::stringstream text;
-  text << in.rdbuf();
-  EXPECT_EQ(text.str(), "{\"a\":2}\n");
-  EXPECT_FALSE(fs::exists(file.string() + ".tmp"));
-  fs::remove(file);
 }
 
 }  // namespace

@@ -73,9 +73,9 @@ std::vector<std::string> resume_commands(const JobSpec& spec,
   // at the next reneighboring; without this read_restart refuses such a box ("Triclinic box
   // skew is too large"). fix nph's flip restores a small tilt at once.
   c.emplace_back("box tilt large");
-  // The worker's checkpoints are written between neighbor-list rebuilds (worker.cpp,
-  // kCheckpointStepVariable), so an atom may lie just outside the periodic box: `remap` wraps
-  // it back in (with its image flag) instead of losing it.
+  // The worker's checkpoints are written between neighbor-list rebuilds (run_loop.cpp,
+  // Run::start_capture_and_checkpoint_schedule), so an atom may lie just outside the periodic
+  // box: `remap` wraps it back in (with its image flag) instead of losing it.
   c.push_back("read_restart " + lammps_quote(restart_file) + " remap");
   auto rest = protocol_commands(spec);
   c.insert(c.end(), rest.begin(), rest.end());

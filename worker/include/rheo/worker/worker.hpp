@@ -40,24 +40,4 @@ bool launched_under_mpi();
 /// MPI_COMM_WORLD; otherwise it runs serially (lammps_open_no_mpi).
 int run_worker(const WorkerOptions& options, bool use_mpi);
 
-/// Writes TEXT to FILE atomically (FILE.tmp, then rename). Throws std::runtime_error.
-void write_file_atomically(const std::filesystem::path& file, const std::string& text);
-
-/// While LAMMPS runs, turns its log's last error into an `error` event (kind "lammps"; kind
-/// "checkpoint" naming the restart file while LAMMPS reads one) on stdout, once; a no-op otherwise.
-/// Called by the atexit handler and the MPI_Abort interposer.
-void report_exit_inside_lammps();
-
-/// Why RESTART is not a LAMMPS restart file this machine can read, or "" when its first bytes are
-/// LAMMPS's magic string and native byte-order flag. Reads 20 bytes: a cheap check that keeps
-/// garbage away from read_restart.
-std::string restart_file_problem(const std::filesystem::path& restart);
-
-/// FNV-1a (64 bit) of FILE's bytes as 16 hex digits. Throws std::runtime_error if unreadable.
-std::string file_checksum(const std::filesystem::path& file);
-
-/// The error message in a LAMMPS log: the last "ERROR..." line and the "Last command: ..." line
-/// after it, joined with " | "; empty when the log has no ERROR line.
-std::string lammps_error_from_log(const std::filesystem::path& log_file);
-
 }  // namespace rheo::worker
