@@ -1,13 +1,12 @@
 #include "rheo/worker/half_step_velocities.hpp"
 
-#include <fcntl.h>
-#include <unistd.h>
-
 #include <cmath>
-#include <cstdio>
 #include <cstring>
 #include <fstream>
 #include <stdexcept>
+#include <string>
+
+#include "rheo/util/atomic_file.hpp"
 
 namespace rheo::worker {
 namespace fs = std::filesystem;
@@ -23,24 +22,15 @@ constexpr std::size_t kHeaderBytes = sizeof kHalfStepMagic + 2 * sizeof(std::int
 }  // namespace
 
 void write_half_step_file(const fs::path& file, const HalfStepVelocities& v) {
-  const fs::path tmp = file.string() + ".tmp";
-  std::FILE* out = std::fopen(tmp.c_str(), "wb");
-  if (out == nullptr) fail(tmp, std::string("cannot open for writing: ") + std::strerror(errno));
   const std::int64_t atoms = v.atoms();
-  bool ok = std::fwrite(kHalfStepMagic, 1, sizeof kHalfStepMagic, out) == sizeof kHalfStepMagic &&
-            std::fwrite(&v.step, sizeof v.step, 1, out) == 1 &&
-            std::fwrite(&atoms, sizeof atoms, 1, out) == 1 &&
-            std::fwrite(v.by_atom_id.data(), sizeof(double), v.by_atom_id.size(), out) ==
-                v.by_atom_id.size();
-  ok = std::fflush(out) == 0 && ok;
-  const int saved_errno = errno;
-  ok = ::fsync(::fileno(out)) == 0 && ok;
-  if (std::fclose(out) != 0 || !ok) {
-    fail(tmp, std::string("write failed: ") + std::strerror(saved_errno));
-  }
-  std::error_code ec;
-  fs::rename(tmp, file, ec);
-  if (ec) fail(file, "cannot rename into place: " + ec.message());
+  std::string bytes;
+  bytes.reserve(kHeaderBytes + sizeof(double) * v.by_atom_id.size());
+  bytes.append(kHalfStepMagic, sizeof kHalfStepMagic);
+  bytes.append(reinterpret_cast<const char*>(&v.step), sizeof v.step);
+  bytes.append(reinterpret_cast<const char*>(&atoms), sizeof atoms);
+  bytes.append(reinterpret_cast<const char*>(v.by_atom_id.data()),
+               sizeof(double) * v.by_atom_id.size());
+  util::write_file_atomically(file, bytes);
 }
 
 HalfStepVelocities read_half_step_file(const fs::path& file, std::int64_t expected_atoms,

@@ -42,15 +42,14 @@ void Run::checkpoint(const std::string& reason, bool written_by_lammps) {
   comm_.barrier();
   if (comm_.rank == 0) {
     std::error_code ec;
-    if (written_by_lammps) {
-      try {
-        util::fsync_file(restart);
-      } catch (const std::exception& e) {
-        throw WorkerError("io", e.what());
-      }
-    } else {
+    if (!written_by_lammps) {
       fs::rename(tmp, restart, ec);
       if (ec) throw WorkerError("io", restart.string() + ": cannot rename: " + ec.message());
+    }
+    try {
+      util::fsync_file(restart);  // durable before checkpoint.json names it
+    } catch (const std::exception& e) {
+      throw WorkerError("io", e.what());
     }
     state_.step = step;
     state_.series_rows = series_->rows();

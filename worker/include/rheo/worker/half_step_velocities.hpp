@@ -24,7 +24,8 @@ struct HalfStepVelocities {
   std::int64_t atoms() const { return static_cast<std::int64_t>(by_atom_id.size() / 3); }
 };
 
-/// Writes V to FILE durably (FILE.tmp, fsync, rename). Throws std::runtime_error naming FILE.
+/// Writes V to FILE atomically and durably (rheo/util/atomic_file.hpp). Throws
+/// std::runtime_error (std::system_error) naming FILE.
 void write_half_step_file(const std::filesystem::path& file, const HalfStepVelocities& v);
 
 /// Reads FILE. Throws std::runtime_error naming FILE and what is wrong (missing, not this
