@@ -9,10 +9,11 @@ Backend make_backend(const RunOptions& options, const Campaign& campaign, int co
   Backend b;
   if (options.backend == kLocalExecutorName) {
     b.executor = std::make_unique<LocalExecutor>(cores);
+    b.retry_settings = campaign.settings.local;
   } else if (options.backend == "slurm") {
-    b.settings = campaign.settings.slurm;
-    if (options.cores > 0) b.settings->max_queued_cores = options.cores;
-    b.executor = make_slurm_executor(*b.settings);
+    SlurmSettings settings = campaign.settings.slurm;
+    if (options.cores > 0) settings.max_queued_cores = options.cores;
+    b.executor = make_slurm_executor(settings);
   } else {
     throw RunError("unknown backend '" + options.backend + "' (expected local or slurm)");
   }

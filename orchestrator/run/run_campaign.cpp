@@ -92,19 +92,20 @@ int run_campaign(const RunOptions& options) {
                campaign.name, campaign.jobs.size(), finished_before, runnable.size(), capacity,
                capacity == 1 ? "" : "s", options.backend, options.db.string());
 
-  const RunControls controls =
-      run_controls(options, backend.slurm() ? LocalSettings{} : campaign.settings.local);
+  const ExecutorCapabilities can = backend.executor->capabilities();
+  const RunControls controls = run_controls(options, backend.retry_settings);
   SchedulerOptions sched;
   sched.worker_command = options.worker_command;
   sched.max_attempts = controls.max_attempts;
   sched.timeout = controls.timeout;
   sched.kill_grace = options.kill_grace;
   sched.backoff_initial = controls.backoff_initial;
-  sched.enforce_timeout = !backend.slurm();  // it would count queue time
-  if (backend.slurm() && options.timeout) {
+  sched.enforce_timeout = !can.enforces_time_limit;
+  if (can.enforces_time_limit && options.timeout) {
     spdlog::warn(
-        "--timeout is not used with --backend slurm: each size class's time_limit "
-        "applies (docs/slurm.md)");
+        "--timeout is not used with --backend {}: it applies its own time limits (for Slurm, "
+        "each size class's time_limit: docs/slurm.md)",
+        options.backend);
   }
 
   std::unordered_map<std::string, JobRow> rows;
@@ -147,15 +148,12 @@ int run_campaign(const RunOptions& options) {
       return std::nullopt;
     }
     const int ranks = std::max(1, r.mpi_ranks);
-    int job_cores = ranks;
-    if (backend.settings && !backend.settings->size_classes.empty()) {
-      job_cores = std::max(1, backend.settings->size_class_for(r.N).cores);
-    }
+    const int job_cores = backend.executor->cores_for(r.N, ranks);
     ScheduledJob job{r.job_id, dir, job_cores, r.cost, r.has_checkpoint, {}};
     job.N = r.N;
     job.ranks = ranks;
     job.checkpoint_step = r.last_checkpoint_step;
-    if (!backend.slurm() && ranks > 1) job.launcher = mpi_launcher(options, ranks);
+    if (!can.launches_mpi_ranks && ranks > 1) job.launcher = mpi_launcher(options, ranks);
     return job;
   };
   std::set<std::string> scheduled;

@@ -66,6 +66,15 @@ int SlurmExecutor::capacity() const {
   return impl_->capacity_cores;
 }
 
+ExecutorCapabilities SlurmExecutor::capabilities() const {
+  return {.enforces_time_limit = true, .launches_mpi_ranks = true};
+}
+
+int SlurmExecutor::cores_for(std::int64_t N, int ranks) const {
+  if (impl_->settings.size_classes.empty()) return std::max(1, ranks);
+  return std::max(1, impl_->settings.size_class_for(N).cores);
+}
+
 LaunchId SlurmExecutor::launch(const LaunchRequest& request) {
   auto& impl = *impl_;
   if (request.argv.empty())

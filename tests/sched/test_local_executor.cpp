@@ -79,6 +79,15 @@ bool alive(pid_t pid) {
 
 }  // namespace
 
+TEST(LocalExecutor, NeedsTheSchedulerToTimeJobsAndMpirunToStartRanks) {
+  const LocalExecutor executor(2);
+  EXPECT_FALSE(executor.capabilities().enforces_time_limit);
+  EXPECT_FALSE(executor.capabilities().launches_mpi_ranks);
+  EXPECT_EQ(executor.cores_for(1000, 1), 1);
+  EXPECT_EQ(executor.cores_for(1000, 0), 1);
+  EXPECT_EQ(executor.cores_for(100000, 4), 4);
+}
+
 TEST(LocalExecutor, ReadsStdoutLinesKeepsStderrAndReportsExitCode) {
   TempDir dir;
   LocalExecutor ex(2);

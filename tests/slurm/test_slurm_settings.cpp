@@ -140,5 +140,24 @@ TEST(SlurmStates, RetryPolicyPerState) {
   EXPECT_TRUE(is_terminal_slurm_state("OUT_OF_MEMORY"));
 }
 
+TEST(SlurmCapabilities, TheClusterTimesJobsStartsRanksAndSizesTheirAllocations) {
+  SlurmSettings settings;
+  settings.max_queued_cores = 8;  // no sinfo needed
+  const SlurmExecutor plain(settings);
+  EXPECT_TRUE(plain.capabilities().enforces_time_limit);
+  EXPECT_TRUE(plain.capabilities().launches_mpi_ranks);
+  EXPECT_EQ(plain.cores_for(100000, 1), 1);
+  EXPECT_EQ(plain.cores_for(100000, 4), 4);
+
+  settings.size_classes = {{.max_N = 20000, .time_limit = "10", .cores = 2, .mpi_ranks = 1},
+                           {.max_N = 1000, .time_limit = "10", .cores = 1, .mpi_ranks = 1},
+                           {.max_N = 100000, .time_limit = "60", .cores = 8, .mpi_ranks = 8}};
+  const SlurmExecutor classed(settings);
+  EXPECT_EQ(classed.cores_for(1000, 1), 1);
+  EXPECT_EQ(classed.cores_for(1001, 1), 2);
+  EXPECT_EQ(classed.cores_for(50000, 1), 8);   // the class's allocation, whatever JOB.json asks
+  EXPECT_EQ(classed.cores_for(500000, 1), 8);  // above every class: the last one
+}
+
 }  // namespace
 }  // namespace rheo

@@ -84,11 +84,30 @@ struct Reattachment {
   std::string description;  ///< when attached, for the log: e.g. "Slurm job 1234"
 };
 
+/// What an executor does by itself, so that the runner asks instead of branching on which
+/// executor it has. The defaults describe processes started on this machine.
+struct ExecutorCapabilities {
+  /// It applies a wall-clock limit of its own to every job (Slurm's time_limit, which starts
+  /// when the job does): the scheduler then times no job (it would count queue time), and
+  /// `run --timeout` is not used.
+  bool enforces_time_limit = false;
+  /// It starts a multi-rank job's ranks itself (srun inside the allocation): the job needs no
+  /// MPI launcher in front of the worker.
+  bool launches_mpi_ranks = false;
+};
+
 class Executor {
  public:
   virtual ~Executor() = default;
   /// Total cores available for jobs.
   virtual int capacity() const = 0;
+  virtual ExecutorCapabilities capabilities() const { return {}; }
+  /// The cores a job of N particles asking for RANKS MPI ranks occupies under this executor
+  /// (LaunchRequest::cores). The default: one per rank.
+  virtual int cores_for(std::int64_t N, int ranks) const {
+    (void)N;
+    return ranks > 1 ? ranks : 1;
+  }
   /// Starts a worker. Throws std::runtime_error if it cannot even be launched.
   virtual LaunchId launch(const LaunchRequest& request) = 0;
   /// Events since the last call, waiting at most TIMEOUT for the first one.

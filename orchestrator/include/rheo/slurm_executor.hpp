@@ -52,6 +52,11 @@ class SlurmExecutor : public Executor {
   SlurmExecutor& operator=(const SlurmExecutor&) = delete;
 
   int capacity() const override;
+  /// Slurm applies each size class's time_limit and srun starts the ranks.
+  ExecutorCapabilities capabilities() const override;
+  /// The size class's cores for N (SlurmSettings::size_class_for); without size classes, one
+  /// per rank.
+  int cores_for(std::int64_t N, int ranks) const override;
   /// Prepares the job directory (moves a previous attempt's slurm.* files to slurm-previous/,
   /// writes slurm-job.sh). Unpacked jobs are submitted at once (sbatch; throws
   /// std::runtime_error with sbatch's message); packed ones at the next poll(), as one array
