@@ -9,6 +9,7 @@ target_link_libraries(rheo_core
 add_subdirectory(campaign)
 add_subdirectory(store)
 add_subdirectory(sched)
+add_subdirectory(placement)
 add_subdirectory(run)
 add_subdirectory(local)
 add_subdirectory(slurm)

@@ -16,7 +16,7 @@ if [[ ! -f "$build/CMakeCache.txt" ]]; then
 elif ! grep -q '^RHEO_WERROR:BOOL=ON' "$build/CMakeCache.txt"; then
   cmake -S "$root" -B "$build" -DRHEO_WERROR=ON >&2
 fi
-targets=(common_tests worker_unit_tests campaign_tests store_tests sched_tests
+targets=(common_tests worker_unit_tests campaign_tests placement_tests store_tests sched_tests
          local_executor_tests run_tests analysis_tests cli_tests hostile_tests
          batch_script_tests report_browser_tests)
 cmake --build "$build" -j "$(nproc)" --target "${targets[@]}" >&2

@@ -12,7 +12,6 @@ target_sources(rheo_core PRIVATE
   schema_issues.cpp
   identity.cpp
   plan_summary.cpp
-  placement.cpp
 )
 # A custom command's output only gets a build rule for targets of the directory that declares
 # it, so the embedded schema is compiled by an object library here and linked into rheo_core.

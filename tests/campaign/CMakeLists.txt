@@ -9,7 +9,6 @@ add_executable(campaign_tests
   test_campaign_expansion.cpp
   test_campaign_identity.cpp
   test_shipped_campaigns.cpp
-  test_placement.cpp
 )
 target_link_libraries(campaign_tests PRIVATE rheo_core GTest::gtest_main rheo_warnings)
 # The internal headers of orchestrator/campaign, for the tests of its parts.
