@@ -16,6 +16,8 @@ add_library(rheo_common STATIC
   src/util/substitute.cpp
   src/util/json_splice.cpp
   src/util/encode.cpp
+  src/util/processes.cpp
+  src/util/utc_time.cpp
   src/steady_estimator.cpp
   src/disturbance.cpp
   src/run_analysis.cpp

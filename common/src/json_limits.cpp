@@ -4,37 +4,19 @@ namespace rheo {
 
 std::optional<std::size_t> json_depth_exceeded_at(std::string_view text, int max_depth) {
   int depth = 0;
-  bool in_string = false;
-  bool escaped = false;
-  for (std::size_t i = 0; i < text.size(); ++i) {
-    const char c = text[i];
-    if (in_string) {
-      if (escaped) {
-        escaped = false;
-      } else if (c == '\\') {
-        escaped = true;
-      } else if (c == '"') {
-        in_string = false;
-      }
-      continue;
-    }
-    switch (c) {
-      case '"':
-        in_string = true;
-        break;
+  return find_outside_json_strings(text, [&](std::size_t i) {
+    switch (text[i]) {
       case '[':
       case '{':
-        if (++depth > max_depth) return i;
-        break;
+        return ++depth > max_depth;
       case ']':
       case '}':
         if (depth > 0) --depth;
-        break;
+        return false;
       default:
-        break;
+        return false;
     }
-  }
-  return std::nullopt;
+  });
 }
 
 std::string json_depth_message(int max_depth) {

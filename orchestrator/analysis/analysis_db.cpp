@@ -2,9 +2,7 @@
 // its storage in the analysis_* tables (db/migrations/004_fits.sql).
 #include "rheo/analysis_db.hpp"
 
-#include <chrono>
 #include <cmath>
-#include <ctime>
 #include <limits>
 
 #include "cell_text.hpp"
@@ -108,20 +106,6 @@ std::string sql_quote(const std::string& text) {
     if (c == '\'') out += '\'';
   }
   return out + "'";
-}
-
-std::string utc_now() {
-  const auto now = std::chrono::system_clock::now();
-  const std::time_t t = std::chrono::system_clock::to_time_t(now);
-  const auto ms =
-      std::chrono::duration_cast<std::chrono::milliseconds>(now.time_since_epoch()).count() % 1000;
-  std::tm tm{};
-  gmtime_r(&t, &tm);
-  char buf[40];
-  std::strftime(buf, sizeof buf, "%Y-%m-%dT%H:%M:%S", &tm);
-  char out[48];
-  std::snprintf(out, sizeof out, "%s.%03dZ", buf, static_cast<int>(ms));
-  return out;
 }
 
 std::vector<std::string> campaign_names(const Store& store) {

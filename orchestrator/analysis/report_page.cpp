@@ -6,6 +6,7 @@
 
 #include "cell_text.hpp"
 #include "rheo/util/encode.hpp"
+#include "rheo/util/utc_time.hpp"
 #include "rheo/version.hpp"
 
 namespace rheo::analysis_detail {
@@ -44,7 +45,7 @@ std::string report_page(const ReportData& data, const ReportOptions& options,
   h << "<table class=\"meta\">\n"
     << "<tr><th>database</th><td>" << util::html_escape(fs::absolute(options.db).string())
     << "</td></tr>\n"
-    << "<tr><th>generated</th><td>" << utc_now() << " by rheosweep " << rheosweep_version()
+    << "<tr><th>generated</th><td>" << util::utc_now_ms() << " by rheosweep " << rheosweep_version()
     << "</td></tr>\n"
     << "<tr><th>analysis version</th><td id=\"analysis-version\">" << version_text << "</td></tr>\n"
     << "<tr><th>jobs</th><td>" << data.runs.size() << " jobs: " << count_text

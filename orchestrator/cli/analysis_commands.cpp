@@ -11,6 +11,7 @@
 #include "rheo/report.hpp"
 #include "rheo/store.hpp"
 #include "rheo/util/encode.hpp"
+#include "rheo/util/utc_time.hpp"
 
 namespace rheo::cli {
 namespace {
@@ -114,7 +115,7 @@ int cmd_fit(const std::filesystem::path& db, const FitCommandOptions& options) {
   }
   if (store_fits) {
     auto store = Store::open(db, Store::Mode::read_write);
-    const std::string now = utc_now();
+    const std::string now = util::utc_now_ms();
     for (const auto& a : results) store_analysis(*store, a, now);
     if (format == Format::table)
       std::cerr << "stored in " << db.string()

@@ -1,21 +1,11 @@
 #include "job_text.hpp"
 
 #include <cstdio>
-#include <ctime>
 #include <fstream>
 
 namespace rheo::run_detail {
 namespace fs = std::filesystem;
 using nlohmann::json;
-
-std::string utc_now() {
-  std::time_t t = std::time(nullptr);
-  std::tm tm{};
-  gmtime_r(&t, &tm);
-  char buf[32];
-  std::strftime(buf, sizeof buf, "%Y-%m-%dT%H:%M:%SZ", &tm);
-  return buf;
-}
 
 void append_line(const fs::path& file, const std::string& line) {
   std::ofstream out(file, std::ios::app);

@@ -9,8 +9,6 @@
 
 namespace rheo::run_detail {
 
-/// "2026-01-05T10:00:01Z" (UTC, seconds).
-std::string utc_now();
 /// Appends LINE and a newline to FILE (created if absent); a failure is ignored (logs only).
 void append_line(const std::filesystem::path& file, const std::string& line);
 /// "P=0.0001 N=300 mu_ext=0.2 r=0".

@@ -13,6 +13,7 @@
 #include "rheo/result_event.hpp"
 #include "rheo/util/atomic_file.hpp"
 #include "rheo/util/encode.hpp"
+#include "rheo/util/utc_time.hpp"
 
 namespace rheo::run_detail {
 namespace fs = std::filesystem;
@@ -57,8 +58,8 @@ void StoreSink::begin(const ScheduledJob& job, int attempt, bool resume,
   std::error_code ec;
   fs::remove(job.job_dir / "result.json", ec);  // a result.json present later is this attempt's
   append_line(job.job_dir / "worker.stderr", "--- rheosweep: attempt " + std::to_string(attempt) +
-                                                 (resume ? " (resume)" : "") + " at " + utc_now() +
-                                                 " ---");
+                                                 (resume ? " (resume)" : "") + " at " +
+                                                 util::utc_now() + " ---");
   attempt_ids_[job.job_id] = started ? store_.begin_attempt(job.job_id, executor_, started->host,
                                                             started->pid, started->external_id)
                                      : store_.begin_attempt(job.job_id, executor_, "", 0, "");
@@ -122,7 +123,7 @@ void StoreSink::on_garbage(const ScheduledJob& job, const std::string& line,
   // run; a worker printing without end cannot fill the disk.
   std::size_t& logged = garbage_bytes_[job.job_id];
   if (logged < kMaxGarbageLogBytes) {
-    std::string entry = utc_now() + " " + why + ": ";
+    std::string entry = util::utc_now() + " " + why + ": ";
     if (line.size() > kMaxGarbageLineBytes) {
       entry += line.substr(0, kMaxGarbageLineBytes) + "... (" + std::to_string(line.size()) +
                " bytes, the rest not logged)";
@@ -131,7 +132,7 @@ void StoreSink::on_garbage(const ScheduledJob& job, const std::string& line,
     }
     logged += entry.size() + 1;
     if (logged >= kMaxGarbageLogBytes) {
-      entry += "\n" + utc_now() + " rheosweep: " + std::to_string(kMaxGarbageLogBytes) +
+      entry += "\n" + util::utc_now() + " rheosweep: " + std::to_string(kMaxGarbageLogBytes) +
                " bytes logged for this job in this run; further lines that are not events are "
                "dropped";
     }

@@ -11,6 +11,7 @@
 #include <thread>
 
 #include "rheo/util/atomic_file.hpp"
+#include "rheo/util/processes.hpp"
 #include "slurm_impl.hpp"
 
 namespace rheo {
@@ -29,17 +30,9 @@ constexpr auto kOrphanSbatchWait = std::chrono::seconds(120);
 /// makes it retry for minutes). Only this host's processes are seen.
 bool sbatch_still_submitting(const std::string& name) {
   const std::string wanted = "#SBATCH --job-name=" + name + "\n";
-  std::error_code error;
-  for (const auto& entry : fs::directory_iterator("/proc", error)) {
-    const std::string pid = entry.path().filename().string();
-    if (pid.empty() ||
-        !std::all_of(pid.begin(), pid.end(), [](unsigned char c) { return std::isdigit(c) != 0; }))
-      continue;
-    struct stat owner {};
-    if (::stat(entry.path().c_str(), &owner) != 0 || owner.st_uid != ::getuid()) continue;
-    std::ifstream in(entry.path() / "cmdline", std::ios::binary);
-    std::vector<std::string> argv;
-    for (std::string arg; std::getline(in, arg, '\0');) argv.push_back(arg);
+  for (const pid_t pid : util::list_processes()) {
+    if (util::process_owner(pid) != ::getuid()) continue;
+    const std::vector<std::string> argv = util::process_argv(pid);
     if (std::find(argv.begin(), argv.end(), "--parsable") == argv.end()) continue;
     for (const auto& arg : argv) {
       if (arg.size() < 4 || arg.compare(arg.size() - 3, 3, ".sh") != 0) continue;

@@ -21,6 +21,32 @@ inline constexpr int kMaxJsonDepth = 64;
 std::optional<std::size_t> json_depth_exceeded_at(std::string_view text,
                                                   int max_depth = kMaxJsonDepth);
 
+/// The first byte offset of TEXT, outside JSON string literals, for which AT(offset) is true;
+/// nullopt if none. A string literal (its quotes and its escapes included) is skipped whole, so
+/// AT never sees a byte inside one. Linear in TEXT, no allocation, no syntax check.
+template <class Predicate>
+std::optional<std::size_t> find_outside_json_strings(std::string_view text, Predicate at) {
+  bool in_string = false;
+  bool escaped = false;
+  for (std::size_t i = 0; i < text.size(); ++i) {
+    const char c = text[i];
+    if (in_string) {
+      if (escaped) {
+        escaped = false;
+      } else if (c == '\\') {
+        escaped = true;
+      } else if (c == '"') {
+        in_string = false;
+      }
+    } else if (c == '"') {
+      in_string = true;
+    } else if (at(i)) {
+      return i;
+    }
+  }
+  return std::nullopt;
+}
+
 /// "nested deeper than 64 levels of arrays/objects" (the message of every depth refusal).
 std::string json_depth_message(int max_depth = kMaxJsonDepth);
 

@@ -61,9 +61,6 @@ CampaignAnalysis analyse_campaign(const Store& store, const std::string& campaig
 /// FITTED_AT: ISO-8601 UTC time stamp stored with every row.
 void store_analysis(Store& store, const CampaignAnalysis& analysis, const std::string& fitted_at);
 
-/// The current time as ISO-8601 UTC with milliseconds (2026-12-13T09:41:27.123Z).
-std::string utc_now();
-
 /// SQL string literal ('...' with quotes doubled).
 std::string sql_quote(const std::string& text);
 
