@@ -39,29 +39,11 @@ std::size_t number_token_offset(const std::string& text, const std::string& toke
     return std::isdigit(static_cast<unsigned char>(c)) != 0 || c == '-' || c == '+' || c == '.' ||
            c == 'e' || c == 'E';
   };
-  bool in_string = false, escaped = false;
-  for (std::size_t i = 0; i < text.size(); ++i) {
-    const char c = text[i];
-    if (in_string) {
-      if (escaped) {
-        escaped = false;
-      } else if (c == '\\') {
-        escaped = true;
-      } else if (c == '"') {
-        in_string = false;
-      }
-      continue;
-    }
-    if (c == '"') {
-      in_string = true;
-      continue;
-    }
-    if ((i == 0 || !is_number_char(text[i - 1])) && text.compare(i, token.size(), token) == 0 &&
-        (i + token.size() == text.size() || !is_number_char(text[i + token.size()]))) {
-      return i;
-    }
-  }
-  return 0;
+  const auto found = find_outside_json_strings(text, [&](std::size_t i) {
+    return (i == 0 || !is_number_char(text[i - 1])) && text.compare(i, token.size(), token) == 0 &&
+           (i + token.size() == text.size() || !is_number_char(text[i + token.size()]));
+  });
+  return found.value_or(0);
 }
 
 // Finds keys named twice in one object: the parser keeps the last value silently, which would
