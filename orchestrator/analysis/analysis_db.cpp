@@ -16,14 +16,6 @@ namespace {
 using nlohmann::json;
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 
-double num(const json& cell) {
-  return cell.is_number() ? cell.get<double>() : kNaN;
-}
-
-int int_of(const json& cell) {
-  return cell.is_number() ? static_cast<int>(cell.get<double>()) : 0;
-}
-
 json cell(double v) {
   return std::isfinite(v) ? json(v) : json(nullptr);
 }
@@ -101,15 +93,6 @@ void add_agreement(std::vector<ParameterAgreement>& out, const std::string& vari
 
 }  // namespace
 
-std::string sql_quote(const std::string& text) {
-  std::string out = "'";
-  for (char c : text) {
-    out += c;
-    if (c == '\'') out += '\'';
-  }
-  return out + "'";
-}
-
 std::string utc_now() {
   const auto now = std::chrono::system_clock::now();
   const std::time_t t = std::chrono::system_clock::to_time_t(now);
@@ -124,51 +107,37 @@ std::string utc_now() {
   return out;
 }
 
-std::vector<std::string> campaign_names(const Store& store) {
-  std::vector<std::string> names;
-  for (const auto& row : store.query("SELECT name FROM campaigns ORDER BY campaign_id").rows)
-    if (row[0].is_string()) names.push_back(row[0].get<std::string>());
-  return names;
-}
-
 CampaignAnalysis analyse_campaign(const Store& store, const std::string& campaign,
                                   const AnalysisOptions& options) {
   CampaignAnalysis a;
   a.campaign = campaign;
   a.options = options;
-  const std::string icol = i_column(options.convention);
-  const std::string where = " WHERE campaign = " + sql_quote(campaign);
-  const auto rows =
-      store.query("SELECT P, N, mu_ext, \"" + icol + "\", \"" + icol +
-                  "_err\", mu, mu_err, phi, phi_err, usable, I, I_paper, Z, Z_err, N1_P, "
-                  "N1_P_err, N0_P, N0_P_err, n_realizations, n_done, n_arrested, "
-                  "n_not_simple_shear, n_failed FROM points" +
-                  where + " ORDER BY P, N, mu_ext");
-  for (const auto& r : rows.rows) {
+  const IConvention convention = options.convention;
+  for (const RheologyPointRow& r : store.rheology_points(campaign)) {
     PointRow p;
-    p.fit.P = num(r[0]);
-    p.fit.N = r[1].is_number() ? r[1].get<long long>() : 0;
-    p.fit.mu_ext = num(r[2]);
-    p.fit.I = num(r[3]);
-    p.fit.I_err = num(r[4]);
-    p.fit.mu = num(r[5]);
-    p.fit.mu_err = num(r[6]);
-    p.fit.phi = num(r[7]);
-    p.fit.phi_err = num(r[8]);
-    p.fit.usable = r[9].is_number() && r[9].get<double>() != 0;
-    p.I_standard = num(r[10]);
-    p.I_paper = num(r[11]);
-    p.Z = num(r[12]);
-    p.Z_err = num(r[13]);
-    p.N1_P = num(r[14]);
-    p.N1_P_err = num(r[15]);
-    p.N0_P = num(r[16]);
-    p.N0_P_err = num(r[17]);
-    p.n_realizations = int_of(r[18]);
-    p.n_done = int_of(r[19]);
-    p.n_arrested = int_of(r[20]);
-    p.n_not_simple_shear = int_of(r[21]);
-    p.n_failed = int_of(r[22]);
+    p.fit.P = r.P;
+    p.fit.N = r.N;
+    p.fit.mu_ext = r.mu_ext;
+    p.fit.I = in_convention(convention, r.I, r.I_paper);
+    p.fit.I_err = in_convention(convention, r.I_err, r.I_paper_err);
+    p.fit.mu = r.mu.value_or(kNaN);
+    p.fit.mu_err = r.mu_err.value_or(kNaN);
+    p.fit.phi = r.phi.value_or(kNaN);
+    p.fit.phi_err = r.phi_err.value_or(kNaN);
+    p.fit.usable = r.usable;
+    p.I_standard = r.I.value_or(kNaN);
+    p.I_paper = r.I_paper.value_or(kNaN);
+    p.Z = r.Z.value_or(kNaN);
+    p.Z_err = r.Z_err.value_or(kNaN);
+    p.N1_P = r.N1_P.value_or(kNaN);
+    p.N1_P_err = r.N1_P_err.value_or(kNaN);
+    p.N0_P = r.N0_P.value_or(kNaN);
+    p.N0_P_err = r.N0_P_err.value_or(kNaN);
+    p.n_realizations = r.n_realizations;
+    p.n_done = r.n_done;
+    p.n_arrested = r.n_arrested;
+    p.n_not_simple_shear = r.n_not_simple_shear;
+    p.n_failed = r.n_failed;
     a.points.push_back(p);
   }
   std::vector<RheologyPoint> fit_points;
@@ -187,26 +156,19 @@ CampaignAnalysis analyse_campaign(const Store& store, const std::string& campaig
 
   // Variances: mean over each point's done realizations of the runs' X_var.
   const auto& table = paper_scaling_exponents();
-  std::string select = "SELECT p.P, p.N, p.mu_ext, p.usable, p.\"" + icol + "\"";
-  for (const auto& e : table) select += ", avg(r.\"" + e.property + "_var\")";
-  select +=
-      " FROM points p JOIN runs r ON r.P = p.P AND r.N = p.N AND r.mu_ext = p.mu_ext AND "
-      "r.status = 'done' AND r.kind = 'shear' AND r.job_id IN (SELECT cj.job_id FROM "
-      "campaign_jobs cj JOIN campaigns c USING (campaign_id) WHERE c.name = p.campaign AND "
-      "cj.in_campaign = 1) "  // not runs.campaign: one campaign per job (the newest)
-      "WHERE p.campaign = " +
-      sql_quote(campaign) +
-      " GROUP BY p.state_index, p.P, p.N, p.mu_ext ORDER BY p.P, p.N, p.mu_ext";
-  const auto var_rows = store.query(select);
+  std::vector<std::string> properties;
+  properties.reserve(table.size());
+  for (const auto& e : table) properties.push_back(e.property);
+  const auto variances = store.point_variances(campaign, properties);
   for (std::size_t k = 0; k < table.size(); ++k) {
     auto& pts = a.fluctuation_points[table[k].property];
-    for (const auto& r : var_rows.rows) {
+    for (const PointVarianceRow& r : variances) {
       FluctuationPoint fp;
-      fp.P = num(r[0]);
-      fp.N = r[1].is_number() ? r[1].get<long long>() : 0;
-      fp.usable = r[3].is_number() && r[3].get<double>() != 0;
-      fp.I = num(r[4]);
-      fp.delta = num(r[5 + k]);
+      fp.P = r.P;
+      fp.N = r.N;
+      fp.usable = r.usable;
+      fp.I = in_convention(convention, r.I, r.I_paper);
+      fp.delta = r.mean_variance[k].value_or(kNaN);
       if (std::isfinite(fp.delta)) pts.push_back(fp);
     }
     for (auto& f : fit_fluctuation(pts, table[k], options.fluctuations))
@@ -214,21 +176,17 @@ CampaignAnalysis analyse_campaign(const Store& store, const std::string& campaig
   }
 
   // The jamming reference and Z - Z_J against P^-1/2 I (I in the analysis convention).
-  for (const auto& r : store
-                           .query("SELECT P, N, n_realizations, n_jammed, n_failed, Z_J, Z_J_err, "
-                                  "phi_J, phi_J_err FROM jamming" +
-                                  where + " ORDER BY P, N")
-                           .rows) {
+  for (const JammingRow& r : store.jamming_rows(campaign)) {
     JammingReference j;
-    j.P = num(r[0]);
-    j.N = r[1].is_number() ? r[1].get<long long>() : 0;
-    j.n_realizations = int_of(r[2]);
-    j.n_jammed = int_of(r[3]);
-    j.n_failed = int_of(r[4]);
-    j.Z_J = num(r[5]);
-    j.Z_J_err = num(r[6]);
-    j.phi_J = num(r[7]);
-    j.phi_J_err = num(r[8]);
+    j.P = r.P;
+    j.N = r.N;
+    j.n_realizations = r.n_realizations;
+    j.n_jammed = r.n_jammed;
+    j.n_failed = r.n_failed;
+    j.Z_J = r.Z_J.value_or(kNaN);
+    j.Z_J_err = r.Z_J_err.value_or(kNaN);
+    j.phi_J = r.phi_J.value_or(kNaN);
+    j.phi_J_err = r.phi_J_err.value_or(kNaN);
     a.jamming.push_back(j);
   }
   std::vector<ZhatPoint> zhat_points;

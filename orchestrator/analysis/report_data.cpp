@@ -3,7 +3,6 @@
 
 #include <algorithm>
 #include <cmath>
-#include <limits>
 #include <stdexcept>
 #include <tuple>
 
@@ -14,20 +13,8 @@
 namespace rheo::analysis_detail {
 namespace {
 
-using nlohmann::json;
-
-double num(const json& cell) {
-  return cell.is_number() ? cell.get<double>() : std::numeric_limits<double>::quiet_NaN();
-}
-
-std::string str(const json& cell) {
-  if (cell.is_string()) return cell.get<std::string>();
-  if (cell.is_null()) return "";
-  return cell.dump();
-}
-
 std::string choose_campaign(const Store& store, const ReportOptions& o) {
-  const auto names = campaign_names(store);
+  const auto names = store.campaign_names();
   if (o.campaign) {
     if (std::find(names.begin(), names.end(), *o.campaign) == names.end())
       throw std::invalid_argument(o.db.string() + ": no campaign named \"" + *o.campaign + "\"");
@@ -42,40 +29,25 @@ std::string choose_campaign(const Store& store, const ReportOptions& o) {
 }
 
 /// The campaign's current jobs, counted into DATA's status, version and open-job tallies.
-void read_runs(const Store& store, const std::string& icol, ReportData& data) {
-  const auto result_columns = store.query("SELECT * FROM results LIMIT 0").columns;
-  const bool has_version = std::find(result_columns.begin(), result_columns.end(),
-                                     "analysis_version") != result_columns.end();
-  const auto job_rows = store.query(
-      "SELECT r.job_id, r.P, r.N, r.mu_ext, r.realization, r.status, r.reason, r.converged, r.\"" +
-      icol + "\", " + (has_version ? std::string("res.analysis_version") : std::string("NULL")) +
-      ", r.kind" + " FROM runs r " +
-      (has_version ? "LEFT JOIN results res ON res.job_id = r.job_id " : "") +
-      // Membership from campaign_jobs: runs.campaign names one campaign per job (the newest),
-      // so a campaign whose jobs a later one shares would list none.
-      "WHERE r.job_id IN (SELECT cj.job_id FROM campaign_jobs cj JOIN campaigns c USING "
-      "(campaign_id) WHERE c.name = " +
-      sql_quote(data.campaign) +
-      " AND cj.in_campaign = 1) ORDER BY r.P, r.N, r.mu_ext, "
-      "r.realization");
-  for (const auto& r : job_rows.rows) {
+void read_runs(const Store& store, IConvention convention, ReportData& data) {
+  for (const CampaignRunRow& r : store.campaign_runs(data.campaign)) {
     RunRow run;
-    run.job_id = str(r[0]);
-    run.P = num(r[1]);
-    run.N = r[2].is_number() ? r[2].get<long long>() : 0;
-    run.mu_ext = num(r[3]);
-    run.realization = r[4].is_number() ? r[4].get<int>() : 0;
-    run.status = str(r[5]);
+    run.job_id = r.job_id;
+    run.P = r.P;
+    run.N = r.N;
+    run.mu_ext = r.mu_ext;
+    run.realization = r.realization;
+    run.status = r.status;
     run.job_status = parse_job_status(run.status);
-    run.reason = str(r[6]);
-    run.converged = !r[7].is_number() || r[7].get<double>() != 0;
-    run.I = num(r[8]);
-    if (r[10].is_string()) run.kind = r[10].get<std::string>();
+    run.reason = r.reason;
+    run.converged = r.converged.value_or(true);
+    run.I = in_convention(convention, r.I, r.I_paper);
+    if (!r.kind.empty()) run.kind = r.kind;
     run.shear = run.kind == to_string(JobKind::shear);
     const bool open_job =
         run.job_status == JobStatus::pending || run.job_status == JobStatus::running;
-    if (!open_job && run.job_status != JobStatus::failed) {
-      run.analysis_version = has_version ? str(r[9]) : "1";
+    if (!open_job && run.job_status != JobStatus::failed && r.analysis_version) {
+      run.analysis_version = std::to_string(*r.analysis_version);
     }
     if (!run.analysis_version.empty()) ++data.analysis_versions[run.analysis_version];
     ++data.status_counts[run.status];
@@ -126,14 +98,14 @@ ReportData read_report_data(const Store& store, const ReportOptions& options) {
   ReportData data;
   data.campaign = choose_campaign(store, options);
   data.analysis = analyse_campaign(store, data.campaign, options.analysis);
-  read_runs(store, i_column(options.analysis.convention), data);
+  read_runs(store, options.analysis.convention, data);
   return data;
 }
 
 std::vector<JobSeries> read_series(const Store& store, const ReportData& data,
                                    const ReportOptions& options,
                                    std::vector<std::string>& warnings) {
-  const std::string icol = i_column(options.analysis.convention);
+  const IConvention convention = options.analysis.convention;
   std::vector<JobSeries> out;
   for (const RunRow* r : series_runs(data, options)) {
     // The job id becomes a file name in OUT: one read from a crafted database ("../../x", a
@@ -144,14 +116,15 @@ std::vector<JobSeries> read_series(const Store& store, const ReportData& data,
                          "its time series is left out");
       continue;
     }
-    const auto rows =
-        store.query("SELECT time, \"" + icol + "\", mu, phi, Z FROM samples WHERE job_id = " +
-                    sql_quote(r->job_id) + " ORDER BY step");
+    const auto samples = store.job_samples(r->job_id);
     JobSeries s;
     s.run = *r;
-    s.samples.reserve(rows.rows.size());
-    for (const auto& row : rows.rows)
-      s.samples.push_back({num(row[0]), num(row[1]), num(row[2]), num(row[3]), num(row[4])});
+    s.samples.reserve(samples.size());
+    for (const JobSample& sample : samples) {
+      s.samples.push_back({sample.time,
+                           convention == IConvention::paper ? sample.I_paper : sample.I, sample.mu,
+                           sample.phi, sample.Z});
+    }
     if (s.samples.empty()) warnings.push_back("job " + r->job_id + " has no imported time series");
     out.push_back(std::move(s));
   }

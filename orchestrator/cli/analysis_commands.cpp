@@ -22,7 +22,7 @@ std::unique_ptr<Store> open_read_only(const std::filesystem::path& db) {
 
 std::vector<std::string> selected_campaigns(const Store& store, const std::filesystem::path& db,
                                             const std::optional<std::string>& campaign) {
-  auto names = campaign_names(store);
+  auto names = store.campaign_names();
   if (campaign) {
     if (std::find(names.begin(), names.end(), *campaign) == names.end())
       throw std::invalid_argument(db.string() + ": no campaign named \"" + *campaign + "\"");

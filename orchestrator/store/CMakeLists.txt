@@ -15,6 +15,7 @@ target_sources(rheo_core PRIVATE
   ${CMAKE_CURRENT_SOURCE_DIR}/samples_vtab.cpp
   ${CMAKE_CURRENT_SOURCE_DIR}/format.cpp
   ${CMAKE_CURRENT_SOURCE_DIR}/analysis_rows.cpp
+  ${CMAKE_CURRENT_SOURCE_DIR}/analysis_reads.cpp
   ${CMAKE_CURRENT_SOURCE_DIR}/placement_rows.cpp)
 # The embedding custom commands only get build rules in the directory that defines them, so
 # the embedded scripts are compiled by an object library of this directory and linked into

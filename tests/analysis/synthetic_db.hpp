@@ -66,6 +66,16 @@ inline void exec_sql(sqlite3* db, const std::string& sql) {
   }
 }
 
+/// TEXT inside an SQL string literal: its single quotes doubled (names and ids may hold them).
+inline std::string sql_escaped(const std::string& text) {
+  std::string out;
+  for (char ch : text) {
+    out += ch;
+    if (ch == '\'') out += '\'';
+  }
+  return out;
+}
+
 inline std::string q(double v) {
   char buf[64];
   std::snprintf(buf, sizeof buf, "%.17g", v);
@@ -121,33 +131,35 @@ inline void build_synthetic_db(const std::filesystem::path& path, const Syntheti
   sqlite3* db = store->handle();
   exec_sql(db, "BEGIN");
   exec_sql(db, "INSERT INTO campaigns (name, source, hash, created_at, updated_at) VALUES ('" +
-                   c.name + "', '{}', '0', 'then', 'then')");
-  const std::string cid = "(SELECT campaign_id FROM campaigns WHERE name = '" + c.name + "')";
+                   sql_escaped(c.name) + "', '{}', '0', 'then', 'then')");
+  const std::string cid =
+      "(SELECT campaign_id FROM campaigns WHERE name = '" + sql_escaped(c.name) + "')";
   int job = 0;
   std::vector<std::pair<std::string, std::vector<SeriesValues>>> series;
   auto add_job = [&](int state, const SyntheticState& s, double I, int r, const char* status,
                      bool with_result) {
     const double Z = synthetic_Z(c, static_cast<std::size_t>(state), s.P, I, r);
     const std::string id = c.name.substr(0, 3) + "j" + std::to_string(job++);
+    const std::string qid = sql_escaped(id);
     const double mu = s.mu_c + s.A_mu * std::pow(I, s.alpha_mu) + (r - 1) * c.eps_mu;
     const double phi = s.phi_c - s.A_phi * std::pow(I, s.alpha_phi) + (r - 1) * c.eps_phi;
     const double mu_ext = std::round((s.mu_c + s.A_mu * std::pow(I, s.alpha_mu)) * 1e6) / 1e6;
     exec_sql(db,
              "INSERT INTO jobs (job_id, N, P, mu_ext, realization, seed, spec, job_dir, "
              "status, created_at) VALUES ('" +
-                 id + "', " + std::to_string(s.N) + ", " + q(s.P) + ", " + q(mu_ext) + ", " +
-                 std::to_string(r) + ", 1, '{}', '/tmp/" + id + "', '" + status + "', 'then')");
+                 qid + "', " + std::to_string(s.N) + ", " + q(s.P) + ", " + q(mu_ext) + ", " +
+                 std::to_string(r) + ", 1, '{}', '/tmp/" + qid + "', '" + status + "', 'then')");
     exec_sql(db, "INSERT INTO campaign_jobs (campaign_id, job_id, state_index) VALUES (" + cid +
-                     ", '" + id + "', " + std::to_string(state) + ")");
+                     ", '" + qid + "', " + std::to_string(state) + ")");
     if (!with_result) return;
-    exec_sql(db, "INSERT INTO attempts (job_id, started_at, executor) VALUES ('" + id +
+    exec_sql(db, "INSERT INTO attempts (job_id, started_at, executor) VALUES ('" + qid +
                      "', 'then', 'local')");
     std::string cols =
         "job_id, attempt_id, status, converged, steps, series_samples, "
         "recorded_at, raw, \"I\", \"I_err\", \"I_paper\", \"I_paper_err\", mu, "
         "mu_err, phi, phi_err, \"Z\", \"Z_err\", \"N1_P\", \"N1_P_err\", "
         "\"N0_P\", \"N0_P_err\"";
-    std::string vals = "'" + id + "', last_insert_rowid(), '" + status + "', 1, 1000, " +
+    std::string vals = "'" + qid + "', last_insert_rowid(), '" + status + "', 1, 1000, " +
                        std::to_string(c.series_samples) + ", 'then', '{}', " + q(4 * I) + ", " +
                        q(4e-4 * I) + ", " + q(I) + ", " + q(1e-4 * I) + ", " + q(mu) + ", 1e-4, " +
                        q(phi) + ", 5e-5, " + q(Z) + ", 0.01, " + q(0.1 * I) + ", 0.001, " +
@@ -179,23 +191,24 @@ inline void build_synthetic_db(const std::filesystem::path& path, const Syntheti
       const SyntheticJamming& j = c.jamming[si];
       for (int r = 0; r < 4; ++r) {
         const std::string id = c.name.substr(0, 3) + "iso" + std::to_string(job++);
+        const std::string qid = sql_escaped(id);
         const bool jammed = r < 3;
         exec_sql(db,
                  "INSERT INTO jobs (job_id, N, P, mu_ext, realization, seed, spec, job_dir, "
                  "status, created_at, kind) VALUES ('" +
-                     id + "', " + std::to_string(s.N) + ", " + q(s.P) + ", 0, " +
-                     std::to_string(r) + ", 1, '{}', '/tmp/" + id + "', '" +
+                     qid + "', " + std::to_string(s.N) + ", " + q(s.P) + ", 0, " +
+                     std::to_string(r) + ", 1, '{}', '/tmp/" + qid + "', '" +
                      (jammed ? "done" : "failed") + "', 'then', 'isotropic')");
         exec_sql(db, "INSERT INTO campaign_jobs (campaign_id, job_id, state_index) VALUES (" + cid +
-                         ", '" + id + "', " + std::to_string(si) + ")");
+                         ", '" + qid + "', " + std::to_string(si) + ")");
         if (!jammed) continue;
-        exec_sql(db, "INSERT INTO attempts (job_id, started_at, executor) VALUES ('" + id +
+        exec_sql(db, "INSERT INTO attempts (job_id, started_at, executor) VALUES ('" + qid +
                          "', 'then', 'local')");
         exec_sql(db,
                  "INSERT INTO results (job_id, attempt_id, status, converged, steps, "
                  "series_samples, recorded_at, raw, \"Z\", \"Z_err\", phi, phi_err, pressure) "
                  "VALUES ('" +
-                     id + "', last_insert_rowid(), 'done', 1, 5000, 0, 'then', '{}', " +
+                     qid + "', last_insert_rowid(), 'done', 1, 5000, 0, 'then', '{}', " +
                      q(j.Z_J + (r - 1) * j.dZ_J) + ", 0, " + q(j.phi_J + (r - 1) * j.dphi_J) +
                      ", 0, " + q(s.P) + ")");
       }

@@ -4,6 +4,7 @@
 // pooled states' parameters, the fluctuation scaling and the jamming reference with its
 // Z - Z_J fits; and their storage in the analysis_* tables behind the `fits`, `fit_agreement`,
 // `fluctuation_fits` and `zhat_fits` views (docs/analysis.md).
+#include <limits>
 #include <map>
 #include <optional>
 #include <string>
@@ -49,8 +50,13 @@ struct CampaignAnalysis {
   std::vector<ZhatFit> zhat_fits;         ///< Z - Z_J vs P^-1/2 I per state
 };
 
-/// Campaign names in the database, in creation order.
-std::vector<std::string> campaign_names(const Store& store);
+/// The inertial number of CONVENTION from a row that has both (I standard, I_PAPER the
+/// paper's); NaN when it has no number.
+inline double in_convention(IConvention convention, const std::optional<double>& I,
+                            const std::optional<double>& I_paper) {
+  return (convention == IConvention::paper ? I_paper : I)
+      .value_or(std::numeric_limits<double>::quiet_NaN());
+}
 
 /// Reads CAMPAIGN's points and variances from a read-only STORE and fits them. Throws
 /// std::invalid_argument for bad options, StoreError on database errors.
@@ -63,8 +69,5 @@ void store_analysis(Store& store, const CampaignAnalysis& analysis, const std::s
 
 /// The current time as ISO-8601 UTC with milliseconds (2026-12-13T09:41:27.123Z).
 std::string utc_now();
-
-/// SQL string literal ('...' with quotes doubled).
-std::string sql_quote(const std::string& text);
 
 }  // namespace rheo

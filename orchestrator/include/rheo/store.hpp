@@ -151,6 +151,59 @@ struct PlacementRecord {
   std::string reason;
 };
 
+/// One row of the `points` view of a campaign (Store::rheology_points): a (P, N, mu_ext)
+/// point averaged over its realizations. Both inertial-number conventions are read; the
+/// analysis picks one. nullopt where the view has no number.
+struct RheologyPointRow {
+  double P = 0;
+  std::int64_t N = 0;
+  double mu_ext = 0;
+  std::optional<double> I, I_err, I_paper, I_paper_err, mu, mu_err, phi, phi_err;
+  std::optional<double> Z, Z_err, N1_P, N1_P_err, N0_P, N0_P_err;
+  bool usable = false;  ///< every realization of the point is done
+  int n_realizations = 0, n_done = 0, n_arrested = 0, n_not_simple_shear = 0, n_failed = 0;
+};
+
+/// A point of a campaign with the mean over its done shear runs of their X_var columns
+/// (Store::point_variances); mean_variance[k] is that of the k-th observable asked for.
+struct PointVarianceRow {
+  double P = 0;
+  std::int64_t N = 0;
+  double mu_ext = 0;
+  bool usable = false;
+  std::optional<double> I, I_paper;  ///< the point's (the `points` view's)
+  std::vector<std::optional<double>> mean_variance;
+};
+
+/// One row of the `jamming` view of a campaign (Store::jamming_rows): a (P, N) state's
+/// isotropic jobs.
+struct JammingRow {
+  double P = 0;
+  std::int64_t N = 0;
+  int n_realizations = 0, n_jammed = 0, n_failed = 0;
+  std::optional<double> Z_J, Z_J_err, phi_J, phi_J_err;
+};
+
+/// A job linked to a campaign now, as the `runs` view has it (Store::campaign_runs).
+struct CampaignRunRow {
+  std::string job_id;
+  double P = 0;
+  std::int64_t N = 0;
+  double mu_ext = 0;
+  int realization = 0;
+  std::string status;             ///< the status word as stored
+  std::string reason;             ///< the result's reason, else the job's last message
+  std::optional<bool> converged;  ///< of its result; nullopt without one
+  std::optional<double> I, I_paper;
+  std::optional<std::int64_t> analysis_version;  ///< of its result
+  std::string kind;                              ///< shear or isotropic
+};
+
+/// One sample of a job's stored time series (Store::job_samples); NaN where it has no number.
+struct JobSample {
+  double time = 0, I = 0, I_paper = 0, mu = 0, phi = 0, Z = 0;
+};
+
 /// Jobs per status (indexed by index_of(JobStatus)).
 struct StatusCounts {
   std::array<std::int64_t, kJobStatusCount> by_status{};
@@ -282,6 +335,24 @@ class Store {
   std::vector<CostSample> cost_samples(std::int64_t campaign_id) const;
   /// The campaign's rows of `placements`, by P, N, kind, target.
   std::vector<PlacementRecord> placements(std::int64_t campaign_id) const;
+
+  // --- analysis reads (analysis_reads.cpp): what `fit`, `plot` and `report` read ---------
+  /// Names of every campaign, in creation order.
+  std::vector<std::string> campaign_names() const;
+  /// CAMPAIGN's rows of the `points` view, by P, N, mu_ext (none for an unknown name).
+  std::vector<RheologyPointRow> rheology_points(const std::string& campaign) const;
+  /// CAMPAIGN's points that have done shear runs linked to it now, by P, N, mu_ext, with the
+  /// mean over those runs of X_var for each X of OBSERVABLES, each one of kStatObservables
+  /// (rheo/series_format.hpp); StoreError naming it for any other name.
+  std::vector<PointVarianceRow> point_variances(const std::string& campaign,
+                                                const std::vector<std::string>& observables) const;
+  /// CAMPAIGN's rows of the `jamming` view, by P, N.
+  std::vector<JammingRow> jamming_rows(const std::string& campaign) const;
+  /// The jobs linked to CAMPAIGN now (campaign_jobs.in_campaign = 1, also those a later
+  /// campaign shares), by P, N, mu_ext, realization.
+  std::vector<CampaignRunRow> campaign_runs(const std::string& campaign) const;
+  /// JOB_ID's stored time series in step order (empty when it has none).
+  std::vector<JobSample> job_samples(const std::string& job_id) const;
 
   // --- attempts -------------------------------------------------------------------------
   /// Starts an attempt and sets the job running (one transaction).
