@@ -1,4 +1,5 @@
 # Each area has its own test executable; all are registered with CTest (gtest_discover_tests).
+add_subdirectory(support)
 add_subdirectory(common)
 add_subdirectory(worker)
 add_subdirectory(campaign)

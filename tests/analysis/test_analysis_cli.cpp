@@ -9,7 +9,7 @@
 
 #include "rheo/store.hpp"
 #include "synthetic.hpp"
-#include "synthetic_db.hpp"
+#include "support/synthetic_db.hpp"
 
 namespace rheo {
 namespace {

@@ -12,7 +12,7 @@
 #include "rheo/analysis_db.hpp"
 #include "rheo/report.hpp"
 #include "synthetic.hpp"
-#include "synthetic_db.hpp"
+#include "support/synthetic_db.hpp"
 
 namespace rheo {
 namespace {

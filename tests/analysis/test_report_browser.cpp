@@ -12,8 +12,9 @@
 #include <sstream>
 
 #include "rheo/report.hpp"
+#include "support/file_text.hpp"
 #include "synthetic.hpp"
-#include "synthetic_db.hpp"
+#include "support/synthetic_db.hpp"
 
 namespace rheo {
 namespace {
@@ -31,13 +32,6 @@ std::string find_chromium() {
     }
   }
   return "";
-}
-
-std::string slurp(const fs::path& p) {
-  std::ifstream in(p, std::ios::binary);
-  std::stringstream s;
-  s << in.rdbuf();
-  return s.str();
 }
 
 // Runs ARGV with stdout and stderr to files; returns the exit status (-1 on failure).
@@ -82,7 +76,7 @@ TEST(ReportBrowser, IndexRendersWithoutErrorsAndEveryLinkResolves) {
   ASSERT_TRUE(s.gnuplot) << "gnuplot is needed to render the figures";
 
   // Every src/href target exists and is non-empty.
-  const std::string html = slurp(s.index);
+  const std::string html = rheo::test::read_file(s.index);
   const std::regex link(R"re((?:src|href)="([^"#][^"]*)")re");
   std::set<std::string> targets;
   for (auto it = std::sregex_iterator(html.begin(), html.end(), link); it != std::sregex_iterator();
@@ -130,27 +124,28 @@ TEST(ReportBrowser, IndexRendersWithoutErrorsAndEveryLinkResolves) {
   };
   // 1. The report itself: no console messages at all (the page has no scripts).
   ASSERT_EQ(run(with({"--dump-dom"}, s.index.string()), dir / "dom.html", dir / "dom.err"), 0)
-      << slurp(dir / "dom.err");
-  const std::string dom = slurp(dir / "dom.html");
+      << rheo::test::read_file(dir / "dom.err");
+  const std::string dom = rheo::test::read_file(dir / "dom.html");
   EXPECT_NE(dom.find("rheosweep report"), std::string::npos);
-  EXPECT_EQ(slurp(dir / "dom.err").find(":CONSOLE("), std::string::npos) << slurp(dir / "dom.err");
+  EXPECT_EQ(rheo::test::read_file(dir / "dom.err").find(":CONSOLE("), std::string::npos)
+      << rheo::test::read_file(dir / "dom.err");
   // 2. The probe: every image decoded, no console error.
   ASSERT_EQ(run(with({"--dump-dom"}, probe_page.string()), dir / "probe.html", dir / "probe.err"),
             0);
-  const std::string probe_dom = slurp(dir / "probe.html");
+  const std::string probe_dom = rheo::test::read_file(dir / "probe.html");
   EXPECT_NE(probe_dom.find("data-images-ok=\"" + std::to_string(images) + "\""), std::string::npos)
       << probe_dom.substr(0, 2000);
   EXPECT_NE(probe_dom.find("data-images-bad=\"0\""), std::string::npos);
-  EXPECT_EQ(slurp(dir / "probe.err").find(":CONSOLE("), std::string::npos)
-      << slurp(dir / "probe.err");
+  EXPECT_EQ(rheo::test::read_file(dir / "probe.err").find(":CONSOLE("), std::string::npos)
+      << rheo::test::read_file(dir / "probe.err");
   // 3. A screenshot of the window's size (PNG IHDR width and height, big-endian).
   const fs::path shot = dir / "shot.png";
   ASSERT_EQ(
       run(with({"--screenshot=" + shot.string(), "--window-size=1280,2400"}, s.index.string()),
           dir / "shot.out", dir / "shot.err"),
       0)
-      << slurp(dir / "shot.err");
-  const std::string png = slurp(shot);
+      << rheo::test::read_file(dir / "shot.err");
+  const std::string png = rheo::test::read_file(shot);
   ASSERT_GT(png.size(), 24u);
   ASSERT_EQ(png.substr(1, 3), "PNG");
   auto be32 = [&](std::size_t at) {

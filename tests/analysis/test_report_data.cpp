@@ -4,7 +4,7 @@
 
 #include "report_data.hpp"
 #include "synthetic.hpp"
-#include "synthetic_db.hpp"
+#include "support/synthetic_db.hpp"
 
 namespace rheo::analysis_detail {
 namespace {

@@ -13,6 +13,8 @@
 #include <vector>
 
 #include "rheo/util/encode.hpp"
+#include "support/file_text.hpp"
+#include "support/temp_dir.hpp"
 
 namespace fs = std::filesystem;
 using namespace rheo::util;
@@ -50,25 +52,11 @@ const std::vector<std::string>& hostile() {
   return texts;
 }
 
-std::string slurp(const fs::path& p) {
-  std::ifstream in(p, std::ios::binary);
-  std::ostringstream ss;
-  ss << in.rdbuf();
-  return ss.str();
-}
-
 /// A fresh directory: run() runs a command (with its own redirections) there, pwned() says
 /// whether it created `pwned`.
 struct Sandbox {
-  fs::path dir;
-  Sandbox() {
-    char tmpl[] = "/tmp/rheo-encode-XXXXXX";
-    dir = ::mkdtemp(tmpl);
-  }
-  ~Sandbox() {
-    std::error_code ec;
-    fs::remove_all(dir, ec);
-  }
+  rheo::test::TempDir temp{"rheo-encode"};
+  fs::path dir = temp.path();
   int run(const std::string& command) const {
     return std::system(("cd '" + dir.string() + "' && " + command + " </dev/null").c_str());
   }
@@ -140,7 +128,7 @@ TEST(Encode, GnuplotPrintsEachStringAsItIsAndRunsNothing) {
   std::ofstream(box.dir / "t.gp") << script;
   EXPECT_EQ(box.run("gnuplot t.gp > /dev/null 2> out.txt"), 0) << script;
   EXPECT_FALSE(box.pwned()) << script;
-  const std::string printed = slurp(box.dir / "out.txt");
+  const std::string printed = rheo::test::read_file(box.dir / "out.txt");
   // Every string was one print: its text, control characters replaced, on its own line.
   std::istringstream lines(printed);
   std::string line;
@@ -166,7 +154,7 @@ TEST(Encode, ShellWordsAreExactAndRunNothing) {
   std::string expected;
   for (const auto& text : hostile())
     if (text.find('\0') == std::string::npos) expected += text + "|";
-  EXPECT_EQ(slurp(box.dir / "out.txt"), expected);
+  EXPECT_EQ(rheo::test::read_file(box.dir / "out.txt"), expected);
   for (const auto& text : hostile())
     EXPECT_EQ(shell_comment(text).find('\n'), std::string::npos) << text;
 }

@@ -11,34 +11,16 @@
 #include "rheo/util/atomic_file.hpp"
 #include "rheo/util/search_path.hpp"
 #include "rheo/util/substitute.hpp"
+#include "support/file_text.hpp"
+#include "support/temp_dir.hpp"
 
 namespace fs = std::filesystem;
 using namespace rheo::util;
 
+using rheo::test::read_file;
+using rheo::test::TempDir;
+
 namespace {
-
-class TempDir {
- public:
-  TempDir() {
-    char tmpl[] = "/tmp/rheo-util-XXXXXX";
-    path_ = ::mkdtemp(tmpl);
-  }
-  ~TempDir() {
-    std::error_code ec;
-    fs::remove_all(path_, ec);
-  }
-  const fs::path& path() const { return path_; }
-
- private:
-  fs::path path_;
-};
-
-std::string slurp(const fs::path& p) {
-  std::ifstream in(p, std::ios::binary);
-  std::stringstream ss;
-  ss << in.rdbuf();
-  return ss.str();
-}
 
 void make_executable(const fs::path& p) {
   std::ofstream(p) << "#!/bin/sh\n";
@@ -51,12 +33,12 @@ TEST(AtomicFile, WritesAndReplacesTheWholeContentWithoutLeavingTheTemporary) {
   TempDir dir;
   const fs::path file = dir.path() / "JOB.json";
   write_file_atomically(file, "first\n");
-  EXPECT_EQ(slurp(file), "first\n");
+  EXPECT_EQ(read_file(file), "first\n");
   const std::string big(1 << 20, 'x');
   write_file_atomically(file, big);
-  EXPECT_EQ(slurp(file), big);
+  EXPECT_EQ(read_file(file), big);
   write_file_atomically(file, "");
-  EXPECT_EQ(slurp(file), "");
+  EXPECT_EQ(read_file(file), "");
   EXPECT_FALSE(fs::exists(dir.path() / "JOB.json.tmp"));
 }
 
@@ -64,16 +46,16 @@ TEST(AtomicFile, ADerivedFileIsWrittenOnlyWhenItsContentChanges) {
   TempDir dir;
   const fs::path file = dir.path() / "JOB.json";
   EXPECT_TRUE(update_derived_file(file, "{\"N\": 300}\n"));
-  EXPECT_EQ(slurp(file), "{\"N\": 300}\n");
+  EXPECT_EQ(read_file(file), "{\"N\": 300}\n");
   const auto written = fs::last_write_time(file);
   fs::last_write_time(file, written - std::chrono::hours(1));  // a write would move it
   EXPECT_FALSE(update_derived_file(file, "{\"N\": 300}\n"));
   EXPECT_EQ(fs::last_write_time(file), written - std::chrono::hours(1));
   EXPECT_TRUE(update_derived_file(file, "{\"N\": 1000}\n"));  // same size, other content
-  EXPECT_EQ(slurp(file), "{\"N\": 1000}\n");
+  EXPECT_EQ(read_file(file), "{\"N\": 1000}\n");
   std::ofstream(file, std::ios::trunc).flush();  // an empty file left by a power loss
   EXPECT_TRUE(update_derived_file(file, "{\"N\": 1000}\n"));
-  EXPECT_EQ(slurp(file), "{\"N\": 1000}\n");
+  EXPECT_EQ(read_file(file), "{\"N\": 1000}\n");
   EXPECT_FALSE(fs::exists(dir.path() / "JOB.json.tmp"));
 }
 

@@ -4,8 +4,8 @@
 
 #include <sstream>
 
-#include "cli_harness.hpp"
 #include "rheo/local_executor.hpp"
+#include "support/cli_harness.hpp"
 
 using namespace rheo;
 using namespace rheo::testing;

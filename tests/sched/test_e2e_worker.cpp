@@ -1,7 +1,7 @@
 // End to end with the REAL worker (LAMMPS): a tiny campaign through `rheosweep run`.
 #include <gtest/gtest.h>
 
-#include "cli_harness.hpp"
+#include "support/cli_harness.hpp"
 
 using namespace rheo;
 using namespace rheo::testing;
@@ -42,9 +42,11 @@ TEST(EndToEnd, TinyCampaignWithTheRealWorker) {
     // LAMMPS's log is compressed.
     EXPECT_FALSE(fs::exists(dir / "series.csv")) << dir;
     EXPECT_FALSE(fs::exists(dir / "log.lammps")) << dir;
-    EXPECT_EQ(slurp(dir / "log.lammps.zst").substr(0, 4), std::string("\x28\xb5\x2f\xfd")) << dir;
+    EXPECT_EQ(read_file(dir / "log.lammps.zst").substr(0, 4), std::string("\x28\xb5\x2f\xfd"))
+        << dir;
     EXPECT_TRUE(fs::exists(dir / "worker.stderr")) << dir;
-    EXPECT_FALSE(fs::exists(dir / "protocol-garbage.log")) << slurp(dir / "protocol-garbage.log");
+    EXPECT_FALSE(fs::exists(dir / "protocol-garbage.log"))
+        << read_file(dir / "protocol-garbage.log");
   }
   // The mu column of runs carries a steady-state mean.
   EXPECT_EQ(s.scalar("SELECT count(*) FROM runs WHERE mu IS NOT NULL"), 2);
@@ -96,7 +98,7 @@ TEST(EndToEnd, RealWorkerCheckpointsOnSigintAndResumes) {
   ASSERT_EQ(second->wait(300s), 0) << second->err();
   EXPECT_EQ(s.scalar("SELECT count(*) FROM results"), 1);
   const fs::path dir = s.rows("SELECT job_dir FROM jobs")[0][0].get<std::string>();
-  EXPECT_NE(slurp(dir / "worker.stderr").find("attempt 1 (resume)"), std::string::npos);
+  EXPECT_NE(read_file(dir / "worker.stderr").find("attempt 1 (resume)"), std::string::npos);
   // The imported series has every sample once: 30000 / 100 steps.
   EXPECT_EQ(s.scalar("SELECT count(DISTINCT step) FROM samples"),
             s.scalar("SELECT count(*) FROM samples"));

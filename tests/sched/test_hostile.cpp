@@ -14,7 +14,7 @@
 #include <set>
 
 #include "../../orchestrator/run/recorded_series.hpp"
-#include "cli_harness.hpp"
+#include "support/cli_harness.hpp"
 
 using namespace rheo;
 using namespace rheo::testing;
@@ -24,18 +24,6 @@ namespace {
 
 bool contains(const std::string& text, const std::string& needle) {
   return text.find(needle) != std::string::npos;
-}
-
-std::string read_bytes(const fs::path& p) {
-  std::ifstream in(p, std::ios::binary);
-  std::ostringstream ss;
-  ss << in.rdbuf();
-  return ss.str();
-}
-
-void write_text(const fs::path& p, const std::string& text) {
-  std::ofstream out(p, std::ios::binary | std::ios::trunc);
-  out << text;
 }
 
 /// A finished sweep of 3 fake jobs (all done), shared by the cases that tamper with it.
@@ -74,10 +62,10 @@ bool alive(pid_t pid) {
 /// same to result.json. PRELUDE runs first (shell code; $dir is the job directory).
 fs::path scripted_worker(const fs::path& dir, const std::string& result_template,
                          const std::string& series, const std::string& prelude = "") {
-  write_text(dir / "result.tmpl", result_template);
-  write_text(dir / "series.tmpl", series);
+  write_file(dir / "result.tmpl", result_template);
+  write_file(dir / "series.tmpl", series);
   fs::path script = dir / "worker.sh";
-  write_text(script,
+  write_file(script,
              "#!/bin/sh\n"
              "job=\"$2\"; dir=$(dirname \"$job\")\n"
              "id=$(sed -n 's/^ *\"job_id\": *\"\\([^\"]*\\)\".*/\\1/p' \"$job\" | head -n 1)\n"
@@ -140,7 +128,7 @@ void stop_after_the_first_checkpoint(Sweep& s) {
 TEST(Hostile, ExportRefusesTheDatabaseAndItsCompanionsByIdentity) {
   FinishedSweep s;
   const auto before = s.results();
-  const std::string bytes = read_bytes(s.db);
+  const std::string bytes = read_file(s.db);
   fs::create_symlink(s.db, s.dir.path() / "link.db");
   fs::create_hard_link(s.db, s.dir.path() / "hard.db");
   const std::vector<fs::path> targets{
@@ -159,15 +147,15 @@ TEST(Hostile, ExportRefusesTheDatabaseAndItsCompanionsByIdentity) {
         << out;
     EXPECT_TRUE(contains(err, "is the database")) << err;
   }
-  EXPECT_EQ(read_bytes(s.db), bytes);
+  EXPECT_EQ(read_file(s.db), bytes);
   EXPECT_EQ(s.results(), before);
   EXPECT_EQ(s.store()->integrity_check(), "ok");
 
   // A real export replaces its file in one rename and leaves no temporary file behind.
   const fs::path out = s.dir.path() / "runs.csv";
-  write_text(out, "old\n");
+  write_file(out, "old\n");
   ASSERT_EQ(s.run({"export", "--db", s.db.string(), "--format", "csv", "--out", out.string()}), 0);
-  EXPECT_TRUE(contains(read_bytes(out), "job_id"));
+  EXPECT_TRUE(contains(read_file(out), "job_id"));
   for (const auto& entry : fs::directory_iterator(s.dir.path())) {
     EXPECT_FALSE(contains(entry.path().filename().string(), ".runs.csv.")) << entry.path();
   }
@@ -182,7 +170,7 @@ TEST(Hostile, SymlinkedDatabaseMeetsTheSameLockAndCopiesDoNotKillLiveWorkers) {
   // The database is created by the first run through a symlink in another directory.
   fs::create_directories(s.dir.path() / "other");
   const fs::path link = s.dir.path() / "other" / "link.db";
-  write_text(s.db, "");
+  write_file(s.db, "");
   fs::create_symlink(s.db, link);
   auto first = s.start({"run", s.campaign.string(), "--db", link.string(), "--worker",
                         RHEO_FAKE_WORKER, "--kill-grace", "5"});
@@ -228,7 +216,7 @@ TEST(Hostile, SighupStopsLikeSigtermWithCheckpoints) {
   auto ready = [&] {
     int n = 0;
     for (double mu : {0.1, 0.2})
-      n += contains(slurp(s.job_dir_of_mu(mu) / "worker.stderr"), "fake worker pid");
+      n += contains(read_file(s.job_dir_of_mu(mu) / "worker.stderr"), "fake worker pid");
     return n == 2;
   };
   while (!ready() && std::chrono::steady_clock::now() < end) std::this_thread::sleep_for(10ms);
@@ -282,8 +270,8 @@ int run_with_permissions(const std::vector<std::string>& args, std::string* out,
   }
   int status = 0;
   ::waitpid(pid, &status, 0);
-  *out = slurp(out_file);
-  *err = slurp(err_file);
+  *out = read_file(out_file);
+  *err = read_file(err_file);
   return WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
 }
 
@@ -342,7 +330,7 @@ TEST(Hostile, CampaignFilesThatAreNotCampaignsExitTwoWithWhereAndWhat) {
        "of range"},
   };
   for (const auto& c : cases) {
-    write_text(file, c.text);
+    write_file(file, c.text);
     for (const char* command : {"validate", "plan"}) {
       std::string err;
       EXPECT_EQ(s.run({command, file.string()}, nullptr, &err), 2) << command << ": " << err;
@@ -350,7 +338,7 @@ TEST(Hostile, CampaignFilesThatAreNotCampaignsExitTwoWithWhereAndWhat) {
     }
   }
   // run refuses before creating anything.
-  write_text(file, nested);
+  write_file(file, nested);
   std::string err;
   EXPECT_EQ(s.run({"run", file.string(), "--db", s.db.string(), "--worker", RHEO_FAKE_WORKER},
                   nullptr, &err),
@@ -386,13 +374,13 @@ TEST(Hostile, OnlyRegularCampaignFilesOfBoundedSizeAreRead) {
 TEST(Hostile, SeedsUpToTwoToThe64MinusOneAreAccepted) {
   Sweep s;
   s.write_campaign({0.1});
-  auto doc = nlohmann::json::parse(slurp(s.campaign));
+  auto doc = nlohmann::json::parse(read_file(s.campaign));
   doc["seed"] = std::numeric_limits<std::uint64_t>::max();
-  write_text(s.campaign, doc.dump());
+  write_file(s.campaign, doc.dump());
   std::string out, err;
   EXPECT_EQ(s.run({"validate", s.campaign.string()}, &out, &err), 0) << err;
   doc["seed"] = 9223372036854775808ull;  // 2^63
-  write_text(s.campaign, doc.dump());
+  write_file(s.campaign, doc.dump());
   EXPECT_EQ(s.run({"validate", s.campaign.string()}, &out, &err), 0) << err;
 }
 
@@ -432,10 +420,10 @@ TEST(Hostile, DeeplyNestedWorkerOutputAndLeftoverResultDoNotCrash) {
   EXPECT_EQ(run_scripted(s, worker, &err), 1) << err;
   EXPECT_EQ(s.scalar("SELECT count(*) FROM results"), 0);
   const fs::path job_dir = s.job_dir_of_mu(0.1);
-  EXPECT_TRUE(contains(slurp(job_dir / "protocol-garbage.log"), "nested deeper than 64"));
+  EXPECT_TRUE(contains(read_file(job_dir / "protocol-garbage.log"), "nested deeper than 64"));
 
   // The same document left as result.json of a job that runs again: ignored, recomputed.
-  write_text(job_dir / "result.json", "{\"job_id\": \"x\", \"stats\": " + nested + "}");
+  write_file(job_dir / "result.json", "{\"job_id\": \"x\", \"stats\": " + nested + "}");
   auto again = s.start_run();
   ASSERT_EQ(again->wait(60s), 0) << again->err();
   EXPECT_EQ(s.scalar("SELECT count(*) FROM results"), 1);
@@ -521,8 +509,8 @@ TEST(Hostile, AResultJsonThatWasNeverRecordedIsRecordedNotRecomputed) {
   // As if a worker had finished and the store had failed to record it.
   std::string result = good_result();
   result.replace(result.find("@ID@"), 4, id);
-  write_text(job_dir / "result.json", result);
-  write_text(job_dir / "series.csv", good_series());
+  write_file(job_dir / "result.json", result);
+  write_file(job_dir / "series.csv", good_series());
   auto again = s.start_run();
   ASSERT_EQ(again->wait(60s), 0) << again->err();
   EXPECT_EQ(s.scalar("SELECT count(*) FROM results"), 1);
@@ -560,7 +548,7 @@ TEST(Hostile, AHugeLineIsCutAndTheGarbageLogIsBounded) {
   EXPECT_LT(std::chrono::steady_clock::now() - t0, 60s);
   const fs::path log = s.job_dir_of_mu(0.1) / "protocol-garbage.log";
   EXPECT_LT(fs::file_size(log), (1u << 20) + 16384);
-  const std::string text = slurp(log);
+  const std::string text = read_file(log);
   EXPECT_TRUE(contains(text, "[line of 67108864 bytes truncated]")) << text.substr(0, 300);
   EXPECT_TRUE(contains(text, "further lines that are not events are dropped"));
   EXPECT_EQ(s.scalar("SELECT count(*) FROM results"), 1);
@@ -576,7 +564,7 @@ TEST(Hostile, AnUnusableJobDirectoryFailsThatJobOnly) {
   // The job directory of mu_ext 0.2 is replaced by a file: it cannot be created or written.
   const fs::path broken = s.job_dir_of_mu(0.2);
   fs::remove_all(broken);
-  write_text(broken, "not a directory\n");
+  write_file(broken, "not a directory\n");
   s.env["RHEO_FAKE_MODE"] = "succeed";
   std::string err;
   auto again = s.start_run({"-j", "2"});
@@ -585,7 +573,7 @@ TEST(Hostile, AnUnusableJobDirectoryFailsThatJobOnly) {
   const auto r = s.rows("SELECT status, reason FROM runs WHERE abs(mu_ext - 0.2) < 1e-9");
   EXPECT_EQ(r[0][0], "failed");
   EXPECT_TRUE(contains(r[0][1].get<std::string>(), "job directory " + broken.string())) << r[0][1];
-  EXPECT_EQ(read_bytes(broken), "not a directory\n");
+  EXPECT_EQ(read_file(broken), "not a directory\n");
 }
 
 TEST(Hostile, AResumeFromTheOlderCheckpointIsRecordedInTheAttempt) {
@@ -662,13 +650,13 @@ TEST(Hostile, QueryAndExportStreamRowsAndAnIncompleteExportLeavesOutAsItWas) {
   EXPECT_EQ(out.rfind("[\n {\n  \"x\": 1\n },\n {\n  \"x\": 2\n }", 0), 0u) << out.substr(0, 80);
   // An export cut by its bound leaves --out as it was, with no temporary file beside it.
   const fs::path target = s.dir.path() / "points.csv";
-  write_text(target, "old content\n");
+  write_file(target, "old content\n");
   EXPECT_EQ(s.run({"export", "--db", s.db.string(), "--format", "csv", "--out", target.string(),
                    "--max-rows", "1"},
                   &out, &err),
             1);
   EXPECT_TRUE(contains(err, "nothing was written to " + target.string())) << err;
-  EXPECT_EQ(read_bytes(target), "old content\n");
+  EXPECT_EQ(read_file(target), "old content\n");
   std::size_t entries = 0;
   for ([[maybe_unused]] const auto& e : fs::directory_iterator(s.dir.path())) {
     if (e.path().filename().string().rfind(".points.csv.", 0) == 0) ++entries;
@@ -681,7 +669,7 @@ TEST(Hostile, QueryAndExportStreamRowsAndAnIncompleteExportLeavesOutAsItWas) {
       << err;
   std::string printed;
   ASSERT_EQ(s.run({"export", "--db", s.db.string(), "--format", "json"}, &printed, &err), 0) << err;
-  EXPECT_EQ(read_bytes(target), printed);
+  EXPECT_EQ(read_file(target), printed);
   EXPECT_TRUE(nlohmann::json::parse(printed).is_array());
 }
 
@@ -717,7 +705,7 @@ TEST(Hostile, GridsAboveTheCapAreRefusedBeforeExpansion) {
                         {"seed", 1},
                         {"realizations", 100},
                         {"grid", {{"P", P}, {"N", N}, {"mu_ext", {0.1}}}}};
-  write_text(s.campaign, doc.dump());
+  write_file(s.campaign, doc.dump());
   for (const char* command : {"validate", "plan"}) {
     std::string err;
     const auto t0 = std::chrono::steady_clock::now();
@@ -745,8 +733,8 @@ TEST(Hostile, AMovedSweepFolderResumesFromItsCheckpointsAtTheNewPlace) {
   EXPECT_FALSE(fs::exists(old_jobs)) << "the old path was re-created";
   const fs::path dir = s.job_dir_of_mu(0.1);
   EXPECT_EQ(dir.parent_path(), moved / "sweep.db.jobs");
-  EXPECT_TRUE(contains(slurp(dir / "completions.log"), "resume=1"))
-      << slurp(dir / "completions.log");
+  EXPECT_TRUE(contains(read_file(dir / "completions.log"), "resume=1"))
+      << read_file(dir / "completions.log");
   expect_each_job_done_once(s, 1);
 }
 
@@ -802,7 +790,7 @@ TEST(Hostile, AnUnusableCheckpointFallsBackToAFreshStartRecordedInTheAttempt) {
   EXPECT_TRUE(contains(message, "fake.state: unusable checkpoint")) << message;
   EXPECT_TRUE(contains(message, "the next attempt starts afresh")) << message;
   EXPECT_EQ(attempts[2][0], "result");
-  EXPECT_TRUE(contains(slurp(s.job_dir_of_mu(0.1) / "completions.log"), "resume=0"));
+  EXPECT_TRUE(contains(read_file(s.job_dir_of_mu(0.1) / "completions.log"), "resume=0"));
   expect_each_job_done_once(s, 1);
 }
 
@@ -866,7 +854,7 @@ TEST(Hostile, APlotPrefixWithANewlineRunsNoCommand) {
   const fs::path odd = s.dir.path() / "it's a \\ plot";
   EXPECT_EQ(s.run({"plot", "--db", s.db.string(), "--out", odd.string()}, &out, &err), 0) << err;
   EXPECT_TRUE(fs::exists(odd.string() + ".gp"));
-  EXPECT_TRUE(contains(read_bytes(odd.string() + ".gp"), "('it'.\"'\".'s a \\ plot.dat')"));
+  EXPECT_TRUE(contains(read_file(odd.string() + ".gp"), "('it'.\"'\".'s a \\ plot.dat')"));
   EXPECT_TRUE(fs::exists(odd.string() + ".png")) << out;
   EXPECT_FALSE(fs::exists(pwned));
 }
@@ -910,7 +898,7 @@ TEST(Hostile, StringsFromACraftedDatabaseRunNothingInTheReport) {
   EXPECT_FALSE(fs::exists(pwned));
   EXPECT_TRUE(contains(err, "is not a plain file name")) << err;
   for (const auto& entry : fs::recursive_directory_iterator(report)) {
-    const std::string text = read_bytes(entry.path());
+    const std::string text = read_file(entry.path());
     if (entry.path().extension() == ".csv") {  // RFC 4180: the id is one quoted field
       if (contains(text, "!touch")) {
         EXPECT_TRUE(contains(text, "\"x'\n!touch")) << text;
@@ -930,7 +918,7 @@ TEST(Hostile, StringsFromACraftedDatabaseRunNothingInTheReport) {
 TEST(Hostile, ACampaignStringWithAControlCharacterFailsValidateAtItsPointer) {
   Sweep s;
   s.write_campaign({0.1});
-  const auto base = nlohmann::json::parse(slurp(s.campaign));
+  const auto base = nlohmann::json::parse(read_file(s.campaign));
   struct Case {
     std::string pointer, value;
   };
@@ -948,7 +936,7 @@ TEST(Hostile, ACampaignStringWithAControlCharacterFailsValidateAtItsPointer) {
     } else {
       doc[nlohmann::json::json_pointer(c.pointer)] = c.value;
     }
-    write_text(s.campaign, doc.dump());
+    write_file(s.campaign, doc.dump());
     for (const char* command : {"validate", "plan"}) {
       std::string err;
       EXPECT_EQ(s.run({command, s.campaign.string()}, nullptr, &err), 2) << c.pointer;
@@ -967,7 +955,7 @@ TEST(Hostile, ACampaignStringWithAControlCharacterFailsValidateAtItsPointer) {
   // A description is free text: its line breaks are fine.
   auto doc = base;
   doc["description"] = "line one\nline two\ttabbed";
-  write_text(s.campaign, doc.dump());
+  write_file(s.campaign, doc.dump());
   std::string err;
   EXPECT_EQ(s.run({"validate", s.campaign.string()}, nullptr, &err), 0) << err;
 }
@@ -979,7 +967,7 @@ TEST(Hostile, AWorkerRepeatingTheSameCheckpointIsNotRelaunchedForever) {
   s.write_campaign({0.1});
   // Prints hello and the same checkpoint (step 100) every time, and exits 75.
   const fs::path worker = s.dir.path() / "same-checkpoint.sh";
-  write_text(worker,
+  write_file(worker,
              "#!/bin/sh\n"
              "job=\"$2\"\n"
              "id=$(sed -n 's/^ *\"job_id\": *\"\\([^\"]*\\)\".*/\\1/p' \"$job\" | head -n 1)\n"
@@ -1068,7 +1056,7 @@ TEST(Hostile, AnUnknownSchemaVersionIsRefusedAndTheFileLeftAsItIs) {
     fs::copy_file(s.db, db, fs::copy_options::overwrite_existing);
     ASSERT_NO_FATAL_FAILURE(tamper(
         db, "PRAGMA journal_mode = DELETE; PRAGMA user_version = " + std::to_string(version)));
-    const std::string bytes = read_bytes(db);
+    const std::string bytes = read_file(db);
     const std::vector<std::vector<std::string>> commands{
         {"run", s.campaign.string(), "--db", db.string(), "--worker", RHEO_FAKE_WORKER},
         {"reanalyze", "--db", db.string()},
@@ -1087,7 +1075,7 @@ TEST(Hostile, AnUnknownSchemaVersionIsRefusedAndTheFileLeftAsItIs) {
           err, version < 0 ? "is not a rheosweep schema version" : "is newer than this rheosweep"))
           << err;
       EXPECT_TRUE(contains(err, "the file is left as it is")) << err;
-      EXPECT_EQ(read_bytes(db), bytes) << command[0] << " changed the file";
+      EXPECT_EQ(read_file(db), bytes) << command[0] << " changed the file";
       EXPECT_FALSE(fs::exists(db.string() + "-journal")) << command[0];
     }
   }
@@ -1136,7 +1124,7 @@ TEST(Hostile, ASymlinkedLockFileIsRefusedAndItsTargetLeftAsItIs) {
   Sweep s;
   s.write_campaign({0.1});
   const fs::path precious = s.dir.path() / "precious.txt";
-  write_text(precious, "my thesis\n");
+  write_file(precious, "my thesis\n");
   fs::create_symlink(precious, s.db.string() + ".lock");
   std::string err;
   EXPECT_EQ(s.run({"run", s.campaign.string(), "--db", s.db.string(), "--worker", RHEO_FAKE_WORKER},
@@ -1144,7 +1132,7 @@ TEST(Hostile, ASymlinkedLockFileIsRefusedAndItsTargetLeftAsItIs) {
             1)
       << err;
   EXPECT_TRUE(contains(err, s.db.string() + ".lock: is a symbolic link")) << err;
-  EXPECT_EQ(read_bytes(precious), "my thesis\n");
+  EXPECT_EQ(read_file(precious), "my thesis\n");
 }
 
 // --- 9. every campaign number has a range --------------------------------------------------
@@ -1152,7 +1140,7 @@ TEST(Hostile, ASymlinkedLockFileIsRefusedAndItsTargetLeftAsItIs) {
 TEST(Hostile, CampaignNumbersBeyondTheirDocumentedRangeFailValidate) {
   Sweep s;
   s.write_campaign({0.1});
-  const auto base = nlohmann::json::parse(slurp(s.campaign));
+  const auto base = nlohmann::json::parse(read_file(s.campaign));
   const std::vector<std::pair<std::string, nlohmann::json>> cases{
       {"/backend/local/job_timeout_s", 9.3e9},
       {"/backend/local/retry_backoff_s", 1e300},
@@ -1167,7 +1155,7 @@ TEST(Hostile, CampaignNumbersBeyondTheirDocumentedRangeFailValidate) {
   for (const auto& [pointer, value] : cases) {
     auto doc = base;
     doc[nlohmann::json::json_pointer(pointer)] = value;
-    write_text(s.campaign, doc.dump());
+    write_file(s.campaign, doc.dump());
     std::string err;
     EXPECT_EQ(s.run({"validate", s.campaign.string()}, nullptr, &err), 2) << pointer;
     EXPECT_TRUE(contains(err, s.campaign.string() + ": " + pointer + ": must be <= ")) << err;
@@ -1176,7 +1164,7 @@ TEST(Hostile, CampaignNumbersBeyondTheirDocumentedRangeFailValidate) {
   auto doc = base;
   doc["backend"]["local"] = {{"job_timeout_s", 366 * 86400}, {"retry_backoff_s", 3600}};
   doc["mpi_ranks"] = 1024;
-  write_text(s.campaign, doc.dump());
+  write_file(s.campaign, doc.dump());
   std::string err;
   EXPECT_EQ(s.run({"validate", s.campaign.string()}, nullptr, &err), 0) << err;
 }
@@ -1209,7 +1197,7 @@ TEST(Hostile, MillionsOfNonProtocolLinesKeepTheOrchestratorsMemoryBounded) {
   rusage usage{};
   ASSERT_EQ(::wait4(pid, &status, 0, &usage), pid);
   ASSERT_TRUE(WIFEXITED(status));
-  EXPECT_EQ(WEXITSTATUS(status), 0) << slurp(s.dir.path() / "mem.err");
+  EXPECT_EQ(WEXITSTATUS(status), 0) << read_file(s.dir.path() / "mem.err");
   EXPECT_EQ(s.scalar("SELECT count(*) FROM results"), 1);
 #if !defined(__SANITIZE_ADDRESS__)
   // Not under AddressSanitizer (scripts/test-sanitized.sh), whose shadow memory and quarantine
@@ -1246,15 +1234,15 @@ TEST(Hostile, AMalformedSeriesRowIsAnInvalidResultOnce) {
 TEST(Hostile, ReportAndPlotReplaceOnlyTheirOwnFilesAndNeverTheDatabase) {
   FinishedSweep s;
   const auto before = s.results();
-  const std::string db_bytes = read_bytes(s.db);
+  const std::string db_bytes = read_file(s.db);
   std::string out, err;
   // A folder of the user's with a points.csv of their own: refused, untouched.
   const fs::path mine = s.dir.path() / "mine";
   fs::create_directories(mine);
-  write_text(mine / "points.csv", "my own points\n");
+  write_file(mine / "points.csv", "my own points\n");
   EXPECT_EQ(s.run({"report", "--db", s.db.string(), "--out", mine.string()}, &out, &err), 2) << err;
   EXPECT_TRUE(contains(err, "no `rheosweep report` wrote")) << err;
-  EXPECT_EQ(read_bytes(mine / "points.csv"), "my own points\n");
+  EXPECT_EQ(read_file(mine / "points.csv"), "my own points\n");
   EXPECT_FALSE(fs::exists(mine / "index.html"));
 
   // A report folder (written by report) whose index.html became a symlink to a user's file:
@@ -1263,50 +1251,50 @@ TEST(Hostile, ReportAndPlotReplaceOnlyTheirOwnFilesAndNeverTheDatabase) {
   ASSERT_EQ(s.run({"report", "--db", s.db.string(), "--out", report.string()}, &out, &err), 0)
       << err;
   const fs::path precious = s.dir.path() / "precious.txt";
-  write_text(precious, "my thesis\n");
+  write_file(precious, "my thesis\n");
   for (const char* name : {"index.html", "points.csv", "mu_I.gp", "mu_I.svg"}) {
     fs::remove(report / name);
     fs::create_symlink(precious, report / name);
   }
   ASSERT_EQ(s.run({"report", "--db", s.db.string(), "--out", report.string()}, &out, &err), 0)
       << err;
-  EXPECT_EQ(read_bytes(precious), "my thesis\n");
+  EXPECT_EQ(read_file(precious), "my thesis\n");
   EXPECT_FALSE(fs::is_symlink(report / "index.html"));
-  EXPECT_TRUE(contains(read_bytes(report / "index.html"), "<!DOCTYPE html>"));
+  EXPECT_TRUE(contains(read_file(report / "index.html"), "<!DOCTYPE html>"));
 
   // A database inside a report folder, named like one of its outputs: refused (exit 2).
   const fs::path inside = report / "points.csv";
   fs::remove(inside);
   fs::copy_file(s.db, inside);
-  const std::string inside_bytes = read_bytes(inside);
+  const std::string inside_bytes = read_file(inside);
   EXPECT_EQ(s.run({"report", "--db", inside.string(), "--out", report.string()}, &out, &err), 2)
       << err;
   EXPECT_TRUE(contains(err, "is the database")) << err;
-  EXPECT_EQ(read_bytes(inside), inside_bytes);
+  EXPECT_EQ(read_file(inside), inside_bytes);
 
   // plot: a prefix whose files are the user's, or the database itself.
   const fs::path prefix = s.dir.path() / "fig";
-  write_text(prefix.string() + ".dat", "my data\n");
+  write_file(prefix.string() + ".dat", "my data\n");
   EXPECT_EQ(s.run({"plot", "--db", s.db.string(), "--out", prefix.string()}, &out, &err), 2) << err;
   EXPECT_TRUE(contains(err, "was not written by `rheosweep plot`")) << err;
-  EXPECT_EQ(read_bytes(prefix.string() + ".dat"), "my data\n");
+  EXPECT_EQ(read_file(prefix.string() + ".dat"), "my data\n");
   const fs::path gp_db = s.dir.path() / "q.gp";
   fs::copy_file(s.db, gp_db);
-  const std::string gp_bytes = read_bytes(gp_db);
+  const std::string gp_bytes = read_file(gp_db);
   EXPECT_EQ(
       s.run({"plot", "--db", gp_db.string(), "--out", (s.dir.path() / "q").string()}, &out, &err),
       2)
       << err;
   EXPECT_TRUE(contains(err, "is the database")) << err;
-  EXPECT_EQ(read_bytes(gp_db), gp_bytes);
+  EXPECT_EQ(read_file(gp_db), gp_bytes);
   // A plot replaces its own files, and through a symlink only the link.
   const fs::path fig2 = s.dir.path() / "fig2";
   ASSERT_EQ(s.run({"plot", "--db", s.db.string(), "--out", fig2.string()}, &out, &err), 0) << err;
   fs::remove(fig2.string() + ".dat");
   fs::create_symlink(precious, fig2.string() + ".dat");
   EXPECT_EQ(s.run({"plot", "--db", s.db.string(), "--out", fig2.string()}, &out, &err), 2) << err;
-  EXPECT_EQ(read_bytes(precious), "my thesis\n");
-  EXPECT_EQ(read_bytes(s.db), db_bytes);
+  EXPECT_EQ(read_file(precious), "my thesis\n");
+  EXPECT_EQ(read_file(s.db), db_bytes);
   EXPECT_EQ(s.results(), before);
 }
 
@@ -1372,7 +1360,7 @@ TEST(Hostile, AFileSizeLimitIsAMessageNotASignal) {
   }
   int status = 0;
   ASSERT_EQ(::waitpid(pid, &status, 0), pid);
-  const std::string err = slurp(s.dir.path() / "fsize.err");
+  const std::string err = read_file(s.dir.path() / "fsize.err");
   ASSERT_TRUE(WIFEXITED(status)) << "killed by signal " << WTERMSIG(status);
   EXPECT_EQ(WEXITSTATUS(status), 1) << err;
   EXPECT_TRUE(contains(err, out.string() + ": write failed: File too large")) << err;
@@ -1391,7 +1379,7 @@ TEST(Hostile, AReportThatStopsMidwayIsMarkedIncomplete) {
   EXPECT_EQ(s.run({"report", "--db", s.db.string(), "--out", report.string()}, &out, &err), 1)
       << err;
   EXPECT_TRUE(contains(err, "mu_I.dat: exists and is not a regular file")) << err;
-  EXPECT_TRUE(contains(read_bytes(report / "index.html"), "This report is incomplete")) << out;
+  EXPECT_TRUE(contains(read_file(report / "index.html"), "This report is incomplete")) << out;
 }
 
 // --- minor: a database path too long for its companions -----------------------------------
@@ -1451,7 +1439,7 @@ TEST(Hostile, PointsWithINotPositiveAreLeftOutOfTheFiguresNotFatal) {
             0)
       << err;
   EXPECT_TRUE(contains(err, "1 point with I <= 0 (or not a number) are left out")) << err;
-  const std::string index = read_bytes(report / "index.html");
+  const std::string index = read_file(report / "index.html");
   EXPECT_TRUE(contains(index, "<img src=\"mu_I.svg\"")) << index.substr(0, 300);
   EXPECT_TRUE(contains(index, "<img src=\"series_" + id + ".svg\""));
   EXPECT_TRUE(fs::exists(report / ("series_" + id + ".svg")));
@@ -1469,7 +1457,7 @@ TEST(Hostile, AnEditedSpecOrJobDirectoryInTheDatabaseIsNotRun) {
   // An existing directory of the user's (a missing one would be taken for a moved sweep).
   const fs::path elsewhere = s.dir.path() / "elsewhere";
   fs::create_directories(elsewhere / b);
-  write_text(elsewhere / b / "mine.txt", "mine\n");
+  write_file(elsewhere / b / "mine.txt", "mine\n");
   ASSERT_NO_FATAL_FAILURE(
       tamper(s.db, "UPDATE jobs SET spec = json_set(spec, '$.N', 777777777) WHERE job_id = '" + a +
                        "'; UPDATE jobs SET job_dir = '" + (elsewhere / b).string() +
@@ -1490,8 +1478,9 @@ TEST(Hostile, AnEditedSpecOrJobDirectoryInTheDatabaseIsNotRun) {
   EXPECT_TRUE(contains(reason(b), "is not <tree>.jobs/<job id> (the database was edited)"))
       << reason(b);
   EXPECT_FALSE(fs::exists(elsewhere / b / "JOB.json"));
-  EXPECT_EQ(read_bytes(elsewhere / b / "mine.txt"), "mine\n");
-  EXPECT_FALSE(contains(slurp(s.job_dir_of_mu(0.1).parent_path() / a / "JOB.json"), "777777777"));
+  EXPECT_EQ(read_file(elsewhere / b / "mine.txt"), "mine\n");
+  EXPECT_FALSE(
+      contains(read_file(s.job_dir_of_mu(0.1).parent_path() / a / "JOB.json"), "777777777"));
   EXPECT_EQ(s.scalar("SELECT count(*) FROM results"), 1);  // the third job ran
 }
 
@@ -1511,8 +1500,8 @@ TEST(Hostile, ACampaignWhoseJobsALaterOneSharesKeepsThemInItsReport) {
             &out, &err),
       0)
       << err;
-  EXPECT_TRUE(contains(read_bytes(report / "index.html"), "2 jobs: 2 done")) << out;
-  const std::string jobs = read_bytes(report / "jobs.csv");
+  EXPECT_TRUE(contains(read_file(report / "index.html"), "2 jobs: 2 done")) << out;
+  const std::string jobs = read_file(report / "jobs.csv");
   EXPECT_EQ(std::count(jobs.begin(), jobs.end(), '\n'), 3) << jobs;  // header + 2 jobs
 }
 
@@ -1532,14 +1521,14 @@ TEST(Hostile, AReportFolderOfAnEarlierVersionIsStillReplacedByTheReport) {
   const fs::path old = s.dir.path() / "old-report";
   fs::create_directories(old);
   // What a report wrote before the .rheosweep-report marker existed.
-  write_text(old / "index.html",
+  write_file(old / "index.html",
              "<!DOCTYPE html>\n<html lang=\"en\">\n<head>\n<meta charset=\"utf-8\">\n"
              "<title>rheosweep report: test</title>\n");
-  write_text(old / "points.csv", "P,N\n");
+  write_file(old / "points.csv", "P,N\n");
   std::string out, err;
   EXPECT_EQ(s.run({"report", "--db", s.db.string(), "--out", old.string()}, &out, &err), 0) << err;
   EXPECT_TRUE(fs::exists(old / ".rheosweep-report"));
-  EXPECT_TRUE(contains(read_bytes(old / "points.csv"), "mu_ext"));
+  EXPECT_TRUE(contains(read_file(old / "points.csv"), "mu_ext"));
 }
 
 // --- issue 19: retiring a recorded job's files removes only its own -------------------------

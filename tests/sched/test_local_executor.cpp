@@ -13,32 +13,17 @@
 #include "rheo/local_executor.hpp"
 #include "rheo/scheduler.hpp"
 #include "rheo/start_gate.hpp"
+#include "support/file_text.hpp"
+#include "support/temp_dir.hpp"
 
 using namespace rheo;
 using namespace std::chrono_literals;
 namespace fs = std::filesystem;
 
+using rheo::test::read_file;
+using rheo::test::TempDir;
+
 namespace {
-
-class TempDir {
- public:
-  TempDir() {
-    char tmpl[] = "/tmp/rheo-exec-XXXXXX";
-    path_ = ::mkdtemp(tmpl);
-  }
-  ~TempDir() { fs::remove_all(path_); }
-  const fs::path& path() const { return path_; }
-
- private:
-  fs::path path_;
-};
-
-std::string slurp(const fs::path& p) {
-  std::ifstream in(p);
-  std::stringstream ss;
-  ss << in.rdbuf();
-  return ss.str();
-}
 
 struct Collected {
   std::vector<std::string> lines;
@@ -92,12 +77,12 @@ TEST(LocalExecutor, ReadsStdoutLinesKeepsStderrAndReportsExitCode) {
   ASSERT_TRUE(c.exited);
   EXPECT_EQ(c.exited->exit_code, 3);
   EXPECT_FALSE(c.exited->signal);
-  EXPECT_EQ(slurp(dir.path() / "worker.stderr"), "two\n");
+  EXPECT_EQ(read_file(dir.path() / "worker.stderr"), "two\n");
   EXPECT_EQ(ex.active(), 0u);
 
   auto again = ex.launch(sh(dir.path(), "echo second >&2"));
   run_until_exit(ex, again);
-  EXPECT_EQ(slurp(dir.path() / "worker.stderr"), "two\nsecond\n");  // appended per attempt
+  EXPECT_EQ(read_file(dir.path() / "worker.stderr"), "two\nsecond\n");  // appended per attempt
 }
 
 TEST(LocalExecutor, RunsInTheJobDirectoryWithoutAShell) {
@@ -446,7 +431,7 @@ TEST(LocalExecutor, FakeWorkerAtItsGateWritesNothingAndExits76WhenCancelled) {
   EXPECT_EQ(c.exited->exit_code, kExitNotStarted);
   EXPECT_TRUE(c.lines.empty());
   EXPECT_EQ(listing(), (std::vector<std::string>{"JOB.json", "worker.stderr"}));
-  EXPECT_EQ(slurp(job_dir / "worker.stderr"), "");
+  EXPECT_EQ(read_file(job_dir / "worker.stderr"), "");
   // Released: the job runs, its time counts from the release.
   ::setenv("RHEO_FAKE_SECONDS", "0.1", 1);
   id = ex.launch(r);

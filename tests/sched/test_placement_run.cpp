@@ -4,7 +4,7 @@
 
 #include <set>
 
-#include "cli_harness.hpp"
+#include "support/cli_harness.hpp"
 
 using namespace rheo;
 using namespace rheo::testing;
@@ -123,7 +123,7 @@ TEST(PlacementRun, BisectsTheArrestBoundaryAndReportsAnUnreachableTarget) {
   ASSERT_EQ(table.size(), 3u);
   EXPECT_EQ(table[0].rfind("P,N,kind,target", 0), 0u) << table[0];
   EXPECT_TRUE(fs::exists(report / "arrest_boundary.gp"));
-  const std::string html = slurp(report / "index.html");
+  const std::string html = read_file(report / "index.html");
   EXPECT_NE(html.find("arrest_boundary"), std::string::npos);
   EXPECT_NE(html.find("table-targets"), std::string::npos);
 }

@@ -4,7 +4,7 @@
 
 #include <regex>
 
-#include "cli_harness.hpp"
+#include "support/cli_harness.hpp"
 
 using namespace rheo;
 using namespace rheo::testing;
@@ -19,11 +19,11 @@ std::vector<pid_t> gated_workers_under(const std::string& needle) {
   for (const auto& entry : fs::directory_iterator("/proc", ec)) {
     const std::string name = entry.path().filename().string();
     if (name.find_first_not_of("0123456789") != std::string::npos) continue;
-    std::string cmdline = slurp(entry.path() / "cmdline");
+    std::string cmdline = read_file(entry.path() / "cmdline");
     std::replace(cmdline.begin(), cmdline.end(), '\0', ' ');
     if (cmdline.find(needle) != std::string::npos &&
         cmdline.find("--start-gate") != std::string::npos) {
-      const std::string stat = slurp(entry.path() / "stat");
+      const std::string stat = read_file(entry.path() / "stat");
       const auto close = stat.rfind(')');
       if (close != std::string::npos && close + 2 < stat.size() && stat[close + 2] != 'Z') {
         pids.push_back(static_cast<pid_t>(std::stol(name)));
@@ -54,7 +54,7 @@ TEST(PrestartRun, EveryJobRunsOnceAndEachAttemptNamesTheWorkerThatRanIt) {
   const std::regex completed("completed pid=([0-9]+) ");
   for (const auto& row : s.rows("SELECT j.job_dir, a.pid, a.host FROM attempts a JOIN jobs j "
                                 "USING (job_id)")) {
-    const std::string log = slurp(fs::path(row[0].get<std::string>()) / "completions.log");
+    const std::string log = read_file(fs::path(row[0].get<std::string>()) / "completions.log");
     std::smatch m;
     ASSERT_TRUE(std::regex_search(log, m, completed)) << log;
     EXPECT_EQ(std::stoll(m[1]), row[1].get<std::int64_t>()) << row[0];

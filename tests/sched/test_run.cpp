@@ -1,7 +1,7 @@
 // Integration tests: the real `rheosweep` executable, the real Store, the fake worker.
 #include <gtest/gtest.h>
 
-#include "cli_harness.hpp"
+#include "support/cli_harness.hpp"
 
 using namespace rheo;
 using namespace rheo::testing;
@@ -79,8 +79,9 @@ TEST(Run, RecordsEveryOutcomeAndRerunsOnlyWhatFailed) {
             1);  // deterministic: never retried
   EXPECT_GT(s.scalar("SELECT count(*) FROM samples"), 0);
   EXPECT_TRUE(fs::exists(s.job_dir_of_mu(0.3) / "protocol-garbage.log"));
-  EXPECT_TRUE(contains(slurp(s.job_dir_of_mu(0.3) / "protocol-garbage.log"), "this is not JSON"));
-  EXPECT_TRUE(contains(slurp(s.job_dir_of_mu(0.1) / "worker.stderr"), "fake worker pid"));
+  EXPECT_TRUE(
+      contains(read_file(s.job_dir_of_mu(0.3) / "protocol-garbage.log"), "this is not JSON"));
+  EXPECT_TRUE(contains(read_file(s.job_dir_of_mu(0.1) / "worker.stderr"), "fake worker pid"));
   EXPECT_TRUE(fs::exists(s.job_dir_of_mu(0.1) / "JOB.json"));
   EXPECT_EQ(s.job_dir_of_mu(0.1).parent_path(), fs::path(s.db.string() + ".jobs"));
 
@@ -156,7 +157,7 @@ TEST(Run, SigtermStopsAndTheSameCommandResumesFromCheckpoints) {
   ASSERT_EQ(second->wait(30s), 0) << second->err();
   EXPECT_EQ(s.scalar("SELECT count(*) FROM results"), 2);
   for (double mu : {0.1, 0.2}) {
-    const auto log = slurp(s.job_dir_of_mu(mu) / "completions.log");
+    const auto log = read_file(s.job_dir_of_mu(mu) / "completions.log");
     EXPECT_EQ(count_lines(s.job_dir_of_mu(mu) / "completions.log"), 1u);
     EXPECT_TRUE(contains(log, "resume=1")) << log;
     // The imported series has every step once.
@@ -215,7 +216,7 @@ TEST(Run, SurvivesSigkillAtAnyMomentWithoutLosingOrRepeatingWork) {
   // No worker outlives the sweep.
   for (const auto& row : s.rows("SELECT pid FROM attempts WHERE pid > 0")) {
     const auto pid = static_cast<pid_t>(row[0].get<std::int64_t>());
-    const std::string text = slurp("/proc/" + std::to_string(pid) + "/cmdline");
+    const std::string text = read_file("/proc/" + std::to_string(pid) + "/cmdline");
     EXPECT_FALSE(contains(text, s.dir.path().string())) << "worker " << pid << " still runs";
   }
 }

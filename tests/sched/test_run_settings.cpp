@@ -2,7 +2,7 @@
 // command line wins over them. The real executable, the real Store, the fake worker.
 #include <gtest/gtest.h>
 
-#include "cli_harness.hpp"
+#include "support/cli_harness.hpp"
 
 using namespace rheo;
 using namespace rheo::testing;

@@ -23,8 +23,8 @@ gtest_discover_tests(slurm_tests DISCOVERY_TIMEOUT 60
 # jobs' worker, the same one-node Slurm (a small campaign; SIGKILLed orchestrator restarted;
 # scancel retried).
 add_executable(slurm_run_tests test_run_slurm.cpp)
-target_include_directories(slurm_run_tests PRIVATE ${PROJECT_SOURCE_DIR}/tests/sched)
-target_link_libraries(slurm_run_tests PRIVATE rheo_core GTest::gtest_main rheo_warnings)
+target_link_libraries(slurm_run_tests PRIVATE rheo_core rheo_test_support GTest::gtest_main
+                                              rheo_warnings)
 target_compile_definitions(slurm_run_tests PRIVATE
   RHEO_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
   RHEOSWEEP_EXE="$<TARGET_FILE:rheosweep>"

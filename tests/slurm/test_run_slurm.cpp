@@ -15,15 +15,15 @@
 #include <string>
 #include <vector>
 
-#include "cli_harness.hpp"
 #include "slurm_cluster.hpp"
+#include "support/cli_harness.hpp"
 
 namespace rheo {
 namespace {
 namespace fs = std::filesystem;
 using namespace std::chrono_literals;
 using testing::Child;
-using testing::slurp;
+using testing::read_file;
 using testing::Sweep;
 
 std::size_t count_lines(const fs::path& file) {
@@ -93,7 +93,7 @@ class SlurmRunTest : public ::testing::Test {
 
   void write_campaign(const std::vector<double>& mu_ext, const nlohmann::json& slurm_extra) {
     sweep_.write_campaign(mu_ext);
-    nlohmann::json doc = nlohmann::json::parse(slurp(sweep_.campaign));
+    nlohmann::json doc = nlohmann::json::parse(read_file(sweep_.campaign));
     nlohmann::json slurm = {{"poll_interval_s", 0.5},
                             {"exit_file_grace_s", 1},
                             {"pack_wait_s", 0.5},
@@ -163,7 +163,7 @@ TEST_F(SlurmRunTest, SmallCampaignRunsAndIsRecordedThroughSlurm) {
     std::string recorded;
     std::ifstream(dir / "slurm.job_id") >> recorded;
     EXPECT_EQ(recorded, id) << dir;
-    EXPECT_EQ(slurp(dir / "slurm.exit_code").substr(0, 1), "0") << dir;
+    EXPECT_EQ(read_file(dir / "slurm.exit_code").substr(0, 1), "0") << dir;
     EXPECT_EQ(count_lines(dir / "completions.log"), 1u) << dir;
     EXPECT_TRUE(fs::exists(dir / "slurm.started")) << dir;
   }
@@ -202,7 +202,7 @@ TEST_F(SlurmRunTest, SigkilledOrchestratorReattachesWithoutDuplicateSubmissions)
       [&] {
         std::error_code error;
         for (const auto& entry : fs::directory_iterator(jobs_root, error)) {
-          const std::string mark = slurp(entry.path() / "slurm.job_id");
+          const std::string mark = read_file(entry.path() / "slurm.job_id");
           if (mark.rfind("submitting", 0) == 0) return killed_in_sbatch = true;
           if (!mark.empty() && sweep_.poll_scalar("SELECT count(*) FROM attempts") >= 4)
             return true;
@@ -305,7 +305,7 @@ TEST_F(SlurmRunTest, SigkillDuringASlowSbatchSubmitsNothingTwice) {
     while (!in_sbatch && std::chrono::steady_clock::now() < end) {
       std::error_code error;
       for (const auto& entry : fs::directory_iterator(jobs_root, error))
-        if (slurp(entry.path() / "slurm.job_id").rfind("submitting", 0) == 0) in_sbatch = true;
+        if (read_file(entry.path() / "slurm.job_id").rfind("submitting", 0) == 0) in_sbatch = true;
       std::this_thread::sleep_for(5ms);
     }
     ASSERT_TRUE(in_sbatch) << first->err();
@@ -371,7 +371,7 @@ TEST_F(SlurmRunTest, ScancelledJobIsRetriedAndFinishes) {
   EXPECT_NE(attempts[1][0].get<std::string>(), slurm_id) << "a new Slurm job";
   const fs::path dir = sweep_.rows("SELECT job_dir FROM jobs WHERE job_id = '" + job_id + "'")[0][0]
                            .get<std::string>();
-  const std::string completions = slurp(dir / "completions.log");
+  const std::string completions = read_file(dir / "completions.log");
   EXPECT_EQ(count_lines(dir / "completions.log"), 1u);
   EXPECT_TRUE(contains(completions, "resume=1")) << completions;
   EXPECT_TRUE(fs::exists(dir / "slurm-previous")) << "the cancelled attempt's files are kept";
@@ -414,7 +414,7 @@ TEST_F(SlurmRunTest, JobOverItsTimeLimitResumesFromItsCheckpoint) {
   EXPECT_EQ(attempts[0][2].get<std::int64_t>(), 75);
   EXPECT_EQ(attempts.back()[1].get<std::string>(), "result") << attempts.back()[3];
   const fs::path dir = job_dirs().at(0);
-  const std::string completions = slurp(dir / "completions.log");
+  const std::string completions = read_file(dir / "completions.log");
   EXPECT_EQ(count_lines(dir / "completions.log"), 1u);
   EXPECT_TRUE(contains(completions, "resume=1")) << completions;
   EXPECT_TRUE(fs::exists(dir / "slurm.signal") ||

@@ -10,7 +10,7 @@
 #include <set>
 #include <tuple>
 
-#include "../analysis/synthetic_db.hpp"
+#include "support/synthetic_db.hpp"
 #include "rheo/store.hpp"
 
 namespace rheo {

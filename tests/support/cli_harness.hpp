@@ -19,33 +19,16 @@
 #include <vector>
 
 #include "rheo/store.hpp"
+#include "support/file_text.hpp"
+#include "support/temp_dir.hpp"
 
 namespace rheo::testing {
 
 namespace fs = std::filesystem;
 
-class TempDir {
- public:
-  TempDir() {
-    char tmpl[] = "/tmp/rheo-run-XXXXXX";
-    path_ = ::mkdtemp(tmpl);
-  }
-  ~TempDir() {
-    std::error_code ec;
-    fs::remove_all(path_, ec);
-  }
-  const fs::path& path() const { return path_; }
-
- private:
-  fs::path path_;
-};
-
-inline std::string slurp(const fs::path& p) {
-  std::ifstream in(p);
-  std::stringstream ss;
-  ss << in.rdbuf();
-  return ss.str();
-}
+using test::read_file;
+using test::TempDir;
+using test::write_file;
 
 /// A child process running ARGV with extra environment, stdout/stderr to files.
 class Child {
@@ -95,8 +78,8 @@ class Child {
       std::this_thread::sleep_for(std::chrono::milliseconds(5));
     }
   }
-  std::string out() const { return slurp(out_); }
-  std::string err() const { return slurp(err_); }
+  std::string out() const { return read_file(out_); }
+  std::string err() const { return read_file(err_); }
 
  private:
   pid_t pid_ = -1;
