@@ -8,8 +8,8 @@
 #include <cstdio>
 
 #include "rheo/store.hpp"
-#include "synthetic.hpp"
 #include "support/synthetic_db.hpp"
+#include "synthetic.hpp"
 
 namespace rheo {
 namespace {

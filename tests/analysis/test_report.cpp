@@ -11,8 +11,8 @@
 
 #include "rheo/analysis_db.hpp"
 #include "rheo/report.hpp"
-#include "synthetic.hpp"
 #include "support/synthetic_db.hpp"
+#include "synthetic.hpp"
 
 namespace rheo {
 namespace {

@@ -13,8 +13,8 @@
 
 #include "rheo/report.hpp"
 #include "support/file_text.hpp"
-#include "synthetic.hpp"
 #include "support/synthetic_db.hpp"
+#include "synthetic.hpp"
 
 namespace rheo {
 namespace {

@@ -3,8 +3,8 @@
 #include <unistd.h>
 
 #include "report_data.hpp"
-#include "synthetic.hpp"
 #include "support/synthetic_db.hpp"
+#include "synthetic.hpp"
 
 namespace rheo::analysis_detail {
 namespace {

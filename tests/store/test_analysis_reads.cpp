@@ -10,8 +10,8 @@
 #include <set>
 #include <tuple>
 
-#include "support/synthetic_db.hpp"
 #include "rheo/store.hpp"
+#include "support/synthetic_db.hpp"
 
 namespace rheo {
 namespace {
