@@ -8,8 +8,8 @@
 #include <cstdio>
 
 #include "rheo/store.hpp"
+#include "support/synthetic_db.hpp"
 #include "synthetic.hpp"
-#include "synthetic_db.hpp"
 
 namespace rheo {
 namespace {

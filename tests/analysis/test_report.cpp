@@ -11,8 +11,8 @@
 
 #include "rheo/analysis_db.hpp"
 #include "rheo/report.hpp"
+#include "support/synthetic_db.hpp"
 #include "synthetic.hpp"
-#include "synthetic_db.hpp"
 
 namespace rheo {
 namespace {
