@@ -33,6 +33,7 @@
 #include <system_error>
 #include <thread>
 
+#include "rheo/job_files.hpp"
 #include "rheo/start_gate.hpp"
 
 namespace rheo {
@@ -300,7 +301,7 @@ LaunchId LocalExecutor::launch(const LaunchRequest& request) {
   const std::string exe = request.argv.front();
   const std::string context = "job " + request.job_id + ": cannot start " + exe + ": ";
 
-  const auto stderr_path = request.job_dir / "worker.stderr";
+  const auto stderr_path = request.job_dir / kWorkerStderrFile;
   Fd err(::open(stderr_path.c_str(), O_WRONLY | O_CREAT | O_APPEND | O_CLOEXEC, 0644));
   if (err.fd < 0) {
     throw std::runtime_error(context + stderr_path.string() + ": " + std::strerror(errno));

@@ -11,6 +11,7 @@
 #include <system_error>
 #include <vector>
 
+#include "rheo/job_files.hpp"
 #include "rheo/store.hpp"
 #include "rheo/util/atomic_file.hpp"
 
@@ -19,10 +20,8 @@ namespace fs = std::filesystem;
 
 namespace {
 
-constexpr const char* kLammpsLog = "log.lammps";
-
 void compress_log(const fs::path& job_dir) {
-  const fs::path log = job_dir / kLammpsLog;
+  const fs::path log = job_dir / kLammpsLogFile;
   std::error_code ec;
   if (!fs::is_regular_file(log, ec)) return;
   std::ifstream in(log, std::ios::binary);
@@ -39,7 +38,7 @@ void compress_log(const fs::path& job_dir) {
   }
   packed.resize(size);
   try {
-    util::write_file_atomically(job_dir / (std::string(kLammpsLog) + ".zst"), packed);
+    util::write_file_atomically(job_dir / (std::string(kLammpsLogFile) + ".zst"), packed);
   } catch (const std::system_error& e) {
     spdlog::warn("{}: not compressed: {}", log.string(), e.what());
     return;
@@ -74,10 +73,10 @@ std::vector<std::string> checkpoint_files(const fs::path& file) {
 /// files only it names), kept as a fallback for a resume, goes. The newest stays: the run's last
 /// state, for whoever wants to start from it.
 void remove_fallback_checkpoint(const fs::path& job_dir) {
-  const fs::path previous = job_dir / "checkpoint.prev.json";
+  const fs::path previous = job_dir / kPreviousCheckpointStateFile;
   std::error_code ec;
   if (!fs::is_regular_file(previous, ec)) return;
-  const std::vector<std::string> keep = checkpoint_files(job_dir / "checkpoint.json");
+  const std::vector<std::string> keep = checkpoint_files(job_dir / kCheckpointStateFile);
   if (keep.empty()) return;  // without a readable newest generation, keep the fallback
   for (const std::string& name : checkpoint_files(previous)) {
     if (std::find(keep.begin(), keep.end(), name) == keep.end()) fs::remove(job_dir / name, ec);

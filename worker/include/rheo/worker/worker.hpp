@@ -5,19 +5,13 @@
 #include <optional>
 #include <string>
 
+#include "rheo/job_files.hpp"
+
 namespace rheo::worker {
 
 inline constexpr const char* kWorkerVersion = "0.1.0";
 
-/// Files in the job directory.
-inline constexpr const char* kSeriesFile = "series.csv";
-inline constexpr const char* kResultFile = "result.json";
-inline constexpr const char* kCheckpointStateFile = "checkpoint.json";
-/// The generation before checkpoint.json, kept (with its restart file) so that --resume can fall
-/// back to it when the newest checkpoint is unusable.
-inline constexpr const char* kPreviousCheckpointStateFile = "checkpoint.prev.json";
-inline constexpr const char* kLammpsLogFile = "log.lammps";
-inline constexpr const char* kInitialDataFile = "initial.data";
+// The files in the job directory: rheo/job_files.hpp (kSeriesFile, kResultFile, ...).
 
 /// Debug hook: when this environment variable is set, its value is passed to lammps_command()
 /// once, after the protocol's setup commands and before the first run (docs/worker-protocol.md).
