@@ -9,6 +9,7 @@ add_library(rheo_common STATIC
   src/protocol.cpp
   src/start_gate.cpp
   src/result_event.cpp
+  src/result_check.cpp
   src/observables.cpp
   src/steady_state.cpp
   src/util/atomic_file.cpp

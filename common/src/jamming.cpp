@@ -3,6 +3,7 @@
 #include <cmath>
 #include <cstdio>
 #include <limits>
+#include <stdexcept>
 
 #include "rheo/observables.hpp"
 
@@ -15,8 +16,8 @@ double column(const SeriesValues& row, std::string_view name) {
   return row[series_index(name)];
 }
 
-nlohmann::json finite_or_null(double v) {
-  return std::isfinite(v) ? nlohmann::json(v) : nlohmann::json(nullptr);
+std::optional<double> finite_or_none(double v) {
+  return std::isfinite(v) ? std::optional<double>(v) : std::nullopt;
 }
 
 bool meets(const JammingMeasures& m, const JammingCriteria& c) {
@@ -166,41 +167,37 @@ JammingAnalysis analyse_jamming(const SeriesScan& scan, std::int64_t rows, const
   return a;
 }
 
-nlohmann::json jamming_result_fields(const JammingAnalysis& a, const JobSpec& spec,
-                                     double mean_diameter) {
+ResultEvent jamming_result_of(const JammingAnalysis& a, const JobSpec& spec, double mean_diameter) {
+  ResultEvent r;
+  const auto classification = parse_classification(a.status);
+  if (!classification) throw std::logic_error("analyse_jamming: unknown status '" + a.status + "'");
+  r.status = *classification;
+  r.reason = a.reason;
+  r.converged = a.jammed;
+  r.stop = a.jammed ? "jammed" : "max_steps";
+  r.stop_reason = a.jammed ? "" : a.reason;
+  r.analysis_version = kAnalysisVersion;
+  r.transient_found = a.jammed;
+  r.transient_steps = a.window_start * spec.run.sample_interval;
+  r.steady_samples = a.jammed ? a.rows - a.window_start : 0;
+  r.mean_diameter = finite_or_none(mean_diameter);
   // Every observable of a shear result is present; those of a flow (I, mu, ...) are null.
-  nlohmann::json stats = nlohmann::json::object();
   for (std::string_view name : kStatObservables) {
-    const auto it = a.stats.find(name);
-    const bool has = it != a.stats.end();
-    stats[std::string(name)] = {
-        {"mean", has ? finite_or_null(it->second.mean) : nullptr},
-        {"var", has ? finite_or_null(it->second.var) : nullptr},
-        {"err", has ? finite_or_null(it->second.err) : nullptr},
-        {"n", has ? it->second.n : 0},
-        {"n_eff", has ? finite_or_null(static_cast<double>(it->second.n)) : nullptr},
-        {"tau_int", nullptr},
-        {"plateau", false}};
+    ResultStat stat;
+    stat.n = 0;
+    stat.plateau = false;
+    if (const auto it = a.stats.find(name); it != a.stats.end()) {
+      stat.mean = finite_or_none(it->second.mean);
+      stat.var = finite_or_none(it->second.var);
+      stat.err = finite_or_none(it->second.err);
+      stat.n = it->second.n;
+      stat.n_eff = finite_or_none(static_cast<double>(it->second.n));
+    }
+    r.stats.emplace(std::string(name), stat);
   }
-  const std::int64_t window = a.jammed ? a.rows - a.window_start : 0;
-  return {{"kind", "isotropic"},
-          {"status", a.status},
-          {"reason", a.reason},
-          {"converged", a.jammed},
-          {"stop", a.jammed ? "jammed" : "max_steps"},
-          {"stop_reason", a.jammed ? "" : a.reason},
-          {"analysis_version", kAnalysisVersion},
-          {"strain", nullptr},
-          {"transient_found", a.jammed},
-          {"transient_steps", a.window_start * spec.run.sample_interval},
-          {"steady_samples", window},
-          {"mean_diameter", finite_or_null(mean_diameter)},
-          {"jamming",
-           {{"ke_ratio", finite_or_null(a.last.ke_ratio)},
-            {"rate", finite_or_null(a.last.rate)},
-            {"pressure_dev", finite_or_null(a.last.pressure_dev)},
-            {"criteria", to_json(spec.run.jamming)}}},
-          {"stats", stats}};
+  r.jamming = JammingVerdict{finite_or_none(a.last.ke_ratio), finite_or_none(a.last.rate),
+                             finite_or_none(a.last.pressure_dev), spec.run.jamming};
+  return r;
 }
 
 }  // namespace rheo

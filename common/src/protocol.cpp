@@ -17,6 +17,24 @@ constexpr std::array<std::pair<EventType, std::string_view>, 5> kNames{{
     {EventType::error, "error"},
 }};
 
+constexpr std::array<std::pair<ErrorKind, std::string_view>, 6> kErrorKinds{{
+    {ErrorKind::spec, "spec"},
+    {ErrorKind::lammps, "lammps"},
+    {ErrorKind::numeric, "numeric"},
+    {ErrorKind::internal, "internal"},
+    {ErrorKind::io, "io"},
+    {ErrorKind::checkpoint, "checkpoint"},
+}};
+
+/// BODY[KEY] as text: a string as is, another value as JSON, "" when absent or null.
+std::string field_text(const nlohmann::json& body, const char* key) {
+  if (!body.is_object()) return "";
+  const auto it = body.find(key);
+  if (it == body.end() || it->is_null()) return "";
+  if (it->is_string()) return it->get<std::string>();
+  return it->dump(-1, ' ', false, nlohmann::json::error_handler_t::replace);
+}
+
 // Required fields per event type (docs/worker-protocol.md).
 std::vector<std::string_view> required_fields(EventType type) {
   switch (type) {
@@ -48,6 +66,28 @@ std::optional<EventType> event_type_from_string(std::string_view name) {
     if (n == name) return t;
   }
   return std::nullopt;
+}
+
+std::string_view to_string(ErrorKind kind) {
+  for (const auto& [k, name] : kErrorKinds) {
+    if (k == kind) return name;
+  }
+  return "unknown";
+}
+
+ErrorKind parse_error_kind(std::string_view name) {
+  for (const auto& [k, n] : kErrorKinds) {
+    if (n == name) return k;
+  }
+  return ErrorKind::unknown;
+}
+
+WorkerError decode_error_event(const nlohmann::json& body) {
+  WorkerError error;
+  error.kind_name = field_text(body, "kind");
+  error.kind = parse_error_kind(error.kind_name);
+  error.message = field_text(body, "message");
+  return error;
 }
 
 std::string encode_event(EventType type, const nlohmann::json& fields) {

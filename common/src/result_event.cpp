@@ -8,6 +8,9 @@ namespace {
 
 using nlohmann::json;
 
+constexpr const char* kIsotropicResultKind = "isotropic";
+constexpr const char* kShearResultKind = "shear";  ///< also a result without a kind
+
 constexpr std::array<std::pair<Classification, JobStatus>, 6> kStatuses{{
     {Classification::done, JobStatus::done},
     {Classification::arrested, JobStatus::arrested},
@@ -21,6 +24,18 @@ constexpr std::array<std::pair<Classification, JobStatus>, 6> kStatuses{{
   throw ResultEventError(pointer + ": " + what);
 }
 
+/// VALUE as JSON text for a message, cut at 60 characters.
+std::string found(const json& value) {
+  std::string text = value.dump(-1, ' ', false, json::error_handler_t::replace);
+  if (text.size() > 60) text = text.substr(0, 57) + "...";
+  return text;
+}
+
+[[noreturn]] void fail_found(const std::string& pointer, const std::string& expected,
+                             const json& value) {
+  fail(pointer, "expected " + expected + ", found " + found(value));
+}
+
 /// OBJECT[FIELD] unless absent or null.
 const json* field_of(const json& object, const char* field) {
   const auto it = object.find(field);
@@ -30,10 +45,12 @@ const json* field_of(const json& object, const char* field) {
 std::optional<double> number(const json& object, const char* field, const std::string& at) {
   const json* v = field_of(object, field);
   if (!v) return std::nullopt;
-  if (!v->is_number()) fail(at + "/" + field, "expected a number");
+  if (!v->is_number()) fail_found(at + "/" + field, "a number", *v);
   return v->get<double>();
 }
 
+/// An integer; a float of integral value is taken too (fields no check has ever required to
+/// be JSON integers: analysis_version, blocks).
 std::optional<std::int64_t> integer(const json& object, const char* field, const std::string& at) {
   const json* v = field_of(object, field);
   if (!v) return std::nullopt;
@@ -42,7 +59,17 @@ std::optional<std::int64_t> integer(const json& object, const char* field, const
     const double d = v->get<double>();
     if (d == std::floor(d) && std::abs(d) < 9.0e18) return static_cast<std::int64_t>(d);
   }
-  fail(at + "/" + field, "expected an integer");
+  fail_found(at + "/" + field, "an integer", *v);
+}
+
+/// A count: a JSON integer (not 2000.0). One above 2^63 - 1 becomes negative, which the
+/// result check refuses.
+std::optional<std::int64_t> count(const json& object, const char* field, const std::string& at) {
+  const json* v = field_of(object, field);
+  if (!v) return std::nullopt;
+  if (!v->is_number_integer()) fail_found(at + "/" + field, "an integer", *v);
+  if (v->is_number_unsigned()) return static_cast<std::int64_t>(v->get<std::uint64_t>());
+  return v->get<std::int64_t>();
 }
 
 /// A boolean, or nullopt when absent, null or of another type (older workers).
@@ -62,6 +89,39 @@ const json& required(const json& object, const char* field) {
   const auto it = object.find(field);
   if (it == object.end()) fail("", std::string("missing field '") + field + "'");
   return *it;
+}
+
+double required_number(const json& object, const char* field, const std::string& at) {
+  const auto value = number(object, field, at);
+  if (!value) {
+    fail_found(at + "/" + field, "a number",
+               object.contains(field) ? object.at(field) : json("(missing)"));
+  }
+  return *value;
+}
+
+/// The `jamming` object of an isotropic result.
+JammingVerdict jamming_of(const json& body) {
+  const auto it = body.find("jamming");
+  if (it == body.end() || !it->is_object()) {
+    fail_found("/jamming", "an object (the result's kind is \"isotropic\")",
+               it == body.end() ? json("(missing)") : *it);
+  }
+  JammingVerdict v;
+  v.ke_ratio = number(*it, "ke_ratio", "/jamming");
+  v.rate = number(*it, "rate", "/jamming");
+  v.pressure_dev = number(*it, "pressure_dev", "/jamming");
+  const auto criteria = it->find("criteria");
+  if (criteria == it->end() || !criteria->is_object()) {
+    fail_found("/jamming/criteria", "an object",
+               criteria == it->end() ? json("(missing)") : *criteria);
+  }
+  const std::string at = "/jamming/criteria";
+  v.criteria.ke_ratio = required_number(*criteria, "ke_ratio", at);
+  v.criteria.rate = required_number(*criteria, "rate", at);
+  v.criteria.pressure_tol = required_number(*criteria, "pressure_tol", at);
+  v.criteria.hold_time = required_number(*criteria, "hold_time", at);
+  return v;
 }
 
 }  // namespace
@@ -90,11 +150,11 @@ ResultEvent decode_result_event(const json& body) {
   if (!body.is_object()) fail("", "the result is not a JSON object");
   ResultEvent r;
   if (const json* id = field_of(body, "job_id")) {
-    if (!id->is_string()) fail("/job_id", "expected a string");
+    if (!id->is_string()) fail_found("/job_id", "a string", *id);
     r.job_id = id->get<std::string>();
   }
   const json& status = required(body, "status");
-  if (!status.is_string()) fail("/status", "expected a string");
+  if (!status.is_string()) fail_found("/status", "a string", status);
   const auto classification = parse_classification(status.get<std::string>());
   if (!classification) {
     fail("/status", "'" + status.get<std::string>() +
@@ -103,11 +163,10 @@ ResultEvent decode_result_event(const json& body) {
   }
   r.status = *classification;
   const json& converged = required(body, "converged");
-  if (!converged.is_boolean()) fail("/converged", "expected true or false");
+  if (!converged.is_boolean()) fail_found("/converged", "true or false", converged);
   r.converged = converged.get<bool>();
-  required(body, "steps");
-  const auto steps = integer(body, "steps", "");
-  if (!steps) fail("/steps", "expected an integer");
+  const auto steps = count(body, "steps", "");
+  if (!steps) fail_found("/steps", "an integer", required(body, "steps"));
   r.steps = *steps;
   r.reason = text(body, "reason");
   if (r.reason.empty()) r.reason = text(body, "message");
@@ -119,8 +178,8 @@ ResultEvent decode_result_event(const json& body) {
   r.shear_rate_window = number(body, "shear_rate_window", "");
   r.mean_diameter = number(body, "mean_diameter", "");
   r.analysis_version = integer(body, "analysis_version", "");
-  r.transient_steps = integer(body, "transient_steps", "");
-  r.steady_samples = integer(body, "steady_samples", "");
+  r.transient_steps = count(body, "transient_steps", "");
+  r.steady_samples = count(body, "steady_samples", "");
   r.blocks = integer(body, "blocks", "");
   r.transient_found = flag(body, "transient_found");
   r.decorrelated = flag(body, "decorrelated");
@@ -130,20 +189,23 @@ ResultEvent decode_result_event(const json& body) {
   r.stop_reason = text(body, "stop_reason");
   r.precision_unmet = text(body, "precision_unmet");
   r.not_stationary = text(body, "not_stationary");
-  if (const std::string file = text(body, "series_file"); !file.empty()) r.series_file = file;
+  if (const json* file = field_of(body, "series_file")) {
+    if (!file->is_string()) fail_found("/series_file", "a file name", *file);
+    r.series_file = file->get<std::string>();  // "" is kept: the result check refuses it
+  }
   const json& stats = required(body, "stats");
-  if (!stats.is_object()) fail("/stats", "expected an object");
+  if (!stats.is_object()) fail_found("/stats", "an object", stats);
   for (const auto& [name, stat] : stats.items()) {
     if (stat.is_null()) continue;
     const std::string at = "/stats/" + name;
-    if (!stat.is_object()) fail(at, "expected an object");
+    if (!stat.is_object()) fail_found(at, "an object", stat);
     ResultStat s;
     s.mean = number(stat, "mean", at);
     s.var = number(stat, "var", at);
     s.err = number(stat, "err", at);
     s.n_eff = number(stat, "n_eff", at);
     s.tau_int = number(stat, "tau_int", at);
-    s.n = integer(stat, "n", at);
+    s.n = count(stat, "n", at);
     s.plateau = flag(stat, "plateau");
     r.stats.emplace(name, s);
   }
@@ -153,6 +215,12 @@ ResultEvent decode_result_event(const json& body) {
     } catch (const std::runtime_error& e) {
       throw ResultEventError(e.what());
     }
+  }
+  if (const json* kind = field_of(body, "kind")) {
+    const bool known = kind->is_string() && (kind->get<std::string>() == kIsotropicResultKind ||
+                                             kind->get<std::string>() == kShearResultKind);
+    if (!known) fail_found("/kind", "\"shear\" or \"isotropic\"", *kind);
+    if (kind->get<std::string>() == kIsotropicResultKind) r.jamming = jamming_of(body);
   }
   r.raw = body;
   return r;
@@ -165,6 +233,11 @@ json or_null(const std::optional<T>& v) {
   return v ? json(*v) : json(nullptr);
 }
 
+template <typename T>
+void put_if_known(json& object, const char* key, const std::optional<T>& v) {
+  if (v) object[key] = *v;
+}
+
 }  // namespace
 
 json encode_result_event(const ResultEvent& r) {
@@ -175,33 +248,43 @@ json encode_result_event(const ResultEvent& r) {
                    {"n_eff", or_null(s.n_eff)},    {"tau_int", or_null(s.tau_int)},
                    {"plateau", or_null(s.plateau)}};
   }
-  return {{"job_id", r.job_id},
-          {"status", std::string(to_string(r.status))},
-          {"reason", r.reason},
-          {"converged", r.converged},
-          {"stop", r.stop},
-          {"stop_reason", r.stop_reason},
-          {"analysis_version", or_null(r.analysis_version)},
-          {"steps", r.steps},
-          {"time", or_null(r.time)},
-          {"strain", or_null(r.strain)},
-          {"transient_found", or_null(r.transient_found)},
-          {"transient_steps", or_null(r.transient_steps)},
-          {"steady_samples", or_null(r.steady_samples)},
-          {"blocks", or_null(r.blocks)},
-          {"block_samples", or_null(r.block_samples)},
-          {"tau_int", or_null(r.tau_int)},
-          {"decorrelated", or_null(r.decorrelated)},
-          {"targets_met", or_null(r.targets_met)},
-          {"stationary", or_null(r.stationary)},
-          {"precision_unmet", r.precision_unmet},
-          {"not_stationary", r.not_stationary},
-          {"shear_rate_window", or_null(r.shear_rate_window)},
-          {"mean_diameter", or_null(r.mean_diameter)},
-          {"wall_s", or_null(r.wall_s)},
-          {"series_file", r.series_file},
-          {"disturbances", to_json(r.disturbances)},
-          {"stats", stats}};
+  json event = {{"job_id", r.job_id},
+                {"status", std::string(to_string(r.status))},
+                {"reason", r.reason},
+                {"converged", r.converged},
+                {"stop", r.stop},
+                {"stop_reason", r.stop_reason},
+                {"steps", r.steps},
+                {"strain", or_null(r.strain)},
+                {"block_samples", or_null(r.block_samples)},
+                {"tau_int", or_null(r.tau_int)},
+                {"precision_unmet", r.precision_unmet},
+                {"not_stationary", r.not_stationary},
+                {"shear_rate_window", or_null(r.shear_rate_window)},
+                {"mean_diameter", or_null(r.mean_diameter)},
+                {"series_file", r.series_file},
+                {"disturbances", to_json(r.disturbances)},
+                {"stats", stats}};
+  // Fields the protocol has no null for (schemas/worker-event.schema.json): left out when unknown
+  // (an isotropic run has no blocks, a time that is not finite is none).
+  put_if_known(event, "analysis_version", r.analysis_version);
+  put_if_known(event, "time", r.time);
+  put_if_known(event, "wall_s", r.wall_s);
+  put_if_known(event, "transient_found", r.transient_found);
+  put_if_known(event, "transient_steps", r.transient_steps);
+  put_if_known(event, "steady_samples", r.steady_samples);
+  put_if_known(event, "blocks", r.blocks);
+  put_if_known(event, "decorrelated", r.decorrelated);
+  put_if_known(event, "targets_met", r.targets_met);
+  put_if_known(event, "stationary", r.stationary);
+  if (r.jamming) {
+    event["kind"] = kIsotropicResultKind;
+    event["jamming"] = {{"ke_ratio", or_null(r.jamming->ke_ratio)},
+                        {"rate", or_null(r.jamming->rate)},
+                        {"pressure_dev", or_null(r.jamming->pressure_dev)},
+                        {"criteria", to_json(r.jamming->criteria)}};
+  }
+  return event;
 }
 
 }  // namespace rheo

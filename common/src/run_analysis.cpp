@@ -216,12 +216,4 @@ ResultEvent result_of(const RunAnalysis& a, std::int64_t sample_interval) {
   return r;
 }
 
-nlohmann::json result_fields(const RunAnalysis& a, std::int64_t sample_interval) {
-  nlohmann::json fields = encode_result_event(result_of(a, sample_interval));
-  for (const char* run_field : {"job_id", "steps", "time", "wall_s", "series_file"}) {
-    fields.erase(run_field);
-  }
-  return fields;
-}
-
 }  // namespace rheo

@@ -9,20 +9,20 @@ namespace rheo {
 namespace {
 
 /// Why the worker stopped: recorded since analysis version 2, inferred before.
-StopCause stop_cause_of(const StoredResult& r) {
-  if (r.event.contains("stop") && r.event.at("stop").is_string()) {
-    if (auto cause = stop_cause_from_string(r.event.at("stop").get<std::string>())) return *cause;
-  }
-  if (r.status == JobStatus::arrested) return StopCause::arrested;
-  if (r.status == JobStatus::box_guard) return StopCause::box_guard;
-  return r.event.value("converged", false) ? StopCause::converged : StopCause::max_steps;
+StopCause stop_cause_of(const ResultEvent& stored) {
+  if (auto cause = stop_cause_from_string(stored.stop)) return *cause;
+  if (stored.status == Classification::arrested) return StopCause::arrested;
+  if (stored.status == Classification::box_guard) return StopCause::box_guard;
+  return stored.converged ? StopCause::converged : StopCause::max_steps;
 }
 
-/// The worker's own reason for stopping (arrest, box guard), without the analysis's additions.
-std::string stop_reason_of(const StoredResult& r) {
+/// The worker's own reason for stopping (arrest, box guard), without the analysis's additions:
+/// `stop_reason` where the record has one (even empty), else an older worker's `reason`. Read
+/// from the record as stored, since the decoded event does not tell an empty field from none.
+std::string stop_reason_of(const ResultEvent& stored) {
   for (const char* field : {"stop_reason", "reason"}) {
-    if (r.event.contains(field) && r.event.at(field).is_string()) {
-      return r.event.at(field).get<std::string>();
+    if (stored.raw.contains(field) && stored.raw.at(field).is_string()) {
+      return stored.raw.at(field).get<std::string>();
     }
   }
   return "";
@@ -30,10 +30,9 @@ std::string stop_reason_of(const StoredResult& r) {
 
 /// The packing's mean diameter: recorded since analysis version 2; before, recovered exactly
 /// from a sample's I = g d sqrt(rho_p / P).
-double mean_diameter_of(const Store& store, const StoredResult& r, double rho_p) {
-  if (r.event.contains("mean_diameter") && r.event.at("mean_diameter").is_number()) {
-    return r.event.at("mean_diameter").get<double>();
-  }
+double mean_diameter_of(const Store& store, const StoredResult& r, const ResultEvent& stored,
+                        double rho_p) {
+  if (stored.mean_diameter) return *stored.mean_diameter;
   double d = std::nan("");
   const std::size_t I = series_index("I"), g = series_index("shear_rate"),
                     P = series_index("pressure");
@@ -45,16 +44,30 @@ double mean_diameter_of(const Store& store, const StoredResult& r, double rho_p)
   return std::isfinite(d) ? d : 1.0;
 }
 
-/// Replaces the analysis of job JOB_ID by EVENT and counts it in SUMMARY under STATUS.
-void store_reanalysis(Store& store, const std::string& job_id, const nlohmann::json& event,
-                      const std::string& status, ReanalysisSummary& summary) {
-  try {
-    store.replace_analysis(job_id, decode_result_event(event));
-  } catch (const ResultEventError& e) {
-    throw std::runtime_error(std::string("reanalysed result: ") + e.what());
-  }
+/// STORED with the fields of ANALYSIS (a result_of or jamming_result_of: every field but the
+/// run's own, job_id, steps, time, wall_s and series_file, which stay STORED's). Its raw
+/// object is the stored one with the new fields written over it (keys of older or newer
+/// workers kept) and the fields of analysis version 1 that no analysis gives any more dropped.
+ResultEvent reanalysed(const ResultEvent& stored, ResultEvent analysis) {
+  analysis.job_id = stored.job_id;
+  analysis.steps = stored.steps;
+  analysis.time = stored.time;
+  analysis.wall_s = stored.wall_s;
+  analysis.series_file = stored.series_file;
+  nlohmann::json raw = stored.raw;
+  raw.update(encode_result_event(analysis));
+  raw.erase("mean_flow");
+  raw.erase("mean_abs_beta");
+  analysis.raw = std::move(raw);
+  return analysis;
+}
+
+/// Replaces the analysis of job JOB_ID by RESULT and counts it in SUMMARY under its status.
+void store_reanalysis(Store& store, const std::string& job_id, const ResultEvent& result,
+                      ReanalysisSummary& summary) {
+  store.replace_analysis(job_id, result);
   ++summary.results;
-  ++summary.by_status[status];
+  ++summary.by_status[std::string(to_string(result.status))];
 }
 
 /// Reanalyzes the stored result R (one transaction), counting it in SUMMARY. Throws
@@ -68,7 +81,13 @@ void reanalyze_one(Store& store, const StoredResult& r, ReanalysisSummary& summa
   } catch (const SpecError& e) {
     throw std::runtime_error(std::string("stored spec: ") + e.what());
   }
-  const double d = mean_diameter_of(store, r, spec.protocol.rho_p);
+  ResultEvent stored;
+  try {
+    stored = decode_result_event(r.event);
+  } catch (const ResultEventError& e) {
+    throw std::runtime_error(std::string("stored result: ") + e.what());
+  }
+  const double d = mean_diameter_of(store, r, stored, spec.protocol.rho_p);
   const SeriesScan scan = [&store, &r](std::int64_t first,
                                        const std::function<void(const SeriesValues&)>& visit) {
     store.scan_samples(r.job_id, first, visit);
@@ -82,9 +101,7 @@ void reanalyze_one(Store& store, const StoredResult& r, ReanalysisSummary& summa
                                 jam.reason + "); its stored result is kept");
       return;
     }
-    nlohmann::json event = r.event;
-    event.update(jamming_result_fields(jam, spec, d));
-    store_reanalysis(store, r.job_id, event, jam.status, summary);
+    store_reanalysis(store, r.job_id, reanalysed(stored, jamming_result_of(jam, spec, d)), summary);
     return;
   }
   std::vector<CoarseSeries> coarse(kTransientObservables.size());
@@ -96,13 +113,10 @@ void reanalyze_one(Store& store, const StoredResult& r, ReanalysisSummary& summa
     ++rows;
   });
   const RunAnalysis analysis =
-      analyse_run(stop_cause_of(r), stop_reason_of(r), transient_end(coarse), rows, scan, spec.run,
-                  d, spec.protocol.rho_p);
-  nlohmann::json event = r.event;
-  event.update(result_fields(analysis, spec.run.sample_interval));
-  event.erase("mean_flow");
-  event.erase("mean_abs_beta");
-  store_reanalysis(store, r.job_id, event, analysis.status, summary);
+      analyse_run(stop_cause_of(stored), stop_reason_of(stored), transient_end(coarse), rows, scan,
+                  spec.run, d, spec.protocol.rho_p);
+  store_reanalysis(store, r.job_id,
+                   reanalysed(stored, result_of(analysis, spec.run.sample_interval)), summary);
   if (analysis.status != to_string(r.status)) {
     ++summary.status_changed;
     summary.changes.push_back(r.job_id + ": " + to_string(r.status) + " -> " + analysis.status +

@@ -4,6 +4,7 @@
 target_sources(rheo_core PRIVATE
   backend.cpp
   find_worker.cpp
+  ingest_result.cpp
   job_text.cpp
   leftover_workers.cpp
   mpi_launcher.cpp

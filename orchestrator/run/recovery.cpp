@@ -6,13 +6,13 @@
 #include <set>
 #include <vector>
 
+#include "ingest_result.hpp"
 #include "job_text.hpp"
 #include "leftover_workers.hpp"
-#include "recorded_series.hpp"
+#include "rheo/job_files.hpp"
 #include "rheo/json_limits.hpp"
 #include "rheo/local_executor.hpp"
 #include "rheo/protocol.hpp"
-#include "rheo/result_check.hpp"
 #include "rheo/result_event.hpp"
 #include "rheo/runner.hpp"
 #include "rheo/scheduler.hpp"
@@ -21,29 +21,54 @@ namespace rheo::run_detail {
 namespace fs = std::filesystem;
 using nlohmann::json;
 
-std::optional<json> leftover_result(const fs::path& job_dir, const std::string& job_id) {
-  std::ifstream in(job_dir / "result.json", std::ios::binary);
-  if (!in) return std::nullopt;
+LeftoverResult leftover_result(const fs::path& job_dir, const std::string& job_id) {
+  const fs::path file = job_dir / kResultFile;
+  std::ifstream in(file, std::ios::binary);
+  if (!in) return {};
+  auto not_a_result = [](std::string why) {
+    LeftoverResult leftover;
+    leftover.problem = std::move(why);
+    return leftover;
+  };
   // A result is a few kB; anything much larger, or nested deeper than any result, is not one.
   std::string text(kMaxResultFileBytes + 1, '\0');
   in.read(text.data(), static_cast<std::streamsize>(text.size()));
   text.resize(static_cast<std::size_t>(in.gcount()));
   if (text.size() > kMaxResultFileBytes || json_depth_exceeded_at(text)) {
-    spdlog::warn(
-        "{}: not a result (larger than {} bytes or nested deeper than {} levels); "
-        "ignored",
-        (job_dir / "result.json").string(), kMaxResultFileBytes, kMaxJsonDepth);
-    return std::nullopt;
+    return not_a_result("larger than " + std::to_string(kMaxResultFileBytes) +
+                        " bytes or nested deeper than " + std::to_string(kMaxJsonDepth) +
+                        " levels");
   }
   json doc = json::parse(text, nullptr, false);
-  if (!doc.is_object()) return std::nullopt;
+  if (!doc.is_object()) return not_a_result("not a JSON object");
   if (!doc.contains("v")) doc["v"] = kProtocolVersion;
   if (!doc.contains("event")) doc["event"] = "result";
   DecodedLine decoded = decode_event_line(doc.dump());
-  if (!decoded.event || decoded.event->type != EventType::result) return std::nullopt;
-  if (event_text(decoded.event->body, "job_id", job_id) != job_id) return std::nullopt;
-  return decoded.event->body;
+  if (!decoded.event) return not_a_result(decoded.error);
+  if (decoded.event->type != EventType::result) return not_a_result("not a result event");
+  LeftoverResult leftover;
+  try {
+    leftover.result = decode_result_event(decoded.event->body);
+  } catch (const ResultEventError& e) {
+    return not_a_result(e.what());
+  }
+  if (!leftover.result->job_id.empty() && leftover.result->job_id != job_id) {
+    return not_a_result("the result of job " + leftover.result->job_id + ", not of " + job_id);
+  }
+  return leftover;
 }
+
+namespace {
+
+/// Keeps JOB_DIR's result.json as result.json.rejected (for inspection), saying why.
+void set_aside(const fs::path& job_dir, const std::string& job_id, const std::string& problem) {
+  spdlog::warn("job {}: leftover {} is not a result ({}); kept as {}, the job runs again", job_id,
+               kResultFile, problem, kRejectedResultFile);
+  std::error_code ec;
+  fs::rename(job_dir / kResultFile, job_dir / kRejectedResultFile, ec);
+}
+
+}  // namespace
 
 std::map<std::string, Adopted> recover(Store& store, Executor& executor,
                                        const std::string& executor_name) {
@@ -77,43 +102,31 @@ std::map<std::string, Adopted> recover(Store& store, Executor& executor,
                      "); run with --backend " + a.executor + " to re-attach it");
     }
     local.push_back(a);
-    job_files.insert((fs::path(row->job_dir) / "JOB.json").string());
+    job_files.insert((fs::path(row->job_dir) / kJobFile).string());
   }
   kill_leftover_workers(job_files);
   for (const auto& a : local) {
     const fs::path dir = dirs[a.attempt_id];
-    std::optional<json> result = leftover_result(dir, a.job_id);
-    if (result) {
+    const LeftoverResult leftover = leftover_result(dir, a.job_id);
+    if (leftover.problem) set_aside(dir, a.job_id, *leftover.problem);
+    if (leftover.result) {
       const auto row = store.job(a.job_id);
-      if (auto problem = result_problem(*result, expectation(a.job_id, dir, *row))) {
-        spdlog::warn(
-            "job {}: leftover result.json is not a result ({}); kept as "
-            "result.json.rejected, the job runs again",
-            a.job_id, *problem);
-        std::error_code ec;
-        fs::rename(dir / "result.json", dir / "result.json.rejected", ec);
-        result.reset();
+      const IngestOutcome ingested =
+          ingest_result(store, *leftover.result, expectation(a.job_id, dir, *row),
+                        IngestTarget{a.attempt_id, std::nullopt, JobStatus::pending});
+      switch (ingested.what) {
+        case Ingested::recorded:
+        case Ingested::worker_failed:
+          spdlog::info("job {}: recorded the result its worker wrote while no orchestrator ran",
+                       a.job_id);
+          break;
+        case Ingested::rejected:
+        case Ingested::not_recorded:
+          spdlog::warn("job {}: leftover {} not recorded ({}); the job runs again", a.job_id,
+                       kResultFile, ingested.message);
+          break;
       }
-    }
-    if (result) {
-      const auto status = parse_classification(event_text(*result, "status", ""));
-      try {
-        if (status == Classification::failed) {
-          store.end_attempt(a.attempt_id, std::nullopt, AttemptOutcome::failed,
-                            event_text(*result, "reason", "worker reported failure"),
-                            JobStatus::failed);
-        } else {
-          const ResultEvent decoded = decode_result_event(*result);
-          store.record_result(a.attempt_id, a.job_id, decoded, decoded.series_file);
-          retire_recorded_series(dir, decoded.series_file);
-        }
-        spdlog::info("job {}: recorded the result its worker wrote while no orchestrator ran",
-                     a.job_id);
-        continue;
-      } catch (const std::runtime_error& e) {  // StoreError or ResultEventError
-        spdlog::warn("job {}: leftover result.json not usable ({}); the job runs again", a.job_id,
-                     e.what());
-      }
+      continue;  // the attempt is ended
     }
     const std::string reason = "orchestrator stopped while attempt " +
                                std::to_string(a.attempt_id) + " ran (pid " + std::to_string(a.pid) +
@@ -127,31 +140,19 @@ std::map<std::string, Adopted> recover(Store& store, Executor& executor,
 
 bool record_kept_result(Store& store, const std::string& executor, const JobRow& row,
                         const fs::path& dir) {
-  std::error_code ec;
-  if (!fs::exists(dir / "result.json", ec)) return false;
-  const auto result = leftover_result(dir, row.job_id);
-  if (!result ||
-      parse_classification(event_text(*result, "status", "")) == Classification::failed) {
-    return false;
-  }
+  const LeftoverResult leftover = leftover_result(dir, row.job_id);
+  if (leftover.problem) set_aside(dir, row.job_id, *leftover.problem);
+  // A `failed` verdict left behind is not taken over: the job runs again.
+  if (!leftover.result || leftover.result->status == Classification::failed) return false;
   // The check needs the job's spec (its sample interval): read it when the row came without.
   const std::optional<JobRow> full = row.spec.is_null() ? store.job(row.job_id) : std::nullopt;
-  if (result_problem(*result, expectation(row.job_id, dir, full ? *full : row))) return false;
   const std::int64_t attempt = store.begin_attempt(row.job_id, executor, "", 0, "");
-  try {
-    const ResultEvent decoded = decode_result_event(*result);
-    store.record_result(attempt, row.job_id, decoded, decoded.series_file);
-    retire_recorded_series(dir, decoded.series_file);
-  } catch (const SeriesFormatError& e) {
-    // Bad content: set aside (result.json.rejected) instead of failing again every run.
-    store.end_attempt(attempt, std::nullopt, AttemptOutcome::invalid_result,
-                      std::string("invalid result: /series_file: ") + e.what(), JobStatus::pending);
-    fs::rename(dir / "result.json", dir / "result.json.rejected", ec);
-    return false;
-  } catch (const std::runtime_error& e) {  // StoreError or ResultEventError
-    store.end_attempt(attempt, std::nullopt, AttemptOutcome::crashed,
-                      std::string("kept result.json could not be recorded: ") + e.what(),
-                      JobStatus::pending);
+  const IngestOutcome ingested =
+      ingest_result(store, *leftover.result, expectation(row.job_id, dir, full ? *full : row),
+                    IngestTarget{attempt, std::nullopt, JobStatus::pending});
+  if (ingested.what != Ingested::recorded) {
+    spdlog::warn("job {}: kept {} not recorded ({}); the job runs", row.job_id, kResultFile,
+                 ingested.message);
     return false;
   }
   spdlog::info(

@@ -11,6 +11,7 @@
 #include <string>
 
 #include "rheo/executor.hpp"
+#include "rheo/result_event.hpp"
 #include "rheo/store.hpp"
 
 namespace rheo::run_detail {
@@ -18,9 +19,14 @@ namespace rheo::run_detail {
 /// Largest result.json read back from a job directory (real ones are a few kB).
 constexpr std::size_t kMaxResultFileBytes = std::size_t{4} << 20;
 
-/// The result a worker left in JOB_DIR/result.json, if it is a complete result for JOB_ID.
-std::optional<nlohmann::json> leftover_result(const std::filesystem::path& job_dir,
-                                              const std::string& job_id);
+/// What a worker left in JOB_DIR/result.json: nothing (no file), a decoded result naming JOB_ID
+/// or no job, or why the file is not one (too large or deep, not JSON, not a result event,
+/// a field that does not decode, another job's).
+struct LeftoverResult {
+  std::optional<ResultEvent> result;
+  std::optional<std::string> problem;
+};
+LeftoverResult leftover_result(const std::filesystem::path& job_dir, const std::string& job_id);
 
 /// Attempts the executor re-attached (their workers run on): the result maps their job ids to
 /// the executor's launch id and the attempt id.
@@ -40,7 +46,9 @@ std::map<std::string, Adopted> recover(Store& store, Executor& executor,
 /// A job that is to run but whose worker already finished: a valid result.json in DIR that
 /// was never recorded (the store failed while recording it, or the database was restored from
 /// a backup). Records it under a new attempt and returns true; the job is not computed again.
-/// A result.json that is not a valid result is left for the next attempt to replace.
+/// A result.json that does not decode is set aside as result.json.rejected; one that decodes
+/// but is not a result of the job ends that attempt invalid_result (set aside too); a `failed`
+/// verdict is left alone. In each case the job runs (false).
 bool record_kept_result(Store& store, const std::string& executor, const JobRow& row,
                         const std::filesystem::path& dir);
 

@@ -2,15 +2,11 @@
 
 #include <spdlog/spdlog.h>
 
-#include <chrono>
-#include <thread>
-
+#include "ingest_result.hpp"
 #include "job_text.hpp"
-#include "recorded_series.hpp"
 #include "rheo/campaign.hpp"
+#include "rheo/job_files.hpp"
 #include "rheo/job_spec.hpp"
-#include "rheo/result_check.hpp"
-#include "rheo/result_event.hpp"
 #include "rheo/util/atomic_file.hpp"
 #include "rheo/util/encode.hpp"
 
@@ -45,7 +41,7 @@ std::optional<std::string> StoreSink::on_prepare(const ScheduledJob& job) {
              " is not that job's (N=" + std::to_string(spec.N) + ", its identity is " + id +
              "; the database was edited); not run";
     fs::create_directories(job.job_dir);
-    util::update_derived_file(job.job_dir / "JOB.json", to_json(spec).dump(2) + "\n");
+    util::update_derived_file(job.job_dir / kJobFile, to_json(spec).dump(2) + "\n");
   } catch (const std::exception& e) {
     return "job directory " + job.job_dir.string() + ": " + e.what();
   }
@@ -55,10 +51,10 @@ std::optional<std::string> StoreSink::on_prepare(const ScheduledJob& job) {
 void StoreSink::begin(const ScheduledJob& job, int attempt, bool resume,
                       const ExecutorEvent* started) {
   std::error_code ec;
-  fs::remove(job.job_dir / "result.json", ec);  // a result.json present later is this attempt's
-  append_line(job.job_dir / "worker.stderr", "--- rheosweep: attempt " + std::to_string(attempt) +
-                                                 (resume ? " (resume)" : "") + " at " + utc_now() +
-                                                 " ---");
+  fs::remove(job.job_dir / kResultFile, ec);  // a result.json present later is this attempt's
+  append_line(job.job_dir / kWorkerStderrFile, "--- rheosweep: attempt " + std::to_string(attempt) +
+                                                   (resume ? " (resume)" : "") + " at " +
+                                                   utc_now() + " ---");
   attempt_ids_[job.job_id] = started ? store_.begin_attempt(job.job_id, executor_, started->host,
                                                             started->pid, started->external_id)
                                      : store_.begin_attempt(job.job_id, executor_, "", 0, "");
@@ -135,12 +131,12 @@ void StoreSink::on_garbage(const ScheduledJob& job, const std::string& line,
                " bytes logged for this job in this run; further lines that are not events are "
                "dropped";
     }
-    append_line(job.job_dir / "protocol-garbage.log", entry);
+    append_line(job.job_dir / kProtocolGarbageFile, entry);
   }
   if (warned_garbage_.insert(job.job_id).second) {
     progress_.clear();
     spdlog::warn("job {}: worker printed a line that is not a protocol event ({}); kept in {}",
-                 job.job_id, why, (job.job_dir / "protocol-garbage.log").string());
+                 job.job_id, why, (job.job_dir / kProtocolGarbageFile).string());
   }
 }
 
@@ -149,69 +145,38 @@ void StoreSink::on_attempt_end(const ScheduledJob& job, const AttemptEnd& end) {
   attempt_ids_.erase(job.job_id);
   const JobRow& r = end.disposition == JobDisposition::finished ? row_with_spec(job) : row(job);
   progress_.clear();
+  const IngestTarget target{attempt, end.exit_code, JobStatus::failed};
+  if (end.outcome == AttemptOutcome::invalid_result) {  // its result event did not decode
+    reject_result(store_, job.job_dir, target, end.message);
+    progress_.failed(r.cost);
+    ++failed_;
+    spdlog::error("job {}: {}; nothing of it was recorded{}", job.job_id, end.message,
+                  progress_.plain_suffix());
+    return;
+  }
   if (end.disposition == JobDisposition::finished) {
-    if (auto problem = result_problem(*end.result, expectation(job.job_id, job.job_dir, r))) {
-      reject_result(attempt, job.job_id, job.job_dir, end.exit_code, *problem);
-      progress_.failed(r.cost);
-      ++failed_;
-      return;
+    const ResultEvent& result = *end.result;
+    const IngestOutcome ingested =
+        ingest_result(store_, result, expectation(job.job_id, job.job_dir, r), target);
+    switch (ingested.what) {
+      case Ingested::recorded:
+        progress_.finished(r.cost);
+        spdlog::info("job {} ({}) {} after {} steps{}", job.job_id, describe(r),
+                     to_string(result.status), result.steps, progress_.plain_suffix());
+        return;
+      case Ingested::worker_failed:
+        spdlog::error("job {} ({}) failed: {}", job.job_id, describe(r), ingested.message);
+        break;
+      case Ingested::rejected:
+        spdlog::error("job {}: {}; nothing of it was recorded{}", job.job_id, ingested.message,
+                      progress_.plain_suffix());
+        break;
+      case Ingested::not_recorded:
+        spdlog::error("job {} ({}): {}", job.job_id, describe(r), ingested.message);
+        break;
     }
-    const auto status = parse_classification(event_text(*end.result, "status", ""));
-    if (status == Classification::failed) {
-      const std::string reason = event_text(*end.result, "reason", "worker reported failure");
-      store_.end_attempt(attempt, end.exit_code, AttemptOutcome::failed, reason, JobStatus::failed);
-      progress_.failed(r.cost);
-      ++failed_;
-      spdlog::error("job {} ({}) failed: {}", job.job_id, describe(r), reason);
-      return;
-    }
-    ResultEvent result;
-    try {
-      result = decode_result_event(*end.result);
-    } catch (const ResultEventError& e) {
-      reject_result(attempt, job.job_id, job.job_dir, end.exit_code, e.what());
-      progress_.failed(r.cost);
-      ++failed_;
-      return;
-    }
-    try {
-      // A busy or full database may recover: retry with backoff (0.25, 0.5, 1 s) before
-      // giving up on recording (the result stays in result.json either way).
-      for (int retry = 0;; ++retry) {
-        try {
-          store_.record_result(attempt, job.job_id, result, result.series_file);
-          retire_recorded_series(job.job_dir, result.series_file);
-          break;
-        } catch (const SeriesFormatError& e) {
-          throw;  // bad content: no retry fixes it
-        } catch (const StoreError& e) {
-          if (retry == 3) throw;
-          spdlog::warn("job {}: recording its result failed ({}); retrying", job.job_id, e.what());
-          std::this_thread::sleep_for(std::chrono::milliseconds(250) * (1 << retry));
-        }
-      }
-      if (end.exit_code) store_.set_attempt_exit_code(attempt, *end.exit_code);
-    } catch (const SeriesFormatError& e) {
-      // A malformed series.csv row is the worker's output at fault, once: invalid_result.
-      reject_result(attempt, job.job_id, job.job_dir, end.exit_code,
-                    std::string("/series_file: ") + e.what());
-      progress_.failed(r.cost);
-      ++failed_;
-      return;
-    } catch (const StoreError& e) {
-      const std::string message = std::string("result could not be recorded: ") + e.what() +
-                                  "; kept in result.json, the next run records it";
-      store_.end_attempt(attempt, end.exit_code, AttemptOutcome::failed, message,
-                         JobStatus::failed);
-      progress_.failed(r.cost);
-      ++failed_;
-      spdlog::error("job {} ({}): {}", job.job_id, describe(r), message);
-      return;
-    }
-    progress_.finished(r.cost);
-    spdlog::info("job {} ({}) {} after {} steps{}", job.job_id, describe(r),
-                 status ? std::string(to_string(*status)) : std::string("?"),
-                 event_text(*end.result, "steps", "?"), progress_.plain_suffix());
+    progress_.failed(r.cost);
+    ++failed_;
     return;
   }
   const AttemptOutcome outcome = end.outcome;
@@ -236,20 +201,6 @@ void StoreSink::on_attempt_end(const ScheduledJob& job, const AttemptEnd& end) {
     case JobDisposition::finished:
       break;
   }
-}
-
-void StoreSink::reject_result(std::int64_t attempt, const std::string& job_id,
-                              const fs::path& job_dir, std::optional<int> exit_code,
-                              const std::string& problem) {
-  const std::string message = "invalid result: " + problem;
-  store_.end_attempt(attempt, exit_code, AttemptOutcome::invalid_result, message,
-                     JobStatus::failed);
-  std::error_code ec;
-  if (fs::exists(job_dir / "result.json", ec)) {
-    fs::rename(job_dir / "result.json", job_dir / "result.json.rejected", ec);
-  }
-  spdlog::error("job {}: {}; nothing of it was recorded{}", job_id, message,
-                progress_.plain_suffix());
 }
 
 }  // namespace rheo::run_detail

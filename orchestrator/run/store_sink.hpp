@@ -1,8 +1,8 @@
 #pragma once
 // StoreSink: the Scheduler's sink in `rheosweep run`. Every state change of an attempt goes to
-// the Store (begin, launch details, hello, checkpoints, result or failure); results are checked
-// (result_check.hpp) before anything of them is recorded; lines that are not events go to the
-// job's protocol-garbage.log, bounded.
+// the Store (begin, launch details, hello, checkpoints, result or failure); results go through
+// ingest_result (checked before anything of them is recorded); lines that are not events go to
+// the job's protocol-garbage.log, bounded.
 #include <cstddef>
 #include <cstdint>
 #include <filesystem>
@@ -65,12 +65,6 @@ class StoreSink final : public SchedulerSink {
   /// Opens attempt ATTEMPT of JOB: result.json removed, a header in worker.stderr, the
   /// attempt row (with STARTED's host, pid and external id when given).
   void begin(const ScheduledJob& job, int attempt, bool resume, const ExecutorEvent* started);
-
-  /// Ends ATTEMPT as failed because its result is not one (nothing of it is recorded) and
-  /// keeps the worker's result.json as result.json.rejected for inspection.
-  void reject_result(std::int64_t attempt, const std::string& job_id,
-                     const std::filesystem::path& job_dir, std::optional<int> exit_code,
-                     const std::string& problem);
 
   Store& store_;
   std::string executor_;

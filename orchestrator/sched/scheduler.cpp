@@ -8,6 +8,7 @@
 #include <limits>
 #include <stdexcept>
 
+#include "rheo/job_files.hpp"
 #include "rheo/start_gate.hpp"
 
 namespace rheo {
@@ -21,11 +22,11 @@ std::string signal_name(int sig) {
   return abbrev ? std::string("SIG") + abbrev : "signal " + std::to_string(sig);
 }
 
-/// Error kinds the worker reports for problems a retry cannot fix. "io" (a file could not be
-/// read or written) and "checkpoint" (the checkpoint to resume from is unusable: the retry
+/// Error kinds the worker reports for problems a retry cannot fix. io (a file could not be
+/// read or written) and checkpoint (the checkpoint to resume from is unusable: the retry
 /// starts afresh) can be.
-bool deterministic_error_kind(const std::string& kind) {
-  return kind != "io" && kind != "checkpoint";
+bool deterministic_error_kind(ErrorKind kind) {
+  return kind != ErrorKind::io && kind != ErrorKind::checkpoint;
 }
 
 }  // namespace
@@ -254,7 +255,7 @@ LaunchRequest Scheduler::request_for(const Running& run) const {
   request.argv.insert(request.argv.end(), options_.worker_command.begin(),
                       options_.worker_command.end());
   request.argv.emplace_back("--job");
-  request.argv.push_back((run.job.job_dir / "JOB.json").string());
+  request.argv.push_back((run.job.job_dir / kJobFile).string());
   if (run.resume) request.argv.emplace_back("--resume");
   request.cores = run.job.cores;
   request.N = run.job.N;
@@ -365,11 +366,15 @@ void Scheduler::handle_line(Running& run, const std::string& text) {
   const ParsedEvent& event = *decoded.event;
   switch (event.type) {
     case EventType::result:
-      if (run.result) {
+      if (run.result || run.result_problem) {
         sink_.on_garbage(run.job, text, "second result event ignored");
         return;
       }
-      run.result = event.body;
+      try {
+        run.result = decode_result_event(event.body);
+      } catch (const ResultEventError& e) {
+        run.result_problem = e.what();
+      }
       return;  // reported with the attempt's end
     case EventType::checkpoint: {
       run.saw_checkpoint = true;
@@ -384,7 +389,7 @@ void Scheduler::handle_line(Running& run, const std::string& text) {
       break;
     }
     case EventType::error:
-      if (!run.error) run.error = event.body;
+      if (!run.error) run.error = decode_error_event(event.body);
       break;
     case EventType::hello: {
       const auto gate = event.body.find("start_gate");
@@ -413,7 +418,10 @@ void Scheduler::handle_exit(LaunchId id, Running run, const ExecutorEvent& event
 
   if (run.result) {
     end.outcome = AttemptOutcome::result;
-    end.result = run.result;
+    end.result = std::move(run.result);
+  } else if (run.result_problem) {
+    end.outcome = AttemptOutcome::invalid_result;
+    end.message = "invalid result: " + *run.result_problem;
   } else if (run.terminate_for_timeout || (executor_timeout && !run.terminate_for_stop)) {
     end.outcome = AttemptOutcome::timeout;
     end.message = "timeout: exceeded " +
@@ -424,11 +432,11 @@ void Scheduler::handle_exit(LaunchId id, Running run, const ExecutorEvent& event
     end.outcome = exit75 ? AttemptOutcome::checkpointed : AttemptOutcome::interrupted;
     end.message = "stopped by the orchestrator (" + how + ")";
   } else if (run.error) {
-    const std::string kind = event_text(*run.error, "kind", "");
-    const std::string message = event_text(*run.error, "message", "");
-    end.outcome = deterministic_error_kind(kind) ? AttemptOutcome::failed : AttemptOutcome::crashed;
-    end.message = kind + " error: " + message;
-    if (kind == "checkpoint") {
+    const WorkerError& error = *run.error;
+    end.outcome =
+        deterministic_error_kind(error.kind) ? AttemptOutcome::failed : AttemptOutcome::crashed;
+    end.message = error.kind_name + " error: " + error.message;
+    if (error.kind == ErrorKind::checkpoint) {
       // The checkpoint cannot be resumed from (truncated, inconsistent): the retry starts
       // afresh instead of failing on the same file every time.
       run.saw_checkpoint = false;
@@ -458,7 +466,8 @@ void Scheduler::handle_exit(LaunchId id, Running run, const ExecutorEvent& event
     const bool said_how = event.reason.empty() || how == event.reason;
     end.message = "worker crashed: " + how + (said_how ? "" : " (" + event.reason + ")");
   }
-  if (run.gate_failed && !run.result) {
+  if (run.gate_failed && end.outcome != AttemptOutcome::result &&
+      end.outcome != AttemptOutcome::invalid_result) {
     end.message += " (prestarted: its start gate could not be opened, the worker was gone)";
   }
   // Reported after the freed cores are refilled (step()), so that recording a result is not

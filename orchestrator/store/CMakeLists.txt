@@ -39,7 +39,6 @@ target_sources(rheo_core PRIVATE $<TARGET_OBJECTS:rheo_store_sql>)
 # Hardening (issue 8): safe output files, result validation, read-only opening.
 target_sources(rheo_core PRIVATE
   ${CMAKE_CURRENT_SOURCE_DIR}/output_file.cpp
-  ${CMAKE_CURRENT_SOURCE_DIR}/result_check.cpp
   ${CMAKE_CURRENT_SOURCE_DIR}/read_only_open.cpp)
 # The `samples` virtual table for other SQLite clients (sqlite3's .load, Python's
 # load_extension): build/lib/rheosweep_series.so, installed to lib/rheosweep/.

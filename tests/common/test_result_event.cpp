@@ -75,13 +75,13 @@ TEST(ResultEvent, ErrorsNameTheField) {
   EXPECT_NE(error_of(e).find("/status: 'running' is not a result"), std::string::npos);
   e = example();
   e["converged"] = "yes";
-  EXPECT_EQ(error_of(e), "/converged: expected true or false");
+  EXPECT_EQ(error_of(e), "/converged: expected true or false, found \"yes\"");
   e = example();
   e["stats"]["mu"]["mean"] = "high";
-  EXPECT_EQ(error_of(e), "/stats/mu/mean: expected a number");
+  EXPECT_EQ(error_of(e), "/stats/mu/mean: expected a number, found \"high\"");
   e = example();
   e["steps"] = 1.5;
-  EXPECT_EQ(error_of(e), "/steps: expected an integer");
+  EXPECT_EQ(error_of(e), "/steps: expected an integer, found 1.5");
   EXPECT_EQ(error_of(json::array()), ": the result is not a JSON object");
 }
 
@@ -111,4 +111,64 @@ TEST(ResultEvent, EncodingIsByteCompatibleWithTheWireFormat) {
     "stats":{"mu":{"mean":0.2397,"var":0.0011,"err":null,"n":812,"n_eff":96.5,"tau_int":11.8,
              "plateau":false}}})");
   EXPECT_EQ(encode_result_event(decode_result_event(wire)).dump(), wire.dump());
+}
+
+TEST(ResultEvent, AnIsotropicResultCarriesItsJammingVerdict) {
+  // The keys of an isotropic result (docs/worker-protocol.md): kind and jamming besides the
+  // shear result's; encoding the decoded event gives the same bytes.
+  ResultEvent isotropic = decode_result_event(example());
+  isotropic.jamming = JammingVerdict{1e-9, std::nullopt, 2e-5, JammingCriteria{}};
+  const json wire = encode_result_event(isotropic);
+  EXPECT_EQ(wire.at("kind"), "isotropic");
+  EXPECT_EQ(wire.at("jamming").at("rate"), nullptr);
+  EXPECT_EQ(wire.at("jamming").at("criteria"), to_json(JammingCriteria{}));
+  const ResultEvent decoded = decode_result_event(wire);
+  EXPECT_EQ(decoded.jamming, isotropic.jamming);
+  EXPECT_EQ(encode_result_event(decoded).dump(), wire.dump());
+  // The fields without a null in the protocol are left out when unknown (no blocks in an
+  // isotropic run).
+  isotropic.blocks.reset();
+  isotropic.time.reset();
+  EXPECT_FALSE(encode_result_event(isotropic).contains("blocks"));
+  EXPECT_FALSE(encode_result_event(isotropic).contains("time"));
+  // A shear result has neither key.
+  EXPECT_FALSE(decode_result_event(example()).jamming);
+  EXPECT_FALSE(encode_result_event(decode_result_event(example())).contains("kind"));
+}
+
+TEST(ResultEvent, AKindOrJammingVerdictThatIsNotOneIsRefused) {
+  json e = example();
+  e["kind"] = "shear";
+  EXPECT_FALSE(decode_result_event(e).jamming);
+  e["kind"] = "oscillatory";
+  EXPECT_EQ(error_of(e), "/kind: expected \"shear\" or \"isotropic\", found \"oscillatory\"");
+  e["kind"] = "isotropic";
+  EXPECT_EQ(error_of(e),
+            "/jamming: expected an object (the result's kind is \"isotropic\"), found "
+            "\"(missing)\"");
+  e["jamming"] = {{"ke_ratio", "low"}};
+  EXPECT_EQ(error_of(e), "/jamming/ke_ratio: expected a number, found \"low\"");
+  e["jamming"] = {{"ke_ratio", 1e-9}, {"criteria", {{"ke_ratio", 1e-8}, {"rate", 1e-4}}}};
+  EXPECT_EQ(error_of(e), "/jamming/criteria/pressure_tol: expected a number, found \"(missing)\"");
+}
+
+TEST(ResultEvent, CountsAreJsonIntegersAndTheSeriesFileAString) {
+  json e = example();
+  e["steps"] = 136700.0;  // integral, but not a JSON integer: no worker writes one
+  EXPECT_EQ(error_of(e), "/steps: expected an integer, found 136700.0");
+  e = example();
+  e["stats"]["mu"]["n"] = 812.0;
+  EXPECT_EQ(error_of(e), "/stats/mu/n: expected an integer, found 812.0");
+  e = example();
+  e["transient_steps"] = "many";
+  EXPECT_EQ(error_of(e), "/transient_steps: expected an integer, found \"many\"");
+  e = example();
+  e["series_file"] = 5;
+  EXPECT_EQ(error_of(e), "/series_file: expected a file name, found 5");
+  e = example();
+  e["series_file"] = "";
+  EXPECT_EQ(decode_result_event(e).series_file, "");  // kept: the result check refuses it
+  e = example();
+  e["blocks"] = 16.0;  // analysis counts of older records: integral floats are taken
+  EXPECT_EQ(decode_result_event(e).blocks, 16);
 }

@@ -243,7 +243,7 @@ TEST(SchedulerWithFakeWorker, SucceedCrashHangGarbageArrest) {
 
   ASSERT_EQ(sink.ends["succeed"].size(), 1u);
   EXPECT_EQ(sink.ends["succeed"][0].outcome, AttemptOutcome::result);
-  EXPECT_EQ((*sink.ends["succeed"][0].result)["status"], "done");
+  EXPECT_EQ(sink.ends["succeed"][0].result->status, Classification::done);
   EXPECT_TRUE(fs::exists(dir.path() / "succeed" / "series.csv"));
   EXPECT_TRUE(fs::exists(dir.path() / "succeed" / "result.json"));
 
@@ -261,7 +261,7 @@ TEST(SchedulerWithFakeWorker, SucceedCrashHangGarbageArrest) {
   EXPECT_EQ(sink.garbage["garbage"].size(), 3u);
   EXPECT_EQ(sink.ends["garbage"][0].outcome, AttemptOutcome::result);
 
-  EXPECT_EQ((*sink.ends["arrest"][0].result)["status"], "arrested");
+  EXPECT_EQ(sink.ends["arrest"][0].result->status, Classification::arrested);
   ASSERT_EQ(sink.ends["fail"].size(), 1u);
   EXPECT_EQ(sink.ends["fail"][0].outcome, AttemptOutcome::failed);
   EXPECT_NE(sink.ends["fail"][0].message.find("Lost atoms"), std::string::npos);

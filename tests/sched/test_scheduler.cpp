@@ -62,7 +62,7 @@ TEST(Scheduler, LaunchesMostCostlyFirst) {
     EXPECT_EQ(end.outcome, AttemptOutcome::result) << id;
     EXPECT_EQ(end.disposition, JobDisposition::finished) << id;
     ASSERT_TRUE(end.result) << id;
-    EXPECT_EQ((*end.result)["job_id"], id);
+    EXPECT_EQ(end.result->job_id, id);
   }
 }
 
@@ -204,13 +204,70 @@ TEST(Scheduler, NeverRetriesDeterministicOutcomes) {
   h.scheduler.run_to_completion();
   for (const auto& [id, n] : h.executor.launch_counts) EXPECT_EQ(n, 1) << id;
   EXPECT_EQ(h.sink.ends_of("arrested")[0].outcome, AttemptOutcome::result);
-  EXPECT_EQ((*h.sink.ends_of("arrested")[0].result)["status"], "arrested");
+  EXPECT_EQ(h.sink.ends_of("arrested")[0].result->status, Classification::arrested);
   EXPECT_EQ(h.sink.ends_of("crash_after_result")[0].outcome, AttemptOutcome::result);
   EXPECT_EQ(h.sink.ends_of("lammps")[0].outcome, AttemptOutcome::failed);
   EXPECT_EQ(h.sink.ends_of("lammps")[0].message, "lammps error: Lost atoms");
   EXPECT_EQ(h.sink.ends_of("spec")[0].disposition, JobDisposition::failed);
   EXPECT_EQ(h.scheduler.counts().finished, 4u);
   EXPECT_EQ(h.scheduler.counts().failed, 2u);
+}
+
+TEST(Scheduler, AResultThatDoesNotDecodeEndsTheAttemptInvalidAndFinal) {
+  Harness h(2, [](const LaunchRequest& r, int) {
+    Script s;
+    nlohmann::json bad = {{"job_id", r.job_id},
+                          {"status", "done"},
+                          {"steps", 1000},
+                          {"converged", true},
+                          {"series_file", "series.csv"},
+                          {"stats", {{"mu", {{"mean", "high"}}}}}};
+    if (r.job_id == "bad_stat") s.lines = {encode_event(EventType::result, bad)};
+    bad["stats"] = nlohmann::json::object();
+    bad["status"] = "running";
+    if (r.job_id == "bad_status") {
+      // The first result counts, even though a good one follows.
+      s.lines = {encode_event(EventType::result, bad), result_line(r.job_id)};
+    }
+    return s;
+  });
+  h.scheduler.add(job("bad_stat", 1));
+  h.scheduler.add(job("bad_status", 1));
+  h.scheduler.run_to_completion();
+  for (const auto& [id, n] : h.executor.launch_counts) EXPECT_EQ(n, 1) << id;  // not retried
+  const AttemptEnd stat = h.sink.ends_of("bad_stat").at(0);
+  EXPECT_EQ(stat.outcome, AttemptOutcome::invalid_result);
+  EXPECT_EQ(stat.disposition, JobDisposition::failed);
+  EXPECT_FALSE(stat.result);
+  EXPECT_EQ(stat.message, "invalid result: /stats/mu/mean: expected a number, found \"high\"");
+  const AttemptEnd status = h.sink.ends_of("bad_status").at(0);
+  EXPECT_EQ(status.outcome, AttemptOutcome::invalid_result);
+  EXPECT_NE(status.message.find("invalid result: /status: 'running' is not a result"),
+            std::string::npos)
+      << status.message;
+  EXPECT_EQ(h.sink.garbage.size(), 1u);  // the second result event
+  EXPECT_EQ(h.scheduler.counts().failed, 2u);
+}
+
+TEST(Scheduler, ErrorKindsDecideWhetherARetryMayHelp) {
+  Harness h(3, [](const LaunchRequest& r, int n) {
+    if (n > 1) return succeed(r);
+    Script s;
+    s.exit_code = 1;
+    s.lines = {error_line(r.job_id, "it went wrong")};  // the job id names the kind
+    return s;
+  });
+  for (const char* kind : {"numeric", "checkpoint", "nonsense"}) h.scheduler.add(job(kind, 1));
+  h.scheduler.run_to_completion();
+  EXPECT_EQ(h.sink.ends_of("numeric")[0].outcome, AttemptOutcome::failed);
+  EXPECT_EQ(h.sink.ends_of("numeric")[0].message, "numeric error: it went wrong");
+  EXPECT_EQ(h.sink.ends_of("checkpoint")[0].outcome, AttemptOutcome::crashed);
+  EXPECT_EQ(h.sink.ends_of("checkpoint")[0].message,
+            "checkpoint error: it went wrong; the next attempt starts afresh");
+  EXPECT_EQ(h.sink.ends_of("checkpoint")[1].outcome, AttemptOutcome::result);
+  // A kind this orchestrator does not know is final, named as the worker sent it.
+  EXPECT_EQ(h.sink.ends_of("nonsense")[0].outcome, AttemptOutcome::failed);
+  EXPECT_EQ(h.sink.ends_of("nonsense")[0].message, "nonsense error: it went wrong");
 }
 
 TEST(Scheduler, IoErrorsAndMissingResultsAreTransient) {
@@ -410,7 +467,7 @@ TEST(Scheduler, GarbageLinesAreReportedNotFatal) {
   EXPECT_EQ(h.sink.garbage.size(), 3u);  // two bad lines and the duplicate result
   ASSERT_EQ(h.sink.events.size(), 1u);
   EXPECT_EQ(h.sink.events[0].second, "progress");
-  EXPECT_EQ((*h.sink.ends[0].second.result)["status"], "done");  // the first result counts
+  EXPECT_EQ(h.sink.ends[0].second.result->status, Classification::done);  // the first counts
 }
 
 TEST(Scheduler, EndsAsSoonAsTheLastJobExits) {

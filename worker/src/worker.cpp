@@ -873,12 +873,13 @@ json Run::finish_isotropic() {
                     [&visit](std::int64_t, const SeriesRow& row) { visit(row); });
       },
       series_->rows(), spec_, state_.packing.mean_diameter, state_.packing.rho_p);
-  result = jamming_result_fields(analysis, spec_, state_.packing.mean_diameter);
-  result["job_id"] = spec_.job_id;
-  result["steps"] = static_cast<std::int64_t>(last_row_[series_column("step")]);
-  result["time"] = last_row_[series_column("time")];
-  result["wall_s"] = state_.wall_s_before + elapsed_s();
-  result["series_file"] = kSeriesFile;
+  ResultEvent event = jamming_result_of(analysis, spec_, state_.packing.mean_diameter);
+  event.job_id = spec_.job_id;
+  event.steps = static_cast<std::int64_t>(last_row_[series_column("step")]);
+  if (const double time = last_row_[series_column("time")]; std::isfinite(time)) event.time = time;
+  event.wall_s = state_.wall_s_before + elapsed_s();
+  event.series_file = kSeriesFile;
+  result = encode_result_event(event);
   write_file_atomically(job_path(kResultFile), result.dump(1) + "\n");
   emit_(EventType::result, result);
   return result;

@@ -12,6 +12,7 @@
 #include <string_view>
 
 #include "rheo/job_spec.hpp"
+#include "rheo/result_event.hpp"
 #include "rheo/run_analysis.hpp"
 
 namespace rheo {
@@ -84,10 +85,12 @@ struct JammingAnalysis {
 JammingAnalysis analyse_jamming(const SeriesScan& scan, std::int64_t rows, const JobSpec& spec,
                                 double mean_diameter, double rho_p);
 
-/// The `result` event fields of an isotropic run (docs/worker-protocol.md): the same keys as
-/// result_fields (status, reason, converged, stop = "jammed" or "max_steps", analysis_version,
-/// stats, ...) plus kind = "isotropic" and jamming = {ke_ratio, rate, pressure_dev, criteria}.
-nlohmann::json jamming_result_fields(const JammingAnalysis& analysis, const JobSpec& spec,
-                                     double mean_diameter);
+/// ANALYSIS of an isotropic run as a result event (docs/worker-protocol.md): status, reason,
+/// converged, stop = "jammed" or "max_steps", analysis_version, the window's counts, stats
+/// (values for kJammingObservables, null for the flow observables) and `jamming` (the measures
+/// at the last sample, SPEC's criteria); NaN becomes nullopt. The caller sets the run's own
+/// fields (job_id, steps, time, wall_s, series_file), as for result_of.
+ResultEvent jamming_result_of(const JammingAnalysis& analysis, const JobSpec& spec,
+                              double mean_diameter);
 
 }  // namespace rheo

@@ -25,6 +25,25 @@ enum class EventType { hello, progress, checkpoint, result, error };
 std::string_view to_string(EventType type);
 std::optional<EventType> event_type_from_string(std::string_view name);
 
+/// The `kind` of an `error` event (docs/worker-protocol.md, "error"); `unknown` for a kind this
+/// orchestrator does not know (a newer or foreign worker).
+enum class ErrorKind { spec, lammps, numeric, internal, io, checkpoint, unknown };
+
+std::string_view to_string(ErrorKind kind);
+/// The kind named NAME, or ErrorKind::unknown.
+ErrorKind parse_error_kind(std::string_view name);
+
+/// A decoded `error` event.
+struct WorkerError {
+  ErrorKind kind = ErrorKind::unknown;
+  std::string kind_name;  ///< the kind as sent (words for messages; an unknown kind's only name)
+  std::string message;
+};
+
+/// The `error` event BODY (decode_event_line has checked it has `kind` and `message`) as a
+/// WorkerError: a kind or message that is not a string is taken as its JSON text. Never throws.
+WorkerError decode_error_event(const nlohmann::json& body);
+
 /// Builds {"v":1,"event":NAME} merged with FIELDS (an object) and serialises it to one line
 /// without the trailing newline. Throws std::invalid_argument if FIELDS is not an object.
 std::string encode_event(EventType type, const nlohmann::json& fields);

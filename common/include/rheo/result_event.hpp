@@ -11,6 +11,8 @@
 #include <string_view>
 
 #include "rheo/disturbance.hpp"
+#include "rheo/job_files.hpp"
+#include "rheo/job_spec.hpp"
 #include "rheo/job_status.hpp"
 
 namespace rheo {
@@ -33,6 +35,14 @@ struct ResultStat {
   bool operator==(const ResultStat&) const = default;
 };
 
+/// The jamming verdict of an isotropic run (`jamming` of its result, docs/worker-protocol.md): the
+/// measures at the last sample (nullopt: not finite) and the criteria they were held against.
+struct JammingVerdict {
+  std::optional<double> ke_ratio, rate, pressure_dev;
+  JammingCriteria criteria;
+  bool operator==(const JammingVerdict&) const = default;
+};
+
 /// A decoded `result` event. Optional fields are nullopt when absent or null (older workers
 /// send fewer fields; a NaN is sent as null).
 struct ResultEvent {
@@ -46,9 +56,12 @@ struct ResultEvent {
   std::optional<std::int64_t> analysis_version, transient_steps, steady_samples, blocks;
   std::optional<bool> transient_found, decorrelated, targets_met, stationary;
   std::string stop, stop_reason, precision_unmet, not_stationary;
-  std::string series_file = "series.csv";   ///< relative to the job directory
+  std::string series_file = kSeriesFile;    ///< relative to the job directory
   std::map<std::string, ResultStat> stats;  ///< by observable name; a null entry is absent
   std::vector<Disturbance> disturbances;    ///< `disturbances` (absent: none found or older worker)
+  /// Set for the result of an isotropic job (`kind: "isotropic"` with its `jamming` object);
+  /// nullopt for a shear result (`kind` absent or "shear").
+  std::optional<JammingVerdict> jamming;
   /// The event object as received (kept verbatim in results.raw).
   nlohmann::json raw;
 };
@@ -62,12 +75,20 @@ class ResultEventError : public std::runtime_error {
 
 /// Decodes a result event (with or without "v" and "event"; the object of result.json is
 /// the same). Required: status (a classification), converged (boolean), steps (integer),
-/// stats (object). Throws ResultEventError for a missing or mistyped field.
+/// stats (object). steps, transient_steps, steady_samples and every stat's n are JSON
+/// integers (2000.0 is not one); series_file, when present, a string; kind, when present,
+/// "shear" or "isotropic", and for "isotropic" jamming an object of numbers or nulls with its
+/// criteria. Throws
+/// ResultEventError for a missing or mistyped field, naming it, what was expected and what
+/// was found, e.g. "/stats/mu/mean: expected a number, found \"high\"". Values are not judged
+/// here (a negative count, a mean of 1e300): result_check.hpp does that.
 ResultEvent decode_result_event(const nlohmann::json& body);
 
 /// The wire object of RESULT (docs/worker-protocol.md, without "v" and "event", which
-/// encode_event adds): every field, nullopt as null, every stat with all its values. What the
-/// worker prints and writes to result.json.
+/// encode_event adds): every field, nullopt as null where the protocol allows null and left out
+/// where it does not (time, wall_s, the counts and flags), every stat with all its values, and
+/// for an isotropic result `kind` and `jamming`. What the worker prints and writes to
+/// result.json.
 nlohmann::json encode_result_event(const ResultEvent& result);
 
 }  // namespace rheo

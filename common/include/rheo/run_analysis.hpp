@@ -95,11 +95,4 @@ ResultEvent result_of(const RunAnalysis& analysis, std::int64_t sample_interval)
 /// The disturbances of the series SCAN visits (all rows).
 std::vector<Disturbance> find_disturbances(const SeriesScan& scan, double mean_diameter);
 
-/// The analysis fields of a `result` event (docs/worker-protocol.md): status, reason,
-/// converged, stop, stop_reason, analysis_version, strain, transient_steps, steady_samples, blocks,
-/// block_samples, tau_int, decorrelated, targets_met, stationary, precision_unmet,
-/// not_stationary, shear_rate_window, mean_diameter, and stats (per observable: mean = the
-/// headline value, var, err, n, n_eff, tau_int, plateau). NaN becomes null.
-nlohmann::json result_fields(const RunAnalysis& analysis, std::int64_t sample_interval);
-
 }  // namespace rheo

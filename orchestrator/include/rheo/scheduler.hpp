@@ -9,7 +9,8 @@
 //   does not fit in the free cores, nothing cheaper overtakes it. A job wanting more cores than
 //   the executor has runs alone.
 // - Deterministic outcomes are final, never retried: a `result` event (any classification,
-//   also "failed"), an `error` event of kind spec/lammps/numeric/internal, exit code 2 (bad spec).
+//   also "failed"; one that does not decode ends the attempt invalid_result, with the decoder's
+//   reason), an `error` event of any kind but io and checkpoint, exit code 2 (bad spec).
 // - Transient outcomes are retried with exponential backoff, up to max_attempts failures in
 //   this run: a crash (a signal, or a non-zero exit without an error event), an `error` of kind
 //   io, an exit 0 without a result event, an executor that says the worker was lost, a launch
@@ -52,6 +53,7 @@
 #include "rheo/attempt_outcome.hpp"
 #include "rheo/executor.hpp"
 #include "rheo/protocol.hpp"
+#include "rheo/result_event.hpp"
 
 namespace rheo {
 
@@ -106,10 +108,10 @@ struct AttemptEnd {
   JobDisposition disposition = JobDisposition::failed;
   std::optional<int> exit_code;
   std::optional<int> signal;
-  std::string message;                   ///< human-readable reason ("" for a clean result)
-  std::optional<nlohmann::json> result;  ///< the `result` event when outcome == result
-  int attempt = 0;                       ///< 1-based attempt number within this run
-  bool resume_next = false;              ///< the retry resumes from a checkpoint
+  std::string message;                ///< human-readable reason ("" for a clean result)
+  std::optional<ResultEvent> result;  ///< the decoded `result` event when outcome == result
+  int attempt = 0;                    ///< 1-based attempt number within this run
+  bool resume_next = false;           ///< the retry resumes from a checkpoint
   std::chrono::milliseconds retry_delay{0};
 };
 
@@ -216,8 +218,11 @@ class Scheduler {
     bool killed = false;
     bool not_prepared = false;  ///< on_prepare() refused the job: final, never retried
     bool gate_failed = false;   ///< released from prestart, but its gate could not be opened
-    std::optional<nlohmann::json> result;
-    std::optional<nlohmann::json> error;
+    std::optional<ResultEvent> result;
+    /// Why the attempt's `result` event does not decode (decode_result_event): it ends
+    /// invalid_result with that reason.
+    std::optional<std::string> result_problem;
+    std::optional<WorkerError> error;  ///< the first `error` event
     bool saw_checkpoint = false;
     bool checkpointed_now = false;  ///< a checkpoint past job.checkpoint_step came in this attempt
     int failures = 0;               ///< failed attempts of this job before this one
