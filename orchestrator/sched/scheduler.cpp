@@ -172,8 +172,9 @@ void Scheduler::prestart_from(std::size_t queue_index) {
   }
 }
 
-void Scheduler::release_prestarted(int free_cores, const std::vector<ExecutorEvent>& batch) {
-  if (stopping_) return;
+int Scheduler::release_prestarted(int free_cores, const std::vector<ExecutorEvent>& batch) {
+  if (stopping_) return 0;
+  int taken = 0;
   const auto exits_in_batch = [&](LaunchId id) {
     return std::any_of(batch.begin(), batch.end(), [id](const ExecutorEvent& e) {
       return e.id == id && e.kind == ExecutorEvent::Kind::exited;
@@ -196,10 +197,26 @@ void Scheduler::release_prestarted(int free_cores, const std::vector<ExecutorEve
     run.gate_failed = !executor_.release(it->id);
     cores_busy_ += 1;
     --free_cores;
+    ++taken;
     released_in_step_ = true;
     running_.emplace(it->id, std::move(run));
     it = prestarted_.erase(it);
   }
+  return taken;
+}
+
+void Scheduler::lend_cores_after_result(LaunchId id, const std::vector<ExecutorEvent>& batch) {
+  if (prestarted_.empty() || stopping_) return;
+  const auto it = running_.find(id);
+  if (it == running_.end() || !it->second.result || it->second.cores_lent > 0) return;
+  const bool exits_now = std::any_of(batch.begin(), batch.end(), [id](const ExecutorEvent& e) {
+    return e.id == id && e.kind == ExecutorEvent::Kind::exited;
+  });
+  if (exits_now) return;  // its exit in this batch freed its cores already (step())
+  const int cores = std::min(it->second.job.cores, std::max(1, executor_.capacity()));
+  const int lent = release_prestarted(cores, batch);
+  // running_ is a std::map: the releases' insertions left `it` valid.
+  it->second.cores_lent = lent;
 }
 
 void Scheduler::handle_prestarted(const ExecutorEvent& event) {
@@ -546,7 +563,9 @@ bool Scheduler::step() {
   auto events = executor_.poll(wait_budget());
   if (!prestarted_.empty()) {
     // The cores this batch's exits free go to the prestarted workers before any event is
-    // handled (handling writes to the sink); handle_exit() gives the cores back.
+    // handled (handling writes to the sink); handle_exit() gives the cores back. A core an
+    // exiting worker lent (lend_cores_after_result) is counted in cores_busy_ twice, for the
+    // exiting worker and for the one that took it, so it is not given out again here.
     const int capacity = std::max(1, executor_.capacity());
     int freed = 0;
     for (const auto& event : events) {
@@ -557,7 +576,10 @@ bool Scheduler::step() {
     }
     if (freed > 0) release_prestarted(capacity - cores_busy_ + freed, events);
   }
-  for (const auto& event : events) handle(event);
+  for (const auto& event : events) {
+    handle(event);
+    if (event.kind == ExecutorEvent::Kind::line) lend_cores_after_result(event.id, events);
+  }
   check_timers();
   launch_ready();
   flush_ended();

@@ -30,6 +30,10 @@ class ManualClock final : public Clock {
 struct Script {
   std::chrono::milliseconds duration{1000};  ///< time from start to exit
   std::vector<std::string> lines;            ///< emitted right after start
+  /// Emitted `closing_lead` before the exit (at the exit's time when 0, in the same poll):
+  /// a worker's result comes last, with only its exit after it.
+  std::vector<std::string> closing_lines;
+  std::chrono::milliseconds closing_lead{0};
   std::optional<int> exit_code = 0;
   std::optional<int> signal;
   bool hang = false;               ///< never exits by itself
@@ -186,6 +190,8 @@ class FakeExecutor final : public Executor {
       return;
     }
     if (!p.script.checkpoint_on_term) return;
+    // It checkpoints and exits instead of printing what it would have printed later.
+    std::erase_if(p.pending, [&](const auto& te) { return te.first > clock_.now(); });
     drop_exit(p);
     ExecutorEvent line = make_event(ExecutorEvent::Kind::line, id);
     line.text = checkpoint_line(500);
@@ -249,7 +255,14 @@ class FakeExecutor final : public Executor {
       e.text = line;
       p.pending.emplace_back(t, e);
     }
-    if (!p.script.hang) schedule_exit(p, id, t + p.script.duration, p.script);
+    if (p.script.hang) return;
+    const auto exit_at = t + p.script.duration;
+    for (const auto& line : p.script.closing_lines) {
+      ExecutorEvent e = make_event(ExecutorEvent::Kind::line, id);
+      e.text = line;
+      p.pending.emplace_back(std::max(t, exit_at - p.script.closing_lead), e);
+    }
+    schedule_exit(p, id, exit_at, p.script);
   }
 
   static void drop_exit(Proc& p) {

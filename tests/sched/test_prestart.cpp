@@ -26,12 +26,15 @@ SchedulerOptions options() {
   return o;
 }
 
-/// A worker that says hello (taking --start-gate or not) and reports a result after D.
+/// A worker that says hello (taking --start-gate or not) and reports a result after D, LEAD
+/// before its exit (0: in the same poll as the exit).
 Script gate_worker(const LaunchRequest& r, std::chrono::milliseconds d = 1000ms,
-                   bool takes_gate = true) {
+                   bool takes_gate = true, std::chrono::milliseconds lead = 0ms) {
   Script s;
   s.duration = d;
-  s.lines = {hello_line(takes_gate), result_line(r.job_id)};
+  s.lines = {hello_line(takes_gate)};
+  s.closing_lines = {result_line(r.job_id)};
+  s.closing_lead = lead;
   return s;
 }
 
@@ -303,4 +306,48 @@ TEST(Prestart, NotInTheStepThatReleasedOne) {
   EXPECT_TRUE(gated(h.executor.launches[2]));
   h.scheduler.run_to_completion();
   EXPECT_EQ(h.scheduler.counts().finished, 3u);
+}
+
+TEST(Prestart, AResultLendsItsCoreToTheNextWorkerBeforeTheExit) {
+  // 1 core, jobs of 100 ms whose result comes 2 ms before their exit: each next worker starts
+  // at its predecessor's result, not at its exit.
+  Harness h(1, [](const LaunchRequest& r, int) { return gate_worker(r, 100ms, true, 2ms); });
+  for (int i = 0; i < 4; ++i) h.scheduler.add(job("j" + std::to_string(i), 1));
+  const auto t0 = h.clock.now();
+  h.scheduler.run_to_completion();
+  EXPECT_EQ(h.scheduler.counts().finished, 4u);
+  EXPECT_EQ(h.sink.launching.size(), 4u);  // one attempt each
+  EXPECT_EQ(h.sink.ends.size(), 4u);
+  for (const auto& [id, end] : h.sink.ends) EXPECT_EQ(end.outcome, AttemptOutcome::result) << id;
+  // Four runs of 100 ms, three of them started 2 ms early.
+  EXPECT_EQ(h.clock.now() - t0, 4 * 100ms - 3 * 2ms);
+  EXPECT_EQ(h.executor.max_in_use, 2);  // the finishing worker and the next, for 2 ms
+  EXPECT_EQ(h.scheduler.counts().cores_busy, 0);
+}
+
+TEST(Prestart, ALentCoreIsNotGivenOutAgainAtTheExitButAnotherExitsCoreIs) {
+  // 2 cores. j0 lends its core at its result; when j0 and j1 then exit in the same poll, only
+  // j1's core is free for the next prestarted worker.
+  Harness h(2, [](const LaunchRequest& r, int) {
+    if (r.job_id == "j0") return gate_worker(r, 100ms, true, 10ms);
+    if (r.job_id == "j1") return gate_worker(r, 100ms);
+    return gate_worker(r, 50ms);
+  });
+  for (int i = 0; i < 6; ++i) h.scheduler.add(job("j" + std::to_string(i), 10.0 - i));
+  h.scheduler.run_to_completion();
+  EXPECT_EQ(h.scheduler.counts().finished, 6u);
+  EXPECT_EQ(h.sink.launching.size(), 6u);
+  EXPECT_LE(h.executor.max_in_use, 3);  // never more than one lent core at a time here
+  EXPECT_EQ(h.scheduler.counts().cores_busy, 0);
+}
+
+TEST(Prestart, NoCoreIsLentOnceTheRunIsStopping) {
+  Harness h(1, [](const LaunchRequest& r, int) { return gate_worker(r, 100ms, true, 50ms); });
+  for (int i = 0; i < 3; ++i) h.scheduler.add(job("j" + std::to_string(i), 1));
+  h.start();  // j0 runs, j1 is prestarted
+  ASSERT_EQ(gated_launches(h.executor), 1u);
+  h.scheduler.stop();
+  h.scheduler.run_to_completion();
+  EXPECT_EQ(h.executor.released.size(), 0u);  // j1's gate was closed, never opened
+  EXPECT_EQ(h.sink.launching.size(), 1u);
 }

@@ -32,9 +32,11 @@
 //   launcher (no mpirun), its JOB.json is written and its worker launched now, held at its
 //   start gate, at most one per running job and never more than the cores, and not in a step
 //   that released one (its loading would compete with the released worker's start). When a
-//   core frees,
-//   the prestarted workers are released first, in the order they were prestarted, before
-//   anything else of that step (a finished job's result is recorded after). A prestarted
+//   core frees, the prestarted workers are released first, in the order they were
+//   prestarted, before anything else of that step (a finished job's result is recorded
+//   after). A core frees at a worker's exit, or already when its `result` event comes in: a
+//   worker has only its exit left then, and its cores go to prestarted workers at once (so
+//   for about a millisecond one more worker than the cores runs). A prestarted
 //   worker is not an attempt until released: its attempt is recorded (on_launching_started)
 //   just before its gate opens, its timeout counts from then. A stop cancels the gates (the
 //   workers exit 76, their jobs stay pending, no attempt). A prestarted worker that exits
@@ -218,6 +220,9 @@ class Scheduler {
     bool gate_failed = false;   ///< released from prestart, but its gate could not be opened
     std::optional<nlohmann::json> result;
     std::optional<nlohmann::json> error;
+    /// Cores that prestarted workers took when this worker's result came in, before its exit
+    /// (lend_cores_after_result); until the exit they are counted in cores_busy_ for both.
+    int cores_lent = 0;
     bool saw_checkpoint = false;
     bool checkpointed_now = false;  ///< a checkpoint past job.checkpoint_step came in this attempt
     int failures = 0;               ///< failed attempts of this job before this one
@@ -248,7 +253,12 @@ class Scheduler {
   void launch_ready();
   void launch(std::size_t queue_index);
   void prestart_from(std::size_t queue_index);
-  void release_prestarted(int free_cores, const std::vector<ExecutorEvent>& batch);
+  /// Releases prestarted workers onto FREE_CORES cores (none that BATCH shows exiting);
+  /// returns the cores they took.
+  int release_prestarted(int free_cores, const std::vector<ExecutorEvent>& batch);
+  /// After a line of running worker ID: once its result is in, and its exit is not in BATCH,
+  /// lends its cores to prestarted workers (Running::cores_lent).
+  void lend_cores_after_result(LaunchId id, const std::vector<ExecutorEvent>& batch);
   void handle_prestarted(const ExecutorEvent& event);
   Running start_attempt(Queued q) const;
   /// Ends attempt RUN, whose job on_prepare() refused with PROBLEM: launch_failed, final.
