@@ -66,7 +66,7 @@ std::string linked_jobs_of(const std::string& name) {
 }  // namespace
 
 std::vector<std::string> Store::campaign_names() const {
-  Statement stmt(db_, "SELECT name FROM campaigns ORDER BY campaign_id");
+  Statement stmt(db(), "SELECT name FROM campaigns ORDER BY campaign_id");
   const int name = stmt.column_index("name");
   std::vector<std::string> names;
   while (stmt.step()) {
@@ -76,7 +76,7 @@ std::vector<std::string> Store::campaign_names() const {
 }
 
 std::vector<RheologyPointRow> Store::rheology_points(const std::string& campaign) const {
-  Statement stmt(db_,
+  Statement stmt(db(),
                  "SELECT P, N, mu_ext, \"I\", \"I_err\", \"I_paper\", \"I_paper_err\", mu, "
                  "mu_err, phi, phi_err, usable, \"Z\", \"Z_err\", \"N1_P\", \"N1_P_err\", "
                  "\"N0_P\", \"N0_P_err\", n_realizations, n_done, n_arrested, "
@@ -161,7 +161,7 @@ std::vector<PointVarianceRow> Store::point_variances(
       linked_jobs_of("p.campaign") +
       " WHERE p.campaign = ?1 GROUP BY p.state_index, p.P, p.N, p.mu_ext "
       "ORDER BY p.P, p.N, p.mu_ext";
-  Statement stmt(db_, select);
+  Statement stmt(db(), select);
   stmt.bind(1, campaign);
   const int P = stmt.column_index("P"), N = stmt.column_index("N"),
             mu_ext = stmt.column_index("mu_ext"), usable = stmt.column_index("usable"),
@@ -186,7 +186,7 @@ std::vector<PointVarianceRow> Store::point_variances(
 }
 
 std::vector<JammingRow> Store::jamming_rows(const std::string& campaign) const {
-  Statement stmt(db_,
+  Statement stmt(db(),
                  "SELECT P, N, n_realizations, n_jammed, n_failed, Z_J, Z_J_err, phi_J, phi_J_err "
                  "FROM jamming WHERE campaign = ?1 ORDER BY P, N");
   stmt.bind(1, campaign);
@@ -213,7 +213,7 @@ std::vector<JammingRow> Store::jamming_rows(const std::string& campaign) const {
 }
 
 std::vector<CampaignRunRow> Store::campaign_runs(const std::string& campaign) const {
-  Statement stmt(db_,
+  Statement stmt(db(),
                  "SELECT job_id, P, N, mu_ext, realization, status, reason, converged, \"I\", "
                  "\"I_paper\", analysis_version, kind FROM runs WHERE job_id IN " +
                      linked_jobs_of("?1") + " ORDER BY P, N, mu_ext, realization, job_id");
@@ -246,7 +246,7 @@ std::vector<CampaignRunRow> Store::campaign_runs(const std::string& campaign) co
 }
 
 std::vector<JobSample> Store::job_samples(const std::string& job_id) const {
-  Statement stmt(db_,
+  Statement stmt(db(),
                  "SELECT time, \"I\", \"I_paper\", mu, phi, \"Z\" FROM samples WHERE job_id = ?1 "
                  "ORDER BY step");
   stmt.bind(1, job_id);

@@ -27,9 +27,9 @@ void Store::replace_analysis_rows(const std::string& campaign,
       if (!plain_identifier(c))
         throw StoreError("replace_analysis_rows: bad column name \"" + c + "\"");
   }
-  sql::Transaction tx(db_);
+  sql::Transaction tx(db());
   for (const auto& t : tables) {
-    sql::Statement del(db_, "DELETE FROM " + t.table + " WHERE campaign = ?1");
+    sql::Statement del(db(), "DELETE FROM " + t.table + " WHERE campaign = ?1");
     del.bind(1, campaign).run();
     if (t.rows.empty()) continue;
     std::string insert = "INSERT INTO " + t.table + " (";
@@ -38,7 +38,7 @@ void Store::replace_analysis_rows(const std::string& campaign,
       insert += (k ? ", \"" : "\"") + t.columns[k] + "\"";
       values += (k ? ", ?" : "?") + std::to_string(k + 1);
     }
-    sql::Statement stmt(db_, insert + ") VALUES (" + values + ")");
+    sql::Statement stmt(db(), insert + ") VALUES (" + values + ")");
     for (const auto& row : t.rows) {
       if (row.size() != t.columns.size())
         throw StoreError("replace_analysis_rows: " + t.table + ": a row has " +

@@ -106,7 +106,7 @@ std::vector<PlanEntry> Store::plan(const Campaign& campaign) const {
   };
   std::unordered_map<std::string, Linked> linked;
   {
-    Statement scan(db_,
+    Statement scan(db(),
                    "SELECT j.job_id, j.status, j.attempts, cj.in_campaign FROM campaigns c "
                    "JOIN campaign_jobs cj ON cj.campaign_id = c.campaign_id "
                    "JOIN jobs j ON j.job_id = cj.job_id WHERE c.name = ?");
@@ -116,7 +116,7 @@ std::vector<PlanEntry> Store::plan(const Campaign& campaign) const {
       linked.emplace(scan.text(0), Linked{scan.text(1), scan.int64(2), scan.int64(3) == 1});
     }
   }
-  Statement stmt(db_, "SELECT status, attempts FROM jobs WHERE job_id = ?");
+  Statement stmt(db(), "SELECT status, attempts FROM jobs WHERE job_id = ?");
   for (const PlannedJob& planned : campaign.jobs) {
     PlanEntry entry{planned.job_id, PlanEntry::Kind::new_job, JobStatus::pending};
     std::optional<Linked> found;
@@ -146,23 +146,23 @@ std::vector<PlanEntry> Store::plan(const Campaign& campaign) const {
 
 std::int64_t Store::sync_campaign(const Campaign& campaign,
                                   const std::filesystem::path& jobs_root) {
-  Transaction tx(db_);
+  Transaction tx(db());
   const std::string source = campaign.document.dump();
-  Statement upsert(db_, with_now("INSERT INTO campaigns (name, file, source, hash, created_at, "
-                                 "updated_at) VALUES (?, ?, ?, ?, $NOW, $NOW) "
-                                 "ON CONFLICT (name) DO UPDATE SET file = excluded.file, "
-                                 "source = excluded.source, hash = excluded.hash, "
-                                 "updated_at = excluded.updated_at"));
+  Statement upsert(db(), with_now("INSERT INTO campaigns (name, file, source, hash, created_at, "
+                                  "updated_at) VALUES (?, ?, ?, ?, $NOW, $NOW) "
+                                  "ON CONFLICT (name) DO UPDATE SET file = excluded.file, "
+                                  "source = excluded.source, hash = excluded.hash, "
+                                  "updated_at = excluded.updated_at"));
   upsert.bind(1, campaign.name).bind(2, campaign.file.string()).bind(3, source);
   upsert.bind(4, fnv1a_hex(source));
   upsert.run();
-  Statement id(db_, "SELECT campaign_id FROM campaigns WHERE name = ?");
+  Statement id(db(), "SELECT campaign_id FROM campaigns WHERE name = ?");
   id.bind(1, campaign.name);
   id.step();
   const std::int64_t campaign_id = id.int64(0);
 
   if (!links_match(campaign_id, campaign)) {
-    Statement unlink(db_, "UPDATE campaign_jobs SET in_campaign = 0 WHERE campaign_id = ?");
+    Statement unlink(db(), "UPDATE campaign_jobs SET in_campaign = 0 WHERE campaign_id = ?");
     unlink.bind(1, campaign_id).run();
     // In job_id order: the ids are hashes, and inserting them sorted fills the primary-key
     // indexes of jobs and campaign_jobs page after page instead of at random places.
@@ -176,10 +176,10 @@ std::int64_t Store::sync_campaign(const Campaign& campaign,
     }
     std::sort(by_id.begin(), by_id.end(),
               [](const PlannedJob* a, const PlannedJob* b) { return a->job_id < b->job_id; });
-    store_detail::CampaignJobInserter inserter(db_, campaign_id, jobs_root);
+    store_detail::CampaignJobInserter inserter(db(), campaign_id, jobs_root);
     for (const PlannedJob* planned : by_id) inserter.add(*planned);
   }
-  Statement rerun(db_,
+  Statement rerun(db(),
                   "UPDATE jobs SET status = 'pending' WHERE status = 'failed' AND job_id IN "
                   "(SELECT job_id FROM campaign_jobs WHERE campaign_id = ? AND in_campaign = 1)");
   rerun.bind(1, campaign_id).run();
@@ -188,14 +188,14 @@ std::int64_t Store::sync_campaign(const Campaign& campaign,
 }
 
 bool Store::links_match(std::int64_t campaign_id, const Campaign& campaign) const {
-  Statement count(db_,
+  Statement count(db(),
                   "SELECT count(*) FROM campaign_jobs WHERE campaign_id = ? AND in_campaign = 1");
   count.bind(1, campaign_id);
   count.step();
   if (count.int64(0) != static_cast<std::int64_t>(campaign.jobs.size())) return false;
   std::unordered_map<std::string, std::int64_t> linked;
   linked.reserve(campaign.jobs.size());
-  Statement links(db_,
+  Statement links(db(),
                   "SELECT job_id, state_index FROM campaign_jobs WHERE campaign_id = ? AND "
                   "in_campaign = 1");
   links.bind(1, campaign_id);
@@ -210,10 +210,10 @@ bool Store::links_match(std::int64_t campaign_id, const Campaign& campaign) cons
 }
 
 std::vector<JobRow> Store::runnable_jobs(std::int64_t campaign_id, bool with_spec) const {
-  Statement stmt(db_, "SELECT " + std::string(with_spec ? kJobColumns : kJobColumnsWithoutSpec) +
-                          " FROM campaign_jobs cj JOIN jobs j ON j.job_id = cj.job_id "
-                          "WHERE cj.campaign_id = ? AND cj.in_campaign = 1 AND "
-                          "j.status IN ('pending', 'running') ORDER BY j.cost DESC, j.job_id");
+  Statement stmt(db(), "SELECT " + std::string(with_spec ? kJobColumns : kJobColumnsWithoutSpec) +
+                           " FROM campaign_jobs cj JOIN jobs j ON j.job_id = cj.job_id "
+                           "WHERE cj.campaign_id = ? AND cj.in_campaign = 1 AND "
+                           "j.status IN ('pending', 'running') ORDER BY j.cost DESC, j.job_id");
   stmt.bind(1, campaign_id);
   const JobColumnIndex columns(stmt);
   std::vector<JobRow> rows;
@@ -222,7 +222,7 @@ std::vector<JobRow> Store::runnable_jobs(std::int64_t campaign_id, bool with_spe
 }
 
 std::vector<RunnablePoint> Store::runnable_points(std::int64_t campaign_id) const {
-  Statement stmt(db_,
+  Statement stmt(db(),
                  "SELECT P, N, mu_ext, min_steps, max_steps, sum(jobs) FROM job_counts "
                  "WHERE campaign_id = ? AND in_campaign = 1 AND status IN ('pending', 'running') "
                  "GROUP BY P, N, mu_ext, min_steps, max_steps ORDER BY P, N, mu_ext");
@@ -236,28 +236,28 @@ std::vector<RunnablePoint> Store::runnable_points(std::int64_t campaign_id) cons
 }
 
 std::optional<JobRow> Store::job(const std::string& job_id) const {
-  Statement stmt(db_, "SELECT " + std::string(kJobColumns) + " FROM jobs j WHERE j.job_id = ?");
+  Statement stmt(db(), "SELECT " + std::string(kJobColumns) + " FROM jobs j WHERE j.job_id = ?");
   stmt.bind(1, job_id);
   if (!stmt.step()) return std::nullopt;
   return read_job(stmt, JobColumnIndex(stmt));
 }
 
 std::optional<std::int64_t> Store::campaign_id(const std::string& name) const {
-  Statement stmt(db_, "SELECT campaign_id FROM campaigns WHERE name = ?");
+  Statement stmt(db(), "SELECT campaign_id FROM campaigns WHERE name = ?");
   stmt.bind(1, name);
   if (!stmt.step()) return std::nullopt;
   return stmt.int64(0);
 }
 
 void Store::set_job_dir(const std::string& job_id, const std::filesystem::path& dir) {
-  Transaction tx(db_);
-  Statement open(db_, "SELECT count(*) FROM attempts WHERE job_id = ? AND ended_at IS NULL");
+  Transaction tx(db());
+  Statement open(db(), "SELECT count(*) FROM attempts WHERE job_id = ? AND ended_at IS NULL");
   open.bind(1, job_id);
   open.step();
   if (open.int64(0) > 0) {
     throw StoreError("job " + job_id + ": its directory cannot move while an attempt is open");
   }
-  Statement stmt(db_, "UPDATE jobs SET job_dir = ? WHERE job_id = ?");
+  Statement stmt(db(), "UPDATE jobs SET job_dir = ? WHERE job_id = ?");
   stmt.bind(1, dir.string()).bind(2, job_id).run();
   tx.commit();
 }

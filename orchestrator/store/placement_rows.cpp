@@ -16,7 +16,7 @@ using store_detail::kNow;
 }  // namespace
 
 std::vector<PlacementJobRow> Store::placement_runs(std::int64_t campaign_id) const {
-  sql::Statement stmt(db_,
+  sql::Statement stmt(db(),
                       "SELECT j.job_id, j.P, j.N, j.mu_ext, j.realization, j.status, r.\"I\", "
                       "r.\"I_err\", r.\"I_paper\", r.\"I_paper_err\", "
                       "CASE WHEN r.job_id IS NULL OR r.reason = '' THEN j.message ELSE r.reason "
@@ -58,9 +58,9 @@ std::vector<PlacementJobRow> Store::placement_runs(std::int64_t campaign_id) con
 void Store::add_placement_jobs(std::int64_t campaign_id, const std::vector<PlacedJob>& jobs,
                                const std::filesystem::path& jobs_root) {
   if (mode_ != Mode::read_write) throw StoreError("placing jobs needs a read-write database");
-  sql::Transaction tx(db_);
-  store_detail::CampaignJobInserter inserter(db_, campaign_id, jobs_root);
-  sql::Statement role(db_,
+  sql::Transaction tx(db());
+  store_detail::CampaignJobInserter inserter(db(), campaign_id, jobs_root);
+  sql::Statement role(db(),
                       "INSERT INTO placement_jobs (campaign_id, job_id, role, target, "
                       "created_at) VALUES (?, ?, ?, ?, " +
                           std::string(kNow) + ") ON CONFLICT DO NOTHING");
@@ -84,10 +84,10 @@ void Store::record_placements(std::int64_t campaign_id,
                               const std::vector<PlacementRecord>& records) {
   if (mode_ != Mode::read_write)
     throw StoreError("recording placements needs a read-write database");
-  sql::Transaction tx(db_);
-  sql::Statement clear(db_, "DELETE FROM placements WHERE campaign_id = ?");
+  sql::Transaction tx(db());
+  sql::Statement clear(db(), "DELETE FROM placements WHERE campaign_id = ?");
   clear.bind(1, campaign_id).run();
-  sql::Statement insert(db_,
+  sql::Statement insert(db(),
                         "INSERT INTO placements (campaign_id, P, N, kind, target, I_convention, "
                         "tolerance, status, mu_ext, \"I\", \"I_err\", lo, hi, probes, reason, "
                         "updated_at) VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, " +
@@ -115,14 +115,14 @@ void Store::record_placements(std::int64_t campaign_id,
 
 std::optional<std::pair<std::string, std::string>> Store::campaign_source(
     std::int64_t campaign_id) const {
-  sql::Statement stmt(db_, "SELECT source, file FROM campaigns WHERE campaign_id = ?");
+  sql::Statement stmt(db(), "SELECT source, file FROM campaigns WHERE campaign_id = ?");
   stmt.bind(1, campaign_id);
   if (!stmt.step()) return std::nullopt;
   return std::make_pair(stmt.text(0), stmt.text(1));
 }
 
 std::vector<CostSample> Store::cost_samples(std::int64_t campaign_id) const {
-  sql::Statement stmt(db_,
+  sql::Statement stmt(db(),
                       // The trigger-kept narrow copy of each result (007_counts.sql),
                       // from the results outward (CROSS JOIN fixes the order): the cost is
                       // the finished runs', not the campaign's 10^5 jobs'.
@@ -149,7 +149,7 @@ std::vector<CostSample> Store::cost_samples(std::int64_t campaign_id) const {
 }
 
 std::vector<PlacementRecord> Store::placements(std::int64_t campaign_id) const {
-  sql::Statement stmt(db_,
+  sql::Statement stmt(db(),
                       "SELECT P, N, kind, target, I_convention, tolerance, status, mu_ext, "
                       "\"I\", \"I_err\", lo, hi, probes, reason FROM placements "
                       "WHERE campaign_id = ? ORDER BY P, N, kind, target");

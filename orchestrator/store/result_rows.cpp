@@ -99,19 +99,19 @@ void bind_value(Statement& stmt, int index, const AnalysisColumn& column) {
 void Store::record_result(std::int64_t attempt_id, const std::string& job_id,
                           const ResultEvent& result, const std::filesystem::path& series_csv) {
   const std::string context = "result of job " + job_id;
-  Transaction tx(db_);
-  Statement existing(db_, "SELECT attempt_id FROM results WHERE job_id = ?");
+  Transaction tx(db());
+  Statement existing(db(), "SELECT attempt_id FROM results WHERE job_id = ?");
   existing.bind(1, job_id);
   if (existing.step()) {
     throw StoreError("job " + job_id + " already has a result (from attempt " +
                      std::to_string(existing.int64(0)) + "); a second one is refused");
   }
-  const OpenAttempt attempt = find_open_attempt(db_, attempt_id);
+  const OpenAttempt attempt = find_open_attempt(db(), attempt_id);
   if (attempt.job_id != job_id) {
     throw StoreError("attempt " + std::to_string(attempt_id) + " belongs to job " + attempt.job_id +
                      ", not " + job_id);
   }
-  Statement dir(db_, "SELECT job_dir, spec FROM jobs WHERE job_id = ?");
+  Statement dir(db(), "SELECT job_dir, spec FROM jobs WHERE job_id = ?");
   dir.bind(1, job_id);
   if (!dir.step()) throw StoreError("job " + job_id + ": no such job");
   const std::filesystem::path job_dir = dir.text(0);
@@ -125,7 +125,7 @@ void Store::record_result(std::int64_t attempt_id, const std::string& job_id,
   const std::filesystem::path series_path =
       series_csv.is_relative() ? job_dir / series_csv : series_csv;
   const std::int64_t samples = series::import_series_file(
-      db_, job_id, series_path, series::series_constants(spec, result.mean_diameter));
+      db(), job_id, series_path, series::series_constants(spec, result.mean_diameter));
 
   const std::vector<AnalysisColumn> analysis = analysis_columns(result);
   std::string columns =
@@ -137,7 +137,7 @@ void Store::record_result(std::int64_t attempt_id, const std::string& job_id,
     columns += ", \"" + column.name + "\"";
     values += ", ?";
   }
-  Statement insert(db_, "INSERT INTO results (" + columns + ") VALUES (" + values + ")");
+  Statement insert(db(), "INSERT INTO results (" + columns + ") VALUES (" + values + ")");
   insert.bind(1, job_id)
       .bind(2, attempt_id)
       .bind(3, to_string(status))
@@ -152,10 +152,10 @@ void Store::record_result(std::int64_t attempt_id, const std::string& job_id,
   for (const auto& column : analysis) bind_value(insert, index++, column);
   insert.run();
 
-  Statement end(db_, with_now("UPDATE attempts SET ended_at = $NOW, outcome = ?1, message = " +
-                              std::string(kKeepNote) + " WHERE attempt_id = ?4"));
+  Statement end(db(), with_now("UPDATE attempts SET ended_at = $NOW, outcome = ?1, message = " +
+                               std::string(kKeepNote) + " WHERE attempt_id = ?4"));
   end.bind(1, to_string(AttemptOutcome::result)).bind(3, result.reason).bind(4, attempt_id).run();
-  Statement job(db_, "UPDATE jobs SET status = ?, message = ? WHERE job_id = ?");
+  Statement job(db(), "UPDATE jobs SET status = ?, message = ? WHERE job_id = ?");
   job.bind(1, to_string(status)).bind(2, result.reason).bind(3, job_id).run();
   tx.commit();
 }
@@ -172,7 +172,7 @@ std::vector<StoredResult> Store::stored_results(const std::optional<std::string>
         "USING (campaign_id) WHERE c.name = ?)";
   }
   sql += " ORDER BY r.job_id";
-  Statement stmt(db_, sql);
+  Statement stmt(db(), sql);
   if (campaign) stmt.bind(1, *campaign);
   std::vector<StoredResult> out;
   while (stmt.step()) {
@@ -193,7 +193,7 @@ std::vector<StoredResult> Store::stored_results(const std::optional<std::string>
 }
 
 int Store::stale_result_count(int analysis_version) const {
-  Statement stmt(db_, "SELECT count(*) FROM results WHERE analysis_version < ?");
+  Statement stmt(db(), "SELECT count(*) FROM results WHERE analysis_version < ?");
   stmt.bind(1, analysis_version);
   stmt.step();
   return static_cast<int>(stmt.int64(0));
@@ -201,13 +201,13 @@ int Store::stale_result_count(int analysis_version) const {
 
 void Store::replace_analysis(const std::string& job_id, const ResultEvent& event) {
   const std::string context = "reanalysis of job " + job_id;
-  Transaction tx(db_);
+  Transaction tx(db());
   const JobStatus status = result_status(event, context);
   const std::vector<AnalysisColumn> analysis = analysis_columns(event);
   std::string set =
       "status = ?, reason = ?, converged = ?, raw = ?, analyzed_at = " + std::string(kNow);
   for (const auto& column : analysis) set += ", \"" + column.name + "\" = ?";
-  Statement update(db_, "UPDATE results SET " + set + " WHERE job_id = ?");
+  Statement update(db(), "UPDATE results SET " + set + " WHERE job_id = ?");
   update.bind(1, to_string(status))
       .bind(2, event.reason)
       .bind(3, event.converged ? 1 : 0)
@@ -215,8 +215,8 @@ void Store::replace_analysis(const std::string& job_id, const ResultEvent& event
   int index = 5;
   for (const auto& column : analysis) bind_value(update, index++, column);
   update.bind(index, job_id).run();
-  if (sql::changes(db_) != 1) throw StoreError(context + ": the job has no result");
-  Statement job(db_, "UPDATE jobs SET status = ?, message = ? WHERE job_id = ?");
+  if (sql::changes(db()) != 1) throw StoreError(context + ": the job has no result");
+  Statement job(db(), "UPDATE jobs SET status = ?, message = ? WHERE job_id = ?");
   job.bind(1, to_string(status)).bind(2, event.reason).bind(3, job_id).run();
   tx.commit();
 }

@@ -127,13 +127,13 @@ std::int64_t import_series_file(sqlite3* db, const std::string& job_id,
 
 void Store::store_series(const std::string& job_id, const std::vector<SeriesValues>& rows,
                          double mean_diameter) {
-  sql::Transaction tx(db_);
-  sql::Statement spec(db_, "SELECT spec FROM jobs WHERE job_id = ?");
+  sql::Transaction tx(db());
+  sql::Statement spec(db(), "SELECT spec FROM jobs WHERE job_id = ?");
   spec.bind(1, job_id);
   if (!spec.step()) throw StoreError("job " + job_id + ": no such job");
   const nlohmann::json doc = nlohmann::json::parse(spec.text(0), nullptr, false);
-  series::delete_job_series(db_, job_id);
-  series::SeriesBlockWriter writer(db_, job_id, series::series_constants(doc, mean_diameter));
+  series::delete_job_series(db(), job_id);
+  series::SeriesBlockWriter writer(db(), job_id, series::series_constants(doc, mean_diameter));
   double previous = 0;
   for (std::size_t i = 0; i < rows.size(); ++i) {
     if (i > 0 && !(rows[i][0] > previous)) {
@@ -149,7 +149,7 @@ void Store::store_series(const std::string& job_id, const std::vector<SeriesValu
 
 std::vector<RecordedSeries> Store::recorded_series(std::int64_t campaign_id) const {
   sql::Statement stmt(
-      db_,
+      db(),
       "SELECT j.job_id, j.job_dir, coalesce(CASE WHEN json_valid(r.raw) AND "
       "json_type(r.raw, '$.series_file') = 'text' THEN json_extract(r.raw, "
       "'$.series_file') END, 'series.csv') FROM campaign_jobs cj JOIN jobs j USING (job_id) "
@@ -165,7 +165,7 @@ std::vector<RecordedSeries> Store::recorded_series(std::int64_t campaign_id) con
 
 void Store::scan_samples(const std::string& job_id, std::int64_t first_row,
                          const std::function<void(const SeriesValues&)>& visit) const {
-  series::JobSeriesReader reader(db_, "main");
+  series::JobSeriesReader reader(db(), "main");
   try {
     if (!reader.start(job_id)) return;
     SeriesValues row{};
@@ -196,12 +196,12 @@ bool same_value(double a, double b) {
 void Store::finish_series_migration() {
   {
     sql::Statement exists(
-        db_, "SELECT 1 FROM sqlite_schema WHERE type = 'table' AND name = 'samples_v7'");
+        db(), "SELECT 1 FROM sqlite_schema WHERE type = 'table' AND name = 'samples_v7'");
     if (!exists.step()) return;
   }
   std::int64_t jobs_left = 0;
   {
-    sql::Statement count(db_, "SELECT count(DISTINCT job_id) FROM samples_v7");
+    sql::Statement count(db(), "SELECT count(DISTINCT job_id) FROM samples_v7");
     count.step();
     jobs_left = count.int64(0);
   }
@@ -223,17 +223,17 @@ void Store::finish_series_migration() {
   }
   std::vector<SeriesValues> legacy;
   while (true) {
-    sql::Transaction tx(db_);
+    sql::Transaction tx(db());
     std::string job_id;
     {
-      sql::Statement first(db_, "SELECT job_id FROM samples_v7 ORDER BY job_id LIMIT 1");
+      sql::Statement first(db(), "SELECT job_id FROM samples_v7 ORDER BY job_id LIMIT 1");
       if (!first.step()) break;
       job_id = first.text(0);
     }
     nlohmann::json spec;
     std::optional<double> mean_diameter;
     {
-      sql::Statement meta(db_,
+      sql::Statement meta(db(),
                           "SELECT j.spec, r.raw FROM jobs j LEFT JOIN results r USING (job_id) "
                           "WHERE j.job_id = ?");
       meta.bind(1, job_id);
@@ -251,7 +251,7 @@ void Store::finish_series_migration() {
     }
     legacy.clear();
     {
-      sql::Statement rows(db_,
+      sql::Statement rows(db(),
                           "SELECT " + columns + " FROM samples_v7 WHERE job_id = ? ORDER BY step");
       rows.bind(1, job_id);
       while (rows.step()) {
@@ -263,8 +263,8 @@ void Store::finish_series_migration() {
         legacy.push_back(row);
       }
     }
-    series::delete_job_series(db_, job_id);
-    series::SeriesBlockWriter writer(db_, job_id, series::series_constants(spec, mean_diameter));
+    series::delete_job_series(db(), job_id);
+    series::SeriesBlockWriter writer(db(), job_id, series::series_constants(spec, mean_diameter));
     for (const SeriesValues& row : legacy) writer.add(row);
     writer.finish();
     // Read back before the old rows go: the measured columns bit for bit, the derived ones as
@@ -296,7 +296,7 @@ void Store::finish_series_migration() {
                        " rows, samples_v7 " + std::to_string(legacy.size()));
     }
     if (rates_differ) ++jobs_with_other_rates;
-    sql::Statement(db_, "DELETE FROM samples_v7 WHERE job_id = ?").bind(1, job_id).run();
+    sql::Statement(db(), "DELETE FROM samples_v7 WHERE job_id = ?").bind(1, job_id).run();
     tx.commit();
     ++jobs_done;
     samples_done += static_cast<std::int64_t>(legacy.size());
@@ -309,8 +309,8 @@ void Store::finish_series_migration() {
     }
   }
   {
-    sql::Transaction tx(db_);
-    sql::exec(db_, "DROP TABLE samples_v7");
+    sql::Transaction tx(db());
+    sql::exec(db(), "DROP TABLE samples_v7");
     tx.commit();
   }
   if (report) {

@@ -173,10 +173,10 @@ void Store::query_rows(const std::string& sql, RowSink& sink) const {
   while (tail < end) {
     const char* start = tail;
     sqlite3_stmt* raw = nullptr;
-    const int rc = sqlite3_prepare_v2(db_, start, static_cast<int>(end - start), &raw, &tail);
+    const int rc = sqlite3_prepare_v2(db(), start, static_cast<int>(end - start), &raw, &tail);
     const std::string text(start, static_cast<std::size_t>(tail - start));
     if (rc != SQLITE_OK) {
-      std::string message = sqlite3_errmsg(db_);
+      std::string message = sqlite3_errmsg(db());
       if ((rc & 0xff) == SQLITE_AUTH) {
         throw StoreError("query is read-only: `" + statement_head(text) + "` is refused (" +
                          message + ")");
@@ -186,7 +186,7 @@ void Store::query_rows(const std::string& sql, RowSink& sink) const {
     if (raw == nullptr) continue;  // whitespace or a comment
     ++number;
     sqlite3_finalize(raw);
-    auto stmt = std::make_unique<Statement>(db_, text);
+    auto stmt = std::make_unique<Statement>(db(), text);
     if (!sqlite3_stmt_readonly(stmt->handle())) {
       throw StoreError("query is read-only: `" + statement_head(text) +
                        "` would write (statement " + std::to_string(number) + ")");
@@ -217,7 +217,7 @@ std::string Store::export_table(const std::string& view, ExportFormat format) co
 
 void Store::export_rows(const std::string& view, RowSink& sink, const ExportFilter& filter) const {
   if (filter.campaign) {
-    Statement exists(db_, "SELECT 1 FROM campaigns WHERE name = ?");
+    Statement exists(db(), "SELECT 1 FROM campaigns WHERE name = ?");
     exists.bind(1, *filter.campaign);
     if (!exists.step()) throw StoreError("export: no campaign named '" + *filter.campaign + "'");
   }
@@ -244,7 +244,7 @@ void Store::export_rows(const std::string& view, RowSink& sink, const ExportFilt
   } else {
     throw StoreError("export: unknown view '" + view + "' (expected runs, points or samples)");
   }
-  Statement stmt(db_, sql);
+  Statement stmt(db(), sql);
   if (filter.campaign && sql.find("?1") != std::string::npos) stmt.bind(1, *filter.campaign);
   if (filter.job_id && sql.find("?2") != std::string::npos) stmt.bind(2, *filter.job_id);
   stream(stmt, sink, read_limits_);

@@ -2,6 +2,10 @@
 
 namespace rheo::sql {
 
+void CloseConnection::operator()(sqlite3* db) const noexcept {
+  sqlite3_close_v2(db);
+}
+
 void fail(sqlite3* db, const std::string& context) {
   throw StoreError(context + ": " + sqlite3_errmsg(db));
 }

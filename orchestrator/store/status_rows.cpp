@@ -10,12 +10,12 @@ namespace rheo {
 using sql::Statement;
 
 StatusSummary Store::status() const {
-  const sql::ReadSnapshot snapshot(db_);  // counts, running and failures from one state
+  const sql::ReadSnapshot snapshot(db());  // counts, running and failures from one state
   StatusSummary summary;
   summary.schema_version = schema_version();
 
   std::map<std::int64_t, std::size_t> index_of_campaign;
-  Statement list(db_,
+  Statement list(db(),
                  "SELECT campaign_id, name, file, updated_at, "
                  "(SELECT coalesce(sum(jobs), 0) FROM job_counts k "
                  "WHERE k.campaign_id = c.campaign_id AND k.in_campaign = 0) AS dropped_jobs "
@@ -39,7 +39,7 @@ StatusSummary Store::status() const {
   };
 
   // The trigger-kept counts (db/migrations/007_counts.sql), not a join over every job.
-  Statement counts(db_,
+  Statement counts(db(),
                    "SELECT campaign_id, state_index, P, N, status, sum(jobs) AS jobs "
                    "FROM job_counts WHERE in_campaign = 1 "
                    "GROUP BY campaign_id, state_index, P, N, status "
@@ -67,14 +67,14 @@ StatusSummary Store::status() const {
     if (!is_terminal(status)) campaign.left += n;
   }
 
-  Statement all(db_, "SELECT status, count(*) AS jobs FROM jobs GROUP BY status");
+  Statement all(db(), "SELECT status, count(*) AS jobs FROM jobs GROUP BY status");
   const int all_status = all.column_index("status"), all_jobs = all.column_index("jobs");
   while (all.step()) {
     summary.total_counts[job_status_from_string(all.text(all_status))] = all.int64(all_jobs);
     summary.total_jobs += all.int64(all_jobs);
   }
 
-  Statement running(db_,
+  Statement running(db(),
                     "SELECT cj.campaign_id AS campaign_id, a.attempt_id AS attempt_id, "
                     "a.job_id AS job_id, a.started_at AS started_at, a.host AS host, "
                     "a.pid AS pid, a.executor AS executor, a.external_id AS external_id, "
@@ -112,7 +112,7 @@ StatusSummary Store::status() const {
     }
   }
 
-  Statement failures(db_,
+  Statement failures(db(),
                      "SELECT cj.campaign_id AS campaign_id, j.job_id AS job_id, j.P AS P, "
                      "j.N AS N, j.mu_ext AS mu_ext, j.realization AS realization, "
                      "j.attempts AS attempts, j.message AS message FROM jobs j "

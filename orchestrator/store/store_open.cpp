@@ -76,11 +76,10 @@ JobStatus job_status_from_string(const std::string& name) {
 
 // --- opening and migrations --------------------------------------------------------------
 
-Store::Store(sqlite3* db, Mode mode) : db_(db), mode_(mode) {}
+Store::Store(sql::Connection connection, Mode mode)
+    : connection_(std::move(connection)), mode_(mode) {}
 
-Store::~Store() {
-  sqlite3_close_v2(db_);
-}
+Store::~Store() = default;
 
 int Store::current_schema_version() {
   return kCurrentVersion;
@@ -112,12 +111,12 @@ std::unique_ptr<Store> Store::open(const std::filesystem::path& path, Mode mode)
   const int rc = mode == Mode::read_only
                      ? ((db = sql::open_read_only_connection(name)), SQLITE_OK)
                      : sqlite3_open_v2(name.c_str(), &db, flags | SQLITE_OPEN_NOMUTEX, nullptr);
+  sql::Connection connection(db);  // closed on every path that leaves before the Store owns it
   if (rc != SQLITE_OK) {
-    std::string message = db ? sqlite3_errmsg(db) : sqlite3_errstr(rc);
-    sqlite3_close_v2(db);
-    throw StoreError(name + ": cannot open the database: " + message);
+    throw StoreError(
+        name + ": cannot open the database: " + (db ? sqlite3_errmsg(db) : sqlite3_errstr(rc)));
   }
-  std::unique_ptr<Store> store(new Store(db, mode));
+  std::unique_ptr<Store> store(new Store(std::move(connection), mode));
   try {
     if (series::register_samples_module(db) != SQLITE_OK) {
       throw StoreError(std::string("cannot register the samples table: ") + sqlite3_errmsg(db));
@@ -181,11 +180,11 @@ std::unique_ptr<Store> Store::open(const std::filesystem::path& path, Mode mode)
 }
 
 void Store::migrate() {
-  Transaction tx(db_);
-  int version = read_user_version(db_);
+  Transaction tx(db());
+  int version = read_user_version(db());
   refuse_unknown_version(version);  // read again inside the transaction
   if (version == 0) {
-    Statement tables(db_, "SELECT count(*) FROM sqlite_schema WHERE type = 'table'");
+    Statement tables(db(), "SELECT count(*) FROM sqlite_schema WHERE type = 'table'");
     tables.step();
     if (tables.int64(0) != 0) {
       throw StoreError("not a rheosweep database (it has tables but no schema version)");
@@ -193,23 +192,23 @@ void Store::migrate() {
   }
   for (; version < kCurrentVersion; ++version) {
     try {
-      sql::exec(db_, *kMigrations[version]);
+      sql::exec(db(), *kMigrations[version]);
     } catch (const StoreError& e) {
       throw StoreError("migrating to schema version " + std::to_string(version + 1) + ": " +
                        e.what());
     }
   }
-  sql::exec(db_, embedded::store_views);
-  sql::exec(db_, "PRAGMA user_version = " + std::to_string(kCurrentVersion));
+  sql::exec(db(), embedded::store_views);
+  sql::exec(db(), "PRAGMA user_version = " + std::to_string(kCurrentVersion));
   tx.commit();
 }
 
 int Store::schema_version() const {
-  return read_user_version(db_);
+  return read_user_version(db());
 }
 
 std::string Store::integrity_check() const {
-  Statement stmt(db_, "PRAGMA integrity_check");
+  Statement stmt(db(), "PRAGMA integrity_check");
   std::string report;
   while (stmt.step()) {
     if (!report.empty()) report += "\n";

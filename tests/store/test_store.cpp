@@ -371,6 +371,34 @@ TEST_F(StoreTest, MovesTheSamplesOfAnOlderDatabaseToTheCompactFormLosingNothing)
   EXPECT_EQ(store->integrity_check(), "ok");
 }
 
+/// Descriptors this process has open now.
+std::size_t open_descriptors() {
+  std::size_t n = 0;
+  for ([[maybe_unused]] const auto& entry : fs::directory_iterator("/proc/self/fd")) ++n;
+  return n;
+}
+
+TEST_F(StoreTest, TheConnectionIsClosedWithTheStoreAndWhenOpeningFails) {
+  { auto first = open_rw(); }  // creates the database
+  const std::size_t before = open_descriptors();
+  for (int i = 0; i < 20; ++i) {
+    auto store = open_rw();
+    auto reader = Store::open(db_path_, Store::Mode::read_only);
+  }
+  EXPECT_EQ(open_descriptors(), before);
+  {
+    sqlite3* db = nullptr;
+    sqlite3_open(db_path_.c_str(), &db);
+    sqlite3_exec(db, "PRAGMA user_version = 99", nullptr, nullptr, nullptr);
+    sqlite3_close(db);
+  }
+  for (int i = 0; i < 20; ++i) {  // refused after the connection was opened
+    EXPECT_THROW(open_rw(), StoreError);
+    EXPECT_THROW(Store::open(db_path_, Store::Mode::read_only), StoreError);
+  }
+  EXPECT_EQ(open_descriptors(), before);
+}
+
 TEST_F(StoreTest, RefusesANewerSchemaAndForeignDatabases) {
   {
     sqlite3* db = nullptr;

@@ -24,6 +24,15 @@
 
 struct sqlite3;
 
+namespace rheo::sql {
+/// Closes a connection (sqlite3_close_v2; nothing for null).
+struct CloseConnection {
+  void operator()(sqlite3* db) const noexcept;
+};
+/// An open SQLite connection, closed when it goes.
+using Connection = std::unique_ptr<sqlite3, CloseConnection>;
+}  // namespace rheo::sql
+
 namespace rheo {
 
 class StoreError : public std::runtime_error {
@@ -481,10 +490,11 @@ class Store {
   };
   void set_read_limits(const ReadLimits& limits) { read_limits_ = limits; }
 
-  sqlite3* handle() const { return db_; }  ///< for tests and benchmarks only
+  sqlite3* handle() const { return db(); }  ///< for tests and benchmarks only
 
  private:
-  explicit Store(sqlite3* db, Mode mode);
+  Store(sql::Connection connection, Mode mode);
+  sqlite3* db() const { return connection_.get(); }
   void migrate();
   /// Moves the rows left in samples_v7 (a database from before schema 8) to the compact form,
   /// one job per transaction, then drops samples_v7 (series_rows.cpp). Reports progress on
@@ -493,7 +503,7 @@ class Store {
   /// Whether the jobs linked to CAMPAIGN_ID (in_campaign = 1) are exactly CAMPAIGN's jobs, each
   /// at its state index: then sync_campaign has nothing to insert or re-link.
   bool links_match(std::int64_t campaign_id, const Campaign& campaign) const;
-  sqlite3* db_ = nullptr;
+  sql::Connection connection_;  ///< owned: closed with the Store
   Mode mode_;
   ReadLimits read_limits_;
 };
