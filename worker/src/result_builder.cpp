@@ -49,16 +49,7 @@ json Run::finish_isotropic() {
                     [&visit](std::int64_t, const SeriesRow& row) { visit(row); });
       },
       series_->rows(), spec_, state_.packing.mean_diameter, state_.packing.rho_p);
-  ResultEvent event = jamming_result_of(analysis, spec_, state_.packing.mean_diameter);
-  event.job_id = spec_.job_id;
-  event.steps = static_cast<std::int64_t>(last_row_[series_column("step")]);
-  if (const double time = last_row_[series_column("time")]; std::isfinite(time)) event.time = time;
-  event.wall_s = state_.wall_s_before + elapsed_s();
-  event.series_file = kSeriesFile;
-  result = encode_result_event(event);
-  write_file_atomically(job_path(kResultFile), result.dump(1) + "\n");
-  emit_(EventType::result, result);
-  return result;
+  return publish_result(jamming_result_of(analysis, spec_, state_.packing.mean_diameter));
 }
 
 json Run::finish(Classification status, const std::string& reason, bool converged) {
@@ -75,14 +66,16 @@ json Run::finish(Classification status, const std::string& reason, bool converge
                     [&visit](std::int64_t, const SeriesRow& row) { visit(row); });
       },
       spec_.run, state_.packing.mean_diameter, state_.packing.rho_p);
-  const std::int64_t step = static_cast<std::int64_t>(last_row_[series_column("step")]);
-  ResultEvent event = result_of(analysis, spec_.run.sample_interval);
+  return publish_result(result_of(analysis, spec_.run.sample_interval));
+}
+
+json Run::publish_result(ResultEvent event) {
   event.job_id = spec_.job_id;
-  event.steps = step;
+  event.steps = static_cast<std::int64_t>(last_row_[series_column("step")]);
   if (const double time = last_row_[series_column("time")]; std::isfinite(time)) event.time = time;
   event.wall_s = state_.wall_s_before + elapsed_s();
   event.series_file = kSeriesFile;
-  result = encode_result_event(event);
+  json result = encode_result_event(event);
   write_file_atomically(job_path(kResultFile), result.dump(1) + "\n");
   emit_(EventType::result, result);
   return result;

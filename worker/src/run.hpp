@@ -46,6 +46,9 @@ class Run {
   void checkpoint(const std::string& reason, bool written_by_lammps);
   nlohmann::json finish(Classification status, const std::string& reason, bool converged);
   nlohmann::json finish_isotropic();
+  /// Completes EVENT with what every result carries (job id, last step and time, wall time,
+  /// series file), writes it to result.json and emits it; returns its wire object.
+  nlohmann::json publish_result(ResultEvent event);
   bool isotropic() const { return spec_.kind == JobKind::isotropic; }
   double elapsed_s() const {
     return std::chrono::duration<double>(Clock::now() - started_).count();
