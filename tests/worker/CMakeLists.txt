@@ -5,11 +5,19 @@ add_executable(worker_unit_tests
   test_series_and_samples.cpp
   test_checkpoint_store.cpp
   test_exit_report.cpp
-  test_lammps_session.cpp
   test_result_builder.cpp)
 target_link_libraries(worker_unit_tests PRIVATE rheo_worker_lib GTest::gtest_main rheo_warnings)
 target_include_directories(worker_unit_tests PRIVATE ${PROJECT_SOURCE_DIR}/worker/src)
 gtest_discover_tests(worker_unit_tests DISCOVERY_TIMEOUT 60)
+
+# The LAMMPS session on a small real serial LAMMPS, in this process: apart from the unit tests,
+# because LAMMPS itself leaks at exit and the sanitized run (which builds worker_unit_tests)
+# leaves every LAMMPS test out.
+add_executable(worker_lammps_session_tests test_lammps_session.cpp)
+target_link_libraries(worker_lammps_session_tests PRIVATE rheo_worker_lib GTest::gtest_main
+                                                          rheo_warnings)
+target_include_directories(worker_lammps_session_tests PRIVATE ${PROJECT_SOURCE_DIR}/worker/src)
+gtest_discover_tests(worker_lammps_session_tests DISCOVERY_TIMEOUT 60)
 
 find_program(RHEO_MPIRUN NAMES mpirun mpiexec)
 add_executable(worker_e2e_tests test_worker_e2e.cpp)
