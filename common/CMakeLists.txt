@@ -19,6 +19,7 @@ add_library(rheo_common STATIC
   src/util/encode.cpp
   src/util/processes.cpp
   src/util/utc_time.cpp
+  src/util/heap.cpp
   src/steady_estimator.cpp
   src/disturbance.cpp
   src/run_analysis.cpp

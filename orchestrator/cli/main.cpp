@@ -17,6 +17,7 @@
 #include "logging.hpp"
 #include "rheo/campaign.hpp"
 #include "rheo/output_file.hpp"
+#include "rheo/util/heap.hpp"
 #include "rheo/version.hpp"
 
 namespace fs = std::filesystem;
@@ -258,6 +259,7 @@ int main(int argc, char** argv) try {
   // Past `ulimit -f` a write fails with EFBIG and its message says so ("File too large"),
   // instead of SIGXFSZ killing the process without a word (workers get the default back).
   std::signal(SIGXFSZ, SIG_IGN);
+  rheo::util::keep_freed_heap_memory();  // a refusal only costs speed
   rheo::cli::setup_logging();
   const int code = run_command_line(argc, argv);
   // What the command printed must have reached stdout: `export > /dev/full` is a failure.
