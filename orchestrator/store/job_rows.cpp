@@ -1,4 +1,5 @@
 #include <algorithm>
+#include <optional>
 #include <unordered_map>
 
 #include "job_insert.hpp"
@@ -93,6 +94,14 @@ JobRow read_job(const Statement& stmt, const JobColumnIndex& c) {
   return row;
 }
 
+/// True when campaign CAMPAIGN_ID has at least one link (in its current job set or not).
+bool has_links(sqlite3* db, std::int64_t campaign_id) {
+  Statement linked(db, "SELECT EXISTS (SELECT 1 FROM campaign_jobs WHERE campaign_id = ?)");
+  linked.bind(1, campaign_id);
+  linked.step();
+  return linked.int64(0) != 0;
+}
+
 }  // namespace
 
 std::vector<PlanEntry> Store::plan(const Campaign& campaign) const {
@@ -176,8 +185,19 @@ std::int64_t Store::sync_campaign(const Campaign& campaign,
     }
     std::sort(by_id.begin(), by_id.end(),
               [](const PlannedJob* a, const PlannedJob* b) { return a->job_id < b->job_id; });
-    store_detail::CampaignJobInserter inserter(db(), campaign_id, jobs_root);
+    // A campaign without links yet (a new one: the first `run` of a large campaign) counts
+    // its links in memory instead of through a trigger per link.
+    std::optional<store_detail::SuspendedTrigger> link_trigger;
+    if (!has_links(db(), campaign_id)) link_trigger.emplace(db(), "job_counts_link");
+    store_detail::CampaignJobInserter inserter(db(), campaign_id, jobs_root,
+                                               link_trigger
+                                                   ? store_detail::LinkCounting::in_memory
+                                                   : store_detail::LinkCounting::by_trigger);
     for (const PlannedJob* planned : by_id) inserter.add(*planned);
+    if (link_trigger) {
+      inserter.write_link_counts();
+      link_trigger->restore();
+    }
   }
   Statement rerun(db(),
                   "UPDATE jobs SET status = 'pending' WHERE status = 'failed' AND job_id IN "

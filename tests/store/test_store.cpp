@@ -1227,6 +1227,11 @@ TEST_F(StoreTest, JobCountsFollowEverySyncAttemptResultAndRelink) {
   const std::int64_t id = store->sync_campaign(first, dir_);
   EXPECT_EQ(count(*store, kJobCountsMismatches), 0);
   EXPECT_EQ(count(*store, "SELECT sum(jobs) FROM job_counts"), 9);
+  // A new campaign's links were counted without the link trigger, which is back.
+  EXPECT_EQ(count(*store,
+                  "SELECT count(*) FROM sqlite_master WHERE type = 'trigger' AND "
+                  "name = 'job_counts_link'"),
+            1);
 
   finish(*store, first.jobs[0].job_id, "done");
   finish(*store, first.jobs[1].job_id, "arrested");
