@@ -12,10 +12,12 @@
 //
 // Usage: bench_sched [--campaign FILE] [--jobs 500] [--seconds 0.2] [--slots 2] [--keep DIR]
 #include <fcntl.h>
+#include <malloc.h>
 #include <spawn.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <cerrno>
 #include <chrono>
 #include <cstdio>
@@ -30,6 +32,7 @@
 #include "rheo/campaign.hpp"
 #include "rheo/job_spec.hpp"
 #include "rheo/store.hpp"
+#include "rheo/util/heap.hpp"
 
 namespace fs = std::filesystem;
 using nlohmann::json;
@@ -128,6 +131,22 @@ int main(int argc, char** argv) try {
     t0 = Clock::now();
     store->sync_campaign(campaign, dir / "paper.db.jobs");
     const double resync_ms = ms_since(t0);
+    // One attempt's two rows (begin_attempt, end_attempt: the write transactions on the path
+    // from one job to the next), with glibc's default heap trimming and as rheosweep runs.
+    auto attempt_ms = [&](std::size_t first, std::size_t count) {
+      const auto start = Clock::now();
+      for (std::size_t k = first; k < first + count; ++k) {
+        const auto id = store->begin_attempt(campaign.jobs[k].job_id, "local", "bench", 1, "");
+        store->end_attempt(id, 75, rheo::AttemptOutcome::checkpointed, "bench",
+                           rheo::JobStatus::pending);
+      }
+      return ms_since(start) / static_cast<double>(count);
+    };
+    const std::size_t pairs = std::min<std::size_t>(200, campaign.jobs.size() / 2);
+    mallopt(M_TRIM_THRESHOLD, 128 * 1024);  // glibc's default
+    const double trimmed_ms = attempt_ms(0, pairs);
+    rheo::util::keep_freed_heap_memory();
+    const double kept_ms = attempt_ms(pairs, pairs);
     std::printf("campaign %s: %zu simulations\n", campaign_file.string().c_str(),
                 campaign.jobs.size());
     std::printf("  load + validate + expand + plan_summary : %8.1f ms\n", plan_ms);
@@ -136,6 +155,9 @@ int main(int argc, char** argv) try {
     std::printf("  plan against the database (%zu entries) : %8.1f ms\n", entries.size(),
                 plan_db_ms);
     std::printf("  second sync (nothing new)               : %8.1f ms\n", resync_ms);
+    std::printf("  one attempt's rows (begin + end, mean of %zu): %.3f ms with glibc's heap "
+                "trimming, %.3f ms with the freed heap kept (rheosweep)\n",
+                pairs, trimmed_ms, kept_ms);
     (void)summary;
   }
 

@@ -67,7 +67,8 @@ AttemptRow read_attempt(const Statement& stmt, const AttemptColumnIndex& c) {
 namespace store_detail {
 
 OpenAttempt find_attempt(sqlite3* db, std::int64_t attempt_id) {
-  Statement stmt(db, "SELECT job_id, ended_at IS NULL, outcome FROM attempts WHERE attempt_id = ?");
+  Statement stmt(db, sql::kKeepPrepared,
+                 "SELECT job_id, ended_at IS NULL, outcome FROM attempts WHERE attempt_id = ?");
   stmt.bind(1, attempt_id);
   if (!stmt.step()) throw StoreError("attempt " + std::to_string(attempt_id) + ": no such attempt");
   return {stmt.text(0), stmt.int64(1) != 0, stmt.text(2)};
@@ -88,7 +89,7 @@ std::int64_t Store::begin_attempt(const std::string& job_id, const std::string& 
                                   const std::string& host, std::int64_t pid,
                                   const std::string& external_id) {
   Transaction tx(db());
-  Statement job_stmt(db(), "SELECT status FROM jobs WHERE job_id = ?");
+  Statement job_stmt(db(), sql::kKeepPrepared, "SELECT status FROM jobs WHERE job_id = ?");
   job_stmt.bind(1, job_id);
   if (!job_stmt.step()) throw StoreError("job " + job_id + ": no such job");
   const JobStatus status = job_status_from_string(job_stmt.text(0));
@@ -96,19 +97,20 @@ std::int64_t Store::begin_attempt(const std::string& job_id, const std::string& 
     throw StoreError("job " + job_id + " already finished (" + to_string(status) +
                      "); it is never run again");
   }
-  Statement open_stmt(db(),
+  Statement open_stmt(db(), sql::kKeepPrepared,
                       "SELECT attempt_id FROM attempts WHERE job_id = ? AND ended_at IS NULL");
   open_stmt.bind(1, job_id);
   if (open_stmt.step()) {
     throw StoreError("job " + job_id + " has an open attempt " +
                      std::to_string(open_stmt.int64(0)) + "; end or abandon it first");
   }
-  Statement insert(db(), with_now("INSERT INTO attempts (job_id, started_at, host, pid, executor, "
-                                  "external_id) VALUES (?, $NOW, ?, ?, ?, ?)"));
+  Statement insert(db(), sql::kKeepPrepared,
+                   with_now("INSERT INTO attempts (job_id, started_at, host, pid, executor, "
+                            "external_id) VALUES (?, $NOW, ?, ?, ?, ?)"));
   insert.bind(1, job_id).bind(2, host).bind(3, pid).bind(4, executor).bind(5, external_id);
   insert.run();
   const std::int64_t attempt_id = sqlite3_last_insert_rowid(db());
-  Statement update(db(),
+  Statement update(db(), sql::kKeepPrepared,
                    "UPDATE jobs SET status = 'running', attempts = attempts + 1 "
                    "WHERE job_id = ?");
   update.bind(1, job_id).run();
@@ -119,7 +121,7 @@ std::int64_t Store::begin_attempt(const std::string& job_id, const std::string& 
 void Store::update_attempt_launch(std::int64_t attempt_id, const std::string& host,
                                   std::int64_t pid, const std::string& external_id) {
   Transaction tx(db());
-  Statement stmt(db(),
+  Statement stmt(db(), sql::kKeepPrepared,
                  "UPDATE attempts SET host = ?, pid = ?, external_id = ? WHERE attempt_id = ?");
   stmt.bind(1, host).bind(2, pid).bind(3, external_id).bind(4, attempt_id).run();
   if (sql::changes(db()) == 0) {
@@ -131,16 +133,19 @@ void Store::update_attempt_launch(std::int64_t attempt_id, const std::string& ho
 void Store::record_checkpoint(std::int64_t attempt_id, std::int64_t step) {
   Transaction tx(db());
   const OpenAttempt attempt = find_attempt(db(), attempt_id);
-  Statement a(db(), "UPDATE attempts SET last_checkpoint_step = ? WHERE attempt_id = ?");
+  Statement a(db(), sql::kKeepPrepared,
+              "UPDATE attempts SET last_checkpoint_step = ? WHERE attempt_id = ?");
   a.bind(1, step).bind(2, attempt_id).run();
-  Statement j(db(), "UPDATE jobs SET last_checkpoint_step = ? WHERE job_id = ?");
+  Statement j(db(), sql::kKeepPrepared,
+              "UPDATE jobs SET last_checkpoint_step = ? WHERE job_id = ?");
   j.bind(1, step).bind(2, attempt.job_id).run();
   tx.commit();
 }
 
 std::vector<AttemptRow> Store::open_attempts() const {
-  Statement stmt(db(), "SELECT " + std::string(kAttemptColumns) +
-                           " FROM attempts WHERE ended_at IS NULL ORDER BY attempt_id");
+  Statement stmt(db(), sql::kKeepPrepared,
+                 "SELECT " + std::string(kAttemptColumns) +
+                     " FROM attempts WHERE ended_at IS NULL ORDER BY attempt_id");
   const AttemptColumnIndex columns(stmt);
   std::vector<AttemptRow> rows;
   while (stmt.step()) rows.push_back(read_attempt(stmt, columns));
@@ -148,8 +153,9 @@ std::vector<AttemptRow> Store::open_attempts() const {
 }
 
 std::vector<AttemptRow> Store::attempts(const std::string& job_id) const {
-  Statement stmt(db(), "SELECT " + std::string(kAttemptColumns) +
-                           " FROM attempts WHERE job_id = ? ORDER BY attempt_id");
+  Statement stmt(db(), sql::kKeepPrepared,
+                 "SELECT " + std::string(kAttemptColumns) +
+                     " FROM attempts WHERE job_id = ? ORDER BY attempt_id");
   stmt.bind(1, job_id);
   const AttemptColumnIndex columns(stmt);
   std::vector<AttemptRow> rows;
@@ -166,20 +172,21 @@ void Store::end_attempt(std::int64_t attempt_id, std::optional<int> exit_code,
                      ": an ended attempt cannot leave its job running");
   }
   if (is_result_status(new_status)) {
-    Statement has_result(db(), "SELECT 1 FROM results WHERE job_id = ?");
+    Statement has_result(db(), sql::kKeepPrepared, "SELECT 1 FROM results WHERE job_id = ?");
     has_result.bind(1, attempt.job_id);
     if (!has_result.step()) {
       throw StoreError("job " + attempt.job_id + " has no result; status " + to_string(new_status) +
                        " is set by record_result");
     }
   }
-  Statement end(db(), with_now("UPDATE attempts SET ended_at = $NOW, exit_code = ?1, outcome = ?2, "
-                               "message = " +
-                               std::string(kKeepNote) + " WHERE attempt_id = ?4"));
+  Statement end(db(), sql::kKeepPrepared,
+                with_now("UPDATE attempts SET ended_at = $NOW, exit_code = ?1, outcome = ?2, "
+                         "message = " +
+                         std::string(kKeepNote) + " WHERE attempt_id = ?4"));
   std::optional<std::int64_t> code;
   if (exit_code) code = *exit_code;
   end.bind(1, code).bind(2, to_string(outcome)).bind(3, message).bind(4, attempt_id).run();
-  Statement job(db(),
+  Statement job(db(), sql::kKeepPrepared,
                 "UPDATE jobs SET status = ?, message = CASE WHEN ? = '' THEN message ELSE ? "
                 "END WHERE job_id = ?");
   job.bind(1, to_string(new_status)).bind(2, message).bind(3, message).bind(4, attempt.job_id);
@@ -190,10 +197,11 @@ void Store::end_attempt(std::int64_t attempt_id, std::optional<int> exit_code,
 void Store::abandon_attempt(std::int64_t attempt_id, const std::string& reason) {
   Transaction tx(db());
   const OpenAttempt attempt = find_open_attempt(db(), attempt_id);
-  Statement end(db(), with_now("UPDATE attempts SET ended_at = $NOW, outcome = ?, message = ? "
-                               "WHERE attempt_id = ?"));
+  Statement end(db(), sql::kKeepPrepared,
+                with_now("UPDATE attempts SET ended_at = $NOW, outcome = ?, message = ? "
+                         "WHERE attempt_id = ?"));
   end.bind(1, to_string(AttemptOutcome::lost)).bind(2, reason).bind(3, attempt_id).run();
-  Statement job(db(),
+  Statement job(db(), sql::kKeepPrepared,
                 "UPDATE jobs SET status = 'pending', message = ? "
                 "WHERE job_id = ? AND status = 'running'");
   job.bind(1, reason).bind(2, attempt.job_id).run();
@@ -203,7 +211,8 @@ void Store::abandon_attempt(std::int64_t attempt_id, const std::string& reason) 
 void Store::set_attempt_exit_code(std::int64_t attempt_id, int exit_code) {
   Transaction tx(db());
   find_attempt(db(), attempt_id);
-  Statement stmt(db(), "UPDATE attempts SET exit_code = ? WHERE attempt_id = ?");
+  Statement stmt(db(), sql::kKeepPrepared,
+                 "UPDATE attempts SET exit_code = ? WHERE attempt_id = ?");
   stmt.bind(1, exit_code).bind(2, attempt_id).run();
   tx.commit();
 }
@@ -212,7 +221,7 @@ void Store::record_worker_hello(std::int64_t attempt_id, const std::string& work
                                 const std::string& lammps_version, const std::string& note) {
   Transaction tx(db());
   find_attempt(db(), attempt_id);
-  Statement stmt(db(),
+  Statement stmt(db(), sql::kKeepPrepared,
                  "UPDATE attempts SET worker = ?1, lammps_version = ?2, message = CASE WHEN ?3 = "
                  "'' THEN message ELSE ?3 END WHERE attempt_id = ?4");
   stmt.bind(1, worker).bind(2, lammps_version).bind(3, note).bind(4, attempt_id).run();

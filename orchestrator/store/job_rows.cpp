@@ -256,7 +256,8 @@ std::vector<RunnablePoint> Store::runnable_points(std::int64_t campaign_id) cons
 }
 
 std::optional<JobRow> Store::job(const std::string& job_id) const {
-  Statement stmt(db(), "SELECT " + std::string(kJobColumns) + " FROM jobs j WHERE j.job_id = ?");
+  Statement stmt(db(), sql::kKeepPrepared,
+                 "SELECT " + std::string(kJobColumns) + " FROM jobs j WHERE j.job_id = ?");
   stmt.bind(1, job_id);
   if (!stmt.step()) return std::nullopt;
   return read_job(stmt, JobColumnIndex(stmt));

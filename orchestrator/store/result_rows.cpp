@@ -100,7 +100,7 @@ void Store::record_result(std::int64_t attempt_id, const std::string& job_id,
                           const ResultEvent& result, const std::filesystem::path& series_csv) {
   const std::string context = "result of job " + job_id;
   Transaction tx(db());
-  Statement existing(db(), "SELECT attempt_id FROM results WHERE job_id = ?");
+  Statement existing(db(), sql::kKeepPrepared, "SELECT attempt_id FROM results WHERE job_id = ?");
   existing.bind(1, job_id);
   if (existing.step()) {
     throw StoreError("job " + job_id + " already has a result (from attempt " +
@@ -111,7 +111,7 @@ void Store::record_result(std::int64_t attempt_id, const std::string& job_id,
     throw StoreError("attempt " + std::to_string(attempt_id) + " belongs to job " + attempt.job_id +
                      ", not " + job_id);
   }
-  Statement dir(db(), "SELECT job_dir, spec FROM jobs WHERE job_id = ?");
+  Statement dir(db(), sql::kKeepPrepared, "SELECT job_dir, spec FROM jobs WHERE job_id = ?");
   dir.bind(1, job_id);
   if (!dir.step()) throw StoreError("job " + job_id + ": no such job");
   const std::filesystem::path job_dir = dir.text(0);
@@ -137,7 +137,8 @@ void Store::record_result(std::int64_t attempt_id, const std::string& job_id,
     columns += ", \"" + column.name + "\"";
     values += ", ?";
   }
-  Statement insert(db(), "INSERT INTO results (" + columns + ") VALUES (" + values + ")");
+  Statement insert(db(), sql::kKeepPrepared,
+                   "INSERT INTO results (" + columns + ") VALUES (" + values + ")");
   insert.bind(1, job_id)
       .bind(2, attempt_id)
       .bind(3, to_string(status))
@@ -152,10 +153,12 @@ void Store::record_result(std::int64_t attempt_id, const std::string& job_id,
   for (const auto& column : analysis) bind_value(insert, index++, column);
   insert.run();
 
-  Statement end(db(), with_now("UPDATE attempts SET ended_at = $NOW, outcome = ?1, message = " +
-                               std::string(kKeepNote) + " WHERE attempt_id = ?4"));
+  Statement end(db(), sql::kKeepPrepared,
+                with_now("UPDATE attempts SET ended_at = $NOW, outcome = ?1, message = " +
+                         std::string(kKeepNote) + " WHERE attempt_id = ?4"));
   end.bind(1, to_string(AttemptOutcome::result)).bind(3, result.reason).bind(4, attempt_id).run();
-  Statement job(db(), "UPDATE jobs SET status = ?, message = ? WHERE job_id = ?");
+  Statement job(db(), sql::kKeepPrepared,
+                "UPDATE jobs SET status = ?, message = ? WHERE job_id = ?");
   job.bind(1, to_string(status)).bind(2, result.reason).bind(3, job_id).run();
   tx.commit();
 }

@@ -1,8 +1,43 @@
 #include "sqlite.hpp"
 
+#include <mutex>
+#include <string>
+#include <unordered_map>
+#include <vector>
+
 namespace rheo::sql {
+namespace {
+
+/// The idle statements kept prepared (kKeepPrepared), per connection and SQL text.
+struct KeptStatements {
+  struct PerConnection {
+    std::unordered_map<std::string, std::vector<sqlite3_stmt*>> idle;
+    std::size_t count = 0;
+  };
+  std::mutex mutex;
+  std::unordered_map<sqlite3*, PerConnection> connections;
+};
+
+/// Never destroyed: a connection may close during static destruction.
+KeptStatements& kept_statements() {
+  static auto* kept = new KeptStatements;
+  return *kept;
+}
+
+}  // namespace
 
 void CloseConnection::operator()(sqlite3* db) const noexcept {
+  if (db == nullptr) return;
+  KeptStatements& kept = kept_statements();
+  {
+    std::lock_guard lock(kept.mutex);
+    if (auto it = kept.connections.find(db); it != kept.connections.end()) {
+      for (auto& [sql, statements] : it->second.idle) {
+        for (sqlite3_stmt* stmt : statements) sqlite3_finalize(stmt);
+      }
+      kept.connections.erase(it);
+    }
+  }
   sqlite3_close_v2(db);
 }
 
@@ -27,7 +62,41 @@ Statement::Statement(sqlite3* db, std::string_view sql) : db_(db) {
   }
 }
 
+Statement::Statement(sqlite3* db, KeepPrepared, std::string_view sql) : db_(db) {
+  KeptStatements& kept = kept_statements();
+  {
+    std::lock_guard lock(kept.mutex);
+    auto& connection = kept.connections[db];
+    if (auto it = connection.idle.find(std::string(sql));
+        it != connection.idle.end() && !it->second.empty()) {
+      stmt_ = it->second.back();
+      it->second.pop_back();
+      --connection.count;
+    }
+  }
+  if (stmt_ == nullptr &&
+      sqlite3_prepare_v3(db, sql.data(), static_cast<int>(sql.size()), SQLITE_PREPARE_PERSISTENT,
+                         &stmt_, nullptr) != SQLITE_OK) {
+    fail(db, "preparing `" + std::string(sql.substr(0, 120)) + "`");
+  }
+  kept_sql_ = std::string(sql);
+}
+
 Statement::~Statement() {
+  if (kept_sql_) {
+    sqlite3_reset(stmt_);
+    sqlite3_clear_bindings(stmt_);
+    KeptStatements& kept = kept_statements();
+    std::lock_guard lock(kept.mutex);
+    // Not found: the connection closed while this statement lived (its deleter could not
+    // finalize it); finalizing it now completes that close.
+    if (auto it = kept.connections.find(db_);
+        it != kept.connections.end() && it->second.count < kMaxKeptStatements) {
+      it->second.idle[*kept_sql_].push_back(stmt_);
+      ++it->second.count;
+      return;
+    }
+  }
   sqlite3_finalize(stmt_);
 }
 

@@ -3,6 +3,7 @@
 // StoreError carrying SQLite's message and the statement's SQL.
 #include <sqlite3.h>
 
+#include <cstddef>
 #include <cstdint>
 #include <optional>
 #include <string>
@@ -17,10 +18,25 @@ namespace rheo::sql {
 /// Runs one or more statements without results (schema scripts, pragmas).
 void exec(sqlite3* db, const std::string& sql);
 
+/// Tag of Statement's constructor for statements kept prepared between uses.
+struct KeepPrepared {};
+inline constexpr KeepPrepared kKeepPrepared{};
+
+/// At most this many statements are kept prepared per connection (kKeepPrepared).
+inline constexpr std::size_t kMaxKeptStatements = 64;
+
 /// A prepared statement. Bind indices are 1-based; columns 0-based.
 class Statement {
  public:
   Statement(sqlite3* db, std::string_view sql);
+  /// The same, kept prepared for the next Statement of the same SQL text on DB: it takes an idle
+  /// one prepared earlier (SQLITE_PREPARE_PERSISTENT), and gives it back reset, its bindings
+  /// cleared, when it goes (up to kMaxKeptStatements per connection; beyond, it is finalized).
+  /// Preparing costs more than running most of the Store's statements (a statement that fires
+  /// triggers: about 80 us). Only on a connection owned by a Connection, whose deleter
+  /// finalizes them before closing it; never on a connection another program closes (the
+  /// `samples` module's).
+  Statement(sqlite3* db, KeepPrepared, std::string_view sql);
   ~Statement();
   Statement(const Statement&) = delete;
   Statement& operator=(const Statement&) = delete;
@@ -59,6 +75,7 @@ class Statement {
  private:
   sqlite3* db_;
   sqlite3_stmt* stmt_ = nullptr;
+  std::optional<std::string> kept_sql_;  ///< set when kept prepared: its key
 };
 
 /// BEGIN IMMEDIATE on construction; ROLLBACK in the destructor unless commit() was called.

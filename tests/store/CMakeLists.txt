@@ -1,5 +1,5 @@
 # store_tests: the SQLite Store on temporary database files (fast; no processes).
-add_executable(store_tests test_store.cpp test_analysis_reads.cpp)
+add_executable(store_tests test_store.cpp test_analysis_reads.cpp test_sqlite.cpp)
 target_link_libraries(store_tests PRIVATE rheo_core rheo_test_support SQLite::SQLite3 GTest::gtest_main
                                           rheo_warnings)
 target_compile_definitions(store_tests PRIVATE RHEO_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
