@@ -155,9 +155,10 @@ int main(int argc, char** argv) try {
     std::printf("  plan against the database (%zu entries) : %8.1f ms\n", entries.size(),
                 plan_db_ms);
     std::printf("  second sync (nothing new)               : %8.1f ms\n", resync_ms);
-    std::printf("  one attempt's rows (begin + end, mean of %zu): %.3f ms with glibc's heap "
-                "trimming, %.3f ms with the freed heap kept (rheosweep)\n",
-                pairs, trimmed_ms, kept_ms);
+    std::printf(
+        "  one attempt's rows (begin + end, mean of %zu): %.3f ms with glibc's heap "
+        "trimming, %.3f ms with the freed heap kept (rheosweep)\n",
+        pairs, trimmed_ms, kept_ms);
     (void)summary;
   }
 
