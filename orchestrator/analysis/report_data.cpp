@@ -37,13 +37,13 @@ void read_runs(const Store& store, IConvention convention, ReportData& data) {
     run.N = r.N;
     run.mu_ext = r.mu_ext;
     run.realization = r.realization;
-    run.status = r.status;
-    run.job_status = parse_job_status(run.status);
+    run.status = to_string(r.status);
+    run.job_status = r.status;
     run.reason = r.reason;
     run.converged = r.converged.value_or(true);
     run.I = in_convention(convention, r.I, r.I_paper);
-    if (!r.kind.empty()) run.kind = r.kind;
-    run.shear = run.kind == to_string(JobKind::shear);
+    run.kind = to_string(r.kind);
+    run.shear = r.kind == JobKind::shear;
     const bool open_job =
         run.job_status == JobStatus::pending || run.job_status == JobStatus::running;
     if (!open_job && run.job_status != JobStatus::failed && r.analysis_version) {

@@ -233,13 +233,19 @@ std::vector<CampaignRunRow> Store::campaign_runs(const std::string& campaign) co
     row.N = integer_or_zero(stmt, N);
     row.mu_ext = number(stmt, mu_ext).value_or(std::numeric_limits<double>::quiet_NaN());
     row.realization = count_of(stmt, realization);
-    row.status = text_or_empty(stmt, status);
+    row.status = job_status_from_string(text_or_empty(stmt, status));
     row.reason = text_or_empty(stmt, reason);
     if (is_number(stmt, converged)) row.converged = stmt.real(converged) != 0;
     row.I = number(stmt, I);
     row.I_paper = number(stmt, I_paper);
     if (is_number(stmt, analysis_version)) row.analysis_version = stmt.int64(analysis_version);
-    row.kind = text_or_empty(stmt, kind);
+    // The jobs.kind CHECK admits only the two kinds (006_isotropic.sql gave every older job one).
+    if (const std::string name = text_or_empty(stmt, kind); name == to_string(JobKind::isotropic)) {
+      row.kind = JobKind::isotropic;
+    } else if (name != to_string(JobKind::shear)) {
+      throw StoreError("job " + row.job_id + ": unknown kind '" + name +
+                       "' (expected shear or isotropic)");
+    }
     rows.push_back(std::move(row));
   }
   return rows;

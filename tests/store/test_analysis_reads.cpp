@@ -181,26 +181,26 @@ TEST_F(StoreAnalysisReadsTest, CampaignRunsAreTheLinkedJobsInPointOrder) {
       EXPECT_LE(std::tie(q.P, q.N, q.mu_ext, q.realization, q.job_id),
                 std::tie(r.P, r.N, r.mu_ext, r.realization, r.job_id));
     }
-    if (r.status == "pending") {
+    if (r.status == JobStatus::pending) {
       EXPECT_FALSE(r.converged);
       EXPECT_FALSE(r.analysis_version);
       EXPECT_FALSE(r.I);
-    } else if (r.status == "done" || r.status == "arrested") {
+    } else if (r.status == JobStatus::done || r.status == JobStatus::arrested) {
       EXPECT_EQ(r.converged, true) << r.job_id;
       EXPECT_EQ(r.analysis_version, 1) << r.job_id;
     }
-    EXPECT_TRUE(r.kind == "shear" || r.kind == "isotropic") << r.kind;
-    if (r.kind == "shear" && r.status == "done") {
+    EXPECT_TRUE(r.kind == JobKind::shear || r.kind == JobKind::isotropic);
+    if (r.kind == JobKind::shear && r.status == JobStatus::done) {
       ASSERT_TRUE(r.I && r.I_paper);
       EXPECT_NEAR(*r.I, 4 * *r.I_paper, 1e-15);
     }
   }
   EXPECT_EQ(ids.size(), runs.size());
   EXPECT_EQ(std::count_if(runs.begin(), runs.end(),
-                          [](const CampaignRunRow& r) { return r.kind == "isotropic"; }),
+                          [](const CampaignRunRow& r) { return r.kind == JobKind::isotropic; }),
             4);
   EXPECT_EQ(std::count_if(runs.begin(), runs.end(),
-                          [](const CampaignRunRow& r) { return r.status == "failed"; }),
+                          [](const CampaignRunRow& r) { return r.status == JobStatus::failed; }),
             1);
   EXPECT_EQ(store_->campaign_runs("plain").size(), 3U);
 }
@@ -208,7 +208,7 @@ TEST_F(StoreAnalysisReadsTest, CampaignRunsAreTheLinkedJobsInPointOrder) {
 TEST_F(StoreAnalysisReadsTest, JobSamplesOfAHostileJobIdAreItsSeriesInStepOrder) {
   const auto runs = store_->campaign_runs(kHostileName);
   const auto done = std::find_if(runs.begin(), runs.end(), [](const CampaignRunRow& r) {
-    return r.kind == "shear" && r.status == "done";
+    return r.kind == JobKind::shear && r.status == JobStatus::done;
   });
   ASSERT_NE(done, runs.end());
   const auto samples = store_->job_samples(done->job_id);

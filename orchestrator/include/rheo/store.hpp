@@ -200,12 +200,12 @@ struct CampaignRunRow {
   std::int64_t N = 0;
   double mu_ext = 0;
   int realization = 0;
-  std::string status;             ///< the status word as stored
+  JobStatus status = JobStatus::pending;
   std::string reason;             ///< the result's reason, else the job's last message
   std::optional<bool> converged;  ///< of its result; nullopt without one
   std::optional<double> I, I_paper;
   std::optional<std::int64_t> analysis_version;  ///< of its result
-  std::string kind;                              ///< shear or isotropic
+  JobKind kind = JobKind::shear;
 };
 
 /// One sample of a job's stored time series (Store::job_samples); NaN where it has no number.
