@@ -105,7 +105,8 @@ SchedulerCounts Scheduler::counts() const {
   SchedulerCounts c;
   c.queued = queue_.size() + prestarted_.size();
   c.prestarted = prestarted_.size();
-  c.running = running_.size();
+  c.running = static_cast<std::size_t>(std::count_if(
+      running_.begin(), running_.end(), [](const auto& entry) { return !entry.second.result; }));
   c.finished = finished_;
   c.failed = failed_;
   c.stopped = stopped_;

@@ -314,7 +314,9 @@ TEST(Prestart, AResultLendsItsCoreToTheNextWorkerBeforeTheExit) {
   Harness h(1, [](const LaunchRequest& r, int) { return gate_worker(r, 100ms, true, 2ms); });
   for (int i = 0; i < 4; ++i) h.scheduler.add(job("j" + std::to_string(i), 1));
   const auto t0 = h.clock.now();
-  h.scheduler.run_to_completion();
+  std::size_t most_running = 0;  // what the progress line shows: never the finishing worker
+  while (h.scheduler.step()) most_running = std::max(most_running, h.scheduler.counts().running);
+  EXPECT_EQ(most_running, 1u);
   EXPECT_EQ(h.scheduler.counts().finished, 4u);
   EXPECT_EQ(h.sink.launching.size(), 4u);  // one attempt each
   EXPECT_EQ(h.sink.ends.size(), 4u);

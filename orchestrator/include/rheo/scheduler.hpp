@@ -174,6 +174,8 @@ struct SchedulerOptions {
 struct SchedulerCounts {
   std::size_t queued = 0;      ///< waiting to start (including those in backoff, and prestarted)
   std::size_t prestarted = 0;  ///< of the queued: launched, held at their start gate
+  /// Attempts running that have not sent their result yet: a worker whose result is in has
+  /// only its exit left, its core already lent to the next one (the progress line's count).
   std::size_t running = 0;
   std::size_t finished = 0;  ///< with a result
   std::size_t failed = 0;
