@@ -239,13 +239,7 @@ std::vector<CampaignRunRow> Store::campaign_runs(const std::string& campaign) co
     row.I = number(stmt, I);
     row.I_paper = number(stmt, I_paper);
     if (is_number(stmt, analysis_version)) row.analysis_version = stmt.int64(analysis_version);
-    // The jobs.kind CHECK admits only the two kinds (006_isotropic.sql gave every older job one).
-    if (const std::string name = text_or_empty(stmt, kind); name == to_string(JobKind::isotropic)) {
-      row.kind = JobKind::isotropic;
-    } else if (name != to_string(JobKind::shear)) {
-      throw StoreError("job " + row.job_id + ": unknown kind '" + name +
-                       "' (expected shear or isotropic)");
-    }
+    row.kind = job_kind_from_string(text_or_empty(stmt, kind), "runs.kind of job " + row.job_id);
     rows.push_back(std::move(row));
   }
   return rows;

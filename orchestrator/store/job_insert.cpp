@@ -64,20 +64,16 @@ const CampaignJobInserter::StateDocument& CampaignJobInserter::state_document(
   return it->second;
 }
 
-std::string CampaignJobInserter::spec_document(const PlannedJob& planned) {
-  return state_document(planned).splice.fill(
-      {planned.job_id, planned.spec.mu_ext, planned.spec.seed});
-}
-
 void CampaignJobInserter::add(const PlannedJob& planned) {
   const JobSpec& spec = planned.spec;
+  const StateDocument& stored = state_document(planned);  // the spec a new row gets
   insert_job_.bind(1, planned.job_id)
       .bind(2, spec.N)
       .bind(3, spec.P)
       .bind(4, spec.mu_ext)
       .bind(5, planned.realization)
       .bind(6, static_cast<std::int64_t>(spec.seed))
-      .bind(7, spec_document(planned))
+      .bind(7, stored.splice.fill({planned.job_id, spec.mu_ext, spec.seed}))
       .bind(8, (jobs_root_ / planned.job_id).string())
       .bind(9, planned.cost)
       .bind(10, to_string(spec.kind));
@@ -86,7 +82,6 @@ void CampaignJobInserter::add(const PlannedJob& planned) {
     // A new row has the values just bound; a job another campaign inserted keeps its own.
     CountKey key;
     if (sql::changes(db_) == 1) {
-      const StateDocument& stored = state_document(planned);  // the spec the row now has
       key = CountKey{static_cast<std::int64_t>(planned.state_index),
                      spec.P,
                      spec.N,

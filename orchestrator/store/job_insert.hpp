@@ -56,13 +56,10 @@ class CampaignJobInserter {
   void write_link_counts();
 
  private:
-  /// The stored spec document (to_json of the spec without job_dir). Within one campaign the
-  /// jobs of one state and kind differ only in job_id, mu_ext and seed (expand_jobs and
-  /// planned_job give each the state's N, P, mpi_ranks, protocol and run): one dump per state
-  /// and kind, open at those three.
-  std::string spec_document(const PlannedJob& planned);
-
-  /// A state's stored document, open at job_id, mu_ext and seed, and its run's step range.
+  /// The stored spec document (to_json of the spec without job_dir), open at job_id, mu_ext
+  /// and seed, and its run's step range. Within one campaign the jobs of one state and kind
+  /// differ only in those three (expand_jobs and planned_job give each the state's N, P,
+  /// mpi_ranks, protocol and run): one dump per state and kind.
   struct StateDocument {
     util::JsonSplice splice;
     std::int64_t min_steps, max_steps;

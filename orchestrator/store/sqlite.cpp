@@ -62,12 +62,13 @@ Statement::Statement(sqlite3* db, std::string_view sql) : db_(db) {
   }
 }
 
-Statement::Statement(sqlite3* db, KeepPrepared, std::string_view sql) : db_(db) {
+Statement::Statement(sqlite3* db, KeepPrepared, std::string_view sql)
+    : db_(db), kept_sql_(std::string(sql)) {
   KeptStatements& kept = kept_statements();
   {
     std::lock_guard lock(kept.mutex);
     auto& connection = kept.connections[db];
-    if (auto it = connection.idle.find(std::string(sql));
+    if (auto it = connection.idle.find(*kept_sql_);
         it != connection.idle.end() && !it->second.empty()) {
       stmt_ = it->second.back();
       it->second.pop_back();
@@ -79,7 +80,6 @@ Statement::Statement(sqlite3* db, KeepPrepared, std::string_view sql) : db_(db) 
                          &stmt_, nullptr) != SQLITE_OK) {
     fail(db, "preparing `" + std::string(sql.substr(0, 120)) + "`");
   }
-  kept_sql_ = std::string(sql);
 }
 
 Statement::~Statement() {
